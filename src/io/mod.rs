@@ -1,0 +1,55 @@
+//! Readers (by file extension) and the `.vtu` writer.
+
+mod cursor;
+pub mod gmsh;
+pub mod tetgen_files;
+pub mod vtk_legacy;
+pub mod vtu;
+pub mod vtu_write;
+
+use crate::error::{Error, Result};
+use crate::mesh::build::build;
+use crate::mesh::{FieldSelection, RawMesh, TetMesh};
+use std::path::Path;
+
+pub use vtu_write::{write_vtu, VtuOptions};
+
+/// The formats tetvr reads, for `--help` and error messages.
+pub const FORMATS: &str = ".vtu (VTK XML), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";
+
+fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// Read a file into the cell soup, decoding only the fields `fields` asks for.
+pub fn read_raw(path: &Path, fields: &FieldSelection) -> Result<RawMesh> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match ext.as_str() {
+        "vtu" => vtu::read(path, &read_bytes(path)?, fields),
+        "vtk" => vtk_legacy::read(path, &read_bytes(path)?, fields),
+        "msh" => gmsh::read(path, &read_bytes(path)?, fields),
+        "node" | "ele" => {
+            let (node, ele) = tetgen_files::pair(path);
+            tetgen_files::read(&node, &read_bytes(&node)?, &ele, &read_bytes(&ele)?, fields)
+        }
+        _ => Err(Error::format(path, None, format!("unknown file type '.{ext}': tetvr reads {FORMATS}"))),
+    }
+}
+
+/// Load a mesh: read, check that every requested field exists, validate and convert to a `TetMesh`.
+pub fn load(path: &Path, fields: &FieldSelection) -> Result<TetMesh> {
+    let raw = read_raw(path, fields)?;
+    if let FieldSelection::Names(names) = fields {
+        for n in names {
+            if !raw.available_fields.iter().any(|(a, _)| a == n) {
+                let have: Vec<String> = raw.available_fields.iter().map(|(a, s)| format!("'{a}' ({s})")).collect();
+                return Err(Error::Usage(format!(
+                    "{}: no field named '{n}'; the file has {}",
+                    path.display(),
+                    if have.is_empty() { "no fields".into() } else { have.join(", ") }
+                )));
+            }
+        }
+    }
+    build(raw).map_err(|e| e.in_file(path))
+}

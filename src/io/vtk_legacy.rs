@@ -1,0 +1,297 @@
+//! Legacy VTK (`.vtk`) unstructured grids, ASCII and BINARY (big-endian), file versions up to 5.1
+//! (OFFSETS/CONNECTIVITY cells), with SCALARS, VECTORS, NORMALS, TENSORS and FIELD blocks.
+
+use super::cursor::{clip, Cursor};
+use crate::error::Result;
+use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
+use std::path::Path;
+
+#[derive(Clone, Copy)]
+enum Scalar {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    U64,
+    I64,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(name: &str) -> Option<Scalar> {
+        Some(match name.to_ascii_lowercase().as_str() {
+            "bit" | "unsigned_char" => Scalar::U8,
+            "char" => Scalar::I8,
+            "unsigned_short" => Scalar::U16,
+            "short" => Scalar::I16,
+            "unsigned_int" => Scalar::U32,
+            "int" | "vtkidtype" => Scalar::I32,
+            "unsigned_long" | "vtktypeuint64" => Scalar::U64,
+            "long" | "vtktypeint64" => Scalar::I64,
+            "float" => Scalar::F32,
+            "double" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::U8 | Scalar::I8 => 1,
+            Scalar::U16 | Scalar::I16 => 2,
+            Scalar::U32 | Scalar::I32 | Scalar::F32 => 4,
+            Scalar::U64 | Scalar::I64 | Scalar::F64 => 8,
+        }
+    }
+
+    fn decode_be(self, b: &[u8]) -> f64 {
+        match self {
+            Scalar::U8 => b[0] as f64,
+            Scalar::I8 => b[0] as i8 as f64,
+            Scalar::U16 => u16::from_be_bytes([b[0], b[1]]) as f64,
+            Scalar::I16 => i16::from_be_bytes([b[0], b[1]]) as f64,
+            Scalar::U32 => u32::from_be_bytes(b.try_into().unwrap()) as f64,
+            Scalar::I32 => i32::from_be_bytes(b.try_into().unwrap()) as f64,
+            Scalar::U64 => u64::from_be_bytes(b.try_into().unwrap()) as f64,
+            Scalar::I64 => i64::from_be_bytes(b.try_into().unwrap()) as f64,
+            Scalar::F32 => f32::from_be_bytes(b.try_into().unwrap()) as f64,
+            Scalar::F64 => f64::from_be_bytes(b.try_into().unwrap()),
+        }
+    }
+}
+
+struct Reader<'a> {
+    c: Cursor<'a>,
+    binary: bool,
+}
+
+impl<'a> Reader<'a> {
+    fn scalar_type(&mut self) -> Result<Scalar> {
+        let t = self.c.token("a data type")?;
+        Scalar::parse(t).ok_or_else(|| self.c.error(format!("unknown data type '{}'", clip(t))))
+    }
+
+    /// `n` numbers of type `ty` as f64 (exact for every integer index a mesh can hold).
+    fn numbers(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<f64>> {
+        if self.binary {
+            let bytes = self.c.bytes(n * ty.size(), true, what)?;
+            Ok(bytes.chunks_exact(ty.size()).map(|b| ty.decode_be(b)).collect())
+        } else {
+            (0..n).map(|_| self.c.parse::<f64>(what)).collect()
+        }
+    }
+
+    fn skip_numbers(&mut self, n: usize, ty: Scalar, what: &str) -> Result<()> {
+        if self.binary {
+            self.c.bytes(n * ty.size(), true, what)?;
+        } else {
+            for _ in 0..n {
+                self.c.token(what)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn indices(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<u64>> {
+        let values = self.numbers(n, ty, what)?;
+        values
+            .into_iter()
+            .map(|v| if v >= 0.0 && v.fract() == 0.0 { Ok(v as u64) } else { Err(self.c.error(format!("{what}: invalid index {v}"))) })
+            .collect()
+    }
+
+    fn count(&mut self, what: &str) -> Result<usize> {
+        self.c.parse::<usize>(what)
+    }
+}
+
+pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawMesh> {
+    let mut c = Cursor::new(path, data);
+    let header = c.line();
+    if !header.starts_with("# vtk DataFile Version") {
+        return Err(c.error("not a legacy VTK file: the first line must be '# vtk DataFile Version x.x'"));
+    }
+    let version: f64 = header.rsplit(' ').next().and_then(|v| v.parse().ok()).unwrap_or(3.0);
+    c.line(); // title
+    let mode = c.token("ASCII or BINARY")?.to_ascii_uppercase();
+    let binary = match mode.as_str() {
+        "ASCII" => false,
+        "BINARY" => true,
+        other => return Err(c.error(format!("expected ASCII or BINARY, found '{}'", clip(other)))),
+    };
+    c.expect("DATASET")?;
+    let kind = c.token("a dataset type")?;
+    if !kind.eq_ignore_ascii_case("UNSTRUCTURED_GRID") {
+        return Err(c.error(format!("dataset type {kind} is not a tet mesh: tetvr reads UNSTRUCTURED_GRID")));
+    }
+    let mut r = Reader { c, binary };
+    let mut raw = RawMesh::default();
+    let mut cells: Option<(Vec<usize>, Vec<u64>)> = None;
+    let mut association: Option<(Association, usize)> = None;
+    while let Some(keyword) = r.c.try_token() {
+        match keyword.to_ascii_uppercase().as_str() {
+            "POINTS" => {
+                let n = r.count("the point count")?;
+                let ty = r.scalar_type()?;
+                let xyz = r.numbers(3 * n, ty, "POINTS")?;
+                raw.points = xyz.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+            }
+            "CELLS" => cells = Some(read_cells(&mut r, version)?),
+            "CELL_TYPES" => {
+                let n = r.count("the cell count")?;
+                let types = r.indices(n, if binary { Scalar::I32 } else { Scalar::F64 }, "CELL_TYPES")?;
+                raw.cell_types = types
+                    .iter()
+                    .map(|&t| u8::try_from(t).map_err(|_| r.c.error(format!("cell type {t} is not a VTK cell type"))))
+                    .collect::<Result<_>>()?;
+            }
+            "POINT_DATA" => association = Some((Association::Point, r.count("the point data count")?)),
+            "CELL_DATA" => association = Some((Association::Cell, r.count("the cell data count")?)),
+            "SCALARS" => {
+                let (assoc, n) = data_block(&r, association, "SCALARS")?;
+                let name = r.c.token("an array name")?.to_string();
+                let ty = r.scalar_type()?;
+                // An optional component count, then an optional LOOKUP_TABLE line.
+                let mut components = 1;
+                let mut next = r.c.token("LOOKUP_TABLE or data")?;
+                if let Ok(k) = next.parse::<usize>() {
+                    components = k;
+                    next = r.c.token("LOOKUP_TABLE or data")?;
+                }
+                if next.eq_ignore_ascii_case("LOOKUP_TABLE") {
+                    r.c.token("a lookup table name")?;
+                    read_field(&mut r, &mut raw, selection, &name, assoc, n, components, ty)?;
+                } else if r.binary {
+                    return Err(r.c.error(format!("SCALARS {name}: expected LOOKUP_TABLE, found '{}'", clip(next))));
+                } else {
+                    // No LOOKUP_TABLE line (allowed by VTK 5.1 writers): the token was the first value.
+                    let mut values = vec![next.parse::<f64>().map_err(|_| r.c.error(format!("SCALARS {name}: expected a number, found '{}'", clip(next))))?];
+                    values.extend(r.numbers(n * components - 1, ty, &name)?);
+                    raw.offer_field(selection, &name, assoc, || Ok((components, tuples_to_scalar(values.into_iter(), components))))?;
+                }
+            }
+            kw @ ("VECTORS" | "NORMALS" | "TENSORS") => {
+                let (assoc, n) = data_block(&r, association, kw)?;
+                let name = r.c.token("an array name")?.to_string();
+                let ty = r.scalar_type()?;
+                let k = if kw == "TENSORS" { 9 } else { 3 };
+                read_field(&mut r, &mut raw, selection, &name, assoc, n, k, ty)?;
+            }
+            "TEXTURE_COORDINATES" => {
+                let (_, n) = data_block(&r, association, "TEXTURE_COORDINATES")?;
+                r.c.token("an array name")?;
+                let dim = r.count("the dimension")?;
+                let ty = r.scalar_type()?;
+                r.skip_numbers(n * dim, ty, "TEXTURE_COORDINATES")?;
+            }
+            "COLOR_SCALARS" => {
+                let (_, n) = data_block(&r, association, "COLOR_SCALARS")?;
+                r.c.token("an array name")?;
+                let k = r.count("the component count")?;
+                r.skip_numbers(n * k, if binary { Scalar::U8 } else { Scalar::F64 }, "COLOR_SCALARS")?;
+            }
+            "LOOKUP_TABLE" => {
+                r.c.token("a lookup table name")?;
+                let n = r.count("the table size")?;
+                r.skip_numbers(4 * n, if binary { Scalar::U8 } else { Scalar::F64 }, "LOOKUP_TABLE")?;
+            }
+            "FIELD" => {
+                r.c.token("a field data name")?;
+                let arrays = r.count("the array count")?;
+                for _ in 0..arrays {
+                    let name = r.c.token("an array name")?.to_string();
+                    let components = r.count("the component count")?;
+                    let tuples = r.count("the tuple count")?;
+                    let ty = r.scalar_type()?;
+                    match association {
+                        // Dataset-level FIELD data (before POINTS): time stamps and such, not per point.
+                        Some((assoc, n)) if tuples == n => {
+                            read_field(&mut r, &mut raw, selection, &name, assoc, n, components, ty)?
+                        }
+                        _ => r.skip_numbers(components * tuples, ty, &name)?,
+                    }
+                }
+            }
+            "METADATA" => {
+                // INFORMATION blocks up to a blank line: no mesh content.
+                r.c.line();
+                while !r.c.line().trim().is_empty() {}
+            }
+            other => return Err(r.c.error(format!("unexpected keyword '{}'", clip(other)))),
+        }
+    }
+    let (offsets, connectivity) = cells.ok_or_else(|| r.c.error("no CELLS section"))?;
+    if raw.cell_types.len() != offsets.len() - 1 {
+        return Err(r.c.error(format!(
+            "CELL_TYPES has {} entries but CELLS has {} cells",
+            raw.cell_types.len(),
+            offsets.len() - 1
+        )));
+    }
+    raw.cell_offsets = offsets;
+    raw.connectivity = connectivity;
+    Ok(raw)
+}
+
+fn data_block(r: &Reader, association: Option<(Association, usize)>, kw: &str) -> Result<(Association, usize)> {
+    association.ok_or_else(|| r.c.error(format!("{kw} before POINT_DATA or CELL_DATA")))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn read_field(
+    r: &mut Reader,
+    raw: &mut RawMesh,
+    selection: &FieldSelection,
+    name: &str,
+    assoc: Association,
+    n: usize,
+    components: usize,
+    ty: Scalar,
+) -> Result<()> {
+    if selection.wants(name) {
+        let values = r.numbers(n * components, ty, name)?;
+        raw.offer_field(selection, name, assoc, || Ok((components, tuples_to_scalar(values.into_iter(), components))))
+    } else {
+        r.skip_numbers(n * components, ty, name)?;
+        raw.available_fields.push((name.to_string(), assoc));
+        Ok(())
+    }
+}
+
+fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u64>)> {
+    let a = r.count("the cell count")?;
+    let b = r.count("the cell list size")?;
+    if version >= 5.0 {
+        // CELLS <offsets count> <connectivity size>, then OFFSETS and CONNECTIVITY arrays.
+        r.c.expect("OFFSETS")?;
+        let ty = r.scalar_type()?;
+        let offsets = r.indices(a, ty, "OFFSETS")?;
+        r.c.expect("CONNECTIVITY")?;
+        let ty = r.scalar_type()?;
+        let connectivity = r.indices(b, ty, "CONNECTIVITY")?;
+        let offsets: Vec<usize> = offsets.into_iter().map(|o| o as usize).collect();
+        if offsets.first() != Some(&0) || offsets.windows(2).any(|w| w[0] > w[1]) || offsets.last() != Some(&b) {
+            return Err(r.c.error("OFFSETS must start at 0, never decrease and end at the CONNECTIVITY size"));
+        }
+        return Ok((offsets, connectivity));
+    }
+    // CELLS <cells> <size>: each cell is its node count followed by its nodes.
+    let list = r.indices(b, if r.binary { Scalar::I32 } else { Scalar::F64 }, "CELLS")?;
+    let mut offsets = Vec::with_capacity(a + 1);
+    let mut connectivity = Vec::with_capacity(b.saturating_sub(a));
+    offsets.push(0);
+    let mut i = 0;
+    for cell in 0..a {
+        let n = *list.get(i).ok_or_else(|| r.c.error(format!("CELLS: the list ends at cell {cell} of {a}")))? as usize;
+        let nodes = list.get(i + 1..i + 1 + n).ok_or_else(|| r.c.error(format!("CELLS: cell {cell} runs past the list size {b}")))?;
+        connectivity.extend_from_slice(nodes);
+        offsets.push(connectivity.len());
+        i += 1 + n;
+    }
+    if i != b {
+        return Err(r.c.error(format!("CELLS: the list size is {b} but the cells use {i}")));
+    }
+    Ok((offsets, connectivity))
+}

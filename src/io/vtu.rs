@@ -1,0 +1,427 @@
+//! VTK XML unstructured grids (`.vtu`): `ascii`, inline `binary` (base64) and `appended` (raw or base64)
+//! data, optionally zlib-compressed, with UInt32 or UInt64 block headers, either byte order, any integer
+//! type for connectivity. Several `<Piece>`s are concatenated.
+//!
+//! The XML is parsed with quick-xml up to `<AppendedData>` only: what follows its `_` is raw bytes.
+//! Arrays are first described, then decoded on demand, so unrequested fields are never decompressed.
+
+use crate::error::{Error, Location, Result};
+use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
+use base64::Engine;
+use quick_xml::events::{BytesStart, Event};
+use std::io::Read;
+use std::path::Path;
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Ty {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    I64,
+    U64,
+    F32,
+    F64,
+}
+
+impl Ty {
+    fn parse(s: &str) -> Option<Ty> {
+        Some(match s {
+            "Int8" | "Char" => Ty::I8,
+            "UInt8" | "UChar" => Ty::U8,
+            "Int16" => Ty::I16,
+            "UInt16" => Ty::U16,
+            "Int32" | "Int" => Ty::I32,
+            "UInt32" | "UInt" => Ty::U32,
+            "Int64" | "IdType" => Ty::I64,
+            "UInt64" => Ty::U64,
+            "Float32" | "Float" => Ty::F32,
+            "Float64" | "Double" => Ty::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Ty::I8 | Ty::U8 => 1,
+            Ty::I16 | Ty::U16 => 2,
+            Ty::I32 | Ty::U32 | Ty::F32 => 4,
+            Ty::I64 | Ty::U64 | Ty::F64 => 8,
+        }
+    }
+
+    fn decode(self, b: &[u8], big: bool) -> f64 {
+        macro_rules! get {
+            ($t:ty) => {{
+                let a = b.try_into().unwrap();
+                (if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
+            }};
+        }
+        match self {
+            Ty::I8 => b[0] as i8 as f64,
+            Ty::U8 => b[0] as f64,
+            Ty::I16 => get!(i16),
+            Ty::U16 => get!(u16),
+            Ty::I32 => get!(i32),
+            Ty::U32 => get!(u32),
+            Ty::I64 => get!(i64),
+            Ty::U64 => get!(u64),
+            Ty::F32 => get!(f32),
+            Ty::F64 => get!(f64),
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Section {
+    Points,
+    Cells,
+    PointData,
+    CellData,
+    Other,
+}
+
+/// Where an array's bytes are and how they are encoded.
+#[derive(Clone)]
+enum Payload<'a> {
+    Ascii(&'a [u8]),
+    /// Inline base64 text (header + data).
+    Base64(&'a [u8]),
+    /// Offset into the appended section.
+    Appended(usize),
+}
+
+#[derive(Clone)]
+struct ArrayDesc<'a> {
+    name: String,
+    ty: Ty,
+    components: usize,
+    payload: Payload<'a>,
+    section: Section,
+    at: usize,
+}
+
+struct Piece<'a> {
+    points: usize,
+    cells: usize,
+    arrays: Vec<ArrayDesc<'a>>,
+}
+
+struct File<'a> {
+    path: &'a Path,
+    big_endian: bool,
+    header: Ty,
+    compressed: bool,
+    /// Appended bytes after the `_`, and whether they are base64 text.
+    appended: Option<(&'a [u8], bool)>,
+    pieces: Vec<Piece<'a>>,
+}
+
+fn attr(e: &BytesStart, key: &str) -> Option<String> {
+    e.try_get_attribute(key).ok().flatten().map(|a| String::from_utf8_lossy(&a.value).into_owned())
+}
+
+pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawMesh> {
+    let file = parse_structure(path, data)?;
+    let mut raw = RawMesh::default();
+    for piece in &file.pieces {
+        append_piece(&file, piece, &mut raw, selection)?;
+    }
+    Ok(raw)
+}
+
+fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
+    let err = |at: usize, m: String| Error::format(path, Some(Location::Byte(at)), m);
+    // Only the XML before <AppendedData> is parsed as XML.
+    let appended_at = find(data, b"<AppendedData");
+    let xml = &data[..appended_at.unwrap_or(data.len())];
+    let mut reader = quick_xml::Reader::from_reader(xml);
+    let mut file = File { path, big_endian: false, header: Ty::U32, compressed: false, appended: None, pieces: Vec::new() };
+    let mut seen_root = false;
+    let mut section = Section::Other;
+    let mut current: Option<ArrayDesc> = None;
+    loop {
+        let at = reader.buffer_position() as usize;
+        let event = match reader.read_event() {
+            Ok(e) => e,
+            Err(e) => return Err(err(at, format!("malformed XML: {e}"))),
+        };
+        let empty = matches!(event, Event::Empty(_));
+        match event {
+            Event::Start(e) | Event::Empty(e) => {
+                let tag = e.name();
+                match tag.as_ref() {
+                    b"VTKFile" => {
+                        seen_root = true;
+                        let ty = attr(&e, "type").unwrap_or_default();
+                        if ty != "UnstructuredGrid" {
+                            return Err(err(at, format!("VTKFile type '{ty}': tetvr reads UnstructuredGrid (.vtu)")));
+                        }
+                        file.big_endian = attr(&e, "byte_order").as_deref() == Some("BigEndian");
+                        if let Some(h) = attr(&e, "header_type") {
+                            file.header = match h.as_str() {
+                                "UInt32" => Ty::U32,
+                                "UInt64" => Ty::U64,
+                                other => return Err(err(at, format!("header_type '{other}': expected UInt32 or UInt64"))),
+                            };
+                        }
+                        match attr(&e, "compressor").as_deref() {
+                            None | Some("") => {}
+                            Some("vtkZLibDataCompressor") => file.compressed = true,
+                            Some(other) => {
+                                return Err(err(at, format!("compressor '{other}' is not supported: save with zlib or no compression")))
+                            }
+                        }
+                    }
+                    b"Piece" => {
+                        let count = |k: &str| -> Result<usize> {
+                            attr(&e, k).and_then(|v| v.trim().parse().ok()).ok_or_else(|| err(at, format!("<Piece> needs a numeric {k}")))
+                        };
+                        file.pieces.push(Piece { points: count("NumberOfPoints")?, cells: count("NumberOfCells")?, arrays: Vec::new() });
+                    }
+                    b"Points" => section = Section::Points,
+                    b"Cells" => section = Section::Cells,
+                    b"PointData" => section = Section::PointData,
+                    b"CellData" => section = Section::CellData,
+                    b"DataArray" => {
+                        let ty_name = attr(&e, "type").unwrap_or_default();
+                        let ty = Ty::parse(&ty_name).ok_or_else(|| err(at, format!("DataArray type '{ty_name}' is not a numeric type")))?;
+                        let components = attr(&e, "NumberOfComponents").and_then(|v| v.parse().ok()).unwrap_or(1);
+                        let format = attr(&e, "format").unwrap_or_else(|| "ascii".into());
+                        let payload = match format.as_str() {
+                            "ascii" => Payload::Ascii(&[]),
+                            "binary" => Payload::Base64(&[]),
+                            "appended" => Payload::Appended(
+                                attr(&e, "offset").and_then(|v| v.trim().parse().ok()).ok_or_else(|| err(at, "appended DataArray without a numeric offset".into()))?,
+                            ),
+                            other => return Err(err(at, format!("DataArray format '{other}': expected ascii, binary or appended"))),
+                        };
+                        let desc = ArrayDesc { name: attr(&e, "Name").unwrap_or_default(), ty, components, payload, section, at };
+                        if empty {
+                            push_array(&mut file, desc, path, at)?;
+                        } else {
+                            current = Some(desc);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Event::Text(t) => {
+                if let Some(desc) = current.as_mut() {
+                    let start = at;
+                    let text = &xml[start..start + t.len()];
+                    desc.payload = match desc.payload {
+                        Payload::Ascii(_) => Payload::Ascii(text),
+                        Payload::Base64(_) => Payload::Base64(text),
+                        ref p => p.clone(),
+                    };
+                }
+            }
+            Event::End(e) => match e.name().as_ref() {
+                b"DataArray" => {
+                    if let Some(desc) = current.take() {
+                        push_array(&mut file, desc, path, at)?;
+                    }
+                }
+                b"Points" | b"Cells" | b"PointData" | b"CellData" => section = Section::Other,
+                _ => {}
+            },
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    if !seen_root {
+        return Err(err(0, "not a VTK XML file: no <VTKFile> element".into()));
+    }
+    if let Some(start) = appended_at {
+        let rest = &data[start..];
+        let close = find(rest, b">").ok_or_else(|| err(start, "unterminated <AppendedData> tag".into()))?;
+        let tag = String::from_utf8_lossy(&rest[..close]);
+        let base64 = !(tag.contains("\"raw\"") || tag.contains("'raw'"));
+        let underscore = find(&rest[close..], b"_").ok_or_else(|| err(start, "<AppendedData> without the '_' that starts its data".into()))?;
+        let body = &rest[close + underscore + 1..];
+        let body = if base64 { &body[..find(body, b"<").unwrap_or(body.len())] } else { body };
+        file.appended = Some((body, base64));
+    }
+    if file.pieces.is_empty() {
+        return Err(err(0, "no <Piece> in the file".into()));
+    }
+    Ok(file)
+}
+
+fn push_array<'a>(file: &mut File<'a>, desc: ArrayDesc<'a>, path: &Path, at: usize) -> Result<()> {
+    let piece = file
+        .pieces
+        .last_mut()
+        .ok_or_else(|| Error::format(path, Some(Location::Byte(at)), "DataArray outside a <Piece>"))?;
+    piece.arrays.push(desc);
+    Ok(())
+}
+
+fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    hay.windows(needle.len()).position(|w| w == needle)
+}
+
+impl File<'_> {
+    fn err(&self, a: &ArrayDesc, m: impl std::fmt::Display) -> Error {
+        Error::format(self.path, Some(Location::Byte(a.at)), format!("DataArray '{}': {m}", a.name))
+    }
+
+    /// Decode an array to f64 values, checking it holds exactly `expected` values when given.
+    fn values(&self, a: &ArrayDesc, expected: Option<usize>) -> Result<Vec<f64>> {
+        let values = match a.payload {
+            Payload::Ascii(text) => {
+                let text = std::str::from_utf8(text).map_err(|_| self.err(a, "ascii data is not text"))?;
+                text.split_ascii_whitespace()
+                    .map(|t| t.parse::<f64>().map_err(|_| self.err(a, format!("'{}' is not a number", super::cursor::clip(t)))))
+                    .collect::<Result<Vec<f64>>>()?
+            }
+            Payload::Base64(text) => self.decode_bytes(a, &decode_base64(text).map_err(|m| self.err(a, m))?)?,
+            Payload::Appended(offset) => {
+                let (body, is_base64) = self.appended.ok_or_else(|| self.err(a, "format is appended but the file has no <AppendedData>"))?;
+                let start = body.get(offset..).ok_or_else(|| self.err(a, format!("offset {offset} is past the appended data ({} bytes)", body.len())))?;
+                if is_base64 {
+                    let end = self.next_offset(offset).map(|n| n - offset).unwrap_or(start.len()).min(start.len());
+                    self.decode_bytes(a, &decode_base64(&start[..end]).map_err(|m| self.err(a, m))?)?
+                } else {
+                    self.decode_bytes(a, start)?
+                }
+            }
+        };
+        if let Some(n) = expected {
+            if values.len() != n {
+                return Err(self.err(a, format!("has {} values, expected {n}", values.len())));
+            }
+        }
+        Ok(values)
+    }
+
+    fn next_offset(&self, offset: usize) -> Option<usize> {
+        self.pieces
+            .iter()
+            .flat_map(|p| &p.arrays)
+            .filter_map(|a| match a.payload {
+                Payload::Appended(o) if o > offset => Some(o),
+                _ => None,
+            })
+            .min()
+    }
+
+    fn header_value(&self, bytes: &[u8], index: usize, a: &ArrayDesc) -> Result<usize> {
+        let s = self.header.size();
+        let b = bytes.get(index * s..(index + 1) * s).ok_or_else(|| self.err(a, "data ends inside its header"))?;
+        Ok(self.header.decode(b, self.big_endian) as usize)
+    }
+
+    /// Header + (possibly compressed) data to values.
+    fn decode_bytes(&self, a: &ArrayDesc, bytes: &[u8]) -> Result<Vec<f64>> {
+        let hs = self.header.size();
+        let raw: std::borrow::Cow<[u8]> = if self.compressed {
+            let blocks = self.header_value(bytes, 0, a)?;
+            let block_size = self.header_value(bytes, 1, a)?;
+            let last_size = self.header_value(bytes, 2, a)?;
+            let mut offset = hs * (3 + blocks);
+            let mut out = Vec::with_capacity(blocks.saturating_sub(1) * block_size + last_size);
+            for b in 0..blocks {
+                let csize = self.header_value(bytes, 3 + b, a)?;
+                let chunk = bytes.get(offset..offset + csize).ok_or_else(|| self.err(a, format!("compressed block {b} runs past the data")))?;
+                let expect = if b + 1 == blocks && last_size != 0 { last_size } else { block_size };
+                let before = out.len();
+                flate2::read::ZlibDecoder::new(chunk)
+                    .read_to_end(&mut out)
+                    .map_err(|e| self.err(a, format!("zlib block {b}: {e}")))?;
+                if out.len() - before != expect {
+                    return Err(self.err(a, format!("zlib block {b} inflates to {} bytes, its header says {expect}", out.len() - before)));
+                }
+                offset += csize;
+            }
+            out.into()
+        } else {
+            let n = self.header_value(bytes, 0, a)?;
+            bytes.get(hs..hs + n).ok_or_else(|| self.err(a, format!("header says {n} bytes but fewer follow")))?.into()
+        };
+        let s = a.ty.size();
+        if raw.len() % s != 0 {
+            return Err(self.err(a, format!("{} bytes is not a whole number of {:?} values", raw.len(), a.ty)));
+        }
+        Ok(raw.chunks_exact(s).map(|b| a.ty.decode(b, self.big_endian)).collect())
+    }
+}
+
+/// Base64 that may be several padded runs back to back (VTK encodes the header and the data separately).
+fn decode_base64(text: &[u8]) -> Result<Vec<u8>, String> {
+    let clean: Vec<u8> = text.iter().copied().filter(|b| !b.is_ascii_whitespace()).collect();
+    let mut out = Vec::with_capacity(clean.len() / 4 * 3);
+    let mut start = 0;
+    while start < clean.len() {
+        let mut end = start;
+        while end < clean.len() && clean[end] != b'=' {
+            end += 1;
+        }
+        while end < clean.len() && clean[end] == b'=' {
+            end += 1;
+        }
+        base64::engine::general_purpose::STANDARD
+            .decode_vec(&clean[start..end], &mut out)
+            .map_err(|e| format!("bad base64: {e}"))?;
+        start = end;
+    }
+    Ok(out)
+}
+
+fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &FieldSelection) -> Result<()> {
+    let find_array = |section: Section, name: Option<&str>| {
+        piece.arrays.iter().find(|a| a.section == section && name.is_none_or(|n| a.name == n))
+    };
+    let missing = |what: &str| Error::format(file.path, None, format!("a <Piece> has no {what} array"));
+    let first_point = raw.points.len() as u64;
+    let pts = find_array(Section::Points, None).ok_or_else(|| missing("Points"))?;
+    if pts.components != 3 {
+        return Err(file.err(pts, format!("points need 3 components, the file gives {}", pts.components)));
+    }
+    let xyz = file.values(pts, Some(3 * piece.points))?;
+    raw.points.extend(xyz.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
+
+    let conn_desc = find_array(Section::Cells, Some("connectivity")).ok_or_else(|| missing("connectivity"))?;
+    let off_desc = find_array(Section::Cells, Some("offsets")).ok_or_else(|| missing("offsets"))?;
+    let types_desc = find_array(Section::Cells, Some("types")).ok_or_else(|| missing("types"))?;
+    let conn = file.values(conn_desc, None)?;
+    let offsets = file.values(off_desc, Some(piece.cells))?;
+    let types = file.values(types_desc, Some(piece.cells))?;
+    if raw.cell_offsets.is_empty() {
+        raw.cell_offsets.push(0);
+    }
+    let base = raw.connectivity.len();
+    let mut prev = 0usize;
+    for (i, (&o, &t)) in offsets.iter().zip(&types).enumerate() {
+        let o = o as usize;
+        if o < prev || o > conn.len() {
+            return Err(file.err(off_desc, format!("offset {o} of cell {i} is out of order or past the {} connectivity entries", conn.len())));
+        }
+        prev = o;
+        raw.cell_types.push(u8::try_from(t as i64).map_err(|_| file.err(types_desc, format!("cell {i}: type {t} is not a VTK cell type")))?);
+        raw.cell_offsets.push(base + o);
+    }
+    raw.connectivity.extend(conn.iter().map(|&v| if v < 0.0 { u64::MAX } else { v as u64 + first_point }));
+
+    for (section, assoc, n) in [(Section::PointData, Association::Point, piece.points), (Section::CellData, Association::Cell, piece.cells)] {
+        for a in piece.arrays.iter().filter(|a| a.section == section) {
+            let decode = || -> Result<(usize, Vec<f32>)> {
+                let v = file.values(a, Some(n * a.components))?;
+                Ok((a.components, tuples_to_scalar(v.into_iter(), a.components)))
+            };
+            if file.pieces.len() == 1 || !raw.available_fields.iter().any(|(name, s)| name == &a.name && *s == assoc) {
+                raw.offer_field(selection, &a.name, assoc, decode)?;
+            } else if selection.wants(&a.name) {
+                // Later pieces extend the field the first piece started.
+                let (_, values) = decode()?;
+                if let Some(f) = raw.fields.iter_mut().find(|f| f.name == a.name && f.association == assoc) {
+                    f.values.extend(values);
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,12 @@
+//! tetvr: volume rendering, cell projection and isosurfaces for unstructured tetrahedral meshes.
+//!
+//! Data flows one way: a file is read (`io`) into a `TetMesh`; structures a method needs
+//! (`FaceAdjacency`, quality fields) are built from it on demand.
+
+pub mod error;
+pub mod io;
+pub mod mesh;
+
+pub use error::{Error, Result};
+pub use io::{load, write_vtu};
+pub use mesh::{Association, FaceAdjacency, Field, FieldSelection, TetMesh};

@@ -1,0 +1,234 @@
+//! `RawMesh` (any reader's cell soup) to `TetMesh`: the one place input is validated and repaired.
+
+use super::cell_type::{classify, CellClass, NodeCount};
+use super::raw_mesh::{Association, RawMesh};
+use super::split::split_cell;
+use super::tet_mesh::{check_points, BuildReport, Field, TetMesh};
+use crate::{Error, Result};
+
+/// Validate and convert. Errors name the cell or point index; repairs (reorientation, skipped surface
+/// cells, corner-only quadratic cells, dropped unused points) are counted in the report.
+pub fn build(raw: RawMesh) -> Result<TetMesh> {
+    check_points(&raw.points)?;
+    let mut report = BuildReport {
+        points_in_file: raw.points.len(),
+        cells_in_file: raw.cell_count(),
+        warnings: raw.warnings.clone(),
+        ..Default::default()
+    };
+    let wants_cell_map = raw.fields.iter().any(|f| f.association == Association::Cell);
+    let (tets, tet_cell) = cells_to_tets(&raw, &mut report, wants_cell_map)?;
+    if tets.is_empty() {
+        return Err(Error::mesh(format!(
+            "no volume cells (tets, hexes, wedges, pyramids) among the {} cells{}",
+            raw.cell_count(),
+            if report.lower_dimensional_skipped > 0 {
+                format!("; {} are points, lines or surfaces", report.lower_dimensional_skipped)
+            } else {
+                String::new()
+            }
+        )));
+    }
+    let mut fields = Vec::with_capacity(raw.fields.len());
+    for f in &raw.fields {
+        let expected = match f.association {
+            Association::Point => raw.points.len(),
+            Association::Cell => raw.cell_count(),
+        };
+        if f.values.len() != expected {
+            return Err(Error::mesh(format!(
+                "{} field '{}' has {} values but the file has {expected} {}s",
+                f.association,
+                f.name,
+                f.values.len(),
+                f.association
+            )));
+        }
+        let values = match f.association {
+            Association::Point => f.values.clone(),
+            Association::Cell => tet_cell.iter().map(|&c| f.values[c as usize]).collect(),
+        };
+        fields.push(Field { name: f.name.clone(), association: f.association, components: f.components, values });
+    }
+    let (points, tets) = drop_unused_points(&raw.points, tets, &mut fields, &mut report);
+    if report.higher_order_cells > 0 {
+        report.warnings.push(format!(
+            "{} quadratic or higher-order cells were reduced to their corner nodes",
+            report.higher_order_cells
+        ));
+    }
+    if report.collapsed_tets_dropped > 0 {
+        report.warnings.push(format!(
+            "{} tets with a repeated vertex (collapsed cells) were dropped",
+            report.collapsed_tets_dropped
+        ));
+    }
+    TetMesh::assemble(&points, tets, fields, report)
+}
+
+/// Split every volume cell into tets; `tet_cell[t]` is the input cell tet `t` came from (when asked).
+fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) -> Result<(Vec<[u32; 4]>, Vec<u32>)> {
+    let n_points = raw.points.len();
+    if n_points > u32::MAX as usize {
+        return Err(Error::mesh(format!("{n_points} points is more than tetvr's limit of {}", u32::MAX)));
+    }
+    let mut tets = Vec::with_capacity(raw.cell_count());
+    let mut tet_cell = Vec::new();
+    let mut corners = [0u32; 8];
+    for i in 0..raw.cell_count() {
+        let code = raw.cell_types[i];
+        let nodes = raw.cell(i);
+        let (shape, count, higher_order) = match classify(code) {
+            None => return Err(Error::mesh(format!("cell {i}: unknown VTK cell type {code}"))),
+            Some(CellClass::Unsupported(what)) => {
+                return Err(Error::mesh(format!(
+                    "cell {i}: {what} cells (VTK type {code}) are not supported; convert them to tets first"
+                )))
+            }
+            Some(CellClass::LowerDimensional) => {
+                report.lower_dimensional_skipped += 1;
+                continue;
+            }
+            Some(CellClass::Volume { shape, nodes, higher_order }) => (shape, nodes, higher_order),
+        };
+        let count_ok = match count {
+            NodeCount::Exactly(n) => nodes.len() == n,
+            NodeCount::AtLeast(n) => nodes.len() >= n,
+        };
+        if !count_ok {
+            let want = match count {
+                NodeCount::Exactly(n) => format!("{n}"),
+                NodeCount::AtLeast(n) => format!("at least {n}"),
+            };
+            return Err(Error::mesh(format!(
+                "cell {i}: VTK type {code} needs {want} nodes, the file gives {}",
+                nodes.len()
+            )));
+        }
+        let k = shape.corners();
+        for (slot, &v) in corners.iter_mut().zip(&nodes[..k]) {
+            if v as usize >= n_points {
+                return Err(Error::mesh(format!(
+                    "cell {i}: point index {v} out of range (the file has {n_points} points)"
+                )));
+            }
+            *slot = v as u32;
+        }
+        report.higher_order_cells += higher_order as usize;
+        report.cells_split += (k > 4) as usize;
+        let before = tets.len();
+        split_cell(shape, &corners[..k], &mut tets);
+        // A repeated vertex (a hex collapsed into a wedge, say) leaves tets with no volume and no faces.
+        let mut kept = before;
+        for j in before..tets.len() {
+            let t = tets[j];
+            if t[0] == t[1] || t[0] == t[2] || t[0] == t[3] || t[1] == t[2] || t[1] == t[3] || t[2] == t[3] {
+                report.collapsed_tets_dropped += 1;
+            } else {
+                tets[kept] = t;
+                kept += 1;
+            }
+        }
+        tets.truncate(kept);
+        if wants_cell_map {
+            tet_cell.resize(tets.len(), i as u32);
+        }
+    }
+    Ok((tets, tet_cell))
+}
+
+/// Keep only the points some tet uses, renumbering tets and point fields.
+fn drop_unused_points(
+    points: &[[f64; 3]],
+    mut tets: Vec<[u32; 4]>,
+    fields: &mut [Field],
+    report: &mut BuildReport,
+) -> (Vec<[f64; 3]>, Vec<[u32; 4]>) {
+    let mut new_index = vec![u32::MAX; points.len()];
+    for t in &tets {
+        for &v in t {
+            new_index[v as usize] = 0;
+        }
+    }
+    let mut kept = Vec::with_capacity(points.len());
+    for (i, slot) in new_index.iter_mut().enumerate() {
+        if *slot == 0 {
+            *slot = kept.len() as u32;
+            kept.push(i);
+        }
+    }
+    report.unused_points_dropped = points.len() - kept.len();
+    if kept.len() == points.len() {
+        return (points.to_vec(), tets);
+    }
+    for t in &mut tets {
+        *t = t.map(|v| new_index[v as usize]);
+    }
+    for f in fields.iter_mut().filter(|f| f.association == Association::Point) {
+        f.values = kept.iter().map(|&i| f.values[i]).collect();
+    }
+    (kept.iter().map(|&i| points[i]).collect(), tets)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::cell_type::{VTK_HEXAHEDRON, VTK_TETRA};
+    use crate::mesh::raw_mesh::RawField;
+
+    fn cube_points() -> Vec<[f64; 3]> {
+        let mut p = Vec::new();
+        for &(x, y, z) in &[(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)] {
+            p.push([x as f64, y as f64, z as f64]);
+        }
+        p
+    }
+
+    #[test]
+    fn a_hex_splits_into_tets_filling_its_volume_and_carries_its_cell_field() {
+        let mut raw = RawMesh { points: cube_points(), ..Default::default() };
+        raw.push_cell(VTK_HEXAHEDRON, 0..8);
+        raw.push_cell(5, [0, 1, 2]); // a boundary triangle: skipped
+        raw.fields.push(RawField { name: "c".into(), association: Association::Cell, components: 1, values: vec![3.0, 9.0] });
+        let mesh = build(raw).unwrap();
+        let volume: f64 = (0..mesh.tet_count()).map(|t| super::super::tet_mesh::six_volume(mesh.positions(), mesh.tets()[t]) / 6.0).sum();
+        assert!((volume - 1.0).abs() < 1e-12);
+        assert_eq!(mesh.report().lower_dimensional_skipped, 1);
+        assert!(mesh.field("c").unwrap().values.iter().all(|&v| v == 3.0));
+    }
+
+    #[test]
+    fn unused_points_are_dropped_and_point_fields_follow() {
+        let mut raw = RawMesh { points: cube_points(), ..Default::default() };
+        raw.push_cell(VTK_TETRA, [7, 1, 3, 4]);
+        let values: Vec<f32> = (0..8).map(|i| i as f32).collect();
+        raw.fields.push(RawField { name: "id".into(), association: Association::Point, components: 1, values });
+        let mesh = build(raw).unwrap();
+        assert_eq!(mesh.point_count(), 4);
+        assert_eq!(mesh.report().unused_points_dropped, 4);
+        let ids = &mesh.field("id").unwrap().values;
+        let mut used: Vec<f32> = mesh.tets()[0].iter().map(|&v| ids[v as usize]).collect();
+        used.sort_by(f32::total_cmp);
+        assert_eq!(used, vec![1.0, 3.0, 4.0, 7.0]);
+    }
+
+    #[test]
+    fn malformed_cells_are_errors_naming_the_cell() {
+        let cases: [(u8, Vec<u64>, &str); 4] = [
+            (VTK_TETRA, vec![0, 1, 2, 99], "cell 0: point index 99"),
+            (VTK_TETRA, vec![0, 1, 2], "cell 0: VTK type 10 needs 4 nodes"),
+            (200, vec![0, 1, 2, 3], "cell 0: unknown VTK cell type 200"),
+            (42, vec![0, 1, 2, 3], "polyhedron"),
+        ];
+        for (code, nodes, message) in cases {
+            let mut raw = RawMesh { points: cube_points(), ..Default::default() };
+            raw.push_cell(code, nodes);
+            let e = build(raw).unwrap_err().to_string();
+            assert!(e.contains(message), "{e}");
+        }
+        let mut raw = RawMesh { points: cube_points(), ..Default::default() };
+        raw.push_cell(5, [0, 1, 2]);
+        let e = build(raw).unwrap_err().to_string();
+        assert!(e.contains("no volume cells") && e.contains("1 are points, lines or surfaces"), "{e}");
+    }
+}

@@ -1,0 +1,14 @@
+//! The mesh model and what is derived from it on demand.
+
+pub mod adjacency;
+pub mod build;
+pub mod cell_type;
+pub mod generate;
+pub mod quality;
+pub mod raw_mesh;
+pub mod split;
+pub mod tet_mesh;
+
+pub use adjacency::FaceAdjacency;
+pub use raw_mesh::{Association, FieldSelection, RawMesh};
+pub use tet_mesh::{BuildReport, Field, TetMesh};

@@ -1,0 +1,118 @@
+//! `RawMesh`: the cell soup a reader produces, before it becomes a `TetMesh`.
+//!
+//! Readers only decode; every check on the mesh itself (indices, NaN, cell types, orientation) happens
+//! once, in `build`, so all formats get the same validation and the same error messages.
+
+/// Whether a field has one value per point or one per cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Association {
+    Point,
+    Cell,
+}
+
+impl std::fmt::Display for Association {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Association::Point => "point",
+            Association::Cell => "cell",
+        })
+    }
+}
+
+/// Which fields a reader decodes. Decoding is the expensive part of loading a big file, and a render
+/// needs one field, so readers skip (never decompress or parse) the arrays nobody asked for.
+#[derive(Debug, Clone, Default)]
+pub enum FieldSelection {
+    #[default]
+    All,
+    None,
+    Names(Vec<String>),
+}
+
+impl FieldSelection {
+    pub fn wants(&self, name: &str) -> bool {
+        match self {
+            FieldSelection::All => true,
+            FieldSelection::None => false,
+            FieldSelection::Names(names) => names.iter().any(|n| n == name),
+        }
+    }
+}
+
+/// A decoded field. Vector and tensor fields arrive here as their magnitude.
+#[derive(Debug, Clone)]
+pub struct RawField {
+    pub name: String,
+    pub association: Association,
+    /// Components per tuple in the file (3 for a vector); `values` holds one scalar per tuple.
+    pub components: usize,
+    pub values: Vec<f32>,
+}
+
+/// Cells as VTK cell-type codes with a flat connectivity, whatever the file format was.
+#[derive(Debug, Clone, Default)]
+pub struct RawMesh {
+    pub points: Vec<[f64; 3]>,
+    pub cell_types: Vec<u8>,
+    /// `cell_offsets[i]..cell_offsets[i + 1]` indexes `connectivity` for cell `i`; length is cells + 1.
+    pub cell_offsets: Vec<usize>,
+    pub connectivity: Vec<u64>,
+    pub fields: Vec<RawField>,
+    /// Every field the file holds, decoded or not, so a request for a missing one can list the choices.
+    pub available_fields: Vec<(String, Association)>,
+    /// Things the reader noticed that the user should know but that do not stop the load.
+    pub warnings: Vec<String>,
+}
+
+impl RawMesh {
+    pub fn cell_count(&self) -> usize {
+        self.cell_types.len()
+    }
+
+    pub fn push_cell(&mut self, vtk_type: u8, nodes: impl IntoIterator<Item = u64>) {
+        if self.cell_offsets.is_empty() {
+            self.cell_offsets.push(0);
+        }
+        self.cell_types.push(vtk_type);
+        self.connectivity.extend(nodes);
+        self.cell_offsets.push(self.connectivity.len());
+    }
+
+    pub fn cell(&self, i: usize) -> &[u64] {
+        &self.connectivity[self.cell_offsets[i]..self.cell_offsets[i + 1]]
+    }
+
+    /// Record a field the file holds and decode it only if `selection` wants it.
+    pub fn offer_field(
+        &mut self,
+        selection: &FieldSelection,
+        name: &str,
+        association: Association,
+        decode: impl FnOnce() -> crate::Result<(usize, Vec<f32>)>,
+    ) -> crate::Result<()> {
+        self.available_fields.push((name.to_string(), association));
+        if selection.wants(name) {
+            let (components, values) = decode()?;
+            self.fields.push(RawField { name: name.to_string(), association, components, values });
+        }
+        Ok(())
+    }
+}
+
+/// Collapse tuples of `components` values into one scalar each: the value itself, or the Euclidean norm.
+pub fn tuples_to_scalar(values: impl Iterator<Item = f64>, components: usize) -> Vec<f32> {
+    if components <= 1 {
+        return values.map(|v| v as f32).collect();
+    }
+    let mut out = Vec::new();
+    let mut acc = 0.0;
+    for (i, v) in values.enumerate() {
+        acc += v * v;
+        if i % components == components - 1 {
+            out.push(acc.sqrt() as f32);
+            acc = 0.0;
+        }
+    }
+    out
+}

@@ -1,0 +1,280 @@
+//! `TetMesh`: the one mesh model every method reads.
+//!
+//! Positions are f32 *relative to an f64 origin* (the centre of the bounds): FEM/CFD meshes often sit at
+//! absolute coordinates like 1e6, where f32 world coordinates would have a resolution of 0.06 and render
+//! garbage; relative to the centre, the mesh keeps f32's full relative precision wherever it lies.
+//! Tets are `[u32; 4]`, all positively oriented: det(v1 - v0, v2 - v0, v3 - v0) > 0.
+
+pub use super::raw_mesh::Association;
+use crate::{Error, Result};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// A named scalar field, one f32 per point or per tet.
+#[derive(Debug, Clone)]
+pub struct Field {
+    pub name: String,
+    pub association: Association,
+    /// Components per tuple in the source (a 3-vector is stored as its magnitude).
+    pub components: usize,
+    pub values: Vec<f32>,
+}
+
+impl Field {
+    /// (min, max) over the values; (0, 0) for an empty field.
+    pub fn range(&self) -> (f32, f32) {
+        let fold = |(lo, hi): (f32, f32), &v: &f32| (lo.min(v), hi.max(v));
+        let (lo, hi) = self.values.par_iter().fold(|| (f32::INFINITY, f32::NEG_INFINITY), fold).reduce(
+            || (f32::INFINITY, f32::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        );
+        if lo > hi {
+            (0.0, 0.0)
+        } else {
+            (lo, hi)
+        }
+    }
+}
+
+/// What loading did to the input, so a user can tell a faithful mesh from a repaired one.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct BuildReport {
+    pub points_in_file: usize,
+    pub cells_in_file: usize,
+    /// Points, lines and surface cells, skipped.
+    pub lower_dimensional_skipped: usize,
+    /// Hexahedra, wedges and pyramids split into tets.
+    pub cells_split: usize,
+    /// Quadratic and higher-order cells reduced to their corner nodes.
+    pub higher_order_cells: usize,
+    /// Tets with a repeated vertex (from collapsed hexes or wedges): they have no volume, dropped.
+    pub collapsed_tets_dropped: usize,
+    /// Points no kept tet uses (mid-edge nodes of quadratic cells, for example): dropped.
+    pub unused_points_dropped: usize,
+    /// Tets given with negative orientation, reoriented.
+    pub inverted_fixed: usize,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug, Clone)]
+pub struct TetMesh {
+    origin: DVec3,
+    positions: Vec<[f32; 3]>,
+    tets: Vec<[u32; 4]>,
+    fields: Vec<Field>,
+    /// Indices of tets with |volume| at most 1e-12 x the bounding-box volume: kept, flagged.
+    degenerate: Vec<u32>,
+    report: BuildReport,
+}
+
+impl TetMesh {
+    /// Build from world-space points and tets of any orientation: validates indices and coordinates,
+    /// reorients negative tets (counted in the report) and flags degenerate ones.
+    pub fn from_tets(points: &[[f64; 3]], tets: Vec<[u32; 4]>, fields: Vec<Field>) -> Result<TetMesh> {
+        let report = BuildReport { points_in_file: points.len(), cells_in_file: tets.len(), ..Default::default() };
+        check_points(points)?;
+        for (i, t) in tets.iter().enumerate() {
+            if let Some(&v) = t.iter().find(|&&v| v as usize >= points.len()) {
+                return Err(Error::mesh(format!(
+                    "tet {i}: point index {v} out of range (the mesh has {} points)",
+                    points.len()
+                )));
+            }
+        }
+        TetMesh::assemble(points, tets, fields, report)
+    }
+
+    /// The last step of every construction path: origin, relative positions, orientation, checks.
+    pub(crate) fn assemble(
+        points: &[[f64; 3]],
+        mut tets: Vec<[u32; 4]>,
+        fields: Vec<Field>,
+        mut report: BuildReport,
+    ) -> Result<TetMesh> {
+        if tets.is_empty() {
+            return Err(Error::mesh("the mesh has no tets"));
+        }
+        let (lo, hi) = bounds_of(points);
+        let origin = (lo + hi) * 0.5;
+        let positions: Vec<[f32; 3]> =
+            points.par_iter().map(|p| (DVec3::from_array(*p) - origin).as_vec3().to_array()).collect();
+        let extent = hi - lo;
+        let degenerate_volume = 1e-12 * extent.x * extent.y * extent.z;
+        let flags: Vec<(bool, bool)> = tets
+            .par_iter_mut()
+            .map(|t| {
+                let v = six_volume(&positions, *t);
+                if v < 0.0 {
+                    t.swap(2, 3);
+                }
+                (v < 0.0, v.abs() / 6.0 <= degenerate_volume)
+            })
+            .collect();
+        report.inverted_fixed = flags.iter().filter(|f| f.0).count();
+        let degenerate: Vec<u32> =
+            flags.iter().enumerate().filter(|(_, f)| f.1).map(|(i, _)| i as u32).collect();
+        let mut mesh = TetMesh { origin, positions, tets, fields: Vec::new(), degenerate, report };
+        for f in fields {
+            mesh.add_field(f)?;
+        }
+        Ok(mesh)
+    }
+
+    pub fn point_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn tet_count(&self) -> usize {
+        self.tets.len()
+    }
+
+    /// The f64 origin that `positions` are relative to.
+    pub fn origin(&self) -> DVec3 {
+        self.origin
+    }
+
+    pub fn positions(&self) -> &[[f32; 3]] {
+        &self.positions
+    }
+
+    pub fn tets(&self) -> &[[u32; 4]] {
+        &self.tets
+    }
+
+    pub fn fields(&self) -> &[Field] {
+        &self.fields
+    }
+
+    pub fn degenerate_tets(&self) -> &[u32] {
+        &self.degenerate
+    }
+
+    pub fn report(&self) -> &BuildReport {
+        &self.report
+    }
+
+    /// A field by name, or an error listing the fields there are.
+    pub fn field(&self, name: &str) -> Result<&Field> {
+        self.fields.iter().find(|f| f.name == name).ok_or_else(|| {
+            let names: Vec<String> = self.fields.iter().map(|f| format!("'{}'", f.name)).collect();
+            Error::Usage(format!(
+                "no field named '{name}'; the mesh has {}",
+                if names.is_empty() { "no fields".to_string() } else { names.join(", ") }
+            ))
+        })
+    }
+
+    /// Add (or replace) a field, checking its length and that every value is finite.
+    pub fn add_field(&mut self, field: Field) -> Result<()> {
+        let expected = match field.association {
+            Association::Point => self.point_count(),
+            Association::Cell => self.tet_count(),
+        };
+        if field.values.len() != expected {
+            return Err(Error::mesh(format!(
+                "{} field '{}' has {} values but the mesh has {expected} {}s",
+                field.association,
+                field.name,
+                field.values.len(),
+                if field.association == Association::Point { "point" } else { "tet" }
+            )));
+        }
+        if let Some(i) = field.values.par_iter().position_first(|v| !v.is_finite()) {
+            return Err(Error::mesh(format!(
+                "{} field '{}' has a non-finite value ({}) at {} {i}",
+                field.association, field.name, field.values[i], field.association
+            )));
+        }
+        self.fields.retain(|f| f.name != field.name);
+        self.fields.push(field);
+        Ok(())
+    }
+
+    /// Corner positions of tet `t` relative to the origin, in f64 for geometry that must not round.
+    pub fn corners(&self, t: usize) -> [DVec3; 4] {
+        self.tets[t].map(|v| glam::Vec3::from_array(self.positions[v as usize]).as_dvec3())
+    }
+
+    /// World-space bounds (min, max).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let rel: Vec<[f64; 3]> =
+            self.positions.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3().to_array()).collect();
+        let (lo, hi) = bounds_of(&rel);
+        (lo + self.origin, hi + self.origin)
+    }
+
+    /// Bytes held by the mesh itself: positions, tets, fields and flags (not derived structures).
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.positions.as_slice())
+            + std::mem::size_of_val(self.tets.as_slice())
+            + self.fields.iter().map(|f| std::mem::size_of_val(f.values.as_slice())).sum::<usize>()
+            + std::mem::size_of_val(self.degenerate.as_slice())
+    }
+}
+
+/// Six times the signed volume of tet `t`, computed in f64 from the stored f32 positions so every later
+/// stage sees the same sign.
+pub fn six_volume(positions: &[[f32; 3]], t: [u32; 4]) -> f64 {
+    let p = |i: usize| glam::Vec3::from_array(positions[t[i] as usize]).as_dvec3();
+    let a = p(0);
+    (p(1) - a).cross(p(2) - a).dot(p(3) - a)
+}
+
+pub(crate) fn check_points(points: &[[f64; 3]]) -> Result<()> {
+    match points.par_iter().position_first(|p| !p.iter().all(|c| c.is_finite())) {
+        Some(i) => Err(Error::mesh(format!(
+            "point {i} has a non-finite coordinate ({}, {}, {})",
+            points[i][0], points[i][1], points[i][2]
+        ))),
+        None => Ok(()),
+    }
+}
+
+fn bounds_of(points: &[[f64; 3]]) -> (DVec3, DVec3) {
+    points.par_iter().map(|p| (DVec3::from_array(*p), DVec3::from_array(*p))).reduce(
+        || (DVec3::INFINITY, DVec3::NEG_INFINITY),
+        |a, b| (a.0.min(b.0), a.1.max(b.1)),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const UNIT: [[f64; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+    #[test]
+    fn negative_tets_are_reoriented_and_counted() {
+        let mesh = TetMesh::from_tets(&UNIT, vec![[0, 2, 1, 3]], vec![]).unwrap();
+        assert_eq!(mesh.report().inverted_fixed, 1);
+        assert!(six_volume(mesh.positions(), mesh.tets()[0]) > 0.0);
+    }
+
+    #[test]
+    fn translated_mesh_keeps_its_relative_positions() {
+        let far: Vec<[f64; 3]> = UNIT.iter().map(|p| [p[0] + 1e6, p[1] - 1e6, p[2] + 1e6]).collect();
+        let a = TetMesh::from_tets(&UNIT, vec![[0, 1, 2, 3]], vec![]).unwrap();
+        let b = TetMesh::from_tets(&far, vec![[0, 1, 2, 3]], vec![]).unwrap();
+        assert_eq!(a.positions(), b.positions());
+        assert_eq!(b.origin(), a.origin() + DVec3::new(1e6, -1e6, 1e6));
+    }
+
+    #[test]
+    fn bad_values_are_errors_that_name_the_index() {
+        let nan = [[0.0, 0.0, 0.0], [1.0, f64::NAN, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let e = TetMesh::from_tets(&nan, vec![[0, 1, 2, 3]], vec![]).unwrap_err().to_string();
+        assert!(e.contains("point 1"), "{e}");
+        let e = TetMesh::from_tets(&UNIT, vec![[0, 1, 2, 7]], vec![]).unwrap_err().to_string();
+        assert!(e.contains("tet 0") && e.contains("7"), "{e}");
+        let f = Field { name: "p".into(), association: Association::Point, components: 1, values: vec![0.0, 1.0, f32::NAN, 2.0] };
+        let e = TetMesh::from_tets(&UNIT, vec![[0, 1, 2, 3]], vec![f]).unwrap_err().to_string();
+        assert!(e.contains("'p'") && e.contains("point 2"), "{e}");
+    }
+
+    #[test]
+    fn flat_tets_are_flagged_degenerate() {
+        let flat = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mesh = TetMesh::from_tets(&flat, vec![[0, 1, 2, 3], [0, 1, 2, 4]], vec![]).unwrap();
+        assert_eq!(mesh.degenerate_tets(), &[0]);
+    }
+}
