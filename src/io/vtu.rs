@@ -140,8 +140,11 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
     let mut reader = quick_xml::Reader::from_reader(xml);
     let mut file = File { path, big_endian: false, header: Ty::U32, compressed: false, appended: None, pieces: Vec::new() };
     let mut seen_root = false;
+    let mut closed_root = false;
     let mut section = Section::Other;
     let mut current: Option<ArrayDesc> = None;
+    // Elements nested inside the current DataArray (VTK writes <InformationKey> children after the data).
+    let mut nested = 0usize;
     loop {
         let at = reader.buffer_position() as usize;
         let event = match reader.read_event() {
@@ -150,6 +153,7 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
         };
         let empty = matches!(event, Event::Empty(_));
         match event {
+            Event::Start(_) if current.is_some() => nested += 1,
             Event::Start(e) | Event::Empty(e) => {
                 let tag = e.name();
                 match tag.as_ref() {
@@ -208,17 +212,17 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
                     _ => {}
                 }
             }
-            Event::Text(t) => {
+            Event::Text(t) if nested == 0 && !t.iter().all(u8::is_ascii_whitespace) => {
                 if let Some(desc) = current.as_mut() {
-                    let start = at;
-                    let text = &xml[start..start + t.len()];
+                    let text = &xml[at..at + t.len()];
                     desc.payload = match desc.payload {
-                        Payload::Ascii(_) => Payload::Ascii(text),
-                        Payload::Base64(_) => Payload::Base64(text),
+                        Payload::Ascii(b"") => Payload::Ascii(text),
+                        Payload::Base64(b"") => Payload::Base64(text),
                         ref p => p.clone(),
                     };
                 }
             }
+            Event::End(_) if nested > 0 => nested -= 1,
             Event::End(e) => match e.name().as_ref() {
                 b"DataArray" => {
                     if let Some(desc) = current.take() {
@@ -226,6 +230,7 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
                     }
                 }
                 b"Points" | b"Cells" | b"PointData" | b"CellData" => section = Section::Other,
+                b"VTKFile" => closed_root = true,
                 _ => {}
             },
             Event::Eof => break,
@@ -234,6 +239,9 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
     }
     if !seen_root {
         return Err(err(0, "not a VTK XML file: no <VTKFile> element".into()));
+    }
+    if appended_at.is_none() && !closed_root {
+        return Err(err(xml.len(), "the file ends before </VTKFile>: it is truncated".into()));
     }
     if let Some(start) = appended_at {
         let rest = &data[start..];

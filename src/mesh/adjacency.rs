@@ -179,6 +179,14 @@ fn match_buckets(
                     neighbors[y as usize].store(x, Relaxed);
                 }
                 _ => {
+                    let run = &group[i..j];
+                    let opposite = |e: &Entry| tets[(e.tet_face / 4) as usize][(e.tet_face % 4) as usize];
+                    for (k, x) in run.iter().enumerate() {
+                        if let Some(y) = run[k + 1..].iter().find(|y| opposite(y) == opposite(x)) {
+                            let (tx, ty) = (x.tet_face / 4, y.tet_face / 4);
+                            return Err(Error::mesh(format!("tets {tx} and {ty} are duplicates (same four vertices)")));
+                        }
+                    }
                     let cells: Vec<String> = group[i..j].iter().map(|e| (e.tet_face / 4).to_string()).collect();
                     return Err(Error::mesh(format!(
                         "non-manifold face (points {}, {}, {}) is shared by {} tets: {}",

@@ -1,0 +1,124 @@
+use super::{load_input, print_warnings};
+use serde::Serialize;
+use std::time::Instant;
+use tetvr::{Association, FaceAdjacency, FieldSelection};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Mesh file (.vtu, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
+    file: Option<std::path::PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct FieldInfo {
+    name: String,
+    association: Association,
+    components: usize,
+    min: f32,
+    max: f32,
+}
+
+#[derive(Serialize)]
+struct Info {
+    file: String,
+    points: usize,
+    tets: usize,
+    boundary_faces: usize,
+    bounds_min: [f64; 3],
+    bounds_max: [f64; 3],
+    origin: [f64; 3],
+    fields: Vec<FieldInfo>,
+    inverted_fixed: usize,
+    degenerate: usize,
+    /// Mesh (positions, tets, fields) plus face adjacency, per tet.
+    bytes_per_tet: f64,
+    mesh_bytes_per_tet: f64,
+    adjacency_bytes_per_tet: f64,
+    load: tetvr::mesh::BuildReport,
+    load_ms: f64,
+    adjacency_ms: f64,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let input = load_input(args.file.as_deref(), &FieldSelection::All)?;
+    let mesh = &input.mesh;
+    print_warnings(mesh);
+    let start = Instant::now();
+    let adj = FaceAdjacency::build(mesh).map_err(|e| match &args.file {
+        Some(p) => e.in_file(p),
+        None => e,
+    })?;
+    let adjacency_ms = start.elapsed().as_secs_f64() * 1e3;
+    let (lo, hi) = mesh.bounds();
+    let n = mesh.tet_count() as f64;
+    let info = Info {
+        file: input.label.clone(),
+        points: mesh.point_count(),
+        tets: mesh.tet_count(),
+        boundary_faces: adj.boundary_faces().len(),
+        bounds_min: lo.to_array(),
+        bounds_max: hi.to_array(),
+        origin: mesh.origin().to_array(),
+        fields: mesh
+            .fields()
+            .iter()
+            .map(|f| {
+                let (min, max) = f.range();
+                FieldInfo { name: f.name.clone(), association: f.association, components: f.components, min, max }
+            })
+            .collect(),
+        inverted_fixed: mesh.report().inverted_fixed,
+        degenerate: mesh.degenerate_tets().len(),
+        bytes_per_tet: (mesh.memory_bytes() + adj.memory_bytes()) as f64 / n,
+        mesh_bytes_per_tet: mesh.memory_bytes() as f64 / n,
+        adjacency_bytes_per_tet: adj.memory_bytes() as f64 / n,
+        load: mesh.report().clone(),
+        load_ms: input.load_ms,
+        adjacency_ms,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+    } else {
+        print_table(&info);
+    }
+    Ok(())
+}
+
+fn print_table(i: &Info) {
+    let r = &i.load;
+    println!("file            {}", i.file);
+    println!("points          {} ({} in the file, {} unused dropped)", i.points, r.points_in_file, r.unused_points_dropped);
+    println!(
+        "tets            {} from {} cells ({} split, {} higher-order reduced to corners, {} surface/line cells skipped)",
+        i.tets, r.cells_in_file, r.cells_split, r.higher_order_cells, r.lower_dimensional_skipped
+    );
+    println!("boundary faces  {}", i.boundary_faces);
+    println!(
+        "bounds          x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
+        i.bounds_min[0], i.bounds_max[0], i.bounds_min[1], i.bounds_max[1], i.bounds_min[2], i.bounds_max[2]
+    );
+    println!("inverted        {} reoriented on load", i.inverted_fixed);
+    println!("degenerate      {} (|volume| <= 1e-12 x bounding-box volume; kept, flagged)", i.degenerate);
+    println!(
+        "memory          {:.1} bytes/tet ({:.1} mesh + {:.1} face adjacency)",
+        i.bytes_per_tet, i.mesh_bytes_per_tet, i.adjacency_bytes_per_tet
+    );
+    if i.fields.is_empty() {
+        println!("fields          none");
+    }
+    for (k, f) in i.fields.iter().enumerate() {
+        let comps = if f.components > 1 { format!(", magnitude of {} components", f.components) } else { String::new() };
+        println!(
+            "{}{} ({}{comps})  [{}, {}]",
+            if k == 0 { "fields          " } else { "                " },
+            f.name,
+            f.association,
+            f.min,
+            f.max
+        );
+    }
+    println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
+}

@@ -1,0 +1,66 @@
+//! Subcommands, one file each.
+
+mod info;
+mod quality;
+
+use clap::{Parser, Subcommand};
+use std::path::Path;
+use std::time::Instant;
+use tetvr::{FieldSelection, TetMesh};
+
+#[derive(Parser)]
+#[command(
+    name = "tetvr",
+    version,
+    about = "Look inside unstructured tetrahedral meshes: mesh statistics and quality (ray casting, projection and isosurfaces build on these)",
+    long_about = None,
+    after_help = "Input formats: .vtu (VTK XML: ascii, base64, appended raw/base64, zlib), .vtk (legacy ASCII/BINARY), \
+                  .msh (Gmsh 4.1 ascii/binary), .node/.ele (TetGen).\n\
+                  Hexahedra, wedges and pyramids are split into tets without cracks; quadratic cells keep their corners.\n\n\
+                  Examples:\n  tetvr info                         describe the built-in default scene\n  \
+                  tetvr info mesh.vtu --json         points, tets, boundary faces, fields as JSON\n  \
+                  tetvr quality mesh.vtk --histogram q.svg --write-vtu q.vtu\n                                     \
+                  quality summary, a histogram chart, and the mesh with quality:* cell fields for ParaView"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print what a mesh holds: counts, bounds, fields and their ranges, repairs made on load, memory.
+    Info(info::Args),
+    /// Measure tet quality (radius ratio, dihedral angles, edge ratio), count slivers, inverted and degenerate tets.
+    Quality(quality::Args),
+}
+
+pub fn run() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Info(args) => info::run(args),
+        Command::Quality(args) => quality::run(args),
+    }
+}
+
+/// The mesh a command works on: a file, or the built-in default scene when none is given.
+pub struct Input {
+    pub label: String,
+    pub mesh: TetMesh,
+    pub load_ms: f64,
+}
+
+pub fn load_input(file: Option<&Path>, fields: &FieldSelection) -> anyhow::Result<Input> {
+    let start = Instant::now();
+    let (label, mesh) = match file {
+        Some(path) => (path.display().to_string(), tetvr::load(path, fields)?),
+        None => ("built-in default scene (wavelet field on a 5-tets-per-cube grid)".to_string(), tetvr::mesh::generate::default_scene()),
+    };
+    Ok(Input { label, mesh, load_ms: start.elapsed().as_secs_f64() * 1e3 })
+}
+
+/// Print the load report's warnings to stderr, one line each.
+pub fn print_warnings(mesh: &TetMesh) {
+    for w in &mesh.report().warnings {
+        eprintln!("tetvr: warning: {w}");
+    }
+}

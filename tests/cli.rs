@@ -1,0 +1,82 @@
+//! The `tetvr info` and `tetvr quality` commands, end to end.
+
+mod common;
+use common::{fixture, shared_data};
+use serde_json::Value;
+use std::process::Command;
+
+fn tetvr(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = tetvr(args);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn info_json_has_the_documented_keys() {
+    let v = json(&["info", fixture("sphere.vtu").to_str().unwrap(), "--json"]);
+    for key in ["points", "tets", "boundary_faces", "fields", "inverted_fixed", "degenerate", "bytes_per_tet"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let fields = v["fields"].as_array().unwrap();
+    let radius = fields.iter().find(|f| f["name"] == "radius").unwrap();
+    assert_eq!(radius["association"], "point");
+    assert!(radius["min"].as_f64().unwrap() < 0.2 && (radius["max"].as_f64().unwrap() - 1.0).abs() < 1e-3);
+    assert_eq!(fields.iter().find(|f| f["name"] == "centroid_x").unwrap()["association"], "cell");
+}
+
+#[test]
+fn info_without_a_file_describes_the_default_scene() {
+    let v = json(&["info", "--json"]);
+    assert_eq!(v["tets"], 32 * 32 * 32 * 5);
+    assert_eq!(v["boundary_faces"], 6 * 32 * 32 * 2);
+}
+
+#[test]
+fn quality_json_histogram_and_vtu_with_quality_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("q.svg");
+    let vtu = dir.path().join("q.vtu");
+    let v = json(&[
+        "quality",
+        fixture("slivers.vtu").to_str().unwrap(),
+        "--json",
+        "--histogram",
+        svg.to_str().unwrap(),
+        "--write-vtu",
+        vtu.to_str().unwrap(),
+    ]);
+    for key in ["radius_ratio", "min_dihedral_deg"] {
+        for s in ["min", "median", "max"] {
+            assert!(v[key][s].is_number(), "{key}.{s}");
+        }
+    }
+    assert!(v["slivers"].as_u64().unwrap() > 0, "the lattice Delaunay fixture is sliver-rich");
+    assert!(v["inverted"].is_number() && v["degenerate"].is_number());
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let back = tetvr::load(&vtu, &tetvr::FieldSelection::All).unwrap();
+    let min_dihedral = back.field("quality:min_dihedral").unwrap();
+    let slivers = min_dihedral.values.iter().filter(|&&d| d < 5.0).count();
+    assert_eq!(slivers as u64, v["slivers"].as_u64().unwrap());
+    assert!(back.field("radius").is_ok(), "the input's own fields are kept");
+}
+
+#[test]
+fn quality_of_post_vtk() {
+    let Some(path) = shared_data("post.vtk") else { return };
+    let v = json(&["quality", path.to_str().unwrap(), "--json"]);
+    assert_eq!(v["tets"], 8750);
+    assert!(v["radius_ratio"]["min"].as_f64().unwrap() < 0.02);
+    assert!(v["slivers"].as_u64().unwrap() > 1000);
+}
+
+#[test]
+fn help_explains_formats_and_examples() {
+    let (code, out, _) = tetvr(&["--help"]);
+    assert_eq!(code, 0);
+    assert!(out.contains(".msh (Gmsh 4.1") && out.contains("tetvr quality"));
+}

@@ -1,0 +1,138 @@
+//! Every reader on the committed fixtures: all encodings of the same sphere give the same mesh.
+
+mod common;
+use common::fixture;
+use tetvr::io::{write_vtu, VtuOptions};
+use tetvr::mesh::adjacency::BOUNDARY;
+use tetvr::{FaceAdjacency, FieldSelection, TetMesh};
+
+fn load(name: &str) -> TetMesh {
+    tetvr::load(&fixture(name), &FieldSelection::All).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn assert_same_mesh(a: &TetMesh, b: &TetMesh, fields: &[&str], what: &str) {
+    assert_eq!(a.point_count(), b.point_count(), "{what}: points");
+    assert_eq!(a.tets(), b.tets(), "{what}: tets");
+    assert!((a.origin() - b.origin()).length() < 1e-12, "{what}: origin");
+    for (p, q) in a.positions().iter().zip(b.positions()) {
+        for k in 0..3 {
+            assert!((p[k] - q[k]).abs() <= 1e-6, "{what}: position {p:?} vs {q:?}");
+        }
+    }
+    for name in fields {
+        let (fa, fb) = (a.field(name).unwrap(), b.field(name).unwrap());
+        assert_eq!(fa.association, fb.association, "{what}: {name}");
+        for (x, y) in fa.values.iter().zip(&fb.values) {
+            assert!((x - y).abs() <= 1e-6, "{what}: field {name}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn every_format_and_encoding_reads_the_same_sphere() {
+    let reference = load("sphere.vtu");
+    assert!(reference.tet_count() > 1000);
+    let all = ["radius", "wave", "centroid_x"];
+    for name in [
+        "formats/sphere_ascii.vtu",
+        "formats/sphere_base64.vtu",
+        "formats/sphere_zlib_u32.vtu",
+        "formats/sphere_zlib_u64.vtu",
+        "formats/sphere_ascii_42.vtk",
+        "formats/sphere_binary_42.vtk",
+        "formats/sphere_ascii_51.vtk",
+        "formats/sphere_binary_51.vtk",
+        "formats/sphere_ascii.msh",
+        "formats/sphere_binary.msh",
+    ] {
+        assert_same_mesh(&reference, &load(name), &all, name);
+    }
+    for name in ["formats/sphere.node", "formats/sphere.ele"] {
+        assert_same_mesh(&reference, &load(name), &[], name);
+    }
+}
+
+#[test]
+fn analytic_fields_match_their_formula_at_the_points() {
+    let mesh = load("sphere.vtu");
+    let radius = &mesh.field("radius").unwrap().values;
+    let wave = &mesh.field("wave").unwrap().values;
+    for (i, p) in mesh.positions().iter().enumerate() {
+        let w = glam::Vec3::from_array(*p).as_dvec3() + mesh.origin();
+        assert!((w.length() - radius[i] as f64).abs() < 1e-5);
+        assert!(((3.0 * w.x).sin() * (2.0 * w.y).cos() + w.z - wave[i] as f64).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn only_requested_fields_are_decoded_and_a_missing_one_lists_the_choices() {
+    let one = tetvr::load(&fixture("sphere.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    assert_eq!(one.fields().len(), 1);
+    let none = tetvr::load(&fixture("formats/sphere_binary_42.vtk"), &FieldSelection::None).unwrap();
+    assert!(none.fields().is_empty());
+    let e = tetvr::load(&fixture("sphere.vtu"), &FieldSelection::Names(vec!["pressure".into()])).unwrap_err().to_string();
+    assert!(e.contains("no field named 'pressure'") && e.contains("'radius' (point)") && e.contains("'centroid_x' (cell)"), "{e}");
+}
+
+#[test]
+fn fixtures_have_symmetric_adjacency_consistent_with_their_boundary() {
+    for name in ["sphere.vtu", "torus.vtu", "holed_block.vtu", "nested_shells.vtu", "slivers.vtu"] {
+        let mesh = load(name);
+        let adj = FaceAdjacency::build(&mesh).unwrap();
+        let mut boundary = 0;
+        for t in 0..mesh.tet_count() {
+            for f in 0..4 {
+                let n = adj.neighbor(t, f);
+                if n == BOUNDARY {
+                    boundary += 1;
+                } else {
+                    assert_eq!(adj.neighbor((n / 4) as usize, (n % 4) as usize), (4 * t + f) as u32, "{name}");
+                }
+            }
+        }
+        assert_eq!(boundary, adj.boundary_faces().len(), "{name}");
+        assert_eq!((4 * mesh.tet_count() - boundary) % 2, 0, "{name}");
+        // A closed surface of triangles has 3F/2 edges: F must be even.
+        assert_eq!(boundary % 2, 0, "{name}");
+    }
+}
+
+#[test]
+fn vtu_writer_round_trips_in_every_encoding() {
+    let mesh = load("torus.vtu");
+    let dir = tempfile::tempdir().unwrap();
+    for compress in [false, true] {
+        for base64 in [false, true] {
+            for header_u64 in [false, true] {
+                for int64 in [false, true] {
+                    let opts = VtuOptions { compress, base64, header_u64, int64 };
+                    let path = dir.path().join("out.vtu");
+                    write_vtu(&path, &mesh, &[], opts).unwrap();
+                    let back = tetvr::load(&path, &FieldSelection::All).unwrap();
+                    assert_same_mesh(&mesh, &back, &["radius", "wave", "centroid_x"], &format!("{opts:?}"));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_translated_mesh_keeps_its_f32_positions() {
+    let mesh = load("torus.vtu");
+    let dir = tempfile::tempdir().unwrap();
+    let world: Vec<[f64; 3]> = mesh
+        .positions()
+        .iter()
+        .map(|p| (glam::Vec3::from_array(*p).as_dvec3() + mesh.origin() + glam::DVec3::splat(1e6)).to_array())
+        .collect();
+    let far = TetMesh::from_tets(&world, mesh.tets().to_vec(), vec![]).unwrap();
+    let path = dir.path().join("far.vtu");
+    write_vtu(&path, &far, &[], VtuOptions::default()).unwrap();
+    let back = tetvr::load(&path, &FieldSelection::None).unwrap();
+    assert!((back.origin() - mesh.origin() - glam::DVec3::splat(1e6)).length() < 1e-6);
+    for (p, q) in mesh.positions().iter().zip(back.positions()) {
+        for k in 0..3 {
+            assert!((p[k] - q[k]).abs() < 1e-9, "{p:?} vs {q:?}");
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! Hexahedra, voxels and wedges split into tets without cracks, whatever the global vertex numbering.
+
+use tetvr::mesh::build::build;
+use tetvr::mesh::cell_type::{VTK_HEXAHEDRON, VTK_WEDGE};
+use tetvr::mesh::tet_mesh::six_volume;
+use tetvr::mesh::RawMesh;
+use tetvr::FaceAdjacency;
+
+/// A deterministic shuffle of 0..n (xorshift), so every diagonal pattern appears somewhere.
+fn shuffled(n: usize, mut seed: u64) -> Vec<u64> {
+    let mut v: Vec<u64> = (0..n as u64).collect();
+    for i in (1..n).rev() {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        v.swap(i, (seed % (i as u64 + 1)) as usize);
+    }
+    v
+}
+
+/// An n^3 block of unit cells whose points are numbered in a shuffled order.
+fn block(n: usize, seed: u64, mut cell: impl FnMut(&mut RawMesh, [u64; 8])) -> RawMesh {
+    let p = n + 1;
+    let label = shuffled(p * p * p, seed);
+    let mut raw = RawMesh::default();
+    raw.points = vec![[0.0; 3]; p * p * p];
+    for k in 0..p {
+        for j in 0..p {
+            for i in 0..p {
+                raw.points[label[i + p * (j + p * k)] as usize] = [i as f64, j as f64, k as f64];
+            }
+        }
+    }
+    let id = |i: usize, j: usize, k: usize| label[i + p * (j + p * k)];
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let c = [
+                    id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
+                    id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1),
+                ];
+                cell(&mut raw, c);
+            }
+        }
+    }
+    raw
+}
+
+fn check_block(raw: RawMesh, n: usize, what: &str) {
+    let mesh = build(raw).unwrap();
+    let adj = FaceAdjacency::build(&mesh).unwrap();
+    // Crack-free: the only boundary faces are the block's outside, two triangles per outer square.
+    assert_eq!(adj.boundary_faces().len(), 2 * 6 * n * n, "{what}");
+    for &bf in adj.boundary_faces() {
+        let (t, f) = ((bf / 4) as usize, (bf % 4) as usize);
+        let c = mesh.corners(t);
+        let face: Vec<_> = (0..4).filter(|&k| k != f).map(|k| c[k] + mesh.origin()).collect();
+        let on_side = (0..3).any(|axis| {
+            face.iter().all(|p| p[axis].abs() < 1e-9) || face.iter().all(|p| (p[axis] - n as f64).abs() < 1e-9)
+        });
+        assert!(on_side, "{what}: boundary face inside the block");
+    }
+    let volume: f64 = mesh.tets().iter().map(|&t| six_volume(mesh.positions(), t) / 6.0).sum();
+    assert!((volume - (n * n * n) as f64).abs() < 1e-6, "{what}: volume {volume}");
+    assert_eq!(mesh.report().inverted_fixed, 0, "{what}: the split tables give positive tets");
+}
+
+#[test]
+fn hex_blocks_split_conformingly_for_any_numbering() {
+    for seed in 1..=20 {
+        check_block(block(3, seed, |raw, c| raw.push_cell(VTK_HEXAHEDRON, c)), 3, &format!("hex seed {seed}"));
+    }
+}
+
+#[test]
+fn voxel_blocks_split_conformingly() {
+    for seed in 1..=5 {
+        let raw = block(3, seed, |raw, c| raw.push_cell(11, [c[0], c[1], c[3], c[2], c[4], c[5], c[7], c[6]]));
+        check_block(raw, 3, &format!("voxel seed {seed}"));
+    }
+}
+
+#[test]
+fn wedge_blocks_split_conformingly() {
+    for seed in 1..=10 {
+        // Each cube as two wedges sharing the quad through its diagonal 0-2 / 4-6.
+        let raw = block(3, seed, |raw, c| {
+            raw.push_cell(VTK_WEDGE, [c[0], c[1], c[2], c[4], c[5], c[6]]);
+            raw.push_cell(VTK_WEDGE, [c[0], c[2], c[3], c[4], c[6], c[7]]);
+        });
+        check_block(raw, 3, &format!("wedge seed {seed}"));
+    }
+}
+
+#[test]
+fn mixed_hex_and_wedge_blocks_split_conformingly() {
+    for seed in 1..=10 {
+        // Columns alternate between hexes and wedge pairs: side faces are quads on both sides, while
+        // the wedges' triangular tops meet only wedges (a hex above a wedge pair would be a
+        // non-conforming input mesh, not a split problem).
+        let mut cell = 0;
+        let raw = block(3, seed, |raw, c| {
+            let (i, j) = (cell % 3, (cell / 3) % 3);
+            cell += 1;
+            if (i + j) % 2 == 0 {
+                raw.push_cell(VTK_HEXAHEDRON, c);
+            } else {
+                raw.push_cell(VTK_WEDGE, [c[0], c[1], c[2], c[4], c[5], c[6]]);
+                raw.push_cell(VTK_WEDGE, [c[0], c[2], c[3], c[4], c[6], c[7]]);
+            }
+        });
+        check_block(raw, 3, &format!("mixed seed {seed}"));
+    }
+}
