@@ -79,7 +79,12 @@ impl<'a> Reader<'a> {
             let bytes = self.c.bytes(n * ty.size(), true, what)?;
             Ok(bytes.chunks_exact(ty.size()).map(|b| ty.decode_be(b)).collect())
         } else {
-            (0..n).map(|_| self.c.parse::<f64>(what)).collect()
+            (0..n)
+                .map(|_| {
+                    let t = self.c.token(what)?;
+                    t.parse::<f64>().map_err(|_| self.c.error(format!("{what}: expected a number, found '{}'", clip(t))))
+                })
+                .collect()
         }
     }
 
