@@ -3,7 +3,6 @@
 mod common;
 use common::fixture;
 use tetvr::io::{write_vtu, VtuOptions};
-use tetvr::mesh::adjacency::BOUNDARY;
 use tetvr::{FaceAdjacency, FieldSelection, TetMesh};
 
 fn load(name: &str) -> TetMesh {
@@ -79,19 +78,8 @@ fn fixtures_have_symmetric_adjacency_consistent_with_their_boundary() {
     for name in ["sphere.vtu", "torus.vtu", "holed_block.vtu", "nested_shells.vtu", "slivers.vtu"] {
         let mesh = load(name);
         let adj = FaceAdjacency::build(&mesh).unwrap();
-        let mut boundary = 0;
-        for t in 0..mesh.tet_count() {
-            for f in 0..4 {
-                let n = adj.neighbor(t, f);
-                if n == BOUNDARY {
-                    boundary += 1;
-                } else {
-                    assert_eq!(adj.neighbor((n / 4) as usize, (n % 4) as usize), (4 * t + f) as u32, "{name}");
-                }
-            }
-        }
-        assert_eq!(boundary, adj.boundary_faces().len(), "{name}");
-        assert_eq!((4 * mesh.tet_count() - boundary) % 2, 0, "{name}");
+        adj.verify(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let boundary = adj.boundary_faces().len();
         // A closed surface of triangles has 3F/2 edges: F must be even.
         assert_eq!(boundary % 2, 0, "{name}");
     }

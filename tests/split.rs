@@ -22,8 +22,7 @@ fn shuffled(n: usize, mut seed: u64) -> Vec<u64> {
 fn block(n: usize, seed: u64, mut cell: impl FnMut(&mut RawMesh, [u64; 8])) -> RawMesh {
     let p = n + 1;
     let label = shuffled(p * p * p, seed);
-    let mut raw = RawMesh::default();
-    raw.points = vec![[0.0; 3]; p * p * p];
+    let mut raw = RawMesh { points: vec![[0.0; 3]; p * p * p], ..Default::default() };
     for k in 0..p {
         for j in 0..p {
             for i in 0..p {

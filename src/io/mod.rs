@@ -2,6 +2,7 @@
 
 mod cursor;
 pub mod gmsh;
+mod scalar;
 pub mod tetgen_files;
 pub mod vtk_legacy;
 pub mod vtu;

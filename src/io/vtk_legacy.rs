@@ -2,64 +2,26 @@
 //! (OFFSETS/CONNECTIVITY cells), with SCALARS, VECTORS, NORMALS, TENSORS and FIELD blocks.
 
 use super::cursor::{clip, Cursor};
+use super::scalar::Scalar;
 use crate::error::Result;
 use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
 use std::path::Path;
 
-#[derive(Clone, Copy)]
-enum Scalar {
-    U8,
-    I8,
-    U16,
-    I16,
-    U32,
-    I32,
-    U64,
-    I64,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(name: &str) -> Option<Scalar> {
-        Some(match name.to_ascii_lowercase().as_str() {
-            "bit" | "unsigned_char" => Scalar::U8,
-            "char" => Scalar::I8,
-            "unsigned_short" => Scalar::U16,
-            "short" => Scalar::I16,
-            "unsigned_int" => Scalar::U32,
-            "int" | "vtkidtype" => Scalar::I32,
-            "unsigned_long" | "vtktypeuint64" => Scalar::U64,
-            "long" | "vtktypeint64" => Scalar::I64,
-            "float" => Scalar::F32,
-            "double" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::U8 | Scalar::I8 => 1,
-            Scalar::U16 | Scalar::I16 => 2,
-            Scalar::U32 | Scalar::I32 | Scalar::F32 => 4,
-            Scalar::U64 | Scalar::I64 | Scalar::F64 => 8,
-        }
-    }
-
-    fn decode_be(self, b: &[u8]) -> f64 {
-        match self {
-            Scalar::U8 => b[0] as f64,
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U16 => u16::from_be_bytes([b[0], b[1]]) as f64,
-            Scalar::I16 => i16::from_be_bytes([b[0], b[1]]) as f64,
-            Scalar::U32 => u32::from_be_bytes(b.try_into().unwrap()) as f64,
-            Scalar::I32 => i32::from_be_bytes(b.try_into().unwrap()) as f64,
-            Scalar::U64 => u64::from_be_bytes(b.try_into().unwrap()) as f64,
-            Scalar::I64 => i64::from_be_bytes(b.try_into().unwrap()) as f64,
-            Scalar::F32 => f32::from_be_bytes(b.try_into().unwrap()) as f64,
-            Scalar::F64 => f64::from_be_bytes(b.try_into().unwrap()),
-        }
-    }
+/// Legacy VTK type names.
+fn scalar_type(name: &str) -> Option<Scalar> {
+    Some(match name.to_ascii_lowercase().as_str() {
+        "bit" | "unsigned_char" => Scalar::U8,
+        "char" => Scalar::I8,
+        "unsigned_short" => Scalar::U16,
+        "short" => Scalar::I16,
+        "unsigned_int" => Scalar::U32,
+        "int" | "vtkidtype" => Scalar::I32,
+        "unsigned_long" | "vtktypeuint64" => Scalar::U64,
+        "long" | "vtktypeint64" => Scalar::I64,
+        "float" => Scalar::F32,
+        "double" => Scalar::F64,
+        _ => return None,
+    })
 }
 
 struct Reader<'a> {
@@ -70,14 +32,14 @@ struct Reader<'a> {
 impl<'a> Reader<'a> {
     fn scalar_type(&mut self) -> Result<Scalar> {
         let t = self.c.token("a data type")?;
-        Scalar::parse(t).ok_or_else(|| self.c.error(format!("unknown data type '{}'", clip(t))))
+        scalar_type(t).ok_or_else(|| self.c.error(format!("unknown data type '{}'", clip(t))))
     }
 
     /// `n` numbers of type `ty` as f64 (exact for every integer index a mesh can hold).
     fn numbers(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<f64>> {
         if self.binary {
             let bytes = self.c.bytes(n * ty.size(), true, what)?;
-            Ok(bytes.chunks_exact(ty.size()).map(|b| ty.decode_be(b)).collect())
+            Ok(bytes.chunks_exact(ty.size()).map(|b| ty.decode(b, true)).collect())
         } else {
             (0..n)
                 .map(|_| {

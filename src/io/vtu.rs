@@ -7,71 +7,27 @@
 
 use crate::error::{Error, Location, Result};
 use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
+use super::scalar::Scalar as Ty;
 use base64::Engine;
 use quick_xml::events::{BytesStart, Event};
 use std::io::Read;
 use std::path::Path;
 
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Ty {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-    F32,
-    F64,
-}
-
-impl Ty {
-    fn parse(s: &str) -> Option<Ty> {
-        Some(match s {
-            "Int8" | "Char" => Ty::I8,
-            "UInt8" | "UChar" => Ty::U8,
-            "Int16" => Ty::I16,
-            "UInt16" => Ty::U16,
-            "Int32" | "Int" => Ty::I32,
-            "UInt32" | "UInt" => Ty::U32,
-            "Int64" | "IdType" => Ty::I64,
-            "UInt64" => Ty::U64,
-            "Float32" | "Float" => Ty::F32,
-            "Float64" | "Double" => Ty::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Ty::I8 | Ty::U8 => 1,
-            Ty::I16 | Ty::U16 => 2,
-            Ty::I32 | Ty::U32 | Ty::F32 => 4,
-            Ty::I64 | Ty::U64 | Ty::F64 => 8,
-        }
-    }
-
-    fn decode(self, b: &[u8], big: bool) -> f64 {
-        macro_rules! get {
-            ($t:ty) => {{
-                let a = b.try_into().unwrap();
-                (if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
-            }};
-        }
-        match self {
-            Ty::I8 => b[0] as i8 as f64,
-            Ty::U8 => b[0] as f64,
-            Ty::I16 => get!(i16),
-            Ty::U16 => get!(u16),
-            Ty::I32 => get!(i32),
-            Ty::U32 => get!(u32),
-            Ty::I64 => get!(i64),
-            Ty::U64 => get!(u64),
-            Ty::F32 => get!(f32),
-            Ty::F64 => get!(f64),
-        }
-    }
+/// VTK XML type names (and the old aliases ParaView still reads).
+fn scalar_type(s: &str) -> Option<Ty> {
+    Some(match s {
+        "Int8" | "Char" => Ty::I8,
+        "UInt8" | "UChar" => Ty::U8,
+        "Int16" => Ty::I16,
+        "UInt16" => Ty::U16,
+        "Int32" | "Int" => Ty::I32,
+        "UInt32" | "UInt" => Ty::U32,
+        "Int64" | "IdType" => Ty::I64,
+        "UInt64" => Ty::U64,
+        "Float32" | "Float" => Ty::F32,
+        "Float64" | "Double" => Ty::F64,
+        _ => return None,
+    })
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -191,7 +147,7 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
                     b"CellData" => section = Section::CellData,
                     b"DataArray" => {
                         let ty_name = attr(&e, "type").unwrap_or_default();
-                        let ty = Ty::parse(&ty_name).ok_or_else(|| err(at, format!("DataArray type '{ty_name}' is not a numeric type")))?;
+                        let ty = scalar_type(&ty_name).ok_or_else(|| err(at, format!("DataArray type '{ty_name}' is not a numeric type")))?;
                         let components = attr(&e, "NumberOfComponents").and_then(|v| v.parse().ok()).unwrap_or(1);
                         let format = attr(&e, "format").unwrap_or_else(|| "ascii".into());
                         let payload = match format.as_str() {
@@ -351,7 +307,7 @@ impl File<'_> {
             bytes.get(hs..hs + n).ok_or_else(|| self.err(a, format!("header says {n} bytes but fewer follow")))?.into()
         };
         let s = a.ty.size();
-        if raw.len() % s != 0 {
+        if !raw.len().is_multiple_of(s) {
             return Err(self.err(a, format!("{} bytes is not a whole number of {:?} values", raw.len(), a.ty)));
         }
         Ok(raw.chunks_exact(s).map(|b| a.ty.decode(b, self.big_endian)).collect())

@@ -55,7 +55,7 @@ impl Appended {
                 z.write_all(chunk).and_then(|_| z.finish().map(|c| body.push(c))).map_err(|e| Error::Usage(format!("zlib: {e}")))?;
                 sizes.push(body.last().unwrap().len());
             }
-            let last = if data.len() % BLOCK == 0 && !data.is_empty() { BLOCK } else { data.len() % BLOCK };
+            let last = if data.len().is_multiple_of(BLOCK) && !data.is_empty() { BLOCK } else { data.len() % BLOCK };
             let mut h = vec![sizes.len(), BLOCK, last];
             h.extend(sizes);
             (self.header(&h), body.concat())

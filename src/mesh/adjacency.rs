@@ -100,6 +100,30 @@ impl FaceAdjacency {
         &self.boundary_faces
     }
 
+    /// Check the invariants from scratch: every neighbour link is mutual and joins faces with the same
+    /// three vertices, and the boundary list holds exactly the unmatched faces. For tests and debugging.
+    pub fn verify(&self, mesh: &TetMesh) -> Result<()> {
+        let tets = mesh.tets();
+        let mut boundary = 0;
+        for t in 0..tets.len() {
+            for f in 0..4 {
+                let n = self.neighbor(t, f);
+                if n == BOUNDARY {
+                    boundary += 1;
+                    continue;
+                }
+                let (t2, f2) = ((n / 4) as usize, (n % 4) as usize);
+                if self.neighbor(t2, f2) != (t * 4 + f) as u32 || sorted_face(&tets[t], f) != sorted_face(&tets[t2], f2) {
+                    return Err(Error::mesh(format!("adjacency: face {f} of tet {t} and face {f2} of tet {t2} disagree")));
+                }
+            }
+        }
+        if boundary != self.boundary_faces.len() {
+            return Err(Error::mesh(format!("adjacency: {boundary} unmatched faces but {} listed", self.boundary_faces.len())));
+        }
+        Ok(())
+    }
+
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of_val(self.neighbors.as_slice()) + std::mem::size_of_val(self.boundary_faces.as_slice())
     }
@@ -210,30 +234,12 @@ mod tests {
     use super::*;
     use crate::mesh::generate::structured::{structured_grid, GridSplit};
 
-    fn check_symmetric(mesh: &TetMesh, adj: &FaceAdjacency) {
-        let mut boundary = 0;
-        for t in 0..mesh.tet_count() {
-            for f in 0..4 {
-                let n = adj.neighbor(t, f);
-                if n == BOUNDARY {
-                    boundary += 1;
-                    continue;
-                }
-                let (t2, f2) = ((n / 4) as usize, (n % 4) as usize);
-                assert_eq!(adj.neighbor(t2, f2), (t * 4 + f) as u32);
-                assert_eq!(sorted_face(&mesh.tets()[t], f), sorted_face(&mesh.tets()[t2], f2));
-            }
-        }
-        assert_eq!(boundary, adj.boundary_faces().len());
-        assert_eq!((4 * mesh.tet_count() - boundary) % 2, 0);
-    }
-
     #[test]
     fn grid_adjacency_is_symmetric_and_its_boundary_is_the_box_surface() {
         for split in [GridSplit::Five, GridSplit::Six] {
             let mesh = structured_grid([4, 3, 5], split, |_| 0.0);
             let adj = FaceAdjacency::build(&mesh).unwrap();
-            check_symmetric(&mesh, &adj);
+            adj.verify(&mesh).unwrap();
             // Each square of the box surface is two boundary triangles.
             assert_eq!(adj.boundary_faces().len(), 2 * 2 * (4 * 3 + 3 * 5 + 4 * 5));
         }

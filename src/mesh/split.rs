@@ -248,7 +248,7 @@ fn heap_permutations(a: &mut Vec<usize>, k: usize, visit: &mut impl FnMut(&[usiz
     }
     for i in 0..k {
         heap_permutations(a, k - 1, visit);
-        let j = if k % 2 == 0 { i } else { 0 };
+        let j = if k.is_multiple_of(2) { i } else { 0 };
         a.swap(j, k - 1);
     }
 }
