@@ -80,3 +80,20 @@ fn help_explains_formats_and_examples() {
     assert_eq!(code, 0);
     assert!(out.contains(".msh (Gmsh 4.1") && out.contains("tetvr quality"));
 }
+
+#[test]
+fn generated_boundary_layer_is_a_valid_sliver_rich_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bl.vtu");
+    let (code, _, err) = tetvr(&["generate", "boundary-layer", "--wall-points", "8", "--layers", "6", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let info = json(&["info", out.to_str().unwrap(), "--json"]);
+    assert_eq!(info["inverted_fixed"], 0);
+    assert_eq!(info["fields"][0]["name"], "u");
+    let q = json(&["quality", out.to_str().unwrap(), "--json"]);
+    // First layers 1e-4 thick on a wall spacing of about 0.3: needles and plates everywhere near the wall.
+    assert!(q["edge_ratio"]["max"].as_f64().unwrap() > 100.0 && q["slivers"].as_u64().unwrap() > 0);
+    let (code, _, err) = tetvr(&["generate", "grid", "--cells", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--cells must be at least 1"), "{err}");
+}

@@ -1,5 +1,6 @@
 //! Subcommands, one file each.
 
+mod generate;
 mod info;
 mod quality;
 
@@ -20,7 +21,9 @@ use tetvr::{FieldSelection, TetMesh};
                   Examples:\n  tetvr info                         describe the built-in default scene\n  \
                   tetvr info mesh.vtu --json         points, tets, boundary faces, fields as JSON\n  \
                   tetvr quality mesh.vtk --histogram q.svg --write-vtu q.vtu\n                                     \
-                  quality summary, a histogram chart, and the mesh with quality:* cell fields for ParaView"
+                  quality summary, a histogram chart, and the mesh with quality:* cell fields for ParaView\n  \
+                  tetvr generate boundary-layer -o bl.vtu && tetvr quality bl.vtu\n                                     \
+                  a CFD-style prism-layer mesh with extreme aspect ratios"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -33,12 +36,15 @@ enum Command {
     Info(info::Args),
     /// Measure tet quality (radius ratio, dihedral angles, edge ratio), count slivers, inverted and degenerate tets.
     Quality(quality::Args),
+    /// Write a generated mesh (structured grid or CFD boundary layer) with an analytic field as .vtu.
+    Generate(generate::Args),
 }
 
 pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Info(args) => info::run(args),
         Command::Quality(args) => quality::run(args),
+        Command::Generate(args) => generate::run(args),
     }
 }
 

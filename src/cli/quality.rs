@@ -42,7 +42,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let row = |name: &str, s: &tetvr::mesh::quality::Summary| {
         println!("{name:<20}{:<13.6}{:<13.6}{:.6}", s.min, s.median, s.max)
     };
-    row("volume", &report.volume);
+    let v = &report.volume;
+    println!("{:<20}{:<13.4e}{:<13.4e}{:.4e}", "volume", v.min, v.median, v.max);
     row("radius ratio", &report.radius_ratio);
     row("min dihedral (deg)", &report.min_dihedral_deg);
     row("max dihedral (deg)", &report.max_dihedral_deg);
