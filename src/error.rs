@@ -33,6 +33,10 @@ pub enum Error {
     #[error("{}{message}", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default())]
     Mesh { path: Option<PathBuf>, message: String },
 
+    /// No usable GPU, or the GPU refused a request.
+    #[error("GPU: {0}")]
+    Gpu(String),
+
     /// A request that does not fit the mesh or the options (unknown field name, bad option value).
     #[error("{0}")]
     Usage(String),

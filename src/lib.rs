@@ -4,6 +4,8 @@
 //! (`FaceAdjacency`, quality fields) are built from it on demand.
 
 pub mod error;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod io;
 pub mod mesh;
 

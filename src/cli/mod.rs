@@ -1,5 +1,6 @@
 //! Subcommands, one file each.
 
+mod devices;
 mod generate;
 mod info;
 mod quality;
@@ -38,6 +39,8 @@ enum Command {
     Quality(quality::Args),
     /// Write a generated mesh (structured grid or CFD boundary layer) with an analytic field as .vtu.
     Generate(generate::Args),
+    /// List the GPU adapters wgpu sees and the one GPU backends would use, with its limits.
+    Devices(devices::Args),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -45,6 +48,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Info(args) => info::run(args),
         Command::Quality(args) => quality::run(args),
         Command::Generate(args) => generate::run(args),
+        Command::Devices(args) => devices::run(args),
     }
 }
 

@@ -1,0 +1,74 @@
+//! One wgpu device for all GPU stages, with the adapter's own limits (wgpu's defaults cap storage
+//! buffers at 128 MiB; a 5M-tet mesh needs more).
+
+use crate::{Error, Result};
+
+pub struct GpuContext {
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+const NO_GPU: &str = "install a Vulkan driver (on Debian: apt-get install mesa-vulkan-drivers, which includes the \
+                      lavapipe software driver) or use the CPU backend";
+
+impl GpuContext {
+    /// The highest-performance adapter there is, or an error saying what to install.
+    pub fn new() -> Result<GpuContext> {
+        let adapter = pollster::block_on(instance().request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e}): {NO_GPU}")))?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("tetvr"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Gpu(format!("{} ({:?}): cannot open a device: {e}", info.name, info.backend)))?;
+        Ok(GpuContext { info, limits, device, queue })
+    }
+
+    /// One line naming the adapter, its driver and backend.
+    pub fn describe(&self) -> String {
+        describe(&self.info)
+    }
+}
+
+pub fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?}, {:?}, driver {} {})", info.name, info.device_type, info.backend, info.driver, info.driver_info)
+}
+
+/// Every adapter wgpu can see, described.
+pub fn adapters() -> Vec<String> {
+    pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all())).iter().map(|a| describe(&a.get_info())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Where CI installs lavapipe it sets TETVR_REQUIRE_GPU=1, so a missing adapter fails there; on a
+    /// machine without a Vulkan driver the test says so and passes.
+    #[test]
+    fn a_device_opens_with_the_adapters_limits_or_the_error_says_what_to_install() {
+        match GpuContext::new() {
+            Ok(gpu) => {
+                assert!(gpu.device.limits().max_storage_buffer_binding_size >= 128 << 20, "{}", gpu.describe());
+                assert!(!adapters().is_empty());
+            }
+            Err(e) => {
+                assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
+                assert!(e.to_string().contains("mesa-vulkan-drivers"), "{e}");
+                eprintln!("skipped: {e}");
+            }
+        }
+    }
+}
