@@ -1,1 +1,40 @@
-fn main() {}
+//! Compiles the TetGen shim (feature `tetgen`) when Debian's libtet1.5-dev is installed.
+//!
+//! Without the library the crate still builds, `tetgen_linked` stays unset, and meshing commands say
+//! what to install. CI sets TETVR_REQUIRE_TETGEN=1 so a missing library fails the build there instead.
+
+fn main() {
+    println!("cargo::rustc-check-cfg=cfg(tetgen_linked)");
+    println!("cargo:rerun-if-env-changed=TETVR_REQUIRE_TETGEN");
+    println!("cargo:rerun-if-env-changed=TETGEN_INCLUDE_DIR");
+    #[cfg(feature = "tetgen")]
+    tetgen();
+}
+
+#[cfg(feature = "tetgen")]
+fn tetgen() {
+    for f in ["ffi/tetgen_shim.cpp", "ffi/tetgen_terminate.cpp", "ffi/tetgen_shim.h"] {
+        println!("cargo:rerun-if-changed={f}");
+    }
+    let include = std::env::var("TETGEN_INCLUDE_DIR").unwrap_or_else(|_| "/usr/include".into());
+    if !std::path::Path::new(&include).join("tetgen.h").exists() {
+        let msg = format!("TetGen not found ({include}/tetgen.h): install libtet1.5-dev (Debian) and rebuild to enable meshing");
+        if std::env::var_os("TETVR_REQUIRE_TETGEN").is_some() {
+            panic!("{msg}");
+        }
+        println!("cargo:warning={msg}");
+        return;
+    }
+    cc::Build::new()
+        .cpp(true)
+        .include(&include)
+        .include("ffi")
+        .define("TETLIBRARY", None)
+        .warnings(false)
+        .files(["ffi/tetgen_shim.cpp", "ffi/tetgen_terminate.cpp"])
+        .compile("tetvr_tetgen_shim");
+    println!("cargo:rustc-link-lib=dylib=tet");
+    // Export the replacement so libtet.so's PLT call binds to it (see ffi/tetgen_terminate.cpp).
+    println!("cargo:rustc-link-arg=-Wl,--export-dynamic-symbol=_Z15terminatetetgenP10tetgenmeshi");
+    println!("cargo:rustc-cfg=tetgen_linked");
+}

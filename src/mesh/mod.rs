@@ -7,6 +7,7 @@ pub mod generate;
 pub mod quality;
 pub mod raw_mesh;
 pub mod split;
+pub mod tetgen;
 pub mod tet_mesh;
 
 pub use adjacency::FaceAdjacency;
