@@ -188,3 +188,98 @@ fn scattered_points_keep_their_values() {
     }
     assert!(tet_volumes(&m.points, &m.tets).iter().all(|&v| v > 0.0));
 }
+
+fn tetvr(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+}
+
+fn write_surface(dir: &std::path::Path, p: &[[f64; 3]], t: &[[u32; 3]]) -> Vec<std::path::PathBuf> {
+    let off = dir.join("cube.off");
+    let mut s = format!("OFF\n{} {} 0\n", p.len(), t.len());
+    p.iter().for_each(|v| s += &format!("{} {} {}\n", v[0], v[1], v[2]));
+    t.iter().for_each(|f| s += &format!("3 {} {} {}\n", f[0], f[1], f[2]));
+    std::fs::write(&off, s).unwrap();
+    let obj = dir.join("cube.obj");
+    let mut s = String::new();
+    p.iter().for_each(|v| s += &format!("v {} {} {}\n", v[0], v[1], v[2]));
+    t.iter().for_each(|f| s += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1));
+    std::fs::write(&obj, s).unwrap();
+    let ply = dir.join("cube.ply");
+    let mut s = format!("ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n", p.len(), t.len());
+    p.iter().for_each(|v| s += &format!("{} {} {}\n", v[0], v[1], v[2]));
+    t.iter().for_each(|f| s += &format!("3 {} {} {}\n", f[0], f[1], f[2]));
+    std::fs::write(&ply, s).unwrap();
+    let stl = dir.join("cube.stl");
+    let mut s = String::from("solid cube\n");
+    for f in t {
+        s += "facet normal 0 0 0\nouter loop\n";
+        f.iter().for_each(|&i| s += &format!("vertex {} {} {}\n", p[i as usize][0], p[i as usize][1], p[i as usize][2]));
+        s += "endloop\nendfacet\n";
+    }
+    s += "endsolid cube\n";
+    std::fs::write(&stl, s).unwrap();
+    vec![off, obj, ply, stl]
+}
+
+#[test]
+fn tetvr_mesh_reads_every_surface_format_and_adds_fields() {
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (p, t) = cube([0.0; 3], 1.0);
+    for surface in write_surface(dir.path(), &p, &t) {
+        let out = dir.path().join("out.vtu");
+        let (code, text) = tetvr(&["mesh", surface.to_str().unwrap(), "-o", out.to_str().unwrap(), "--max-volume", "0.005", "--field", "g=x+2*y*z", "--field", "sin(x)"]);
+        assert_eq!(code, 0, "{}: {text}", surface.display());
+        let m = tetvr::load(&out, &tetvr::FieldSelection::All).unwrap();
+        let volume: f64 = m.tets().iter().map(|&t| tetvr::mesh::tet_mesh::six_volume(m.positions(), t) / 6.0).sum();
+        assert!((volume - 1.0).abs() < 1e-6, "{}: {volume}", surface.display());
+        let (g, f) = (m.field("g").unwrap(), m.field("f").unwrap());
+        for (i, q) in m.positions().iter().enumerate() {
+            let w = glam::Vec3::from_array(*q).as_dvec3() + m.origin();
+            assert!((g.values[i] as f64 - (w.x + 2.0 * w.y * w.z)).abs() < 1e-5);
+            assert!((f.values[i] as f64 - w.x.sin()).abs() < 1e-5);
+        }
+    }
+    let (code, text) = tetvr(&["mesh", dir.path().join("cube.off").to_str().unwrap(), "-o", "/tmp/x.vtu", "--field", "q=w*2"]);
+    assert_eq!(code, 2);
+    assert!(text.contains("unknown variable 'w'"), "{text}");
+}
+
+#[test]
+fn tetvr_mesh_points_csv_and_sample_from() {
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("samples.csv");
+    let mut s = String::from("x,y,z,temp,rho\n");
+    for i in 0..200 {
+        let (x, y, z) = ((i as f64 * 0.37).fract(), (i as f64 * 0.61).fract(), (i as f64 * 0.83).fract());
+        s += &format!("{x},{y},{z},{},{}\n", x + y * z, 2.0 * x - z);
+    }
+    std::fs::write(&csv, s).unwrap();
+    let out = dir.path().join("samples.vtu");
+    let (code, text) = tetvr(&["mesh", "--points", csv.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let m = tetvr::load(&out, &tetvr::FieldSelection::All).unwrap();
+    let temp = m.field("temp").unwrap();
+    for (i, q) in m.positions().iter().enumerate() {
+        let w = glam::Vec3::from_array(*q).as_dvec3() + m.origin();
+        assert!((temp.values[i] as f64 - (w.x + w.y * w.z)).abs() < 1e-5, "the value stays with its point");
+    }
+    // Resample the linear field rho onto a finer cube mesh inside the samples' hull: exact where inside.
+    let (p, t) = cube([0.3, 0.3, 0.3], 0.4);
+    let files = write_surface(dir.path(), &p, &t);
+    let fine = dir.path().join("fine.vtu");
+    let (code, text) = tetvr(&["mesh", files[0].to_str().unwrap(), "-o", fine.to_str().unwrap(), "--max-volume", "0.0005", "--sample-from", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let f = tetvr::load(&fine, &tetvr::FieldSelection::All).unwrap();
+    let rho = f.field("rho").unwrap();
+    for (i, q) in f.positions().iter().enumerate() {
+        let w = glam::Vec3::from_array(*q).as_dvec3() + f.origin();
+        assert!((rho.values[i] as f64 - (2.0 * w.x - w.z)).abs() < 1e-4, "{w}: {}", rho.values[i]);
+    }
+}

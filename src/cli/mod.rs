@@ -3,6 +3,7 @@
 mod devices;
 mod generate;
 mod info;
+mod mesh;
 mod quality;
 
 use clap::{Parser, Subcommand};
@@ -39,6 +40,8 @@ enum Command {
     Quality(quality::Args),
     /// Write a generated mesh (structured grid or CFD boundary layer) with an analytic field as .vtu.
     Generate(generate::Args),
+    /// Mesh a closed surface (STL, OBJ, PLY, OFF) or scattered points (CSV) into tets with TetGen.
+    Mesh(mesh::Args),
     /// List the GPU adapters wgpu sees and the one GPU backends would use, with its limits.
     Devices(devices::Args),
 }
@@ -49,6 +52,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Quality(args) => quality::run(args),
         Command::Generate(args) => generate::run(args),
         Command::Devices(args) => devices::run(args),
+        Command::Mesh(args) => mesh::run(args),
     }
 }
 

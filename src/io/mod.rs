@@ -2,7 +2,9 @@
 
 mod cursor;
 pub mod gmsh;
+pub mod points_csv;
 mod scalar;
+pub mod surface;
 pub mod tetgen_files;
 pub mod vtk_legacy;
 pub mod vtu;

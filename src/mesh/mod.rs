@@ -4,6 +4,7 @@ pub mod adjacency;
 pub mod build;
 pub mod cell_type;
 pub mod generate;
+pub mod locate;
 pub mod quality;
 pub mod raw_mesh;
 pub mod split;

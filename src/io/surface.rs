@@ -1,0 +1,123 @@
+//! Triangle surfaces for meshing: STL (stl_io), OBJ (tobj), PLY (ply-rs-bw), OFF (a few lines, by hand:
+//! no maintained crate reads it). Polygons are fanned into triangles; STL's unshared corners are welded.
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+#[derive(Debug, Clone, Default)]
+pub struct Surface {
+    pub points: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+pub const SURFACE_FORMATS: &str = ".stl (ascii or binary), .obj, .ply (ascii or binary), .off";
+
+pub fn read_surface(path: &Path) -> Result<Surface> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let fail = |m: String| Error::format(path, None, m);
+    let surface = match ext.as_str() {
+        "stl" => {
+            let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+            let m = stl_io::read_stl(&mut f).map_err(|e| fail(format!("not a readable STL file: {e}")))?;
+            Surface {
+                points: m.vertices.iter().map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).collect(),
+                triangles: m.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect(),
+            }
+        }
+        "obj" => {
+            let opts = tobj::LoadOptions { triangulate: true, ignore_points: true, ignore_lines: true, ..Default::default() };
+            let (models, _) = tobj::load_obj(path, &opts).map_err(|e| fail(format!("not a readable OBJ file: {e}")))?;
+            let mut s = Surface::default();
+            for m in models {
+                let base = s.points.len() as u32;
+                s.points.extend(m.mesh.positions.chunks_exact(3).map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]));
+                s.triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+            }
+            s
+        }
+        "ply" => read_ply(path)?,
+        "off" => read_off(path)?,
+        _ => return Err(fail(format!("unknown surface type '.{ext}': tetvr meshes {SURFACE_FORMATS}"))),
+    };
+    if surface.triangles.is_empty() {
+        return Err(fail("the surface has no triangles".into()));
+    }
+    Ok(surface)
+}
+
+fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
+    for k in 1..polygon.len().saturating_sub(1) {
+        out.push([polygon[0], polygon[k], polygon[k + 1]]);
+    }
+}
+
+fn read_ply(path: &Path) -> Result<Surface> {
+    use ply_rs_bw::ply::Property;
+    let fail = |m: String| Error::format(path, None, m);
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let ply = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
+        .read_ply(&mut f)
+        .map_err(|e| fail(format!("not a readable PLY file: {e}")))?;
+    let scalar = |p: Option<&Property>| -> Option<f64> {
+        Some(match p? {
+            Property::Float(v) => *v as f64,
+            Property::Double(v) => *v,
+            Property::Int(v) => *v as f64,
+            Property::UInt(v) => *v as f64,
+            Property::Short(v) => *v as f64,
+            Property::UShort(v) => *v as f64,
+            Property::Char(v) => *v as f64,
+            Property::UChar(v) => *v as f64,
+            _ => return None,
+        })
+    };
+    let mut s = Surface::default();
+    let vertices = ply.payload.get("vertex").ok_or_else(|| fail("no 'vertex' element".into()))?;
+    for (i, v) in vertices.iter().enumerate() {
+        let c = |k: &str| scalar(v.get(k)).ok_or_else(|| fail(format!("vertex {i} has no numeric '{k}'")));
+        s.points.push([c("x")?, c("y")?, c("z")?]);
+    }
+    let faces = ply.payload.get("face").ok_or_else(|| fail("no 'face' element".into()))?;
+    for (i, face) in faces.iter().enumerate() {
+        let list = face.get("vertex_indices").or_else(|| face.get("vertex_index"));
+        let ids: Vec<u32> = match list {
+            Some(Property::ListInt(v)) => v.iter().map(|&x| x as u32).collect(),
+            Some(Property::ListUInt(v)) => v.clone(),
+            Some(Property::ListShort(v)) => v.iter().map(|&x| x as u32).collect(),
+            Some(Property::ListUShort(v)) => v.iter().map(|&x| x as u32).collect(),
+            Some(Property::ListChar(v)) => v.iter().map(|&x| x as u32).collect(),
+            Some(Property::ListUChar(v)) => v.iter().map(|&x| x as u32).collect(),
+            _ => return Err(fail(format!("face {i} has no integer 'vertex_indices' list"))),
+        };
+        fan(&ids, &mut s.triangles);
+    }
+    Ok(s)
+}
+
+fn read_off(path: &Path) -> Result<Surface> {
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let mut c = super::cursor::Cursor::new(path, &data).with_comments(b'#');
+    let head = c.token("OFF")?;
+    if !head.ends_with("OFF") {
+        return Err(c.error(format!("expected the OFF header, found '{}'", super::cursor::clip(head))));
+    }
+    let nv: usize = c.parse("the vertex count")?;
+    let nf: usize = c.parse("the face count")?;
+    c.parse::<usize>("the edge count")?;
+    let mut s = Surface::default();
+    for _ in 0..nv {
+        s.points.push([c.parse("x")?, c.parse("y")?, c.parse("z")?]);
+    }
+    let mut ids = Vec::new();
+    for _ in 0..nf {
+        let n: usize = c.parse("a face's vertex count")?;
+        ids.clear();
+        for _ in 0..n {
+            ids.push(c.parse::<u32>("a vertex index")?);
+        }
+        fan(&ids, &mut s.triangles);
+        // Optional per-face colour values run to the end of the line.
+        c.line();
+    }
+    Ok(s)
+}
