@@ -111,3 +111,21 @@ fn mixed_hex_and_wedge_blocks_split_conformingly() {
         check_block(raw, 3, &format!("mixed seed {seed}"));
     }
 }
+
+#[test]
+fn pyramid_blocks_split_conformingly() {
+    use tetvr::mesh::cell_type::VTK_PYRAMID;
+    for seed in 1..=10 {
+        // Each cube as six pyramids on its faces around an added centre point.
+        let raw = block(3, seed, |raw, c| {
+            let centre = (0..3).map(|k| c.iter().map(|&v| raw.points[v as usize][k]).sum::<f64>() / 8.0).collect::<Vec<_>>();
+            raw.points.push([centre[0], centre[1], centre[2]]);
+            let apex = raw.points.len() as u64 - 1;
+            // VTK orders a pyramid base so its right-hand normal points at the apex.
+            for q in [[0, 1, 2, 3], [4, 7, 6, 5], [0, 4, 5, 1], [1, 5, 6, 2], [2, 6, 7, 3], [3, 7, 4, 0]] {
+                raw.push_cell(VTK_PYRAMID, [c[q[0]], c[q[1]], c[q[2]], c[q[3]], apex]);
+            }
+        });
+        check_block(raw, 3, &format!("pyramid seed {seed}"));
+    }
+}
