@@ -8,6 +8,7 @@ pub mod error;
 pub mod gpu;
 pub mod io;
 pub mod mesh;
+pub mod optics;
 
 pub use error::{Error, Result};
 pub use io::{load, write_vtu};

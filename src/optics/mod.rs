@@ -1,0 +1,9 @@
+//! Optics shared by every method: transfer function, the emission-absorption segment integral, and the
+//! pre-integration table.
+
+pub mod preintegration;
+pub mod segment;
+pub mod transfer_function;
+
+pub use preintegration::PreintegrationTable;
+pub use transfer_function::TransferFunction;

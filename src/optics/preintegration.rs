@@ -1,0 +1,256 @@
+//! `PreintegrationTable`: segment colour and opacity for every (s_front, s_back, length), so a renderer
+//! pays one trilinear lookup per tet instead of integrating the transfer function.
+//!
+//! Default size 128 x 128 x 64 (16 MiB of f32 RGBA): 128 scalar samples resolve transfer-function
+//! features down to 1/128 of the range (a colour map rarely has more control points), and lengths are
+//! spaced uniformly from 0 to `max_length`, the mesh's longest edge (no chord of a tet is longer), so
+//! every in-tet segment is inside the table and 64 steps keep the length interpolation error well below
+//! the scalar one. Longer segments (a user-set smaller range) are split into equal pieces and composited.
+//!
+//! Entries are the exact segment integral of `segment.rs` (diagonal s_front == s_back included: no
+//! 1/(s_back - s_front) singularity). Built fast by reusing work along the length axis: for one
+//! (s_front, s_back) pair the Gauss nodes and their optical depth per unit length are computed once,
+//! with pieces fine enough for `max_length`; each length step then multiplies every node's
+//! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
+
+use super::segment::{control_pieces, Rgba, GAUSS8, MAX_PIECE_DEPTH};
+use super::transfer_function::TransferFunction;
+use crate::{Error, Result};
+use rayon::prelude::*;
+
+/// The table's shape and ranges, in the layout the GPU reads.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TableHeader {
+    pub s_min: f32,
+    pub s_max: f32,
+    pub max_length: f32,
+    pub n_scalar: u32,
+    pub n_length: u32,
+    pub _pad: [u32; 3],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TableSize {
+    pub scalar: usize,
+    pub length: usize,
+}
+
+impl Default for TableSize {
+    fn default() -> Self {
+        TableSize { scalar: 128, length: 64 }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct PreintegrationTable {
+    pub header: TableHeader,
+    /// RGBA premultiplied, index `(front * n_scalar + back) * n_length + length_step`.
+    pub data: Vec<[f32; 4]>,
+}
+
+/// One quadrature node of a (s_front, s_back) pair: weight x extinction x colour, and optical depth
+/// per unit segment length from the segment start.
+#[derive(Clone, Copy)]
+struct Node {
+    weighted: [f64; 3],
+    depth: f64,
+}
+
+impl PreintegrationTable {
+    pub fn build(tf: &TransferFunction, range: (f64, f64), max_length: f64, size: TableSize) -> Result<PreintegrationTable> {
+        if size.scalar < 2 || size.length < 2 {
+            return Err(Error::Usage(format!("table size {}x{}x{}: each axis needs at least 2 entries", size.scalar, size.scalar, size.length)));
+        }
+        if !(max_length > 0.0 && max_length.is_finite() && range.0.is_finite() && range.1.is_finite() && range.1 >= range.0) {
+            return Err(Error::Usage(format!("table ranges must be finite: scalar {range:?}, length {max_length}")));
+        }
+        let (ns, nl) = (size.scalar, size.length);
+        let s_at = |i: usize| range.0 + (range.1 - range.0) * i as f64 / (ns - 1) as f64;
+        let dl = max_length / (nl - 1) as f64;
+        let mut data = vec![[0f32; 4]; ns * ns * nl];
+        data.par_chunks_mut(nl).enumerate().for_each_init(
+            || (Vec::new(), Vec::new()),
+            |(cuts, nodes), (pair, row)| {
+                let (s0, s1) = (s_at(pair / ns), s_at(pair % ns));
+                let total_depth = pair_nodes(tf, s0, s1, max_length, cuts, nodes);
+                fill_row(nodes, total_depth, dl, row);
+            },
+        );
+        let header = TableHeader {
+            s_min: range.0 as f32,
+            s_max: range.1 as f32,
+            max_length: max_length as f32,
+            n_scalar: ns as u32,
+            n_length: nl as u32,
+            _pad: [0; 3],
+        };
+        Ok(PreintegrationTable { header, data })
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.data.as_slice())
+    }
+
+    fn entry(&self, i: usize, j: usize, l: usize) -> [f32; 4] {
+        let (ns, nl) = (self.header.n_scalar as usize, self.header.n_length as usize);
+        self.data[(i * ns + j) * nl + l]
+    }
+
+    /// Trilinear lookup of a segment no longer than `max_length`.
+    fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
+        let h = &self.header;
+        let (ns, nl) = (h.n_scalar as usize, h.n_length as usize);
+        let span = (h.s_max - h.s_min).max(f32::MIN_POSITIVE);
+        let coord = |v: f32, n: usize| {
+            let x = v.clamp(0.0, (n - 1) as f32);
+            let i = (x.floor() as usize).min(n - 2);
+            (i, x - i as f32)
+        };
+        let (i, fi) = coord((s_front - h.s_min) / span * (ns - 1) as f32, ns);
+        let (j, fj) = coord((s_back - h.s_min) / span * (ns - 1) as f32, ns);
+        let (l, fl) = coord(length / h.max_length * (nl - 1) as f32, nl);
+        let mut out = [0f32; 4];
+        for (di, wi) in [(0, 1.0 - fi), (1, fi)] {
+            for (dj, wj) in [(0, 1.0 - fj), (1, fj)] {
+                for (dl, wl) in [(0, 1.0 - fl), (1, fl)] {
+                    let w = wi * wj * wl;
+                    if w != 0.0 {
+                        let e = self.entry(i + di, j + dj, l + dl);
+                        for k in 0..4 {
+                            out[k] += w * e[k];
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// RGBA (premultiplied, linear) of a segment; zero length gives zero, segments longer than the
+    /// table's range are split into equal pieces along the linear scalar and composited front to back.
+    pub fn lookup(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
+        // Zero, negative and NaN lengths contribute nothing.
+        if length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return [0.0; 4];
+        }
+        let max = self.header.max_length;
+        if length <= max {
+            return self.lookup_in_range(s_front, s_back, length);
+        }
+        let n = (length / max).ceil();
+        let piece = length / n;
+        let mut acc = [0f32; 4];
+        for k in 0..n as usize {
+            let (a, b) = (k as f32 / n, (k + 1) as f32 / n);
+            let seg = self.lookup_in_range(s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece);
+            let t = 1.0 - acc[3];
+            for c in 0..4 {
+                acc[c] += t * seg[c];
+            }
+        }
+        acc
+    }
+}
+
+/// Gauss nodes of segment s0 -> s1 for lengths up to `max_length`; returns the total depth per unit length.
+fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, cuts: &mut Vec<f64>, nodes: &mut Vec<Node>) -> f64 {
+    control_pieces(tf, s0, s1, cuts);
+    nodes.clear();
+    let s_at = |u: f64| s0 + (s1 - s0) * u;
+    let mut depth = 0.0;
+    for w in cuts.windows(2) {
+        let (ua, ub) = (w[0], w[1]);
+        let piece_depth = 0.5 * (tf.extinction(s_at(ua)) + tf.extinction(s_at(ub))) * (ub - ua) * max_length;
+        let n = (piece_depth / MAX_PIECE_DEPTH).ceil().max(1.0) as usize;
+        for k in 0..n {
+            let (pa, pb) = (ua + (ub - ua) * k as f64 / n as f64, ua + (ub - ua) * (k + 1) as f64 / n as f64);
+            let (ta, tb) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
+            let h = pb - pa;
+            for &(x, wgt) in &GAUSS8 {
+                let tau = ta + (tb - ta) * x;
+                let c = tf.color(s_at(pa + h * x));
+                let d = depth + h * (ta * x + (tb - ta) * x * x / 2.0);
+                nodes.push(Node { weighted: c.map(|ci| wgt * h * tau * ci), depth: d });
+            }
+            depth += h * (ta + tb) / 2.0;
+        }
+    }
+    depth
+}
+
+/// Entries for lengths 0, dl, 2 dl, ...: C(L) = L sum w c tau exp(-L d), alpha(L) = 1 - exp(-L D).
+fn fill_row(nodes: &[Node], total_depth: f64, dl: f64, row: &mut [[f32; 4]]) {
+    let steps: Vec<f64> = nodes.iter().map(|n| (-dl * n.depth).exp()).collect();
+    let mut transmit: Vec<f64> = vec![1.0; nodes.len()];
+    let total_step = (-dl * total_depth).exp();
+    let mut total = 1.0;
+    for (l, entry) in row.iter_mut().enumerate() {
+        let length = l as f64 * dl;
+        let mut rgb = [0.0f64; 3];
+        for ((n, t), step) in nodes.iter().zip(transmit.iter_mut()).zip(&steps) {
+            for (acc, w) in rgb.iter_mut().zip(n.weighted) {
+                *acc += w * *t;
+            }
+            *t *= step;
+        }
+        *entry = [(rgb[0] * length) as f32, (rgb[1] * length) as f32, (rgb[2] * length) as f32, (1.0 - total) as f32];
+        total *= total_step;
+    }
+}
+
+/// The exact value the table approximates, for tests and error reports.
+pub fn exact(tf: &TransferFunction, s_front: f64, s_back: f64, length: f64) -> Rgba {
+    super::segment::integrate_segment(tf, s_front, s_back, length)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf() -> TransferFunction {
+        TransferFunction::new(
+            &[(0.0, [0.0, 0.2, 1.0]), (0.5, [1.0, 1.0, 1.0]), (1.0, [1.0, 0.1, 0.0])],
+            &[(0.0, 0.0), (0.3, 0.9), (0.6, 0.1), (1.0, 0.7)],
+            0.1,
+        )
+        .unwrap()
+    }
+
+    fn max_err(a: [f32; 4], b: Rgba) -> f64 {
+        (0..4).map(|k| (a[k] as f64 - b[k]).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn grid_entries_equal_the_exact_integral_and_zero_length_is_zero() {
+        let t = tf();
+        let table = PreintegrationTable::build(&t, (0.0, 1.0), 0.5, TableSize { scalar: 17, length: 9 }).unwrap();
+        for (i, j, l) in [(0, 16, 8), (16, 0, 3), (5, 5, 8), (3, 11, 1), (8, 8, 0)] {
+            let (s0, s1, len) = (i as f64 / 16.0, j as f64 / 16.0, l as f64 * 0.5 / 8.0);
+            let got = table.lookup(s0 as f32, s1 as f32, len as f32);
+            assert!(max_err(got, exact(&t, s0, s1, len)) < 2e-6, "({i},{j},{l}): {got:?}");
+        }
+        assert_eq!(table.lookup(0.2, 0.7, 0.0), [0.0; 4]);
+    }
+
+    #[test]
+    fn off_grid_error_shrinks_with_resolution_and_long_segments_split() {
+        let t = tf();
+        let probes: Vec<(f64, f64, f64)> = (0..200).map(|k| {
+            let x = k as f64;
+            (((x * 0.618).fract()), ((x * 0.414 + 0.3).fract()), 0.5 * ((x * 0.732).fract()))
+        }).collect();
+        let mut last = f64::INFINITY;
+        for n in [16, 64, 256] {
+            let table = PreintegrationTable::build(&t, (0.0, 1.0), 0.5, TableSize { scalar: n, length: n / 2 }).unwrap();
+            let err = probes.iter().map(|&(a, b, l)| max_err(table.lookup(a as f32, b as f32, l as f32), exact(&t, a, b, l))).fold(0.0, f64::max);
+            assert!(err < last / 2.0, "{n}: {err} vs {last}");
+            last = err;
+        }
+        assert!(last < 0.01, "{last}");
+        // A segment three times the table's range: split into pieces and composited.
+        let table = PreintegrationTable::build(&t, (0.0, 1.0), 0.5, TableSize { scalar: 256, length: 128 }).unwrap();
+        let got = table.lookup(0.1, 0.9, 1.5);
+        assert!(max_err(got, exact(&t, 0.1, 0.9, 1.5)) < 0.01, "{got:?}");
+    }
+}

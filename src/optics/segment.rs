@@ -1,0 +1,170 @@
+//! The optical model, written down once. Every method and backend integrates it the same way.
+//!
+//! Emission-absorption (Max 1995): along a ray, with extinction tau(s) and linear-RGB colour c(s) from the
+//! transfer function, a segment of length L over which the scalar runs linearly from s0 to s1 contributes
+//!
+//!   alpha = 1 - exp(-D(L)),          D(t) = integral_0^t tau(s(u)) du
+//!   C     = integral_0^L c(s(t)) tau(s(t)) exp(-D(t)) dt          (colour premultiplied by alpha)
+//!
+//! and segments composite front to back: C += (1 - A) C_seg, A += (1 - A) alpha_seg.
+//!
+//! `integrate_segment` evaluates these in f64 to round-off: it splits the segment where s crosses a
+//! transfer-function control point (tau and c are linear between them, so D is an exact quadratic),
+//! subdivides each piece until its optical depth is at most 1/2, and integrates the colour on each with
+//! 8-point Gauss-Legendre, which is exact for the polynomial part and leaves a remainder of the exponential
+//! below 1e-15. It is the ground truth the reference renderer uses and the pre-integration table samples.
+
+use super::transfer_function::TransferFunction;
+
+/// Premultiplied linear RGB and alpha.
+pub type Rgba = [f64; 4];
+
+/// Gauss-Legendre nodes on [0, 1] and weights (summing to 1), 8 points.
+pub const GAUSS8: [(f64, f64); 8] = {
+    const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+    const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+    [
+        ((1.0 - X[3]) / 2.0, W[3] / 2.0),
+        ((1.0 - X[2]) / 2.0, W[2] / 2.0),
+        ((1.0 - X[1]) / 2.0, W[1] / 2.0),
+        ((1.0 - X[0]) / 2.0, W[0] / 2.0),
+        ((1.0 + X[0]) / 2.0, W[0] / 2.0),
+        ((1.0 + X[1]) / 2.0, W[1] / 2.0),
+        ((1.0 + X[2]) / 2.0, W[2] / 2.0),
+        ((1.0 + X[3]) / 2.0, W[3] / 2.0),
+    ]
+};
+
+/// The largest optical depth one Gauss piece may span.
+pub const MAX_PIECE_DEPTH: f64 = 0.5;
+
+/// The pieces of [0, 1] (in the segment's parameter u) between control-point crossings of s0 -> s1.
+pub fn control_pieces(tf: &TransferFunction, s0: f64, s1: f64, out: &mut Vec<f64>) {
+    out.clear();
+    out.push(0.0);
+    if s0 != s1 {
+        let (lo, hi) = (s0.min(s1), s0.max(s1));
+        let inner = tf.breaks().iter().filter(|&&b| b > lo && b < hi).map(|&b| (b - s0) / (s1 - s0));
+        if s1 > s0 {
+            out.extend(inner);
+        } else {
+            let mut v: Vec<f64> = inner.collect();
+            v.reverse();
+            out.extend(v);
+        }
+    }
+    out.push(1.0);
+}
+
+/// alpha and premultiplied colour of one segment, to f64 round-off.
+pub fn integrate_segment(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -> Rgba {
+    if length <= 0.0 {
+        return [0.0; 4];
+    }
+    let mut cuts = Vec::with_capacity(8);
+    control_pieces(tf, s0, s1, &mut cuts);
+    let s_at = |u: f64| s0 + (s1 - s0) * u;
+    let mut rgb = [0.0f64; 3];
+    let mut transmittance = 1.0f64;
+    for w in cuts.windows(2) {
+        let (ua, ub) = (w[0], w[1]);
+        let (ta, tb) = (tf.extinction(s_at(ua)), tf.extinction(s_at(ub)));
+        let depth = 0.5 * (ta + tb) * (ub - ua) * length;
+        let n = (depth / MAX_PIECE_DEPTH).ceil().max(1.0) as usize;
+        for k in 0..n {
+            let (pa, pb) = (ua + (ub - ua) * k as f64 / n as f64, ua + (ub - ua) * (k + 1) as f64 / n as f64);
+            let (tau_a, tau_b) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
+            let h = (pb - pa) * length;
+            // Optical depth from the sub-piece start, exact for linear tau: tau_a x + (tau_b - tau_a) x^2 / 2h.
+            let depth_at = |x: f64| tau_a * x + (tau_b - tau_a) * x * x / (2.0 * h);
+            for &(x, wgt) in &GAUSS8 {
+                let u = pa + (pb - pa) * x;
+                let tau = tau_a + (tau_b - tau_a) * x;
+                let c = tf.color(s_at(u));
+                let f = wgt * h * tau * (-depth_at(x * h)).exp() * transmittance;
+                for i in 0..3 {
+                    rgb[i] += c[i] * f;
+                }
+            }
+            transmittance *= (-depth_at(h)).exp();
+        }
+    }
+    [rgb[0], rgb[1], rgb[2], 1.0 - transmittance]
+}
+
+/// Front-to-back "over": `acc` is in front of `seg`.
+pub fn composite(acc: &mut Rgba, seg: Rgba) {
+    let t = 1.0 - acc[3];
+    for i in 0..4 {
+        acc[i] += t * seg[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf() -> TransferFunction {
+        TransferFunction::new(
+            &[(0.0, [0.0, 0.2, 1.0]), (0.5, [1.0, 1.0, 1.0]), (1.0, [1.0, 0.1, 0.0])],
+            &[(0.0, 0.0), (0.3, 0.9), (0.6, 0.1), (1.0, 0.7)],
+            0.1,
+        )
+        .unwrap()
+    }
+
+    /// A plain midpoint Riemann sum with n steps: independent of the pieces and Gauss rule.
+    fn riemann(tf: &TransferFunction, s0: f64, s1: f64, len: f64, n: usize) -> Rgba {
+        let mut acc = [0.0; 4];
+        for k in 0..n {
+            let s = s0 + (s1 - s0) * (k as f64 + 0.5) / n as f64;
+            let a = 1.0 - (-tf.extinction(s) * len / n as f64).exp();
+            let c = tf.color(s);
+            composite(&mut acc, [c[0] * a, c[1] * a, c[2] * a, a]);
+        }
+        acc
+    }
+
+    #[test]
+    fn a_homogeneous_segment_matches_beer_lambert() {
+        let t = TransferFunction::new(&[(0.0, [0.5, 0.5, 0.5])], &[(0.0, 0.4)], 1.0).unwrap();
+        let tau = -(0.6f64).ln();
+        for len in [0.0, 0.1, 1.0, 7.5] {
+            let r = integrate_segment(&t, 0.3, 0.3, len);
+            let alpha = 1.0 - (-tau * len).exp();
+            assert!((r[3] - alpha).abs() < 1e-14, "{len}");
+            assert!((r[0] - srgb(0.5) * alpha).abs() < 1e-14, "{len}");
+        }
+    }
+
+    fn srgb(c: f64) -> f64 {
+        super::super::transfer_function::srgb_to_linear(c)
+    }
+
+    #[test]
+    fn riemann_sums_converge_to_the_exact_integral() {
+        let t = tf();
+        for (s0, s1, len) in [(0.0, 1.0, 0.3), (0.9, 0.05, 2.0), (0.31, 0.32, 0.01), (0.2, 0.8, 40.0)] {
+            let exact = integrate_segment(&t, s0, s1, len);
+            let mut last = f64::INFINITY;
+            for n in [100, 1000, 10_000, 100_000] {
+                let r = riemann(&t, s0, s1, len, n);
+                let err = (0..4).map(|i| (r[i] - exact[i]).abs()).fold(0.0, f64::max);
+                assert!(err < last || err < 1e-12, "({s0}, {s1}, {len}) n={n}: {err} after {last}");
+                last = err;
+            }
+            assert!(last < 1e-6, "({s0}, {s1}, {len}): {last}");
+        }
+    }
+
+    #[test]
+    fn splitting_a_segment_and_compositing_is_exact() {
+        let t = tf();
+        let whole = integrate_segment(&t, 0.1, 0.9, 1.7);
+        let mut acc = integrate_segment(&t, 0.1, 0.4, 1.7 * 3.0 / 8.0);
+        composite(&mut acc, integrate_segment(&t, 0.4, 0.9, 1.7 * 5.0 / 8.0));
+        for i in 0..4 {
+            assert!((acc[i] - whole[i]).abs() < 1e-14, "{i}: {acc:?} vs {whole:?}");
+        }
+    }
+}
