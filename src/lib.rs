@@ -3,12 +3,15 @@
 //! Data flows one way: a file is read (`io`) into a `TetMesh`; structures a method needs
 //! (`FaceAdjacency`, quality fields) are built from it on demand.
 
+pub mod camera;
 pub mod error;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+pub mod image;
 pub mod io;
 pub mod mesh;
 pub mod optics;
+pub mod raycast;
 
 pub use error::{Error, Result};
 pub use io::{load, write_vtu};

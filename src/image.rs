@@ -1,0 +1,123 @@
+//! Images: linear, premultiplied float RGBA in memory; PNG (8-bit sRGB over a background) for people,
+//! EXR (linear float) for measuring; and the difference between two images.
+
+use crate::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
+use crate::{Error, Result};
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major, top row first; linear RGB premultiplied by alpha.
+    pub pixels: Vec<[f32; 4]>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ImageDiff {
+    /// Root mean square over all pixels and the four channels.
+    pub rmse: f64,
+    pub max_abs: f64,
+    /// 20 log10(1 / rmse), peak value 1; infinite for identical images.
+    pub psnr_db: f64,
+}
+
+impl Image {
+    pub fn new(width: u32, height: u32) -> Image {
+        Image { width, height, pixels: vec![[0.0; 4]; (width * height) as usize] }
+    }
+
+    /// Write by extension: `.png` (composited over `background`, linear RGB, then sRGB-encoded) or
+    /// `.exr` (linear premultiplied RGBA, the values error is measured on).
+    pub fn save(&self, path: &Path, background: [f32; 3]) -> Result<()> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let fail = |e: image::ImageError| Error::Usage(format!("{}: cannot write image: {e}", path.display()));
+        match ext.as_str() {
+            "png" => {
+                let mut out = image::RgbImage::new(self.width, self.height);
+                for (px, p) in out.pixels_mut().zip(&self.pixels) {
+                    let c = [0, 1, 2].map(|k| {
+                        let v = p[k] + (1.0 - p[3]) * background[k];
+                        (linear_to_srgb(v.clamp(0.0, 1.0) as f64) * 255.0).round() as u8
+                    });
+                    *px = image::Rgb(c);
+                }
+                out.save(path).map_err(fail)
+            }
+            "exr" => {
+                let flat: Vec<f32> = self.pixels.iter().flatten().copied().collect();
+                let img = image::Rgba32FImage::from_raw(self.width, self.height, flat).expect("pixel count matches");
+                img.save(path).map_err(fail)
+            }
+            other => Err(Error::Usage(format!("{}: unknown image type '.{other}': use .png or .exr", path.display()))),
+        }
+    }
+
+    /// Read a `.exr` (linear values as written) or a `.png` (sRGB decoded to linear, opaque).
+    pub fn load(path: &Path) -> Result<Image> {
+        let img = image::open(path).map_err(|e| Error::format(path, None, format!("cannot read image: {e}")))?;
+        let is_exr = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+        let rgba = img.to_rgba32f();
+        let pixels = rgba
+            .pixels()
+            .map(|p| if is_exr { p.0 } else { [0, 1, 2, 3].map(|k| if k == 3 { p.0[3] } else { srgb_to_linear(p.0[k] as f64) as f32 }) })
+            .collect();
+        Ok(Image { width: rgba.width(), height: rgba.height(), pixels })
+    }
+
+    pub fn diff(&self, other: &Image) -> Result<ImageDiff> {
+        if (self.width, self.height) != (other.width, other.height) {
+            return Err(Error::Usage(format!(
+                "images differ in size: {}x{} and {}x{}",
+                self.width, self.height, other.width, other.height
+            )));
+        }
+        let (mut sum, mut max) = (0.0f64, 0.0f64);
+        for (a, b) in self.pixels.iter().zip(&other.pixels) {
+            for k in 0..4 {
+                let d = (a[k] as f64 - b[k] as f64).abs();
+                sum += d * d;
+                max = max.max(d);
+            }
+        }
+        let rmse = (sum / (4.0 * self.pixels.len().max(1) as f64)).sqrt();
+        Ok(ImageDiff { rmse, max_abs: max, psnr_db: if rmse > 0.0 { -20.0 * rmse.log10() } else { f64::INFINITY } })
+    }
+
+    /// Per-pixel max channel difference as an opaque heat map (black 0, white `scale` and above).
+    pub fn heatmap(&self, other: &Image, scale: f64) -> Image {
+        let mut out = Image::new(self.width, self.height);
+        for ((o, a), b) in out.pixels.iter_mut().zip(&self.pixels).zip(&other.pixels) {
+            let d = (0..4).map(|k| (a[k] - b[k]).abs() as f64).fold(0.0, f64::max);
+            let x = (d / scale).clamp(0.0, 1.0);
+            // black -> red -> yellow -> white
+            let (r, g, bl) = ((3.0 * x).min(1.0), (3.0 * x - 1.0).clamp(0.0, 1.0), (3.0 * x - 2.0).clamp(0.0, 1.0));
+            *o = [r as f32, g as f32, bl as f32, 1.0];
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trips_exactly_and_png_to_8_bits() {
+        let mut img = Image::new(3, 2);
+        for (i, p) in img.pixels.iter_mut().enumerate() {
+            *p = [i as f32 * 0.1, 0.5, 0.25, 0.75];
+        }
+        let dir = tempfile::tempdir().unwrap();
+        img.save(&dir.path().join("a.exr"), [0.0; 3]).unwrap();
+        assert_eq!(Image::load(&dir.path().join("a.exr")).unwrap(), img);
+        let mut opaque = img.clone();
+        opaque.pixels.iter_mut().for_each(|p| p[3] = 1.0);
+        opaque.save(&dir.path().join("a.png"), [0.0; 3]).unwrap();
+        let back = Image::load(&dir.path().join("a.png")).unwrap();
+        let d = back.diff(&opaque).unwrap();
+        assert!(d.max_abs < 0.01, "{d:?}");
+        let same = img.diff(&img).unwrap();
+        assert_eq!((same.rmse, same.psnr_db), (0.0, f64::INFINITY));
+    }
+}

@@ -1,0 +1,147 @@
+//! `BoundaryBvh`: a bounding-volume hierarchy over the mesh's boundary faces, to find where a ray enters
+//! the mesh, and where it re-enters after leaving a non-convex part. Triangles are tested with the same
+//! Plücker signs as the traversal, so the boundary is watertight too: a ray through an edge or vertex
+//! shared by boundary faces enters through exactly one of them.
+
+use super::plucker::RayFrame;
+use crate::mesh::split::TET_FACES;
+use crate::mesh::{FaceAdjacency, TetMesh};
+use glam::{DVec3, Vec3};
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BvhNode {
+    pub min: [f32; 3],
+    /// Leaf: first index into `faces`; inner node: index of the right child (the left is next).
+    pub first_or_right: u32,
+    pub max: [f32; 3],
+    /// Leaf: number of faces; 0 for an inner node.
+    pub count: u32,
+}
+
+pub struct BoundaryBvh {
+    pub nodes: Vec<BvhNode>,
+    /// Boundary faces as `4 * tet + face`, in leaf order.
+    pub faces: Vec<u32>,
+}
+
+/// Where a ray enters the mesh: the boundary face, the parameter and the field's barycentric weights.
+#[derive(Debug, Clone, Copy)]
+pub struct Entry {
+    pub tet_face: u32,
+    pub t: f64,
+    /// Weights of the face's vertices (in `TET_FACES` order), summing to 1.
+    pub weights: [f64; 3],
+}
+
+const LEAF_SIZE: usize = 4;
+
+impl BoundaryBvh {
+    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency) -> BoundaryBvh {
+        let pos = mesh.positions();
+        let tri = |tf: u32| -> [Vec3; 3] {
+            let t = mesh.tets()[(tf / 4) as usize];
+            TET_FACES[(tf % 4) as usize].map(|k| Vec3::from_array(pos[t[k] as usize]))
+        };
+        let mut items: Vec<(u32, Vec3, Vec3, Vec3)> = adjacency
+            .boundary_faces()
+            .iter()
+            .map(|&tf| {
+                let [a, b, c] = tri(tf);
+                (tf, a.min(b).min(c), a.max(b).max(c), (a + b + c) / 3.0)
+            })
+            .collect();
+        let mut nodes = Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1);
+        build_node(&mut items[..], 0, &mut nodes);
+        BoundaryBvh { nodes, faces: items.iter().map(|i| i.0).collect() }
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.nodes.as_slice()) + std::mem::size_of_val(self.faces.as_slice())
+    }
+
+    /// The nearest boundary face the ray *enters* through at `t >= t_min`.
+    pub fn first_entry(&self, mesh: &TetMesh, ray: &RayFrame, t_min: f64) -> Option<Entry> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let inv = DVec3::ONE / ray.direction;
+        let mut best: Option<Entry> = None;
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let index = stack[top];
+            let node = self.nodes[index as usize];
+            let t_far = best.map_or(f64::INFINITY, |b| b.t);
+            if !hits_box(&node, ray, inv, t_min, t_far) {
+                continue;
+            }
+            if node.count > 0 {
+                for &tf in &self.faces[node.first_or_right as usize..(node.first_or_right + node.count) as usize] {
+                    if let Some(e) = entering_hit(mesh, ray, tf) {
+                        if e.t >= t_min && e.t < best.map_or(f64::INFINITY, |b| b.t) {
+                            best = Some(e);
+                        }
+                    }
+                }
+            } else if top + 2 <= stack.len() {
+                // The left child directly follows its parent.
+                stack[top] = node.first_or_right;
+                stack[top + 1] = index + 1;
+                top += 2;
+            }
+        }
+        best
+    }
+}
+
+fn build_node(items: &mut [(u32, Vec3, Vec3, Vec3)], first: usize, nodes: &mut Vec<BvhNode>) -> usize {
+    let (lo, hi) = items.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), i| (l.min(i.1), h.max(i.2)));
+    let index = nodes.len();
+    nodes.push(BvhNode { min: lo.to_array(), first_or_right: first as u32, max: hi.to_array(), count: items.len() as u32 });
+    if items.len() <= LEAF_SIZE {
+        return index;
+    }
+    let (clo, chi) = items.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), i| (l.min(i.3), h.max(i.3)));
+    let extent = chi - clo;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z { 0 } else if extent.y >= extent.z { 1 } else { 2 };
+    let mid = items.len() / 2;
+    items.select_nth_unstable_by(mid, |a, b| a.3[axis].total_cmp(&b.3[axis]));
+    let (left, right) = items.split_at_mut(mid);
+    build_node(left, first, nodes);
+    let right_index = build_node(right, first + mid, nodes);
+    nodes[index].first_or_right = right_index as u32;
+    nodes[index].count = 0;
+    index
+}
+
+fn hits_box(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) -> bool {
+    let lo = (Vec3::from_array(node.min).as_dvec3() - ray.origin) * inv;
+    let hi = (Vec3::from_array(node.max).as_dvec3() - ray.origin) * inv;
+    let (near, far) = (lo.min(hi), lo.max(hi));
+    // NaN (0 * inf for a ray in a slab's plane) must not reject: treat it as the open interval.
+    let enter = [near.x, near.y, near.z].iter().copied().filter(|v| !v.is_nan()).fold(t_min, f64::max);
+    let exit = [far.x, far.y, far.z].iter().copied().filter(|v| !v.is_nan()).fold(t_max, f64::min);
+    // Boxes are f32; pad by their rounding so an entry exactly on a box face is not missed.
+    let pad = 1e-6 * (1.0 + enter.abs().max(exit.abs()));
+    enter <= exit + pad
+}
+
+/// The ray's entry through boundary face `tf` (all edge signs negative: crossing against the outward
+/// normal), with barycentric weights from the edge products.
+pub fn entering_hit(mesh: &TetMesh, ray: &RayFrame, tf: u32) -> Option<Entry> {
+    let t = mesh.tets()[(tf / 4) as usize];
+    let f = TET_FACES[(tf % 4) as usize];
+    let ids = f.map(|k| t[k]);
+    let p = ids.map(|i| Vec3::from_array(mesh.positions()[i as usize]).as_dvec3());
+    let s = [ray.side(ids[1], p[1], ids[2], p[2]), ray.side(ids[2], p[2], ids[0], p[0]), ray.side(ids[0], p[0], ids[1], p[1])];
+    if s.iter().any(|x| x.positive) {
+        return None;
+    }
+    let w = s.map(|x| -x.value);
+    let sum = w[0] + w[1] + w[2];
+    let weights = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
+    let point = p[0] * weights[0] + p[1] * weights[1] + p[2] * weights[2];
+    Some(Entry { tet_face: tf, t: (point - ray.origin).dot(ray.direction), weights })
+}

@@ -1,0 +1,148 @@
+//! Cell-to-cell ray casting (CPU, rayon over 16 x 16 pixel tiles).
+//!
+//! Builds only what it needs: the face adjacency, a BVH over the boundary faces, and (when the eye is
+//! inside the mesh bounds) a point locator to find the tet the eye is in.
+
+pub mod bvh;
+pub mod plucker;
+pub mod traverse;
+
+use crate::camera::{Camera, Projection};
+use crate::image::Image;
+use crate::mesh::locate::PointLocator;
+use crate::mesh::{FaceAdjacency, TetMesh};
+use crate::Result;
+use bvh::BoundaryBvh;
+use plucker::RayFrame;
+use rayon::prelude::*;
+use std::time::Instant;
+pub use traverse::Integrator;
+use traverse::{Start, Walker};
+
+#[derive(Debug, Clone, Copy)]
+pub struct RaycastSettings {
+    /// Stop a ray once its opacity reaches this (1.0 = never; the reference uses no early stop).
+    pub early_termination: f64,
+    /// Tets one ray may visit before it is counted stuck.
+    pub max_steps: u32,
+}
+
+impl Default for RaycastSettings {
+    fn default() -> Self {
+        RaycastSettings { early_termination: 0.99, max_steps: 1 << 20 }
+    }
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RenderStats {
+    pub ms: f64,
+    pub rays: u64,
+    pub tet_steps: u64,
+    pub lost_rays: u64,
+    pub stuck_rays: u64,
+    pub million_steps_per_s: f64,
+    /// Mesh, adjacency, boundary BVH and (when given) table, per tet.
+    pub bytes_per_tet: f64,
+    /// Time to build the adjacency and the BVH (not part of `ms`).
+    pub setup_ms: f64,
+}
+
+pub struct Raycaster<'a> {
+    mesh: &'a TetMesh,
+    field: &'a crate::Field,
+    adjacency: FaceAdjacency,
+    bvh: BoundaryBvh,
+    setup_ms: f64,
+}
+
+const TILE: u32 = 16;
+
+impl<'a> Raycaster<'a> {
+    pub fn new(mesh: &'a TetMesh, field_name: &str) -> Result<Raycaster<'a>> {
+        let start = Instant::now();
+        let field = mesh.field(field_name)?;
+        let adjacency = FaceAdjacency::build(mesh)?;
+        let bvh = BoundaryBvh::build(mesh, &adjacency);
+        Ok(Raycaster { mesh, field, adjacency, bvh, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.mesh.memory_bytes() + self.adjacency.memory_bytes() + self.bvh.memory_bytes()
+    }
+
+    /// Render; `progress` is told how many rays each finished tile cast.
+    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {
+        let start = Instant::now();
+        let origin = self.mesh.origin();
+        let (lo, hi) = self.mesh.bounds();
+        let walker = Walker {
+            mesh: self.mesh,
+            adjacency: &self.adjacency,
+            bvh: &self.bvh,
+            values: &self.field.values,
+            association: self.field.association,
+            reentry_slack: 1e-9 * (hi - lo).length(),
+        };
+        // A perspective eye inside the bounds may be inside a tet: rays then start there.
+        let eye_start = match camera.projection {
+            Projection::Perspective { .. } if camera.eye.cmpge(lo).all() && camera.eye.cmple(hi).all() => {
+                let found = PointLocator::new(self.mesh).locate(camera.eye);
+                if found.inside { Start::Inside { tet: found.tet, weights: found.weights } } else { Start::Outside }
+            }
+            _ => Start::Outside,
+        };
+        let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
+        let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tx * ty)
+            .into_par_iter()
+            .map(|tile| {
+                let (x0, y0) = ((tile % tx) * TILE, (tile / tx) * TILE);
+                let (x1, y1) = ((x0 + TILE).min(camera.width), (y0 + TILE).min(camera.height));
+                let mut pixels = Vec::with_capacity((TILE * TILE) as usize);
+                let mut counts = [0u64; 4];
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let ray = camera.ray(x, y, origin);
+                        let frame = RayFrame::new(ray.origin, ray.direction);
+                        let r = walker.cast(&frame, eye_start, integrator, settings.early_termination, settings.max_steps);
+                        pixels.push(r.rgba.map(|v| v as f32));
+                        counts[0] += 1;
+                        counts[1] += r.steps as u64;
+                        counts[2] += r.lost as u64;
+                        counts[3] += r.stuck as u64;
+                    }
+                }
+                progress(counts[0]);
+                (tile, pixels, counts)
+            })
+            .collect();
+        let mut image = Image::new(camera.width, camera.height);
+        let mut totals = [0u64; 4];
+        for (tile, pixels, counts) in tiles {
+            let (x0, y0) = ((tile % tx) * TILE, (tile / tx) * TILE);
+            let w = (x0 + TILE).min(camera.width) - x0;
+            for (i, p) in pixels.into_iter().enumerate() {
+                let (x, y) = (x0 + i as u32 % w, y0 + i as u32 / w);
+                image.pixels[(y * camera.width + x) as usize] = p;
+            }
+            for k in 0..4 {
+                totals[k] += counts[k];
+            }
+        }
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let table_bytes = match integrator {
+            Integrator::Table(t) => t.memory_bytes(),
+            _ => 0,
+        };
+        let stats = RenderStats {
+            ms,
+            rays: totals[0],
+            tet_steps: totals[1],
+            lost_rays: totals[2],
+            stuck_rays: totals[3],
+            million_steps_per_s: totals[1] as f64 / (ms * 1e3),
+            bytes_per_tet: (self.memory_bytes() + table_bytes) as f64 / self.mesh.tet_count() as f64,
+            setup_ms: self.setup_ms,
+        };
+        (image, stats)
+    }
+}

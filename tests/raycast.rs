@@ -1,0 +1,152 @@
+//! The CPU ray caster against analytic answers and the f64 reference, and its robustness on the cases
+//! where cell-to-cell walks fail: rays exactly through vertices and along edges, slivers, non-convex
+//! boundaries, far-from-origin coordinates.
+
+mod common;
+use common::{fixture, shared_data};
+use glam::DVec3;
+use tetvr::camera::{Camera, Projection};
+use tetvr::image::Image;
+use tetvr::mesh::generate::{structured_grid, GridSplit};
+use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::{PreintegrationTable, TransferFunction};
+use tetvr::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
+use tetvr::{FieldSelection, TetMesh};
+
+fn no_progress(_: u64) {}
+
+fn render(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator, ert: f64) -> (Image, RenderStats) {
+    let rc = Raycaster::new(mesh, field).unwrap();
+    rc.render(camera, integrator, RaycastSettings { early_termination: ert, ..Default::default() }, &no_progress)
+}
+
+fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
+    let (lo, hi) = mesh.field(field).unwrap().range();
+    let (lo, hi) = (lo as f64, hi as f64);
+    let (b, h) = mesh.bounds();
+    let unit = (h - b).length() / 8.0;
+    let span = hi - lo;
+    TransferFunction::new(
+        &[(lo, [0.1, 0.2, 0.9]), (lo + 0.5 * span, [0.9, 0.9, 0.2]), (hi, [0.9, 0.1, 0.1])],
+        &[(lo, 0.05), (lo + 0.4 * span, 0.6), (lo + 0.6 * span, 0.1), (hi, 0.8)],
+        unit,
+    )
+    .unwrap()
+}
+
+fn longest_edge(mesh: &TetMesh) -> f64 {
+    mesh.tets()
+        .iter()
+        .map(|t| {
+            let p = t.map(|v| glam::Vec3::from_array(mesh.positions()[v as usize]).as_dvec3());
+            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| (p[a] - p[b]).length()).fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn table(mesh: &TetMesh, field: &str, tf: &TransferFunction) -> PreintegrationTable {
+    let (lo, hi) = mesh.field(field).unwrap().range();
+    PreintegrationTable::build(tf, (lo as f64, hi as f64), longest_edge(mesh), TableSize::default()).unwrap()
+}
+
+/// An orthographic camera looking straight down -z whose pixel centres sit at x, y = odd / width.
+fn top_down(width: u32) -> Camera {
+    Camera {
+        eye: DVec3::new(0.0, 0.0, 5.0),
+        target: DVec3::ZERO,
+        up: DVec3::Y,
+        projection: Projection::Orthographic { half_height: 1.0 },
+        width,
+        height: width,
+    }
+}
+
+#[test]
+fn a_homogeneous_slab_matches_its_analytic_transmittance() {
+    // [-1, 1]^2 x [-1/8, 1/8], constant field: alpha = 1 - exp(-tau * 0.25) wherever a ray crosses it.
+    let mesh = structured_grid([16, 16, 2], GridSplit::Five, |_| 1.0);
+    let tf = TransferFunction::new(&[(0.0, [0.5, 0.5, 0.5])], &[(0.0, 0.7)], 0.1).unwrap();
+    let alpha = 1.0 - (-(-(0.3f64).ln() / 0.1) * 0.25).exp();
+    let t = PreintegrationTable::build(&tf, (0.0, 2.0), 0.5, TableSize::default()).unwrap();
+    // Images store f32: the exact integral agrees to f32 rounding. The table interpolates alpha(L)
+    // linearly between length samples dL apart: error at most dL^2 / 8 * max|alpha''| = dL^2 tau^2 / 8.
+    let (tau, dl) = (-(0.3f64).ln() / 0.1, 0.5 / 63.0);
+    let table_bound = dl * dl * tau * tau / 8.0;
+    for (integrator, tol) in [(Integrator::Exact(&tf), 1e-6), (Integrator::Table(&t), table_bound)] {
+        let (img, stats) = render(&mesh, "f", &top_down(32), integrator, 1.0);
+        assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
+        for p in &img.pixels {
+            assert!((p[3] as f64 - alpha).abs() < tol, "{} vs {alpha}", p[3]);
+        }
+    }
+}
+
+#[test]
+fn rays_exactly_through_vertices_and_along_edges_are_never_lost() {
+    // 32 x 32 cubes of side 1/16: a 16-pixel top-down view puts every ray exactly on a vertical grid
+    // edge (through a vertex at every layer); 32 pixels put them through face diagonals and cube centres.
+    for split in [GridSplit::Five, GridSplit::Six] {
+        let mesh = structured_grid([32, 32, 4], split, |p| (p.x + 2.0 * p.y + 3.0 * p.z) as f32);
+        let tf = TransferFunction::new(&[(-3.0, [1.0, 1.0, 1.0])], &[(-3.0, 0.3)], 0.25).unwrap();
+        let thickness = 4.0 / 16.0;
+        let alpha = 1.0 - (-(-(0.7f64).ln() / 0.25) * thickness).exp();
+        for width in [16, 32, 64] {
+            let (img, stats) = render(&mesh, "f", &top_down(width), Integrator::Exact(&tf), 1.0);
+            assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{split:?} width {width}");
+            for (i, p) in img.pixels.iter().enumerate() {
+                assert!((p[3] as f64 - alpha).abs() < 1e-6, "{split:?} width {width} pixel {i}: {} vs {alpha}", p[3]);
+            }
+        }
+        // Down the cube diagonal: rays through vertices in every direction at once.
+        let cam = Camera::framing(mesh.bounds(), 45.0, 35.264_389_682_754_654, Projection::Orthographic { half_height: 1.0 }, 48, 48);
+        let (_, stats) = render(&mesh, "f", &cam, Integrator::Exact(&tf), 1.0);
+        assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{split:?} diagonal");
+    }
+}
+
+fn compare_to_reference(mesh: &TetMesh, field: &str, size: u32, az: f64, el: f64) -> (f64, RenderStats, RenderStats) {
+    let tf = field_tf(mesh, field);
+    let t = table(mesh, field, &tf);
+    let cam = Camera::framing(mesh.bounds(), az, el, Projection::Perspective { fov_y_deg: 30.0 }, size, size);
+    let (reference, rs) = render(mesh, field, &cam, Integrator::Exact(&tf), 1.0);
+    let (fast, fs) = render(mesh, field, &cam, Integrator::Table(&t), 0.99);
+    (fast.diff(&reference).unwrap().rmse, rs, fs)
+}
+
+#[test]
+fn fixtures_match_the_reference_including_re_entry() {
+    for (name, field) in [("sphere.vtu", "wave"), ("torus.vtu", "wave"), ("holed_block.vtu", "wave"), ("nested_shells.vtu", "radius"), ("slivers.vtu", "wave")] {
+        let mesh = tetvr::load(&fixture(name), &FieldSelection::Names(vec![field.into()])).unwrap();
+        for (az, el) in [(20.0, 30.0), (0.0, 90.0), (135.0, -10.0)] {
+            let (rmse, rs, fs) = compare_to_reference(&mesh, field, 64, az, el);
+            assert_eq!((rs.lost_rays, rs.stuck_rays, fs.lost_rays, fs.stuck_rays), (0, 0, 0, 0), "{name}");
+            eprintln!("{name} az {az} el {el}: RMSE {rmse:.2e}, {} steps", fs.tet_steps);
+            assert!(rmse < 2e-3, "{name} az {az} el {el}: RMSE {rmse}");
+        }
+    }
+}
+
+#[test]
+fn post_vtk_slivers_lose_no_rays() {
+    let Some(path) = shared_data("post.vtk") else { return };
+    let mesh = tetvr::load(&path, &FieldSelection::Names(vec!["Pressure".into()])).unwrap();
+    for (az, el) in [(0.0, 0.0), (30.0, 20.0), (90.0, 90.0)] {
+        let (rmse, rs, fs) = compare_to_reference(&mesh, "Pressure", 96, az, el);
+        assert_eq!((rs.lost_rays, rs.stuck_rays, fs.lost_rays, fs.stuck_rays), (0, 0, 0, 0));
+        assert!(rmse < 2e-3, "RMSE {rmse}");
+    }
+}
+
+#[test]
+fn a_mesh_translated_by_a_million_renders_the_same_picture() {
+    let mesh = tetvr::load(&fixture("torus.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let world: Vec<[f64; 3]> = mesh.positions().iter().map(|p| (glam::Vec3::from_array(*p).as_dvec3() + mesh.origin() + DVec3::splat(1e6)).to_array()).collect();
+    let far = TetMesh::from_tets(&world, mesh.tets().to_vec(), mesh.fields().to_vec()).unwrap();
+    let tf = field_tf(&mesh, "wave");
+    let t = table(&mesh, "wave", &tf);
+    let cam = |m: &TetMesh| Camera::framing(m.bounds(), 30.0, 25.0, Projection::Perspective { fov_y_deg: 30.0 }, 64, 64);
+    let (a, _) = render(&mesh, "wave", &cam(&mesh), Integrator::Table(&t), 0.99);
+    let (b, _) = render(&far, "wave", &cam(&far), Integrator::Table(&t), 0.99);
+    let d = a.diff(&b).unwrap();
+    assert!(d.max_abs < 1e-4, "{d:?}");
+}
