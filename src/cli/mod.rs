@@ -1,10 +1,12 @@
 //! Subcommands, one file each.
 
 mod devices;
+mod diff;
 mod generate;
 mod info;
 mod mesh;
 mod quality;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::path::Path;
@@ -34,6 +36,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Ray-cast a mesh's field to an image (cell to cell, pre-integrated), or render the f64 reference.
+    Render(render::Args),
+    /// Compare two images: RMSE, max abs error, PSNR, optional heat map.
+    Diff(diff::Args),
     /// Print what a mesh holds: counts, bounds, fields and their ranges, repairs made on load, memory.
     Info(info::Args),
     /// Measure tet quality (radius ratio, dihedral angles, edge ratio), count slivers, inverted and degenerate tets.
@@ -48,6 +54,8 @@ enum Command {
 
 pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
+        Command::Render(args) => render::run(args),
+        Command::Diff(args) => diff::run(args),
         Command::Info(args) => info::run(args),
         Command::Quality(args) => quality::run(args),
         Command::Generate(args) => generate::run(args),

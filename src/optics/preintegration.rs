@@ -92,36 +92,27 @@ impl PreintegrationTable {
         std::mem::size_of_val(self.data.as_slice())
     }
 
-    fn entry(&self, i: usize, j: usize, l: usize) -> [f32; 4] {
-        let (ns, nl) = (self.header.n_scalar as usize, self.header.n_length as usize);
-        self.data[(i * ns + j) * nl + l]
-    }
-
     /// Trilinear lookup of a segment no longer than `max_length`.
     fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
         let h = &self.header;
         let (ns, nl) = (h.n_scalar as usize, h.n_length as usize);
         let span = (h.s_max - h.s_min).max(f32::MIN_POSITIVE);
         let coord = |v: f32, n: usize| {
+            // Clamped to >= 0, so truncation is floor (and NaN clamps to 0).
             let x = v.clamp(0.0, (n - 1) as f32);
-            let i = (x.floor() as usize).min(n - 2);
+            let i = (x as usize).min(n - 2);
             (i, x - i as f32)
         };
         let (i, fi) = coord((s_front - h.s_min) / span * (ns - 1) as f32, ns);
         let (j, fj) = coord((s_back - h.s_min) / span * (ns - 1) as f32, ns);
         let (l, fl) = coord(length / h.max_length * (nl - 1) as f32, nl);
+        // The two length neighbours are adjacent in memory: one (front, back) pair's row.
+        let row = |a: usize, b: usize| (a * ns + b) * nl + l;
         let mut out = [0f32; 4];
-        for (di, wi) in [(0, 1.0 - fi), (1, fi)] {
-            for (dj, wj) in [(0, 1.0 - fj), (1, fj)] {
-                for (dl, wl) in [(0, 1.0 - fl), (1, fl)] {
-                    let w = wi * wj * wl;
-                    if w != 0.0 {
-                        let e = self.entry(i + di, j + dj, l + dl);
-                        for k in 0..4 {
-                            out[k] += w * e[k];
-                        }
-                    }
-                }
+        for (r, w) in [(row(i, j), (1.0 - fi) * (1.0 - fj)), (row(i, j + 1), (1.0 - fi) * fj), (row(i + 1, j), fi * (1.0 - fj)), (row(i + 1, j + 1), fi * fj)] {
+            let (e0, e1) = (self.data[r], self.data[r + 1]);
+            for k in 0..4 {
+                out[k] += w * (e0[k] + fl * (e1[k] - e0[k]));
             }
         }
         out

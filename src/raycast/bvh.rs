@@ -132,16 +132,14 @@ fn hits_box(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) 
 /// normal), with barycentric weights from the edge products.
 pub fn entering_hit(mesh: &TetMesh, ray: &RayFrame, tf: u32) -> Option<Entry> {
     let t = mesh.tets()[(tf / 4) as usize];
-    let f = TET_FACES[(tf % 4) as usize];
-    let ids = f.map(|k| t[k]);
-    let p = ids.map(|i| Vec3::from_array(mesh.positions()[i as usize]).as_dvec3());
-    let s = [ray.side(ids[1], p[1], ids[2], p[2]), ray.side(ids[2], p[2], ids[0], p[0]), ray.side(ids[0], p[0], ids[1], p[1])];
+    let ids = TET_FACES[(tf % 4) as usize].map(|k| t[k]);
+    let q = ids.map(|i| ray.project(Vec3::from_array(mesh.positions()[i as usize]).as_dvec3()));
+    let s = [ray.side(ids[1], q[1], ids[2], q[2]), ray.side(ids[2], q[2], ids[0], q[0]), ray.side(ids[0], q[0], ids[1], q[1])];
     if s.iter().any(|x| x.positive) {
         return None;
     }
     let w = s.map(|x| -x.value);
     let sum = w[0] + w[1] + w[2];
     let weights = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
-    let point = p[0] * weights[0] + p[1] * weights[1] + p[2] * weights[2];
-    Some(Entry { tet_face: tf, t: (point - ray.origin).dot(ray.direction), weights })
+    Some(Entry { tet_face: tf, t: q[0].z * weights[0] + q[1].z * weights[1] + q[2].z * weights[2], weights })
 }

@@ -1,27 +1,36 @@
-//! Which side of an edge a ray passes: the Plücker product, with an exact, consistent tie-break.
+//! Which side of an edge a ray passes, in a ray-centred frame, with an exact, consistent tie-break.
 //!
-//! `side(a, b) = d . ((a - o) x (b - o))` is positive when the ray passes an edge a->b on one side and
-//! negative on the other; a ray crosses triangle (a, b, c) leaving along its normal exactly when the
-//! products of its three edges are all positive. Two tets sharing a face compute the *same* numbers for
-//! the same edges (the edge is always evaluated from its lower to its higher global vertex index, then
-//! negated if needed), so they never disagree about which face a ray crosses, and the walk can neither
-//! leak through a crack nor loop.
+//! Every vertex is projected once per ray onto an orthonormal frame (e1, e2, d) at the ray origin:
+//! (x, y) across the ray and z along it (Aman et al. 2022). The Plücker product of the ray with an edge
+//! a -> b is then the 2D cross product a.x b.y - a.y b.x: positive when the ray passes the edge on one
+//! side, negative on the other. A ray leaves a tet through face (a, b, c) (outward order) exactly when
+//! the products of its three edges are all positive, and the exit point's barycentric weights are those
+//! products (for a: the edge b -> c, and so on), so its depth is their weighted z.
 //!
-//! A product of exactly zero (the ray through a vertex or along an edge, common with axis-aligned views
-//! of structured grids) is resolved by simulating a perturbed ray: origin o + e u + e^2 v and direction
-//! d + e^3 w for fixed generic u, v, w and infinitesimal e. The sign is that of the first non-zero term of
-//! the expansion, so every tet sees the same perturbed ray and every decision stays consistent, with no
-//! epsilon anywhere.
+//! Two tets sharing a face compute the same numbers for the same edge (projections depend only on the
+//! vertex and the ray; the product is always taken from the lower to the higher global vertex index,
+//! then negated), so they never disagree about which face a ray crosses: the walk can neither leak nor
+//! loop. A product of exactly zero (the ray through a vertex or along an edge, common in axis-aligned
+//! views of structured grids) is resolved as for a perturbed ray, origin shifted by e u + e^2 v and
+//! direction tilted by e^3 w for fixed generic u, v, w and infinitesimal e: the sign is that of the
+//! first non-zero term of the expansion, the same in every tet. No epsilon anywhere.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 #[derive(Debug, Clone, Copy)]
 pub struct RayFrame {
     pub origin: DVec3,
     pub direction: DVec3,
-    u: DVec3,
-    v: DVec3,
-    w: DVec3,
+    e1: DVec3,
+    e2: DVec3,
+}
+
+/// A vertex in the ray's frame: across (x, y) and along (z) the ray.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Projected {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
 }
 
 /// A signed edge product and its resolved sign (never zero).
@@ -32,36 +41,56 @@ pub struct Side {
 }
 
 impl Side {
-    fn flip(self) -> Side {
+    #[inline]
+    pub fn flip(self) -> Side {
         Side { value: -self.value, positive: !self.positive }
     }
 }
 
+// Generic perturbation directions in the ray's cross plane.
+const U: DVec2 = DVec2::new(0.754_877_666_246_692_7, 0.569_840_290_998_053_2);
+const V: DVec2 = DVec2::new(-0.381_966_011_250_105_1, 0.618_033_988_749_894_8);
+const W: DVec2 = DVec2::new(0.267_949_192_431_122_7, -0.414_213_562_373_095);
+
+#[inline]
+fn cross(a: DVec2, b: DVec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
 impl RayFrame {
+    /// `direction` must be unit length.
     pub fn new(origin: DVec3, direction: DVec3) -> RayFrame {
-        // Generic perturbation directions: irrational-looking, not aligned with any axis or with each other.
-        let u = DVec3::new(0.754_877_666_246_692_7, 0.569_840_290_998_053_2, 0.325_042_112_773_918_6);
-        let v = DVec3::new(-0.381_966_011_250_105_1, 0.618_033_988_749_894_8, 0.723_606_797_749_979);
-        let w = DVec3::new(0.267_949_192_431_122_7, -0.414_213_562_373_095, 0.870_828_693_386_970_7);
-        RayFrame { origin, direction, u, v, w }
+        let (e1, e2) = direction.any_orthonormal_pair();
+        RayFrame { origin, direction, e1, e2 }
     }
 
-    /// The side of the edge from vertex `ia` (at `a`) to `ib` (at `b`), positions relative to the mesh.
     #[inline]
-    pub fn side(&self, ia: u32, a: DVec3, ib: u32, b: DVec3) -> Side {
+    pub fn project(&self, p: DVec3) -> Projected {
+        let q = p - self.origin;
+        Projected { x: q.dot(self.e1), y: q.dot(self.e2), z: q.dot(self.direction) }
+    }
+
+    /// The side of the edge from vertex `ia` to vertex `ib` (global indices) given their projections.
+    #[inline]
+    pub fn side(&self, ia: u32, a: Projected, ib: u32, b: Projected) -> Side {
         if ia > ib {
             return self.side(ib, b, ia, a).flip();
         }
-        let (ao, bo) = (a - self.origin, b - self.origin);
-        let value = self.direction.dot(ao.cross(bo));
+        let value = a.x * b.y - a.y * b.x;
         if value != 0.0 {
             return Side { value, positive: value > 0.0 };
         }
-        let e = b - a;
-        let terms = [self.direction.dot(e.cross(self.u)), self.direction.dot(e.cross(self.v)), self.w.dot(ao.cross(bo)), self.w.dot(e.cross(self.u))];
-        let first = terms.iter().copied().find(|&t| t != 0.0).unwrap_or(1.0);
-        Side { value, positive: first > 0.0 }
+        Side { value, positive: tie_break(a, b) > 0.0 }
     }
+}
+
+/// The first non-zero term of the perturbed product (see the module comment).
+#[cold]
+fn tie_break(a: Projected, b: Projected) -> f64 {
+    let (pa, pb) = (DVec2::new(a.x, a.y), DVec2::new(b.x, b.y));
+    let e = pb - pa;
+    let terms = [cross(e, U), cross(e, V), a.z * cross(pb, W) - b.z * cross(pa, W), (b.z - a.z) * cross(U, W)];
+    terms.into_iter().find(|&t| t != 0.0).unwrap_or(1.0)
 }
 
 #[cfg(test)]
@@ -71,7 +100,7 @@ mod tests {
     #[test]
     fn a_ray_through_shared_edges_or_a_shared_vertex_crosses_exactly_one_triangle() {
         // A square fanned around its centre vertex 4; rays straight down through the centre vertex, the
-        // inner edges and the interior.
+        // inner edges and the interior, and rays lying in the square's plane along an edge.
         let p = [
             DVec3::new(0.0, 0.0, 0.0),
             DVec3::new(1.0, 0.0, 0.0),
@@ -83,8 +112,9 @@ mod tests {
         for hit in [[0.5, 0.5], [0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75], [0.3, 0.6], [0.5, 0.1]] {
             for direction in [DVec3::new(0.0, 0.0, -1.0), DVec3::new(0.0, 0.0, 1.0)] {
                 let ray = RayFrame::new(DVec3::new(hit[0], hit[1], 0.0) - direction, direction);
+                let q = p.map(|v| ray.project(v));
                 let crosses = |t: [u32; 3]| {
-                    let s = |i: usize, j: usize| ray.side(t[i], p[t[i] as usize], t[j], p[t[j] as usize]).positive;
+                    let s = |i: usize, j: usize| ray.side(t[i], q[t[i] as usize], t[j], q[t[j] as usize]).positive;
                     let signs = [s(0, 1), s(1, 2), s(2, 0)];
                     signs.iter().all(|&x| x) || signs.iter().all(|&x| !x)
                 };
@@ -92,5 +122,14 @@ mod tests {
                 assert_eq!(count, 1, "ray through {hit:?} along {direction}");
             }
         }
+    }
+
+    #[test]
+    fn the_sign_flips_with_the_edge_direction_even_in_a_tie() {
+        let ray = RayFrame::new(DVec3::ZERO, DVec3::Z);
+        let (a, b) = (ray.project(DVec3::new(0.0, 0.0, 1.0)), ray.project(DVec3::new(0.0, 0.0, 2.0)));
+        let s = ray.side(3, a, 7, b);
+        assert_eq!(s.value, 0.0);
+        assert_eq!(ray.side(7, b, 3, a).positive, !s.positive);
     }
 }

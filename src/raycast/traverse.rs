@@ -3,13 +3,13 @@
 //! the next entry (non-convex meshes). Flat arrays, no recursion, no allocation.
 
 use super::bvh::BoundaryBvh;
-use super::plucker::{RayFrame, Side};
+use super::plucker::{Projected, RayFrame, Side};
 use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::segment::{composite, integrate_segment, Rgba};
 use crate::optics::{PreintegrationTable, TransferFunction};
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 /// How a segment's colour and opacity are computed.
 #[derive(Clone, Copy)]
@@ -73,46 +73,84 @@ pub enum Start {
     Inside { tet: u32, weights: [f64; 4] },
 }
 
+const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+/// `EDGE_INDEX[i][j]`: the position of edge {i, j} in `EDGES`.
+const EDGE_INDEX: [[usize; 4]; 4] = [[0, 0, 1, 2], [0, 0, 3, 4], [1, 3, 0, 5], [2, 4, 5, 0]];
+
+/// The tet the walk is in: its vertices' global indices, projections into the ray frame and values.
+#[derive(Clone, Copy)]
+struct Cell {
+    tet: usize,
+    ids: [u32; 4],
+    proj: [Projected; 4],
+    values: [f64; 4],
+}
+
 impl Walker<'_> {
-    fn corner(&self, v: u32) -> DVec3 {
-        Vec3::from_array(self.mesh.positions()[v as usize]).as_dvec3()
+    fn vertex(&self, ray: &RayFrame, v: u32) -> (Projected, f64) {
+        let p = Vec3::from_array(self.mesh.positions()[v as usize]).as_dvec3();
+        let value = match self.association {
+            Association::Point => self.values[v as usize] as f64,
+            Association::Cell => 0.0,
+        };
+        (ray.project(p), value)
     }
 
-    fn point_value(&self, tet: usize, local: [usize; 3], w: [f64; 3]) -> f64 {
-        match self.association {
-            Association::Cell => self.values[tet] as f64,
-            Association::Point => {
-                let t = self.mesh.tets()[tet];
-                (0..3).map(|k| w[k] * self.values[t[local[k]] as usize] as f64).sum()
+    fn cell(&self, ray: &RayFrame, tet: usize) -> Cell {
+        let ids = self.mesh.tets()[tet];
+        let mut c = Cell { tet, ids, proj: [Projected::default(); 4], values: [0.0; 4] };
+        for k in 0..4 {
+            (c.proj[k], c.values[k]) = self.vertex(ray, ids[k]);
+        }
+        c
+    }
+
+    /// Enter `tet` through `face` from `prev`: three vertices are shared, only the fourth is projected.
+    fn next_cell(&self, ray: &RayFrame, prev: &Cell, tet: usize, face: usize) -> Cell {
+        let ids = self.mesh.tets()[tet];
+        let mut c = Cell { tet, ids, proj: [Projected::default(); 4], values: [0.0; 4] };
+        for k in 0..4 {
+            match (k != face).then(|| prev.ids.iter().position(|&v| v == ids[k])).flatten() {
+                Some(j) => (c.proj[k], c.values[k]) = (prev.proj[j], prev.values[j]),
+                None => (c.proj[k], c.values[k]) = self.vertex(ray, ids[k]),
             }
+        }
+        c
+    }
+
+    fn scalar(&self, c: &Cell, local: [usize; 3], w: [f64; 3]) -> f64 {
+        match self.association {
+            Association::Cell => self.values[c.tet] as f64,
+            Association::Point => w[0] * c.values[local[0]] + w[1] * c.values[local[1]] + w[2] * c.values[local[2]],
         }
     }
 
     /// Walk one ray; stop at `max_alpha` accumulated opacity or `max_steps` tets.
     pub fn cast(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32) -> RayResult {
         let mut r = RayResult::default();
-        let tets = self.mesh.tets();
-        // (tet, entry face or 4 for "starts inside", entry parameter, entry scalar)
+        // (cell, entry face or 4 for "starts inside", entry depth, entry scalar)
         let mut state = match start {
             Start::Inside { tet, weights } => {
-                let t = tets[tet as usize];
+                let c = self.cell(ray, tet as usize);
                 let s = match self.association {
                     Association::Cell => self.values[tet as usize] as f64,
-                    Association::Point => (0..4).map(|k| weights[k] * self.values[t[k] as usize] as f64).sum(),
+                    Association::Point => (0..4).map(|k| weights[k] * c.values[k]).sum(),
                 };
-                Some((tet as usize, 4usize, 0.0f64, s))
+                Some((c, 4usize, 0.0f64, s))
             }
             Start::Outside => None,
         };
         let mut t_min = 0.0;
         loop {
-            let (mut tet, mut face, mut t_in, mut s_in) = match state.take() {
+            let (mut cell, mut face, mut t_in, mut s_in) = match state.take() {
                 Some(s) => s,
                 None => match self.bvh.first_entry(self.mesh, ray, t_min) {
                     None => return r,
                     Some(e) => {
                         let (tet, face) = ((e.tet_face / 4) as usize, (e.tet_face % 4) as usize);
-                        (tet, face, e.t, self.point_value(tet, TET_FACES[face], e.weights))
+                        let c = self.cell(ray, tet);
+                        let s = self.scalar(&c, TET_FACES[face], e.weights);
+                        (c, face, e.t, s)
                     }
                 },
             };
@@ -122,21 +160,11 @@ impl Walker<'_> {
                     return r;
                 }
                 r.steps += 1;
-                let ids = tets[tet];
-                let p = ids.map(|v| self.corner(v));
-                let side = |i: usize, j: usize| -> Side { ray.side(ids[i], p[i], ids[j], p[j]) };
-                // Edge signs for all six edges, local i < j.
-                let e = [side(0, 1), side(0, 2), side(0, 3), side(1, 2), side(1, 3), side(2, 3)];
-                let edge = |i: usize, j: usize| -> Side {
-                    let k = match (i.min(j), i.max(j)) {
-                        (0, 1) => 0,
-                        (0, 2) => 1,
-                        (0, 3) => 2,
-                        (1, 2) => 3,
-                        (1, 3) => 4,
-                        _ => 5,
-                    };
-                    if i < j { e[k] } else { Side { value: -e[k].value, positive: !e[k].positive } }
+                // The six edge products, each once: EDGES[e] = (i, j) with i < j.
+                let e: [Side; 6] = EDGES.map(|(i, j)| ray.side(cell.ids[i], cell.proj[i], cell.ids[j], cell.proj[j]));
+                let side = |i: usize, j: usize| -> Side {
+                    let k = EDGE_INDEX[i][j];
+                    if i < j { e[k] } else { e[k].flip() }
                 };
                 let mut exit = None;
                 let mut fallback = (4usize, f64::NEG_INFINITY);
@@ -145,12 +173,12 @@ impl Walker<'_> {
                         continue;
                     }
                     let [x, y, z] = TET_FACES[k];
-                    let s = [edge(y, z), edge(z, x), edge(x, y)];
-                    if s.iter().all(|v| v.positive) {
+                    let s = [side(y, z), side(z, x), side(x, y)];
+                    if s[0].positive && s[1].positive && s[2].positive {
                         exit = Some((k, s));
                         break;
                     }
-                    let worst = s.iter().map(|v| v.value).fold(f64::INFINITY, f64::min);
+                    let worst = s[0].value.min(s[1].value).min(s[2].value);
                     if worst > fallback.1 {
                         fallback = (k, worst);
                     }
@@ -158,26 +186,27 @@ impl Walker<'_> {
                 let (k, s) = exit.unwrap_or_else(|| {
                     r.lost = true;
                     let [x, y, z] = TET_FACES[fallback.0];
-                    (fallback.0, [edge(y, z), edge(z, x), edge(x, y)])
+                    (fallback.0, [side(y, z), side(z, x), side(x, y)])
                 });
                 let local = TET_FACES[k];
                 let w = s.map(|v| v.value.max(0.0));
                 let sum = w[0] + w[1] + w[2];
                 let w = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
-                let point = p[local[0]] * w[0] + p[local[1]] * w[1] + p[local[2]] * w[2];
-                let t_out = (point - ray.origin).dot(ray.direction).max(t_in);
-                let s_out = self.point_value(tet, local, w);
+                let t_out = (w[0] * cell.proj[local[0]].z + w[1] * cell.proj[local[1]].z + w[2] * cell.proj[local[2]].z).max(t_in);
+                let s_out = self.scalar(&cell, local, w);
                 let seg = integrator.segment(s_in, s_out, t_out - t_in);
                 composite(&mut r.rgba, seg);
                 if r.rgba[3] >= max_alpha {
                     return r;
                 }
-                let next = self.adjacency.neighbor(tet, k);
+                let next = self.adjacency.neighbor(cell.tet, k);
                 if next == BOUNDARY {
                     t_min = t_out - self.reentry_slack;
                     break;
                 }
-                (tet, face, t_in, s_in) = ((next / 4) as usize, (next % 4) as usize, t_out, s_out);
+                let (tet, f) = ((next / 4) as usize, (next % 4) as usize);
+                cell = self.next_cell(ray, &cell, tet, f);
+                (face, t_in, s_in) = (f, t_out, s_out);
             }
         }
     }
