@@ -97,3 +97,34 @@ fn generated_boundary_layer_is_a_valid_sliver_rich_mesh() {
     assert_eq!(code, 2);
     assert!(err.contains("--cells must be at least 1"), "{err}");
 }
+
+#[test]
+fn render_writes_png_exr_and_stats_and_diff_measures_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let mesh = fixture("torus.vtu");
+    let m = mesh.to_str().unwrap();
+    let (code, out, err) = tetvr(&["render", m, "--field", "wave", "--size", "48x32", "-o", &path("a.png"), "--stats", &path("a.json")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("0 lost, 0 stuck"), "{out}");
+    let stats: Value = serde_json::from_str(&std::fs::read_to_string(path("a.json")).unwrap()).unwrap();
+    for key in ["ms", "rays", "tet_steps", "lost_rays", "stuck_rays", "bytes_per_tet"] {
+        assert!(stats[key].is_number(), "stats lacks {key}");
+    }
+    assert_eq!(stats["rays"], 48 * 32);
+    let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--size", "48x32", "--reference", "-o", &path("ref.exr")]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--size", "48x32", "--samples", "2", "-o", &path("s2.exr")]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&["diff", &path("s2.exr"), &path("ref.exr"), "--json", "--heatmap", &path("heat.png")]);
+    assert!(v["rmse"].as_f64().unwrap() > 0.0 && v["max_abs"].as_f64().unwrap() < 0.5 && v["psnr_db"].is_number());
+    assert!(std::path::Path::new(&path("heat.png")).exists());
+    let (code, _, err) = tetvr(&["render", m, "--field", "nope"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no field named 'nope'"), "{err}");
+    let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--size", "16x16", "-o", &path("small.exr")]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = tetvr(&["diff", &path("small.exr"), &path("ref.exr")]);
+    assert_eq!(code, 2);
+    assert!(err.contains("images differ in size: 16x16 and 48x32"), "{err}");
+}

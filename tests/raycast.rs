@@ -150,3 +150,48 @@ fn a_mesh_translated_by_a_million_renders_the_same_picture() {
     let d = a.diff(&b).unwrap();
     assert!(d.max_abs < 1e-4, "{d:?}");
 }
+
+#[test]
+fn a_camera_inside_the_mesh_sees_the_analytic_distance_to_the_walls() {
+    // Eye at (0.1, -0.2, 0.05) inside the box [-1, 1]^2 x [-0.5, 0.5], constant field: every ray's
+    // opacity is 1 - exp(-tau t) with t the distance to the box wall along the ray.
+    let mesh = structured_grid([8, 8, 4], GridSplit::Five, |_| 1.0);
+    let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
+    let tau = -(0.5f64).ln();
+    let eye = DVec3::new(0.1, -0.2, 0.05);
+    let camera = Camera { eye, target: eye + DVec3::new(1.0, 0.3, 0.2), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 90.0 }, width: 24, height: 24 };
+    let (img, stats) = render(&mesh, "f", &camera, Integrator::Exact(&tf), 1.0);
+    assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
+    let half = DVec3::new(1.0, 1.0, 0.5);
+    for y in 0..24 {
+        for x in 0..24 {
+            let d = camera.ray(x, y, DVec3::ZERO).direction;
+            let t = (0..3).map(|k| if d[k] > 0.0 { (half[k] - eye[k]) / d[k] } else { (-half[k] - eye[k]) / d[k] }).fold(f64::INFINITY, f64::min);
+            let got = img.pixels[(y * 24 + x) as usize][3] as f64;
+            assert!((got - (1.0 - (-tau * t).exp())).abs() < 1e-6, "pixel {x},{y}: {got} vs t = {t}");
+        }
+    }
+}
+
+#[test]
+fn kiefer_cell_field_renders_piecewise_constant_without_lost_rays() {
+    let Some(path) = shared_data("kiefer/dataset.vtu") else { return };
+    let name = "Equivalent (von-Mises) Stress (psi)";
+    let mesh = tetvr::load(&path, &FieldSelection::Names(vec![name.into()])).unwrap();
+    let (rmse, rs, fs) = compare_to_reference(&mesh, name, 96, 30.0, 20.0);
+    assert_eq!((rs.lost_rays, rs.stuck_rays, fs.lost_rays, fs.stuck_rays), (0, 0, 0, 0));
+    assert!(rmse < 2e-3, "RMSE {rmse}");
+}
+
+#[test]
+fn post_classification_sampling_converges_to_the_reference() {
+    let mesh = tetvr::load(&fixture("sphere.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let tf = field_tf(&mesh, "wave");
+    let cam = Camera::framing(mesh.bounds(), 20.0, 30.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+    let (reference, _) = render(&mesh, "wave", &cam, Integrator::Exact(&tf), 1.0);
+    let errors: Vec<f64> = [1, 4, 16]
+        .iter()
+        .map(|&n| render(&mesh, "wave", &cam, Integrator::Samples { n, tf: &tf }, 1.0).0.diff(&reference).unwrap().rmse)
+        .collect();
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+}

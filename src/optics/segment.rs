@@ -58,6 +58,12 @@ pub fn control_pieces(tf: &TransferFunction, s0: f64, s1: f64, out: &mut Vec<f64
 
 /// alpha and premultiplied colour of one segment, to f64 round-off.
 pub fn integrate_segment(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -> Rgba {
+    integrate_segment_with(tf, s0, s1, length, MAX_PIECE_DEPTH)
+}
+
+/// `integrate_segment` with Gauss pieces of optical depth at most `max_piece_depth` (for the
+/// convergence test: the default is converged to round-off).
+pub fn integrate_segment_with(tf: &TransferFunction, s0: f64, s1: f64, length: f64, max_piece_depth: f64) -> Rgba {
     if length <= 0.0 {
         return [0.0; 4];
     }
@@ -70,7 +76,7 @@ pub fn integrate_segment(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -
         let (ua, ub) = (w[0], w[1]);
         let (ta, tb) = (tf.extinction(s_at(ua)), tf.extinction(s_at(ub)));
         let depth = 0.5 * (ta + tb) * (ub - ua) * length;
-        let n = (depth / MAX_PIECE_DEPTH).ceil().max(1.0) as usize;
+        let n = (depth / max_piece_depth).ceil().max(1.0) as usize;
         for k in 0..n {
             let (pa, pb) = (ua + (ub - ua) * k as f64 / n as f64, ua + (ub - ua) * (k + 1) as f64 / n as f64);
             let (tau_a, tau_b) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
@@ -155,6 +161,25 @@ mod tests {
             }
             assert!(last < 1e-6, "({s0}, {s1}, {len}): {last}");
         }
+    }
+
+    #[test]
+    fn the_reference_integral_converges_as_its_pieces_shrink() {
+        // An optically thick segment: coarse pieces are visibly off, then the error falls to round-off.
+        let t = tf();
+        let (s0, s1, len) = (0.05, 0.95, 30.0);
+        let converged = integrate_segment_with(&t, s0, s1, len, 0.01);
+        let errors: Vec<f64> = [256.0, 64.0, 16.0, 4.0, MAX_PIECE_DEPTH]
+            .iter()
+            .map(|&d| {
+                let r = integrate_segment_with(&t, s0, s1, len, d);
+                (0..4).map(|i| (r[i] - converged[i]).abs()).fold(0.0, f64::max)
+            })
+            .collect();
+        assert!(errors[0] > 1e-4, "{errors:?}");
+        // Down to round-off (about 1e-13 here, accumulated over the reference's thousands of pieces).
+        assert!(errors.windows(2).all(|w| w[1] <= w[0] || w[1] < 1e-12), "{errors:?}");
+        assert!(*errors.last().unwrap() < 1e-12, "the default piece depth is converged: {errors:?}");
     }
 
     #[test]
