@@ -117,15 +117,21 @@ fn build_node(items: &mut [(u32, Vec3, Vec3, Vec3)], first: usize, nodes: &mut V
 }
 
 fn hits_box(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) -> bool {
-    let lo = (Vec3::from_array(node.min).as_dvec3() - ray.origin) * inv;
-    let hi = (Vec3::from_array(node.max).as_dvec3() - ray.origin) * inv;
-    let (near, far) = (lo.min(hi), lo.max(hi));
-    // NaN (0 * inf for a ray in a slab's plane) must not reject: treat it as the open interval.
-    let enter = [near.x, near.y, near.z].iter().copied().filter(|v| !v.is_nan()).fold(t_min, f64::max);
-    let exit = [far.x, far.y, far.z].iter().copied().filter(|v| !v.is_nan()).fold(t_max, f64::min);
+    let (mut enter, mut exit) = (t_min, t_max);
+    for k in 0..3 {
+        let a = (node.min[k] as f64 - ray.origin[k]) * inv[k];
+        let b = (node.max[k] as f64 - ray.origin[k]) * inv[k];
+        let (near, far) = if a < b { (a, b) } else { (b, a) };
+        // NaN (0 * inf for a ray in a slab's plane) fails both comparisons: that slab does not clip.
+        if near > enter {
+            enter = near;
+        }
+        if far < exit {
+            exit = far;
+        }
+    }
     // Boxes are f32; pad by their rounding so an entry exactly on a box face is not missed.
-    let pad = 1e-6 * (1.0 + enter.abs().max(exit.abs()));
-    enter <= exit + pad
+    enter <= exit + 1e-6 * (1.0 + enter.abs().max(exit.abs()))
 }
 
 /// The ray's entry through boundary face `tf` (all edge signs negative: crossing against the outward

@@ -71,16 +71,16 @@ impl RayFrame {
     }
 
     /// The side of the edge from vertex `ia` to vertex `ib` (global indices) given their projections.
+    /// The product is exactly antisymmetric in IEEE arithmetic (a.x b.y - a.y b.x = -(b.x a.y - b.y a.x)),
+    /// so only the tie-break needs the edge in canonical (low to high index) order.
     #[inline]
     pub fn side(&self, ia: u32, a: Projected, ib: u32, b: Projected) -> Side {
-        if ia > ib {
-            return self.side(ib, b, ia, a).flip();
-        }
         let value = a.x * b.y - a.y * b.x;
         if value != 0.0 {
             return Side { value, positive: value > 0.0 };
         }
-        Side { value, positive: tie_break(a, b) > 0.0 }
+        let positive = if ia < ib { tie_break(a, b) > 0.0 } else { tie_break(b, a) < 0.0 };
+        Side { value, positive }
     }
 }
 

@@ -110,10 +110,15 @@ impl Walker<'_> {
         let ids = self.mesh.tets()[tet];
         let mut c = Cell { tet, ids, proj: [Projected::default(); 4], values: [0.0; 4] };
         for k in 0..4 {
-            match (k != face).then(|| prev.ids.iter().position(|&v| v == ids[k])).flatten() {
-                Some(j) => (c.proj[k], c.values[k]) = (prev.proj[j], prev.values[j]),
-                None => (c.proj[k], c.values[k]) = self.vertex(ray, ids[k]),
+            if k == face {
+                (c.proj[k], c.values[k]) = self.vertex(ray, ids[k]);
+                continue;
             }
+            let mut j = 0;
+            while prev.ids[j] != ids[k] {
+                j += 1;
+            }
+            (c.proj[k], c.values[k]) = (prev.proj[j], prev.values[j]);
         }
         c
     }
