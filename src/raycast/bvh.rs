@@ -119,10 +119,17 @@ fn build_node(items: &mut [(u32, Vec3, Vec3, Vec3)], first: usize, nodes: &mut V
 fn hits_box(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) -> bool {
     let (mut enter, mut exit) = (t_min, t_max);
     for k in 0..3 {
-        let a = (node.min[k] as f64 - ray.origin[k]) * inv[k];
-        let b = (node.max[k] as f64 - ray.origin[k]) * inv[k];
+        let (lo, hi) = (node.min[k] as f64, node.max[k] as f64);
+        if ray.direction[k] == 0.0 {
+            // Parallel to this slab: inside it (boundary included) or a miss.
+            if ray.origin[k] < lo || ray.origin[k] > hi {
+                return false;
+            }
+            continue;
+        }
+        let a = (lo - ray.origin[k]) * inv[k];
+        let b = (hi - ray.origin[k]) * inv[k];
         let (near, far) = if a < b { (a, b) } else { (b, a) };
-        // NaN (0 * inf for a ray in a slab's plane) fails both comparisons: that slab does not clip.
         if near > enter {
             enter = near;
         }
