@@ -1,5 +1,6 @@
 //! Subcommands, one file each.
 
+mod bench;
 mod devices;
 mod diff;
 mod generate;
@@ -38,6 +39,8 @@ struct Cli {
 enum Command {
     /// Ray-cast a mesh's field to an image (cell to cell, pre-integrated), or render the f64 reference.
     Render(render::Args),
+    /// Measure speed against accuracy: sampling and table sizes against the f64 reference; table and SVG chart.
+    Bench(bench::Args),
     /// Compare two images: RMSE, max abs error, PSNR, optional heat map.
     Diff(diff::Args),
     /// Print what a mesh holds: counts, bounds, fields and their ranges, repairs made on load, memory.
@@ -56,6 +59,7 @@ pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Render(args) => render::run(args),
         Command::Diff(args) => diff::run(args),
+        Command::Bench(args) => bench::run(args),
         Command::Info(args) => info::run(args),
         Command::Quality(args) => quality::run(args),
         Command::Generate(args) => generate::run(args),

@@ -119,7 +119,7 @@ struct Stats<'a> {
     load_ms: f64,
 }
 
-fn longest_edge(mesh: &TetMesh) -> f64 {
+pub fn longest_edge(mesh: &TetMesh) -> f64 {
     use rayon::prelude::*;
     (0..mesh.tet_count())
         .into_par_iter()

@@ -2,6 +2,9 @@
 //! Plücker signs pick, integrate the segment, continue in the neighbour; after a boundary face, look for
 //! the next entry (non-convex meshes). Flat arrays, no recursion, no allocation.
 
+// Index loops over the 4 corners and faces mirror the shader this walk will twin.
+#![allow(clippy::needless_range_loop)]
+
 use super::bvh::BoundaryBvh;
 use super::plucker::{Projected, RayFrame, Side};
 use crate::mesh::adjacency::BOUNDARY;

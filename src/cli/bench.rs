@@ -1,0 +1,150 @@
+use super::load_input;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+use tetvr::camera::{Camera, Projection};
+use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::{PreintegrationTable, TransferFunction};
+use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
+use tetvr::FieldSelection;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Mesh file. Without one, the built-in default scene.
+    file: Option<PathBuf>,
+    #[arg(long)]
+    field: Option<String>,
+    /// Transfer function: a preset or a ParaView colormap .json (a spiky one shows where
+    /// pre-integration wins).
+    #[arg(long, default_value = "viridis")]
+    tf: String,
+    #[arg(long, default_value_t = 0.6)]
+    max_opacity: f64,
+    /// Image size WIDTHxHEIGHT.
+    #[arg(long, default_value = "256x256", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Early ray termination for the measured runs; 1.0 (off) isolates the integration error. A final
+    /// row always shows the default table with termination at 0.99, to show what that costs.
+    #[arg(long, default_value_t = 1.0)]
+    early_termination: f64,
+    /// Timed runs per configuration (the fastest counts).
+    #[arg(long, default_value_t = 3)]
+    runs: u32,
+    /// Speed-against-accuracy chart (SVG).
+    #[arg(short, long, default_value = "bench.svg")]
+    output: PathBuf,
+    /// Also write the table as JSON.
+    #[arg(long, value_name = "OUT.json")]
+    json: Option<PathBuf>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once('x').ok_or("expected WIDTHxHEIGHT")?;
+    Ok((w.parse().map_err(|_| "bad width")?, h.parse().map_err(|_| "bad height")?))
+}
+
+#[derive(Serialize, Clone)]
+struct Row {
+    method: String,
+    family: &'static str,
+    ms: f64,
+    setup_ms: f64,
+    rmse: f64,
+    max_abs: f64,
+    lost_rays: u64,
+    stuck_rays: u64,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let selection = args.field.clone().map(|f| FieldSelection::Names(vec![f])).unwrap_or(FieldSelection::All);
+    let input = load_input(args.file.as_deref(), &selection)?;
+    let mesh = &input.mesh;
+    let field = match &args.field {
+        Some(f) => f.clone(),
+        None => mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("the mesh has no fields"))?,
+    };
+    let (lo, hi) = mesh.field(&field)?.range();
+    let range = (lo as f64, hi as f64);
+    let bounds = mesh.bounds();
+    let unit = (bounds.1 - bounds.0).length() / 20.0;
+    let tf = if args.tf.ends_with(".json") {
+        TransferFunction::from_paraview_json(std::path::Path::new(&args.tf), range, args.max_opacity, unit)?
+    } else {
+        TransferFunction::preset(&args.tf, range, args.max_opacity, unit)?
+    };
+    let camera = Camera::framing(bounds, 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, args.size.0, args.size.1);
+    let caster = Raycaster::new(mesh, &field)?;
+    let longest = super::render::longest_edge(mesh);
+    let quiet = |_: u64| {};
+    let (reference, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
+    let mut rows = Vec::new();
+    let mut measure = |method: String, family: &'static str, setup_ms: f64, integrator: Integrator, ert: f64| -> anyhow::Result<()> {
+        let settings = RaycastSettings { early_termination: ert, ..Default::default() };
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..args.runs.max(1) {
+            let (img, stats) = caster.render(&camera, integrator, settings, &quiet);
+            best = best.min(stats.ms);
+            last = Some((img, stats));
+        }
+        let (img, stats) = last.expect("at least one run");
+        let d = img.diff(&reference)?;
+        eprintln!("{method}: {best:.1} ms, RMSE {:.2e}", d.rmse);
+        rows.push(Row { method, family, ms: best, setup_ms, rmse: d.rmse, max_abs: d.max_abs, lost_rays: stats.lost_rays, stuck_rays: stats.stuck_rays });
+        Ok(())
+    };
+    for n in [1u32, 2, 4, 8, 16] {
+        measure(format!("sampling, {n} per segment"), "post-classification sampling", 0.0, Integrator::Samples { n, tf: &tf }, args.early_termination)?;
+    }
+    for (s, l) in [(16, 8), (32, 16), (64, 32), (128, 64), (256, 128)] {
+        let start = Instant::now();
+        let table = PreintegrationTable::build(&tf, range, longest, TableSize { scalar: s, length: l })?;
+        let setup = start.elapsed().as_secs_f64() * 1e3;
+        measure(format!("pre-integrated {s}x{s}x{l}"), "pre-integration table", setup, Integrator::Table(&table), args.early_termination)?;
+    }
+    let start = Instant::now();
+    let table = PreintegrationTable::build(&tf, range, longest, TableSize::default())?;
+    let setup = start.elapsed().as_secs_f64() * 1e3;
+    measure("pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, Integrator::Table(&table), 0.99)?;
+    println!("{} ({} tets), {}x{}, field '{field}', RMSE and max error against the f64 reference, early termination {}", input.label, mesh.tet_count(), args.size.0, args.size.1, args.early_termination);
+    println!("| method | ms | table ms | RMSE | max abs | lost | stuck |\n|---|---|---|---|---|---|---|");
+    for r in &rows {
+        println!("| {} | {:.1} | {:.1} | {:.2e} | {:.2e} | {} | {} |", r.method, r.ms, r.setup_ms, r.rmse, r.max_abs, r.lost_rays, r.stuck_rays);
+    }
+    chart(&rows, &args.output, &format!("{}: {} tets, {}x{}", input.label, mesh.tet_count(), args.size.0, args.size.1))?;
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&rows)?)?;
+    }
+    Ok(())
+}
+
+fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (x0, x1) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(r.ms), b.max(r.ms)));
+    let (y0, y1) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(r.rmse.max(1e-9)), b.max(r.rmse)));
+    let mut c = ChartBuilder::on(&root)
+        .caption(format!("speed against accuracy: {title}"), ("sans-serif", 18))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0 * 0.8..x1 * 1.25).log_scale(), (y0 * 0.5..y1 * 2.0).log_scale())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    c.configure_mesh().x_desc("ms per frame").y_desc("RMSE against the f64 reference").draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+    for (family, color) in [("post-classification sampling", RED), ("pre-integration table", BLUE), ("default", BLACK)] {
+        let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.family == family).map(|r| (r.ms, r.rmse.max(1e-9))).collect();
+        c.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(|e| anyhow::anyhow!("{e}"))?
+            .label(family)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    for r in rows {
+        let label = r.method.replace("sampling, ", "").replace("pre-integrated ", "");
+        c.draw_series(std::iter::once(Text::new(label, (r.ms, r.rmse.max(1e-9)), ("sans-serif", 12)))).map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+    root.present().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(())
+}
