@@ -9,6 +9,7 @@ pub mod error;
 pub mod gpu;
 pub mod image;
 pub mod io;
+pub mod iso;
 pub mod mesh;
 pub mod optics;
 pub mod raycast;

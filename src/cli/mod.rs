@@ -5,6 +5,7 @@ mod devices;
 mod diff;
 mod generate;
 mod info;
+mod iso;
 mod mesh;
 mod quality;
 mod render;
@@ -41,6 +42,8 @@ enum Command {
     Render(render::Args),
     /// Measure speed against accuracy: sampling and table sizes against the f64 reference; table and SVG chart.
     Bench(bench::Args),
+    /// Extract isosurfaces (Marching Tetrahedra, interval-tree indexed) to PLY, OBJ or STL.
+    Iso(iso::Args),
     /// Compare two images: RMSE, max abs error, PSNR, optional heat map.
     Diff(diff::Args),
     /// Print what a mesh holds: counts, bounds, fields and their ranges, repairs made on load, memory.
@@ -60,6 +63,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Diff(args) => diff::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Iso(args) => iso::run(args),
         Command::Info(args) => info::run(args),
         Command::Quality(args) => quality::run(args),
         Command::Generate(args) => generate::run(args),
