@@ -195,3 +195,52 @@ fn post_classification_sampling_converges_to_the_reference() {
         .collect();
     assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
 }
+
+#[test]
+fn ray_traced_isosurfaces_match_the_extracted_triangles_silhouette() {
+    use tetvr::iso::extract;
+    use tetvr::raycast::IsoLayer;
+    let mesh = tetvr::load(&fixture("torus.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let values = mesh.field("wave").unwrap().values.clone();
+    let iso = 0.3f32;
+    let surface = extract(&mesh, &values, &[iso], None, None);
+    // A fully transparent volume: only the isosurface is seen.
+    let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.0)], 1.0).unwrap();
+    let n = 64;
+    let cam = Camera::framing(mesh.bounds(), 25.0, 35.0, Projection::Perspective { fov_y_deg: 30.0 }, n, n);
+    let caster = Raycaster::new(&mesh, "wave").unwrap().with_isosurfaces(vec![IsoLayer { value: iso as f64, color: [1.0; 3], opacity: 1.0 }]).unwrap();
+    let (img, stats) = caster.render(&cam, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &no_progress);
+    assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
+    let traced: Vec<bool> = img.pixels.iter().map(|p| p[3] > 0.5).collect();
+    // Brute-force ray/triangle tests against the extracted mesh.
+    let tris: Vec<[DVec3; 3]> = surface.triangles.iter().map(|t| t.map(|i| glam::Vec3::from_array(surface.positions[i as usize]).as_dvec3())).collect();
+    let hit = |x: u32, y: u32| {
+        let r = cam.ray(x, y, mesh.origin());
+        tris.iter().any(|&[a, b, c]| {
+            let (e1, e2) = (b - a, c - a);
+            let p = r.direction.cross(e2);
+            let det = e1.dot(p);
+            if det.abs() < 1e-14 {
+                return false;
+            }
+            let s = r.origin - a;
+            let u = s.dot(p) / det;
+            let q = s.cross(e1);
+            let v = r.direction.dot(q) / det;
+            u >= 0.0 && v >= 0.0 && u + v <= 1.0 && e2.dot(q) / det > 0.0
+        })
+    };
+    let extracted: Vec<bool> = (0..n * n).map(|i| hit(i % n, i / n)).collect();
+    assert!(extracted.iter().filter(|&&h| h).count() > 100, "the surface covers part of the view");
+    // Any disagreement must sit on the silhouette: a pixel whose neighbour differs in the extracted mask.
+    for i in 0..(n * n) as usize {
+        if traced[i] != extracted[i] {
+            let (x, y) = ((i as u32 % n) as i64, (i as u32 / n) as i64);
+            let edge = [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|(dx, dy)| {
+                let (nx, ny) = (x + dx, y + dy);
+                nx >= 0 && ny >= 0 && nx < n as i64 && ny < n as i64 && extracted[(ny * n as i64 + nx) as usize] != extracted[i]
+            });
+            assert!(edge, "pixel {x},{y}: traced {} extracted {}", traced[i], extracted[i]);
+        }
+    }
+}

@@ -6,7 +6,8 @@ use std::time::Instant;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
-use tetvr::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
+use tetvr::optics::transfer_function::srgb_to_linear;
+use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster, RenderStats};
 use tetvr::{FieldSelection, TetMesh};
 
 #[derive(clap::Args)]
@@ -67,6 +68,10 @@ pub struct Args {
     /// Background behind the volume in PNG output, as R,G,B in 0..1 (sRGB).
     #[arg(long, default_value = "1,1,1", value_parser = parse_rgb)]
     background: [f32; 3],
+    /// Draw an isosurface inside the volume: VALUE[:COLOUR[:OPACITY]], colour as #rrggbb or a name
+    /// (white, gray, red, green, blue, orange, yellow), opacity 0..1 (default 1). Repeatable.
+    #[arg(long = "iso", value_name = "V[:COLOUR[:OPACITY]]", value_parser = parse_iso, allow_hyphen_values = true)]
+    isos: Vec<IsoLayer>,
     /// Output image: .png (8-bit sRGB) or .exr (linear float).
     #[arg(short, long, default_value = "tetvr.png")]
     output: PathBuf,
@@ -91,6 +96,33 @@ fn parse_table(s: &str) -> Result<TableSize, String> {
         [a, b, _] if a != b => Err("the two scalar axes must have the same size".into()),
         _ => Err("expected SxSxL with each at least 2, e.g. 128x128x64".into()),
     }
+}
+
+fn parse_iso(s: &str) -> Result<IsoLayer, String> {
+    let mut parts = s.splitn(3, ':');
+    let value: f64 = parts.next().unwrap_or("").trim().parse().map_err(|_| format!("'{s}': the isovalue must be a number"))?;
+    let srgb = match parts.next().map(str::trim) {
+        None | Some("") => [0.9, 0.9, 0.9],
+        Some(hex) if hex.starts_with('#') && hex.len() == 7 => {
+            let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map(|b| b as f64 / 255.0).map_err(|_| format!("bad colour '{hex}'"));
+            [byte(1)?, byte(3)?, byte(5)?]
+        }
+        Some(name) => match name {
+            "white" => [1.0, 1.0, 1.0],
+            "gray" | "grey" => [0.6, 0.6, 0.6],
+            "red" => [0.85, 0.15, 0.1],
+            "green" => [0.2, 0.7, 0.25],
+            "blue" => [0.15, 0.35, 0.9],
+            "orange" => [1.0, 0.55, 0.1],
+            "yellow" => [0.95, 0.85, 0.2],
+            other => return Err(format!("unknown colour '{other}': use #rrggbb or white, gray, red, green, blue, orange, yellow")),
+        },
+    };
+    let opacity: f64 = match parts.next() {
+        None => 1.0,
+        Some(o) => o.trim().parse().ok().filter(|a| (0.0..=1.0).contains(a)).ok_or_else(|| format!("'{o}': opacity must be in 0..1"))?,
+    };
+    Ok(IsoLayer { value, color: srgb.map(srgb_to_linear), opacity })
 }
 
 fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
@@ -153,7 +185,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let projection = if args.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: args.fov } };
     let camera = Camera::framing(bounds, args.azimuth, args.elevation, projection, args.size.0, args.size.1);
-    let caster = Raycaster::new(mesh, &field)?;
+    let caster = Raycaster::new(mesh, &field)?.with_isosurfaces(args.isos.clone())?;
 
     let table_start = Instant::now();
     let table;

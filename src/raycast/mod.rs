@@ -16,7 +16,7 @@ use bvh::BoundaryBvh;
 use plucker::RayFrame;
 use rayon::prelude::*;
 use std::time::Instant;
-pub use traverse::Integrator;
+pub use traverse::{Integrator, IsoLayer};
 use traverse::{Start, Walker};
 
 #[derive(Debug, Clone, Copy)]
@@ -52,6 +52,7 @@ pub struct Raycaster<'a> {
     field: &'a crate::Field,
     adjacency: FaceAdjacency,
     bvh: BoundaryBvh,
+    isos: Vec<IsoLayer>,
     setup_ms: f64,
 }
 
@@ -63,7 +64,19 @@ impl<'a> Raycaster<'a> {
         let field = mesh.field(field_name)?;
         let adjacency = FaceAdjacency::build(mesh)?;
         let bvh = BoundaryBvh::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Raycaster { mesh, field, adjacency, bvh, isos: Vec::new(), setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
+    pub fn with_isosurfaces(mut self, isos: Vec<IsoLayer>) -> Result<Self> {
+        if !isos.is_empty() && self.field.association == crate::Association::Cell {
+            return Err(crate::Error::Usage(format!("field '{}' is a cell field: isosurfaces need a point field", self.field.name)));
+        }
+        if isos.len() > traverse::MAX_ISO_LAYERS {
+            return Err(crate::Error::Usage(format!("{} isosurfaces: at most {} can be drawn at once", isos.len(), traverse::MAX_ISO_LAYERS)));
+        }
+        self.isos = isos;
+        Ok(self)
     }
 
     pub fn memory_bytes(&self) -> usize {
@@ -82,6 +95,7 @@ impl<'a> Raycaster<'a> {
             values: &self.field.values,
             association: self.field.association,
             reentry_slack: 1e-9 * (hi - lo).length(),
+            isos: &self.isos,
         };
         // A perspective eye inside the bounds may be inside a tet: rays then start there.
         let eye_start = match camera.projection {

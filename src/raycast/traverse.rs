@@ -46,6 +46,19 @@ impl Integrator<'_> {
     }
 }
 
+/// An isosurface drawn during the walk: where the (linear) field crosses `value` inside a tet, the ray
+/// meets a surface shaded with a headlight (Blinn-Phong, normal = the tet's field gradient).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IsoLayer {
+    pub value: f64,
+    /// Linear RGB.
+    pub color: [f64; 3],
+    pub opacity: f64,
+}
+
+/// Crossings one segment can hold: isovalues are few.
+pub const MAX_ISO_LAYERS: usize = 16;
+
 /// Everything the walk reads, built once per mesh and field.
 pub struct Walker<'a> {
     pub mesh: &'a TetMesh,
@@ -56,6 +69,8 @@ pub struct Walker<'a> {
     /// Slack for finding the re-entry face at the exit point of a concave edge (1e-9 of the diagonal):
     /// used only to search the boundary, never inside the walk.
     pub reentry_slack: f64,
+    /// Isosurfaces to draw (point fields only).
+    pub isos: &'a [IsoLayer],
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -90,6 +105,38 @@ struct Cell {
 }
 
 impl Walker<'_> {
+    /// Composite the segment from (t_in, s_in) to (t_out, s_out), with any isosurfaces it crosses;
+    /// true once the ray is opaque enough to stop.
+    #[allow(clippy::too_many_arguments)]
+    fn segment(&self, r: &mut RayResult, cell: &Cell, integrator: Integrator, s_in: f64, s_out: f64, length: f64, max_alpha: f64) -> bool {
+        if self.isos.is_empty() || self.association == Association::Cell {
+            composite(&mut r.rgba, integrator.segment(s_in, s_out, length));
+            return r.rgba[3] >= max_alpha;
+        }
+        let mut cuts = [(0.0f64, 0usize); MAX_ISO_LAYERS];
+        let mut n = 0;
+        for (i, iso) in self.isos.iter().enumerate().take(MAX_ISO_LAYERS) {
+            // The marching-tets rule: inside is f >= value; a crossing changes sides.
+            if (s_in >= iso.value) != (s_out >= iso.value) {
+                cuts[n] = ((iso.value - s_in) / (s_out - s_in), i);
+                n += 1;
+            }
+        }
+        cuts[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let (mut s_prev, mut u_prev) = (s_in, 0.0);
+        for &(u, i) in &cuts[..n] {
+            let iso = self.isos[i];
+            composite(&mut r.rgba, integrator.segment(s_prev, iso.value, (u - u_prev) * length));
+            composite(&mut r.rgba, shade(&iso, cell));
+            if r.rgba[3] >= max_alpha {
+                return true;
+            }
+            (s_prev, u_prev) = (iso.value, u);
+        }
+        composite(&mut r.rgba, integrator.segment(s_prev, s_out, (1.0 - u_prev) * length));
+        r.rgba[3] >= max_alpha
+    }
+
     fn vertex(&self, ray: &RayFrame, v: u32) -> (Projected, f64) {
         let p = Vec3::from_array(self.mesh.positions()[v as usize]).as_dvec3();
         let value = match self.association {
@@ -202,9 +249,7 @@ impl Walker<'_> {
                 let w = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
                 let t_out = (w[0] * cell.proj[local[0]].z + w[1] * cell.proj[local[1]].z + w[2] * cell.proj[local[2]].z).max(t_in);
                 let s_out = self.scalar(&cell, local, w);
-                let seg = integrator.segment(s_in, s_out, t_out - t_in);
-                composite(&mut r.rgba, seg);
-                if r.rgba[3] >= max_alpha {
+                if self.segment(&mut r, &cell, integrator, s_in, s_out, t_out - t_in, max_alpha) {
                     return r;
                 }
                 let next = self.adjacency.neighbor(cell.tet, k);
@@ -218,4 +263,15 @@ impl Walker<'_> {
             }
         }
     }
+}
+
+/// Headlight Blinn-Phong on the tet's gradient, computed in the ray frame (the light looks down +z).
+fn shade(iso: &IsoLayer, cell: &Cell) -> Rgba {
+    let p = cell.proj.map(|q| glam::DVec3::new(q.x, q.y, q.z));
+    let g = crate::iso::marching_tets::tet_gradient(p, cell.values.map(|v| v as f32));
+    let cos = if g.length_squared() > 0.0 { (g.z / g.length()).abs() } else { 1.0 };
+    let light = 0.25 + 0.65 * cos;
+    let specular = 0.3 * cos.powi(32);
+    let a = iso.opacity;
+    [(iso.color[0] * light + specular) * a, (iso.color[1] * light + specular) * a, (iso.color[2] * light + specular) * a, a]
 }

@@ -1,0 +1,49 @@
+//! Isosurface extraction on wavelet grids split into 5 tets per cube (98k, 976k, 5M tets), mid-range
+//! isovalue: full scan against interval-tree candidates, tree build, and a query touching ~1% of cells.
+//! Run: cargo bench --bench iso
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use tetvr::iso::interval_tree::tet_intervals;
+use tetvr::iso::{extract, IntervalTree};
+use tetvr::mesh::generate::{structured, structured_grid, GridSplit};
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("iso");
+    group.sample_size(10);
+    for n in [27u32, 58, 100] {
+        let mesh = structured_grid([n, n, n], GridSplit::Five, structured::wavelet);
+        let values = &mesh.field("f").unwrap().values;
+        let (lo, hi) = mesh.field("f").unwrap().range();
+        let mid = 0.5 * (lo + hi);
+        let intervals = tet_intervals(&mesh, values);
+        let tree = IntervalTree::build(&intervals);
+        // An isovalue near the top of the range crosses few cells (about 1%).
+        let high = lo + 0.93 * (hi - lo);
+        let count = |v: f32| {
+            let mut c = Vec::new();
+            tree.query(v, &mut c);
+            c
+        };
+        let (mid_c, high_c) = (count(mid), count(high));
+        let s = extract(&mesh, values, &[mid], Some(&[mid_c.clone()]), None);
+        eprintln!(
+            "{} tets: mid isovalue {} triangles, {} candidate tets; high isovalue {} candidates ({:.2}%); tree {:.1} bytes/tet",
+            mesh.tet_count(),
+            s.triangles.len(),
+            mid_c.len(),
+            high_c.len(),
+            100.0 * high_c.len() as f64 / mesh.tet_count() as f64,
+            tree.memory_bytes() as f64 / mesh.tet_count() as f64
+        );
+        let t = mesh.tet_count();
+        group.bench_function(format!("{t}_full_scan_mid"), |b| b.iter(|| extract(&mesh, values, &[mid], None, None)));
+        group.bench_function(format!("{t}_indexed_mid"), |b| b.iter(|| extract(&mesh, values, &[mid], Some(&[count(mid)]), None)));
+        group.bench_function(format!("{t}_full_scan_high"), |b| b.iter(|| extract(&mesh, values, &[high], None, None)));
+        group.bench_function(format!("{t}_indexed_high"), |b| b.iter(|| extract(&mesh, values, &[high], Some(&[count(high)]), None)));
+        group.bench_function(format!("{t}_tree_build"), |b| b.iter(|| IntervalTree::build(&tet_intervals(&mesh, values))));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
