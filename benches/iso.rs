@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
             c
         };
         let (mid_c, high_c) = (count(mid), count(high));
-        let s = extract(&mesh, values, &[mid], Some(&[mid_c.clone()]), None);
+        let s = extract(&mesh, values, &[mid], Some(std::slice::from_ref(&mid_c)), None);
         eprintln!(
             "{} tets: mid isovalue {} triangles, {} candidate tets; high isovalue {} candidates ({:.2}%); tree {:.1} bytes/tet",
             mesh.tet_count(),
