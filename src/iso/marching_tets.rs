@@ -106,26 +106,39 @@ pub fn extract(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Op
     let mut tris: Vec<[Key; 3]> = Vec::new();
     let mut crossing: Vec<u32> = Vec::new();
     for (k, &iso) in isovalues.iter().enumerate() {
-        let per_tet = |t: usize| {
-            let mut out = Vec::new();
-            tet_triangles(mesh, values, t, k as u32, iso, &mut out);
-            (t as u32, out)
+        // One growing buffer per rayon job, no allocation per tet.
+        let visit = |(mut t_acc, mut c_acc): (Vec<[Key; 3]>, Vec<u32>), t: usize| {
+            let before = t_acc.len();
+            tet_triangles(mesh, values, t, k as u32, iso, &mut t_acc);
+            if t_acc.len() > before {
+                c_acc.push(t as u32);
+            }
+            (t_acc, c_acc)
         };
-        let found: Vec<(u32, Vec<[Key; 3]>)> = match candidates {
-            Some(c) => c[k].par_iter().map(|&t| per_tet(t as usize)).filter(|(_, v)| !v.is_empty()).collect(),
-            None => (0..mesh.tet_count()).into_par_iter().map(per_tet).filter(|(_, v)| !v.is_empty()).collect(),
+        let merge = |(mut a, mut ca): (Vec<[Key; 3]>, Vec<u32>), (b, cb): (Vec<[Key; 3]>, Vec<u32>)| {
+            a.extend(b);
+            ca.extend(cb);
+            (a, ca)
         };
-        for (t, v) in found {
-            crossing.push(t);
-            tris.extend(v);
-        }
+        let (t, c) = match candidates {
+            Some(c) => c[k].par_iter().map(|&t| t as usize).fold(Default::default, visit).reduce(Default::default, merge),
+            None => (0..mesh.tet_count()).into_par_iter().fold(Default::default, visit).reduce(Default::default, merge),
+        };
+        tris.extend(t);
+        crossing.extend(c);
     }
-    // One vertex per key.
-    let mut keys: Vec<Key> = tris.iter().flatten().copied().collect();
-    keys.par_sort_unstable();
-    keys.dedup();
-    let index = |k: &Key| keys.binary_search(k).expect("every triangle key is in the list") as u32;
-    let triangles: Vec<[u32; 3]> = tris.par_iter().map(|t| t.map(|k| index(&k))).collect();
+    // One vertex per key: sort the key occurrences once, number distinct keys in order.
+    let mut occurrences: Vec<(Key, u32)> = tris.iter().flatten().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+    occurrences.par_sort_unstable_by_key(|o| o.0);
+    let mut keys: Vec<Key> = Vec::new();
+    let mut corner = vec![0u32; occurrences.len()];
+    for (k, i) in occurrences {
+        if keys.last() != Some(&k) {
+            keys.push(k);
+        }
+        corner[i as usize] = (keys.len() - 1) as u32;
+    }
+    let triangles: Vec<[u32; 3]> = corner.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     let surface_of: Vec<u32> = tris.iter().map(|t| t[0].0).collect();
     let gradients = vertex_gradients(mesh, values, &mut crossing);
     let grad_at = |v: u32| gradients.binary_search_by_key(&v, |g| g.0).map(|i| gradients[i].1).unwrap_or(DVec3::ZERO);
@@ -157,20 +170,23 @@ pub fn extract(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Op
 fn vertex_gradients(mesh: &TetMesh, values: &[f32], crossing: &mut Vec<u32>) -> Vec<(u32, DVec3)> {
     crossing.par_sort_unstable();
     crossing.dedup();
-    let mut contributions: Vec<(u32, DVec3, f64)> = crossing
+    // Each crossing tet's gradient times its volume, and its volume.
+    let per_tet: Vec<(DVec3, f64)> = crossing
         .par_iter()
-        .flat_map_iter(|&t| {
-            let tet = mesh.tets()[t as usize];
+        .map(|&t| {
             let p = mesh.corners(t as usize);
-            let g = tet_gradient(p, tet.map(|v| values[v as usize]));
+            let g = tet_gradient(p, mesh.tets()[t as usize].map(|v| values[v as usize]));
             let vol = ((p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0])) / 6.0).abs();
-            tet.into_iter().map(move |v| (v, g * vol, vol))
+            (g * vol, vol)
         })
         .collect();
-    contributions.par_sort_unstable_by_key(|c| c.0);
+    // (vertex, crossing tet) pairs, sorted by vertex: small entries sort fast.
+    let mut pairs: Vec<(u32, u32)> = crossing.iter().enumerate().flat_map(|(i, &t)| mesh.tets()[t as usize].map(|v| (v, i as u32))).collect();
+    pairs.par_sort_unstable();
     let mut out: Vec<(u32, DVec3)> = Vec::new();
     let mut weight = 0.0;
-    for (v, g, w) in contributions {
+    for (v, i) in pairs {
+        let (g, w) = per_tet[i as usize];
         match out.last_mut() {
             Some(last) if last.0 == v => {
                 last.1 += g;
