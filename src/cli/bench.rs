@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
-use tetvr::optics::{PreintegrationTable, TransferFunction};
+use tetvr::optics::PreintegrationTable;
 use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
 use tetvr::FieldSelection;
 
@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.6)]
     max_opacity: f64,
     /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = "256x256", value_parser = parse_size)]
+    #[arg(long, default_value = "256x256", value_parser = super::render::parse_size)]
     size: (u32, u32),
     /// Early ray termination for the measured runs; 1.0 (off) isolates the integration error. A final
     /// row always shows the default table with termination at 0.99, to show what that costs.
@@ -36,11 +36,6 @@ pub struct Args {
     /// Also write the table as JSON.
     #[arg(long, value_name = "OUT.json")]
     json: Option<PathBuf>,
-}
-
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once('x').ok_or("expected WIDTHxHEIGHT")?;
-    Ok((w.parse().map_err(|_| "bad width")?, h.parse().map_err(|_| "bad height")?))
 }
 
 #[derive(Serialize, Clone)]
@@ -66,12 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (lo, hi) = mesh.field(&field)?.range();
     let range = (lo as f64, hi as f64);
     let bounds = mesh.bounds();
-    let unit = (bounds.1 - bounds.0).length() / 20.0;
-    let tf = if args.tf.ends_with(".json") {
-        TransferFunction::from_paraview_json(std::path::Path::new(&args.tf), range, args.max_opacity, unit)?
-    } else {
-        TransferFunction::preset(&args.tf, range, args.max_opacity, unit)?
-    };
+    let tf = super::render::transfer_function(&args.tf, range, args.max_opacity, (bounds.1 - bounds.0).length() / 20.0)?;
     let camera = Camera::framing(bounds, 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, args.size.0, args.size.1);
     let caster = Raycaster::new(mesh, &field)?;
     let longest = super::render::longest_edge(mesh);

@@ -80,7 +80,7 @@ pub struct Args {
     stats: Option<PathBuf>,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once('x').ok_or("expected WIDTHxHEIGHT, e.g. 512x512")?;
     let (w, h): (u32, u32) = (w.parse().map_err(|_| "bad width")?, h.parse().map_err(|_| "bad height")?);
     if w == 0 || h == 0 || w > 16384 || h > 16384 {
@@ -162,6 +162,15 @@ pub fn longest_edge(mesh: &TetMesh) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
+/// `--tf`: a ParaView colormap file when it ends in .json, else a preset name.
+pub fn transfer_function(spec: &str, range: (f64, f64), max_opacity: f64, unit: f64) -> tetvr::Result<TransferFunction> {
+    if spec.ends_with(".json") {
+        TransferFunction::from_paraview_json(std::path::Path::new(spec), range, max_opacity, unit)
+    } else {
+        TransferFunction::preset(spec, range, max_opacity, unit)
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let selection = match &args.field {
         Some(f) => FieldSelection::Names(vec![f.clone()]),
@@ -178,11 +187,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let range = (lo as f64, hi as f64);
     let bounds = mesh.bounds();
     let unit = args.opacity_unit.unwrap_or((bounds.1 - bounds.0).length() / 20.0);
-    let tf = if args.tf.ends_with(".json") {
-        TransferFunction::from_paraview_json(std::path::Path::new(&args.tf), range, args.max_opacity, unit)?
-    } else {
-        TransferFunction::preset(&args.tf, range, args.max_opacity, unit)?
-    };
+    let tf = transfer_function(&args.tf, range, args.max_opacity, unit)?;
     let projection = if args.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: args.fov } };
     let camera = Camera::framing(bounds, args.azimuth, args.elevation, projection, args.size.0, args.size.1);
     let caster = Raycaster::new(mesh, &field)?.with_isosurfaces(args.isos.clone())?;

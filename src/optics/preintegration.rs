@@ -13,7 +13,7 @@
 //! with pieces fine enough for `max_length`; each length step then multiplies every node's
 //! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
 
-use super::segment::{control_pieces, Rgba, GAUSS8, MAX_PIECE_DEPTH};
+use super::segment::{control_pieces, GAUSS8, MAX_PIECE_DEPTH};
 use super::transfer_function::TransferFunction;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -190,23 +190,10 @@ fn fill_row(nodes: &[Node], total_depth: f64, dl: f64, row: &mut [[f32; 4]]) {
     }
 }
 
-/// The exact value the table approximates, for tests and error reports.
-pub fn exact(tf: &TransferFunction, s_front: f64, s_back: f64, length: f64) -> Rgba {
-    super::segment::integrate_segment(tf, s_front, s_back, length)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn tf() -> TransferFunction {
-        TransferFunction::new(
-            &[(0.0, [0.0, 0.2, 1.0]), (0.5, [1.0, 1.0, 1.0]), (1.0, [1.0, 0.1, 0.0])],
-            &[(0.0, 0.0), (0.3, 0.9), (0.6, 0.1), (1.0, 0.7)],
-            0.1,
-        )
-        .unwrap()
-    }
+    use crate::optics::segment::{integrate_segment as exact, test_tf as tf, Rgba};
 
     fn max_err(a: [f32; 4], b: Rgba) -> f64 {
         (0..4).map(|k| (a[k] as f64 - b[k]).abs()).fold(0.0, f64::max)

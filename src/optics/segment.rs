@@ -106,17 +106,23 @@ pub fn composite(acc: &mut Rgba, seg: Rgba) {
     }
 }
 
+/// A transfer function with structure (an opacity spike, a colour kink) for the optics tests.
+#[cfg(test)]
+pub(crate) fn test_tf() -> TransferFunction {
+    TransferFunction::new(
+        &[(0.0, [0.0, 0.2, 1.0]), (0.5, [1.0, 1.0, 1.0]), (1.0, [1.0, 0.1, 0.0])],
+        &[(0.0, 0.0), (0.3, 0.9), (0.6, 0.1), (1.0, 0.7)],
+        0.1,
+    )
+    .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn tf() -> TransferFunction {
-        TransferFunction::new(
-            &[(0.0, [0.0, 0.2, 1.0]), (0.5, [1.0, 1.0, 1.0]), (1.0, [1.0, 0.1, 0.0])],
-            &[(0.0, 0.0), (0.3, 0.9), (0.6, 0.1), (1.0, 0.7)],
-            0.1,
-        )
-        .unwrap()
+        test_tf()
     }
 
     /// A plain midpoint Riemann sum with n steps: independent of the pieces and Gauss rule.
