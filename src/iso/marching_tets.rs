@@ -103,6 +103,22 @@ fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, k: u32, iso: f32, o
 /// are visited (from an `IntervalTree`); all tets when `candidates` is None. `colour` is a second point
 /// field to interpolate at the surface vertices.
 pub fn extract(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Option<&[Vec<u32>]>, colour: Option<&[f32]>) -> IsoSurface {
+    // Waking the thread pool costs more than a few thousand tets of work; small queries (a user
+    // dragging an isovalue through sparse regions) run on this thread alone so their cost stays
+    // proportional to their output.
+    let work = candidates.map_or(mesh.tet_count(), |c| c.iter().map(Vec::len).sum());
+    if work < SMALL_QUERY {
+        if let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).use_current_thread().build() {
+            return pool.install(|| extract_with_pool(mesh, values, isovalues, candidates, colour));
+        }
+    }
+    extract_with_pool(mesh, values, isovalues, candidates, colour)
+}
+
+/// Candidate tets below which extraction stays on the calling thread.
+const SMALL_QUERY: usize = 20_000;
+
+fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Option<&[Vec<u32>]>, colour: Option<&[f32]>) -> IsoSurface {
     let mut tris: Vec<[Key; 3]> = Vec::new();
     let mut crossing: Vec<u32> = Vec::new();
     for (k, &iso) in isovalues.iter().enumerate() {

@@ -74,11 +74,15 @@ pub fn structured_grid(cells: [u32; 3], split: GridSplit, field: impl Fn(DVec3) 
     TetMesh::from_tets(&points, tets, vec![f]).expect("a generated grid is valid")
 }
 
-/// A smooth benchmark field in the spirit of VTK's wavelet source (vtkRTAnalyticSource): a central
-/// Gaussian plus axis-aligned sines with that source's magnitudes (255; 10, 18, 5), over [-1, 1]^3.
+/// VTK's wavelet source (vtkRTAnalyticSource, array "RTData") with its default parameters, its whole
+/// extent mapped onto [-1, 1]^3: VTK's normalised coordinate is (centre - index) / extent range, in
+/// [-1/2, 1/2]; the value is Maximum exp(-r^2 / (2 StandardDeviation^2)) + XMag sin(XFreq x) +
+/// YMag sin(YFreq y) + ZMag cos(ZFreq z) with Maximum 255, StandardDeviation 0.5, magnitudes (10, 18, 5)
+/// and frequencies (60, 30, 40). The usual benchmark field for unstructured volume renderers.
 pub fn wavelet(p: DVec3) -> f32 {
-    (255.0 * (-2.0 * p.length_squared()).exp() + 10.0 * (6.0 * p.x).sin() + 18.0 * (3.0 * p.y).sin()
-        + 5.0 * (4.0 * p.z).cos()) as f32
+    let q = -p * 0.5;
+    (255.0 * (-q.length_squared() / (2.0 * 0.25)).exp() + 10.0 * (60.0 * q.x).sin() + 18.0 * (30.0 * q.y).sin()
+        + 5.0 * (40.0 * q.z).cos()) as f32
 }
 
 #[cfg(test)]
