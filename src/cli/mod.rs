@@ -19,12 +19,15 @@ use tetvr::{FieldSelection, TetMesh};
 #[command(
     name = "tetvr",
     version,
-    about = "Look inside unstructured tetrahedral meshes: mesh statistics and quality (ray casting, projection and isosurfaces build on these)",
+    about = "Look inside unstructured tetrahedral meshes: cell-to-cell ray casting with pre-integration, measured \
+             against an f64 reference; isosurfaces; mesh quality; meshing through TetGen",
     long_about = None,
     after_help = "Input formats: .vtu (VTK XML: ascii, base64, appended raw/base64, zlib), .vtk (legacy ASCII/BINARY), \
                   .msh (Gmsh 4.1 ascii/binary), .node/.ele (TetGen).\n\
                   Hexahedra, wedges and pyramids are split into tets without cracks; quadratic cells keep their corners.\n\n\
-                  Examples:\n  tetvr info                         describe the built-in default scene\n  \
+                  Examples:\n  tetvr render                       render the built-in default scene to tetvr.png\n  \
+                  tetvr render mesh.vtu --field p --iso 0.5:orange -o p.png --stats p.json\n  \
+                  tetvr info                         describe the built-in default scene\n  \
                   tetvr info mesh.vtu --json         points, tets, boundary faces, fields as JSON\n  \
                   tetvr quality mesh.vtk --histogram q.svg --write-vtu q.vtu\n                                     \
                   quality summary, a histogram chart, and the mesh with quality:* cell fields for ParaView\n  \
