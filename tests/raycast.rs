@@ -34,19 +34,9 @@ fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
     .unwrap()
 }
 
-fn longest_edge(mesh: &TetMesh) -> f64 {
-    mesh.tets()
-        .iter()
-        .map(|t| {
-            let p = t.map(|v| glam::Vec3::from_array(mesh.positions()[v as usize]).as_dvec3());
-            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| (p[a] - p[b]).length()).fold(0.0, f64::max)
-        })
-        .fold(0.0, f64::max)
-}
-
 fn table(mesh: &TetMesh, field: &str, tf: &TransferFunction) -> PreintegrationTable {
     let (lo, hi) = mesh.field(field).unwrap().range();
-    PreintegrationTable::build(tf, (lo as f64, hi as f64), longest_edge(mesh), TableSize::default()).unwrap()
+    PreintegrationTable::build(tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap()
 }
 
 /// An orthographic camera looking straight down -z whose pixel centres sit at x, y = odd / width.

@@ -64,7 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let tf = super::render::transfer_function(&args.tf, range, args.max_opacity, (bounds.1 - bounds.0).length() / 20.0)?;
     let camera = Camera::framing(bounds, 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, args.size.0, args.size.1);
     let caster = Raycaster::new(mesh, &field)?;
-    let longest = super::render::longest_edge(mesh);
+    let longest = mesh.longest_edge();
     let quiet = |_: u64| {};
     let (reference, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     let mut rows = Vec::new();

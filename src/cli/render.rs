@@ -8,7 +8,7 @@ use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::optics::transfer_function::srgb_to_linear;
 use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster, RenderStats};
-use tetvr::{FieldSelection, TetMesh};
+use tetvr::FieldSelection;
 
 #[derive(clap::Args)]
 #[command(after_help = "Optical model: emission-absorption; a transfer-function opacity a means a slab --opacity-unit thick \
@@ -151,17 +151,6 @@ struct Stats<'a> {
     load_ms: f64,
 }
 
-pub fn longest_edge(mesh: &TetMesh) -> f64 {
-    use rayon::prelude::*;
-    (0..mesh.tet_count())
-        .into_par_iter()
-        .map(|t| {
-            let p = mesh.corners(t);
-            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| (p[a] - p[b]).length()).fold(0.0, f64::max)
-        })
-        .reduce(|| 0.0, f64::max)
-}
-
 /// `--tf`: a ParaView colormap file when it ends in .json, else a preset name.
 pub fn transfer_function(spec: &str, range: (f64, f64), max_opacity: f64, unit: f64) -> tetvr::Result<TransferFunction> {
     if spec.ends_with(".json") {
@@ -199,7 +188,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else if let Some(n) = args.samples {
         (Integrator::Samples { n, tf: &tf }, format!("post-classification, {n} samples per segment"), args.early_termination)
     } else {
-        table = PreintegrationTable::build(&tf, range, longest_edge(mesh), args.preint)?;
+        table = PreintegrationTable::build(&tf, range, mesh.longest_edge(), args.preint)?;
         let p = args.preint;
         (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
     };

@@ -148,10 +148,6 @@ impl MeshQuality {
         ]
     }
 
-    /// Names `quality_field` accepts.
-    pub const FIELD_NAMES: [&'static str; 5] =
-        ["quality:volume", "quality:radius_ratio", "quality:min_dihedral", "quality:max_dihedral", "quality:edge_ratio"];
-
     /// Write histograms of radius ratio, min and max dihedral angle and edge ratio to an SVG file.
     pub fn write_histogram(&self, path: &Path, title: &str) -> Result<()> {
         use plotters::prelude::*;

@@ -197,10 +197,26 @@ impl TetMesh {
 
     /// World-space bounds (min, max).
     pub fn bounds(&self) -> (DVec3, DVec3) {
-        let rel: Vec<[f64; 3]> =
-            self.positions.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3().to_array()).collect();
-        let (lo, hi) = bounds_of(&rel);
+        let (lo, hi) = self
+            .positions
+            .par_iter()
+            .map(|p| {
+                let q = glam::Vec3::from_array(*p).as_dvec3();
+                (q, q)
+            })
+            .reduce(|| (DVec3::INFINITY, DVec3::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
         (lo + self.origin, hi + self.origin)
+    }
+
+    /// The longest tet edge: no chord of any tet is longer (the pre-integration table's length range).
+    pub fn longest_edge(&self) -> f64 {
+        (0..self.tet_count())
+            .into_par_iter()
+            .map(|t| {
+                let p = self.corners(t);
+                [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| (p[a] - p[b]).length()).fold(0.0, f64::max)
+            })
+            .reduce(|| 0.0, f64::max)
     }
 
     /// Bytes held by the mesh itself: positions, tets, fields and flags (not derived structures).
