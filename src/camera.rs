@@ -51,7 +51,8 @@ impl Camera {
         Camera { eye: center + toward * distance, target: center, up, projection, width, height }
     }
 
-    fn basis(&self) -> (DVec3, DVec3, DVec3) {
+    /// (forward, right, up): the orthonormal view basis; screen x runs along `right`, y along -`up`.
+    pub fn basis(&self) -> (DVec3, DVec3, DVec3) {
         let forward = (self.target - self.eye).normalize();
         let right = forward.cross(self.up).normalize();
         (forward, right, right.cross(forward))

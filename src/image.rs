@@ -18,6 +18,8 @@ pub struct ImageDiff {
     /// Root mean square over all pixels and the four channels.
     pub rmse: f64,
     pub max_abs: f64,
+    /// The pixel (x, y) where the largest difference is.
+    pub max_at: (u32, u32),
     /// 20 log10(1 / rmse), peak value 1; infinite for identical images.
     pub psnr_db: f64,
 }
@@ -72,16 +74,19 @@ impl Image {
                 self.width, self.height, other.width, other.height
             )));
         }
-        let (mut sum, mut max) = (0.0f64, 0.0f64);
-        for (a, b) in self.pixels.iter().zip(&other.pixels) {
+        let (mut sum, mut max, mut at) = (0.0f64, 0.0f64, 0usize);
+        for (i, (a, b)) in self.pixels.iter().zip(&other.pixels).enumerate() {
             for k in 0..4 {
                 let d = (a[k] as f64 - b[k] as f64).abs();
                 sum += d * d;
-                max = max.max(d);
+                if d > max {
+                    (max, at) = (d, i);
+                }
             }
         }
+        let max_at = ((at % self.width.max(1) as usize) as u32, (at / self.width.max(1) as usize) as u32);
         let rmse = (sum / (4.0 * self.pixels.len().max(1) as f64)).sqrt();
-        Ok(ImageDiff { rmse, max_abs: max, psnr_db: if rmse > 0.0 { -20.0 * rmse.log10() } else { f64::INFINITY } })
+        Ok(ImageDiff { rmse, max_abs: max, max_at, psnr_db: if rmse > 0.0 { -20.0 * rmse.log10() } else { f64::INFINITY } })
     }
 
     /// Per-pixel max channel difference as an opaque heat map (black 0, white `scale` and above).

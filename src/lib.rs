@@ -12,6 +12,7 @@ pub mod io;
 pub mod iso;
 pub mod mesh;
 pub mod optics;
+pub mod project;
 pub mod raycast;
 
 pub use error::{Error, Result};

@@ -28,7 +28,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&d)?);
     } else {
-        println!("RMSE {:.6e}  max abs {:.6e}  PSNR {:.2} dB", d.rmse, d.max_abs, d.psnr_db);
+        println!("RMSE {:.6e}  max abs {:.6e} at pixel ({}, {})  PSNR {:.2} dB", d.rmse, d.max_abs, d.max_at.0, d.max_at.1, d.psnr_db);
     }
     Ok(())
 }

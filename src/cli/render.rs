@@ -7,7 +7,8 @@ use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::optics::transfer_function::srgb_to_linear;
-use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster, RenderStats};
+use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
+use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
 use tetvr::FieldSelection;
 
 #[derive(clap::Args)]
@@ -25,8 +26,17 @@ pub struct Args {
     /// Field to render (default: the first field in the file).
     #[arg(long)]
     field: Option<String>,
-    #[arg(long, default_value = "raycast", value_parser = ["raycast"])]
+    /// raycast: cell-to-cell ray casting; project: Shirley-Tuchman cell projection.
+    #[arg(long, default_value = "raycast", value_parser = ["raycast", "project"])]
     method: String,
+    /// Visibility order for --method project: mpvo (exact, with gap constraints for non-convex meshes
+    /// and cycle detection) or centroid (by cell-centre depth, approximate, needs no adjacency).
+    #[arg(long, default_value = "mpvo", value_parser = ["mpvo", "centroid"])]
+    sort: String,
+    /// Interpolation across projected triangles for --method project: perspective (exact) or linear
+    /// (the classic screen-space approximation, for comparison).
+    #[arg(long, default_value = "perspective", value_parser = ["perspective", "linear"])]
+    interpolation: String,
     #[arg(long, default_value = "cpu", value_parser = ["cpu"])]
     backend: String,
     /// Transfer function: a preset (viridis, cool-warm, grayscale) or a ParaView colormap .json.
@@ -136,7 +146,7 @@ fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
 }
 
 #[derive(Serialize)]
-struct Stats<'a> {
+struct Stats<'a, R: Serialize> {
     file: &'a str,
     field: &'a str,
     method: &'a str,
@@ -146,7 +156,7 @@ struct Stats<'a> {
     height: u32,
     tets: usize,
     #[serde(flatten)]
-    render: RenderStats,
+    render: R,
     table_ms: f64,
     load_ms: f64,
 }
@@ -179,7 +189,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let tf = transfer_function(&args.tf, range, args.max_opacity, unit)?;
     let projection = if args.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: args.fov } };
     let camera = Camera::framing(bounds, args.azimuth, args.elevation, projection, args.size.0, args.size.1);
-    let caster = Raycaster::new(mesh, &field)?.with_isosurfaces(args.isos.clone())?;
 
     let table_start = Instant::now();
     let table;
@@ -205,21 +214,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         bar.inc(n);
     };
-    let settings = RaycastSettings { early_termination: ert, ..Default::default() };
-    let (image, stats) = caster.render(&camera, integrator, settings, &progress);
+    let (image, summary, stats) = if args.method == "project" {
+        if !args.isos.is_empty() {
+            anyhow::bail!("--iso is drawn by --method raycast; extract isosurfaces as meshes with `tetvr iso`");
+        }
+        let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
+        let projector = Projector::new(mesh, &field, sort)?;
+        let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
+        let settings = ProjectSettings { interpolation, early_termination: ert };
+        let (image, stats) = projector.render(&camera, integrator, settings, &progress);
+        let summary = project_summary(&stats, &args.sort);
+        (image, summary, serde_json::to_value(stats)?)
+    } else {
+        let caster = Raycaster::new(mesh, &field)?.with_isosurfaces(args.isos.clone())?;
+        let settings = RaycastSettings { early_termination: ert, ..Default::default() };
+        let (image, stats) = caster.render(&camera, integrator, settings, &progress);
+        let summary = format!(
+            "{:.1} ms ({:.1} M tet steps/s), {} lost, {} stuck rays",
+            stats.ms, stats.million_steps_per_s, stats.lost_rays, stats.stuck_rays
+        );
+        (image, summary, serde_json::to_value(stats)?)
+    };
     bar.finish_and_clear();
     image.save(&args.output, args.background)?;
-    println!(
-        "{}: {}x{} {} in {:.1} ms ({:.1} M tet steps/s), {} lost, {} stuck rays",
-        args.output.display(),
-        args.size.0,
-        args.size.1,
-        name,
-        stats.ms,
-        stats.million_steps_per_s,
-        stats.lost_rays,
-        stats.stuck_rays
-    );
+    println!("{}: {}x{} {} {}: {summary}", args.output.display(), args.size.0, args.size.1, args.method, name);
     if let Some(path) = &args.stats {
         let s = Stats {
             file: &input.label,
@@ -237,4 +255,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         std::fs::write(path, serde_json::to_string_pretty(&s)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// One line on what a projection did: time, order, anomalies.
+pub fn project_summary(stats: &ProjectStats, sort: &str) -> String {
+    let o = &stats.order;
+    let mut line = format!(
+        "{:.1} ms ({:.2} M tets/s; {sort} sort {:.1} ms), {} fragments",
+        stats.ms, stats.million_tets_per_s, o.sort_ms, stats.fragments
+    );
+    if o.gap_constraints > 0 {
+        line += &format!(", {} gap constraints (non-convex)", o.gap_constraints);
+    }
+    if o.cycle_breaks > 0 {
+        line += &format!(", {} cells in visibility cycles, {} cycle breaks", o.cycle_cells, o.cycle_breaks);
+    }
+    if let Some(c) = o.order_conflicts.filter(|&c| c > 0) {
+        line += &format!(", {c} order conflicts");
+    }
+    if stats.clipped_tets > 0 {
+        line += &format!(", {} tets clipped at the near plane", stats.clipped_tets);
+    }
+    line
 }

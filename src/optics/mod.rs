@@ -1,9 +1,11 @@
 //! Optics shared by every method: transfer function, the emission-absorption segment integral, and the
 //! pre-integration table.
 
+pub mod integrator;
 pub mod preintegration;
 pub mod segment;
 pub mod transfer_function;
 
+pub use integrator::Integrator;
 pub use preintegration::PreintegrationTable;
 pub use transfer_function::TransferFunction;

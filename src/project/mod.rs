@@ -1,0 +1,280 @@
+//! Cell projection (Shirley–Tuchman) on the CPU: every tet is projected, split into 3 or 4 triangles
+//! around its thick vertex (`classify`), put in visibility order (`order`), and rasterized with exact
+//! coverage into screen tiles (`raster`), each covered pixel taking one pre-integrated segment, composited
+//! front to back. The segments are the ones the ray caster integrates, so with an exact order the two
+//! methods agree to rounding.
+//!
+//! Parallel with rayon: tets are binned into 64 x 64 pixel tiles in visibility order (chunks of the
+//! order bin in parallel, each tile then reads the chunks in order), and tiles are drawn in parallel.
+//! Builds only what the sort needs: the face adjacency for MPVO, nothing for the centroid sort.
+
+pub mod classify;
+pub mod order;
+pub mod raster;
+pub mod screen;
+
+use crate::camera::Camera;
+use crate::image::Image;
+use crate::mesh::{Association, FaceAdjacency, TetMesh};
+use crate::optics::Integrator;
+use crate::Result;
+use classify::{classify, Class};
+use glam::Vec3;
+pub use order::{OrderStats, VisibilityGraph, VisibilitySort};
+pub use raster::Interpolation;
+use raster::{ClippedTet, Shading, Tile};
+use rayon::prelude::*;
+use screen::{ScreenTransform, ScreenVertex};
+use std::time::Instant;
+
+#[derive(Debug, Clone, Copy)]
+pub struct ProjectSettings {
+    pub interpolation: Interpolation,
+    /// Stop compositing into a pixel once its opacity reaches this (1.0 = never).
+    pub early_termination: f64,
+}
+
+impl Default for ProjectSettings {
+    fn default() -> Self {
+        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 0.99 }
+    }
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct ProjectStats {
+    /// The frame: projection, sort and drawing (not `setup_ms`).
+    pub ms: f64,
+    /// Building the face adjacency (MPVO only), once per mesh.
+    pub setup_ms: f64,
+    /// Vertices to the screen.
+    pub project_ms: f64,
+    #[serde(flatten)]
+    pub order: OrderStats,
+    /// Binning, classification, rasterization and compositing.
+    pub draw_ms: f64,
+    pub tets: u64,
+    /// Tets behind the eye.
+    pub culled_tets: u64,
+    /// Tets that cover no pixel centre.
+    pub empty_tets: u64,
+    /// Tets crossing the near plane or far off screen, drawn by exact per-pixel ray clipping.
+    pub clipped_tets: u64,
+    pub three_triangle_tets: u64,
+    pub four_triangle_tets: u64,
+    /// Tets with a face seen edge-on or an edge seen end-on (some triangle of zero area).
+    pub degenerate_tets: u64,
+    pub fragments: u64,
+    pub million_tets_per_s: f64,
+    /// Mesh, adjacency, visibility graph, screen vertices, order and bins, plus the table, per tet.
+    pub bytes_per_tet: f64,
+}
+
+pub struct Projector<'a> {
+    mesh: &'a TetMesh,
+    field: &'a crate::Field,
+    sort: VisibilitySort,
+    adjacency: Option<FaceAdjacency>,
+    setup_ms: f64,
+}
+
+const TILE: u32 = 64;
+const CLIPPED: u32 = 1 << 31;
+
+/// Per-chunk binning counts: culled, empty, clipped.
+type BinCounts = [u64; 3];
+
+impl<'a> Projector<'a> {
+    /// A projector for one field; MPVO builds the face adjacency, the centroid sort builds nothing.
+    pub fn new(mesh: &'a TetMesh, field_name: &str, sort: VisibilitySort) -> Result<Projector<'a>> {
+        if mesh.tet_count() >= CLIPPED as usize {
+            return Err(crate::Error::Usage(format!("{} tets: projection handles at most 2^31 - 1", mesh.tet_count())));
+        }
+        let field = mesh.field(field_name)?;
+        let start = Instant::now();
+        let adjacency = match sort {
+            VisibilitySort::Mpvo => Some(FaceAdjacency::build(mesh)?),
+            VisibilitySort::Centroid => None,
+        };
+        Ok(Projector { mesh, field, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    /// Also build the adjacency for a centroid sort, to count the visibility relations it violates.
+    pub fn with_conflict_count(mut self) -> Result<Self> {
+        if self.adjacency.is_none() {
+            let start = Instant::now();
+            self.adjacency = Some(FaceAdjacency::build(self.mesh)?);
+            self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
+        }
+        Ok(self)
+    }
+
+    fn scalars(&self, t: usize, ids: [u32; 4]) -> [f32; 4] {
+        match self.field.association {
+            Association::Point => ids.map(|v| self.field.values[v as usize]),
+            Association::Cell => [self.field.values[t]; 4],
+        }
+    }
+
+    /// Render; `progress` is told how many pixels each finished tile holds.
+    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: ProjectSettings, progress: &(dyn Fn(u64) + Sync)) -> (Image, ProjectStats) {
+        let start = Instant::now();
+        let view = ScreenTransform::new(camera, self.mesh.origin());
+        let screen: Vec<ScreenVertex> = self.mesh.positions().par_iter().map(|p| view.vertex(Vec3::from_array(*p).as_dvec3())).collect();
+        let project_ms = start.elapsed().as_secs_f64() * 1e3;
+
+        let sort_start = Instant::now();
+        let mut order_stats = OrderStats::default();
+        let mut graph_bytes = 0;
+        let order = match (self.sort, &self.adjacency) {
+            (VisibilitySort::Mpvo, Some(adjacency)) => {
+                let graph = VisibilityGraph::build(self.mesh, adjacency, &view);
+                graph_bytes = graph.memory_bytes();
+                graph.order(self.mesh, adjacency, &view, &mut order_stats)
+            }
+            _ => order::centroid_order(self.mesh, &view),
+        };
+        order_stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
+
+        let draw_start = Instant::now();
+        let (tiles_x, tiles_y) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
+        let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
+        let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, tiles_x, tiles_y)).collect();
+        let (columns, rows) = view.length_factors();
+        let shading = Shading { integrator, interpolation: settings.interpolation, max_alpha: settings.early_termination as f32 };
+        let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tiles_x * tiles_y)
+            .into_par_iter()
+            .map(|index| {
+                let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
+                let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
+                let mut pixels = vec![[0f32; 4]; (width * height) as usize];
+                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows };
+                let mut counts = [0u64; 4];
+                for (bins, _) in &chunks {
+                    for &entry in &bins[index as usize] {
+                        self.draw(entry, &screen, &view, &mut tile, &shading, index, tiles_x, &mut counts);
+                    }
+                }
+                progress((width * height) as u64);
+                (index, pixels, counts)
+            })
+            .collect();
+        let mut image = Image::new(camera.width, camera.height);
+        let mut counts = [0u64; 4];
+        for (index, pixels, c) in tiles {
+            let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
+            let width = TILE.min(camera.width - x0);
+            for (row, line) in pixels.chunks(width as usize).enumerate() {
+                let at = ((y0 + row as u32) * camera.width + x0) as usize;
+                image.pixels[at..at + width as usize].copy_from_slice(line);
+            }
+            for k in 0..4 {
+                counts[k] += c[k];
+            }
+        }
+        let binned: BinCounts = chunks.iter().fold([0; 3], |acc, (_, c)| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
+        let bin_entries: usize = chunks.iter().map(|(bins, _)| bins.iter().map(Vec::len).sum::<usize>()).sum();
+        let draw_ms = draw_start.elapsed().as_secs_f64() * 1e3;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        if self.sort == VisibilitySort::Centroid {
+            order_stats.order_conflicts = self.adjacency.as_ref().map(|adjacency| VisibilityGraph::build(self.mesh, adjacency, &view).conflicts(adjacency, &order));
+        }
+        let table_bytes = match integrator {
+            Integrator::Table(t) => t.memory_bytes(),
+            _ => 0,
+        };
+        let bytes = self.mesh.memory_bytes()
+            + self.adjacency.as_ref().map_or(0, FaceAdjacency::memory_bytes)
+            + graph_bytes
+            + std::mem::size_of_val(screen.as_slice())
+            + order.len() * 4
+            + bin_entries * 4
+            + table_bytes;
+        let tets = self.mesh.tet_count() as u64;
+        let stats = ProjectStats {
+            ms,
+            setup_ms: self.setup_ms,
+            project_ms,
+            order: order_stats,
+            draw_ms,
+            tets,
+            culled_tets: binned[0],
+            empty_tets: binned[1],
+            clipped_tets: binned[2],
+            three_triangle_tets: counts[0],
+            four_triangle_tets: counts[1],
+            degenerate_tets: counts[2],
+            fragments: counts[3],
+            million_tets_per_s: tets as f64 / (ms * 1e3),
+            bytes_per_tet: bytes as f64 / tets.max(1) as f64,
+        };
+        (image, stats)
+    }
+
+    /// Bin one chunk of the order into tiles (keeping the order within each tile).
+    fn bin(&self, chunk: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
+        let mut bins = vec![Vec::new(); (tiles_x * tiles_y) as usize];
+        let mut counts = [0u64; 3];
+        for &t in chunk {
+            let ids = self.mesh.tets()[t as usize];
+            let v = ids.map(|i| screen[i as usize]);
+            let (entry, bounds) = if v.iter().any(|q| q.clipped != 0) {
+                if v.iter().all(|q| (q.z as f64) < view.z_near) {
+                    counts[0] += 1;
+                    continue;
+                }
+                counts[2] += 1;
+                (t | CLIPPED, raster::clipped_bounds(&self.mesh.corners(t as usize), view))
+            } else {
+                (t, pixel_bounds(&v, view))
+            };
+            let Some((x0, y0, x1, y1)) = bounds else {
+                counts[1] += 1;
+                continue;
+            };
+            for ty in y0 / TILE..=y1 / TILE {
+                for tx in x0 / TILE..=x1 / TILE {
+                    bins[(ty * tiles_x + tx) as usize].push(entry);
+                }
+            }
+        }
+        (bins, counts)
+    }
+
+    /// Draw one binned tet into the tile; counts classes once per tet (in its first tile) and fragments.
+    #[allow(clippy::too_many_arguments)]
+    fn draw(&self, entry: u32, screen: &[ScreenVertex], view: &ScreenTransform, tile: &mut Tile, shading: &Shading, index: u32, tiles_x: u32, counts: &mut [u64; 4]) {
+        let t = (entry & !CLIPPED) as usize;
+        let ids = self.mesh.tets()[t];
+        let s = self.scalars(t, ids);
+        if entry & CLIPPED != 0 {
+            let corners = self.mesh.corners(t);
+            counts[3] += ClippedTet::new(corners, s, view).draw(tile, view, shading);
+            return;
+        }
+        let v = ids.map(|i| screen[i as usize]);
+        let splat = classify(&v, ids, s, view.perspective);
+        let first_tile = pixel_bounds(&v, view).is_some_and(|(x0, y0, _, _)| (y0 / TILE) * tiles_x + x0 / TILE == index);
+        if first_tile {
+            match splat.class {
+                Class::Three => counts[0] += 1,
+                Class::Four => counts[1] += 1,
+                Class::Flat => {}
+            }
+            counts[2] += splat.degenerate as u64;
+        }
+        for tri in &splat.triangles[..splat.count] {
+            counts[3] += raster::draw_triangle(tile, tri, shading);
+        }
+    }
+}
+
+/// Inclusive pixel bounds of the pixel centres a tet's screen bounding box holds, or None.
+fn pixel_bounds(v: &[ScreenVertex; 4], view: &ScreenTransform) -> Option<(u32, u32, u32, u32)> {
+    let (lo_x, hi_x) = v.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), q| (a.min(q.x), b.max(q.x)));
+    let (lo_y, hi_y) = v.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), q| (a.min(q.y), b.max(q.y)));
+    let first = |lo: f32| (lo as f64 - 0.5).ceil().max(0.0);
+    let last = |hi: f32, n: u32| (hi as f64 - 0.5).floor().min(n as f64 - 1.0);
+    let (x0, x1) = (first(lo_x), last(hi_x, view.width));
+    let (y0, y1) = (first(lo_y), last(hi_y, view.height));
+    (x0 <= x1 && y0 <= y1).then_some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
+}

@@ -1,0 +1,354 @@
+//! Visibility order: which tets to composite first.
+//!
+//! **MPVO** (Williams 1992): two tets sharing a face are ordered by the side of the face's plane the eye
+//! is on (for orthographic views, by the face normal against the view direction); any topological order
+//! of these "in front of" relations draws every pixel's cells front to back, provided the mesh is convex.
+//! The plane test is made once per face in a canonical vertex order (ascending global index), so both
+//! tets of a face always agree and the relation is exactly antisymmetric.
+//!
+//! **Non-convex meshes**: a ray can leave the mesh and re-enter it; the cells on either side of such a gap
+//! share no face, so MPVO alone does not order them (a concave cell can be drawn after what it hides).
+//! As in XMPVO (Silva, Mitchell & Williams 1998), the boundary faces are sampled at every pixel centre
+//! and sorted by depth along the pixel's ray; wherever the ray exits the mesh through a face of cell a
+//! and next enters through a face of cell b, the constraint "a before b" is added. The renderer samples
+//! exactly these rays, so the order is exact for the picture drawn.
+//!
+//! **Cycles**: non-Delaunay meshes (and three mutually overlapping cells) can have cyclic relations,
+//! which no order satisfies. When the topological sort stalls, tetvr counts the cells in cycles (strongly
+//! connected components of two or more cells), then breaks each stall by drawing the remaining cell
+//! nearest the eye (by centroid depth) before the cells still in front of it, and reports how many
+//! cycle breaks and how many broken relations that took.
+//!
+//! **Centroid sort**: tets by the view depth of their centroid (what VTK's projected-tetrahedra mapper
+//! does): fast, no adjacency needed, approximate. `order_conflicts` counts the relations it violates.
+
+use super::raster::clipped_bounds;
+use super::screen::ScreenTransform;
+use crate::mesh::adjacency::BOUNDARY;
+use crate::mesh::split::TET_FACES;
+use crate::mesh::{FaceAdjacency, TetMesh};
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VisibilitySort {
+    Mpvo,
+    Centroid,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct OrderStats {
+    pub sort_ms: f64,
+    /// Constraints between cells seen one behind the other through a gap of a non-convex mesh.
+    pub gap_constraints: u64,
+    /// Cells in visibility cycles (strongly connected components of two or more cells).
+    pub cycle_cells: u64,
+    /// Stalls of the topological sort broken by drawing a cell early.
+    pub cycle_breaks: u64,
+    /// Visibility relations (face and gap) the order violates; None when not measured (a centroid sort
+    /// without adjacency).
+    pub order_conflicts: Option<u64>,
+}
+
+/// The "in front of" relation between cells: per tet, the faces whose neighbour is behind it, its
+/// number of neighbours in front, and the gap constraints.
+pub struct VisibilityGraph {
+    /// Bit k: the neighbour across face k is behind this tet (this tet is drawn first).
+    behind: Vec<u8>,
+    in_front: Vec<u32>,
+    /// (front cell, back cell), sorted.
+    gaps: Vec<(u32, u32)>,
+}
+
+/// Where the eye is relative to face `ids` (outward order): +1 outside, -1 inside, 0 on its plane.
+/// Evaluated on the vertices in ascending index order, so the two tets of a face get exact opposites.
+fn eye_side(positions: &[[f32; 3]], ids: [u32; 3], view: &ScreenTransform) -> i32 {
+    let mut sorted = ids;
+    let mut parity = 1;
+    for (i, j) in [(0, 1), (1, 2), (0, 1)] {
+        if sorted[i] > sorted[j] {
+            sorted.swap(i, j);
+            parity = -parity;
+        }
+    }
+    let p = sorted.map(|v| Vec3::from_array(positions[v as usize]).as_dvec3());
+    let n = (p[1] - p[0]).cross(p[2] - p[0]);
+    let side = if view.perspective { n.dot(view.eye - p[0]) } else { -n.dot(view.forward) };
+    if side > 0.0 {
+        parity
+    } else if side < 0.0 {
+        -parity
+    } else {
+        0
+    }
+}
+
+impl VisibilityGraph {
+    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform) -> VisibilityGraph {
+        let positions = mesh.positions();
+        let (behind, mut in_front): (Vec<u8>, Vec<u32>) = mesh
+            .tets()
+            .par_iter()
+            .enumerate()
+            .map(|(t, ids)| {
+                let (mut mask, mut count) = (0u8, 0u32);
+                for (k, face) in TET_FACES.iter().enumerate() {
+                    if adjacency.neighbor(t, k) == BOUNDARY {
+                        continue;
+                    }
+                    match eye_side(positions, face.map(|i| ids[i]), view) {
+                        1 => count += 1,
+                        -1 => mask |= 1 << k,
+                        _ => {}
+                    }
+                }
+                (mask, count)
+            })
+            .unzip();
+        let gaps = gap_constraints(mesh, adjacency, view);
+        for &(_, b) in &gaps {
+            in_front[b as usize] += 1;
+        }
+        VisibilityGraph { behind, in_front, gaps }
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.behind.len() + self.in_front.len() * 4 + self.gaps.len() * 8
+    }
+
+    /// The cells drawn right after `t`: neighbours behind it and gap constraints from it.
+    fn successors<'a>(&'a self, adjacency: &'a FaceAdjacency, t: u32) -> impl Iterator<Item = u32> + 'a {
+        let mask = self.behind[t as usize];
+        let faces = (0..4).filter(move |k| mask & (1 << k) != 0).map(move |k| adjacency.neighbor(t as usize, k) / 4);
+        let start = self.gaps.partition_point(|&(a, _)| a < t);
+        let gaps = self.gaps[start..].iter().take_while(move |&&(a, _)| a == t).map(|&(_, b)| b);
+        faces.chain(gaps)
+    }
+
+    /// A front-to-back order of all tets (a topological sort, level by level in parallel), with cycles
+    /// counted and broken.
+    pub fn order(&self, mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, stats: &mut OrderStats) -> Vec<u32> {
+        let n = self.in_front.len();
+        let remaining: Vec<AtomicU32> = self.in_front.iter().map(|&c| AtomicU32::new(c)).collect();
+        let mut order = Vec::with_capacity(n);
+        let mut frontier: Vec<u32> = (0..n as u32).into_par_iter().filter(|&t| self.in_front[t as usize] == 0).collect();
+        let mut by_depth: Option<(Vec<u32>, usize)> = None;
+        stats.gap_constraints = self.gaps.len() as u64;
+        let mut broken = 0u64;
+        loop {
+            while !frontier.is_empty() {
+                order.extend_from_slice(&frontier);
+                frontier = self.next_level(adjacency, &frontier, &remaining);
+            }
+            if order.len() >= n {
+                break;
+            }
+            // Stalled: every cell left has a cell in front of it that is also left.
+            let (list, next) = by_depth.get_or_insert_with(|| {
+                let left: Vec<u32> = (0..n as u32).filter(|&t| remaining[t as usize].load(Ordering::Relaxed) > 0).collect();
+                stats.cycle_cells = self.cycle_cells(adjacency, &left, &remaining);
+                (centroid_order_of(mesh, view, left), 0)
+            });
+            while remaining[list[*next] as usize].load(Ordering::Relaxed) == 0 {
+                *next += 1;
+            }
+            let forced = list[*next];
+            broken += remaining[forced as usize].swap(0, Ordering::Relaxed) as u64;
+            stats.cycle_breaks += 1;
+            frontier = vec![forced];
+        }
+        stats.order_conflicts = Some(broken);
+        order
+    }
+
+    fn next_level(&self, adjacency: &FaceAdjacency, frontier: &[u32], remaining: &[AtomicU32]) -> Vec<u32> {
+        let release = |out: &mut Vec<u32>, t: u32| {
+            for u in self.successors(adjacency, t) {
+                // Saturating: a cell drawn early to break a cycle may still be released later.
+                let before = remaining[u as usize].fetch_update(Ordering::Relaxed, Ordering::Relaxed, |c| c.checked_sub(1));
+                if before == Ok(1) {
+                    out.push(u);
+                }
+            }
+        };
+        if frontier.len() < 4096 {
+            let mut out = Vec::new();
+            frontier.iter().for_each(|&t| release(&mut out, t));
+            return out;
+        }
+        frontier
+            .par_chunks(1024)
+            .fold(Vec::new, |mut out, chunk| {
+                chunk.iter().for_each(|&t| release(&mut out, t));
+                out
+            })
+            .reduce(Vec::new, |mut a, mut b| {
+                a.append(&mut b);
+                a
+            })
+    }
+
+    /// Cells of `left` in strongly connected components of two or more (iterative Tarjan).
+    fn cycle_cells(&self, adjacency: &FaceAdjacency, left: &[u32], remaining: &[AtomicU32]) -> u64 {
+        const NONE: u32 = u32::MAX;
+        let local: std::collections::HashMap<u32, u32> = left.iter().enumerate().map(|(i, &t)| (t, i as u32)).collect();
+        let succ = |i: u32| -> Vec<u32> {
+            self.successors(adjacency, left[i as usize])
+                .filter(|u| remaining[*u as usize].load(Ordering::Relaxed) > 0)
+                .filter_map(|u| local.get(&u).copied())
+                .collect()
+        };
+        let m = left.len();
+        let (mut index, mut low, mut on_stack) = (vec![NONE; m], vec![0u32; m], vec![false; m]);
+        let (mut stack, mut next_index, mut in_cycles) = (Vec::new(), 0u32, 0u64);
+        for root in 0..m as u32 {
+            if index[root as usize] != NONE {
+                continue;
+            }
+            let mut calls: Vec<(u32, Vec<u32>, usize)> = vec![(root, succ(root), 0)];
+            index[root as usize] = next_index;
+            low[root as usize] = next_index;
+            next_index += 1;
+            stack.push(root);
+            on_stack[root as usize] = true;
+            while let Some((v, edges, at)) = calls.last_mut() {
+                let v = *v;
+                if *at < edges.len() {
+                    let w = edges[*at];
+                    *at += 1;
+                    if index[w as usize] == NONE {
+                        index[w as usize] = next_index;
+                        low[w as usize] = next_index;
+                        next_index += 1;
+                        stack.push(w);
+                        on_stack[w as usize] = true;
+                        calls.push((w, succ(w), 0));
+                    } else if on_stack[w as usize] {
+                        low[v as usize] = low[v as usize].min(index[w as usize]);
+                    }
+                    continue;
+                }
+                calls.pop();
+                if let Some((parent, _, _)) = calls.last() {
+                    low[*parent as usize] = low[*parent as usize].min(low[v as usize]);
+                }
+                if low[v as usize] == index[v as usize] {
+                    let mut size = 0u64;
+                    while let Some(w) = stack.pop() {
+                        on_stack[w as usize] = false;
+                        size += 1;
+                        if w == v {
+                            break;
+                        }
+                    }
+                    if size > 1 {
+                        in_cycles += size;
+                    }
+                }
+            }
+        }
+        in_cycles
+    }
+
+    /// Relations `order` violates: a cell drawn after one that is behind it.
+    pub fn conflicts(&self, adjacency: &FaceAdjacency, order: &[u32]) -> u64 {
+        let mut position = vec![0u32; order.len()];
+        for (i, &t) in order.iter().enumerate() {
+            position[t as usize] = i as u32;
+        }
+        (0..order.len() as u32)
+            .into_par_iter()
+            .map(|t| self.successors(adjacency, t).filter(|&u| position[u as usize] < position[t as usize]).count() as u64)
+            .sum()
+    }
+}
+
+/// The view depth of each tet's centroid, front to back.
+pub fn centroid_order(mesh: &TetMesh, view: &ScreenTransform) -> Vec<u32> {
+    centroid_order_of(mesh, view, (0..mesh.tet_count() as u32).collect())
+}
+
+fn centroid_order_of(mesh: &TetMesh, view: &ScreenTransform, tets: Vec<u32>) -> Vec<u32> {
+    let positions = mesh.positions();
+    let forward = view.forward.as_vec3();
+    let eye = view.eye.as_vec3();
+    let mut keyed: Vec<u64> = tets
+        .par_iter()
+        .map(|&t| {
+            let ids = mesh.tets()[t as usize];
+            let c = ids.iter().fold(Vec3::ZERO, |acc, &v| acc + Vec3::from_array(positions[v as usize])) * 0.25;
+            let depth = (c - eye).dot(forward);
+            // f32 bits made monotone as unsigned integers (negative depths first).
+            let bits = depth.to_bits();
+            let key = if bits >> 31 == 1 { !bits } else { bits | 0x8000_0000 };
+            (key as u64) << 32 | t as u64
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|k| k as u32).collect()
+}
+
+/// One boundary-face sample on a pixel's ray.
+#[derive(Clone, Copy)]
+struct BoundaryHit {
+    pixel: u32,
+    depth: f32,
+    tet: u32,
+    entering: bool,
+}
+
+/// "a before b" wherever a pixel ray leaves the mesh through a face of a and next enters through b.
+fn gap_constraints(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform) -> Vec<(u32, u32)> {
+    let positions = mesh.positions();
+    let mut hits: Vec<BoundaryHit> = adjacency
+        .boundary_faces()
+        .par_iter()
+        .fold(Vec::new, |mut out, &code| {
+            let (t, f) = ((code / 4) as usize, (code % 4) as usize);
+            let ids = TET_FACES[f].map(|i| mesh.tets()[t][i]);
+            let p = ids.map(|v| Vec3::from_array(positions[v as usize]).as_dvec3());
+            let n = (p[1] - p[0]).cross(p[2] - p[0]);
+            let entering = if view.perspective { n.dot(view.eye - p[0]) > 0.0 } else { n.dot(view.forward) < 0.0 };
+            let Some((x0, y0, x1, y1)) = clipped_bounds(&p, view) else { return out };
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let (o, d) = view.ray(x, y);
+                    if let Some(depth) = ray_triangle(o, d, &p) {
+                        out.push(BoundaryHit { pixel: y * view.width + x, depth: depth as f32, tet: t as u32, entering });
+                    }
+                }
+            }
+            out
+        })
+        .reduce(Vec::new, |mut a, mut b| {
+            a.append(&mut b);
+            a
+        });
+    hits.par_sort_unstable_by(|a, b| a.pixel.cmp(&b.pixel).then(a.depth.total_cmp(&b.depth)));
+    let mut pairs: Vec<(u32, u32)> = hits
+        .windows(2)
+        .filter(|w| w[0].pixel == w[1].pixel && !w[0].entering && w[1].entering && w[1].depth > w[0].depth && w[0].tet != w[1].tet)
+        .map(|w| (w[0].tet, w[1].tet))
+        .collect();
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// The ray parameter (>= 0) where `o + t d` meets triangle `p` (edges inclusive), if it does.
+fn ray_triangle(o: DVec3, d: DVec3, p: &[DVec3; 3]) -> Option<f64> {
+    let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+    let h = d.cross(e2);
+    let det = e1.dot(h);
+    if det == 0.0 {
+        return None;
+    }
+    let s = o - p[0];
+    let u = s.dot(h) / det;
+    let q = s.cross(e1);
+    let v = d.dot(q) / det;
+    let t = e2.dot(q) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t >= 0.0).then_some(t)
+}
