@@ -61,6 +61,8 @@ pub struct ProjectStats {
     pub clipped_tets: u64,
     pub three_triangle_tets: u64,
     pub four_triangle_tets: u64,
+    /// Tets seen as a line or a point (all four faces edge-on): no area, nothing to draw.
+    pub flat_tets: u64,
     /// Tets with a face seen edge-on or an edge seen end-on (some triangle of zero area).
     pub degenerate_tets: u64,
     pub fragments: u64,
@@ -127,7 +129,7 @@ impl<'a> Projector<'a> {
         let mut graph_bytes = 0;
         let order = match (self.sort, &self.adjacency) {
             (VisibilitySort::Mpvo, Some(adjacency)) => {
-                let graph = VisibilityGraph::build(self.mesh, adjacency, &view);
+                let graph = VisibilityGraph::build(self.mesh, adjacency, &view, &screen);
                 graph_bytes = graph.memory_bytes();
                 graph.order(self.mesh, adjacency, &view, &mut order_stats)
             }
@@ -140,15 +142,15 @@ impl<'a> Projector<'a> {
         let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
         let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, tiles_x, tiles_y)).collect();
         let (columns, rows) = view.length_factors();
-        let shading = Shading { integrator, interpolation: settings.interpolation, max_alpha: settings.early_termination as f32 };
-        let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tiles_x * tiles_y)
+        let shading = Shading { integrator, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
+        let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 5])> = (0..tiles_x * tiles_y)
             .into_par_iter()
             .map(|index| {
                 let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
                 let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
                 let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows };
-                let mut counts = [0u64; 4];
+                let mut counts = [0u64; 5];
                 for (bins, _) in &chunks {
                     for &entry in &bins[index as usize] {
                         self.draw(entry, &screen, &view, &mut tile, &shading, index, tiles_x, &mut counts);
@@ -159,7 +161,7 @@ impl<'a> Projector<'a> {
             })
             .collect();
         let mut image = Image::new(camera.width, camera.height);
-        let mut counts = [0u64; 4];
+        let mut counts = [0u64; 5];
         for (index, pixels, c) in tiles {
             let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
             let width = TILE.min(camera.width - x0);
@@ -167,7 +169,7 @@ impl<'a> Projector<'a> {
                 let at = ((y0 + row as u32) * camera.width + x0) as usize;
                 image.pixels[at..at + width as usize].copy_from_slice(line);
             }
-            for k in 0..4 {
+            for k in 0..5 {
                 counts[k] += c[k];
             }
         }
@@ -176,7 +178,7 @@ impl<'a> Projector<'a> {
         let draw_ms = draw_start.elapsed().as_secs_f64() * 1e3;
         let ms = start.elapsed().as_secs_f64() * 1e3;
         if self.sort == VisibilitySort::Centroid {
-            order_stats.order_conflicts = self.adjacency.as_ref().map(|adjacency| VisibilityGraph::build(self.mesh, adjacency, &view).conflicts(adjacency, &order));
+            order_stats.order_conflicts = self.adjacency.as_ref().map(|adjacency| VisibilityGraph::build(self.mesh, adjacency, &view, &screen).conflicts(adjacency, &order));
         }
         let table_bytes = match integrator {
             Integrator::Table(t) => t.memory_bytes(),
@@ -202,6 +204,7 @@ impl<'a> Projector<'a> {
             clipped_tets: binned[2],
             three_triangle_tets: counts[0],
             four_triangle_tets: counts[1],
+            flat_tets: counts[4],
             degenerate_tets: counts[2],
             fragments: counts[3],
             million_tets_per_s: tets as f64 / (ms * 1e3),
@@ -240,9 +243,10 @@ impl<'a> Projector<'a> {
         (bins, counts)
     }
 
-    /// Draw one binned tet into the tile; counts classes once per tet (in its first tile) and fragments.
+    /// Draw one binned tet into the tile; counts once per tet (in its first tile) its class (three,
+    /// four, degenerate, flat: `counts` 0, 1, 2, 4), and every fragment (`counts[3]`).
     #[allow(clippy::too_many_arguments)]
-    fn draw(&self, entry: u32, screen: &[ScreenVertex], view: &ScreenTransform, tile: &mut Tile, shading: &Shading, index: u32, tiles_x: u32, counts: &mut [u64; 4]) {
+    fn draw(&self, entry: u32, screen: &[ScreenVertex], view: &ScreenTransform, tile: &mut Tile, shading: &Shading, index: u32, tiles_x: u32, counts: &mut [u64; 5]) {
         let t = (entry & !CLIPPED) as usize;
         let ids = self.mesh.tets()[t];
         let s = self.scalars(t, ids);
@@ -258,7 +262,7 @@ impl<'a> Projector<'a> {
             match splat.class {
                 Class::Three => counts[0] += 1,
                 Class::Four => counts[1] += 1,
-                Class::Flat => {}
+                Class::Flat => counts[4] += 1,
             }
             counts[2] += splat.degenerate as u64;
         }

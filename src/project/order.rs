@@ -22,8 +22,9 @@
 //! **Centroid sort**: tets by the view depth of their centroid (what VTK's projected-tetrahedra mapper
 //! does): fast, no adjacency needed, approximate. `order_conflicts` counts the relations it violates.
 
-use super::raster::clipped_bounds;
-use super::screen::ScreenTransform;
+use super::classify::Corner;
+use super::raster::{clipped_bounds, covered_depths};
+use super::screen::{ScreenTransform, ScreenVertex};
 use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{FaceAdjacency, TetMesh};
@@ -86,7 +87,7 @@ fn eye_side(positions: &[[f32; 3]], ids: [u32; 3], view: &ScreenTransform) -> i3
 }
 
 impl VisibilityGraph {
-    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform) -> VisibilityGraph {
+    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, screen: &[ScreenVertex]) -> VisibilityGraph {
         let positions = mesh.positions();
         let (behind, mut in_front): (Vec<u8>, Vec<u32>) = mesh
             .tets()
@@ -107,7 +108,7 @@ impl VisibilityGraph {
                 (mask, count)
             })
             .unzip();
-        let gaps = gap_constraints(mesh, adjacency, view);
+        let gaps = gap_constraints(mesh, adjacency, view, screen);
         for &(_, b) in &gaps {
             in_front[b as usize] += 1;
         }
@@ -140,7 +141,7 @@ impl VisibilityGraph {
         loop {
             while !frontier.is_empty() {
                 order.extend_from_slice(&frontier);
-                frontier = self.next_level(adjacency, &frontier, &remaining);
+                frontier = self.next_level(adjacency, &frontier, &remaining, by_depth.is_some());
             }
             if order.len() >= n {
                 break;
@@ -163,23 +164,25 @@ impl VisibilityGraph {
         order
     }
 
-    fn next_level(&self, adjacency: &FaceAdjacency, frontier: &[u32], remaining: &[AtomicU32]) -> Vec<u32> {
+    /// The cells whose last cell in front is in `frontier`. After a cycle break (`saturating`), a cell
+    /// drawn early may still be released by the cells in front of it: its count stays at zero.
+    fn next_level(&self, adjacency: &FaceAdjacency, frontier: &[u32], remaining: &[AtomicU32], saturating: bool) -> Vec<u32> {
         let release = |out: &mut Vec<u32>, t: u32| {
             for u in self.successors(adjacency, t) {
-                // Saturating: a cell drawn early to break a cycle may still be released later.
-                let before = remaining[u as usize].fetch_update(Ordering::Relaxed, Ordering::Relaxed, |c| c.checked_sub(1));
-                if before == Ok(1) {
+                let count = &remaining[u as usize];
+                let before = if saturating { count.fetch_update(Ordering::Relaxed, Ordering::Relaxed, |c| c.checked_sub(1)).unwrap_or(0) } else { count.fetch_sub(1, Ordering::Relaxed) };
+                if before == 1 {
                     out.push(u);
                 }
             }
         };
-        if frontier.len() < 4096 {
+        if frontier.len() < 512 {
             let mut out = Vec::new();
             frontier.iter().for_each(|&t| release(&mut out, t));
             return out;
         }
         frontier
-            .par_chunks(1024)
+            .par_chunks(256)
             .fold(Vec::new, |mut out, chunk| {
                 chunk.iter().for_each(|&t| release(&mut out, t));
                 out
@@ -300,7 +303,7 @@ struct BoundaryHit {
 }
 
 /// "a before b" wherever a pixel ray leaves the mesh through a face of a and next enters through b.
-fn gap_constraints(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform) -> Vec<(u32, u32)> {
+fn gap_constraints(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, screen: &[ScreenVertex]) -> Vec<(u32, u32)> {
     let positions = mesh.positions();
     let mut hits: Vec<BoundaryHit> = adjacency
         .boundary_faces()
@@ -311,12 +314,19 @@ fn gap_constraints(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTrans
             let p = ids.map(|v| Vec3::from_array(positions[v as usize]).as_dvec3());
             let n = (p[1] - p[0]).cross(p[2] - p[0]);
             let entering = if view.perspective { n.dot(view.eye - p[0]) > 0.0 } else { n.dot(view.forward) < 0.0 };
+            let v = ids.map(|i| screen[i as usize]);
+            let mut push = |x: u32, y: u32, depth: f64| out.push(BoundaryHit { pixel: y * view.width + x, depth: depth as f32, tet: t as u32, entering });
+            if v.iter().all(|q| q.clipped == 0) {
+                let corners = [0, 1, 2].map(|k| Corner { x: v[k].x, y: v[k].y, key: ids[k], z_front: v[k].z, z_back: v[k].z, s_front: 0.0, s_back: 0.0 });
+                covered_depths(&corners, view.width, view.height, view.perspective, &mut push);
+                return out;
+            }
             let Some((x0, y0, x1, y1)) = clipped_bounds(&p, view) else { return out };
             for y in y0..=y1 {
                 for x in x0..=x1 {
                     let (o, d) = view.ray(x, y);
                     if let Some(depth) = ray_triangle(o, d, &p) {
-                        out.push(BoundaryHit { pixel: y * view.width + x, depth: depth as f32, tet: t as u32, entering });
+                        push(x, y, depth);
                     }
                 }
             }

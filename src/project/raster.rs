@@ -51,6 +51,8 @@ pub struct Tile<'a> {
 pub struct Shading<'a> {
     pub integrator: Integrator<'a>,
     pub interpolation: Interpolation,
+    /// Perspective view: 1/z is linear on screen (orthographic: z itself is).
+    pub perspective: bool,
     /// Stop compositing into a pixel at this opacity.
     pub max_alpha: f32,
 }
@@ -87,6 +89,15 @@ struct Edge {
     owns: bool,
 }
 
+/// Where one edge limits a row: pixel centres `px` with `px > x` (Lower) or `px < x` (Upper), plus
+/// `px == x` when the edge owns it; or all of the row, or none of it (a horizontal edge).
+enum Limit {
+    Lower(f64, bool),
+    Upper(f64, bool),
+    All,
+    None,
+}
+
 impl Edge {
     fn new(a: &Corner, b: &Corner) -> Edge {
         let (lo, hi, sign) = if a.key <= b.key { (a, b, 1.0) } else { (b, a, -1.0) };
@@ -95,23 +106,77 @@ impl Edge {
         Edge { ax: lo.x as f64, ay: lo.y as f64, dx, dy, sign, owns: canonical_owns == (sign > 0.0) }
     }
 
-    /// Positive on the inside of a positively oriented triangle.
+    /// The edge function `sign * (dx (y - ay) - dy (x - ax))` is positive inside a positively oriented
+    /// triangle. Along the row `y` it changes sign at `x = ax + dx (y - ay) / dy`, computed from the
+    /// canonical end, so the triangle on the other side of the edge gets the same crossing.
     #[inline]
-    fn at(&self, x: f64, y: f64) -> f64 {
-        self.sign * (self.dx * (y - self.ay) - self.dy * (x - self.ax))
+    fn limit(&self, y: f64) -> Limit {
+        if self.dy == 0.0 {
+            let e = self.sign * self.dx * (y - self.ay);
+            return if e > 0.0 || (e == 0.0 && self.owns) { Limit::All } else { Limit::None };
+        }
+        let x = self.ax + self.dx * (y - self.ay) / self.dy;
+        if self.sign * self.dy < 0.0 {
+            Limit::Lower(x, self.owns)
+        } else {
+            Limit::Upper(x, self.owns)
+        }
     }
+}
 
-    #[inline]
-    fn covers(&self, e: f64) -> bool {
-        e > 0.0 || (e == 0.0 && self.owns)
+/// An attribute as a plane over the screen: `value = c + gx x + gy y`.
+#[derive(Clone, Copy)]
+struct Plane {
+    c: f64,
+    gx: f64,
+    gy: f64,
+}
+
+impl Plane {
+    fn through(p: [(f64, f64); 3], v: [f64; 3], inv_area: f64) -> Plane {
+        let (d1, d2) = ((p[1].0 - p[0].0, p[1].1 - p[0].1), (p[2].0 - p[0].0, p[2].1 - p[0].1));
+        let (v1, v2) = (v[1] - v[0], v[2] - v[0]);
+        let gx = (v1 * d2.1 - v2 * d1.1) * inv_area;
+        let gy = (v2 * d1.0 - v1 * d2.0) * inv_area;
+        Plane { c: v[0] - gx * p[0].0 - gy * p[0].1, gx, gy }
     }
+}
+
+/// floor for values well inside i64 (inlined, unlike libm's on baseline x86-64).
+#[inline]
+fn floor(v: f64) -> i64 {
+    let i = v as i64;
+    i - i64::from((i as f64) > v)
+}
+
+/// The pixels of one row (`y`: pixel centre) with centres inside all three edges, within [x0, x1].
+fn row_span(edges: &[Edge; 3], y: f64, x0: u32, x1: u32) -> Option<(u32, u32)> {
+    let (mut first, mut last) = (x0 as i64, x1 as i64);
+    for e in edges {
+        match e.limit(y) {
+            Limit::All => {}
+            Limit::None => return None,
+            // Pixel i has centre i + 0.5: the first with centre > x (>= x when owning), the last < x (<= x).
+            Limit::Lower(x, owns) => {
+                let f = floor(x - 0.5);
+                first = first.max(if owns && f as f64 == x - 0.5 { f } else { f + 1 });
+            }
+            Limit::Upper(x, owns) => {
+                let f = floor(x - 0.5);
+                last = last.min(if !owns && f as f64 == x - 0.5 { f - 1 } else { f });
+            }
+        }
+    }
+    (first <= last).then_some((first as u32, last as u32))
 }
 
 /// Rasterize one triangle (positive orientation; zero area covers nothing); returns fragments drawn.
 pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) -> u64 {
     let [c0, c1, c2] = tri;
-    let area = orient((c0.x as f64, c0.y as f64), (c1.x as f64, c1.y as f64), (c2.x as f64, c2.y as f64));
-    if !(area > 0.0) {
+    let p = [c0, c1, c2].map(|c| (c.x as f64, c.y as f64));
+    let area = orient(p[0], p[1], p[2]);
+    // Zero, negative or NaN area covers nothing.
+    if area.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return 0;
     }
     let (min_x, max_x) = (c0.x.min(c1.x).min(c2.x), c0.x.max(c1.x).max(c2.x));
@@ -119,47 +184,87 @@ pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) -> u
     let (Some((x0, x1)), Some((y0, y1))) = (Tile::span(min_x, max_x, tile.x0, tile.width), Tile::span(min_y, max_y, tile.y0, tile.height)) else {
         return 0;
     };
-    // Edge k is opposite corner k, so its (normalised) function is corner k's barycentric weight.
     let edges = [Edge::new(c1, c2), Edge::new(c2, c0), Edge::new(c0, c1)];
-    // Per corner: the attributes that are linear on screen.
-    let attrs: [[f64; 4]; 3] = [c0, c1, c2].map(|c| match shading.interpolation {
-        Interpolation::Perspective => {
-            let (zf, zb) = (1.0 / c.z_front as f64, 1.0 / c.z_back as f64);
-            [zf, c.s_front as f64 * zf, zb, c.s_back as f64 * zb]
+    // The attributes that are linear on screen, as planes.
+    let inv_area = 1.0 / area;
+    // Perspective-correct needs 1/z; orthographic views and the linear approximation interpolate directly.
+    let perspective = shading.interpolation == Interpolation::Perspective && shading.perspective;
+    let values: [[f64; 4]; 3] = [c0, c1, c2].map(|c| {
+        let (zf, zb) = (c.z_front as f64, c.z_back as f64);
+        if perspective {
+            [1.0 / zf, c.s_front as f64 / zf, 1.0 / zb, c.s_back as f64 / zb]
+        } else {
+            [zb - zf, c.s_front as f64, c.s_back as f64, 0.0]
         }
-        Interpolation::Linear => [(c.z_back - c.z_front) as f64, c.s_front as f64, c.s_back as f64, 0.0],
     });
+    let planes: [Plane; 4] = [0, 1, 2, 3].map(|k| Plane::through(p, [values[0][k], values[1][k], values[2][k]], inv_area));
+    // Interpolated values stay within the corners' range (a rounding guard: plane evaluation may overshoot).
+    let lo: [f64; 4] = [0, 1, 2, 3].map(|k| values[0][k].min(values[1][k]).min(values[2][k]));
+    let hi: [f64; 4] = [0, 1, 2, 3].map(|k| values[0][k].max(values[1][k]).max(values[2][k]));
     let mut fragments = 0;
     for y in y0..=y1 {
         let py = y as f64 + 0.5;
+        let Some((first, last)) = row_span(&edges, py, x0, x1) else { continue };
         let row_factor = tile.rows[y as usize];
         let row = ((y - tile.y0) * tile.width) as usize;
-        for x in x0..=x1 {
-            let px = x as f64 + 0.5;
-            let e = edges.map(|ed| ed.at(px, py));
-            if !(edges[0].covers(e[0]) && edges[1].covers(e[1]) && edges[2].covers(e[2])) {
-                continue;
-            }
+        let px = first as f64 + 0.5;
+        let mut a = planes.map(|q| q.c + q.gx * px + q.gy * py);
+        let step = planes.map(|q| q.gx);
+        for x in first..=last {
             let index = row + (x - tile.x0) as usize;
-            if tile.pixels[index][3] >= shading.max_alpha {
-                continue;
+            if tile.pixels[index][3] < shading.max_alpha {
+                let a = [0, 1, 2, 3].map(|k| a[k].clamp(lo[k], hi[k]));
+                let factor = (1.0 + tile.columns[x as usize] + row_factor).sqrt();
+                let (s_front, s_back, length) = if perspective {
+                    // One division for both depths: z_f = 1 / a0, z_b = 1 / a2.
+                    let r = 1.0 / (a[0] * a[2]);
+                    let (zf, zb) = (a[2] * r, a[0] * r);
+                    (a[1] * zf, a[3] * zb, (zb - zf).max(0.0) * factor)
+                } else {
+                    (a[1], a[2], a[0].max(0.0) * factor)
+                };
+                tile.composite(index, shading, s_front, s_back, length);
+                fragments += 1;
             }
-            let sum = e[0] + e[1] + e[2];
-            let w = [e[0] / sum, e[1] / sum, e[2] / sum];
-            let a = |k: usize| w[0] * attrs[0][k] + w[1] * attrs[1][k] + w[2] * attrs[2][k];
-            let factor = (1.0 + tile.columns[x as usize] + row_factor).sqrt();
-            let (s_front, s_back, length) = match shading.interpolation {
-                Interpolation::Perspective => {
-                    let (zf, zb) = (1.0 / a(0), 1.0 / a(2));
-                    (a(1) * zf, a(3) * zb, (zb - zf).max(0.0) * factor)
-                }
-                Interpolation::Linear => (a(1), a(2), a(0).max(0.0) * factor),
-            };
-            tile.composite(index, shading, s_front, s_back, length);
-            fragments += 1;
+            for k in 0..4 {
+                a[k] += step[k];
+            }
         }
     }
     fragments
+}
+
+/// Visit the image pixels a triangle (either orientation) covers, with the view depth of its plane at
+/// each (perspective-correct), by the same coverage rule as `draw_triangle`.
+pub fn covered_depths(tri: &[Corner; 3], width: u32, height: u32, perspective: bool, mut visit: impl FnMut(u32, u32, f64)) {
+    let mut t = *tri;
+    let mut p = t.map(|c| (c.x as f64, c.y as f64));
+    let mut area = orient(p[0], p[1], p[2]);
+    if area < 0.0 {
+        t.swap(1, 2);
+        p.swap(1, 2);
+        area = -area;
+    }
+    // Zero, negative or NaN area covers nothing.
+    if area.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return;
+    }
+    let (min_x, max_x) = (t[0].x.min(t[1].x).min(t[2].x), t[0].x.max(t[1].x).max(t[2].x));
+    let (min_y, max_y) = (t[0].y.min(t[1].y).min(t[2].y), t[0].y.max(t[1].y).max(t[2].y));
+    let (Some((x0, x1)), Some((y0, y1))) = (Tile::span(min_x, max_x, 0, width), Tile::span(min_y, max_y, 0, height)) else {
+        return;
+    };
+    let edges = [Edge::new(&t[1], &t[2]), Edge::new(&t[2], &t[0]), Edge::new(&t[0], &t[1])];
+    let depth = |c: &Corner| if perspective { 1.0 / c.z_front as f64 } else { c.z_front as f64 };
+    let plane = Plane::through(p, [depth(&t[0]), depth(&t[1]), depth(&t[2])], 1.0 / area);
+    for y in y0..=y1 {
+        let py = y as f64 + 0.5;
+        let Some((first, last)) = row_span(&edges, py, x0, x1) else { continue };
+        for x in first..=last {
+            let v = plane.c + plane.gx * (x as f64 + 0.5) + plane.gy * py;
+            visit(x, y, if perspective { 1.0 / v } else { v });
+        }
+    }
 }
 
 /// A tet prepared for the exact per-pixel path: outward face planes and the linear field.

@@ -60,8 +60,10 @@ impl BoundaryBvh {
         std::mem::size_of_val(self.nodes.as_slice()) + std::mem::size_of_val(self.faces.as_slice())
     }
 
-    /// The nearest boundary face the ray *enters* through at `t >= t_min`.
-    pub fn first_entry(&self, mesh: &TetMesh, ray: &RayFrame, t_min: f64) -> Option<Entry> {
+    /// The nearest boundary face the ray *enters* through at `t >= t_min` that comes after `after`
+    /// = (t, tet_face) of the previous entry in (t, tet_face) order. Successive entries therefore strictly
+    /// progress, even through a flat tet thinner than the re-entry slack.
+    pub fn first_entry(&self, mesh: &TetMesh, ray: &RayFrame, t_min: f64, after: (f64, u32)) -> Option<Entry> {
         if self.nodes.is_empty() {
             return None;
         }
@@ -80,7 +82,10 @@ impl BoundaryBvh {
             if node.count > 0 {
                 for &tf in &self.faces[node.first_or_right as usize..(node.first_or_right + node.count) as usize] {
                     if let Some(e) = entering_hit(mesh, ray, tf) {
-                        if e.t >= t_min && e.t < best.map_or(f64::INFINITY, |b| b.t) {
+                        let key = (e.t, e.tet_face);
+                        let later = key.0 > after.0 || (key.0 == after.0 && key.1 > after.1);
+                        let nearer = best.is_none_or(|b| key.0 < b.t || (key.0 == b.t && key.1 < b.tet_face));
+                        if e.t >= t_min && later && nearer {
                             best = Some(e);
                         }
                     }

@@ -10,7 +10,10 @@
 //! Two tets sharing a face compute the same numbers for the same edge (projections depend only on the
 //! vertex and the ray; the product is always taken from the lower to the higher global vertex index,
 //! then negated), so they never disagree about which face a ray crosses: the walk can neither leak nor
-//! loop. A product of exactly zero (the ray through a vertex or along an edge, common in axis-aligned
+//! loop. Within one tet the six signs must also be consistent with one planar picture of its four
+//! projected vertices, or no face qualifies as the exit (a lost ray): near a vertex the rounded product
+//! can have the wrong sign, so a product within Shewchuk's error bound of zero takes its sign from an
+//! exact adaptive evaluation (`robust::orient2d`) on the same projected coordinates. A product of exactly zero (the ray through a vertex or along an edge, common in axis-aligned
 //! views of structured grids) is resolved as for a perturbed ray, origin shifted by e u + e^2 v and
 //! direction tilted by e^3 w for fixed generic u, v, w and infinitesimal e: the sign is that of the
 //! first non-zero term of the expansion, the same in every tet. No epsilon anywhere.
@@ -75,14 +78,23 @@ impl RayFrame {
     /// so only the tie-break needs the edge in canonical (low to high index) order.
     #[inline]
     pub fn side(&self, ia: u32, a: Projected, ib: u32, b: Projected) -> Side {
-        let value = a.x * b.y - a.y * b.x;
-        if value != 0.0 {
+        let (p, q) = (a.x * b.y, a.y * b.x);
+        let value = p - q;
+        // Shewchuk's error bound for a 2x2 determinant: beyond it the rounded sign is the exact sign.
+        if value.abs() > ORIENT_BOUND * (p.abs() + q.abs()) {
             return Side { value, positive: value > 0.0 };
+        }
+        let exact = robust::orient2d(robust::Coord { x: a.x, y: a.y }, robust::Coord { x: b.x, y: b.y }, robust::Coord { x: 0.0, y: 0.0 });
+        if exact != 0.0 {
+            return Side { value, positive: exact > 0.0 };
         }
         let positive = if ia < ib { tie_break(a, b) > 0.0 } else { tie_break(b, a) < 0.0 };
         Side { value, positive }
     }
 }
+
+/// (3 + 16 eps) eps: where `a.x b.y - a.y b.x` rounded may have the wrong sign (Shewchuk 1997).
+const ORIENT_BOUND: f64 = (3.0 + 16.0 * f64::EPSILON / 2.0) * f64::EPSILON / 2.0;
 
 /// The first non-zero term of the perturbed product (see the module comment).
 #[cold]

@@ -164,12 +164,14 @@ impl Walker<'_> {
             Start::Outside => None,
         };
         let mut t_min = 0.0;
+        let mut last_entry = (f64::NEG_INFINITY, 0u32);
         loop {
             let (mut cell, mut face, mut t_in, mut s_in) = match state.take() {
                 Some(s) => s,
-                None => match self.bvh.first_entry(self.mesh, ray, t_min) {
+                None => match self.bvh.first_entry(self.mesh, ray, t_min, last_entry) {
                     None => return r,
                     Some(e) => {
+                        last_entry = (e.t, e.tet_face);
                         let (tet, face) = ((e.tet_face / 4) as usize, (e.tet_face % 4) as usize);
                         let c = self.cell(ray, tet);
                         let s = self.scalar(&c, TET_FACES[face], e.weights);

@@ -1,0 +1,228 @@
+//! Cell projection against the ray caster and the f64 reference, and on the cases where projection
+//! fails: cracks along shared edges, non-convex meshes (gaps), visibility cycles, cells crossing the
+//! near plane, and strong perspective.
+
+mod common;
+use common::fixture;
+use glam::DVec3;
+use tetvr::camera::{Camera, Projection};
+use tetvr::image::Image;
+use tetvr::mesh::generate::{structured_grid, GridSplit};
+use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::{Integrator, PreintegrationTable, TransferFunction};
+use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
+use tetvr::raycast::{RaycastSettings, Raycaster};
+use tetvr::{FieldSelection, TetMesh};
+
+fn quiet(_: u64) {}
+
+fn project(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator, sort: VisibilitySort, interpolation: Interpolation) -> (Image, ProjectStats) {
+    let projector = Projector::new(mesh, field, sort).unwrap().with_conflict_count().unwrap();
+    projector.render(camera, integrator, ProjectSettings { interpolation, early_termination: 1.0 }, &quiet)
+}
+
+fn mpvo(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator) -> (Image, ProjectStats) {
+    project(mesh, field, camera, integrator, VisibilitySort::Mpvo, Interpolation::Perspective)
+}
+
+fn raycast(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator) -> Image {
+    let caster = Raycaster::new(mesh, field).unwrap();
+    let (image, stats) = caster.render(camera, integrator, RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
+    assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
+    image
+}
+
+fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
+    let (lo, hi) = mesh.field(field).unwrap().range();
+    let (lo, hi) = (lo as f64, hi as f64);
+    let (b, h) = mesh.bounds();
+    let span = hi - lo;
+    TransferFunction::new(
+        &[(lo, [0.1, 0.2, 0.9]), (lo + 0.5 * span, [0.9, 0.9, 0.2]), (hi, [0.9, 0.1, 0.1])],
+        &[(lo, 0.05), (lo + 0.4 * span, 0.6), (lo + 0.6 * span, 0.1), (hi, 0.8)],
+        (h - b).length() / 8.0,
+    )
+    .unwrap()
+}
+
+fn load(name: &str, field: &str) -> TetMesh {
+    tetvr::load(&fixture(name), &FieldSelection::Names(vec![field.into()])).unwrap()
+}
+
+#[test]
+fn projection_matches_the_ray_caster_and_the_reference_on_the_fixtures() {
+    // With an exact order, projection composites the same segments as the ray caster: the same table
+    // gives the same picture to rounding; against the f64 reference both carry the table's error.
+    for (name, field) in [("sphere.vtu", "wave"), ("torus.vtu", "wave"), ("holed_block.vtu", "wave"), ("nested_shells.vtu", "radius"), ("slivers.vtu", "wave")] {
+        let mesh = load(name, field);
+        let tf = field_tf(&mesh, field);
+        let (lo, hi) = mesh.field(field).unwrap().range();
+        let table = PreintegrationTable::build(&tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap();
+        for (az, el) in [(20.0, 30.0), (0.0, 90.0), (135.0, -10.0)] {
+            let camera = Camera::framing(mesh.bounds(), az, el, Projection::Perspective { fov_y_deg: 30.0 }, 64, 64);
+            let reference = raycast(&mesh, field, &camera, Integrator::Exact(&tf));
+            let cast = raycast(&mesh, field, &camera, Integrator::Table(&table));
+            let (projected, stats) = mpvo(&mesh, field, &camera, Integrator::Table(&table));
+            let to_cast = projected.diff(&cast).unwrap();
+            let to_reference = projected.diff(&reference).unwrap();
+            eprintln!("{name} az {az} el {el}: vs ray caster {:.1e} (max {:.1e}), vs reference {:.1e}; {stats:?}", to_cast.rmse, to_cast.max_abs, to_reference.rmse);
+            assert!(to_cast.rmse < 2e-5 && to_cast.max_abs < 2e-3, "{name} az {az} el {el}: {to_cast:?}");
+            assert!(to_reference.rmse < 2e-3, "{name} az {az} el {el}: {to_reference:?}");
+            assert_eq!((stats.order.cycle_breaks, stats.order.order_conflicts), (0, Some(0)), "{name}");
+        }
+    }
+}
+
+#[test]
+fn mpvo_orders_non_convex_meshes_exactly_where_the_centroid_sort_does_not() {
+    // Nested shells: rays leave the outer shell, cross the gap and enter the inner one (and back).
+    let mesh = load("nested_shells.vtu", "radius");
+    let tf = field_tf(&mesh, "radius");
+    let camera = Camera::framing(mesh.bounds(), 20.0, 30.0, Projection::Perspective { fov_y_deg: 30.0 }, 96, 96);
+    let reference = raycast(&mesh, "radius", &camera, Integrator::Exact(&tf));
+    let (exact, stats) = mpvo(&mesh, "radius", &camera, Integrator::Exact(&tf));
+    let (centroid, centroid_stats) = project(&mesh, "radius", &camera, Integrator::Exact(&tf), VisibilitySort::Centroid, Interpolation::Perspective);
+    let (e, c) = (exact.diff(&reference).unwrap(), centroid.diff(&reference).unwrap());
+    eprintln!("MPVO {e:?} {stats:?}\ncentroid {c:?} {centroid_stats:?}");
+    assert!(stats.order.gap_constraints > 0, "the gap between the shells must be ordered");
+    assert!(e.rmse < 1e-5, "MPVO with gap constraints is exact: {e:?}");
+    assert!(centroid_stats.order.order_conflicts.unwrap() > 0);
+    assert!(c.rmse > 20.0 * e.rmse && c.max_abs > 0.01, "the centroid sort misorders visible cells: {c:?} vs {e:?}");
+}
+
+/// 1 - exp(-tau L) for a constant field: every pixel's opacity says how much length it integrated.
+fn constant_box(split: GridSplit) -> (TetMesh, TransferFunction, f64) {
+    let mesh = structured_grid([8, 8, 8], split, |_| 1.0);
+    let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
+    (mesh, tf, -(0.5f64).ln())
+}
+
+#[test]
+fn shared_edges_tile_the_screen_without_cracks_or_double_counting() {
+    for split in [GridSplit::Five, GridSplit::Six] {
+        let (mesh, tf, tau) = constant_box(split);
+        // The grid spans [-1, 1]^3 in cubes of 1/4: a 16-pixel top-down orthographic view puts every pixel
+        // centre on a vertical grid edge and face (the worst case for a fill rule); then oblique views.
+        let top = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
+        let (image, stats) = mpvo(&mesh, "f", &top, Integrator::Exact(&tf));
+        let alpha = 1.0 - (-tau * 2.0).exp();
+        for (i, p) in image.pixels.iter().enumerate() {
+            assert!((p[3] as f64 - alpha).abs() < 1e-5, "{split:?} top-down pixel {i}: {} vs {alpha}", p[3]);
+        }
+        assert!(stats.degenerate_tets > 0, "an axis view sees faces edge-on");
+        // (The eye must not lie in a plane of mesh faces: see `a_plane_of_faces_seen_exactly_edge_on`.)
+        for (az, el, projection) in [(30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }), (45.0, 35.264_389_682_754_654, Projection::Orthographic { half_height: 1.0 }), (0.0, 0.0, Projection::Orthographic { half_height: 1.0 }), (10.0, 5.0, Projection::Perspective { fov_y_deg: 40.0 })] {
+            let camera = Camera::framing(mesh.bounds(), az, el, projection, 80, 80);
+            let (image, _) = mpvo(&mesh, "f", &camera, Integrator::Exact(&tf));
+            let cast = raycast(&mesh, "f", &camera, Integrator::Exact(&tf));
+            let d = image.diff(&cast).unwrap();
+            assert!(d.max_abs < 1e-5, "{split:?} az {az} el {el}: {d:?}");
+        }
+    }
+}
+
+#[test]
+fn a_plane_of_faces_seen_exactly_edge_on_is_the_known_limit() {
+    // The eye in the 6-split grid's diagonal plane x + z = 0: pixel rays on the screen diagonal run inside
+    // faces of that plane, where tets on both sides meet in T-junctions. The ray caster resolves this
+    // exactly (symbolic perturbation); projection's 2D coverage sees nearly collinear edges rounded
+    // differently and can count such a ray's chord twice or not at all: the error stays on that line.
+    let (mesh, tf, _) = constant_box(GridSplit::Six);
+    let camera = Camera::framing(mesh.bounds(), 0.0, 0.0, Projection::Perspective { fov_y_deg: 40.0 }, 80, 80);
+    let (image, _) = mpvo(&mesh, "f", &camera, Integrator::Exact(&tf));
+    let cast = raycast(&mesh, "f", &camera, Integrator::Exact(&tf));
+    let off_line = image.pixels.iter().zip(&cast.pixels).enumerate().filter(|(i, (a, b))| (i % 80 + i / 80).abs_diff(79) > 1 && (a[3] - b[3]).abs() > 1e-5).count();
+    assert_eq!(off_line, 0, "away from the edge-on plane's line the picture is exact");
+    let d = image.diff(&cast).unwrap();
+    eprintln!("edge-on plane: {d:?}");
+    assert!(d.max_abs < 0.1, "{d:?}");
+}
+
+#[test]
+fn a_camera_inside_the_mesh_sees_what_the_ray_caster_sees() {
+    // Cells around the eye cross the near plane: they are clipped exactly, per pixel, from the eye on.
+    let mesh = structured_grid([10, 10, 10], GridSplit::Five, |p| (p.x + 0.5 * p.y * p.y + p.z) as f32);
+    let tf = field_tf(&mesh, "f");
+    for eye in [DVec3::new(0.13, -0.27, 0.05), DVec3::new(0.2, 0.2, 0.2)] {
+        let camera = Camera { eye, target: eye + DVec3::new(1.0, 0.4, -0.3), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 48, height: 48 };
+        let (image, stats) = mpvo(&mesh, "f", &camera, Integrator::Exact(&tf));
+        let cast = raycast(&mesh, "f", &camera, Integrator::Exact(&tf));
+        let d = image.diff(&cast).unwrap();
+        eprintln!("eye {eye}: {d:?}, {} clipped, {} culled", stats.clipped_tets, stats.culled_tets);
+        assert!(stats.clipped_tets > 0 && stats.culled_tets > 0);
+        assert!(d.rmse < 1e-5 && d.max_abs < 1e-3, "eye {eye}: {d:?}");
+    }
+}
+
+/// Three long thin tets, each lying over the next where they cross on screen: no order is right.
+fn three_sticks() -> TetMesh {
+    let (r, h, w) = (1.0f64, 0.6f64, 0.35f64);
+    let half = 1.3 * r * 3f64.sqrt();
+    let mut points = Vec::new();
+    for k in 0..3 {
+        let phi = (120.0 * k as f64).to_radians();
+        let (n, t) = (DVec3::new(phi.cos(), phi.sin(), 0.0), DVec3::new(-phi.sin(), phi.cos(), 0.0));
+        let centre = n * r;
+        // z rises along the stick from -h' to +h', so stick k is on top where it crosses stick k + 1.
+        let rise = h * half / (r * 3f64.sqrt());
+        points.push(centre - t * half - DVec3::Z * rise);
+        points.push(centre + t * half + DVec3::Z * rise);
+        // Both side corners lift by w: the stick has a ridge, so its four corners are not coplanar.
+        points.push(centre + n * w + DVec3::Z * w);
+        points.push(centre - n * w + DVec3::Z * w);
+    }
+    let points: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
+    let tets = (0..3u32).map(|k| [4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3]).collect();
+    // One colour per stick (the field is constant on each): then the compositing order shows.
+    let values = (0..12).map(|i| (i / 4) as f32).collect();
+    let field = tetvr::Field { name: "f".into(), association: tetvr::Association::Point, components: 1, values };
+    TetMesh::from_tets(&points, tets, vec![field]).unwrap()
+}
+
+#[test]
+fn a_visibility_cycle_is_detected_reported_and_broken() {
+    let mesh = three_sticks();
+    let tf = TransferFunction::new(&[(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 1.0, 0.0]), (2.0, [0.0, 0.0, 1.0])], &[(0.0, 0.9)], 0.1).unwrap();
+    let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
+    let (image, stats) = mpvo(&mesh, "f", &camera, Integrator::Exact(&tf));
+    let reference = raycast(&mesh, "f", &camera, Integrator::Exact(&tf));
+    eprintln!("{stats:?} {:?}", image.diff(&reference).unwrap());
+    assert_eq!(stats.order.gap_constraints, 3, "each crossing orders one pair");
+    assert_eq!(stats.order.cycle_cells, 3);
+    assert_eq!(stats.order.cycle_breaks, 1);
+    assert_eq!(stats.order.order_conflicts, Some(1), "breaking the cycle violates exactly one relation");
+    // Only the crossing whose relation was broken is wrong; the rest of the picture is exact.
+    let wrong = image.pixels.iter().zip(&reference.pixels).filter(|(a, b)| (0..3).any(|k| (a[k] - b[k]).abs() > 1e-3)).count();
+    let covered = reference.pixels.iter().filter(|p| p[3] > 0.0).count();
+    assert!(wrong > 0 && wrong * 10 < covered, "{wrong} of {covered} pixels differ");
+}
+
+#[test]
+fn perspective_correct_interpolation_is_exact_where_linear_interpolation_is_visibly_wrong() {
+    // Two big tets reaching from near the eye far away, the field changing with depth, a 100 degree view.
+    let points = [[-1.0, -1.0, 0.3], [1.0, -1.0, 0.3], [0.0, 1.0, 0.3], [0.0, 0.0, 6.0], [0.2, 0.1, -4.0]];
+    let tets = vec![[0, 1, 2, 3], [0, 1, 2, 4]];
+    let values = points.iter().map(|p| p[2] as f32).collect();
+    let field = tetvr::Field { name: "depth".into(), association: tetvr::Association::Point, components: 1, values };
+    let mesh = TetMesh::from_tets(&points, tets, vec![field]).unwrap();
+    let tf = TransferFunction::new(&[(-4.0, [0.0, 0.0, 1.0]), (1.0, [1.0, 1.0, 0.0]), (6.0, [1.0, 0.0, 0.0])], &[(-4.0, 0.1), (6.0, 0.6)], 4.0).unwrap();
+    let camera = Camera { eye: DVec3::new(0.1, -0.2, 7.0), target: DVec3::new(0.0, 0.0, 0.0), up: DVec3::Y, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 64, height: 64 };
+    let reference = raycast(&mesh, "depth", &camera, Integrator::Exact(&tf));
+    let (perspective, _) = project(&mesh, "depth", &camera, Integrator::Exact(&tf), VisibilitySort::Mpvo, Interpolation::Perspective);
+    let (linear, _) = project(&mesh, "depth", &camera, Integrator::Exact(&tf), VisibilitySort::Mpvo, Interpolation::Linear);
+    let (p, l) = (perspective.diff(&reference).unwrap(), linear.diff(&reference).unwrap());
+    eprintln!("perspective {p:?}\nlinear {l:?}");
+    assert!(p.max_abs < 1e-4, "{p:?}");
+    assert!(l.max_abs > 0.05 && l.rmse > 100.0 * p.rmse, "{l:?}");
+}
+
+#[test]
+fn stats_account_for_every_tet() {
+    let mesh = load("torus.vtu", "wave");
+    let tf = field_tf(&mesh, "wave");
+    let camera = Camera::framing(mesh.bounds(), 10.0, 60.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+    let (_, s) = mpvo(&mesh, "wave", &camera, Integrator::Exact(&tf));
+    let classified = s.three_triangle_tets + s.four_triangle_tets + s.flat_tets;
+    assert_eq!(classified + s.empty_tets + s.clipped_tets + s.culled_tets, s.tets, "{s:?}");
+    assert!(s.fragments > 0 && s.bytes_per_tet > 0.0 && s.order.sort_ms >= 0.0);
+}
