@@ -22,8 +22,9 @@ impl fmt::Display for Location {
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    /// The message already carries the OS error, so it is not chained as a source (the CLI prints chains).
+    #[error("{}: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
 
     /// The file does not follow its format.
     #[error("{}{}: {message}", path.display(), at.map(|l| format!(":{l}")).unwrap_or_default())]
@@ -53,8 +54,8 @@ impl Error {
         Error::Format { path: path.to_path_buf(), at, message: message.into() }
     }
 
-    pub fn io(path: &Path, source: std::io::Error) -> Self {
-        Error::Io { path: path.to_path_buf(), source }
+    pub fn io(path: &Path, error: std::io::Error) -> Self {
+        Error::Io { path: path.to_path_buf(), error }
     }
 
     /// Attach the file a mesh error came from, so the user knows which input to fix.

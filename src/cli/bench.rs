@@ -5,6 +5,7 @@ use std::time::Instant;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::PreintegrationTable;
+use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
 use tetvr::FieldSelection;
 
@@ -21,7 +22,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.6)]
     max_opacity: f64,
     /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = "256x256", value_parser = super::render::parse_size)]
+    #[arg(long, default_value = "256x256", value_parser = super::scene::parse_size)]
     size: (u32, u32),
     /// Early ray termination for the measured runs; 1.0 (off) isolates the integration error. A final
     /// row always shows the default table with termination at 0.99, to show what that costs.
@@ -46,8 +47,9 @@ struct Row {
     setup_ms: f64,
     rmse: f64,
     max_abs: f64,
-    lost_rays: u64,
-    stuck_rays: u64,
+    /// Ray casting only (projection loses no rays; it has no rays).
+    lost_rays: Option<u64>,
+    stuck_rays: Option<u64>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -61,7 +63,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (lo, hi) = mesh.field(&field)?.range();
     let range = (lo as f64, hi as f64);
     let bounds = mesh.bounds();
-    let tf = super::render::transfer_function(&args.tf, range, args.max_opacity, (bounds.1 - bounds.0).length() / 20.0)?;
+    let tf = super::scene::transfer_function(&args.tf, range, args.max_opacity, (bounds.1 - bounds.0).length() / 20.0)?;
     let camera = Camera::framing(bounds, 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, args.size.0, args.size.1);
     let caster = Raycaster::new(mesh, &field)?;
     let longest = mesh.longest_edge();
@@ -80,7 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (img, stats) = last.expect("at least one run");
         let d = img.diff(&reference)?;
         eprintln!("{method}: {best:.1} ms, RMSE {:.2e}", d.rmse);
-        rows.push(Row { method, family, ms: best, setup_ms, rmse: d.rmse, max_abs: d.max_abs, lost_rays: stats.lost_rays, stuck_rays: stats.stuck_rays });
+        rows.push(Row { method, family, ms: best, setup_ms, rmse: d.rmse, max_abs: d.max_abs, lost_rays: Some(stats.lost_rays), stuck_rays: Some(stats.stuck_rays) });
         Ok(())
     };
     for n in [1u32, 2, 4, 8, 16] {
@@ -96,10 +98,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let table = PreintegrationTable::build(&tf, range, longest, TableSize::default())?;
     let setup = start.elapsed().as_secs_f64() * 1e3;
     measure("pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, Integrator::Table(&table), 0.99)?;
+    drop(measure);
+    // Cell projection with the same table: exact (MPVO) and the two classic approximations.
+    for (method, sort, interpolation) in [
+        ("projection, MPVO", VisibilitySort::Mpvo, Interpolation::Perspective),
+        ("projection, centroid sort", VisibilitySort::Centroid, Interpolation::Perspective),
+        ("projection, linear interpolation", VisibilitySort::Mpvo, Interpolation::Linear),
+    ] {
+        let projector = Projector::new(mesh, &field, sort)?;
+        let settings = ProjectSettings { interpolation, early_termination: args.early_termination };
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..args.runs.max(1) {
+            let (img, stats) = projector.render(&camera, Integrator::Table(&table), settings, &quiet);
+            best = best.min(stats.ms);
+            last = Some(img);
+        }
+        let d = last.expect("at least one run").diff(&reference)?;
+        eprintln!("{method}: {best:.1} ms, RMSE {:.2e}", d.rmse);
+        rows.push(Row { method: method.into(), family: "cell projection (128x128x64 table)", ms: best, setup_ms: setup, rmse: d.rmse, max_abs: d.max_abs, lost_rays: None, stuck_rays: None });
+    }
     println!("{} ({} tets), {}x{}, field '{field}', RMSE and max error against the f64 reference, early termination {}", input.label, mesh.tet_count(), args.size.0, args.size.1, args.early_termination);
     println!("| method | ms | table ms | RMSE | max abs | lost | stuck |\n|---|---|---|---|---|---|---|");
     for r in &rows {
-        println!("| {} | {:.1} | {:.1} | {:.2e} | {:.2e} | {} | {} |", r.method, r.ms, r.setup_ms, r.rmse, r.max_abs, r.lost_rays, r.stuck_rays);
+        let opt = |v: Option<u64>| v.map_or("-".to_string(), |v| v.to_string());
+        println!("| {} | {:.1} | {:.1} | {:.2e} | {:.2e} | {} | {} |", r.method, r.ms, r.setup_ms, r.rmse, r.max_abs, opt(r.lost_rays), opt(r.stuck_rays));
     }
     chart(&rows, &args.output, &format!("{}: {} tets, {}x{}", input.label, mesh.tet_count(), args.size.0, args.size.1))?;
     if let Some(path) = &args.json {
@@ -122,7 +145,7 @@ fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()
         .build_cartesian_2d((x0 * 0.8..x1 * 1.25).log_scale(), (y0 * 0.5..y1 * 2.0).log_scale())
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     c.configure_mesh().x_desc("ms per frame").y_desc("RMSE against the f64 reference").draw().map_err(|e| anyhow::anyhow!("{e}"))?;
-    for (family, color) in [("post-classification sampling", RED), ("pre-integration table", BLUE), ("default", BLACK)] {
+    for (family, color) in [("post-classification sampling", RED), ("pre-integration table", BLUE), ("default", BLACK), ("cell projection (128x128x64 table)", GREEN)] {
         let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.family == family).map(|r| (r.ms, r.rmse.max(1e-9))).collect();
         c.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(|e| anyhow::anyhow!("{e}"))?
@@ -131,7 +154,7 @@ fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()
         c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     for r in rows {
-        let label = r.method.replace("sampling, ", "").replace("pre-integrated ", "");
+        let label = r.method.replace("sampling, ", "").replace("pre-integrated ", "").replace("projection, ", "");
         c.draw_series(std::iter::once(Text::new(label, (r.ms, r.rmse.max(1e-9)), ("sans-serif", 12)))).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(|e| anyhow::anyhow!("{e}"))?;

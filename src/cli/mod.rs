@@ -1,6 +1,7 @@
 //! Subcommands, one file each.
 
 mod bench;
+mod compare;
 mod devices;
 mod diff;
 mod generate;
@@ -9,6 +10,7 @@ mod iso;
 mod mesh;
 mod quality;
 mod render;
+mod scene;
 
 use clap::{Parser, Subcommand};
 use std::path::Path;
@@ -41,8 +43,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Ray-cast a mesh's field to an image (cell to cell, pre-integrated), or render the f64 reference.
+    /// Render a mesh's field to an image: cell-to-cell ray casting or cell projection, pre-integrated; or the f64 reference.
     Render(render::Args),
+    /// Render one scene by several methods side by side with error heat maps; ms, RMSE and max error each.
+    Compare(compare::Args),
     /// Measure speed against accuracy: sampling and table sizes against the f64 reference; table and SVG chart.
     Bench(bench::Args),
     /// Extract isosurfaces (Marching Tetrahedra, interval-tree indexed) to PLY, OBJ or STL.
@@ -66,6 +70,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Diff(args) => diff::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Iso(args) => iso::run(args),
         Command::Info(args) => info::run(args),
         Command::Quality(args) => quality::run(args),

@@ -1,15 +1,12 @@
-use super::{load_input, print_warnings};
+use super::scene::{parse_rgb, parse_table, SceneArgs};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
-use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
-use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::optics::transfer_function::srgb_to_linear;
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
-use tetvr::FieldSelection;
 
 #[derive(clap::Args)]
 #[command(after_help = "Optical model: emission-absorption; a transfer-function opacity a means a slab --opacity-unit thick \
@@ -21,11 +18,8 @@ use tetvr::FieldSelection;
                         tetvr render mesh.vtu --field p --samples 4 -o s4.exr        post-classification baseline\n  \
                         tetvr diff s4.exr ref.exr --heatmap err.png")]
 pub struct Args {
-    /// Mesh file. Without one, the built-in default scene (wavelet field on a 5-tets-per-cube grid).
-    file: Option<PathBuf>,
-    /// Field to render (default: the first field in the file).
-    #[arg(long)]
-    field: Option<String>,
+    #[command(flatten)]
+    pub scene: SceneArgs,
     /// raycast: cell-to-cell ray casting; project: Shirley-Tuchman cell projection.
     #[arg(long, default_value = "raycast", value_parser = ["raycast", "project"])]
     method: String,
@@ -39,30 +33,6 @@ pub struct Args {
     interpolation: String,
     #[arg(long, default_value = "cpu", value_parser = ["cpu"])]
     backend: String,
-    /// Transfer function: a preset (viridis, cool-warm, grayscale) or a ParaView colormap .json.
-    #[arg(long, default_value = "viridis")]
-    tf: String,
-    /// Opacity at the top of the field range for presets (and JSON maps without opacity points).
-    #[arg(long, default_value_t = 0.6)]
-    max_opacity: f64,
-    /// The length a transfer-function opacity refers to, in world units [default: bounding-box diagonal / 20].
-    #[arg(long)]
-    opacity_unit: Option<f64>,
-    /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = "512x512", value_parser = parse_size)]
-    size: (u32, u32),
-    /// Degrees around +z; 0 looks along +y.
-    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
-    azimuth: f64,
-    /// Degrees above the xy plane.
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    elevation: f64,
-    /// Vertical field of view in degrees (perspective).
-    #[arg(long, default_value_t = 30.0)]
-    fov: f64,
-    /// Orthographic instead of perspective projection.
-    #[arg(long)]
-    ortho: bool,
     /// Pre-integration table size SCALARxSCALARxLENGTH (lengths spaced uniformly up to the longest edge).
     #[arg(long, default_value = "128x128x64", value_parser = parse_table, conflicts_with_all = ["samples", "reference"])]
     preint: TableSize,
@@ -88,24 +58,6 @@ pub struct Args {
     /// Write render statistics as JSON here.
     #[arg(long, value_name = "OUT.json")]
     stats: Option<PathBuf>,
-}
-
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once('x').ok_or("expected WIDTHxHEIGHT, e.g. 512x512")?;
-    let (w, h): (u32, u32) = (w.parse().map_err(|_| "bad width")?, h.parse().map_err(|_| "bad height")?);
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err("width and height must be 1..16384".into());
-    }
-    Ok((w, h))
-}
-
-fn parse_table(s: &str) -> Result<TableSize, String> {
-    let n: Vec<usize> = s.split('x').map(|v| v.parse().map_err(|_| format!("bad number '{v}'"))).collect::<Result<_, _>>()?;
-    match n[..] {
-        [a, b, l] if a == b && a >= 2 && l >= 2 => Ok(TableSize { scalar: a, length: l }),
-        [a, b, _] if a != b => Err("the two scalar axes must have the same size".into()),
-        _ => Err("expected SxSxL with each at least 2, e.g. 128x128x64".into()),
-    }
 }
 
 fn parse_iso(s: &str) -> Result<IsoLayer, String> {
@@ -135,16 +87,6 @@ fn parse_iso(s: &str) -> Result<IsoLayer, String> {
     Ok(IsoLayer { value, color: srgb.map(srgb_to_linear), opacity })
 }
 
-fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
-    let v: Vec<f32> = s.split(',').map(|x| x.trim().parse::<f32>().map_err(|_| format!("bad number '{x}'"))).collect::<Result<_, _>>()?;
-    match v[..] {
-        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) => {
-            Ok([r, g, b].map(|c| tetvr::optics::transfer_function::srgb_to_linear(c as f64) as f32))
-        }
-        _ => Err("expected R,G,B with each in 0..1".into()),
-    }
-}
-
 #[derive(Serialize)]
 struct Stats<'a, R: Serialize> {
     file: &'a str,
@@ -161,49 +103,24 @@ struct Stats<'a, R: Serialize> {
     load_ms: f64,
 }
 
-/// `--tf`: a ParaView colormap file when it ends in .json, else a preset name.
-pub fn transfer_function(spec: &str, range: (f64, f64), max_opacity: f64, unit: f64) -> tetvr::Result<TransferFunction> {
-    if spec.ends_with(".json") {
-        TransferFunction::from_paraview_json(std::path::Path::new(spec), range, max_opacity, unit)
-    } else {
-        TransferFunction::preset(spec, range, max_opacity, unit)
-    }
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let selection = match &args.field {
-        Some(f) => FieldSelection::Names(vec![f.clone()]),
-        None => FieldSelection::All,
-    };
-    let input = load_input(args.file.as_deref(), &selection)?;
+    let scene = args.scene.load()?;
+    let (input, field, tf, camera) = (&scene.input, &scene.field, &scene.tf, &scene.camera);
     let mesh = &input.mesh;
-    print_warnings(mesh);
-    let field = match &args.field {
-        Some(f) => f.clone(),
-        None => mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: the mesh has no fields to render", input.label))?,
-    };
-    let (lo, hi) = mesh.field(&field)?.range();
-    let range = (lo as f64, hi as f64);
-    let bounds = mesh.bounds();
-    let unit = args.opacity_unit.unwrap_or((bounds.1 - bounds.0).length() / 20.0);
-    let tf = transfer_function(&args.tf, range, args.max_opacity, unit)?;
-    let projection = if args.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: args.fov } };
-    let camera = Camera::framing(bounds, args.azimuth, args.elevation, projection, args.size.0, args.size.1);
-
     let table_start = Instant::now();
     let table;
     let (integrator, name, ert) = if args.reference {
-        (Integrator::Exact(&tf), "reference (exact f64 segments, no early termination)".to_string(), 1.0)
+        (Integrator::Exact(tf), "reference (exact f64 segments, no early termination)".to_string(), 1.0)
     } else if let Some(n) = args.samples {
-        (Integrator::Samples { n, tf: &tf }, format!("post-classification, {n} samples per segment"), args.early_termination)
+        (Integrator::Samples { n, tf }, format!("post-classification, {n} samples per segment"), args.early_termination)
     } else {
-        table = PreintegrationTable::build(&tf, range, mesh.longest_edge(), args.preint)?;
+        table = scene.table(args.preint)?;
         let p = args.preint;
         (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
     };
     let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
 
-    let rays = args.size.0 as u64 * args.size.1 as u64;
+    let rays = camera.width as u64 * camera.height as u64;
     let bar = ProgressBar::with_draw_target(Some(rays), ProgressDrawTarget::hidden());
     bar.set_style(ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent}% {eta}").expect("static template"));
     let started = Instant::now();
@@ -219,16 +136,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             anyhow::bail!("--iso is drawn by --method raycast; extract isosurfaces as meshes with `tetvr iso`");
         }
         let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
-        let projector = Projector::new(mesh, &field, sort)?;
+        let projector = Projector::new(mesh, field, sort)?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
         let settings = ProjectSettings { interpolation, early_termination: ert };
-        let (image, stats) = projector.render(&camera, integrator, settings, &progress);
+        let (image, stats) = projector.render(camera, integrator, settings, &progress);
         let summary = project_summary(&stats, &args.sort);
         (image, summary, serde_json::to_value(stats)?)
     } else {
-        let caster = Raycaster::new(mesh, &field)?.with_isosurfaces(args.isos.clone())?;
+        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(args.isos.clone())?;
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
-        let (image, stats) = caster.render(&camera, integrator, settings, &progress);
+        let (image, stats) = caster.render(camera, integrator, settings, &progress);
         let summary = format!(
             "{:.1} ms ({:.1} M tet steps/s), {} lost, {} stuck rays",
             stats.ms, stats.million_steps_per_s, stats.lost_rays, stats.stuck_rays
@@ -237,16 +154,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     bar.finish_and_clear();
     image.save(&args.output, args.background)?;
-    println!("{}: {}x{} {} {}: {summary}", args.output.display(), args.size.0, args.size.1, args.method, name);
+    println!("{}: {}x{} {} {}: {summary}", args.output.display(), camera.width, camera.height, args.method, name);
     if let Some(path) = &args.stats {
         let s = Stats {
             file: &input.label,
-            field: &field,
+            field,
             method: &args.method,
             backend: &args.backend,
             integrator: name,
-            width: args.size.0,
-            height: args.size.1,
+            width: camera.width,
+            height: camera.height,
             tets: mesh.tet_count(),
             render: stats,
             table_ms,

@@ -1,0 +1,178 @@
+use super::scene::{parse_rgb, parse_table, SceneArgs};
+use serde::Serialize;
+use std::path::PathBuf;
+use tetvr::image::Image;
+use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::Integrator;
+use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
+use tetvr::raycast::{RaycastSettings, Raycaster};
+
+const METHODS: [&str; 5] = ["raycast", "project", "project-centroid", "project-linear", "reference"];
+
+#[derive(clap::Args)]
+#[command(after_help = "Methods:\n  raycast           cell-to-cell ray casting, pre-integrated\n  \
+                        project           Shirley-Tuchman projection, MPVO order (exact, gap constraints)\n  \
+                        project-centroid  projection sorted by cell-centre depth (VTK's order)\n  \
+                        project-linear    projection with linear screen-space interpolation (VTK's)\n  \
+                        reference         the f64 ground truth (always computed; shown when listed)\n\n\
+                        The sheet has one column per method: the picture on top, below it the per-pixel error \
+                        against the reference (black 0, white at --scale); the reference's column shows the \
+                        colour scale.\n\nExamples:\n  tetvr compare                                 the default scene, all methods -> compare.png\n  \
+                        tetvr compare mesh.vtu --field p --methods raycast,project --json")]
+pub struct Args {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Comma-separated methods to render, in sheet order.
+    #[arg(long, value_delimiter = ',', default_value = "raycast,project,project-centroid,reference", value_parser = METHODS)]
+    methods: Vec<String>,
+    /// Pre-integration table size for the fast methods.
+    #[arg(long, default_value = "128x128x64", value_parser = parse_table)]
+    preint: TableSize,
+    /// Early termination for the fast methods (the reference never stops early).
+    #[arg(long, default_value_t = 0.99)]
+    early_termination: f64,
+    /// The error shown as white in the heat maps [default: the largest error of any method].
+    #[arg(long)]
+    scale: Option<f64>,
+    /// Background behind the pictures, as R,G,B in 0..1 (sRGB).
+    #[arg(long, default_value = "1,1,1", value_parser = parse_rgb)]
+    background: [f32; 3],
+    /// The comparison sheet (PNG).
+    #[arg(short, long, default_value = "compare.png")]
+    output: PathBuf,
+    /// Print the table as JSON instead of Markdown.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Row {
+    method: String,
+    ms: f64,
+    million_tets_per_s: f64,
+    rmse: f64,
+    max_abs: f64,
+    max_at: (u32, u32),
+    /// Ray casting: rays whose walk left the true path (0 expected).
+    lost_rays: Option<u64>,
+    /// Projection: visibility relations drawn out of order.
+    order_conflicts: Option<u64>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let scene = args.scene.load()?;
+    let (mesh, field, camera) = (&scene.input.mesh, scene.field.as_str(), &scene.camera);
+    let table = scene.table(args.preint)?;
+    let quiet = |_: u64| {};
+    let caster = Raycaster::new(mesh, field)?;
+    let reference_settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    let (reference, reference_stats) = caster.render(camera, Integrator::Exact(&scene.tf), reference_settings, &quiet);
+    let fast = Integrator::Table(&table);
+    let mut panels: Vec<(String, Image)> = Vec::new();
+    let mut rows = Vec::new();
+    for method in &args.methods {
+        let (image, ms, lost, conflicts) = match method.as_str() {
+            "reference" => (reference.clone(), reference_stats.ms, Some(reference_stats.lost_rays), None),
+            "raycast" => {
+                let (image, s) = caster.render(camera, fast, RaycastSettings { early_termination: args.early_termination, ..Default::default() }, &quiet);
+                (image, s.ms, Some(s.lost_rays), None)
+            }
+            projection => {
+                let sort = if projection == "project-centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
+                let interpolation = if projection == "project-linear" { Interpolation::Linear } else { Interpolation::Perspective };
+                let projector = Projector::new(mesh, field, sort)?.with_conflict_count()?;
+                let (image, s) = projector.render(camera, fast, ProjectSettings { interpolation, early_termination: args.early_termination }, &quiet);
+                (image, s.ms, None, s.order.order_conflicts)
+            }
+        };
+        let d = image.diff(&reference)?;
+        rows.push(Row {
+            method: method.clone(),
+            ms,
+            million_tets_per_s: mesh.tet_count() as f64 / (ms * 1e3),
+            rmse: d.rmse,
+            max_abs: d.max_abs,
+            max_at: d.max_at,
+            lost_rays: lost,
+            order_conflicts: conflicts,
+        });
+        panels.push((method.clone(), image));
+    }
+    let scale = args.scale.unwrap_or_else(|| rows.iter().map(|r| r.max_abs).fold(0.0, f64::max)).max(1e-12);
+    sheet(&panels, &reference, scale, args.background).save(&args.output, [0.0; 3])?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("{} ({} tets), {}x{}, field '{field}'; errors against the f64 reference; sheet {} (heat-map white = {scale:.2e})", scene.input.label, mesh.tet_count(), camera.width, camera.height, args.output.display());
+        println!("| method | ms | M tets/s | RMSE | max abs | lost rays | order conflicts |\n|---|---|---|---|---|---|---|");
+        let opt = |v: Option<u64>| v.map_or("-".to_string(), |v| v.to_string());
+        for r in &rows {
+            println!("| {} | {:.1} | {:.2} | {:.2e} | {:.2e} | {} | {} |", r.method, r.ms, r.million_tets_per_s, r.rmse, r.max_abs, opt(r.lost_rays), opt(r.order_conflicts));
+        }
+    }
+    Ok(())
+}
+
+/// Pictures over the background on top, error heat maps below, a label on each panel.
+fn sheet(panels: &[(String, Image)], reference: &Image, scale: f64, background: [f32; 3]) -> Image {
+    let (w, h) = (reference.width, reference.height);
+    let mut out = Image::new(w * panels.len() as u32, 2 * h);
+    let text_scale = (w / 160).clamp(1, 4);
+    for (i, (name, image)) in panels.iter().enumerate() {
+        let x0 = i as u32 * w;
+        let below = if name == "reference" { colour_bar(w, h) } else { image.heatmap(reference, scale) };
+        for y in 0..h {
+            for x in 0..w {
+                let p = image.pixels[(y * w + x) as usize];
+                let over = [0, 1, 2].map(|k| p[k] + (1.0 - p[3]) * background[k]);
+                out.pixels[(y * out.width + x0 + x) as usize] = [over[0], over[1], over[2], 1.0];
+                out.pixels[((y + h) * out.width + x0 + x) as usize] = below.pixels[(y * w + x) as usize];
+            }
+        }
+        draw_text(&mut out, x0 + 4, 4, name, text_scale, [0.0, 0.0, 0.0]);
+        let caption = if name == "reference" { format!("0 .. {scale:.1e}") } else { format!("error vs reference") };
+        draw_text(&mut out, x0 + 4, h + 4, &caption, text_scale, [1.0, 1.0, 1.0]);
+    }
+    out
+}
+
+/// The heat map's colour scale, left (0) to right (the scale), over the panel's lower half.
+fn colour_bar(w: u32, h: u32) -> Image {
+    let mut ramp = Image::new(w, 1);
+    for (x, p) in ramp.pixels.iter_mut().enumerate() {
+        p[0] = x as f32 / (w.max(2) - 1) as f32;
+        p[3] = 1.0;
+    }
+    let zero = Image { pixels: vec![[0.0, 0.0, 0.0, 1.0]; w as usize], ..ramp.clone() };
+    let line = ramp.heatmap(&zero, 1.0);
+    let mut out = Image::new(w, h);
+    for y in h / 3..h {
+        out.pixels[(y * w) as usize..((y + 1) * w) as usize].copy_from_slice(&line.pixels);
+    }
+    for p in &mut out.pixels[..(h / 3 * w) as usize] {
+        *p = [0.0, 0.0, 0.0, 1.0];
+    }
+    out
+}
+
+/// ASCII text from the 8x8 public-domain bitmap font, each font pixel `scale` image pixels.
+fn draw_text(image: &mut Image, x0: u32, y0: u32, text: &str, scale: u32, colour: [f32; 3]) {
+    for (i, ch) in text.chars().enumerate() {
+        let glyph = font8x8::legacy::BASIC_LEGACY.get(ch as usize).copied().unwrap_or([0; 8]);
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                if bits & (1 << col) == 0 {
+                    continue;
+                }
+                for dy in 0..scale {
+                    for dx in 0..scale {
+                        let (x, y) = (x0 + (i as u32 * 8 + col) * scale + dx, y0 + row as u32 * scale + dy);
+                        if x < image.width && y < image.height {
+                            image.pixels[(y * image.width + x) as usize] = [colour[0], colour[1], colour[2], 1.0];
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
