@@ -98,7 +98,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let table = PreintegrationTable::build(&tf, range, longest, TableSize::default())?;
     let setup = start.elapsed().as_secs_f64() * 1e3;
     measure("pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, Integrator::Table(&table), 0.99)?;
-    drop(measure);
     // Cell projection with the same table: exact (MPVO) and the two classic approximations.
     for (method, sort, interpolation) in [
         ("projection, MPVO", VisibilitySort::Mpvo, Interpolation::Perspective),

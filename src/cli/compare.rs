@@ -130,7 +130,7 @@ fn sheet(panels: &[(String, Image)], reference: &Image, scale: f64, background: 
             }
         }
         draw_text(&mut out, x0 + 4, 4, name, text_scale, [0.0, 0.0, 0.0]);
-        let caption = if name == "reference" { format!("0 .. {scale:.1e}") } else { format!("error vs reference") };
+        let caption = if name == "reference" { format!("0 .. {scale:.1e}") } else { "error vs reference".to_string() };
         draw_text(&mut out, x0 + 4, h + 4, &caption, text_scale, [1.0, 1.0, 1.0]);
     }
     out

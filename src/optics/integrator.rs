@@ -16,6 +16,18 @@ pub enum Integrator<'a> {
 }
 
 impl Integrator<'_> {
+    /// `segment` in f32 for the per-fragment loops: the table path without a round trip through f64.
+    #[inline]
+    pub fn segment_f32(&self, s0: f32, s1: f32, length: f32) -> [f32; 4] {
+        match *self {
+            Integrator::Table(table) => table.lookup(s0, s1, length),
+            _ => {
+                let c = self.segment(s0 as f64, s1 as f64, length as f64);
+                [c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32]
+            }
+        }
+    }
+
     #[inline]
     pub fn segment(&self, s0: f64, s1: f64, length: f64) -> Rgba {
         match *self {

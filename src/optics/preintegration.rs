@@ -16,6 +16,7 @@
 use super::segment::{control_pieces, GAUSS8, MAX_PIECE_DEPTH};
 use super::transfer_function::TransferFunction;
 use crate::{Error, Result};
+use glam::Vec4;
 use rayon::prelude::*;
 
 /// The table's shape and ranges, in the layout the GPU reads.
@@ -47,6 +48,9 @@ pub struct PreintegrationTable {
     pub header: TableHeader,
     /// RGBA premultiplied, index `(front * n_scalar + back) * n_length + length_step`.
     pub data: Vec<[f32; 4]>,
+    /// (n_scalar - 1) / (s_max - s_min) and (n_length - 1) / max_length: index units per value.
+    scalar_scale: f32,
+    length_scale: f32,
 }
 
 /// One quadrature node of a (s_front, s_back) pair: weight x extinction x colour, and optical depth
@@ -85,41 +89,44 @@ impl PreintegrationTable {
             n_length: nl as u32,
             _pad: [0; 3],
         };
-        Ok(PreintegrationTable { header, data })
+        let scalar_scale = (ns - 1) as f32 / (header.s_max - header.s_min).max(f32::MIN_POSITIVE);
+        let length_scale = (nl - 1) as f32 / header.max_length;
+        Ok(PreintegrationTable { header, data, scalar_scale, length_scale })
     }
 
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of_val(self.data.as_slice())
     }
 
-    /// Trilinear lookup of a segment no longer than `max_length`.
+    /// Trilinear lookup of a segment no longer than `max_length`. Written for the per-fragment loop:
+    /// multiplications instead of divisions, truncating i32 casts on clamped values (Rust's saturating
+    /// float-to-usize cast costs more than the interpolation), one bounds check per pair of entries.
+    #[inline(always)]
     fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
         let h = &self.header;
         let (ns, nl) = (h.n_scalar as usize, h.n_length as usize);
-        let span = (h.s_max - h.s_min).max(f32::MIN_POSITIVE);
-        let coord = |v: f32, n: usize| {
-            // Clamped to >= 0, so truncation is floor (and NaN clamps to 0).
-            let x = v.clamp(0.0, (n - 1) as f32);
-            let i = (x as usize).min(n - 2);
-            (i, x - i as f32)
-        };
-        let (i, fi) = coord((s_front - h.s_min) / span * (ns - 1) as f32, ns);
-        let (j, fj) = coord((s_back - h.s_min) / span * (ns - 1) as f32, ns);
-        let (l, fl) = coord(length / h.max_length * (nl - 1) as f32, nl);
-        // The two length neighbours are adjacent in memory: one (front, back) pair's row.
-        let row = |a: usize, b: usize| (a * ns + b) * nl + l;
-        let mut out = [0f32; 4];
-        for (r, w) in [(row(i, j), (1.0 - fi) * (1.0 - fj)), (row(i, j + 1), (1.0 - fi) * fj), (row(i + 1, j), fi * (1.0 - fj)), (row(i + 1, j + 1), fi * fj)] {
-            let (e0, e1) = (self.data[r], self.data[r + 1]);
-            for k in 0..4 {
-                out[k] += w * (e0[k] + fl * (e1[k] - e0[k]));
-            }
-        }
-        out
+        // Clamped to >= 0 (NaN too, through max), so truncation is floor.
+        let (x, y, z) = (
+            ((s_front - h.s_min) * self.scalar_scale).max(0.0).min((ns - 1) as f32),
+            ((s_back - h.s_min) * self.scalar_scale).max(0.0).min((ns - 1) as f32),
+            (length * self.length_scale).max(0.0).min((nl - 1) as f32),
+        );
+        let (i, j, l) = (((x as i32) as usize).min(ns - 2), ((y as i32) as usize).min(ns - 2), ((z as i32) as usize).min(nl - 2));
+        let (fi, fj, fl) = (x - i as f32, y - j as f32, z - l as f32);
+        // The two length neighbours are adjacent in memory (one (front, back) pair's row); glam's Vec4 is
+        // one SSE/NEON register, so each pair blends in two instructions.
+        let base = (i * ns + j) * nl + l;
+        let quad = &self.data[base..base + ns * nl + nl + 2];
+        let next_front = ns * nl;
+        let blend = |r: usize| Vec4::from_array(quad[r]) + (Vec4::from_array(quad[r + 1]) - Vec4::from_array(quad[r])) * fl;
+        let front = blend(0) * (1.0 - fj) + blend(nl) * fj;
+        let back = blend(next_front) * (1.0 - fj) + blend(next_front + nl) * fj;
+        (front * (1.0 - fi) + back * fi).to_array()
     }
 
     /// RGBA (premultiplied, linear) of a segment; zero length gives zero, segments longer than the
     /// table's range are split into equal pieces along the linear scalar and composited front to back.
+    #[inline]
     pub fn lookup(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
         // Zero, negative and NaN lengths contribute nothing.
         if length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {

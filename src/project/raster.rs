@@ -59,13 +59,13 @@ pub struct Shading<'a> {
 
 impl Tile<'_> {
     /// Composite one segment into the tile pixel at `index` (front to back).
-    #[inline]
+    #[inline(always)]
     fn composite(&mut self, index: usize, shading: &Shading, s_front: f64, s_back: f64, length: f64) {
-        let seg = shading.integrator.segment(s_front, s_back, length);
+        let seg = shading.integrator.segment_f32(s_front as f32, s_back as f32, length as f32);
         let p = &mut self.pixels[index];
         let t = 1.0 - p[3];
         for k in 0..4 {
-            p[k] += t * seg[k] as f32;
+            p[k] += t * seg[k];
         }
     }
 
@@ -85,6 +85,8 @@ struct Edge {
     ay: f64,
     dx: f64,
     dy: f64,
+    /// dx / dy, from the canonical end (so both triangles of the edge compute the same crossings).
+    slope: f64,
     sign: f64,
     owns: bool,
 }
@@ -103,11 +105,11 @@ impl Edge {
         let (lo, hi, sign) = if a.key <= b.key { (a, b, 1.0) } else { (b, a, -1.0) };
         let (dx, dy) = (hi.x as f64 - lo.x as f64, hi.y as f64 - lo.y as f64);
         let canonical_owns = dy < 0.0 || (dy == 0.0 && dx > 0.0);
-        Edge { ax: lo.x as f64, ay: lo.y as f64, dx, dy, sign, owns: canonical_owns == (sign > 0.0) }
+        Edge { ax: lo.x as f64, ay: lo.y as f64, dx, dy, slope: dx / dy, sign, owns: canonical_owns == (sign > 0.0) }
     }
 
     /// The edge function `sign * (dx (y - ay) - dy (x - ax))` is positive inside a positively oriented
-    /// triangle. Along the row `y` it changes sign at `x = ax + dx (y - ay) / dy`, computed from the
+    /// triangle. Along the row `y` it changes sign at `x = ax + (dx / dy) (y - ay)`, computed from the
     /// canonical end, so the triangle on the other side of the edge gets the same crossing.
     #[inline]
     fn limit(&self, y: f64) -> Limit {
@@ -115,7 +117,7 @@ impl Edge {
             let e = self.sign * self.dx * (y - self.ay);
             return if e > 0.0 || (e == 0.0 && self.owns) { Limit::All } else { Limit::None };
         }
-        let x = self.ax + self.dx * (y - self.ay) / self.dy;
+        let x = self.ax + self.slope * (y - self.ay);
         if self.sign * self.dy < 0.0 {
             Limit::Lower(x, self.owns)
         } else {
@@ -150,6 +152,7 @@ fn floor(v: f64) -> i64 {
 }
 
 /// The pixels of one row (`y`: pixel centre) with centres inside all three edges, within [x0, x1].
+#[inline]
 fn row_span(edges: &[Edge; 3], y: f64, x0: u32, x1: u32) -> Option<(u32, u32)> {
     let (mut first, mut last) = (x0 as i64, x1 as i64);
     for e in edges {
@@ -213,7 +216,7 @@ pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) -> u
         for x in first..=last {
             let index = row + (x - tile.x0) as usize;
             if tile.pixels[index][3] < shading.max_alpha {
-                let a = [0, 1, 2, 3].map(|k| a[k].clamp(lo[k], hi[k]));
+                let a = [a[0].clamp(lo[0], hi[0]), a[1].clamp(lo[1], hi[1]), a[2].clamp(lo[2], hi[2]), a[3].clamp(lo[3], hi[3])];
                 let factor = (1.0 + tile.columns[x as usize] + row_factor).sqrt();
                 let (s_front, s_back, length) = if perspective {
                     // One division for both depths: z_f = 1 / a0, z_b = 1 / a2.
