@@ -149,7 +149,7 @@ impl<'a> Projector<'a> {
                 let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
                 let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
-                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows };
+                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new() };
                 let mut counts = [0u64; 5];
                 for (bins, _) in &chunks {
                     for &entry in &bins[index as usize] {
@@ -267,8 +267,9 @@ impl<'a> Projector<'a> {
             counts[2] += splat.degenerate as u64;
         }
         for tri in &splat.triangles[..splat.count] {
-            counts[3] += raster::draw_triangle(tile, tri, shading);
+            raster::draw_triangle(tile, tri, shading);
         }
+        counts[3] += tile.flush(shading);
     }
 }
 

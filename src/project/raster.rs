@@ -44,6 +44,17 @@ pub struct Tile<'a> {
     /// Squared tangents per image column and row (see `ScreenTransform::length_factors`).
     pub columns: &'a [f64],
     pub rows: &'a [f64],
+    /// One tet's fragments, waiting for `flush` (reused: no allocation per tet).
+    pub pending: Vec<Fragment>,
+}
+
+/// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
+#[derive(Debug, Clone, Copy)]
+pub struct Fragment {
+    pub index: u32,
+    pub s_front: f32,
+    pub s_back: f32,
+    pub length: f32,
 }
 
 /// What drawing needs besides the geometry.
@@ -60,13 +71,27 @@ pub struct Shading<'a> {
 impl Tile<'_> {
     /// Composite one segment into the tile pixel at `index` (front to back).
     #[inline(always)]
-    fn composite(&mut self, index: usize, shading: &Shading, s_front: f64, s_back: f64, length: f64) {
-        let seg = shading.integrator.segment_f32(s_front as f32, s_back as f32, length as f32);
+    fn composite(&mut self, index: usize, shading: &Shading, s_front: f32, s_back: f32, length: f32) {
+        let seg = shading.integrator.segment_f32(s_front, s_back, length);
         let p = &mut self.pixels[index];
         let t = 1.0 - p[3];
         for k in 0..4 {
             p[k] += t * seg[k];
         }
+    }
+
+    /// Composite the pending fragments (one tet's: each pixel at most once, so their order is free).
+    /// Kept apart from rasterization so the table lookups, each a long dependent chain, overlap in the
+    /// CPU instead of queueing behind each pixel's interpolation.
+    pub fn flush(&mut self, shading: &Shading) -> u64 {
+        let pending = std::mem::take(&mut self.pending);
+        for f in &pending {
+            self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length);
+        }
+        let n = pending.len() as u64;
+        self.pending = pending;
+        self.pending.clear();
+        n
     }
 
     /// The image pixels of this tile whose centres lie in [lo, hi] along one axis (inclusive), or None.
@@ -173,19 +198,19 @@ fn row_span(edges: &[Edge; 3], y: f64, x0: u32, x1: u32) -> Option<(u32, u32)> {
     (first <= last).then_some((first as u32, last as u32))
 }
 
-/// Rasterize one triangle (positive orientation; zero area covers nothing); returns fragments drawn.
-pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) -> u64 {
+/// Rasterize one triangle (positive orientation; zero area covers nothing) into `tile.pending`.
+pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) {
     let [c0, c1, c2] = tri;
     let p = [c0, c1, c2].map(|c| (c.x as f64, c.y as f64));
     let area = orient(p[0], p[1], p[2]);
     // Zero, negative or NaN area covers nothing.
     if area.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return 0;
+        return;
     }
     let (min_x, max_x) = (c0.x.min(c1.x).min(c2.x), c0.x.max(c1.x).max(c2.x));
     let (min_y, max_y) = (c0.y.min(c1.y).min(c2.y), c0.y.max(c1.y).max(c2.y));
     let (Some((x0, x1)), Some((y0, y1))) = (Tile::span(min_x, max_x, tile.x0, tile.width), Tile::span(min_y, max_y, tile.y0, tile.height)) else {
-        return 0;
+        return;
     };
     let edges = [Edge::new(c1, c2), Edge::new(c2, c0), Edge::new(c0, c1)];
     // The attributes that are linear on screen, as planes.
@@ -204,7 +229,6 @@ pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) -> u
     // Interpolated values stay within the corners' range (a rounding guard: plane evaluation may overshoot).
     let lo: [f64; 4] = [0, 1, 2, 3].map(|k| values[0][k].min(values[1][k]).min(values[2][k]));
     let hi: [f64; 4] = [0, 1, 2, 3].map(|k| values[0][k].max(values[1][k]).max(values[2][k]));
-    let mut fragments = 0;
     for y in y0..=y1 {
         let py = y as f64 + 0.5;
         let Some((first, last)) = row_span(&edges, py, x0, x1) else { continue };
@@ -226,15 +250,13 @@ pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) -> u
                 } else {
                     (a[1], a[2], a[0].max(0.0) * factor)
                 };
-                tile.composite(index, shading, s_front, s_back, length);
-                fragments += 1;
+                tile.pending.push(Fragment { index: index as u32, s_front: s_front as f32, s_back: s_back as f32, length: length as f32 });
             }
             for k in 0..4 {
                 a[k] += step[k];
             }
         }
     }
-    fragments
 }
 
 /// Visit the image pixels a triangle (either orientation) covers, with the view depth of its plane at
@@ -309,7 +331,7 @@ impl ClippedTet {
                 let (o, d) = view.ray(x, y);
                 if let Some((t0, t1)) = self.interval(o, d) {
                     let (s0, s1) = (self.scalar(o + d * t0), self.scalar(o + d * t1));
-                    tile.composite(index, shading, s0, s1, (t1 - t0) * d.length());
+                    tile.composite(index, shading, s0 as f32, s1 as f32, ((t1 - t0) * d.length()) as f32);
                     fragments += 1;
                 }
             }
