@@ -1,4 +1,4 @@
-//! The `tetvr info` and `tetvr quality` commands, end to end.
+//! The commands, end to end: info, quality, generate, render (both methods), compare, diff.
 
 mod common;
 use common::{fixture, shared_data};
@@ -127,4 +127,37 @@ fn render_writes_png_exr_and_stats_and_diff_measures_them() {
     let (code, _, err) = tetvr(&["diff", &path("small.exr"), &path("ref.exr")]);
     assert_eq!(code, 2);
     assert!(err.contains("images differ in size: 16x16 and 48x32"), "{err}");
+}
+
+#[test]
+fn render_by_projection_and_compare_the_methods() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let mesh = fixture("torus.vtu");
+    let m = mesh.to_str().unwrap();
+    let (code, out, err) = tetvr(&["render", m, "--field", "wave", "--method", "project", "--size", "48x32", "-o", &path("p.exr"), "--stats", &path("p.json")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("gap constraints (non-convex)"), "a torus needs gap constraints: {out}");
+    let stats: Value = serde_json::from_str(&std::fs::read_to_string(path("p.json")).unwrap()).unwrap();
+    for key in ["ms", "sort_ms", "fragments", "gap_constraints", "cycle_cells", "order_conflicts", "clipped_tets", "bytes_per_tet"] {
+        assert!(stats[key].is_number(), "stats lacks {key}");
+    }
+    let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--size", "48x32", "-o", &path("r.exr")]);
+    assert_eq!(code, 0, "{err}");
+    let d = json(&["diff", &path("p.exr"), &path("r.exr"), "--json"]);
+    assert!(d["rmse"].as_f64().unwrap() < 1e-4, "projection and ray casting agree: {d}");
+
+    let rows = json(&["compare", m, "--field", "wave", "--size", "40x40", "--methods", "raycast,project,project-centroid,reference", "-o", &path("sheet.png"), "--json"]);
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    let by = |name: &str| rows.iter().find(|r| r["method"] == name).unwrap().clone();
+    assert_eq!(by("reference")["rmse"], 0.0);
+    assert_eq!(by("raycast")["lost_rays"], 0);
+    assert!(by("project")["rmse"].as_f64().unwrap() < 2e-3 && by("project")["order_conflicts"] == 0);
+    assert!(by("project-centroid")["order_conflicts"].as_u64().unwrap() > 0);
+    let sheet = image::open(path("sheet.png")).unwrap();
+    assert_eq!((sheet.width(), sheet.height()), (4 * 40, 2 * 40));
+    let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--method", "project", "--iso", "0.5"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--iso is drawn by --method raycast"), "{err}");
 }
