@@ -33,6 +33,20 @@ pub enum Interpolation {
     Linear,
 }
 
+/// floor for values well inside i64 (inlined, unlike libm's `floor` on baseline x86-64, which is a call).
+#[inline]
+pub(super) fn floor(v: f64) -> i64 {
+    let i = v as i64;
+    i - i64::from((i as f64) > v)
+}
+
+/// ceil, likewise.
+#[inline]
+pub(super) fn ceil(v: f64) -> i64 {
+    let i = v as i64;
+    i + i64::from((i as f64) < v)
+}
+
 /// A rectangle of the image and its pixels, composited in place.
 pub struct Tile<'a> {
     pub x0: u32,
@@ -96,8 +110,8 @@ impl Tile<'_> {
 
     /// The image pixels of this tile whose centres lie in [lo, hi] along one axis (inclusive), or None.
     fn span(lo: f32, hi: f32, tile0: u32, tile_len: u32) -> Option<(u32, u32)> {
-        let first = (lo as f64 - 0.5).ceil().max(tile0 as f64);
-        let last = (hi as f64 - 0.5).floor().min((tile0 + tile_len - 1) as f64);
+        let first = ceil(lo as f64 - 0.5).max(tile0 as i64);
+        let last = floor(hi as f64 - 0.5).min((tile0 + tile_len - 1) as i64);
         (first <= last).then_some((first as u32, last as u32))
     }
 }
@@ -136,7 +150,7 @@ impl Edge {
     /// The edge function `sign * (dx (y - ay) - dy (x - ax))` is positive inside a positively oriented
     /// triangle. Along the row `y` it changes sign at `x = ax + (dx / dy) (y - ay)`, computed from the
     /// canonical end, so the triangle on the other side of the edge gets the same crossing.
-    #[inline]
+    #[inline(always)]
     fn limit(&self, y: f64) -> Limit {
         if self.dy == 0.0 {
             let e = self.sign * self.dx * (y - self.ay);
@@ -169,15 +183,8 @@ impl Plane {
     }
 }
 
-/// floor for values well inside i64 (inlined, unlike libm's on baseline x86-64).
-#[inline]
-fn floor(v: f64) -> i64 {
-    let i = v as i64;
-    i - i64::from((i as f64) > v)
-}
-
 /// The pixels of one row (`y`: pixel centre) with centres inside all three edges, within [x0, x1].
-#[inline]
+#[inline(always)]
 fn row_span(edges: &[Edge; 3], y: f64, x0: u32, x1: u32) -> Option<(u32, u32)> {
     let (mut first, mut last) = (x0 as i64, x1 as i64);
     for e in edges {
