@@ -7,17 +7,25 @@
 //! the crossing lands exactly on a mesh vertex (f = iso there), the surface vertex is keyed by that mesh
 //! vertex instead, so every edge meeting there shares it; triangles that collapse (two equal keys) are
 //! dropped, which leaves no zero-area and no duplicate triangles. Triangles face increasing f.
-//! Normals are the normalised field gradient at the mesh vertices (volume-weighted average over the
-//! crossing tets that contain them), interpolated along the edge.
+//! Normals are the normalised volume-weighted average of the field gradients of the crossing tets around
+//! each surface vertex, gathered while vertices are numbered (no second pass over the mesh).
 
 use crate::mesh::TetMesh;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// A surface vertex's identity: (isovalue index, a, b) for the crossing on edge a < b, or
-/// (isovalue index, v, u32::MAX) for a crossing exactly at mesh vertex v.
-type Key = (u32, u32, u32);
-const AT_VERTEX: u32 = u32::MAX;
+/// A surface vertex's identity within one isovalue, packed in one integer so that numbering the vertices
+/// is one integer sort: `a (n + 1) + b` for the crossing on edge a < b, `v (n + 1) + n` for a crossing
+/// exactly at mesh vertex v (n = the mesh's point count).
+type Key = u64;
+
+/// One emitted triangle: its corners' keys (oriented along the gradient) and its tet's gradient times
+/// the tet's volume (summed per vertex for the normals).
+#[derive(Clone, Copy)]
+struct Triangle {
+    keys: [Key; 3],
+    weighted_gradient: [f32; 3],
+}
 
 #[derive(Debug, Clone, Default)]
 pub struct IsoSurface {
@@ -43,7 +51,7 @@ pub fn tet_gradient(p: [DVec3; 4], f: [f32; 4]) -> DVec3 {
 }
 
 /// Append the triangles of one tet (as vertex keys, oriented along the gradient) to `out`.
-fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, k: u32, iso: f32, out: &mut Vec<[Key; 3]>) {
+fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, iso: f32, out: &mut Vec<Triangle>) {
     let t = mesh.tets()[tet];
     let f = t.map(|v| values[v as usize]);
     let inside = f.map(|v| v >= iso);
@@ -63,23 +71,27 @@ fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, k: u32, iso: f32, o
         }
     }
     // (inside corner, outside corner) pairs name crossing edges.
+    let n = mesh.point_count() as u64 + 1;
     let key = |(i, j): (usize, usize)| -> Key {
         if f[i] == iso {
-            (k, t[i], AT_VERTEX)
+            t[i] as u64 * n + (n - 1)
         } else {
-            (k, t[i].min(t[j]), t[i].max(t[j]))
+            t[i].min(t[j]) as u64 * n + t[i].max(t[j]) as u64
         }
     };
     let p = mesh.corners(tet);
     let point = |(i, j): (usize, usize)| p[i] + (p[j] - p[i]) * ((iso - f[i]) / (f[j] - f[i])) as f64;
     let gradient = tet_gradient(p, f);
+    let volume = ((p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0])) / 6.0).abs();
+    let weighted_gradient = (gradient * volume).as_vec3().to_array();
     let mut emit = |a: (usize, usize), b: (usize, usize), c: (usize, usize)| {
         let (ka, kb, kc) = (key(a), key(b), key(c));
         if ka == kb || kb == kc || ka == kc {
             return;
         }
-        let n = (point(b) - point(a)).cross(point(c) - point(a));
-        out.push(if n.dot(gradient) >= 0.0 { [ka, kb, kc] } else { [ka, kc, kb] });
+        let normal = (point(b) - point(a)).cross(point(c) - point(a));
+        let keys = if normal.dot(gradient) >= 0.0 { [ka, kb, kc] } else { [ka, kc, kb] };
+        out.push(Triangle { keys, weighted_gradient });
     };
     match n_in {
         1 => emit((ins[0], outs[0]), (ins[0], outs[1]), (ins[0], outs[2])),
@@ -119,108 +131,99 @@ pub fn extract(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Op
 const SMALL_QUERY: usize = 20_000;
 
 fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Option<&[Vec<u32>]>, colour: Option<&[f32]>) -> IsoSurface {
-    let mut tris: Vec<[Key; 3]> = Vec::new();
-    let mut crossing: Vec<u32> = Vec::new();
+    let mut out = IsoSurface { colour_values: colour.map(|_| Vec::new()), ..Default::default() };
     for (k, &iso) in isovalues.iter().enumerate() {
-        // One growing buffer per rayon job, no allocation per tet.
-        let visit = |(mut t_acc, mut c_acc): (Vec<[Key; 3]>, Vec<u32>), t: usize| {
-            let before = t_acc.len();
-            tet_triangles(mesh, values, t, k as u32, iso, &mut t_acc);
-            if t_acc.len() > before {
-                c_acc.push(t as u32);
-            }
-            (t_acc, c_acc)
-        };
-        let merge = |(mut a, mut ca): (Vec<[Key; 3]>, Vec<u32>), (b, cb): (Vec<[Key; 3]>, Vec<u32>)| {
-            a.extend(b);
-            ca.extend(cb);
-            (a, ca)
-        };
-        let (t, c) = match candidates {
-            Some(c) => c[k].par_iter().map(|&t| t as usize).fold(Default::default, visit).reduce(Default::default, merge),
-            None => (0..mesh.tet_count()).into_par_iter().fold(Default::default, visit).reduce(Default::default, merge),
-        };
-        tris.extend(t);
-        crossing.extend(c);
-    }
-    // One vertex per key: sort the key occurrences once, number distinct keys in order.
-    let mut occurrences: Vec<(Key, u32)> = tris.iter().flatten().enumerate().map(|(i, &k)| (k, i as u32)).collect();
-    occurrences.par_sort_unstable_by_key(|o| o.0);
-    let mut keys: Vec<Key> = Vec::new();
-    let mut corner = vec![0u32; occurrences.len()];
-    for (k, i) in occurrences {
-        if keys.last() != Some(&k) {
-            keys.push(k);
-        }
-        corner[i as usize] = (keys.len() - 1) as u32;
-    }
-    let triangles: Vec<[u32; 3]> = corner.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let surface_of: Vec<u32> = tris.iter().map(|t| t[0].0).collect();
-    let gradients = vertex_gradients(mesh, values, &mut crossing);
-    let grad_at = |v: u32| gradients.binary_search_by_key(&v, |g| g.0).map(|i| gradients[i].1).unwrap_or(DVec3::ZERO);
-    let pos = |v: u32| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3();
-    let lerp_t = |k: &Key| ((isovalues[k.0 as usize] - values[k.1 as usize]) / (values[k.2 as usize] - values[k.1 as usize])) as f64;
-    let verts: Vec<([f32; 3], [f32; 3], f32)> = keys
-        .par_iter()
-        .map(|k| {
-            let (p, g, c) = if k.2 == AT_VERTEX {
-                (pos(k.1), grad_at(k.1), colour.map_or(0.0, |c| c[k.1 as usize]))
-            } else {
-                let s = lerp_t(k);
-                let c = colour.map_or(0.0, |c| c[k.1 as usize] + (c[k.2 as usize] - c[k.1 as usize]) * s as f32);
-                (pos(k.1).lerp(pos(k.2), s), grad_at(k.1).lerp(grad_at(k.2), s), c)
-            };
-            (p.as_vec3().to_array(), g.normalize_or_zero().as_vec3().to_array(), c)
-        })
-        .collect();
-    IsoSurface {
-        positions: verts.iter().map(|v| v.0).collect(),
-        normals: verts.iter().map(|v| v.1).collect(),
-        triangles,
-        surface_of,
-        colour_values: colour.map(|_| verts.iter().map(|v| v.2).collect()),
-    }
-}
-
-/// Volume-weighted field gradient at every vertex of the crossing tets, sorted by vertex.
-fn vertex_gradients(mesh: &TetMesh, values: &[f32], crossing: &mut Vec<u32>) -> Vec<(u32, DVec3)> {
-    crossing.par_sort_unstable();
-    crossing.dedup();
-    // Each crossing tet's gradient times its volume, and its volume.
-    let per_tet: Vec<(DVec3, f64)> = crossing
-        .par_iter()
-        .map(|&t| {
-            let p = mesh.corners(t as usize);
-            let g = tet_gradient(p, mesh.tets()[t as usize].map(|v| values[v as usize]));
-            let vol = ((p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0])) / 6.0).abs();
-            (g * vol, vol)
-        })
-        .collect();
-    // (vertex, crossing tet) pairs, sorted by vertex: small entries sort fast.
-    let mut pairs: Vec<(u32, u32)> = crossing.iter().enumerate().flat_map(|(i, &t)| mesh.tets()[t as usize].map(|v| (v, i as u32))).collect();
-    pairs.par_sort_unstable();
-    let mut out: Vec<(u32, DVec3)> = Vec::new();
-    let mut weight = 0.0;
-    for (v, i) in pairs {
-        let (g, w) = per_tet[i as usize];
-        match out.last_mut() {
-            Some(last) if last.0 == v => {
-                last.1 += g;
-                weight += w;
-            }
-            _ => {
-                if let Some(last) = out.last_mut() {
-                    last.1 /= weight.max(f64::MIN_POSITIVE);
+        // Chunks of tets scan in parallel into their own buffers (no allocation per tet), joined once.
+        let scan = |tets: &mut dyn Iterator<Item = usize>| {
+            let mut acc = Vec::new();
+            for t in tets {
+                if crosses(mesh, values, t, iso) {
+                    tet_triangles(mesh, values, t, iso, &mut acc);
                 }
-                out.push((v, g));
-                weight = w;
             }
-        }
-    }
-    if let Some(last) = out.last_mut() {
-        last.1 /= weight.max(f64::MIN_POSITIVE);
+            acc
+        };
+        let parts: Vec<Vec<Triangle>> = match candidates {
+            Some(c) => c[k].par_chunks(SCAN_CHUNK).map(|chunk| scan(&mut chunk.iter().map(|&t| t as usize))).collect(),
+            None => (0..mesh.tet_count().div_ceil(SCAN_CHUNK))
+                .into_par_iter()
+                .map(|c| scan(&mut (c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(mesh.tet_count()))))
+                .collect(),
+        };
+        let tris = parts.concat();
+        append_surface(mesh, values, iso, k as u32, &tris, colour, &mut out);
     }
     out
+}
+
+/// Tets per parallel scan job.
+const SCAN_CHUNK: usize = 16_384;
+
+/// Whether the isosurface crosses tet `t` (some corner inside, f >= iso, and some not): the cheap test
+/// that rejects most tets of a full scan before any per-tet work.
+#[inline]
+fn crosses(mesh: &TetMesh, values: &[f32], t: usize, iso: f32) -> bool {
+    let f = mesh.tets()[t].map(|v| values[v as usize]);
+    let (lo, hi) = (f[0].min(f[1]).min(f[2].min(f[3])), f[0].max(f[1]).max(f[2].max(f[3])));
+    hi >= iso && lo < iso
+}
+
+/// Number the distinct keys of one isovalue's triangles (one integer sort of the corner occurrences)
+/// and append the vertices, normals and triangles to `out`.
+fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, tris: &[Triangle], colour: Option<&[f32]>, out: &mut IsoSurface) {
+    let occurrences = sorted_occurrences(tris, mesh.point_count() as u64);
+    let base = out.positions.len() as u32;
+    // Runs of equal keys are the vertices; each run's corners sum their tets' gradients.
+    let starts: Vec<usize> = (0..occurrences.len()).into_par_iter().filter(|&i| i == 0 || occurrences[i].0 != occurrences[i - 1].0).collect();
+    let run = |v: usize| &occurrences[starts[v]..starts.get(v + 1).copied().unwrap_or(occurrences.len())];
+    let keys: Vec<Key> = starts.par_iter().map(|&s| occurrences[s].0).collect();
+    let sums: Vec<Vec3> = (0..starts.len()).into_par_iter().map(|v| run(v).iter().map(|&(_, i)| Vec3::from_array(tris[i as usize / 3].weighted_gradient)).sum()).collect();
+    let mut corner = vec![0u32; occurrences.len()];
+    for v in 0..starts.len() {
+        for &(_, i) in run(v) {
+            corner[i as usize] = base + v as u32;
+        }
+    }
+    let n = mesh.point_count() as u64 + 1;
+    let pos = |v: u64| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3();
+    let verts: Vec<([f32; 3], f32)> = keys
+        .par_iter()
+        .map(|&key| {
+            let (a, b) = (key / n, key % n);
+            if b == n - 1 {
+                return (pos(a).as_vec3().to_array(), colour.map_or(0.0, |c| c[a as usize]));
+            }
+            let s = (iso - values[a as usize]) / (values[b as usize] - values[a as usize]);
+            let c = colour.map_or(0.0, |c| c[a as usize] + (c[b as usize] - c[a as usize]) * s);
+            (pos(a).lerp(pos(b), s as f64).as_vec3().to_array(), c)
+        })
+        .collect();
+    out.positions.extend(verts.iter().map(|v| v.0));
+    out.normals.extend(sums.iter().map(|g| g.normalize_or_zero().to_array()));
+    if let Some(values) = &mut out.colour_values {
+        values.extend(verts.iter().map(|v| v.1));
+    }
+    out.triangles.extend(corner.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+    out.surface_of.extend(std::iter::repeat_n(k, tris.len()));
+}
+
+/// (key, corner index) of every triangle corner, sorted by key. Where key and index fit one u64 together
+/// (meshes up to about 2^20 points with a few million corners), that integer is sorted instead of pairs.
+fn sorted_occurrences(tris: &[Triangle], points: u64) -> Vec<(Key, u32)> {
+    let corners = tris.len() * 3;
+    let bits = |max: u64| 64 - max.leading_zeros();
+    let (key_bits, index_bits) = (bits((points + 1) * (points + 1)), bits(corners as u64));
+    let flat = (0..corners).into_par_iter().map(|i| (i, tris[i / 3].keys[i % 3]));
+    if key_bits + index_bits <= 64 {
+        let mut packed: Vec<u64> = flat.map(|(i, key)| key << index_bits | i as u64).collect();
+        packed.par_sort_unstable();
+        let mask = (1u64 << index_bits) - 1;
+        packed.into_par_iter().map(|p| (p >> index_bits, (p & mask) as u32)).collect()
+    } else {
+        let mut pairs: Vec<(Key, u32)> = flat.map(|(i, key)| (key, i as u32)).collect();
+        pairs.par_sort_unstable();
+        pairs
+    }
 }
 
 impl IsoSurface {
