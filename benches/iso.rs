@@ -41,6 +41,11 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("{t}_full_scan_high"), |b| b.iter(|| extract(&mesh, values, &[high], None, None)));
         group.bench_function(format!("{t}_indexed_high"), |b| b.iter(|| extract(&mesh, values, &[high], Some(&[count(high)]), None)));
         group.bench_function(format!("{t}_tree_build"), |b| b.iter(|| IntervalTree::build(&tet_intervals(&mesh, values))));
+        // Candidate retrieval alone: the tree's query against a brute-force filter of the intervals.
+        group.bench_function(format!("{t}_tree_query_high"), |b| b.iter(|| count(high)));
+        group.bench_function(format!("{t}_brute_force_candidates_high"), |b| {
+            b.iter(|| intervals.iter().enumerate().filter(|(_, iv)| iv.0 <= high && high <= iv.1).map(|(i, _)| i as u32).collect::<Vec<u32>>())
+        });
     }
     group.finish();
 }

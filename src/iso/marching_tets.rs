@@ -216,7 +216,12 @@ fn sorted_occurrences(tris: &[Triangle], points: u64) -> Vec<(Key, u32)> {
     let flat = (0..corners).into_par_iter().map(|i| (i, tris[i / 3].keys[i % 3]));
     if key_bits + index_bits <= 64 {
         let mut packed: Vec<u64> = flat.map(|(i, key)| key << index_bits | i as u64).collect();
-        packed.par_sort_unstable();
+        // Below a few hundred thousand corners waking the pool costs more than it saves.
+        if packed.len() < 200_000 {
+            packed.sort_unstable();
+        } else {
+            packed.par_sort_unstable();
+        }
         let mask = (1u64 << index_bits) - 1;
         packed.into_par_iter().map(|p| (p >> index_bits, (p & mask) as u32)).collect()
     } else {
