@@ -237,6 +237,7 @@ fn run(_: &str, _: &[[f64; 3]], _: &[Vec<f64>], _: &[[u32; 3]]) -> Result<Tetgen
     }))
 }
 
+#[cfg(tetgen_linked)]
 fn status_message(status: i32) -> String {
     match status {
         1 => "TetGen ran out of memory".into(),
