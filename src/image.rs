@@ -29,6 +29,14 @@ impl Image {
         Image { width, height, pixels: vec![[0.0; 4]; (width * height) as usize] }
     }
 
+    /// Copy a `width`-wide block of pixels (row-major) into the image with its top-left at (x0, y0).
+    pub fn put_tile(&mut self, x0: u32, y0: u32, width: u32, pixels: &[[f32; 4]]) {
+        for (row, line) in pixels.chunks(width as usize).enumerate() {
+            let at = ((y0 + row as u32) * self.width + x0) as usize;
+            self.pixels[at..at + width as usize].copy_from_slice(line);
+        }
+    }
+
     /// Write by extension: `.png` (composited over `background`, linear RGB, then sRGB-encoded) or
     /// `.exr` (linear premultiplied RGBA, the values error is measured on).
     pub fn save(&self, path: &Path, background: [f32; 3]) -> Result<()> {

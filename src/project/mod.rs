@@ -164,11 +164,7 @@ impl<'a> Projector<'a> {
         let mut counts = [0u64; 5];
         for (index, pixels, c) in tiles {
             let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
-            let width = TILE.min(camera.width - x0);
-            for (row, line) in pixels.chunks(width as usize).enumerate() {
-                let at = ((y0 + row as u32) * camera.width + x0) as usize;
-                image.pixels[at..at + width as usize].copy_from_slice(line);
-            }
+            image.put_tile(x0, y0, TILE.min(camera.width - x0), &pixels);
             for k in 0..5 {
                 counts[k] += c[k];
             }

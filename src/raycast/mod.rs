@@ -133,11 +133,7 @@ impl<'a> Raycaster<'a> {
         let mut totals = [0u64; 4];
         for (tile, pixels, counts) in tiles {
             let (x0, y0) = ((tile % tx) * TILE, (tile / tx) * TILE);
-            let w = (x0 + TILE).min(camera.width) - x0;
-            for (i, p) in pixels.into_iter().enumerate() {
-                let (x, y) = (x0 + i as u32 % w, y0 + i as u32 / w);
-                image.pixels[(y * camera.width + x) as usize] = p;
-            }
+            image.put_tile(x0, y0, (x0 + TILE).min(camera.width) - x0, &pixels);
             for k in 0..4 {
                 totals[k] += counts[k];
             }
