@@ -157,7 +157,11 @@ fn render_by_projection_and_compare_the_methods() {
     assert!(by("project-centroid")["order_conflicts"].as_u64().unwrap() > 0);
     let sheet = image::open(path("sheet.png")).unwrap();
     assert_eq!((sheet.width(), sheet.height()), (4 * 40, 2 * 40));
-    let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--method", "project", "--iso", "0.5"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("--iso is drawn by --method raycast"), "{err}");
+    // Isosurfaces inside the volume: the same picture by both methods.
+    for (method, out) in [("project", "pi.exr"), ("raycast", "ri.exr")] {
+        let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--method", method, "--iso", "0.3:orange", "--size", "48x32", "-o", &path(out)]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let d = json(&["diff", &path("pi.exr"), &path("ri.exr"), "--json"]);
+    assert!(d["rmse"].as_f64().unwrap() < 1e-4, "{d}");
 }

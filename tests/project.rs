@@ -217,6 +217,24 @@ fn perspective_correct_interpolation_is_exact_where_linear_interpolation_is_visi
 }
 
 #[test]
+fn isosurfaces_inside_the_volume_match_the_ray_caster() {
+    use tetvr::optics::IsoLayer;
+    let mesh = load("torus.vtu", "wave");
+    let tf = field_tf(&mesh, "wave");
+    let isos = vec![IsoLayer { value: 0.3, color: [0.9, 0.5, 0.1], opacity: 0.7 }, IsoLayer { value: -0.4, color: [0.2, 0.4, 0.9], opacity: 1.0 }];
+    let camera = Camera::framing(mesh.bounds(), 25.0, 35.0, Projection::Perspective { fov_y_deg: 30.0 }, 64, 64);
+    let caster = Raycaster::new(&mesh, "wave").unwrap().with_isosurfaces(isos.clone()).unwrap();
+    let (cast, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
+    let projector = Projector::new(&mesh, "wave", VisibilitySort::Mpvo).unwrap().with_isosurfaces(isos).unwrap();
+    let (projected, _) = projector.render(&camera, Integrator::Exact(&tf), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 }, &quiet);
+    let plain = raycast(&mesh, "wave", &camera, Integrator::Exact(&tf));
+    let (d, surfaces) = (projected.diff(&cast).unwrap(), cast.diff(&plain).unwrap());
+    eprintln!("isosurfaces: projection vs ray caster {d:?}; surfaces vs none {surfaces:?}");
+    assert!(surfaces.max_abs > 0.1, "the surfaces show: {surfaces:?}");
+    assert!(d.rmse < 1e-4 && d.max_abs < 1e-2, "{d:?}");
+}
+
+#[test]
 fn stats_account_for_every_tet() {
     let mesh = load("torus.vtu", "wave");
     let tf = field_tf(&mesh, "wave");

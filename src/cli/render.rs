@@ -132,11 +132,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bar.inc(n);
     };
     let (image, summary, stats) = if args.method == "project" {
-        if !args.isos.is_empty() {
-            anyhow::bail!("--iso is drawn by --method raycast; extract isosurfaces as meshes with `tetvr iso`");
-        }
         let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
-        let projector = Projector::new(mesh, field, sort)?;
+        let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(args.isos.clone())?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
         let settings = ProjectSettings { interpolation, early_termination: ert };
         let (image, stats) = projector.render(camera, integrator, settings, &progress);

@@ -2,10 +2,12 @@
 //! pre-integration table.
 
 pub mod integrator;
+pub mod iso_layer;
 pub mod preintegration;
 pub mod segment;
 pub mod transfer_function;
 
 pub use integrator::Integrator;
+pub use iso_layer::{IsoLayer, MAX_ISO_LAYERS};
 pub use preintegration::PreintegrationTable;
 pub use transfer_function::TransferFunction;

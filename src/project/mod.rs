@@ -16,7 +16,7 @@ pub mod screen;
 use crate::camera::Camera;
 use crate::image::Image;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
-use crate::optics::Integrator;
+use crate::optics::{Integrator, IsoLayer};
 use crate::Result;
 use classify::{classify, Class};
 use glam::Vec3;
@@ -74,6 +74,7 @@ pub struct ProjectStats {
 pub struct Projector<'a> {
     mesh: &'a TetMesh,
     field: &'a crate::Field,
+    isos: Vec<IsoLayer>,
     sort: VisibilitySort,
     adjacency: Option<FaceAdjacency>,
     setup_ms: f64,
@@ -97,7 +98,14 @@ impl<'a> Projector<'a> {
             VisibilitySort::Mpvo => Some(FaceAdjacency::build(mesh)?),
             VisibilitySort::Centroid => None,
         };
-        Ok(Projector { mesh, field, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Projector { mesh, field, isos: Vec::new(), sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    /// Draw these isosurfaces of the (point) field inside the volume, as the ray caster does.
+    pub fn with_isosurfaces(mut self, isos: Vec<IsoLayer>) -> Result<Self> {
+        crate::optics::iso_layer::check_isosurfaces(&isos, self.field)?;
+        self.isos = isos;
+        Ok(self)
     }
 
     /// Also build the adjacency for a centroid sort, to count the visibility relations it violates.
@@ -142,14 +150,14 @@ impl<'a> Projector<'a> {
         let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
         let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, tiles_x, tiles_y)).collect();
         let (columns, rows) = view.length_factors();
-        let shading = Shading { integrator, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
+        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 5])> = (0..tiles_x * tiles_y)
             .into_par_iter()
             .map(|index| {
                 let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
                 let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
-                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new() };
+                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO };
                 let mut counts = [0u64; 5];
                 for (bins, _) in &chunks {
                     for &entry in &bins[index as usize] {
@@ -246,9 +254,12 @@ impl<'a> Projector<'a> {
         let t = (entry & !CLIPPED) as usize;
         let ids = self.mesh.tets()[t];
         let s = self.scalars(t, ids);
+        if !shading.isos.is_empty() {
+            tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
+        }
         if entry & CLIPPED != 0 {
-            let corners = self.mesh.corners(t);
-            counts[3] += ClippedTet::new(corners, s, view).draw(tile, view, shading);
+            ClippedTet::new(self.mesh.corners(t), s, view).draw(tile, view, shading);
+            counts[3] += tile.flush(shading, view);
             return;
         }
         let v = ids.map(|i| screen[i as usize]);
@@ -265,7 +276,7 @@ impl<'a> Projector<'a> {
         for tri in &splat.triangles[..splat.count] {
             raster::draw_triangle(tile, tri, shading);
         }
-        counts[3] += tile.flush(shading);
+        counts[3] += tile.flush(shading, view);
     }
 }
 

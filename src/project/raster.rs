@@ -20,7 +20,8 @@
 
 use super::classify::{orient, Corner};
 use super::screen::ScreenTransform;
-use crate::optics::Integrator;
+use crate::optics::iso_layer::composite_segment;
+use crate::optics::{Integrator, IsoLayer};
 use glam::DVec3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -60,6 +61,8 @@ pub struct Tile<'a> {
     pub rows: &'a [f64],
     /// One tet's fragments, waiting for `flush` (reused: no allocation per tet).
     pub pending: Vec<Fragment>,
+    /// The pending tet's field gradient (shades isosurfaces).
+    pub gradient: DVec3,
 }
 
 /// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
@@ -75,6 +78,8 @@ pub struct Fragment {
 #[derive(Clone, Copy)]
 pub struct Shading<'a> {
     pub integrator: Integrator<'a>,
+    /// Isosurfaces to draw inside the volume (point fields only).
+    pub isos: &'a [IsoLayer],
     pub interpolation: Interpolation,
     /// Perspective view: 1/z is linear on screen (orthographic: z itself is).
     pub perspective: bool,
@@ -97,10 +102,25 @@ impl Tile<'_> {
     /// Composite the pending fragments (one tet's: each pixel at most once, so their order is free).
     /// Kept apart from rasterization so the table lookups, each a long dependent chain, overlap in the
     /// CPU instead of queueing behind each pixel's interpolation.
-    pub fn flush(&mut self, shading: &Shading) -> u64 {
+    pub fn flush(&mut self, shading: &Shading, view: &ScreenTransform) -> u64 {
         let pending = std::mem::take(&mut self.pending);
-        for f in &pending {
-            self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length);
+        if shading.isos.is_empty() {
+            for f in &pending {
+                self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length);
+            }
+        } else {
+            for f in &pending {
+                let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
+                let g = self.gradient;
+                let cos = || {
+                    let d = view.ray(x, y).1;
+                    if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 }
+                };
+                let p = &mut self.pixels[f.index as usize];
+                let mut acc = p.map(|v| v as f64);
+                composite_segment(&mut acc, shading.integrator, shading.isos, f.s_front as f64, f.s_back as f64, f.length as f64, cos, shading.max_alpha as f64);
+                *p = acc.map(|v| v as f32);
+            }
         }
         let n = pending.len() as u64;
         self.pending = pending;
@@ -323,12 +343,11 @@ impl ClippedTet {
         ClippedTet { planes, gradient, constant, pixels: clipped_bounds(&p, view) }
     }
 
-    /// Draw into the tile the part of every pixel's ray (from the eye on) inside the tet.
-    pub fn draw(&self, tile: &mut Tile, view: &ScreenTransform, shading: &Shading) -> u64 {
-        let Some((x0, y0, x1, y1)) = self.pixels else { return 0 };
+    /// Queue in the tile the part of every pixel's ray (from the eye on) inside the tet.
+    pub fn draw(&self, tile: &mut Tile, view: &ScreenTransform, shading: &Shading) {
+        let Some((x0, y0, x1, y1)) = self.pixels else { return };
         let (x0, x1) = (x0.max(tile.x0), x1.min(tile.x0 + tile.width - 1));
         let (y0, y1) = (y0.max(tile.y0), y1.min(tile.y0 + tile.height - 1));
-        let mut fragments = 0;
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let index = ((y - tile.y0) * tile.width + (x - tile.x0)) as usize;
@@ -337,13 +356,11 @@ impl ClippedTet {
                 }
                 let (o, d) = view.ray(x, y);
                 if let Some((t0, t1)) = self.interval(o, d) {
-                    let (s0, s1) = (self.scalar(o + d * t0), self.scalar(o + d * t1));
-                    tile.composite(index, shading, s0 as f32, s1 as f32, ((t1 - t0) * d.length()) as f32);
-                    fragments += 1;
+                    let (s0, s1) = (self.scalar(o + d * t0) as f32, self.scalar(o + d * t1) as f32);
+                    tile.pending.push(Fragment { index: index as u32, s_front: s0, s_back: s1, length: ((t1 - t0) * d.length()) as f32 });
                 }
             }
         }
-        fragments
     }
 
     /// The ray parameters (view depths, from 0 on) where the ray is inside every face plane.

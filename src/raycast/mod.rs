@@ -69,12 +69,7 @@ impl<'a> Raycaster<'a> {
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
     pub fn with_isosurfaces(mut self, isos: Vec<IsoLayer>) -> Result<Self> {
-        if !isos.is_empty() && self.field.association == crate::Association::Cell {
-            return Err(crate::Error::Usage(format!("field '{}' is a cell field: isosurfaces need a point field", self.field.name)));
-        }
-        if isos.len() > traverse::MAX_ISO_LAYERS {
-            return Err(crate::Error::Usage(format!("{} isosurfaces: at most {} can be drawn at once", isos.len(), traverse::MAX_ISO_LAYERS)));
-        }
+        crate::optics::iso_layer::check_isosurfaces(&isos, self.field)?;
         self.isos = isos;
         Ok(self)
     }

@@ -10,22 +10,10 @@ use super::plucker::{Projected, RayFrame, Side};
 use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
+use crate::optics::iso_layer::composite_segment;
 use crate::optics::segment::{composite, Rgba};
-pub use crate::optics::Integrator;
+pub use crate::optics::{Integrator, IsoLayer, MAX_ISO_LAYERS};
 use glam::Vec3;
-
-/// An isosurface drawn during the walk: where the (linear) field crosses `value` inside a tet, the ray
-/// meets a surface shaded with a headlight (Blinn-Phong, normal = the tet's field gradient).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IsoLayer {
-    pub value: f64,
-    /// Linear RGB.
-    pub color: [f64; 3],
-    pub opacity: f64,
-}
-
-/// Crossings one segment can hold: isovalues are few.
-pub const MAX_ISO_LAYERS: usize = 16;
 
 /// Everything the walk reads, built once per mesh and field.
 pub struct Walker<'a> {
@@ -81,28 +69,7 @@ impl Walker<'_> {
             composite(&mut r.rgba, integrator.segment(s_in, s_out, length));
             return r.rgba[3] >= max_alpha;
         }
-        let mut cuts = [(0.0f64, 0usize); MAX_ISO_LAYERS];
-        let mut n = 0;
-        for (i, iso) in self.isos.iter().enumerate().take(MAX_ISO_LAYERS) {
-            // The marching-tets rule: inside is f >= value; a crossing changes sides.
-            if (s_in >= iso.value) != (s_out >= iso.value) {
-                cuts[n] = ((iso.value - s_in) / (s_out - s_in), i);
-                n += 1;
-            }
-        }
-        cuts[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let (mut s_prev, mut u_prev) = (s_in, 0.0);
-        for &(u, i) in &cuts[..n] {
-            let iso = self.isos[i];
-            composite(&mut r.rgba, integrator.segment(s_prev, iso.value, (u - u_prev) * length));
-            composite(&mut r.rgba, shade(&iso, cell));
-            if r.rgba[3] >= max_alpha {
-                return true;
-            }
-            (s_prev, u_prev) = (iso.value, u);
-        }
-        composite(&mut r.rgba, integrator.segment(s_prev, s_out, (1.0 - u_prev) * length));
-        r.rgba[3] >= max_alpha
+        composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, length, || headlight_cos(cell), max_alpha)
     }
 
     fn vertex(&self, ray: &RayFrame, v: u32) -> (Projected, f64) {
@@ -235,13 +202,13 @@ impl Walker<'_> {
     }
 }
 
-/// Headlight Blinn-Phong on the tet's gradient, computed in the ray frame (the light looks down +z).
-fn shade(iso: &IsoLayer, cell: &Cell) -> Rgba {
+/// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z).
+fn headlight_cos(cell: &Cell) -> f64 {
     let p = cell.proj.map(|q| glam::DVec3::new(q.x, q.y, q.z));
     let g = crate::iso::marching_tets::tet_gradient(p, cell.values.map(|v| v as f32));
-    let cos = if g.length_squared() > 0.0 { (g.z / g.length()).abs() } else { 1.0 };
-    let light = 0.25 + 0.65 * cos;
-    let specular = 0.3 * cos.powi(32);
-    let a = iso.opacity;
-    [(iso.color[0] * light + specular) * a, (iso.color[1] * light + specular) * a, (iso.color[2] * light + specular) * a, a]
+    if g.length_squared() > 0.0 {
+        (g.z / g.length()).abs()
+    } else {
+        1.0
+    }
 }
