@@ -14,10 +14,10 @@ use crate::mesh::TetMesh;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// A surface vertex's identity within one isovalue, packed in one integer so that numbering the vertices
-/// is one integer sort: `a (n + 1) + b` for the crossing on edge a < b, `v (n + 1) + n` for a crossing
-/// exactly at mesh vertex v (n = the mesh's point count).
+/// A surface vertex's identity within one isovalue: `a << 32 | b` for the crossing on edge a < b,
+/// `v << 32 | AT_VERTEX` for a crossing exactly at mesh vertex v. Corners are bucketed by `a`.
 type Key = u64;
+const AT_VERTEX: u64 = u32::MAX as u64;
 
 /// One emitted triangle: its corners' keys (oriented along the gradient) and its tet's gradient times
 /// the tet's volume (summed per vertex for the normals).
@@ -71,12 +71,11 @@ fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, iso: f32, out: &mut
         }
     }
     // (inside corner, outside corner) pairs name crossing edges.
-    let n = mesh.point_count() as u64 + 1;
     let key = |(i, j): (usize, usize)| -> Key {
         if f[i] == iso {
-            t[i] as u64 * n + (n - 1)
+            (t[i] as u64) << 32 | AT_VERTEX
         } else {
-            t[i].min(t[j]) as u64 * n + t[i].max(t[j]) as u64
+            (t[i].min(t[j]) as u64) << 32 | t[i].max(t[j]) as u64
         }
     };
     let p = mesh.corners(tet);
@@ -184,13 +183,12 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, tris: &[Tria
             corner[i as usize] = base + v as u32;
         }
     }
-    let n = mesh.point_count() as u64 + 1;
     let pos = |v: u64| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3();
     let verts: Vec<([f32; 3], f32)> = keys
         .par_iter()
         .map(|&key| {
-            let (a, b) = (key / n, key % n);
-            if b == n - 1 {
+            let (a, b) = (key >> 32, key & AT_VERTEX);
+            if b == AT_VERTEX {
                 return (pos(a).as_vec3().to_array(), colour.map_or(0.0, |c| c[a as usize]));
             }
             let s = (iso - values[a as usize]) / (values[b as usize] - values[a as usize]);
@@ -207,28 +205,33 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, tris: &[Tria
     out.surface_of.extend(std::iter::repeat_n(k, tris.len()));
 }
 
-/// (key, corner index) of every triangle corner, sorted by key. Where key and index fit one u64 together
-/// (meshes up to about 2^20 points with a few million corners), that integer is sorted instead of pairs.
+/// (key, corner index) of every triangle corner, sorted by key: a counting sort by the key's lower
+/// vertex (linear; a mesh vertex has a handful of crossing edges), then each bucket sorted in place.
 fn sorted_occurrences(tris: &[Triangle], points: u64) -> Vec<(Key, u32)> {
-    let corners = tris.len() * 3;
-    let bits = |max: u64| 64 - max.leading_zeros();
-    let (key_bits, index_bits) = (bits((points + 1) * (points + 1)), bits(corners as u64));
-    let flat = (0..corners).into_par_iter().map(|i| (i, tris[i / 3].keys[i % 3]));
-    if key_bits + index_bits <= 64 {
-        let mut packed: Vec<u64> = flat.map(|(i, key)| key << index_bits | i as u64).collect();
-        // Below a few hundred thousand corners waking the pool costs more than it saves.
-        if packed.len() < 200_000 {
-            packed.sort_unstable();
-        } else {
-            packed.par_sort_unstable();
+    let mut start = vec![0u32; points as usize + 1];
+    for t in tris {
+        for &k in &t.keys {
+            start[(k >> 32) as usize + 1] += 1;
         }
-        let mask = (1u64 << index_bits) - 1;
-        packed.into_par_iter().map(|p| (p >> index_bits, (p & mask) as u32)).collect()
-    } else {
-        let mut pairs: Vec<(Key, u32)> = flat.map(|(i, key)| (key, i as u32)).collect();
-        pairs.par_sort_unstable();
-        pairs
     }
+    for i in 1..start.len() {
+        start[i] += start[i - 1];
+    }
+    let mut sorted = vec![(0u64, 0u32); tris.len() * 3];
+    let mut next = start.clone();
+    for (i, t) in tris.iter().enumerate() {
+        for (c, &k) in t.keys.iter().enumerate() {
+            let slot = &mut next[(k >> 32) as usize];
+            sorted[*slot as usize] = (k, (3 * i + c) as u32);
+            *slot += 1;
+        }
+    }
+    for w in start.windows(2) {
+        if w[1] - w[0] > 1 {
+            sorted[w[0] as usize..w[1] as usize].sort_unstable();
+        }
+    }
+    sorted
 }
 
 impl IsoSurface {
