@@ -17,7 +17,7 @@ const METHODS: [&str; 5] = ["raycast", "project", "project-centroid", "project-l
                         reference         the f64 ground truth (always computed; shown when listed)\n\n\
                         The sheet has one column per method: the picture on top, below it the per-pixel error \
                         against the reference (black 0, white at --scale); the reference's column shows the \
-                        colour scale.\n\nExamples:\n  tetvr compare                                 the default scene, all methods -> compare.png\n  \
+                        colour scale.\n\nExamples:\n  tetvr compare                                 the default scene: raycast, project, project-centroid, reference\n  \
                         tetvr compare mesh.vtu --field p --methods raycast,project --json")]
 pub struct Args {
     #[command(flatten)]

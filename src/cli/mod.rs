@@ -21,8 +21,8 @@ use tetvr::{FieldSelection, TetMesh};
 #[command(
     name = "tetvr",
     version,
-    about = "Look inside unstructured tetrahedral meshes: cell-to-cell ray casting with pre-integration, measured \
-             against an f64 reference; isosurfaces; mesh quality; meshing through TetGen",
+    about = "Look inside unstructured tetrahedral meshes: cell-to-cell ray casting and cell projection with \
+             pre-integration, measured against an f64 reference; isosurfaces; mesh quality; meshing through TetGen",
     long_about = None,
     after_help = "Input formats: .vtu (VTK XML: ascii, base64, appended raw/base64, zlib), .vtk (legacy ASCII/BINARY), \
                   .msh (Gmsh 4.1 ascii/binary), .node/.ele (TetGen).\n\
@@ -47,7 +47,7 @@ enum Command {
     Render(render::Args),
     /// Render one scene by several methods side by side with error heat maps; ms, RMSE and max error each.
     Compare(compare::Args),
-    /// Measure speed against accuracy: sampling and table sizes against the f64 reference; table and SVG chart.
+    /// Measure speed against accuracy: sampling, table sizes and projection against the f64 reference; table and SVG chart.
     Bench(bench::Args),
     /// Extract isosurfaces (Marching Tetrahedra, interval-tree indexed) to PLY, OBJ or STL.
     Iso(iso::Args),
