@@ -132,11 +132,20 @@ impl Walker<'_> {
         };
         let mut t_min = 0.0;
         let mut last_entry = (f64::NEG_INFINITY, 0u32);
+        // Without isosurfaces, segments wait in a short queue and are looked up a few steps behind the
+        // walk, so the table lookups (long dependent chains) overlap with the walk's own work. Compositing
+        // still stops at the same segment: the picture is the same, the walk may run LAG - 1 steps on.
+        let queued = self.isos.is_empty() || self.association == Association::Cell;
+        let mut queue = [(0.0f64, 0.0f64, 0.0f64); LAG];
+        let mut waiting = 0;
         loop {
             let (mut cell, mut face, mut t_in, mut s_in) = match state.take() {
                 Some(s) => s,
                 None => match self.bvh.first_entry(self.mesh, ray, t_min, last_entry) {
-                    None => return r,
+                    None => {
+                        drain(&mut r, integrator, &queue[..waiting], max_alpha);
+                        return r;
+                    }
                     Some(e) => {
                         last_entry = (e.t, e.tet_face);
                         let (tet, face) = ((e.tet_face / 4) as usize, (e.tet_face % 4) as usize);
@@ -149,6 +158,7 @@ impl Walker<'_> {
             loop {
                 if r.steps >= max_steps {
                     r.stuck = true;
+                    drain(&mut r, integrator, &queue[..waiting], max_alpha);
                     return r;
                 }
                 r.steps += 1;
@@ -186,7 +196,16 @@ impl Walker<'_> {
                 let w = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
                 let t_out = (w[0] * cell.proj[local[0]].z + w[1] * cell.proj[local[1]].z + w[2] * cell.proj[local[2]].z).max(t_in);
                 let s_out = self.scalar(&cell, local, w);
-                if self.segment(&mut r, &cell, integrator, s_in, s_out, t_out - t_in, max_alpha) {
+                if queued {
+                    queue[waiting] = (s_in, s_out, t_out - t_in);
+                    waiting += 1;
+                    if waiting == LAG {
+                        if drain(&mut r, integrator, &queue, max_alpha) {
+                            return r;
+                        }
+                        waiting = 0;
+                    }
+                } else if self.segment(&mut r, &cell, integrator, s_in, s_out, t_out - t_in, max_alpha) {
                     return r;
                 }
                 let next = self.adjacency.neighbor(cell.tet, k);
@@ -200,6 +219,21 @@ impl Walker<'_> {
             }
         }
     }
+}
+
+/// Segments a ray may walk ahead of its compositing.
+const LAG: usize = 4;
+
+/// Composite queued segments (s_in, s_out, length) front to back; true once opaque enough to stop
+/// (the rest of the queue is dropped, as if the walk had stopped there).
+fn drain(r: &mut RayResult, integrator: Integrator, queue: &[(f64, f64, f64)], max_alpha: f64) -> bool {
+    for &(s0, s1, length) in queue {
+        composite(&mut r.rgba, integrator.segment(s0, s1, length));
+        if r.rgba[3] >= max_alpha {
+            return true;
+        }
+    }
+    false
 }
 
 /// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z).
