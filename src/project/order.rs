@@ -30,7 +30,6 @@ use crate::mesh::split::TET_FACES;
 use crate::mesh::{FaceAdjacency, TetMesh};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -128,78 +127,61 @@ impl VisibilityGraph {
         faces.chain(gaps)
     }
 
-    /// A front-to-back order of all tets (a topological sort, level by level in parallel), with cycles
-    /// counted and broken.
+    /// A front-to-back order of all tets (Kahn's topological sort, the order itself serving as the
+    /// queue), with cycles counted and broken. Sequential with plain counters: at a few nanoseconds a
+    /// relation it is cheaper than any parallel level-by-level version on a handful of cores.
     pub fn order(&self, mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, stats: &mut OrderStats) -> Vec<u32> {
         let n = self.in_front.len();
-        let remaining: Vec<AtomicU32> = self.in_front.iter().map(|&c| AtomicU32::new(c)).collect();
-        let mut order = Vec::with_capacity(n);
-        let mut frontier: Vec<u32> = (0..n as u32).into_par_iter().filter(|&t| self.in_front[t as usize] == 0).collect();
+        let mut remaining = self.in_front.clone();
+        let mut order: Vec<u32> = Vec::with_capacity(n);
+        order.extend((0..n as u32).filter(|&t| remaining[t as usize] == 0));
+        let mut head = 0;
         let mut by_depth: Option<(Vec<u32>, usize)> = None;
         stats.gap_constraints = self.gaps.len() as u64;
         let mut broken = 0u64;
         loop {
-            while !frontier.is_empty() {
-                order.extend_from_slice(&frontier);
-                frontier = self.next_level(adjacency, &frontier, &remaining, by_depth.is_some());
+            while head < order.len() {
+                let t = order[head];
+                head += 1;
+                for u in self.successors(adjacency, t) {
+                    // A cell drawn early to break a cycle is at zero already: it stays there.
+                    let count = &mut remaining[u as usize];
+                    if *count > 0 {
+                        *count -= 1;
+                        if *count == 0 {
+                            order.push(u);
+                        }
+                    }
+                }
             }
             if order.len() >= n {
                 break;
             }
             // Stalled: every cell left has a cell in front of it that is also left.
             let (list, next) = by_depth.get_or_insert_with(|| {
-                let left: Vec<u32> = (0..n as u32).filter(|&t| remaining[t as usize].load(Ordering::Relaxed) > 0).collect();
+                let left: Vec<u32> = (0..n as u32).filter(|&t| remaining[t as usize] > 0).collect();
                 stats.cycle_cells = self.cycle_cells(adjacency, &left, &remaining);
                 (centroid_order_of(mesh, view, left), 0)
             });
-            while remaining[list[*next] as usize].load(Ordering::Relaxed) == 0 {
+            while remaining[list[*next] as usize] == 0 {
                 *next += 1;
             }
             let forced = list[*next];
-            broken += remaining[forced as usize].swap(0, Ordering::Relaxed) as u64;
+            broken += std::mem::take(&mut remaining[forced as usize]) as u64;
             stats.cycle_breaks += 1;
-            frontier = vec![forced];
+            order.push(forced);
         }
         stats.order_conflicts = Some(broken);
         order
     }
 
-    /// The cells whose last cell in front is in `frontier`. After a cycle break (`saturating`), a cell
-    /// drawn early may still be released by the cells in front of it: its count stays at zero.
-    fn next_level(&self, adjacency: &FaceAdjacency, frontier: &[u32], remaining: &[AtomicU32], saturating: bool) -> Vec<u32> {
-        let release = |out: &mut Vec<u32>, t: u32| {
-            for u in self.successors(adjacency, t) {
-                let count = &remaining[u as usize];
-                let before = if saturating { count.fetch_update(Ordering::Relaxed, Ordering::Relaxed, |c| c.checked_sub(1)).unwrap_or(0) } else { count.fetch_sub(1, Ordering::Relaxed) };
-                if before == 1 {
-                    out.push(u);
-                }
-            }
-        };
-        if frontier.len() < 512 {
-            let mut out = Vec::new();
-            frontier.iter().for_each(|&t| release(&mut out, t));
-            return out;
-        }
-        frontier
-            .par_chunks(256)
-            .fold(Vec::new, |mut out, chunk| {
-                chunk.iter().for_each(|&t| release(&mut out, t));
-                out
-            })
-            .reduce(Vec::new, |mut a, mut b| {
-                a.append(&mut b);
-                a
-            })
-    }
-
     /// Cells of `left` in strongly connected components of two or more (iterative Tarjan).
-    fn cycle_cells(&self, adjacency: &FaceAdjacency, left: &[u32], remaining: &[AtomicU32]) -> u64 {
+    fn cycle_cells(&self, adjacency: &FaceAdjacency, left: &[u32], remaining: &[u32]) -> u64 {
         const NONE: u32 = u32::MAX;
         let local: std::collections::HashMap<u32, u32> = left.iter().enumerate().map(|(i, &t)| (t, i as u32)).collect();
         let succ = |i: u32| -> Vec<u32> {
             self.successors(adjacency, left[i as usize])
-                .filter(|u| remaining[*u as usize].load(Ordering::Relaxed) > 0)
+                .filter(|u| remaining[*u as usize] > 0)
                 .filter_map(|u| local.get(&u).copied())
                 .collect()
         };
