@@ -284,9 +284,7 @@ impl<'a> Projector<'a> {
 fn pixel_bounds(v: &[ScreenVertex; 4], view: &ScreenTransform) -> Option<(u32, u32, u32, u32)> {
     let (lo_x, hi_x) = v.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), q| (a.min(q.x), b.max(q.x)));
     let (lo_y, hi_y) = v.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), q| (a.min(q.y), b.max(q.y)));
-    let first = |lo: f32| raster::ceil(lo as f64 - 0.5).max(0);
-    let last = |hi: f32, n: u32| raster::floor(hi as f64 - 0.5).min(n as i64 - 1);
-    let (x0, x1) = (first(lo_x), last(hi_x, view.width));
-    let (y0, y1) = (first(lo_y), last(hi_y, view.height));
-    (x0 <= x1 && y0 <= y1).then_some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
+    let (x0, x1) = raster::centre_span(lo_x as f64, hi_x as f64, 0, view.width)?;
+    let (y0, y1) = raster::centre_span(lo_y as f64, hi_y as f64, 0, view.height)?;
+    Some((x0, y0, x1, y1))
 }

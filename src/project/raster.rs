@@ -34,18 +34,27 @@ pub enum Interpolation {
     Linear,
 }
 
-/// floor for values well inside i64 (inlined, unlike libm's `floor` on baseline x86-64, which is a call).
+/// floor to i64, saturating (inlined, unlike libm's `floor` on baseline x86-64, which is a call; a nearly
+/// horizontal edge can put a row crossing far beyond i64).
 #[inline]
-pub(super) fn floor(v: f64) -> i64 {
+fn floor(v: f64) -> i64 {
     let i = v as i64;
-    i - i64::from((i as f64) > v)
+    i.saturating_sub(i64::from((i as f64) > v))
 }
 
 /// ceil, likewise.
 #[inline]
-pub(super) fn ceil(v: f64) -> i64 {
+fn ceil(v: f64) -> i64 {
     let i = v as i64;
-    i + i64::from((i as f64) < v)
+    i.saturating_add(i64::from((i as f64) < v))
+}
+
+/// The pixels `first..first + len` whose centres (`i + 0.5`) lie in [lo, hi], as an inclusive range, or
+/// None. Every pixel range in projection (tiles, tet and face bounds) comes from here.
+pub(super) fn centre_span(lo: f64, hi: f64, first: u32, len: u32) -> Option<(u32, u32)> {
+    let a = ceil(lo - 0.5).max(first as i64);
+    let b = floor(hi - 0.5).min(first as i64 + len as i64 - 1);
+    (a <= b).then_some((a as u32, b as u32))
 }
 
 /// A rectangle of the image and its pixels, composited in place.
@@ -128,12 +137,6 @@ impl Tile<'_> {
         n
     }
 
-    /// The image pixels of this tile whose centres lie in [lo, hi] along one axis (inclusive), or None.
-    fn span(lo: f32, hi: f32, tile0: u32, tile_len: u32) -> Option<(u32, u32)> {
-        let first = ceil(lo as f64 - 0.5).max(tile0 as i64);
-        let last = floor(hi as f64 - 0.5).min((tile0 + tile_len - 1) as i64);
-        (first <= last).then_some((first as u32, last as u32))
-    }
 }
 
 /// A triangle edge, stored from its lower-keyed end, with the sign that turns it to the triangle's
@@ -214,11 +217,11 @@ fn row_span(edges: &[Edge; 3], y: f64, x0: u32, x1: u32) -> Option<(u32, u32)> {
             // Pixel i has centre i + 0.5: the first with centre > x (>= x when owning), the last < x (<= x).
             Limit::Lower(x, owns) => {
                 let f = floor(x - 0.5);
-                first = first.max(if owns && f as f64 == x - 0.5 { f } else { f + 1 });
+                first = first.max(if owns && f as f64 == x - 0.5 { f } else { f.saturating_add(1) });
             }
             Limit::Upper(x, owns) => {
                 let f = floor(x - 0.5);
-                last = last.min(if !owns && f as f64 == x - 0.5 { f - 1 } else { f });
+                last = last.min(if !owns && f as f64 == x - 0.5 { f.saturating_sub(1) } else { f });
             }
         }
     }
@@ -236,7 +239,7 @@ pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) {
     }
     let (min_x, max_x) = (c0.x.min(c1.x).min(c2.x), c0.x.max(c1.x).max(c2.x));
     let (min_y, max_y) = (c0.y.min(c1.y).min(c2.y), c0.y.max(c1.y).max(c2.y));
-    let (Some((x0, x1)), Some((y0, y1))) = (Tile::span(min_x, max_x, tile.x0, tile.width), Tile::span(min_y, max_y, tile.y0, tile.height)) else {
+    let (Some((x0, x1)), Some((y0, y1))) = (centre_span(min_x as f64, max_x as f64, tile.x0, tile.width), centre_span(min_y as f64, max_y as f64, tile.y0, tile.height)) else {
         return;
     };
     let edges = [Edge::new(c1, c2), Edge::new(c2, c0), Edge::new(c0, c1)];
@@ -303,7 +306,7 @@ pub fn covered_depths(tri: &[Corner; 3], width: u32, height: u32, perspective: b
     }
     let (min_x, max_x) = (t[0].x.min(t[1].x).min(t[2].x), t[0].x.max(t[1].x).max(t[2].x));
     let (min_y, max_y) = (t[0].y.min(t[1].y).min(t[2].y), t[0].y.max(t[1].y).max(t[2].y));
-    let (Some((x0, x1)), Some((y0, y1))) = (Tile::span(min_x, max_x, 0, width), Tile::span(min_y, max_y, 0, height)) else {
+    let (Some((x0, x1)), Some((y0, y1))) = (centre_span(min_x as f64, max_x as f64, 0, width), centre_span(min_y as f64, max_y as f64, 0, height)) else {
         return;
     };
     let edges = [Edge::new(&t[1], &t[2]), Edge::new(&t[2], &t[0]), Edge::new(&t[0], &t[1])];
@@ -415,10 +418,7 @@ pub fn clipped_bounds(p: &[DVec3], view: &ScreenTransform) -> Option<(u32, u32, 
         lo = (lo.0.min(x), lo.1.min(y));
         hi = (hi.0.max(x), hi.1.max(y));
     }
-    // Pixel centres i + 0.5 within [lo, hi], clamped to the image.
-    let first = |v: f64, n: u32| (v - 0.5).ceil().clamp(0.0, n as f64) as u32;
-    let last = |v: f64, n: u32| (v - 0.5).floor().clamp(-1.0, n as f64 - 1.0) as i64;
-    let (x0, y0) = (first(lo.0, view.width), first(lo.1, view.height));
-    let (x1, y1) = (last(hi.0, view.width), last(hi.1, view.height));
-    (x1 >= x0 as i64 && y1 >= y0 as i64).then_some((x0, y0, x1 as u32, y1 as u32))
+    let (x0, x1) = centre_span(lo.0, hi.0, 0, view.width)?;
+    let (y0, y1) = centre_span(lo.1, hi.1, 0, view.height)?;
+    Some((x0, y0, x1, y1))
 }
