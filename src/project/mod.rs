@@ -254,13 +254,15 @@ impl<'a> Projector<'a> {
         let t = (entry & !CLIPPED) as usize;
         let ids = self.mesh.tets()[t];
         let s = self.scalars(t, ids);
-        if !shading.isos.is_empty() {
-            tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
-        }
         if entry & CLIPPED != 0 {
-            ClippedTet::new(self.mesh.corners(t), s, view).draw(tile, view, shading);
+            let clipped = ClippedTet::new(self.mesh.corners(t), s, view);
+            tile.gradient = clipped.gradient;
+            clipped.draw(tile, view, shading);
             counts[3] += tile.flush(shading, view);
             return;
+        }
+        if !shading.isos.is_empty() {
+            tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
         }
         let v = ids.map(|i| screen[i as usize]);
         let splat = classify(&v, ids, s, view.perspective);

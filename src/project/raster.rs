@@ -328,7 +328,7 @@ pub struct ClippedTet {
     /// (outward normal, offset): inside is `n . p <= offset`.
     planes: [(DVec3, f64); 4],
     /// s(p) = gradient . p + constant (constant only, for cell fields).
-    gradient: DVec3,
+    pub gradient: DVec3,
     constant: f64,
     /// Inclusive pixel bounds, or None when nothing is in front of the near plane.
     pub pixels: Option<(u32, u32, u32, u32)>,

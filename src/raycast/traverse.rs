@@ -12,7 +12,7 @@ use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::iso_layer::composite_segment;
 use crate::optics::segment::{composite, Rgba};
-pub use crate::optics::{Integrator, IsoLayer, MAX_ISO_LAYERS};
+pub use crate::optics::{Integrator, IsoLayer};
 use glam::Vec3;
 
 /// Everything the walk reads, built once per mesh and field.
