@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
+use tetvr::image::Image;
 use tetvr::optics::PreintegrationTable;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
@@ -70,34 +71,39 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let quiet = |_: u64| {};
     let (reference, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     let mut rows = Vec::new();
-    let mut measure = |method: String, family: &'static str, setup_ms: f64, integrator: Integrator, ert: f64| -> anyhow::Result<()> {
-        let settings = RaycastSettings { early_termination: ert, ..Default::default() };
+    // Each configuration: the fastest of `runs` renders, the error of the last against the reference.
+    let mut measure = |method: String, family: &'static str, setup_ms: f64, render: &dyn Fn() -> (Image, f64, Option<(u64, u64)>)| -> anyhow::Result<()> {
         let mut best = f64::INFINITY;
         let mut last = None;
         for _ in 0..args.runs.max(1) {
-            let (img, stats) = caster.render(&camera, integrator, settings, &quiet);
-            best = best.min(stats.ms);
-            last = Some((img, stats));
+            let (img, ms, rays) = render();
+            best = best.min(ms);
+            last = Some((img, rays));
         }
-        let (img, stats) = last.expect("at least one run");
+        let (img, rays) = last.expect("at least one run");
         let d = img.diff(&reference)?;
         eprintln!("{method}: {best:.1} ms, RMSE {:.2e}", d.rmse);
-        rows.push(Row { method, family, ms: best, setup_ms, rmse: d.rmse, max_abs: d.max_abs, lost_rays: Some(stats.lost_rays), stuck_rays: Some(stats.stuck_rays) });
+        let (lost_rays, stuck_rays) = (rays.map(|r| r.0), rays.map(|r| r.1));
+        rows.push(Row { method, family, ms: best, setup_ms, rmse: d.rmse, max_abs: d.max_abs, lost_rays, stuck_rays });
         Ok(())
     };
+    let cast = |integrator: Integrator, ert: f64| {
+        let (img, s) = caster.render(&camera, integrator, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet);
+        (img, s.ms, Some((s.lost_rays, s.stuck_rays)))
+    };
     for n in [1u32, 2, 4, 8, 16] {
-        measure(format!("sampling, {n} per segment"), "post-classification sampling", 0.0, Integrator::Samples { n, tf: &tf }, args.early_termination)?;
+        measure(format!("sampling, {n} per segment"), "post-classification sampling", 0.0, &|| cast(Integrator::Samples { n, tf: &tf }, args.early_termination))?;
     }
     for (s, l) in [(16, 8), (32, 16), (64, 32), (128, 64), (256, 128)] {
         let start = Instant::now();
         let table = PreintegrationTable::build(&tf, range, longest, TableSize { scalar: s, length: l })?;
         let setup = start.elapsed().as_secs_f64() * 1e3;
-        measure(format!("pre-integrated {s}x{s}x{l}"), "pre-integration table", setup, Integrator::Table(&table), args.early_termination)?;
+        measure(format!("pre-integrated {s}x{s}x{l}"), "pre-integration table", setup, &|| cast(Integrator::Table(&table), args.early_termination))?;
     }
     let start = Instant::now();
     let table = PreintegrationTable::build(&tf, range, longest, TableSize::default())?;
     let setup = start.elapsed().as_secs_f64() * 1e3;
-    measure("pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, Integrator::Table(&table), 0.99)?;
+    measure("pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, &|| cast(Integrator::Table(&table), 0.99))?;
     // Cell projection with the same table: exact (MPVO) and the two classic approximations.
     for (method, sort, interpolation) in [
         ("projection, MPVO", VisibilitySort::Mpvo, Interpolation::Perspective),
@@ -106,16 +112,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ] {
         let projector = Projector::new(mesh, &field, sort)?;
         let settings = ProjectSettings { interpolation, early_termination: args.early_termination };
-        let mut best = f64::INFINITY;
-        let mut last = None;
-        for _ in 0..args.runs.max(1) {
-            let (img, stats) = projector.render(&camera, Integrator::Table(&table), settings, &quiet);
-            best = best.min(stats.ms);
-            last = Some(img);
-        }
-        let d = last.expect("at least one run").diff(&reference)?;
-        eprintln!("{method}: {best:.1} ms, RMSE {:.2e}", d.rmse);
-        rows.push(Row { method: method.into(), family: "cell projection (128x128x64 table)", ms: best, setup_ms: setup, rmse: d.rmse, max_abs: d.max_abs, lost_rays: None, stuck_rays: None });
+        let project = || {
+            let (img, s) = projector.render(&camera, Integrator::Table(&table), settings, &quiet);
+            (img, s.ms, None)
+        };
+        measure(method.into(), "cell projection (128x128x64 table)", setup, &project)?;
     }
     println!("{} ({} tets), {}x{}, field '{field}', RMSE and max error against the f64 reference, early termination {}", input.label, mesh.tet_count(), args.size.0, args.size.1, args.early_termination);
     println!("| method | ms | table ms | RMSE | max abs | lost | stuck |\n|---|---|---|---|---|---|---|");
