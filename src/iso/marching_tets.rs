@@ -133,24 +133,26 @@ fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidat
     let mut out = IsoSurface { colour_values: colour.map(|_| Vec::new()), ..Default::default() };
     for (k, &iso) in isovalues.iter().enumerate() {
         // Chunks of tets scan in parallel into their own buffers (no allocation per tet), joined once.
-        let scan = |tets: &mut dyn Iterator<Item = usize>| {
-            let mut acc = Vec::new();
-            for t in tets {
-                if crosses(mesh, values, t, iso) {
-                    tet_triangles(mesh, values, t, iso, &mut acc);
-                }
-            }
-            acc
-        };
         let parts: Vec<Vec<Triangle>> = match candidates {
-            Some(c) => c[k].par_chunks(SCAN_CHUNK).map(|chunk| scan(&mut chunk.iter().map(|&t| t as usize))).collect(),
+            Some(c) => c[k].par_chunks(SCAN_CHUNK).map(|chunk| scan(mesh, values, iso, chunk.iter().map(|&t| t as usize))).collect(),
             None => (0..mesh.tet_count().div_ceil(SCAN_CHUNK))
                 .into_par_iter()
-                .map(|c| scan(&mut (c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(mesh.tet_count()))))
+                .map(|c| scan(mesh, values, iso, c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(mesh.tet_count())))
                 .collect(),
         };
         let tris = parts.concat();
         append_surface(mesh, values, iso, k as u32, &tris, colour, &mut out);
+    }
+    out
+}
+
+/// The triangles of the tets in `tets` that the isosurface crosses.
+fn scan(mesh: &TetMesh, values: &[f32], iso: f32, tets: impl Iterator<Item = usize>) -> Vec<Triangle> {
+    let mut out = Vec::new();
+    for t in tets {
+        if crosses(mesh, values, t, iso) {
+            tet_triangles(mesh, values, t, iso, &mut out);
+        }
     }
     out
 }
