@@ -1,5 +1,6 @@
 //! Isosurface extraction on wavelet grids split into 5 tets per cube (98k, 976k, 5M tets), mid-range
-//! isovalue: full scan against interval-tree candidates, tree build, and a query touching ~1% of cells.
+//! isovalue: full scan against interval-tree candidates, tree build, and an isovalue whose candidates are
+//! 1% of the cells ("high").
 //! Run: cargo bench --bench iso
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -17,13 +18,22 @@ fn bench(c: &mut Criterion) {
         let mid = 0.5 * (lo + hi);
         let intervals = tet_intervals(&mesh, values);
         let tree = IntervalTree::build(&intervals);
-        // An isovalue near the top of the range crosses few cells (about 1%).
-        let high = lo + 0.93 * (hi - lo);
         let count = |v: f32| {
             let mut c = Vec::new();
             tree.query(v, &mut c);
             c
         };
+        // The isovalue above mid-range whose candidates are 1% of the cells (bisection on the count).
+        let (mut a, mut b) = (mid, hi);
+        for _ in 0..40 {
+            let m = 0.5 * (a + b);
+            if count(m).len() * 100 > mesh.tet_count() {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        let high = a;
         let (mid_c, high_c) = (count(mid), count(high));
         let s = extract(&mesh, values, &[mid], Some(std::slice::from_ref(&mid_c)), None);
         eprintln!(

@@ -13,6 +13,7 @@
 use crate::mesh::TetMesh;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// A surface vertex's identity within one isovalue: `a << 32 | b` for the crossing on edge a < b,
 /// `v << 32 | AT_VERTEX` for a crossing exactly at mesh vertex v. Corners are bucketed by `a`.
@@ -50,16 +51,12 @@ pub fn tet_gradient(p: [DVec3; 4], f: [f32; 4]) -> DVec3 {
     (e2.cross(e3) * d1 + e3.cross(e1) * d2 + e1.cross(e2) * d3) / det
 }
 
-/// Append the triangles of one tet (as vertex keys, oriented along the gradient) to `out`.
-fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, iso: f32, out: &mut Vec<Triangle>) {
-    let t = mesh.tets()[tet];
-    let f = t.map(|v| values[v as usize]);
+/// Append the triangles of tet `t` (corner values `f`) to `out`, as vertex keys oriented along the
+/// gradient. Each crossing edge's key and point are computed once.
+#[inline]
+fn tet_triangles(mesh: &TetMesh, t: [u32; 4], f: [f32; 4], iso: f32, out: &mut Vec<Triangle>) {
     let inside = f.map(|v| v >= iso);
-    let n_in = inside.iter().filter(|&&b| b).count();
-    if n_in == 0 || n_in == 4 {
-        return;
-    }
-    let (mut ins, mut outs) = ([0usize; 3], [0usize; 3]);
+    let (mut ins, mut outs) = ([0usize; 4], [0usize; 4]);
     let (mut ni, mut no) = (0, 0);
     for (c, &is_in) in inside.iter().enumerate() {
         if is_in {
@@ -70,43 +67,47 @@ fn tet_triangles(mesh: &TetMesh, values: &[f32], tet: usize, iso: f32, out: &mut
             no += 1;
         }
     }
-    // (inside corner, outside corner) pairs name crossing edges.
-    let key = |(i, j): (usize, usize)| -> Key {
-        if f[i] == iso {
-            (t[i] as u64) << 32 | AT_VERTEX
-        } else {
-            (t[i].min(t[j]) as u64) << 32 | t[i].max(t[j]) as u64
-        }
+    // The crossing edges as (inside corner, outside corner), in cyclic order around the surface piece.
+    let (edges, count) = match ni {
+        1 => ([(ins[0], outs[0]), (ins[0], outs[1]), (ins[0], outs[2]), (0, 0)], 3),
+        3 => ([(ins[0], outs[0]), (ins[1], outs[0]), (ins[2], outs[0]), (0, 0)], 3),
+        2 => ([(ins[0], outs[0]), (ins[0], outs[1]), (ins[1], outs[1]), (ins[1], outs[0])], 4),
+        _ => return,
     };
-    let p = mesh.corners(tet);
-    let point = |(i, j): (usize, usize)| p[i] + (p[j] - p[i]) * ((iso - f[i]) / (f[j] - f[i])) as f64;
-    let gradient = tet_gradient(p, f);
-    let volume = ((p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0])) / 6.0).abs();
-    let weighted_gradient = (gradient * volume).as_vec3().to_array();
-    let mut emit = |a: (usize, usize), b: (usize, usize), c: (usize, usize)| {
-        let (ka, kb, kc) = (key(a), key(b), key(c));
+    let p = t.map(|v| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3());
+    let (mut keys, mut points) = ([0 as Key; 4], [DVec3::ZERO; 4]);
+    for e in 0..count {
+        let (i, j) = edges[e];
+        // Only the inside end can equal the isovalue (the outside one is below it).
+        keys[e] = if f[i] == iso { (t[i] as u64) << 32 | AT_VERTEX } else { (t[i].min(t[j]) as u64) << 32 | t[i].max(t[j]) as u64 };
+        points[e] = p[i] + (p[j] - p[i]) * ((iso - f[i]) / (f[j] - f[i])) as f64;
+    }
+    // The gradient times the tet's volume is (sum of the face normals weighted by the value
+    // differences) / 6 with the orientation's sign: no division, and zero for a flat tet.
+    let (e1, e2, e3) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
+    let (n1, n2, n3) = (e2.cross(e3), e3.cross(e1), e1.cross(e2));
+    let det = e1.dot(n1);
+    let (d1, d2, d3) = ((f[1] - f[0]) as f64, (f[2] - f[0]) as f64, (f[3] - f[0]) as f64);
+    let weighted = if det == 0.0 { DVec3::ZERO } else { (n1 * d1 + n2 * d2 + n3 * d3) * (det.signum() / 6.0) };
+    let weighted_gradient = weighted.as_vec3().to_array();
+    let mut emit = |a: usize, b: usize, c: usize| {
+        let (ka, kb, kc) = (keys[a], keys[b], keys[c]);
         if ka == kb || kb == kc || ka == kc {
             return;
         }
-        let normal = (point(b) - point(a)).cross(point(c) - point(a));
-        let keys = if normal.dot(gradient) >= 0.0 { [ka, kb, kc] } else { [ka, kc, kb] };
+        let normal = (points[b] - points[a]).cross(points[c] - points[a]);
+        let keys = if normal.dot(weighted) >= 0.0 { [ka, kb, kc] } else { [ka, kc, kb] };
         out.push(Triangle { keys, weighted_gradient });
     };
-    match n_in {
-        1 => emit((ins[0], outs[0]), (ins[0], outs[1]), (ins[0], outs[2])),
-        3 => emit((ins[0], outs[0]), (ins[1], outs[0]), (ins[2], outs[0])),
-        _ => {
-            // A quad with corners on edges (i0,o0), (i0,o1), (i1,o1), (i1,o0), in cyclic order; split on
-            // the shorter diagonal.
-            let q = [(ins[0], outs[0]), (ins[0], outs[1]), (ins[1], outs[1]), (ins[1], outs[0])];
-            if (point(q[0]) - point(q[2])).length_squared() <= (point(q[1]) - point(q[3])).length_squared() {
-                emit(q[0], q[1], q[2]);
-                emit(q[0], q[2], q[3]);
-            } else {
-                emit(q[0], q[1], q[3]);
-                emit(q[1], q[2], q[3]);
-            }
-        }
+    if count == 3 {
+        emit(0, 1, 2);
+    } else if (points[0] - points[2]).length_squared() <= (points[1] - points[3]).length_squared() {
+        // A quad: split on the shorter diagonal.
+        emit(0, 1, 2);
+        emit(0, 2, 3);
+    } else {
+        emit(0, 1, 3);
+        emit(1, 2, 3);
     }
 }
 
@@ -132,26 +133,53 @@ const SMALL_QUERY: usize = 20_000;
 fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Option<&[Vec<u32>]>, colour: Option<&[f32]>) -> IsoSurface {
     let mut out = IsoSurface { colour_values: colour.map(|_| Vec::new()), ..Default::default() };
     for (k, &iso) in isovalues.iter().enumerate() {
-        // Chunks of tets scan in parallel into their own buffers (no allocation per tet), joined once.
+        // Chunks of tets scan in parallel into their own buffers (no allocation per tet). A candidate
+        // almost always crosses (about 1.3 triangles); a full scan's tets mostly do not.
         let parts: Vec<Vec<Triangle>> = match candidates {
-            Some(c) => c[k].par_chunks(SCAN_CHUNK).map(|chunk| scan(mesh, values, iso, chunk.iter().map(|&t| t as usize))).collect(),
+            Some(c) => {
+                let c = in_mesh_order(&c[k], mesh.tet_count());
+                c.par_chunks(SCAN_CHUNK).map(|chunk| scan(mesh, values, iso, chunk.iter().map(|&t| t as usize), chunk.len() * 5 / 4)).collect()
+            }
             None => (0..mesh.tet_count().div_ceil(SCAN_CHUNK))
                 .into_par_iter()
-                .map(|c| scan(mesh, values, iso, c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(mesh.tet_count())))
+                .map(|c| scan(mesh, values, iso, c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(mesh.tet_count()), SCAN_CHUNK / 4))
                 .collect(),
         };
-        let tris = parts.concat();
-        append_surface(mesh, values, iso, k as u32, &tris, colour, &mut out);
+        append_surface(mesh, values, iso, k as u32, &parts, colour, &mut out);
     }
     out
 }
 
-/// The triangles of the tets in `tets` that the isosurface crosses.
-fn scan(mesh: &TetMesh, values: &[f32], iso: f32, tets: impl Iterator<Item = usize>) -> Vec<Triangle> {
-    let mut out = Vec::new();
-    for t in tets {
-        if crosses(mesh, values, t, iso) {
-            tet_triangles(mesh, values, t, iso, &mut out);
+/// `candidates` (distinct tet indices below `tets`) in ascending order, through a bitmap: in mesh order
+/// the scan reads the mesh's arrays forward, with far fewer cache and TLB misses than in the tree's
+/// order, and the bitmap costs one bit per tet, swept a word at a time.
+fn in_mesh_order(candidates: &[u32], tets: usize) -> Vec<u32> {
+    let mut bits = vec![0u64; tets.div_ceil(64)];
+    for &c in candidates {
+        bits[c as usize / 64] |= 1 << (c % 64);
+    }
+    let mut sorted = Vec::with_capacity(candidates.len());
+    for (w, &word) in bits.iter().enumerate() {
+        let mut rest = word;
+        while rest != 0 {
+            sorted.push(64 * w as u32 + rest.trailing_zeros());
+            rest &= rest - 1;
+        }
+    }
+    sorted
+}
+
+/// The triangles of the tets in `tets` that the isosurface crosses (room reserved for `expected`).
+/// The min/max test (some corner inside, f >= iso, and some not) rejects most tets of a full scan
+/// before any other work.
+fn scan(mesh: &TetMesh, values: &[f32], iso: f32, tets: impl Iterator<Item = usize>, expected: usize) -> Vec<Triangle> {
+    let mut out = Vec::with_capacity(expected);
+    for tet in tets {
+        let t = mesh.tets()[tet];
+        let f = t.map(|v| values[v as usize]);
+        let (lo, hi) = (f[0].min(f[1]).min(f[2].min(f[3])), f[0].max(f[1]).max(f[2].max(f[3])));
+        if hi >= iso && lo < iso {
+            tet_triangles(mesh, t, f, iso, &mut out);
         }
     }
     out
@@ -160,79 +188,165 @@ fn scan(mesh: &TetMesh, values: &[f32], iso: f32, tets: impl Iterator<Item = usi
 /// Tets per parallel scan job.
 const SCAN_CHUNK: usize = 16_384;
 
-/// Whether the isosurface crosses tet `t` (some corner inside, f >= iso, and some not): the cheap test
-/// that rejects most tets of a full scan before any per-tet work.
-#[inline]
-fn crosses(mesh: &TetMesh, values: &[f32], t: usize, iso: f32) -> bool {
-    let f = mesh.tets()[t].map(|v| values[v as usize]);
-    let (lo, hi) = (f[0].min(f[1]).min(f[2].min(f[3])), f[0].max(f[1]).max(f[2].max(f[3])));
-    hi >= iso && lo < iso
-}
+/// A triangle corner in the scan's output: its part in the high half, its index in the part (3 x
+/// triangle + corner) in the low half.
+type CornerId = u64;
 
-/// Number the distinct keys of one isovalue's triangles (one integer sort of the corner occurrences)
-/// and append the vertices, normals and triangles to `out`.
-fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, tris: &[Triangle], colour: Option<&[f32]>, out: &mut IsoSurface) {
-    let occurrences = sorted_occurrences(tris, mesh.point_count() as u64);
-    let base = out.positions.len() as u32;
-    // Runs of equal keys are the vertices; each run's corners sum their tets' gradients.
-    let starts: Vec<usize> = (0..occurrences.len()).into_par_iter().filter(|&i| i == 0 || occurrences[i].0 != occurrences[i - 1].0).collect();
-    let run = |v: usize| &occurrences[starts[v]..starts.get(v + 1).copied().unwrap_or(occurrences.len())];
-    let keys: Vec<Key> = starts.par_iter().map(|&s| occurrences[s].0).collect();
-    let sums: Vec<Vec3> = (0..starts.len()).into_par_iter().map(|v| run(v).iter().map(|&(_, i)| Vec3::from_array(tris[i as usize / 3].weighted_gradient)).sum()).collect();
-    let mut corner = vec![0u32; occurrences.len()];
-    for v in 0..starts.len() {
-        for &(_, i) in run(v) {
-            corner[i as usize] = base + v as u32;
+/// Number the distinct keys of one isovalue's triangles (the scan's parts, in order) and append the
+/// vertices, normals and triangles to `out`. After one sort of the corner occurrences, runs of equal
+/// keys are the vertices; the runs are cut into groups numbered and filled in parallel, straight into
+/// `out`, and each run's corners sum their tets' gradients for the vertex normal.
+fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec<Triangle>], colour: Option<&[f32]>, out: &mut IsoSurface) {
+    let mut first_triangle = Vec::with_capacity(parts.len() + 1);
+    first_triangle.push(0);
+    for p in parts {
+        first_triangle.push(first_triangle.last().unwrap() + p.len());
+    }
+    let triangles = *first_triangle.last().unwrap();
+    if triangles == 0 {
+        return;
+    }
+    let occurrences = sorted_occurrences(parts, triangles * 3, mesh.point_count());
+    let n = occurrences.len();
+    // Group boundaries, each moved forward to the start of a run.
+    let mut bounds = vec![0];
+    for g in 1..GROUPS {
+        let mut i = (g * n / GROUPS).max(*bounds.last().unwrap_or(&0));
+        while i > 0 && i < n && occurrences[i].0 == occurrences[i - 1].0 {
+            i += 1;
+        }
+        if i > *bounds.last().unwrap_or(&0) && i < n {
+            bounds.push(i);
         }
     }
+    bounds.push(n);
+    let groups: Vec<&[(Key, CornerId)]> = bounds.windows(2).map(|w| &occurrences[w[0]..w[1]]).collect();
+    let runs: Vec<usize> = groups.par_iter().map(|g| 1 + g.windows(2).filter(|w| w[0].0 != w[1].0).count()).collect();
+    let mut first_vertex = Vec::with_capacity(groups.len() + 1);
+    first_vertex.push(0);
+    for r in &runs {
+        first_vertex.push(first_vertex.last().unwrap() + r);
+    }
+    let (base, vertices) = (out.positions.len(), *first_vertex.last().unwrap());
+    out.positions.resize(base + vertices, [0.0; 3]);
+    out.normals.resize(base + vertices, [0.0; 3]);
+    let colour_bounds = match &mut out.colour_values {
+        Some(c) => {
+            c.resize(base + vertices, 0.0);
+            first_vertex.clone()
+        }
+        None => vec![0; first_vertex.len()],
+    };
+    let colours: &mut [f32] = match &mut out.colour_values {
+        Some(c) => &mut c[base..],
+        None => &mut [],
+    };
+    let corner: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
     let pos = |v: u64| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3();
-    let verts: Vec<([f32; 3], f32)> = keys
-        .par_iter()
-        .map(|&key| {
-            let (a, b) = (key >> 32, key & AT_VERTEX);
-            if b == AT_VERTEX {
-                return (pos(a).as_vec3().to_array(), colour.map_or(0.0, |c| c[a as usize]));
+    groups
+        .into_par_iter()
+        .zip(split_mut(&mut out.positions[base..], &first_vertex))
+        .zip(split_mut(&mut out.normals[base..], &first_vertex))
+        .zip(split_mut(colours, &colour_bounds))
+        .zip(first_vertex.par_iter())
+        .for_each(|((((group, positions), normals), colours), &first)| {
+            for (v, run) in group.chunk_by(|x, y| x.0 == y.0).enumerate() {
+                let (a, b) = (run[0].0 >> 32, run[0].0 & AT_VERTEX);
+                let (p, c) = if b == AT_VERTEX {
+                    (pos(a), colour.map_or(0.0, |c| c[a as usize]))
+                } else {
+                    let s = (iso - values[a as usize]) / (values[b as usize] - values[a as usize]);
+                    (pos(a).lerp(pos(b), s as f64), colour.map_or(0.0, |c| c[a as usize] + (c[b as usize] - c[a as usize]) * s))
+                };
+                positions[v] = p.as_vec3().to_array();
+                if let Some(slot) = colours.get_mut(v) {
+                    *slot = c;
+                }
+                let mut sum = Vec3::ZERO;
+                for &(_, id) in run {
+                    let (part, local) = ((id >> 32) as usize, (id & u32::MAX as u64) as usize);
+                    sum += Vec3::from_array(parts[part][local / 3].weighted_gradient);
+                    corner[3 * first_triangle[part] + local].store((base + first + v) as u32, Relaxed);
+                }
+                normals[v] = sum.normalize_or_zero().to_array();
             }
-            let s = (iso - values[a as usize]) / (values[b as usize] - values[a as usize]);
-            let c = colour.map_or(0.0, |c| c[a as usize] + (c[b as usize] - c[a as usize]) * s);
-            (pos(a).lerp(pos(b), s as f64).as_vec3().to_array(), c)
-        })
-        .collect();
-    out.positions.extend(verts.iter().map(|v| v.0));
-    out.normals.extend(sums.iter().map(|g| g.normalize_or_zero().to_array()));
-    if let Some(values) = &mut out.colour_values {
-        values.extend(verts.iter().map(|v| v.1));
-    }
+        });
+    let corner: Vec<u32> = corner.into_iter().map(AtomicU32::into_inner).collect();
     out.triangles.extend(corner.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
-    out.surface_of.extend(std::iter::repeat_n(k, tris.len()));
+    out.surface_of.extend(std::iter::repeat_n(k, triangles));
 }
 
-/// (key, corner index) of every triangle corner, sorted by key: a counting sort by the key's lower
-/// vertex (linear; a mesh vertex has a handful of crossing edges), then each bucket sorted in place.
-fn sorted_occurrences(tris: &[Triangle], points: u64) -> Vec<(Key, u32)> {
-    let mut start = vec![0u32; points as usize + 1];
-    for t in tris {
+/// Sort a bucket: a handful of entries, where insertion sort beats a general sort's setup.
+fn insertion_sort(bucket: &mut [(Key, CornerId)]) {
+    if bucket.len() > 32 {
+        bucket.sort_unstable();
+        return;
+    }
+    for i in 1..bucket.len() {
+        let x = bucket[i];
+        let mut j = i;
+        while j > 0 && bucket[j - 1] > x {
+            bucket[j] = bucket[j - 1];
+            j -= 1;
+        }
+        bucket[j] = x;
+    }
+}
+
+/// Groups of runs numbered and filled in parallel.
+const GROUPS: usize = 64;
+
+/// `v` cut at `bounds` (ascending, first 0, last v.len()) into disjoint mutable pieces.
+fn split_mut<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
+    let mut pieces = Vec::with_capacity(bounds.len().saturating_sub(1));
+    for w in bounds.windows(2) {
+        let (piece, rest) = std::mem::take(&mut v).split_at_mut(w[1] - w[0]);
+        pieces.push(piece);
+        v = rest;
+    }
+    pieces
+}
+
+/// (key, corner) of all `n` triangle corners, sorted by key. A counting sort on the leading bits of the
+/// key's lower vertex, with about a quarter as many buckets as corners (so the cost follows the output,
+/// not the mesh: a small query touches no per-mesh-vertex array), then each bucket, a handful of
+/// corners, sorted in place (buckets in parallel groups).
+fn sorted_occurrences(parts: &[Vec<Triangle>], n: usize, points: usize) -> Vec<(Key, CornerId)> {
+    let vertex_bits = usize::BITS - (points.max(1) - 1).leading_zeros();
+    let shift = vertex_bits - (n / 4).max(1).ilog2().min(vertex_bits);
+    let buckets = ((points.max(1) - 1) >> shift) + 1;
+    let bucket = |k: Key| ((k >> 32) >> shift) as usize;
+    let mut next = vec![0u32; buckets + 1];
+    for t in parts.iter().flatten() {
         for &k in &t.keys {
-            start[(k >> 32) as usize + 1] += 1;
+            next[bucket(k) + 1] += 1;
         }
     }
-    for i in 1..start.len() {
-        start[i] += start[i - 1];
+    for b in 1..next.len() {
+        next[b] += next[b - 1];
     }
-    let mut sorted = vec![(0u64, 0u32); tris.len() * 3];
-    let mut next = start.clone();
-    for (i, t) in tris.iter().enumerate() {
-        for (c, &k) in t.keys.iter().enumerate() {
-            let slot = &mut next[(k >> 32) as usize];
-            sorted[*slot as usize] = (k, (3 * i + c) as u32);
-            *slot += 1;
+    let starts: Vec<usize> = next.iter().map(|&s| s as usize).collect();
+    let mut sorted = vec![(0 as Key, 0 as CornerId); n];
+    for (p, part) in parts.iter().enumerate() {
+        for (i, t) in part.iter().enumerate() {
+            for (corner, &k) in t.keys.iter().enumerate() {
+                let slot = &mut next[bucket(k)];
+                sorted[*slot as usize] = (k, (p as u64) << 32 | (3 * i + corner) as u64);
+                *slot += 1;
+            }
         }
     }
-    for w in start.windows(2) {
-        if w[1] - w[0] > 1 {
-            sorted[w[0] as usize..w[1] as usize].sort_unstable();
+    let group_bounds: Vec<usize> = (0..=GROUPS).map(|g| starts[g * buckets / GROUPS]).collect();
+    split_mut(&mut sorted, &group_bounds).into_par_iter().zip(group_bounds.par_windows(2)).for_each(|(piece, w)| {
+        let first = starts.partition_point(|&s| s < w[0]);
+        for b in first..buckets {
+            let (lo, hi) = (starts[b], starts[b + 1]);
+            if lo >= w[1] {
+                break;
+            }
+            insertion_sort(&mut piece[lo - w[0]..hi - w[0]]);
         }
-    }
+    });
     sorted
 }
 
