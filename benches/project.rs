@@ -29,10 +29,11 @@ fn bench(c: &mut Criterion) {
             });
         }
         let adjacency = FaceAdjacency::build(&mesh).unwrap();
+        let convex = tetvr::mesh::convexity::is_convex(&mesh, &adjacency);
         let view = ScreenTransform::new(&camera, mesh.origin());
         let screen: Vec<_> = mesh.positions().iter().map(|p| view.vertex(glam::Vec3::from_array(*p).as_dvec3())).collect();
         group.bench_function(format!("{}_tets_mpvo_sort_only", mesh.tet_count()), |b| {
-            b.iter(|| VisibilityGraph::build(&mesh, &adjacency, &view, &screen).order(&mesh, &adjacency, &view, &mut OrderStats::default()))
+            b.iter(|| VisibilityGraph::build(&mesh, &adjacency, convex, &view, &screen).order(&mesh, &adjacency, &view, &mut OrderStats::default()))
         });
     }
     group.finish();

@@ -110,6 +110,9 @@ fn fixtures_match_the_reference_including_re_entry() {
         for (az, el) in [(20.0, 30.0), (0.0, 90.0), (135.0, -10.0)] {
             let (rmse, rs, fs) = compare_to_reference(&mesh, field, 64, az, el);
             assert_eq!((rs.lost_rays, rs.stuck_rays, fs.lost_rays, fs.stuck_rays), (0, 0, 0, 0), "{name}");
+            // Only the sphere is convex (the slivers' jittered boundary has reflex edges): the others
+            // must take the re-entry search.
+            assert_eq!(fs.convex, name == "sphere.vtu", "{name}");
             eprintln!("{name} az {az} el {el}: RMSE {rmse:.2e}, {} steps", fs.tet_steps);
             assert!(rmse < 2e-3, "{name} az {az} el {el}: RMSE {rmse}");
         }

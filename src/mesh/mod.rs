@@ -3,6 +3,7 @@
 pub mod adjacency;
 pub mod build;
 pub mod cell_type;
+pub mod convexity;
 pub mod generate;
 pub mod locate;
 pub mod quality;

@@ -76,7 +76,8 @@ pub struct Projector<'a> {
     field: &'a crate::Field,
     isos: Vec<IsoLayer>,
     sort: VisibilitySort,
-    adjacency: Option<FaceAdjacency>,
+    /// With the adjacency: whether the mesh is convex (then no gap constraints are needed).
+    adjacency: Option<(FaceAdjacency, bool)>,
     setup_ms: f64,
 }
 
@@ -85,6 +86,12 @@ const CLIPPED: u32 = 1 << 31;
 
 /// Per-chunk binning counts: culled, empty, clipped.
 type BinCounts = [u64; 3];
+
+fn adjacency_and_convexity(mesh: &TetMesh) -> Result<(FaceAdjacency, bool)> {
+    let adjacency = FaceAdjacency::build(mesh)?;
+    let convex = crate::mesh::convexity::is_convex(mesh, &adjacency);
+    Ok((adjacency, convex))
+}
 
 impl<'a> Projector<'a> {
     /// A projector for one field; MPVO builds the face adjacency, the centroid sort builds nothing.
@@ -95,7 +102,7 @@ impl<'a> Projector<'a> {
         let field = mesh.field(field_name)?;
         let start = Instant::now();
         let adjacency = match sort {
-            VisibilitySort::Mpvo => Some(FaceAdjacency::build(mesh)?),
+            VisibilitySort::Mpvo => Some(adjacency_and_convexity(mesh)?),
             VisibilitySort::Centroid => None,
         };
         Ok(Projector { mesh, field, isos: Vec::new(), sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
@@ -112,7 +119,7 @@ impl<'a> Projector<'a> {
     pub fn with_conflict_count(mut self) -> Result<Self> {
         if self.adjacency.is_none() {
             let start = Instant::now();
-            self.adjacency = Some(FaceAdjacency::build(self.mesh)?);
+            self.adjacency = Some(adjacency_and_convexity(self.mesh)?);
             self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
         }
         Ok(self)
@@ -136,8 +143,8 @@ impl<'a> Projector<'a> {
         let mut order_stats = OrderStats::default();
         let mut graph_bytes = 0;
         let order = match (self.sort, &self.adjacency) {
-            (VisibilitySort::Mpvo, Some(adjacency)) => {
-                let graph = VisibilityGraph::build(self.mesh, adjacency, &view, &screen);
+            (VisibilitySort::Mpvo, Some((adjacency, convex))) => {
+                let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, &view, &screen);
                 graph_bytes = graph.memory_bytes();
                 graph.order(self.mesh, adjacency, &view, &mut order_stats)
             }
@@ -182,14 +189,14 @@ impl<'a> Projector<'a> {
         let draw_ms = draw_start.elapsed().as_secs_f64() * 1e3;
         let ms = start.elapsed().as_secs_f64() * 1e3;
         if self.sort == VisibilitySort::Centroid {
-            order_stats.order_conflicts = self.adjacency.as_ref().map(|adjacency| VisibilityGraph::build(self.mesh, adjacency, &view, &screen).conflicts(adjacency, &order));
+            order_stats.order_conflicts = self.adjacency.as_ref().map(|(adjacency, convex)| VisibilityGraph::build(self.mesh, adjacency, *convex, &view, &screen).conflicts(adjacency, &order));
         }
         let table_bytes = match integrator {
             Integrator::Table(t) => t.memory_bytes(),
             _ => 0,
         };
         let bytes = self.mesh.memory_bytes()
-            + self.adjacency.as_ref().map_or(0, FaceAdjacency::memory_bytes)
+            + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes())
             + graph_bytes
             + std::mem::size_of_val(screen.as_slice())
             + order.len() * 4

@@ -11,7 +11,8 @@
 //! As in XMPVO (Silva, Mitchell & Williams 1998), the boundary faces are sampled at every pixel centre
 //! and sorted by depth along the pixel's ray; wherever the ray exits the mesh through a face of cell a
 //! and next enters through a face of cell b, the constraint "a before b" is added. The renderer samples
-//! exactly these rays, so the order is exact for the picture drawn.
+//! exactly these rays, so the order is exact for the picture drawn. A convex mesh (`mesh::convexity`,
+//! decided exactly) has no gaps, and the sampling is skipped.
 //!
 //! **Cycles**: non-Delaunay meshes (and three mutually overlapping cells) can have cyclic relations,
 //! which no order satisfies. When the topological sort stalls, tetvr counts the cells in cycles (strongly
@@ -86,7 +87,8 @@ fn eye_side(positions: &[[f32; 3]], ids: [u32; 3], view: &ScreenTransform) -> i3
 }
 
 impl VisibilityGraph {
-    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, screen: &[ScreenVertex]) -> VisibilityGraph {
+    /// The relations for this view; `convex`: the mesh is convex, so there are no gap constraints.
+    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency, convex: bool, view: &ScreenTransform, screen: &[ScreenVertex]) -> VisibilityGraph {
         let positions = mesh.positions();
         let (behind, mut in_front): (Vec<u8>, Vec<u32>) = mesh
             .tets()
@@ -107,7 +109,7 @@ impl VisibilityGraph {
                 (mask, count)
             })
             .unzip();
-        let gaps = gap_constraints(mesh, adjacency, view, screen);
+        let gaps = if convex { Vec::new() } else { gap_constraints(mesh, adjacency, view, screen) };
         for &(_, b) in &gaps {
             in_front[b as usize] += 1;
         }

@@ -62,23 +62,27 @@ impl BoundaryBvh {
 
     /// The nearest boundary face the ray *enters* through at `t >= t_min` that comes after `after`
     /// = (t, tet_face) of the previous entry in (t, tet_face) order. Successive entries therefore strictly
-    /// progress, even through a flat tet thinner than the re-entry slack.
-    pub fn first_entry(&self, mesh: &TetMesh, ray: &RayFrame, t_min: f64, after: (f64, u32)) -> Option<Entry> {
-        if self.nodes.is_empty() {
-            return None;
-        }
+    /// progress, even through a flat tet thinner than the re-entry slack. With `unique` (a convex mesh,
+    /// which a ray enters at most once) the first such face found is the answer.
+    ///
+    /// Nodes are visited nearest box first, so the best hit so far prunes the rest early.
+    pub fn first_entry(&self, mesh: &TetMesh, ray: &RayFrame, t_min: f64, after: (f64, u32), unique: bool) -> Option<Entry> {
         let inv = DVec3::ONE / ray.direction;
+        let root = box_entry(self.nodes.first()?, ray, inv, t_min, f64::INFINITY)?;
         let mut best: Option<Entry> = None;
-        let mut stack = [0u32; 64];
+        // (node, where the ray enters its box)
+        let mut stack = [(0u32, 0.0f64); 64];
+        stack[0] = (0, root);
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let index = stack[top];
-            let node = self.nodes[index as usize];
-            let t_far = best.map_or(f64::INFINITY, |b| b.t);
-            if !hits_box(&node, ray, inv, t_min, t_far) {
-                continue;
+            let (index, enter) = stack[top];
+            if let Some(b) = best {
+                if enter > b.t + box_pad(enter, b.t) {
+                    continue;
+                }
             }
+            let node = &self.nodes[index as usize];
             if node.count > 0 {
                 for &tf in &self.faces[node.first_or_right as usize..(node.first_or_right + node.count) as usize] {
                     if let Some(e) = entering_hit(mesh, ray, tf) {
@@ -86,15 +90,30 @@ impl BoundaryBvh {
                         let later = key.0 > after.0 || (key.0 == after.0 && key.1 > after.1);
                         let nearer = best.is_none_or(|b| key.0 < b.t || (key.0 == b.t && key.1 < b.tet_face));
                         if e.t >= t_min && later && nearer {
+                            if unique {
+                                return Some(e);
+                            }
                             best = Some(e);
                         }
                     }
                 }
-            } else if top + 2 <= stack.len() {
-                // The left child directly follows its parent.
-                stack[top] = node.first_or_right;
-                stack[top + 1] = index + 1;
-                top += 2;
+                continue;
+            }
+            // The left child directly follows its parent. Push the farther child first.
+            let t_far = best.map_or(f64::INFINITY, |b| b.t);
+            let (left, right) = (index + 1, node.first_or_right);
+            let hit = |i: u32| box_entry(&self.nodes[i as usize], ray, inv, t_min, t_far).map(|t| (i, t));
+            let (mut a, mut b) = (hit(left), hit(right));
+            if let (Some(x), Some(y)) = (a, b) {
+                if y.1 > x.1 {
+                    (a, b) = (b, a);
+                }
+            }
+            for child in [a, b].into_iter().flatten() {
+                if top < stack.len() {
+                    stack[top] = child;
+                    top += 1;
+                }
             }
         }
         best
@@ -121,14 +140,15 @@ fn build_node(items: &mut [(u32, Vec3, Vec3, Vec3)], first: usize, nodes: &mut V
     index
 }
 
-fn hits_box(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) -> bool {
+/// Where the ray enters `node`'s box within [t_min, t_max], if it meets it.
+fn box_entry(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
     let (mut enter, mut exit) = (t_min, t_max);
     for k in 0..3 {
         let (lo, hi) = (node.min[k] as f64, node.max[k] as f64);
         if ray.direction[k] == 0.0 {
             // Parallel to this slab: inside it (boundary included) or a miss.
             if ray.origin[k] < lo || ray.origin[k] > hi {
-                return false;
+                return None;
             }
             continue;
         }
@@ -142,8 +162,13 @@ fn hits_box(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64) 
             exit = far;
         }
     }
-    // Boxes are f32; pad by their rounding so an entry exactly on a box face is not missed.
-    enter <= exit + 1e-6 * (1.0 + enter.abs().max(exit.abs()))
+    (enter <= exit + box_pad(enter, exit)).then_some(enter)
+}
+
+/// Boxes are f32: pad comparisons by their rounding so an entry exactly on a box face is not missed.
+#[inline]
+fn box_pad(a: f64, b: f64) -> f64 {
+    1e-6 * (1.0 + a.abs().max(b.abs()))
 }
 
 /// The ray's entry through boundary face `tf` (all edge signs negative: crossing against the outward

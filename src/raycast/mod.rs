@@ -1,7 +1,8 @@
 //! Cell-to-cell ray casting (CPU, rayon over 16 x 16 pixel tiles).
 //!
 //! Builds only what it needs: the face adjacency, a BVH over the boundary faces, and (when the eye is
-//! inside the mesh bounds) a point locator to find the tet the eye is in.
+//! inside the mesh bounds) a point locator to find the tet the eye is in. A convex mesh (decided
+//! exactly, once) lets every ray end where it leaves the mesh, without searching for a re-entry.
 
 pub mod bvh;
 pub mod plucker;
@@ -9,6 +10,7 @@ pub mod traverse;
 
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
+use crate::mesh::convexity::is_convex;
 use crate::mesh::locate::PointLocator;
 use crate::mesh::{FaceAdjacency, TetMesh};
 use crate::Result;
@@ -43,8 +45,10 @@ pub struct RenderStats {
     pub million_steps_per_s: f64,
     /// Mesh, adjacency, boundary BVH and (when given) table, per tet.
     pub bytes_per_tet: f64,
-    /// Time to build the adjacency and the BVH (not part of `ms`).
+    /// Time to build the adjacency and the BVH and test convexity (not part of `ms`).
     pub setup_ms: f64,
+    /// The mesh is convex: rays were not searched for re-entries.
+    pub convex: bool,
 }
 
 pub struct Raycaster<'a> {
@@ -52,6 +56,7 @@ pub struct Raycaster<'a> {
     field: &'a crate::Field,
     adjacency: FaceAdjacency,
     bvh: BoundaryBvh,
+    convex: bool,
     isos: Vec<IsoLayer>,
     setup_ms: f64,
 }
@@ -64,7 +69,8 @@ impl<'a> Raycaster<'a> {
         let field = mesh.field(field_name)?;
         let adjacency = FaceAdjacency::build(mesh)?;
         let bvh = BoundaryBvh::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, isos: Vec::new(), setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        let convex = is_convex(mesh, &adjacency);
+        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
@@ -90,6 +96,7 @@ impl<'a> Raycaster<'a> {
             values: &self.field.values,
             association: self.field.association,
             reentry_slack: 1e-9 * (hi - lo).length(),
+            convex: self.convex,
             isos: &self.isos,
         };
         // A perspective eye inside the bounds may be inside a tet: rays then start there.
@@ -147,6 +154,7 @@ impl<'a> Raycaster<'a> {
             million_steps_per_s: totals[1] as f64 / (ms * 1e3),
             bytes_per_tet: (self.memory_bytes() + table_bytes) as f64 / self.mesh.tet_count() as f64,
             setup_ms: self.setup_ms,
+            convex: self.convex,
         };
         (image, stats)
     }

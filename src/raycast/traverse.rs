@@ -25,6 +25,8 @@ pub struct Walker<'a> {
     /// Slack for finding the re-entry face at the exit point of a concave edge (1e-9 of the diagonal):
     /// used only to search the boundary, never inside the walk.
     pub reentry_slack: f64,
+    /// The mesh is convex (`mesh::convexity`): a ray that leaves it is done, with no re-entry search.
+    pub convex: bool,
     /// Isosurfaces to draw (point fields only).
     pub isos: &'a [IsoLayer],
 }
@@ -141,7 +143,7 @@ impl Walker<'_> {
         loop {
             let (mut cell, mut face, mut t_in, mut s_in) = match state.take() {
                 Some(s) => s,
-                None => match self.bvh.first_entry(self.mesh, ray, t_min, last_entry) {
+                None => match self.bvh.first_entry(self.mesh, ray, t_min, last_entry, self.convex) {
                     None => {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);
                         return r;
@@ -210,6 +212,10 @@ impl Walker<'_> {
                 }
                 let next = self.adjacency.neighbor(cell.tet, k);
                 if next == BOUNDARY {
+                    if self.convex {
+                        drain(&mut r, integrator, &queue[..waiting], max_alpha);
+                        return r;
+                    }
                     t_min = t_out - self.reentry_slack;
                     break;
                 }
