@@ -6,7 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::bvh::BoundaryBvh;
-use super::plucker::{Projected, RayFrame, Side};
+use super::plucker::{Projected, RayFrame};
 use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
@@ -52,6 +52,37 @@ pub enum Start {
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 /// `EDGE_INDEX[i][j]`: the position of edge {i, j} in `EDGES`.
 const EDGE_INDEX: [[usize; 4]; 4] = [[0, 0, 1, 2], [0, 0, 3, 4], [1, 3, 0, 5], [2, 4, 5, 0]];
+
+/// Face k's three edges (y, z), (z, x), (x, y) for `TET_FACES[k]` = (x, y, z): their positions in
+/// `EDGES`, and which run against the i < j order of `EDGES` (their product is then negated).
+struct FaceEdges {
+    edge: [usize; 3],
+    against: [bool; 3],
+    /// Bit n set for each of the face's edges n ...
+    mask: u8,
+    /// ... and for those of them taken against the `EDGES` order.
+    flip: u8,
+}
+
+const FACE_EDGES: [FaceEdges; 4] = [face_edges(0), face_edges(1), face_edges(2), face_edges(3)];
+
+const fn face_edges(k: usize) -> FaceEdges {
+    let [x, y, z] = TET_FACES[k];
+    let pairs = [(y, z), (z, x), (x, y)];
+    let mut f = FaceEdges { edge: [0; 3], against: [false; 3], mask: 0, flip: 0 };
+    let mut m = 0;
+    while m < 3 {
+        let (a, b) = pairs[m];
+        f.edge[m] = EDGE_INDEX[a][b];
+        f.against[m] = a > b;
+        f.mask |= 1 << f.edge[m];
+        if a > b {
+            f.flip |= 1 << f.edge[m];
+        }
+        m += 1;
+    }
+    f
+}
 
 /// The tet the walk is in: its vertices' global indices, projections into the ray frame and values.
 #[derive(Clone, Copy)]
@@ -164,36 +195,38 @@ impl Walker<'_> {
                     return r;
                 }
                 r.steps += 1;
-                // The six edge products, each once: EDGES[e] = (i, j) with i < j.
-                let e: [Side; 6] = EDGES.map(|(i, j)| ray.side(cell.ids[i], cell.proj[i], cell.ids[j], cell.proj[j]));
-                let side = |i: usize, j: usize| -> Side {
-                    let k = EDGE_INDEX[i][j];
-                    if i < j { e[k] } else { e[k].flip() }
-                };
-                let mut exit = None;
-                let mut fallback = (4usize, f64::NEG_INFINITY);
-                for k in 0..4 {
-                    if k == face {
-                        continue;
-                    }
-                    let [x, y, z] = TET_FACES[k];
-                    let s = [side(y, z), side(z, x), side(x, y)];
-                    if s[0].positive && s[1].positive && s[2].positive {
-                        exit = Some((k, s));
-                        break;
-                    }
-                    let worst = s[0].value.min(s[1].value).min(s[2].value);
-                    if worst > fallback.1 {
-                        fallback = (k, worst);
-                    }
+                // The six edge products, each once (EDGES[n] = (i, j) with i < j): values, and the
+                // resolved signs as bits. The ray leaves through the face whose three edges, each
+                // taken in the face's outward order, are all positive.
+                let (mut value, mut positive) = ([0.0f64; 6], 0u8);
+                for (n, &(i, j)) in EDGES.iter().enumerate() {
+                    let side = ray.side(cell.ids[i], cell.proj[i], cell.ids[j], cell.proj[j]);
+                    value[n] = side.value;
+                    positive |= (side.positive as u8) << n;
                 }
-                let (k, s) = exit.unwrap_or_else(|| {
-                    r.lost = true;
-                    let [x, y, z] = TET_FACES[fallback.0];
-                    (fallback.0, [side(y, z), side(z, x), side(x, y)])
-                });
+                let oriented = |k: usize| -> [f64; 3] {
+                    let f = &FACE_EDGES[k];
+                    [0, 1, 2].map(|m| if f.against[m] { -value[f.edge[m]] } else { value[f.edge[m]] })
+                };
+                let exits = |k: usize| (positive ^ FACE_EDGES[k].flip) & FACE_EDGES[k].mask == FACE_EDGES[k].mask;
+                let k = match (0..4).find(|&k| k != face && exits(k)) {
+                    Some(k) => k,
+                    None => {
+                        // No face qualified (rounding made the signs inconsistent): take the
+                        // least-violated one.
+                        r.lost = true;
+                        let worst = |k: usize| oriented(k).into_iter().fold(f64::INFINITY, f64::min);
+                        let mut least = (usize::MAX, f64::NEG_INFINITY);
+                        for k in (0..4).filter(|&k| k != face) {
+                            if least.0 == usize::MAX || worst(k) > least.1 {
+                                least = (k, worst(k));
+                            }
+                        }
+                        least.0
+                    }
+                };
+                let w = oriented(k).map(|v| v.max(0.0));
                 let local = TET_FACES[k];
-                let w = s.map(|v| v.value.max(0.0));
                 let sum = w[0] + w[1] + w[2];
                 let w = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
                 let t_out = (w[0] * cell.proj[local[0]].z + w[1] * cell.proj[local[1]].z + w[2] * cell.proj[local[2]].z).max(t_in);
