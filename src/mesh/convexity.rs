@@ -14,41 +14,71 @@ use super::{FaceAdjacency, TetMesh};
 use rayon::prelude::*;
 
 pub fn is_convex(mesh: &TetMesh, adjacency: &FaceAdjacency) -> bool {
-    let faces = adjacency.boundary_faces();
-    if faces.is_empty() {
-        return false;
+    ConvexBoundary::build(mesh, adjacency).is_some()
+}
+
+/// The boundary of a convex mesh as a surface: for boundary face i (its position in
+/// `FaceAdjacency::boundary_faces`), the three boundary faces across its edges. A ray's entry face is
+/// then usually found next to the previous pixel's, without a search.
+pub struct ConvexBoundary {
+    pub neighbors: Vec<[u32; 3]>,
+}
+
+impl ConvexBoundary {
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of_val(self.neighbors.as_slice())
     }
-    // A boundary face's corners (outward order) and the tet vertex opposite it (on its inner side).
-    let face = |i: u32| -> ([u32; 3], u32) {
-        let tf = faces[i as usize];
-        let (t, f) = (mesh.tets()[(tf / 4) as usize], (tf % 4) as usize);
-        (TET_FACES[f].map(|k| t[k]), t[f])
-    };
-    // Every face's three edges, sorted so that the faces at one edge sit together.
-    let mut edges: Vec<(u32, u32, u32)> = (0..faces.len() as u32)
-        .into_par_iter()
-        .flat_map_iter(|i| {
-            let (v, _) = face(i);
-            [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])].map(|(a, b)| (a.min(b), a.max(b), i))
-        })
-        .collect();
-    edges.par_sort_unstable();
-    let same_edge = |x: &(u32, u32, u32), y: &(u32, u32, u32)| (x.0, x.1) == (y.0, y.1);
-    let manifold = edges.len().is_multiple_of(2)
-        && edges.par_chunks_exact(2).all(|p| same_edge(&p[0], &p[1]))
-        && (1..edges.len() / 2).into_par_iter().all(|k| !same_edge(&edges[2 * k - 1], &edges[2 * k]));
-    if !manifold {
-        return false;
+
+    /// None when the mesh is not convex.
+    pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency) -> Option<ConvexBoundary> {
+        let faces = adjacency.boundary_faces();
+        if faces.is_empty() {
+            return None;
+        }
+        // A boundary face's corners (outward order) and the tet vertex opposite it (on its inner side).
+        let face = |i: u32| -> ([u32; 3], u32) {
+            let tf = faces[i as usize];
+            let (t, f) = (mesh.tets()[(tf / 4) as usize], (tf % 4) as usize);
+            (TET_FACES[f].map(|k| t[k]), t[f])
+        };
+        // Every face's three edges, sorted so that the faces at one edge sit together.
+        let mut edges: Vec<(u32, u32, u32)> = (0..faces.len() as u32)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let (v, _) = face(i);
+                [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])].map(|(a, b)| (a.min(b), a.max(b), i))
+            })
+            .collect();
+        edges.par_sort_unstable();
+        let same_edge = |x: &(u32, u32, u32), y: &(u32, u32, u32)| (x.0, x.1) == (y.0, y.1);
+        let manifold = edges.len().is_multiple_of(2)
+            && edges.par_chunks_exact(2).all(|p| same_edge(&p[0], &p[1]))
+            && (1..edges.len() / 2).into_par_iter().all(|k| !same_edge(&edges[2 * k - 1], &edges[2 * k]));
+        if !manifold {
+            return None;
+        }
+        let convex_edges = edges.par_chunks_exact(2).all(|p| {
+            let (f1, f2) = (face(p[0].2), face(p[1].2));
+            let far = f2.0.into_iter().find(|&v| v != p[0].0 && v != p[0].1).unwrap_or(f2.0[0]);
+            let side = |v: u32| orientation(mesh, f1.0, v);
+            let inner = side(f1.1);
+            let s = side(far);
+            inner != 0.0 && (s == 0.0 || (s > 0.0) == (inner > 0.0))
+        });
+        if !convex_edges || !connected(faces.len(), edges.chunks_exact(2).map(|p| (p[0].2, p[1].2))) {
+            return None;
+        }
+        // Manifold: each face has exactly three edges, each shared with one other face.
+        let mut neighbors = vec![[0u32; 3]; faces.len()];
+        let mut filled = vec![0u8; faces.len()];
+        for p in edges.chunks_exact(2) {
+            for (a, b) in [(p[0].2, p[1].2), (p[1].2, p[0].2)] {
+                neighbors[a as usize][filled[a as usize] as usize] = b;
+                filled[a as usize] += 1;
+            }
+        }
+        Some(ConvexBoundary { neighbors })
     }
-    let convex_edges = edges.par_chunks_exact(2).all(|p| {
-        let (f1, f2) = (face(p[0].2), face(p[1].2));
-        let far = f2.0.into_iter().find(|&v| v != p[0].0 && v != p[0].1).unwrap_or(f2.0[0]);
-        let side = |v: u32| orientation(mesh, f1.0, v);
-        let inner = side(f1.1);
-        let s = side(far);
-        inner != 0.0 && (s == 0.0 || (s > 0.0) == (inner > 0.0))
-    });
-    convex_edges && connected(faces.len(), edges.chunks_exact(2).map(|p| (p[0].2, p[1].2)))
 }
 
 /// The exact orientation of point `d` against the plane through `tri` (its sign only matters).

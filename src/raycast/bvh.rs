@@ -5,6 +5,7 @@
 
 use super::plucker::RayFrame;
 use crate::mesh::split::TET_FACES;
+use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::{FaceAdjacency, TetMesh};
 use glam::{DVec3, Vec3};
 
@@ -169,6 +170,18 @@ fn box_entry(node: &BvhNode, ray: &RayFrame, inv: DVec3, t_min: f64, t_max: f64)
 #[inline]
 fn box_pad(a: f64, b: f64) -> f64 {
     1e-6 * (1.0 + a.abs().max(b.abs()))
+}
+
+/// The entry of a ray into a convex mesh (entered at most once) through boundary face `hint` (a
+/// position in `faces`, the adjacency's boundary faces), one of its neighbours, or one of theirs:
+/// where the previous pixel's ray entered, this one almost always does. The test is `entering_hit`,
+/// the one the search uses, so the answer is the same; None sends the ray to the search.
+pub fn entry_near(mesh: &TetMesh, boundary: &ConvexBoundary, faces: &[u32], ray: &RayFrame, hint: u32, t_min: f64) -> Option<(Entry, u32)> {
+    let test = |i: u32| entering_hit(mesh, ray, faces[i as usize]).filter(|e| e.t >= t_min).map(|e| (e, i));
+    let ring = boundary.neighbors.get(hint as usize)?;
+    test(hint)
+        .or_else(|| ring.iter().find_map(|&n| test(n)))
+        .or_else(|| ring.iter().find_map(|&n| boundary.neighbors[n as usize].iter().filter(|&&m| m != hint).find_map(|&m| test(m))))
 }
 
 /// The ray's entry through boundary face `tf` (all edge signs negative: crossing against the outward

@@ -10,7 +10,7 @@ pub mod traverse;
 
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
-use crate::mesh::convexity::is_convex;
+use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::locate::PointLocator;
 use crate::mesh::{FaceAdjacency, TetMesh};
 use crate::Result;
@@ -19,7 +19,7 @@ use plucker::RayFrame;
 use rayon::prelude::*;
 use std::time::Instant;
 pub use traverse::{Integrator, IsoLayer};
-use traverse::{Start, Walker};
+use traverse::{Start, Walker, NO_HINT};
 
 #[derive(Debug, Clone, Copy)]
 pub struct RaycastSettings {
@@ -56,7 +56,7 @@ pub struct Raycaster<'a> {
     field: &'a crate::Field,
     adjacency: FaceAdjacency,
     bvh: BoundaryBvh,
-    convex: bool,
+    convex: Option<ConvexBoundary>,
     isos: Vec<IsoLayer>,
     setup_ms: f64,
 }
@@ -69,7 +69,7 @@ impl<'a> Raycaster<'a> {
         let field = mesh.field(field_name)?;
         let adjacency = FaceAdjacency::build(mesh)?;
         let bvh = BoundaryBvh::build(mesh, &adjacency);
-        let convex = is_convex(mesh, &adjacency);
+        let convex = ConvexBoundary::build(mesh, &adjacency);
         Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
@@ -81,7 +81,7 @@ impl<'a> Raycaster<'a> {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.mesh.memory_bytes() + self.adjacency.memory_bytes() + self.bvh.memory_bytes()
+        self.mesh.memory_bytes() + self.adjacency.memory_bytes() + self.bvh.memory_bytes() + self.convex.as_ref().map_or(0, ConvexBoundary::memory_bytes)
     }
 
     /// Render; `progress` is told how many rays each finished tile cast.
@@ -96,7 +96,7 @@ impl<'a> Raycaster<'a> {
             values: &self.field.values,
             association: self.field.association,
             reentry_slack: 1e-9 * (hi - lo).length(),
-            convex: self.convex,
+            convex: self.convex.as_ref(),
             isos: &self.isos,
         };
         // A perspective eye inside the bounds may be inside a tet: rays then start there.
@@ -115,11 +115,12 @@ impl<'a> Raycaster<'a> {
                 let (x1, y1) = ((x0 + TILE).min(camera.width), (y0 + TILE).min(camera.height));
                 let mut pixels = Vec::with_capacity((TILE * TILE) as usize);
                 let mut counts = [0u64; 4];
+                let mut hint = NO_HINT;
                 for y in y0..y1 {
                     for x in x0..x1 {
                         let ray = camera.ray(x, y, origin);
                         let frame = RayFrame::new(ray.origin, ray.direction);
-                        let r = walker.cast(&frame, eye_start, integrator, settings.early_termination, settings.max_steps);
+                        let r = walker.cast(&frame, eye_start, integrator, settings.early_termination, settings.max_steps, &mut hint);
                         pixels.push(r.rgba.map(|v| v as f32));
                         counts[0] += 1;
                         counts[1] += r.steps as u64;
@@ -154,7 +155,7 @@ impl<'a> Raycaster<'a> {
             million_steps_per_s: totals[1] as f64 / (ms * 1e3),
             bytes_per_tet: (self.memory_bytes() + table_bytes) as f64 / self.mesh.tet_count() as f64,
             setup_ms: self.setup_ms,
-            convex: self.convex,
+            convex: self.convex.is_some(),
         };
         (image, stats)
     }

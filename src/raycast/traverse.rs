@@ -5,9 +5,10 @@
 // Index loops over the 4 corners and faces mirror the shader this walk will twin.
 #![allow(clippy::needless_range_loop)]
 
-use super::bvh::BoundaryBvh;
+use super::bvh::{entry_near, BoundaryBvh, Entry};
 use super::plucker::{Projected, RayFrame};
 use crate::mesh::adjacency::BOUNDARY;
+use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::iso_layer::composite_segment;
@@ -25,8 +26,9 @@ pub struct Walker<'a> {
     /// Slack for finding the re-entry face at the exit point of a concave edge (1e-9 of the diagonal):
     /// used only to search the boundary, never inside the walk.
     pub reentry_slack: f64,
-    /// The mesh is convex (`mesh::convexity`): a ray that leaves it is done, with no re-entry search.
-    pub convex: bool,
+    /// Present when the mesh is convex (`mesh::convexity`): a ray that leaves it is done, with no
+    /// re-entry search, and its entry is first looked for next to the previous ray's.
+    pub convex: Option<&'a ConvexBoundary>,
     /// Isosurfaces to draw (point fields only).
     pub isos: &'a [IsoLayer],
 }
@@ -148,8 +150,26 @@ impl Walker<'_> {
         }
     }
 
-    /// Walk one ray; stop at `max_alpha` accumulated opacity or `max_steps` tets.
-    pub fn cast(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32) -> RayResult {
+    /// Where the ray next enters the mesh. For a convex mesh `hint` holds the boundary face (its position
+    /// in the adjacency's list) the previous ray entered through, or `NO_HINT`, and is updated.
+    fn entry(&self, ray: &RayFrame, t_min: f64, after: (f64, u32), hint: &mut u32) -> Option<Entry> {
+        let Some(boundary) = self.convex else {
+            return self.bvh.first_entry(self.mesh, ray, t_min, after, false);
+        };
+        let faces = self.adjacency.boundary_faces();
+        if let Some((e, i)) = entry_near(self.mesh, boundary, faces, ray, *hint, t_min) {
+            *hint = i;
+            return Some(e);
+        }
+        let e = self.bvh.first_entry(self.mesh, ray, t_min, after, true)?;
+        *hint = faces.binary_search(&e.tet_face).map_or(NO_HINT, |i| i as u32);
+        Some(e)
+    }
+
+    /// Walk one ray; stop at `max_alpha` accumulated opacity or `max_steps` tets. `hint`: see `entry`
+    /// (one per run of neighbouring rays).
+    #[allow(clippy::too_many_arguments)]
+    pub fn cast(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, hint: &mut u32) -> RayResult {
         let mut r = RayResult::default();
         // (cell, entry face or 4 for "starts inside", entry depth, entry scalar)
         let mut state = match start {
@@ -174,7 +194,7 @@ impl Walker<'_> {
         loop {
             let (mut cell, mut face, mut t_in, mut s_in) = match state.take() {
                 Some(s) => s,
-                None => match self.bvh.first_entry(self.mesh, ray, t_min, last_entry, self.convex) {
+                None => match self.entry(ray, t_min, last_entry, hint) {
                     None => {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);
                         return r;
@@ -245,7 +265,7 @@ impl Walker<'_> {
                 }
                 let next = self.adjacency.neighbor(cell.tet, k);
                 if next == BOUNDARY {
-                    if self.convex {
+                    if self.convex.is_some() {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);
                         return r;
                     }
@@ -259,6 +279,9 @@ impl Walker<'_> {
         }
     }
 }
+
+/// No entry face known yet (see `Walker::entry`).
+pub const NO_HINT: u32 = u32::MAX;
 
 /// Segments a ray may walk ahead of its compositing.
 const LAG: usize = 4;
