@@ -140,4 +140,24 @@ mod tests {
         let tets = grid.tets().iter().copied().chain(grid.tets().iter().map(|t| t.map(|v| v + shift))).collect();
         assert!(!convex(&rebuild(points, tets)));
     }
+
+    #[test]
+    fn a_convex_boundary_knows_the_three_faces_across_each_face_s_edges() {
+        let grid = structured_grid([3, 2, 2], GridSplit::Six, |p| p.x as f32);
+        let adjacency = FaceAdjacency::build(&grid).unwrap();
+        let boundary = ConvexBoundary::build(&grid, &adjacency).unwrap();
+        let corners = |i: u32| {
+            let tf = adjacency.boundary_faces()[i as usize];
+            let t = grid.tets()[(tf / 4) as usize];
+            TET_FACES[(tf % 4) as usize].map(|k| t[k])
+        };
+        for (i, ring) in boundary.neighbors.iter().enumerate() {
+            let mine = corners(i as u32);
+            for &n in ring {
+                assert_ne!(n as usize, i);
+                assert!(boundary.neighbors[n as usize].contains(&(i as u32)), "face {i} and {n}: not mutual");
+                assert_eq!(corners(n).iter().filter(|v| mine.contains(v)).count(), 2, "face {i} and {n}: no shared edge");
+            }
+        }
+    }
 }
