@@ -1,4 +1,4 @@
-//! The commands, end to end: info, quality, generate, render (both methods), compare, diff.
+//! The commands, end to end: info, quality, generate, render (both methods), compare, diff, bench.
 
 mod common;
 use common::{fixture, shared_data};
@@ -164,4 +164,27 @@ fn render_by_projection_and_compare_the_methods() {
     }
     let d = json(&["diff", &path("pi.exr"), &path("ri.exr"), "--json"]);
     assert!(d["rmse"].as_f64().unwrap() < 1e-4, "{d}");
+}
+
+#[test]
+fn bench_measures_every_configuration_against_the_reference_for_the_view_asked() {
+    let dir = std::env::temp_dir().join(format!("tetvr-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (svg, table) = (dir.join("chart.svg"), dir.join("table.json"));
+    let torus = fixture("torus.vtu");
+    let (code, out, err) = tetvr(&[
+        "bench", torus.to_str().unwrap(), "--ortho", "--azimuth", "60", "--size", "24x20", "--runs", "1",
+        "-o", svg.to_str().unwrap(), "--json", table.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("24x20"), "{out}");
+    let rows: Vec<Value> = serde_json::from_str(&std::fs::read_to_string(&table).unwrap()).unwrap();
+    let rmse = |method: &str| rows.iter().find(|r| r["method"] == method).unwrap_or_else(|| panic!("no row {method}"))["rmse"].as_f64().unwrap();
+    // 5 sampling rates, 5 table sizes, the default table with early termination, 3 projection variants.
+    assert_eq!(rows.len(), 14);
+    assert!(rows.iter().all(|r| r["lost_rays"].as_u64().unwrap_or(0) == 0));
+    assert!(rmse("pre-integrated 256x256x128") < rmse("sampling, 1 per segment"));
+    assert!(rmse("projection, MPVO") < 1e-3);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    std::fs::remove_dir_all(&dir).ok();
 }

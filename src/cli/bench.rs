@@ -1,30 +1,20 @@
-use super::load_input;
+use super::scene::SceneArgs;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
-use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
 use tetvr::image::Image;
 use tetvr::optics::PreintegrationTable;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
-use tetvr::FieldSelection;
 
+/// The scene options are `render`'s (the view included), at a smaller default size: every
+/// configuration is compared against an f64 reference render.
 #[derive(clap::Args)]
+#[command(mut_arg("size", |a| a.default_value("256x256")))]
 pub struct Args {
-    /// Mesh file. Without one, the built-in default scene.
-    file: Option<PathBuf>,
-    #[arg(long)]
-    field: Option<String>,
-    /// Transfer function: a preset or a ParaView colormap .json (a spiky one shows where
-    /// pre-integration wins).
-    #[arg(long, default_value = "viridis")]
-    tf: String,
-    #[arg(long, default_value_t = 0.6)]
-    max_opacity: f64,
-    /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = "256x256", value_parser = super::scene::parse_size)]
-    size: (u32, u32),
+    #[command(flatten)]
+    scene: SceneArgs,
     /// Early ray termination for the measured runs; 1.0 (off) isolates the integration error. A final
     /// row always shows the default table with termination at 0.99, to show what that costs.
     #[arg(long, default_value_t = 1.0)]
@@ -54,22 +44,13 @@ struct Row {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let selection = args.field.clone().map(|f| FieldSelection::Names(vec![f])).unwrap_or(FieldSelection::All);
-    let input = load_input(args.file.as_deref(), &selection)?;
+    let scene = args.scene.load()?;
+    let (input, field, range, tf, camera) = (&scene.input, &scene.field, scene.range, &scene.tf, &scene.camera);
     let mesh = &input.mesh;
-    let field = match &args.field {
-        Some(f) => f.clone(),
-        None => mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("the mesh has no fields"))?,
-    };
-    let (lo, hi) = mesh.field(&field)?.range();
-    let range = (lo as f64, hi as f64);
-    let bounds = mesh.bounds();
-    let tf = super::scene::transfer_function(&args.tf, range, args.max_opacity, (bounds.1 - bounds.0).length() / 20.0)?;
-    let camera = Camera::framing(bounds, 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, args.size.0, args.size.1);
-    let caster = Raycaster::new(mesh, &field)?;
+    let caster = Raycaster::new(mesh, field)?;
     let longest = mesh.longest_edge();
     let quiet = |_: u64| {};
-    let (reference, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
+    let (reference, _) = caster.render(camera, Integrator::Exact(tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     let mut rows = Vec::new();
     // Each configuration: the fastest of `runs` renders, the error of the last against the reference.
     let mut measure = |method: String, family: &'static str, setup_ms: f64, render: &dyn Fn() -> (Image, f64, Option<(u64, u64)>)| -> anyhow::Result<()> {
@@ -88,20 +69,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Ok(())
     };
     let cast = |integrator: Integrator, ert: f64| {
-        let (img, s) = caster.render(&camera, integrator, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet);
+        let (img, s) = caster.render(camera, integrator, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet);
         (img, s.ms, Some((s.lost_rays, s.stuck_rays)))
     };
     for n in [1u32, 2, 4, 8, 16] {
-        measure(format!("sampling, {n} per segment"), "post-classification sampling", 0.0, &|| cast(Integrator::Samples { n, tf: &tf }, args.early_termination))?;
+        measure(format!("sampling, {n} per segment"), "post-classification sampling", 0.0, &|| cast(Integrator::Samples { n, tf }, args.early_termination))?;
     }
     for (s, l) in [(16, 8), (32, 16), (64, 32), (128, 64), (256, 128)] {
         let start = Instant::now();
-        let table = PreintegrationTable::build(&tf, range, longest, TableSize { scalar: s, length: l })?;
+        let table = PreintegrationTable::build(tf, range, longest, TableSize { scalar: s, length: l })?;
         let setup = start.elapsed().as_secs_f64() * 1e3;
         measure(format!("pre-integrated {s}x{s}x{l}"), "pre-integration table", setup, &|| cast(Integrator::Table(&table), args.early_termination))?;
     }
     let start = Instant::now();
-    let table = PreintegrationTable::build(&tf, range, longest, TableSize::default())?;
+    let table = PreintegrationTable::build(tf, range, longest, TableSize::default())?;
     let setup = start.elapsed().as_secs_f64() * 1e3;
     measure("pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, &|| cast(Integrator::Table(&table), 0.99))?;
     // Cell projection with the same table: exact (MPVO) and the two classic approximations.
@@ -110,21 +91,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ("projection, centroid sort", VisibilitySort::Centroid, Interpolation::Perspective),
         ("projection, linear interpolation", VisibilitySort::Mpvo, Interpolation::Linear),
     ] {
-        let projector = Projector::new(mesh, &field, sort)?;
+        let projector = Projector::new(mesh, field, sort)?;
         let settings = ProjectSettings { interpolation, early_termination: args.early_termination };
         let project = || {
-            let (img, s) = projector.render(&camera, Integrator::Table(&table), settings, &quiet);
+            let (img, s) = projector.render(camera, Integrator::Table(&table), settings, &quiet);
             (img, s.ms, None)
         };
         measure(method.into(), "cell projection (128x128x64 table)", setup, &project)?;
     }
-    println!("{} ({} tets), {}x{}, field '{field}', RMSE and max error against the f64 reference, early termination {}", input.label, mesh.tet_count(), args.size.0, args.size.1, args.early_termination);
+    println!("{} ({} tets), {}x{}, field '{field}', RMSE and max error against the f64 reference, early termination {}", input.label, mesh.tet_count(), camera.width, camera.height, args.early_termination);
     println!("| method | ms | table ms | RMSE | max abs | lost | stuck |\n|---|---|---|---|---|---|---|");
     for r in &rows {
         let opt = |v: Option<u64>| v.map_or("-".to_string(), |v| v.to_string());
         println!("| {} | {:.1} | {:.1} | {:.2e} | {:.2e} | {} | {} |", r.method, r.ms, r.setup_ms, r.rmse, r.max_abs, opt(r.lost_rays), opt(r.stuck_rays));
     }
-    chart(&rows, &args.output, &format!("{}: {} tets, {}x{}", input.label, mesh.tet_count(), args.size.0, args.size.1))?;
+    chart(&rows, &args.output, &format!("{}: {} tets, {}x{}", input.label, mesh.tet_count(), camera.width, camera.height))?;
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&rows)?)?;
     }
