@@ -73,8 +73,12 @@ impl ConvexBoundary {
         let mut filled = vec![0u8; faces.len()];
         for p in edges.chunks_exact(2) {
             for (a, b) in [(p[0].2, p[1].2), (p[1].2, p[0].2)] {
-                neighbors[a as usize][filled[a as usize] as usize] = b;
-                filled[a as usize] += 1;
+                // Always true here (every face passed the orientation test, so its corners are
+                // distinct); the guard keeps a broken input from indexing past the third slot.
+                if let Some(slot) = neighbors[a as usize].get_mut(filled[a as usize] as usize) {
+                    *slot = b;
+                    filled[a as usize] += 1;
+                }
             }
         }
         Some(ConvexBoundary { neighbors })
