@@ -112,6 +112,8 @@ fn render_writes_png_exr_and_stats_and_diff_measures_them() {
         assert!(stats[key].is_number(), "stats lacks {key}");
     }
     assert_eq!(stats["rays"], 48 * 32);
+    // The torus is not convex: its rays were searched for re-entries.
+    assert_eq!(stats["convex"], false);
     let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--size", "48x32", "--reference", "-o", &path("ref.exr")]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = tetvr(&["render", m, "--field", "wave", "--size", "48x32", "--samples", "2", "-o", &path("s2.exr")]);
@@ -168,9 +170,8 @@ fn render_by_projection_and_compare_the_methods() {
 
 #[test]
 fn bench_measures_every_configuration_against_the_reference_for_the_view_asked() {
-    let dir = std::env::temp_dir().join(format!("tetvr-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let (svg, table) = (dir.join("chart.svg"), dir.join("table.json"));
+    let dir = tempfile::tempdir().unwrap();
+    let (svg, table) = (dir.path().join("chart.svg"), dir.path().join("table.json"));
     let torus = fixture("torus.vtu");
     let (code, out, err) = tetvr(&[
         "bench", torus.to_str().unwrap(), "--ortho", "--azimuth", "60", "--size", "24x20", "--runs", "1",
@@ -186,5 +187,4 @@ fn bench_measures_every_configuration_against_the_reference_for_the_view_asked()
     assert!(rmse("pre-integrated 256x256x128") < rmse("sampling, 1 per segment"));
     assert!(rmse("projection, MPVO") < 1e-3);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
-    std::fs::remove_dir_all(&dir).ok();
 }
