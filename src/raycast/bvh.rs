@@ -4,8 +4,8 @@
 //! shared by boundary faces enters through exactly one of them.
 
 use super::plucker::RayFrame;
-use crate::mesh::split::TET_FACES;
 use crate::mesh::convexity::ConvexBoundary;
+use crate::mesh::split::TET_FACES;
 use crate::mesh::{FaceAdjacency, TetMesh};
 use glam::{DVec3, Vec3};
 

@@ -43,13 +43,6 @@ pub struct Side {
     pub positive: bool,
 }
 
-impl Side {
-    #[inline]
-    pub fn flip(self) -> Side {
-        Side { value: -self.value, positive: !self.positive }
-    }
-}
-
 // Generic perturbation directions in the ray's cross plane.
 const U: DVec2 = DVec2::new(0.754_877_666_246_692_7, 0.569_840_290_998_053_2);
 const V: DVec2 = DVec2::new(-0.381_966_011_250_105_1, 0.618_033_988_749_894_8);
