@@ -27,7 +27,9 @@ pub struct Walker<'a> {
     /// used only to search the boundary, never inside the walk.
     pub reentry_slack: f64,
     /// Present when the mesh is convex (`mesh::convexity`): a ray that leaves it is done, with no
-    /// re-entry search, and its entry is first looked for next to the previous ray's.
+    /// re-entry search, and its entry is first looked for next to the previous ray's. (Rounded
+    /// projections can fold the boundary by a rounding-level amount where the ray grazes the
+    /// silhouette; a second entry there would add a segment of rounding-level length, nothing visible.)
     pub convex: Option<&'a ConvexBoundary>,
     /// Isosurfaces to draw (point fields only).
     pub isos: &'a [IsoLayer],
