@@ -68,18 +68,33 @@ fn exported_surfaces_read_back_closed_in_every_format() {
 
 #[test]
 fn tetvr_iso_json_and_bad_requests() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvr"))
-        .args(["iso", fixture("sphere.vtu").to_str().unwrap(), "--field", "radius", "--value", "0.5", "--value", "0.7", "-o"])
-        .arg(std::env::temp_dir().join("tetvr_iso_test.ply"))
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["triangles", "vertices", "ms", "closed", "area"] {
+    let dir = tempfile::tempdir().unwrap();
+    let iso = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvr"))
+            .args(["iso", fixture("sphere.vtu").to_str().unwrap(), "--field", "radius", "--value", "0.5", "--value", "0.7", "-o"])
+            .arg(dir.path().join("s.ply"))
+            .arg("--json")
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let v = iso(&[]);
+    for key in ["triangles", "vertices", "ms", "closed", "area", "indexed"] {
         assert!(!v[key].is_null(), "{key}");
     }
     assert_eq!(v["closed"], true);
+    // Two isovalues: a scan of every tet; with --index, the tree's candidates give the same surface.
+    assert_eq!(v["indexed"], false);
+    let indexed = iso(&["--index"]);
+    assert_eq!(indexed["indexed"], true);
+    assert!(indexed["candidate_tets"].as_u64().unwrap() < v["candidate_tets"].as_u64().unwrap());
+    for key in ["triangles", "vertices", "closed"] {
+        assert_eq!(indexed[key], v[key], "{key}");
+    }
+    // (The area is a parallel sum: equal up to its summation order.)
+    assert!((indexed["area"].as_f64().unwrap() - v["area"].as_f64().unwrap()).abs() < 1e-9);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvr"))
         .args(["iso", fixture("sphere.vtu").to_str().unwrap(), "--field", "centroid_x", "--value", "0"])
         .output()

@@ -27,17 +27,29 @@ pub struct Args {
     /// Output surface: .ply, .obj or .stl.
     #[arg(short, long, default_value = "iso.ply")]
     output: PathBuf,
+    /// Extract from an interval tree's candidates instead of scanning every tet. Building the tree
+    /// costs more than one scan, so without this flag it is built only for 8 or more isovalues.
+    #[arg(long)]
+    index: bool,
     #[arg(long)]
     json: bool,
 }
+
+/// Isovalues from which building the interval tree pays for itself: the build costs about 1.5, 3.6
+/// and 6.4 full scans at 98k, 976k and 5M tets, and each indexed query saves 10-90% of a scan, more
+/// the fewer cells the isovalue crosses.
+const INDEX_PAYS_FROM: usize = 8;
 
 #[derive(Serialize)]
 struct Stats {
     triangles: usize,
     vertices: usize,
     ms: f64,
-    /// Interval-tree build (not part of ms: built once per mesh and field).
+    /// Extracted from interval-tree candidates (else by a scan of every tet).
+    indexed: bool,
+    /// Interval-tree build (not part of ms: built once per mesh and field); 0 without the tree.
     index_ms: f64,
+    /// Tets visited, summed over the isovalues: the candidates, or every tet per isovalue.
     candidate_tets: usize,
     closed: bool,
     area: f64,
@@ -64,28 +76,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         None => None,
     };
+    let indexed = args.index || args.values.len() >= INDEX_PAYS_FROM;
     let start = Instant::now();
-    let tree = IntervalTree::build(&tet_intervals(mesh, &field.values));
-    let index_ms = start.elapsed().as_secs_f64() * 1e3;
+    let tree = indexed.then(|| IntervalTree::build(&tet_intervals(mesh, &field.values)));
+    let index_ms = if indexed { start.elapsed().as_secs_f64() * 1e3 } else { 0.0 };
     let start = Instant::now();
-    let candidates: Vec<Vec<u32>> = args
-        .values
-        .iter()
-        .map(|&v| {
-            let mut c = Vec::new();
-            tree.query(v, &mut c);
-            c
-        })
-        .collect();
-    let surface = extract(mesh, &field.values, &args.values, Some(&candidates), colour);
+    let candidates: Option<Vec<Vec<u32>>> = tree.map(|tree| {
+        args.values
+            .iter()
+            .map(|&v| {
+                let mut c = Vec::new();
+                tree.query(v, &mut c);
+                c
+            })
+            .collect()
+    });
+    let surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
     let ms = start.elapsed().as_secs_f64() * 1e3;
+    let visited = candidates.as_ref().map_or(mesh.tet_count() * args.values.len(), |c| c.iter().map(Vec::len).sum());
     write_surface(&args.output, &surface, mesh.origin(), args.colour_by.as_deref())?;
     let stats = Stats {
         triangles: surface.triangles.len(),
         vertices: surface.positions.len(),
         ms,
+        indexed,
         index_ms,
-        candidate_tets: candidates.iter().map(Vec::len).sum(),
+        candidate_tets: visited,
         closed: surface.is_closed(),
         area: surface.area(),
         isovalues: args.values.clone(),
@@ -93,16 +109,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&stats)?);
     } else {
+        let how = if indexed {
+            format!("interval tree built in {index_ms:.1} ms, {} candidate tets", stats.candidate_tets)
+        } else {
+            format!("a scan of {} tets", stats.candidate_tets)
+        };
         println!(
-            "{}: {} triangles, {} vertices, area {:.6}, {} in {:.1} ms (index {:.1} ms, {} candidate tets)",
+            "{}: {} triangles, {} vertices, area {:.6}, {} in {:.1} ms ({how})",
             args.output.display(),
             stats.triangles,
             stats.vertices,
             stats.area,
             if stats.closed { "closed" } else { "open" },
             ms,
-            index_ms,
-            stats.candidate_tets
         );
     }
     Ok(())
