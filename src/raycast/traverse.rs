@@ -98,17 +98,6 @@ struct Cell {
 }
 
 impl Walker<'_> {
-    /// Composite the segment from (t_in, s_in) to (t_out, s_out), with any isosurfaces it crosses;
-    /// true once the ray is opaque enough to stop.
-    #[allow(clippy::too_many_arguments)]
-    fn segment(&self, r: &mut RayResult, cell: &Cell, integrator: Integrator, s_in: f64, s_out: f64, length: f64, max_alpha: f64) -> bool {
-        if self.isos.is_empty() || self.association == Association::Cell {
-            composite(&mut r.rgba, integrator.segment(s_in, s_out, length));
-            return r.rgba[3] >= max_alpha;
-        }
-        composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, length, || headlight_cos(cell), max_alpha)
-    }
-
     fn vertex(&self, ray: &RayFrame, v: u32) -> (Projected, f64) {
         let p = Vec3::from_array(self.mesh.positions()[v as usize]).as_dvec3();
         let value = match self.association {
@@ -262,7 +251,8 @@ impl Walker<'_> {
                         }
                         waiting = 0;
                     }
-                } else if self.segment(&mut r, &cell, integrator, s_in, s_out, t_out - t_in, max_alpha) {
+                } else if composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, t_out - t_in, || headlight_cos(&cell), max_alpha) {
+                    // Isosurfaces on a point field: each segment composites at once, with its crossings.
                     return r;
                 }
                 let next = self.adjacency.neighbor(cell.tet, k);
