@@ -197,11 +197,7 @@ type CornerId = u64;
 /// keys are the vertices; the runs are cut into groups numbered and filled in parallel, straight into
 /// `out`, and each run's corners sum their tets' gradients for the vertex normal.
 fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec<Triangle>], colour: Option<&[f32]>, out: &mut IsoSurface) {
-    let mut first_triangle = Vec::with_capacity(parts.len() + 1);
-    first_triangle.push(0);
-    for p in parts {
-        first_triangle.push(first_triangle.last().unwrap() + p.len());
-    }
+    let first_triangle = piece_starts(parts.iter().map(Vec::len));
     let triangles = *first_triangle.last().unwrap();
     if triangles == 0 {
         return;
@@ -222,11 +218,7 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec
     bounds.push(n);
     let groups: Vec<&[(Key, CornerId)]> = bounds.windows(2).map(|w| &occurrences[w[0]..w[1]]).collect();
     let runs: Vec<usize> = groups.par_iter().map(|g| 1 + g.windows(2).filter(|w| w[0].0 != w[1].0).count()).collect();
-    let mut first_vertex = Vec::with_capacity(groups.len() + 1);
-    first_vertex.push(0);
-    for r in &runs {
-        first_vertex.push(first_vertex.last().unwrap() + r);
-    }
+    let first_vertex = piece_starts(runs.iter().copied());
     let (base, vertices) = (out.positions.len(), *first_vertex.last().unwrap());
     out.positions.resize(base + vertices, [0.0; 3]);
     out.normals.resize(base + vertices, [0.0; 3]);
@@ -276,8 +268,17 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec
     out.surface_of.extend(std::iter::repeat_n(k, triangles));
 }
 
-/// Sort a bucket: a handful of entries, where insertion sort beats a general sort's setup.
-fn insertion_sort(bucket: &mut [(Key, CornerId)]) {
+/// Where each of a sequence of pieces starts when they are laid end to end, then the total.
+fn piece_starts(lengths: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut starts = vec![0];
+    for len in lengths {
+        starts.push(starts[starts.len() - 1] + len);
+    }
+    starts
+}
+
+/// Sort a bucket: usually a handful of entries, where insertion sort beats a general sort's setup.
+fn sort_bucket(bucket: &mut [(Key, CornerId)]) {
     if bucket.len() > 32 {
         bucket.sort_unstable();
         return;
@@ -344,7 +345,7 @@ fn sorted_occurrences(parts: &[Vec<Triangle>], n: usize, points: usize) -> Vec<(
             if lo >= w[1] {
                 break;
             }
-            insertion_sort(&mut piece[lo - w[0]..hi - w[0]]);
+            sort_bucket(&mut piece[lo - w[0]..hi - w[0]]);
         }
     });
     sorted
