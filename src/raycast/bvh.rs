@@ -3,7 +3,7 @@
 //! Plücker signs as the traversal, so the boundary is watertight too: a ray through an edge or vertex
 //! shared by boundary faces enters through exactly one of them.
 
-use super::plucker::RayFrame;
+use super::plucker::{Projected, RayFrame};
 use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{FaceAdjacency, TetMesh};
@@ -33,6 +33,12 @@ pub struct Entry {
     pub t: f64,
     /// Weights of the face's vertices (in `TET_FACES` order), summing to 1.
     pub weights: [f64; 3],
+    /// The face's vertices (global indices, `TET_FACES` order), their projections into the ray frame,
+    /// and the weights before normalising (edge products, resolved non-negative): the walk goes on
+    /// from these without projecting or multiplying again.
+    pub ids: [u32; 3],
+    pub proj: [Projected; 3],
+    pub products: [f64; 3],
 }
 
 const LEAF_SIZE: usize = 4;
@@ -194,8 +200,9 @@ pub fn entering_hit(mesh: &TetMesh, ray: &RayFrame, tf: u32) -> Option<Entry> {
     if s.iter().any(|x| x.positive) {
         return None;
     }
-    let w = s.map(|x| -x.value);
-    let sum = w[0] + w[1] + w[2];
-    let weights = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
-    Some(Entry { tet_face: tf, t: q[0].z * weights[0] + q[1].z * weights[1] + q[2].z * weights[2], weights })
+    let products = s.map(|x| (-x.value).max(0.0));
+    let sum = products[0] + products[1] + products[2];
+    let weights = if sum > 0.0 { products.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
+    let t = q[0].z * weights[0] + q[1].z * weights[1] + q[2].z * weights[2];
+    Some(Entry { tet_face: tf, t, weights, ids, proj: q, products })
 }

@@ -60,7 +60,7 @@ impl RayFrame {
         RayFrame { origin, direction, e1, e2 }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn project(&self, p: DVec3) -> Projected {
         let q = p - self.origin;
         Projected { x: q.dot(self.e1), y: q.dot(self.e2), z: q.dot(self.direction) }
@@ -69,7 +69,7 @@ impl RayFrame {
     /// The side of the edge from vertex `ia` to vertex `ib` (global indices) given their projections.
     /// The product is exactly antisymmetric in IEEE arithmetic (a.x b.y - a.y b.x = -(b.x a.y - b.y a.x)),
     /// so only the tie-break needs the edge in canonical (low to high index) order.
-    #[inline]
+    #[inline(always)]
     pub fn side(&self, ia: u32, a: Projected, ib: u32, b: Projected) -> Side {
         let (p, q) = (a.x * b.y, a.y * b.x);
         let value = p - q;

@@ -53,51 +53,36 @@ pub enum Start {
     Inside { tet: u32, weights: [f64; 4] },
 }
 
-const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-/// `EDGE_INDEX[i][j]`: the position of edge {i, j} in `EDGES`.
-const EDGE_INDEX: [[usize; 4]; 4] = [[0, 0, 1, 2], [0, 0, 3, 4], [1, 3, 0, 5], [2, 4, 5, 0]];
-
-/// Face k's three edges (y, z), (z, x), (x, y) for `TET_FACES[k]` = (x, y, z): their positions in
-/// `EDGES`, and which run against the i < j order of `EDGES` (their product is then negated).
-struct FaceEdges {
-    edge: [usize; 3],
-    against: [bool; 3],
-    /// Bit n set for each of the face's edges n ...
-    mask: u8,
-    /// ... and for those of them taken against the `EDGES` order.
-    flip: u8,
+/// The face the ray entered the current tet through, one corner per slot, in the order the ray sees
+/// counter-clockwise: the edge products cross(b, c), cross(c, a), cross(a, b) of slots (a, b, c) are all
+/// resolved positive, and each is the (unnormalised) barycentric weight of the slot opposite it.
+#[derive(Clone, Copy, Default)]
+struct Corner {
+    id: u32,
+    proj: Projected,
+    value: f64,
+    /// The product of the edge opposite this corner, clamped at 0.
+    weight: f64,
 }
 
-const FACE_EDGES: [FaceEdges; 4] = [face_edges(0), face_edges(1), face_edges(2), face_edges(3)];
+/// The slot a step replaces, from the signs of cross(d, a), cross(d, b), cross(d, c) as bits 0, 1, 2
+/// (d: the tet's fourth vertex). The ray leaves through the face that keeps d and drops slot m exactly
+/// when cross(d, succ(m)) > 0 > cross(d, pred(m)); 3: all signs equal, which consistent signs never give.
+const DROP: [usize; 8] = [3, 2, 0, 0, 1, 2, 1, 3];
+const SUCC: [usize; 3] = [1, 2, 0];
+const PRED: [usize; 3] = [2, 0, 1];
 
-const fn face_edges(k: usize) -> FaceEdges {
-    let [x, y, z] = TET_FACES[k];
-    let pairs = [(y, z), (z, x), (x, y)];
-    let mut f = FaceEdges { edge: [0; 3], against: [false; 3], mask: 0, flip: 0 };
-    let mut m = 0;
-    while m < 3 {
-        let (a, b) = pairs[m];
-        f.edge[m] = EDGE_INDEX[a][b];
-        f.against[m] = a > b;
-        f.mask |= 1 << f.edge[m];
-        if a > b {
-            f.flip |= 1 << f.edge[m];
-        }
-        m += 1;
-    }
-    f
-}
-
-/// The tet the walk is in: its vertices' global indices, projections into the ray frame and values.
-#[derive(Clone, Copy)]
+/// The tet the walk is in and the face it entered through (local index `face`: the fourth vertex
+/// `ids[face]` is the only one not yet projected).
 struct Cell {
     tet: usize,
     ids: [u32; 4],
-    proj: [Projected; 4],
-    values: [f64; 4],
+    face: usize,
+    corners: [Corner; 3],
 }
 
 impl Walker<'_> {
+    #[inline(always)]
     fn vertex(&self, ray: &RayFrame, v: u32) -> (Projected, f64) {
         let p = Vec3::from_array(self.mesh.positions()[v as usize]).as_dvec3();
         let value = match self.association {
@@ -107,38 +92,38 @@ impl Walker<'_> {
         (ray.project(p), value)
     }
 
-    fn cell(&self, ray: &RayFrame, tet: usize) -> Cell {
-        let ids = self.mesh.tets()[tet];
-        let mut c = Cell { tet, ids, proj: [Projected::default(); 4], values: [0.0; 4] };
-        for k in 0..4 {
-            (c.proj[k], c.values[k]) = self.vertex(ray, ids[k]);
-        }
-        c
+    /// The cell a boundary entry leads into: the face's corners in counter-clockwise order (the reverse
+    /// of its outward `TET_FACES` order, which the ray crosses against).
+    fn entered(&self, e: &Entry) -> Cell {
+        let (tet, face) = ((e.tet_face / 4) as usize, (e.tet_face % 4) as usize);
+        let value = |id: u32| if self.association == Association::Point { self.values[id as usize] as f64 } else { 0.0 };
+        let corners = [0, 2, 1].map(|k| Corner { id: e.ids[k], proj: e.proj[k], value: value(e.ids[k]), weight: e.products[k] });
+        Cell { tet, ids: self.mesh.tets()[tet], face, corners }
     }
 
-    /// Enter `tet` through `face` from `prev`: three vertices are shared, only the fourth is projected.
-    fn next_cell(&self, ray: &RayFrame, prev: &Cell, tet: usize, face: usize) -> Cell {
+    /// The cell of a ray that starts inside `tet`: entered, behind the origin, through the face whose
+    /// edge signs are all negative in outward order (the least violated one if rounding leaves none).
+    fn started_in(&self, ray: &RayFrame, tet: usize) -> (Cell, bool) {
         let ids = self.mesh.tets()[tet];
-        let mut c = Cell { tet, ids, proj: [Projected::default(); 4], values: [0.0; 4] };
-        for k in 0..4 {
-            if k == face {
-                (c.proj[k], c.values[k]) = self.vertex(ray, ids[k]);
-                continue;
+        let proj = ids.map(|v| self.vertex(ray, v));
+        let mut best = (0, f64::NEG_INFINITY, [Corner::default(); 3]);
+        for face in 0..4 {
+            let [x, y, z] = TET_FACES[face];
+            let corner = |k: usize, i: usize, j: usize| {
+                let side = ray.side(ids[i], proj[i].0, ids[j], proj[j].0);
+                (Corner { id: ids[k], proj: proj[k].0, value: proj[k].1, weight: (-side.value).max(0.0) }, !side.positive, -side.value)
+            };
+            // Counter-clockwise as the ray sees it: (x, z, y), each with the product of its opposite edge.
+            let c = [corner(x, y, z), corner(z, x, y), corner(y, z, x)];
+            let worst = c.iter().map(|c| if c.1 { f64::INFINITY } else { c.2 }).fold(f64::INFINITY, f64::min);
+            if c.iter().all(|c| c.1) {
+                return (Cell { tet, ids, face, corners: c.map(|c| c.0) }, false);
             }
-            let mut j = 0;
-            while prev.ids[j] != ids[k] {
-                j += 1;
+            if worst > best.1 {
+                best = (face, worst, c.map(|c| c.0));
             }
-            (c.proj[k], c.values[k]) = (prev.proj[j], prev.values[j]);
         }
-        c
-    }
-
-    fn scalar(&self, c: &Cell, local: [usize; 3], w: [f64; 3]) -> f64 {
-        match self.association {
-            Association::Cell => self.values[c.tet] as f64,
-            Association::Point => w[0] * c.values[local[0]] + w[1] * c.values[local[1]] + w[2] * c.values[local[2]],
-        }
+        (Cell { tet, ids, face: best.0, corners: best.2 }, true)
     }
 
     /// Where the ray next enters the mesh. For a convex mesh `hint` holds the boundary face (its position
@@ -159,18 +144,24 @@ impl Walker<'_> {
 
     /// Walk one ray; stop at `max_alpha` accumulated opacity or `max_steps` tets. `hint`: see `entry`
     /// (one per run of neighbouring rays).
+    ///
+    /// Each step projects the tet's one new vertex d and takes the three products cross(d, a),
+    /// cross(d, b), cross(d, c) with the entry face's corners; their signs pick the exit face (`DROP`),
+    /// which keeps d in place of one corner. The exit face's three weights are two of the new products
+    /// and the dropped corner's old one, so every edge product is computed once per ray.
     #[allow(clippy::too_many_arguments)]
     pub fn cast(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, hint: &mut u32) -> RayResult {
         let mut r = RayResult::default();
-        // (cell, entry face or 4 for "starts inside", entry depth, entry scalar)
+        // (cell, entry depth, entry scalar)
         let mut state = match start {
             Start::Inside { tet, weights } => {
-                let c = self.cell(ray, tet as usize);
+                let (c, lost) = self.started_in(ray, tet as usize);
+                r.lost = lost;
                 let s = match self.association {
                     Association::Cell => self.values[tet as usize] as f64,
-                    Association::Point => (0..4).map(|k| weights[k] * c.values[k]).sum(),
+                    Association::Point => (0..4).map(|k| weights[k] * self.values[c.ids[k] as usize] as f64).sum(),
                 };
-                Some((c, 4usize, 0.0f64, s))
+                Some((c, 0.0f64, s))
             }
             Start::Outside => None,
         };
@@ -183,7 +174,7 @@ impl Walker<'_> {
         let mut queue = [(0.0f64, 0.0f64, 0.0f64); LAG];
         let mut waiting = 0;
         loop {
-            let (mut cell, mut face, mut t_in, mut s_in) = match state.take() {
+            let (mut cell, mut t_in, mut s_in) = match state.take() {
                 Some(s) => s,
                 None => match self.entry(ray, t_min, last_entry, hint) {
                     None => {
@@ -192,10 +183,12 @@ impl Walker<'_> {
                     }
                     Some(e) => {
                         last_entry = (e.t, e.tet_face);
-                        let (tet, face) = ((e.tet_face / 4) as usize, (e.tet_face % 4) as usize);
-                        let c = self.cell(ray, tet);
-                        let s = self.scalar(&c, TET_FACES[face], e.weights);
-                        (c, face, e.t, s)
+                        let c = self.entered(&e);
+                        let s = match self.association {
+                            Association::Cell => self.values[c.tet] as f64,
+                            Association::Point => (0..3).map(|k| e.weights[k] * self.values[e.ids[k] as usize] as f64).sum(),
+                        };
+                        (c, e.t, s)
                     }
                 },
             };
@@ -206,42 +199,34 @@ impl Walker<'_> {
                     return r;
                 }
                 r.steps += 1;
-                // The six edge products, each once (EDGES[n] = (i, j) with i < j): values, and the
-                // resolved signs as bits. The ray leaves through the face whose three edges, each
-                // taken in the face's outward order, are all positive.
-                let (mut value, mut positive) = ([0.0f64; 6], 0u8);
-                for (n, &(i, j)) in EDGES.iter().enumerate() {
-                    let side = ray.side(cell.ids[i], cell.proj[i], cell.ids[j], cell.proj[j]);
-                    value[n] = side.value;
-                    positive |= (side.positive as u8) << n;
-                }
-                let oriented = |k: usize| -> [f64; 3] {
-                    let f = &FACE_EDGES[k];
-                    [0, 1, 2].map(|m| if f.against[m] { -value[f.edge[m]] } else { value[f.edge[m]] })
-                };
-                let exits = |k: usize| (positive ^ FACE_EDGES[k].flip) & FACE_EDGES[k].mask == FACE_EDGES[k].mask;
-                let k = match (0..4).find(|&k| k != face && exits(k)) {
-                    Some(k) => k,
-                    None => {
-                        // No face qualified (rounding made the signs inconsistent): take the
-                        // least-violated one.
+                let d = cell.ids[cell.face];
+                let (d_proj, d_value) = self.vertex(ray, d);
+                let c = &cell.corners;
+                let q = [ray.side(d, d_proj, c[0].id, c[0].proj), ray.side(d, d_proj, c[1].id, c[1].proj), ray.side(d, d_proj, c[2].id, c[2].proj)];
+                let signs = q[0].positive as usize | (q[1].positive as usize) << 1 | (q[2].positive as usize) << 2;
+                let m = match DROP[signs] {
+                    3 => {
+                        // All three signs equal (rounding made them inconsistent with the entry face):
+                        // drop the slot whose condition fails by the least.
                         r.lost = true;
-                        let worst = |k: usize| oriented(k).into_iter().fold(f64::INFINITY, f64::min);
-                        let mut least = (usize::MAX, f64::NEG_INFINITY);
-                        for k in (0..4).filter(|&k| k != face) {
-                            if least.0 == usize::MAX || worst(k) > least.1 {
-                                least = (k, worst(k));
-                            }
-                        }
-                        least.0
+                        let violation = |m: usize| if signs == 7 { q[PRED[m]].value.abs() } else { q[SUCC[m]].value.abs() };
+                        (0..3).min_by(|&a, &b| violation(a).total_cmp(&violation(b))).unwrap_or(0)
                     }
+                    m => m,
                 };
-                let w = oriented(k).map(|v| v.max(0.0));
-                let local = TET_FACES[k];
-                let sum = w[0] + w[1] + w[2];
-                let w = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
-                let t_out = (w[0] * cell.proj[local[0]].z + w[1] * cell.proj[local[1]].z + w[2] * cell.proj[local[2]].z).max(t_in);
-                let s_out = self.scalar(&cell, local, w);
+                // The exit face keeps d in slot m: slot m keeps its weight, the other two take new ones.
+                let mut raw = [c[0].weight, c[1].weight, c[2].weight];
+                raw[SUCC[m]] = (-q[PRED[m]].value).max(0.0);
+                raw[PRED[m]] = q[SUCC[m]].value.max(0.0);
+                let (mut z, mut v) = ([c[0].proj.z, c[1].proj.z, c[2].proj.z], [c[0].value, c[1].value, c[2].value]);
+                (z[m], v[m]) = (d_proj.z, d_value);
+                let sum = raw[0] + raw[1] + raw[2];
+                let w = if sum > 0.0 { raw.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
+                let t_out = (w[0] * z[0] + w[1] * z[1] + w[2] * z[2]).max(t_in);
+                let s_out = match self.association {
+                    Association::Cell => self.values[cell.tet] as f64,
+                    Association::Point => w[0] * v[0] + w[1] * v[1] + w[2] * v[2],
+                };
                 if queued {
                     queue[waiting] = (s_in, s_out, t_out - t_in);
                     waiting += 1;
@@ -251,11 +236,12 @@ impl Walker<'_> {
                         }
                         waiting = 0;
                     }
-                } else if composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, t_out - t_in, || headlight_cos(&cell), max_alpha) {
+                } else if composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, t_out - t_in, || headlight_cos(&cell.corners, d_proj, d_value), max_alpha) {
                     // Isosurfaces on a point field: each segment composites at once, with its crossings.
                     return r;
                 }
-                let next = self.adjacency.neighbor(cell.tet, k);
+                // The exit face is the one opposite the dropped corner.
+                let next = self.adjacency.neighbor(cell.tet, local_index(cell.ids, c[m].id));
                 if next == BOUNDARY {
                     if self.convex.is_some() {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);
@@ -264,12 +250,23 @@ impl Walker<'_> {
                     t_min = t_out - self.reentry_slack;
                     break;
                 }
-                let (tet, f) = ((next / 4) as usize, (next % 4) as usize);
-                cell = self.next_cell(ray, &cell, tet, f);
-                (face, t_in, s_in) = (f, t_out, s_out);
+                // Into the neighbour, in place (the cell is larger than a copy should be).
+                cell.corners[m] = Corner { id: d, proj: d_proj, value: d_value, weight: raw[m] };
+                cell.corners[SUCC[m]].weight = raw[SUCC[m]];
+                cell.corners[PRED[m]].weight = raw[PRED[m]];
+                cell.tet = (next / 4) as usize;
+                cell.ids = self.mesh.tets()[cell.tet];
+                cell.face = (next % 4) as usize;
+                (t_in, s_in) = (t_out, s_out);
             }
         }
     }
+}
+
+/// The position of vertex `v` in `ids` (which holds it), without branches.
+#[inline(always)]
+fn local_index(ids: [u32; 4], v: u32) -> usize {
+    (ids[1] == v) as usize | ((ids[2] == v) as usize) << 1 | ((ids[3] == v) as usize * 3)
 }
 
 /// No entry face known yet (see `Walker::entry`).
@@ -290,10 +287,12 @@ fn drain(r: &mut RayResult, integrator: Integrator, queue: &[(f64, f64, f64)], m
     false
 }
 
-/// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z).
-fn headlight_cos(cell: &Cell) -> f64 {
-    let p = cell.proj.map(|q| glam::DVec3::new(q.x, q.y, q.z));
-    let g = crate::iso::marching_tets::tet_gradient(p, cell.values.map(|v| v as f32));
+/// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from
+/// the entry face's corners and the fourth vertex.
+fn headlight_cos(corners: &[Corner; 3], d: Projected, d_value: f64) -> f64 {
+    let p = [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| glam::DVec3::new(q.x, q.y, q.z));
+    let values = [corners[0].value, corners[1].value, corners[2].value, d_value].map(|v| v as f32);
+    let g = crate::iso::marching_tets::tet_gradient(p, values);
     if g.length_squared() > 0.0 {
         (g.z / g.length()).abs()
     } else {
