@@ -28,22 +28,27 @@ impl Integrator<'_> {
         }
     }
 
-    #[inline]
+    /// The table lookup is inlined into the walks; the other two are long and stay out of line.
+    #[inline(always)]
     pub fn segment(&self, s0: f64, s1: f64, length: f64) -> Rgba {
         match *self {
             Integrator::Table(table) => table.lookup(s0 as f32, s1 as f32, length as f32).map(|v| v as f64),
             Integrator::Exact(tf) => integrate_segment(tf, s0, s1, length),
-            Integrator::Samples { n, tf } => {
-                let mut acc = [0.0; 4];
-                let h = length / n as f64;
-                for k in 0..n {
-                    let s = s0 + (s1 - s0) * (k as f64 + 0.5) / n as f64;
-                    let a = 1.0 - (-tf.extinction(s) * h).exp();
-                    let c = tf.color(s);
-                    composite(&mut acc, [c[0] * a, c[1] * a, c[2] * a, a]);
-                }
-                acc
-            }
+            Integrator::Samples { n, tf } => sampled(tf, n, s0, s1, length),
         }
     }
+}
+
+/// `n` midpoint samples, composited front to back.
+#[inline(never)]
+fn sampled(tf: &TransferFunction, n: u32, s0: f64, s1: f64, length: f64) -> Rgba {
+    let mut acc = [0.0; 4];
+    let h = length / n as f64;
+    for k in 0..n {
+        let s = s0 + (s1 - s0) * (k as f64 + 0.5) / n as f64;
+        let a = 1.0 - (-tf.extinction(s) * h).exp();
+        let c = tf.color(s);
+        composite(&mut acc, [c[0] * a, c[1] * a, c[2] * a, a]);
+    }
+    acc
 }

@@ -51,6 +51,11 @@ pub struct PreintegrationTable {
     /// (n_scalar - 1) / (s_max - s_min) and (n_length - 1) / max_length: index units per value.
     scalar_scale: f32,
     length_scale: f32,
+    /// Shape constants of the lookup, computed once: the largest index coordinate per axis as f32
+    /// (n - 1), the last cell's first entry (n - 2), and the step between front and back entries.
+    last: [f32; 2],
+    last_cell: [usize; 2],
+    front_stride: usize,
 }
 
 /// One quadrature node of a (s_front, s_back) pair: weight x extinction x colour, and optical depth
@@ -91,7 +96,15 @@ impl PreintegrationTable {
         };
         let scalar_scale = (ns - 1) as f32 / (header.s_max - header.s_min).max(f32::MIN_POSITIVE);
         let length_scale = (nl - 1) as f32 / header.max_length;
-        Ok(PreintegrationTable { header, data, scalar_scale, length_scale })
+        Ok(PreintegrationTable {
+            header,
+            data,
+            scalar_scale,
+            length_scale,
+            last: [(ns - 1) as f32, (nl - 1) as f32],
+            last_cell: [ns - 2, nl - 2],
+            front_stride: ns * nl,
+        })
     }
 
     pub fn memory_bytes(&self) -> usize {
@@ -99,25 +112,26 @@ impl PreintegrationTable {
     }
 
     /// Trilinear lookup of a segment no longer than `max_length`. Written for the per-fragment loop:
-    /// multiplications instead of divisions, truncating i32 casts on clamped values (Rust's saturating
-    /// float-to-usize cast costs more than the interpolation), one bounds check per pair of entries.
+    /// multiplications instead of divisions, shape constants computed once, unchecked float-to-int
+    /// casts on clamped values (Rust's saturating cast costs more than the interpolation), one bounds
+    /// check for all eight entries.
     #[inline(always)]
     fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
-        let h = &self.header;
-        let (ns, nl) = (h.n_scalar as usize, h.n_length as usize);
-        // Clamped to >= 0 (NaN too, through max), so truncation is floor.
-        let (x, y, z) = (
-            ((s_front - h.s_min) * self.scalar_scale).max(0.0).min((ns - 1) as f32),
-            ((s_back - h.s_min) * self.scalar_scale).max(0.0).min((ns - 1) as f32),
-            (length * self.length_scale).max(0.0).min((nl - 1) as f32),
-        );
-        let (i, j, l) = (((x as i32) as usize).min(ns - 2), ((y as i32) as usize).min(ns - 2), ((z as i32) as usize).min(nl - 2));
+        let (nl, s_min) = (self.header.n_length as usize, self.header.s_min);
+        // Clamped to [0, n - 1] (NaN too, through max: it returns the other operand).
+        let x = ((s_front - s_min) * self.scalar_scale).max(0.0).min(self.last[0]);
+        let y = ((s_back - s_min) * self.scalar_scale).max(0.0).min(self.last[0]);
+        let z = (length * self.length_scale).max(0.0).min(self.last[1]);
+        // SAFETY: x, y and z are finite and in [0, n - 1] (clamped above), so they fit a u32; truncation
+        // is floor for non-negative values.
+        let (i, j, l) = unsafe { (x.to_int_unchecked::<u32>() as usize, y.to_int_unchecked::<u32>() as usize, z.to_int_unchecked::<u32>() as usize) };
+        let (i, j, l) = (i.min(self.last_cell[0]), j.min(self.last_cell[0]), l.min(self.last_cell[1]));
         let (fi, fj, fl) = (x - i as f32, y - j as f32, z - l as f32);
         // The two length neighbours are adjacent in memory (one (front, back) pair's row); glam's Vec4 is
         // one SSE/NEON register, so each pair blends in two instructions.
-        let base = (i * ns + j) * nl + l;
-        let quad = &self.data[base..base + ns * nl + nl + 2];
-        let next_front = ns * nl;
+        let base = i * self.front_stride + j * nl + l;
+        let next_front = self.front_stride;
+        let quad = &self.data[base..base + next_front + nl + 2];
         let blend = |r: usize| Vec4::from_array(quad[r]) + (Vec4::from_array(quad[r + 1]) - Vec4::from_array(quad[r])) * fl;
         let front = blend(0) * (1.0 - fj) + blend(nl) * fj;
         let back = blend(next_front) * (1.0 - fj) + blend(next_front + nl) * fj;
@@ -126,7 +140,7 @@ impl PreintegrationTable {
 
     /// RGBA (premultiplied, linear) of a segment; zero length gives zero, segments longer than the
     /// table's range are split into equal pieces along the linear scalar and composited front to back.
-    #[inline]
+    #[inline(always)]
     pub fn lookup(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
         // Zero, negative and NaN lengths contribute nothing.
         if length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
@@ -136,7 +150,13 @@ impl PreintegrationTable {
         if length <= max {
             return self.lookup_in_range(s_front, s_back, length);
         }
-        let n = (length / max).ceil();
+        self.lookup_split(s_front, s_back, length)
+    }
+
+    /// A segment longer than the table's range, in equal pieces (out of line: rare).
+    #[inline(never)]
+    fn lookup_split(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
+        let n = (length / self.header.max_length).ceil();
         let piece = length / n;
         let mut acc = [0f32; 4];
         for k in 0..n as usize {
