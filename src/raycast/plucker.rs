@@ -86,6 +86,22 @@ impl RayFrame {
     }
 }
 
+impl RayFrame {
+    /// `side` of the three edges from vertex `id` (projected `d`) to each of `others`, with one error
+    /// test for all three: the usual case, every product clear of its bound, needs no branch per edge.
+    #[inline(always)]
+    pub fn sides_from(&self, id: u32, d: Projected, others: [(u32, Projected); 3]) -> [Side; 3] {
+        let p = others.map(|(_, o)| d.x * o.y);
+        let q = others.map(|(_, o)| d.y * o.x);
+        let value = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+        let clear = |k: usize| value[k].abs() > ORIENT_BOUND * (p[k].abs() + q[k].abs());
+        if clear(0) & clear(1) & clear(2) {
+            return value.map(|v| Side { value: v, positive: v > 0.0 });
+        }
+        others.map(|(o, op)| self.side(id, d, o, op))
+    }
+}
+
 /// (3 + 16 eps) eps: where `a.x b.y - a.y b.x` rounded may have the wrong sign (Shewchuk 1997).
 const ORIENT_BOUND: f64 = (3.0 + 16.0 * f64::EPSILON / 2.0) * f64::EPSILON / 2.0;
 

@@ -202,7 +202,7 @@ impl Walker<'_> {
                 let d = cell.ids[cell.face];
                 let (d_proj, d_value) = self.vertex(ray, d);
                 let c = &cell.corners;
-                let q = [ray.side(d, d_proj, c[0].id, c[0].proj), ray.side(d, d_proj, c[1].id, c[1].proj), ray.side(d, d_proj, c[2].id, c[2].proj)];
+                let q = ray.sides_from(d, d_proj, [(c[0].id, c[0].proj), (c[1].id, c[1].proj), (c[2].id, c[2].proj)]);
                 let signs = q[0].positive as usize | (q[1].positive as usize) << 1 | (q[2].positive as usize) << 2;
                 let m = match DROP[signs] {
                     3 => {
