@@ -299,3 +299,52 @@ fn headlight_cos(corners: &[Corner; 3], d: Projected, d_value: f64) -> f64 {
         1.0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cross(a: (f64, f64), b: (f64, f64)) -> f64 {
+        a.0 * b.1 - a.1 * b.0
+    }
+
+    #[test]
+    fn the_dropped_slot_leaves_a_face_around_the_ray() {
+        // The ray is the origin of the plane. Entry faces (a, b, c) around it, counter-clockwise, and a
+        // fourth vertex d anywhere (a fixed-seed generator): the face that keeps d in place of slot
+        // DROP[signs] must hold the origin, with all three products positive in slot order.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        while checked < 10_000 {
+            let mut c = [(next(), next()), (next(), next()), (next(), next())];
+            if cross(c[1], c[2]) < 0.0 {
+                c.swap(1, 2);
+            }
+            if !(cross(c[1], c[2]) > 0.0 && cross(c[2], c[0]) > 0.0 && cross(c[0], c[1]) > 0.0) {
+                continue;
+            }
+            let d = (next(), next());
+            let q = c.map(|x| cross(d, x));
+            let signs = (q[0] > 0.0) as usize | ((q[1] > 0.0) as usize) << 1 | ((q[2] > 0.0) as usize) << 2;
+            let m = DROP[signs];
+            assert!(m < 3, "signs {signs:03b} from a consistent picture");
+            let mut exit = c;
+            exit[m] = d;
+            let holds = cross(exit[1], exit[2]) >= 0.0 && cross(exit[2], exit[0]) >= 0.0 && cross(exit[0], exit[1]) >= 0.0;
+            assert!(holds, "entry {c:?}, d {d:?}: dropping slot {m} loses the ray");
+            // The exit face's weights (each slot's opposite edge) are what the step assigns: slot m keeps
+            // its own, SUCC[m] takes -q[PRED[m]], PRED[m] takes q[SUCC[m]].
+            let weight = |s: usize| cross(exit[SUCC[s]], exit[PRED[s]]);
+            assert_eq!(weight(m), cross(c[SUCC[m]], c[PRED[m]]));
+            assert_eq!(weight(SUCC[m]), -q[PRED[m]]);
+            assert_eq!(weight(PRED[m]), q[SUCC[m]]);
+            checked += 1;
+        }
+    }
+}
