@@ -42,13 +42,20 @@ pub struct IsoSurface {
 
 /// The gradient of the linear interpolant of `f` over the tet with corners `p`.
 pub fn tet_gradient(p: [DVec3; 4], f: [f32; 4]) -> DVec3 {
-    let (e1, e2, e3) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
-    let det = e1.dot(e2.cross(e3));
+    let (scaled, det) = gradient_times_det(p, f);
     if det == 0.0 {
         return DVec3::ZERO;
     }
+    scaled / det
+}
+
+/// (the gradient times `det`, `det`), `det` being six times the tet's signed volume: the sum of the
+/// face normals weighted by the value differences, before the one division a caller may not need.
+fn gradient_times_det(p: [DVec3; 4], f: [f32; 4]) -> (DVec3, f64) {
+    let (e1, e2, e3) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
+    let (n1, n2, n3) = (e2.cross(e3), e3.cross(e1), e1.cross(e2));
     let (d1, d2, d3) = ((f[1] - f[0]) as f64, (f[2] - f[0]) as f64, (f[3] - f[0]) as f64);
-    (e2.cross(e3) * d1 + e3.cross(e1) * d2 + e1.cross(e2) * d3) / det
+    (n1 * d1 + n2 * d2 + n3 * d3, e1.dot(n1))
 }
 
 /// Append the triangles of tet `t` (corner values `f`) to `out`, as vertex keys oriented along the
@@ -82,13 +89,10 @@ fn tet_triangles(mesh: &TetMesh, t: [u32; 4], f: [f32; 4], iso: f32, out: &mut V
         keys[e] = if f[i] == iso { (t[i] as u64) << 32 | AT_VERTEX } else { (t[i].min(t[j]) as u64) << 32 | t[i].max(t[j]) as u64 };
         points[e] = p[i] + (p[j] - p[i]) * ((iso - f[i]) / (f[j] - f[i])) as f64;
     }
-    // The gradient times the tet's volume is (sum of the face normals weighted by the value
-    // differences) / 6 with the orientation's sign: no division, and zero for a flat tet.
-    let (e1, e2, e3) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
-    let (n1, n2, n3) = (e2.cross(e3), e3.cross(e1), e1.cross(e2));
-    let det = e1.dot(n1);
-    let (d1, d2, d3) = ((f[1] - f[0]) as f64, (f[2] - f[0]) as f64, (f[3] - f[0]) as f64);
-    let weighted = if det == 0.0 { DVec3::ZERO } else { (n1 * d1 + n2 * d2 + n3 * d3) * (det.signum() / 6.0) };
+    // The gradient times the tet's volume: (gradient x det) / 6 with the orientation's sign, no
+    // division, and zero for a flat tet.
+    let (scaled, det) = gradient_times_det(p, f);
+    let weighted = if det == 0.0 { DVec3::ZERO } else { scaled * (det.signum() / 6.0) };
     let weighted_gradient = weighted.as_vec3().to_array();
     let mut emit = |a: usize, b: usize, c: usize| {
         let (ka, kb, kc) = (keys[a], keys[b], keys[c]);

@@ -84,9 +84,7 @@ impl RayFrame {
         let positive = if ia < ib { tie_break(a, b) > 0.0 } else { tie_break(b, a) < 0.0 };
         Side { value, positive }
     }
-}
 
-impl RayFrame {
     /// `side` of the three edges from vertex `id` (projected `d`) to each of `others`, with one error
     /// test for all three: the usual case, every product clear of its bound, needs no branch per edge.
     #[inline(always)]

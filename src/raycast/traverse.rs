@@ -2,9 +2,6 @@
 //! Plücker signs pick, integrate the segment, continue in the neighbour; after a boundary face, look for
 //! the next entry (non-convex meshes). Flat arrays, no recursion, no allocation.
 
-// Index loops over the 4 corners and faces mirror the shader this walk will twin.
-#![allow(clippy::needless_range_loop)]
-
 use super::bvh::{entry_near, BoundaryBvh, Entry};
 use super::plucker::{Projected, RayFrame};
 use crate::mesh::adjacency::BOUNDARY;
@@ -82,22 +79,26 @@ struct Cell {
 }
 
 impl Walker<'_> {
+    /// The field at mesh vertex `v` (a cell field has none: its value is the tet's).
+    #[inline(always)]
+    fn value_at(&self, v: u32) -> f64 {
+        match self.association {
+            Association::Point => self.values[v as usize] as f64,
+            Association::Cell => 0.0,
+        }
+    }
+
     #[inline(always)]
     fn vertex(&self, ray: &RayFrame, v: u32) -> (Projected, f64) {
         let p = Vec3::from_array(self.mesh.positions()[v as usize]).as_dvec3();
-        let value = match self.association {
-            Association::Point => self.values[v as usize] as f64,
-            Association::Cell => 0.0,
-        };
-        (ray.project(p), value)
+        (ray.project(p), self.value_at(v))
     }
 
     /// The cell a boundary entry leads into: the face's corners in counter-clockwise order (the reverse
     /// of its outward `TET_FACES` order, which the ray crosses against).
     fn entered(&self, e: &Entry) -> Cell {
         let (tet, face) = ((e.tet_face / 4) as usize, (e.tet_face % 4) as usize);
-        let value = |id: u32| if self.association == Association::Point { self.values[id as usize] as f64 } else { 0.0 };
-        let corners = [0, 2, 1].map(|k| Corner { id: e.ids[k], proj: e.proj[k], value: value(e.ids[k]), weight: e.products[k] });
+        let corners = [0, 2, 1].map(|k| Corner { id: e.ids[k], proj: e.proj[k], value: self.value_at(e.ids[k]), weight: e.products[k] });
         Cell { tet, ids: self.mesh.tets()[tet], face, corners }
     }
 
@@ -107,8 +108,7 @@ impl Walker<'_> {
         let ids = self.mesh.tets()[tet];
         let proj = ids.map(|v| self.vertex(ray, v));
         let mut best = (0, f64::NEG_INFINITY, [Corner::default(); 3]);
-        for face in 0..4 {
-            let [x, y, z] = TET_FACES[face];
+        for (face, &[x, y, z]) in TET_FACES.iter().enumerate() {
             let corner = |k: usize, i: usize, j: usize| {
                 let side = ray.side(ids[i], proj[i].0, ids[j], proj[j].0);
                 (Corner { id: ids[k], proj: proj[k].0, value: proj[k].1, weight: (-side.value).max(0.0) }, !side.positive, -side.value)
@@ -159,7 +159,7 @@ impl Walker<'_> {
                 r.lost = lost;
                 let s = match self.association {
                     Association::Cell => self.values[tet as usize] as f64,
-                    Association::Point => (0..4).map(|k| weights[k] * self.values[c.ids[k] as usize] as f64).sum(),
+                    Association::Point => (0..4).map(|k| weights[k] * self.value_at(c.ids[k])).sum(),
                 };
                 Some((c, 0.0f64, s))
             }
@@ -186,7 +186,7 @@ impl Walker<'_> {
                         let c = self.entered(&e);
                         let s = match self.association {
                             Association::Cell => self.values[c.tet] as f64,
-                            Association::Point => (0..3).map(|k| e.weights[k] * self.values[e.ids[k] as usize] as f64).sum(),
+                            Association::Point => (0..3).map(|k| e.weights[k] * self.value_at(e.ids[k])).sum(),
                         };
                         (c, e.t, s)
                     }
