@@ -84,20 +84,20 @@ fn thick(x: f32, y: f32, key: u32, a: (f32, f32), b: (f32, f32)) -> Corner {
 }
 
 /// Classify a tet whose four vertices (global indices `ids`) are on screen (none clipped), with vertex
-/// scalars `s`.
+/// scalars `s`. Inlined into the draw loop, so the splat is built where it is used, not copied out.
+#[inline(always)]
 pub fn classify(v: &[ScreenVertex; 4], ids: [u32; 4], s: [f32; 4], perspective: bool) -> Splat {
     let p = v.map(|q| (q.x as f64, q.y as f64));
     let area = TET_FACES.map(|[a, b, c]| orient(p[a], p[b], p[c]));
     let positive = area.iter().filter(|&&a| a > 0.0).count();
     let negative = area.iter().filter(|&&a| a < 0.0).count();
     let degenerate = area.contains(&0.0);
-    let mut splat = Splat { triangles: [[Corner::default(); 3]; 4], count: 0, class: Class::Flat, degenerate };
     if positive == 0 {
-        return splat;
+        return Splat { triangles: [[Corner::default(); 3]; 4], count: 0, class: Class::Flat, degenerate };
     }
     let corners = [0, 1, 2, 3].map(|k| silhouette(&v[k], ids[k], s[k]));
-    let hull_sign;
-    if positive == 1 || negative == 1 {
+    // Built whole, not filled into a zeroed splat: this runs once per tet and tile.
+    let (mut splat, hull_sign) = if positive == 1 || negative == 1 {
         // The lone face's opposite vertex i projects inside (or on the border of) face (j, k, l).
         let lone_positive = positive == 1;
         let i = (0..4).find(|&f| if lone_positive { area[f] > 0.0 } else { area[f] < 0.0 }).expect("one lone face");
@@ -107,12 +107,9 @@ pub fn classify(v: &[ScreenVertex; 4], ids: [u32; 4], s: [f32; 4], perspective: 
         let sum = w[0] + w[1] + w[2];
         let opposite = on_plane(&w.map(|x| x / sum), &[v[j].z, v[k].z, v[l].z], &[s[j], s[k], s[l]], perspective);
         let t = thick(v[i].x, v[i].y, ids[i], (v[i].z, s[i]), opposite);
-        splat.triangles[0] = [t, corners[j], corners[k]];
-        splat.triangles[1] = [t, corners[k], corners[l]];
-        splat.triangles[2] = [t, corners[l], corners[j]];
-        splat.count = 3;
-        splat.class = Class::Three;
-        hull_sign = area[i];
+        // The fourth slot repeats the third (unused: `count` is 3).
+        let last = [t, corners[l], corners[j]];
+        (Splat { triangles: [[t, corners[j], corners[k]], [t, corners[k], corners[l]], last, last], count: 3, class: Class::Three, degenerate }, area[i])
     } else {
         // 2:2. The positive faces f1, f2 share the edge (a, b) = the other two vertices; it crosses (c, d) = (f1, f2).
         let mut pos = (0..4).filter(|&f| area[f] > 0.0);
@@ -129,14 +126,9 @@ pub fn classify(v: &[ScreenVertex; 4], ids: [u32; 4], s: [f32; 4], perspective: 
         let on_cd = on_plane(&[1.0 - t, t], &[v[c].z, v[d].z], &[s[c], s[d]], perspective);
         let x_corner = thick(x, y, THICK, on_ab, on_cd);
         // Around the quadrilateral a, c, b, d (the diagonals are ab and cd).
-        splat.triangles[0] = [x_corner, corners[a], corners[c]];
-        splat.triangles[1] = [x_corner, corners[c], corners[b]];
-        splat.triangles[2] = [x_corner, corners[b], corners[d]];
-        splat.triangles[3] = [x_corner, corners[d], corners[a]];
-        splat.count = 4;
-        splat.class = Class::Four;
-        hull_sign = orient(p[a], p[c], p[b]);
-    }
+        let triangles = [[x_corner, corners[a], corners[c]], [x_corner, corners[c], corners[b]], [x_corner, corners[b], corners[d]], [x_corner, corners[d], corners[a]]];
+        (Splat { triangles, count: 4, class: Class::Four, degenerate }, orient(p[a], p[c], p[b]))
+    };
     if hull_sign < 0.0 {
         for tri in &mut splat.triangles[..splat.count] {
             tri.swap(1, 2);

@@ -34,19 +34,27 @@ pub enum Interpolation {
     Linear,
 }
 
-/// floor to i64, saturating (inlined, unlike libm's `floor` on baseline x86-64, which is a call; a nearly
-/// horizontal edge can put a row crossing far beyond i64).
-#[inline]
+/// Beyond any pixel coordinate: values are clamped here before the integer cast (a nearly horizontal
+/// edge can put a row crossing far beyond i64; every caller clamps the result to a pixel range).
+const FAR: f64 = (1u64 << 40) as f64;
+
+/// floor to i64 of `v` clamped to [-FAR, FAR] (NaN gives -FAR). Inlined and without Rust's saturating
+/// cast, which costs twice the rest: this runs for every triangle edge on every row.
+#[inline(always)]
 fn floor(v: f64) -> i64 {
-    let i = v as i64;
-    i.saturating_sub(i64::from((i as f64) > v))
+    let v = v.max(-FAR).min(FAR);
+    // SAFETY: v is finite and within +-2^40, so it fits an i64.
+    let i = unsafe { v.to_int_unchecked::<i64>() };
+    i - i64::from((i as f64) > v)
 }
 
 /// ceil, likewise.
-#[inline]
+#[inline(always)]
 fn ceil(v: f64) -> i64 {
-    let i = v as i64;
-    i.saturating_add(i64::from((i as f64) < v))
+    let v = v.max(-FAR).min(FAR);
+    // SAFETY: as in `floor`.
+    let i = unsafe { v.to_int_unchecked::<i64>() };
+    i + i64::from((i as f64) < v)
 }
 
 /// The pixels `first..first + len` whose centres (`i + 0.5`) lie in [lo, hi], as an inclusive range, or
@@ -217,11 +225,11 @@ fn row_span(edges: &[Edge; 3], y: f64, x0: u32, x1: u32) -> Option<(u32, u32)> {
             // Pixel i has centre i + 0.5: the first with centre > x (>= x when owning), the last < x (<= x).
             Limit::Lower(x, owns) => {
                 let f = floor(x - 0.5);
-                first = first.max(if owns && f as f64 == x - 0.5 { f } else { f.saturating_add(1) });
+                first = first.max(if owns && f as f64 == x - 0.5 { f } else { f + 1 });
             }
             Limit::Upper(x, owns) => {
                 let f = floor(x - 0.5);
-                last = last.min(if !owns && f as f64 == x - 0.5 { f.saturating_sub(1) } else { f });
+                last = last.min(if !owns && f as f64 == x - 0.5 { f - 1 } else { f });
             }
         }
     }
