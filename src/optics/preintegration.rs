@@ -132,7 +132,10 @@ impl PreintegrationTable {
         let base = i * self.front_stride + j * nl + l;
         let next_front = self.front_stride;
         let quad = &self.data[base..base + next_front + nl + 2];
-        let blend = |r: usize| Vec4::from_array(quad[r]) + (Vec4::from_array(quad[r + 1]) - Vec4::from_array(quad[r])) * fl;
+        // SAFETY: r is one of 0, nl, next_front, next_front + nl, so r + 1 < quad.len() (checked once by
+        // the slice above); unchecked, the eight reads skip eight more bounds checks.
+        let at = |r: usize| Vec4::from_array(unsafe { *quad.get_unchecked(r) });
+        let blend = |r: usize| at(r) + (at(r + 1) - at(r)) * fl;
         let front = blend(0) * (1.0 - fj) + blend(nl) * fj;
         let back = blend(next_front) * (1.0 - fj) + blend(next_front + nl) * fj;
         (front * (1.0 - fi) + back * fi).to_array()

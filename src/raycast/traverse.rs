@@ -220,12 +220,13 @@ impl Walker<'_> {
                 raw[PRED[m]] = q[SUCC[m]].value.max(0.0);
                 let (mut z, mut v) = ([c[0].proj.z, c[1].proj.z, c[2].proj.z], [c[0].value, c[1].value, c[2].value]);
                 (z[m], v[m]) = (d_proj.z, d_value);
+                // Weighted means of the exit corners: one division for depth and scalar.
                 let sum = raw[0] + raw[1] + raw[2];
-                let w = if sum > 0.0 { raw.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
-                let t_out = (w[0] * z[0] + w[1] * z[1] + w[2] * z[2]).max(t_in);
+                let (w, inv) = if sum > 0.0 { (raw, 1.0 / sum) } else { ([1.0; 3], 1.0 / 3.0) };
+                let t_out = ((w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) * inv).max(t_in);
                 let s_out = match self.association {
                     Association::Cell => self.values[cell.tet] as f64,
-                    Association::Point => w[0] * v[0] + w[1] * v[1] + w[2] * v[2],
+                    Association::Point => (w[0] * v[0] + w[1] * v[1] + w[2] * v[2]) * inv,
                 };
                 if queued {
                     queue[waiting] = (s_in, s_out, t_out - t_in);
