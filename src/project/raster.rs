@@ -38,11 +38,18 @@ pub enum Interpolation {
 /// edge can put a row crossing far beyond i64; every caller clamps the result to a pixel range).
 const FAR: f64 = (1u64 << 40) as f64;
 
-/// floor to i64 of `v` clamped to [-FAR, FAR] (NaN gives -FAR). Inlined and without Rust's saturating
-/// cast, which costs twice the rest: this runs for every triangle edge on every row.
+/// `v` within [-FAR, FAR], NaN to -FAR (`f64::clamp` would keep a NaN, which no integer cast may see).
+#[inline(always)]
+#[allow(clippy::manual_clamp)]
+fn near(v: f64) -> f64 {
+    v.max(-FAR).min(FAR)
+}
+
+/// floor to i64 of `near(v)`. Inlined and without Rust's saturating cast, which costs twice the rest:
+/// this runs for every triangle edge on every row.
 #[inline(always)]
 fn floor(v: f64) -> i64 {
-    let v = v.max(-FAR).min(FAR);
+    let v = near(v);
     // SAFETY: v is finite and within +-2^40, so it fits an i64.
     let i = unsafe { v.to_int_unchecked::<i64>() };
     i - i64::from((i as f64) > v)
@@ -51,7 +58,7 @@ fn floor(v: f64) -> i64 {
 /// ceil, likewise.
 #[inline(always)]
 fn ceil(v: f64) -> i64 {
-    let v = v.max(-FAR).min(FAR);
+    let v = near(v);
     // SAFETY: as in `floor`.
     let i = unsafe { v.to_int_unchecked::<i64>() };
     i + i64::from((i as f64) < v)
@@ -429,4 +436,22 @@ pub fn clipped_bounds(p: &[DVec3], view: &ScreenTransform) -> Option<(u32, u32, 
     let (x0, x1) = centre_span(lo.0, hi.0, 0, view.width)?;
     let (y0, y1) = centre_span(lo.1, hi.1, 0, view.height)?;
     Some((x0, y0, x1, y1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_and_ceil_match_the_float_ones_and_clamp_what_no_pixel_range_holds() {
+        for v in [-2.5, -1.0, -0.25, 0.0, 0.5, 1.0, 3.75, 511.5, 1e9 + 0.5] {
+            assert_eq!(floor(v), v.floor() as i64, "floor {v}");
+            assert_eq!(ceil(v), v.ceil() as i64, "ceil {v}");
+        }
+        assert_eq!((floor(1e300), ceil(-1e300)), (FAR as i64, -FAR as i64));
+        assert_eq!((floor(f64::INFINITY), floor(f64::NAN)), (FAR as i64, -FAR as i64));
+        // Far-off crossings still give the right (empty or whole) spans.
+        assert_eq!(centre_span(-1e300, 1e300, 16, 64), Some((16, 79)));
+        assert_eq!(centre_span(1e300, f64::INFINITY, 0, 64), None);
+    }
 }
