@@ -73,8 +73,7 @@ impl RayFrame {
     pub fn side(&self, ia: u32, a: Projected, ib: u32, b: Projected) -> Side {
         let (p, q) = (a.x * b.y, a.y * b.x);
         let value = p - q;
-        // Shewchuk's error bound for a 2x2 determinant: beyond it the rounded sign is the exact sign.
-        if value.abs() > ORIENT_BOUND * (p.abs() + q.abs()) {
+        if rounded_sign_holds(p, q) {
             return Side { value, positive: value > 0.0 };
         }
         let exact = robust::orient2d(robust::Coord { x: a.x, y: a.y }, robust::Coord { x: b.x, y: b.y }, robust::Coord { x: 0.0, y: 0.0 });
@@ -92,8 +91,7 @@ impl RayFrame {
         let p = others.map(|(_, o)| d.x * o.y);
         let q = others.map(|(_, o)| d.y * o.x);
         let value = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-        let clear = |k: usize| value[k].abs() > ORIENT_BOUND * (p[k].abs() + q[k].abs());
-        if clear(0) & clear(1) & clear(2) {
+        if rounded_sign_holds(p[0], q[0]) & rounded_sign_holds(p[1], q[1]) & rounded_sign_holds(p[2], q[2]) {
             return value.map(|v| Side { value: v, positive: v > 0.0 });
         }
         others.map(|(o, op)| self.side(id, d, o, op))
@@ -102,6 +100,13 @@ impl RayFrame {
 
 /// (3 + 16 eps) eps: where `a.x b.y - a.y b.x` rounded may have the wrong sign (Shewchuk 1997).
 const ORIENT_BOUND: f64 = (3.0 + 16.0 * f64::EPSILON / 2.0) * f64::EPSILON / 2.0;
+
+/// Whether the rounded `p - q` (two rounded products) has the exact sign: Shewchuk's error bound for a
+/// 2x2 determinant. `side` and `sides_from` both decide by it.
+#[inline(always)]
+fn rounded_sign_holds(p: f64, q: f64) -> bool {
+    (p - q).abs() > ORIENT_BOUND * (p.abs() + q.abs())
+}
 
 /// The first non-zero term of the perturbed product (see the module comment).
 #[cold]
