@@ -10,6 +10,7 @@ pub mod gpu;
 pub mod image;
 pub mod io;
 pub mod iso;
+pub mod layout;
 pub mod mesh;
 pub mod optics;
 pub mod project;

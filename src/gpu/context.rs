@@ -27,8 +27,11 @@ impl GpuContext {
         .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e}): {NO_GPU}")))?;
         let info = adapter.get_info();
         let limits = adapter.limits();
+        // Timestamps, where the adapter has them, time the shaders alone (`gpu_ms`).
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("tetvr"),
+            required_features: features,
             required_limits: limits.clone(),
             ..Default::default()
         }))

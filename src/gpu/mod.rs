@@ -1,6 +1,8 @@
-//! GPU backend (feature `gpu`): wgpu device set-up. Every compute stage in `shaders/` gets a host file
+//! GPU backend (feature `gpu`): wgpu device set-up and the host side of each shader. Every compute stage in `shaders/` gets a host file
 //! here and a CPU twin of the same name; the data layouts both read live in one module.
 
 mod context;
+pub mod raycast;
 
 pub use context::{adapters, GpuContext};
+pub use raycast::{GpuRaycaster, GpuRenderStats, GpuTable};

@@ -19,17 +19,7 @@ use crate::{Error, Result};
 use glam::Vec4;
 use rayon::prelude::*;
 
-/// The table's shape and ranges, in the layout the GPU reads.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct TableHeader {
-    pub s_min: f32,
-    pub s_max: f32,
-    pub max_length: f32,
-    pub n_scalar: u32,
-    pub n_length: u32,
-    pub _pad: [u32; 3],
-}
+pub use crate::layout::TableHeader;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TableSize {
@@ -48,9 +38,6 @@ pub struct PreintegrationTable {
     pub header: TableHeader,
     /// RGBA premultiplied, index `(front * n_scalar + back) * n_length + length_step`.
     pub data: Vec<[f32; 4]>,
-    /// (n_scalar - 1) / (s_max - s_min) and (n_length - 1) / max_length: index units per value.
-    scalar_scale: f32,
-    length_scale: f32,
     /// Shape constants of the lookup, computed once: the largest index coordinate per axis as f32
     /// (n - 1), the last cell's first entry (n - 2), and the step between front and back entries.
     last: [f32; 2],
@@ -86,21 +73,20 @@ impl PreintegrationTable {
                 fill_row(nodes, total_depth, dl, row);
             },
         );
+        let (s_min, s_max, max_length) = (range.0 as f32, range.1 as f32, max_length as f32);
         let header = TableHeader {
-            s_min: range.0 as f32,
-            s_max: range.1 as f32,
-            max_length: max_length as f32,
+            s_min,
+            s_max,
+            max_length,
             n_scalar: ns as u32,
             n_length: nl as u32,
-            _pad: [0; 3],
+            scalar_scale: (ns - 1) as f32 / (s_max - s_min).max(f32::MIN_POSITIVE),
+            length_scale: (nl - 1) as f32 / max_length,
+            _pad: 0,
         };
-        let scalar_scale = (ns - 1) as f32 / (header.s_max - header.s_min).max(f32::MIN_POSITIVE);
-        let length_scale = (nl - 1) as f32 / header.max_length;
         Ok(PreintegrationTable {
             header,
             data,
-            scalar_scale,
-            length_scale,
             last: [(ns - 1) as f32, (nl - 1) as f32],
             last_cell: [ns - 2, nl - 2],
             front_stride: ns * nl,
@@ -119,9 +105,9 @@ impl PreintegrationTable {
     fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
         let (nl, s_min) = (self.header.n_length as usize, self.header.s_min);
         // Clamped to [0, n - 1] (NaN too, through max: it returns the other operand).
-        let x = ((s_front - s_min) * self.scalar_scale).max(0.0).min(self.last[0]);
-        let y = ((s_back - s_min) * self.scalar_scale).max(0.0).min(self.last[0]);
-        let z = (length * self.length_scale).max(0.0).min(self.last[1]);
+        let x = ((s_front - s_min) * self.header.scalar_scale).max(0.0).min(self.last[0]);
+        let y = ((s_back - s_min) * self.header.scalar_scale).max(0.0).min(self.last[0]);
+        let z = (length * self.header.length_scale).max(0.0).min(self.last[1]);
         // SAFETY: x, y and z are finite and in [0, n - 1] (clamped above), so they fit a u32; truncation
         // is floor for non-negative values.
         let (i, j, l) = unsafe { (x.to_int_unchecked::<u32>() as usize, y.to_int_unchecked::<u32>() as usize, z.to_int_unchecked::<u32>() as usize) };

@@ -9,16 +9,7 @@ use crate::mesh::split::TET_FACES;
 use crate::mesh::{FaceAdjacency, TetMesh};
 use glam::{DVec3, Vec3};
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct BvhNode {
-    pub min: [f32; 3],
-    /// Leaf: first index into `faces`; inner node: index of the right child (the left is next).
-    pub first_or_right: u32,
-    pub max: [f32; 3],
-    /// Leaf: number of faces; 0 for an inner node.
-    pub count: u32,
-}
+pub use crate::layout::BvhNode;
 
 pub struct BoundaryBvh {
     pub nodes: Vec<BvhNode>,

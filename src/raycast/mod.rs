@@ -19,7 +19,8 @@ use plucker::RayFrame;
 use rayon::prelude::*;
 use std::time::Instant;
 pub use traverse::{Integrator, IsoLayer};
-use traverse::{Start, Walker, NO_HINT};
+pub use traverse::Start;
+use traverse::{Walker, NO_HINT};
 
 #[derive(Debug, Clone, Copy)]
 pub struct RaycastSettings {
@@ -63,6 +64,19 @@ pub struct Raycaster<'a> {
 
 const TILE: u32 = 16;
 
+/// Where every ray of `camera` starts: a perspective eye inside the mesh starts its rays in the tet that
+/// contains it (both backends); otherwise rays start outside and enter through the boundary.
+pub fn eye_start(mesh: &TetMesh, camera: &Camera) -> Start {
+    let (lo, hi) = mesh.bounds();
+    match camera.projection {
+        Projection::Perspective { .. } if camera.eye.cmpge(lo).all() && camera.eye.cmple(hi).all() => {
+            let found = PointLocator::new(mesh).locate(camera.eye);
+            if found.inside { Start::Inside { tet: found.tet, weights: found.weights } } else { Start::Outside }
+        }
+        _ => Start::Outside,
+    }
+}
+
 impl<'a> Raycaster<'a> {
     pub fn new(mesh: &'a TetMesh, field_name: &str) -> Result<Raycaster<'a>> {
         let start = Instant::now();
@@ -78,6 +92,16 @@ impl<'a> Raycaster<'a> {
         crate::optics::iso_layer::check_isosurfaces(&isos, self.field)?;
         self.isos = isos;
         Ok(self)
+    }
+
+    /// What the GPU walk is built from: the mesh, the field, the adjacency, the boundary BVH, whether
+    /// the mesh is convex, and the isosurfaces.
+    pub fn parts(&self) -> (&'a TetMesh, &'a crate::Field, &FaceAdjacency, &BoundaryBvh, bool, &[IsoLayer]) {
+        (self.mesh, self.field, &self.adjacency, &self.bvh, self.convex.is_some(), &self.isos)
+    }
+
+    pub fn setup_ms(&self) -> f64 {
+        self.setup_ms
     }
 
     pub fn memory_bytes(&self) -> usize {
@@ -99,14 +123,7 @@ impl<'a> Raycaster<'a> {
             convex: self.convex.as_ref(),
             isos: &self.isos,
         };
-        // A perspective eye inside the bounds may be inside a tet: rays then start there.
-        let eye_start = match camera.projection {
-            Projection::Perspective { .. } if camera.eye.cmpge(lo).all() && camera.eye.cmple(hi).all() => {
-                let found = PointLocator::new(self.mesh).locate(camera.eye);
-                if found.inside { Start::Inside { tet: found.tet, weights: found.weights } } else { Start::Outside }
-            }
-            _ => Start::Outside,
-        };
+        let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tx * ty)
             .into_par_iter()

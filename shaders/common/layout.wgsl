@@ -1,0 +1,80 @@
+// The structs of src/layout.rs, field for field (the Rust side documents each field). Each has the
+// size its Rust twin asserts; src/gpu/raycast.rs checks the offsets by parsing this file.
+
+struct BvhNode {
+    min: vec3<f32>,
+    first_or_right: u32,
+    max: vec3<f32>,
+    count: u32,
+}
+
+struct TableHeader {
+    s_min: f32,
+    s_max: f32,
+    max_length: f32,
+    n_scalar: u32,
+    n_length: u32,
+    scalar_scale: f32,
+    length_scale: f32,
+    _pad: u32,
+}
+
+struct WalkVertex {
+    position: vec3<f32>,
+    value: f32,
+}
+
+struct WalkCell {
+    xor_ids: u32,
+    next: array<u32, 4>,
+}
+
+struct BoundaryFace {
+    ids: vec3<u32>,
+    tet: u32,
+}
+
+struct WalkCamera {
+    eye: vec3<f32>,
+    projection: u32,
+    forward: vec3<f32>,
+    scale: f32,
+    right: vec3<f32>,
+    aspect: f32,
+    up: vec3<f32>,
+    width: u32,
+    height: u32,
+    start_tet: u32,
+    inv_size: vec2<f32>,
+    start_ids: vec4<u32>,
+    start_weights: vec4<f32>,
+}
+
+struct IsoLayerLayout {
+    color: vec3<f32>,
+    value: f32,
+    opacity: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+const MAX_ISO_LAYERS: u32 = 16u;
+
+struct WalkParams {
+    table: TableHeader,
+    early_termination: f32,
+    max_steps: u32,
+    reentry_slack: f32,
+    flags: u32,
+    iso_count: u32,
+    node_count: u32,
+    _pad: vec2<u32>,
+    isos: array<IsoLayerLayout, 16>,
+}
+
+const NO_NEIGHBOR: u32 = 0xffffffffu;
+const NO_START: u32 = 0xffffffffu;
+const PERSPECTIVE: u32 = 0u;
+const FLAG_CONVEX: u32 = 1u;
+const FLAG_CELL_FIELD: u32 = 2u;

@@ -1,0 +1,67 @@
+// Twin of PreintegrationTable::lookup (src/optics/preintegration.rs): trilinear lookup of a segment's
+// premultiplied colour and opacity in the (s_front, s_back, length) table, the same arithmetic in the
+// same order, from a storage buffer `table` laid out as the CPU's `data`.
+
+// Clamped to [0, last]; NaN goes to 0, as the CPU's max(0.0) sends it.
+fn table_coordinate(v: f32, last: f32) -> f32 {
+    return select(0.0, min(v, last), v > 0.0);
+}
+
+fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+    let ns = h.n_scalar;
+    let nl = h.n_length;
+    let x = table_coordinate((s_front - h.s_min) * h.scalar_scale, f32(ns - 1u));
+    let y = table_coordinate((s_back - h.s_min) * h.scalar_scale, f32(ns - 1u));
+    let z = table_coordinate(length * h.length_scale, f32(nl - 1u));
+    let i = min(u32(x), ns - 2u);
+    let j = min(u32(y), ns - 2u);
+    let l = min(u32(z), nl - 2u);
+    let fi = x - f32(i);
+    let fj = y - f32(j);
+    let fl = z - f32(l);
+    let next_front = ns * nl;
+    let base = i * next_front + j * nl + l;
+    let front = blend(base, fl) * (1.0 - fj) + blend(base + nl, fl) * fj;
+    let back = blend(base + next_front, fl) * (1.0 - fj) + blend(base + next_front + nl, fl) * fj;
+    return front * (1.0 - fi) + back * fi;
+}
+
+// The two length neighbours of one (front, back) pair, interpolated.
+fn blend(r: u32, fl: f32) -> vec4<f32> {
+    let a = table[r];
+    return a + (table[r + 1u] - a) * fl;
+}
+
+// Zero, negative and NaN lengths contribute nothing; segments longer than the table's range are split
+// into equal pieces along the linear scalar and composited front to back.
+fn lookup(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+    if (!(length > 0.0)) {
+        return vec4<f32>(0.0);
+    }
+    if (length <= h.max_length) {
+        return lookup_in_range(h, s_front, s_back, length);
+    }
+    return lookup_split(h, s_front, s_back, length);
+}
+
+// Pieces a split may take: segments inside a tet are at most a rounding longer than the table's
+// range, so more than this means a broken input, which must not hang the device.
+const MAX_PIECES: f32 = 4096.0;
+
+fn lookup_split(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+    let n = min(ceil(length / h.max_length), MAX_PIECES);
+    let piece = length / n;
+    var acc = vec4<f32>(0.0);
+    for (var k = 0u; k < u32(n); k++) {
+        let a = f32(k) / n;
+        let b = f32(k + 1u) / n;
+        let seg = lookup_in_range(h, s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece);
+        acc += (1.0 - acc.w) * seg;
+    }
+    return acc;
+}
+
+// Front-to-back compositing of a premultiplied segment (src/optics/segment.rs `composite`).
+fn composite(acc: vec4<f32>, seg: vec4<f32>) -> vec4<f32> {
+    return acc + (1.0 - acc.w) * seg;
+}

@@ -1,0 +1,309 @@
+// Twin of the CPU ray caster: the per-pixel loop of src/raycast/mod.rs and Walker::cast of
+// src/raycast/traverse.rs, step for step and with the same names. One invocation per pixel, 8 x 8
+// pixel tiles per workgroup. What differs, and why:
+// * f32 throughout (the CPU walks in f64 on the same f32 positions); exact signs come from integer
+//   arithmetic where the CPU calls orient2d (shaders/common/plucker.wgsl);
+// * the walk reads `WalkCell`s (src/layout.rs): the fourth vertex of a tet is the XOR of its four
+//   indices with the three of the entry face, and the exit face's neighbour is found by the rank of
+//   the dropped vertex, 20 bytes per tet instead of the CPU's 32;
+// * segments composite as they come (the CPU's short lookup queue hides latency a GPU hides by
+//   running other rays), the same segments, stopped at the same one;
+// * a convex mesh's entry is the BVH's first hit (the CPU first tries the face its previous ray in
+//   the tile entered by: rays here run side by side, not one after another).
+
+@group(0) @binding(0) var<uniform> camera: WalkCamera;
+@group(0) @binding(1) var<uniform> walk: WalkParams;
+@group(0) @binding(2) var<storage, read> vertices: array<WalkVertex>;
+@group(0) @binding(3) var<storage, read> cells: array<WalkCell>;
+@group(0) @binding(4) var<storage, read> cell_values: array<f32>;
+@group(0) @binding(5) var<storage, read> nodes: array<BvhNode>;
+@group(0) @binding(6) var<storage, read> boundary: array<BoundaryFace>;
+@group(0) @binding(7) var<storage, read> table: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
+// lost rays, stuck rays, tet steps (low and high word)
+@group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 4>;
+
+var<workgroup> group_steps: atomic<u32>;
+
+// The face the ray entered the current tet through, one corner per slot, counter-clockwise as the
+// ray sees it; `weight` is the product of the edge opposite the corner, clamped at 0.
+struct Corner {
+    id: u32,
+    proj: vec3<f32>,
+    value: f32,
+    weight: f32,
+}
+
+struct RayResult {
+    rgba: vec4<f32>,
+    steps: u32,
+    lost: bool,
+    stuck: bool,
+}
+
+// The slot a step replaces, from the signs of cross(d, a), cross(d, b), cross(d, c) as bits 0, 1, 2;
+// 3: all signs equal, which consistent signs never give (see traverse.rs).
+const DROP = array<u32, 8>(3u, 2u, 0u, 0u, 1u, 2u, 1u, 3u);
+const SUCC = array<u32, 3>(1u, 2u, 0u);
+const PRED = array<u32, 3>(2u, 0u, 1u);
+// split::TET_FACES: the outward vertex order of the face opposite each vertex.
+const TET_FACES = array<vec3<u32>, 4>(vec3<u32>(1u, 2u, 3u), vec3<u32>(0u, 3u, 2u), vec3<u32>(0u, 1u, 3u), vec3<u32>(0u, 2u, 1u));
+
+fn cell_field() -> bool {
+    return (walk.flags & FLAG_CELL_FIELD) != 0u;
+}
+
+// The field at mesh vertex `v` (a cell field has none: its value is the tet's).
+fn value_at(v: u32) -> f32 {
+    if (cell_field()) {
+        return 0.0;
+    }
+    return vertices[v].value;
+}
+
+// Camera::ray: the ray through the centre of pixel (x, y) (y down), relative to the mesh origin.
+fn pixel_ray(x: u32, y: u32) -> RayFrame {
+    let px = (2.0 * (f32(x) + 0.5) * camera.inv_size.x - 1.0) * camera.aspect;
+    let py = 1.0 - 2.0 * (f32(y) + 0.5) * camera.inv_size.y;
+    if (camera.projection == PERSPECTIVE) {
+        let k = camera.scale;
+        return ray_frame(camera.eye, normalize(camera.forward + camera.right * (px * k) + camera.up * (py * k)));
+    }
+    let h = camera.scale;
+    return ray_frame(camera.eye + camera.right * (px * h) + camera.up * (py * h), camera.forward);
+}
+
+// The cell a boundary entry leads into: the face's corners counter-clockwise (the reverse of its
+// outward order, which the ray crosses against).
+fn entered(e: Entry) -> array<Corner, 3> {
+    return array<Corner, 3>(
+        Corner(e.ids.x, e.p0, value_at(e.ids.x), e.products.x),
+        Corner(e.ids.z, e.p2, value_at(e.ids.z), e.products.z),
+        Corner(e.ids.y, e.p1, value_at(e.ids.y), e.products.y),
+    );
+}
+
+struct Started {
+    corners: array<Corner, 3>,
+    lost: bool,
+}
+
+// The cell of a ray that starts inside the camera's start tet: entered, behind the origin, through the
+// face whose edge signs are all negative in outward order (the least violated one if none is).
+fn started_in(ray: RayFrame) -> Started {
+    let ids = camera.start_ids;
+    var proj: array<vec3<f32>, 4>;
+    for (var k = 0u; k < 4u; k++) {
+        proj[k] = project(ray, vertices[ids[k]].position);
+    }
+    var best = Started(array<Corner, 3>(), true);
+    var best_worst = -FAR;
+    for (var face = 0u; face < 4u; face++) {
+        let f = TET_FACES[face];
+        // Counter-clockwise as the ray sees it: (x, z, y), each with the product of its opposite edge.
+        let order = array<vec3<u32>, 3>(vec3<u32>(f.x, f.y, f.z), vec3<u32>(f.z, f.x, f.y), vec3<u32>(f.y, f.z, f.x));
+        var c: array<Corner, 3>;
+        var all_ok = true;
+        var worst = FAR;
+        for (var s = 0u; s < 3u; s++) {
+            let k = order[s].x;
+            let i = order[s].y;
+            let j = order[s].z;
+            let sd = side(ids[i], proj[i], ids[j], proj[j]);
+            c[s] = Corner(ids[k], proj[k], value_at(ids[k]), max(-sd.value, 0.0));
+            if (sd.positive) {
+                all_ok = false;
+                worst = min(worst, -sd.value);
+            }
+        }
+        if (all_ok) {
+            return Started(c, false);
+        }
+        if (worst > best_worst) {
+            best_worst = worst;
+            best = Started(c, true);
+        }
+    }
+    return best;
+}
+
+// |cos| between the tet's field gradient and the ray, in the ray frame (the ray is +z), from the entry
+// face's corners and the fourth vertex (iso::marching_tets::tet_gradient).
+fn headlight_cos(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> f32 {
+    let e1 = c[1].proj - c[0].proj;
+    let e2 = c[2].proj - c[0].proj;
+    let e3 = d - c[0].proj;
+    let g = cross(e2, e3) * (c[1].value - c[0].value) + cross(e3, e1) * (c[2].value - c[0].value) + cross(e1, e2) * (d_value - c[0].value);
+    let det = dot(e1, cross(e2, e3));
+    let len = length(g);
+    if (det == 0.0 || !(len > 0.0)) {
+        return 1.0;
+    }
+    return abs(g.z) / len;
+}
+
+// Walk one ray: enter, leave each tet through the face its signs pick, composite the segment, go on
+// in the neighbour; after a boundary face, look for the next entry (non-convex meshes).
+//
+// Each step projects the tet's one new vertex d and takes the three products cross(d, a),
+// cross(d, b), cross(d, c) with the entry face's corners; their signs pick the exit face (DROP), which
+// keeps d in place of one corner. The exit face's three weights are two of the new products and the
+// dropped corner's old one, so every edge product is computed once per ray.
+// Walker::cast (`cast` is reserved in WGSL).
+fn cast_ray(ray: RayFrame) -> RayResult {
+    var r = RayResult(vec4<f32>(0.0), 0u, false, false);
+    let convex = (walk.flags & FLAG_CONVEX) != 0u;
+    var tet = 0u;
+    var corners: array<Corner, 3>;
+    var t_in = 0.0;
+    var s_in = 0.0;
+    var in_cell = false;
+    if (camera.start_tet != NO_START) {
+        let started = started_in(ray);
+        r.lost = started.lost;
+        tet = camera.start_tet;
+        corners = started.corners;
+        if (cell_field()) {
+            s_in = cell_values[tet];
+        } else {
+            let ids = camera.start_ids;
+            let w = camera.start_weights;
+            s_in = w.x * value_at(ids.x) + w.y * value_at(ids.y) + w.z * value_at(ids.z) + w.w * value_at(ids.w);
+        }
+        in_cell = true;
+    }
+    var t_min = 0.0;
+    var after_t = -FAR;
+    var after_face = 0u;
+    loop {
+        if (!in_cell) {
+            let e = first_entry(ray, t_min, after_t, after_face, convex);
+            if (!e.found) {
+                return r;
+            }
+            after_t = e.t;
+            after_face = e.face;
+            tet = e.tet;
+            corners = entered(e);
+            if (cell_field()) {
+                s_in = cell_values[tet];
+            } else {
+                s_in = e.weights.x * value_at(e.ids.x) + e.weights.y * value_at(e.ids.y) + e.weights.z * value_at(e.ids.z);
+            }
+            t_in = e.t;
+            in_cell = true;
+        }
+        loop {
+            if (r.steps >= walk.max_steps) {
+                r.stuck = true;
+                return r;
+            }
+            r.steps++;
+            let cell = cells[tet];
+            let d = cell.xor_ids ^ corners[0].id ^ corners[1].id ^ corners[2].id;
+            let d_proj = project(ray, vertices[d].position);
+            let d_value = value_at(d);
+            let q = array<Side, 3>(side(d, d_proj, corners[0].id, corners[0].proj), side(d, d_proj, corners[1].id, corners[1].proj), side(d, d_proj, corners[2].id, corners[2].proj));
+            let signs = u32(q[0].positive) | (u32(q[1].positive) << 1u) | (u32(q[2].positive) << 2u);
+            var m = DROP[signs];
+            if (m == 3u) {
+                // All three signs equal (cannot happen with exact signs; kept as the CPU has it): drop
+                // the slot whose condition fails by the least.
+                r.lost = true;
+                var least = FAR;
+                for (var k = 0u; k < 3u; k++) {
+                    let violation = select(abs(q[SUCC[k]].value), abs(q[PRED[k]].value), signs == 7u);
+                    if (violation < least) {
+                        least = violation;
+                        m = k;
+                    }
+                }
+                if (m == 3u) {
+                    m = 0u;
+                }
+            }
+            // The exit face keeps d in slot m: slot m keeps its weight, the other two take new ones.
+            var raw = array<f32, 3>(corners[0].weight, corners[1].weight, corners[2].weight);
+            raw[SUCC[m]] = max(-q[PRED[m]].value, 0.0);
+            raw[PRED[m]] = max(q[SUCC[m]].value, 0.0);
+            var z = array<f32, 3>(corners[0].proj.z, corners[1].proj.z, corners[2].proj.z);
+            var v = array<f32, 3>(corners[0].value, corners[1].value, corners[2].value);
+            z[m] = d_proj.z;
+            v[m] = d_value;
+            // Weighted means of the exit corners: one division for depth and scalar.
+            let sum = raw[0] + raw[1] + raw[2];
+            var w = vec3<f32>(raw[0], raw[1], raw[2]);
+            var inv = 1.0 / sum;
+            if (!(sum > 0.0)) {
+                w = vec3<f32>(1.0);
+                inv = 1.0 / 3.0;
+            }
+            let t_out = max(dot(w, vec3<f32>(z[0], z[1], z[2])) * inv, t_in);
+            var s_out = dot(w, vec3<f32>(v[0], v[1], v[2])) * inv;
+            if (cell_field()) {
+                s_out = cell_values[tet];
+            }
+            if (walk.iso_count == 0u || cell_field()) {
+                r.rgba = composite(r.rgba, lookup(walk.table, s_in, s_out, t_out - t_in));
+                if (r.rgba.w >= walk.early_termination) {
+                    return r;
+                }
+            } else {
+                var cos = 1.0;
+                if (crosses(s_in, s_out)) {
+                    cos = headlight_cos(corners, d_proj, d_value);
+                }
+                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, cos);
+                r.rgba = c.acc;
+                if (c.done) {
+                    return r;
+                }
+            }
+            // The exit face is the one opposite the dropped corner: its slot is that vertex's rank.
+            let dropped = corners[m].id;
+            let rank = u32(corners[0].id < dropped) + u32(corners[1].id < dropped) + u32(corners[2].id < dropped) + u32(d < dropped);
+            let next = cell.next[rank];
+            if (next == NO_NEIGHBOR) {
+                if (convex) {
+                    return r;
+                }
+                t_min = t_out - walk.reentry_slack;
+                in_cell = false;
+                break;
+            }
+            corners[m] = Corner(d, d_proj, d_value, raw[m]);
+            corners[SUCC[m]].weight = raw[SUCC[m]];
+            corners[PRED[m]].weight = raw[PRED[m]];
+            tet = next;
+            t_in = t_out;
+            s_in = s_out;
+        }
+    }
+    return r;
+}
+
+@compute @workgroup_size(8, 8)
+fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    var steps = 0u;
+    if (gid.x < camera.width && gid.y < camera.height) {
+        let r = cast_ray(pixel_ray(gid.x, gid.y));
+        image[gid.y * camera.width + gid.x] = r.rgba;
+        steps = r.steps;
+        if (r.lost) {
+            atomicAdd(&counters[0], 1u);
+        }
+        if (r.stuck) {
+            atomicAdd(&counters[1], 1u);
+        }
+    }
+    // One global add of the tile's steps, carried into the high word when the low one wraps.
+    atomicAdd(&group_steps, steps);
+    workgroupBarrier();
+    if (lid == 0u) {
+        let n = atomicLoad(&group_steps);
+        let old = atomicAdd(&counters[2], n);
+        if (old + n < old) {
+            atomicAdd(&counters[3], 1u);
+        }
+    }
+}

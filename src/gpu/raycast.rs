@@ -1,0 +1,348 @@
+//! Host side of `shaders/raycast.wgsl`: the GPU twin of the CPU ray caster (`crate::raycast`).
+//!
+//! The CPU builds what both walks need (face adjacency, boundary BVH, the exact convexity test, the
+//! tet the eye is in) once, through `Raycaster`; this file packs it into the layouts of
+//! `crate::layout`, uploads it, runs one invocation per pixel and reads back the image and the
+//! counters. Every buffer is checked against the device's limits first, so a mesh too large for one
+//! binding is refused with the sizes and the limit named, never a validation panic.
+
+use super::GpuContext;
+use crate::camera::Camera;
+use crate::image::Image;
+use crate::layout::{self, BoundaryFace, IsoLayerLayout, WalkCamera, WalkCounters, WalkParams, WalkVertex};
+use crate::mesh::split::TET_FACES;
+use crate::mesh::Association;
+use crate::optics::{PreintegrationTable, MAX_ISO_LAYERS};
+use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Start};
+use crate::{Error, Result};
+use std::time::{Duration, Instant};
+use wgpu::util::DeviceExt;
+
+/// The shader: the shared layouts and stages, then the walk (WGSL has no includes).
+pub fn shader_source() -> String {
+    [
+        include_str!("../../shaders/common/layout.wgsl"),
+        include_str!("../../shaders/common/plucker.wgsl"),
+        include_str!("../../shaders/common/preintegration.wgsl"),
+        include_str!("../../shaders/common/iso_layer.wgsl"),
+        include_str!("../../shaders/common/bvh.wgsl"),
+        include_str!("../../shaders/raycast.wgsl"),
+    ]
+    .join("\n")
+}
+
+/// The pre-integration table on the device.
+pub struct GpuTable {
+    header: layout::TableHeader,
+    buffer: wgpu::Buffer,
+}
+
+impl GpuTable {
+    pub fn upload(gpu: &GpuContext, table: &PreintegrationTable) -> Result<GpuTable> {
+        let bytes: &[u8] = bytemuck::cast_slice(&table.data);
+        check_size(gpu, "the pre-integration table", bytes.len() as u64)?;
+        let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("table"), contents: bytes, usage: wgpu::BufferUsages::STORAGE });
+        Ok(GpuTable { header: table.header, buffer })
+    }
+}
+
+/// The CPU's `RenderStats` and what only the GPU has.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct GpuRenderStats {
+    #[serde(flatten)]
+    pub render: RenderStats,
+    /// The adapter, its driver and backend.
+    pub adapter: String,
+    /// The walk alone, from timestamp queries (absent where the adapter has none).
+    pub gpu_ms: Option<f64>,
+    /// Packing and uploading the mesh (once per mesh, not part of `ms`).
+    pub upload_ms: f64,
+    /// Device memory of the walk's mesh data (vertices, cells, cell values, BVH, boundary), per tet.
+    pub device_bytes_per_tet: f64,
+}
+
+pub struct GpuRaycaster<'a> {
+    gpu: &'a GpuContext,
+    mesh: &'a crate::TetMesh,
+    pipeline: wgpu::ComputePipeline,
+    vertices: wgpu::Buffer,
+    cells: wgpu::Buffer,
+    cell_values: wgpu::Buffer,
+    nodes: wgpu::Buffer,
+    boundary: wgpu::Buffer,
+    node_count: u32,
+    flags: u32,
+    isos: Vec<IsoLayerLayout>,
+    host_bytes: usize,
+    device_bytes: u64,
+    setup_ms: f64,
+    upload_ms: f64,
+    reentry_slack: f32,
+}
+
+/// Errors the device reports while the shader is built or run, as one message.
+fn scoped<T>(gpu: &GpuContext, what: &str, work: impl FnOnce() -> T) -> Result<T> {
+    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let memory = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let value = work();
+    let errors = [pollster::block_on(memory.pop()), pollster::block_on(validation.pop())];
+    match errors.into_iter().flatten().next() {
+        Some(e) => Err(Error::Gpu(format!("{} ({what}): {e}", gpu.describe()))),
+        None => Ok(value),
+    }
+}
+
+/// One binding may hold at most `max_storage_buffer_binding_size` bytes (128 MiB on portable
+/// WebGPU and lavapipe; more on most discrete GPUs).
+fn check_size(gpu: &GpuContext, what: &str, bytes: u64) -> Result<()> {
+    let limit = gpu.limits.max_storage_buffer_binding_size.min(gpu.limits.max_buffer_size);
+    if bytes > limit {
+        return Err(Error::Gpu(format!(
+            "{what} needs {bytes} bytes ({:.1} MiB) in one binding, but {} allows {limit} bytes ({:.1} MiB, \
+             max_storage_buffer_binding_size): render a smaller mesh or image, or use --backend cpu",
+            bytes as f64 / 1048576.0,
+            gpu.info.name,
+            limit as f64 / 1048576.0
+        )));
+    }
+    Ok(())
+}
+
+/// A storage buffer holding `data` (at least one element: empty bindings are invalid).
+fn storage<T: bytemuck::Pod + bytemuck::Zeroable>(gpu: &GpuContext, label: &str, data: &[T]) -> Result<wgpu::Buffer> {
+    let one = [T::zeroed()];
+    let data = if data.is_empty() { &one[..] } else { data };
+    let bytes: &[u8] = bytemuck::cast_slice(data);
+    check_size(gpu, label, bytes.len() as u64)?;
+    Ok(gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE }))
+}
+
+impl<'a> GpuRaycaster<'a> {
+    /// Pack `caster`'s mesh, field, BVH and isosurfaces for the GPU walk and upload them.
+    pub fn new(gpu: &'a GpuContext, caster: &Raycaster<'a>) -> Result<GpuRaycaster<'a>> {
+        let start = Instant::now();
+        let (mesh, field, adjacency, bvh, convex, isos) = caster.parts();
+        let point_field = field.association == Association::Point;
+        let vertices: Vec<WalkVertex> = mesh
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(i, &position)| WalkVertex { position, value: if point_field { field.values[i] } else { 0.0 } })
+            .collect();
+        let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors());
+        let boundary: Vec<BoundaryFace> = bvh
+            .faces
+            .iter()
+            .map(|&tf| {
+                let (tet, face) = ((tf / 4) as usize, (tf % 4) as usize);
+                let t = mesh.tets()[tet];
+                BoundaryFace { ids: TET_FACES[face].map(|k| t[k]), tet: tet as u32 }
+            })
+            .collect();
+        let cell_values: &[f32] = if point_field { &[] } else { &field.values };
+        let module = scoped(gpu, "compiling shaders/raycast.wgsl", || {
+            gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("raycast.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source().into()) })
+        })?;
+        let pipeline = scoped(gpu, "building the raycast pipeline", || {
+            gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("raycast"),
+                layout: None,
+                module: &module,
+                entry_point: Some("raycast"),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        })?;
+        let (lo, hi) = mesh.bounds();
+        let mut flags = if convex { layout::FLAG_CONVEX } else { 0 };
+        if !point_field {
+            flags |= layout::FLAG_CELL_FIELD;
+        }
+        let isos = isos
+            .iter()
+            .map(|i| IsoLayerLayout { color: i.color.map(|c| c as f32), value: i.value as f32, opacity: i.opacity as f32, _pad: [0.0; 3] })
+            .collect();
+        let device_bytes = [
+            std::mem::size_of_val(vertices.as_slice()),
+            std::mem::size_of_val(cells.as_slice()),
+            std::mem::size_of_val(cell_values),
+            std::mem::size_of_val(bvh.nodes.as_slice()),
+            std::mem::size_of_val(boundary.as_slice()),
+        ]
+        .iter()
+        .sum::<usize>() as u64;
+        let out = GpuRaycaster {
+            vertices: storage(gpu, "the vertices", &vertices)?,
+            cells: storage(gpu, "the walk cells (20 bytes per tet)", &cells)?,
+            cell_values: storage(gpu, "the cell field", cell_values)?,
+            nodes: storage(gpu, "the boundary BVH", &bvh.nodes)?,
+            boundary: storage(gpu, "the boundary faces", &boundary)?,
+            node_count: bvh.nodes.len() as u32,
+            gpu,
+            mesh,
+            pipeline,
+            flags,
+            isos,
+            host_bytes: caster.memory_bytes(),
+            device_bytes,
+            setup_ms: caster.setup_ms(),
+            upload_ms: 0.0,
+            // f32 depths round to about 1e-7 of the distance from the eye: the re-entry search starts
+            // that far, with margin, before a boundary exit (the CPU's f64 walk uses 1e-9).
+            reentry_slack: (1e-5 * (hi - lo).length()) as f32,
+        };
+        Ok(GpuRaycaster { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
+    }
+
+    /// Render `camera` with `table` (uploaded by `GpuTable::upload`).
+    pub fn render(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings) -> Result<(Image, GpuRenderStats)> {
+        let gpu = self.gpu;
+        let begin = Instant::now();
+        let pixels = camera.width as u64 * camera.height as u64;
+        check_size(gpu, "the image", pixels * 16)?;
+        let start = match eye_start(self.mesh, camera) {
+            Start::Inside { tet, weights } => Some((tet, self.mesh.tets()[tet as usize], weights)),
+            Start::Outside => None,
+        };
+        let mut isos = [IsoLayerLayout::zeroed_layer(); MAX_ISO_LAYERS];
+        isos[..self.isos.len()].copy_from_slice(&self.isos);
+        let params = WalkParams {
+            table: table.header,
+            early_termination: settings.early_termination as f32,
+            max_steps: settings.max_steps,
+            reentry_slack: self.reentry_slack,
+            flags: self.flags,
+            iso_count: self.isos.len() as u32,
+            node_count: self.node_count,
+            _pad: [0; 2],
+            isos,
+        };
+        let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
+        let camera_buffer = uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start)));
+        let params_buffer = uniform("walk", bytemuck::bytes_of(&params));
+        let image_bytes = pixels * 16;
+        let image = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("image"), size: image_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let counters = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("counters"),
+            contents: bytemuck::bytes_of(&WalkCounters::default()),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        let timer = Timer::new(gpu);
+        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: image_bytes + 16 + Timer::BYTES,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary, &table.buffer, &image, &counters];
+        scoped(gpu, "running the raycast shader", || {
+            let entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &self.pipeline.get_bind_group_layout(0), entries: &entries });
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("raycast"), timestamp_writes: timer.as_ref().map(Timer::writes) });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(camera.width.div_ceil(8), camera.height.div_ceil(8), 1);
+            }
+            encoder.copy_buffer_to_buffer(&image, 0, &readback, 0, image_bytes);
+            encoder.copy_buffer_to_buffer(&counters, 0, &readback, image_bytes, 16);
+            if let Some(t) = &timer {
+                t.resolve(&mut encoder, &readback, image_bytes + 16);
+            }
+            gpu.queue.submit([encoder.finish()]);
+        })?;
+        let bytes = map_read(gpu, &readback)?;
+        let mut out = Image::new(camera.width, camera.height);
+        out.pixels.copy_from_slice(bytemuck::cast_slice(&bytes[..image_bytes as usize]));
+        let counts: WalkCounters = bytemuck::pod_read_unaligned(&bytes[image_bytes as usize..image_bytes as usize + 16]);
+        let gpu_ms = timer.map(|t| t.ms(gpu, &bytes[image_bytes as usize + 16..]));
+        drop(bytes);
+        readback.unmap();
+        let ms = begin.elapsed().as_secs_f64() * 1e3;
+        let steps = counts.tet_steps();
+        let render = RenderStats {
+            ms,
+            rays: pixels,
+            tet_steps: steps,
+            lost_rays: counts.lost_rays as u64,
+            stuck_rays: counts.stuck_rays as u64,
+            million_steps_per_s: steps as f64 / (gpu_ms.unwrap_or(ms) * 1e3),
+            bytes_per_tet: (self.host_bytes as u64 + table.buffer.size()) as f64 / self.mesh.tet_count() as f64,
+            setup_ms: self.setup_ms,
+            convex: self.flags & layout::FLAG_CONVEX != 0,
+        };
+        let stats = GpuRenderStats {
+            render,
+            adapter: gpu.describe(),
+            gpu_ms,
+            upload_ms: self.upload_ms,
+            device_bytes_per_tet: self.device_bytes as f64 / self.mesh.tet_count() as f64,
+        };
+        Ok((out, stats))
+    }
+}
+
+impl IsoLayerLayout {
+    fn zeroed_layer() -> IsoLayerLayout {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// How long a frame may take before the device is declared hung (the walk's loops are all bounded,
+/// so only a broken driver gets here).
+const DEVICE_TIMEOUT: Duration = Duration::from_secs(600);
+
+/// Map `buffer` for reading and wait, with the device's errors (a lost device, a timeout) as messages.
+fn map_read(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::BufferView> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(DEVICE_TIMEOUT) })
+        .map_err(|e| Error::Gpu(format!("{}: the device did not finish the frame: {e}", gpu.describe())))?;
+    match rx.recv() {
+        Ok(Ok(())) => buffer.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
+        Ok(Err(e)) => Err(Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
+        Err(_) => Err(Error::Gpu(format!("{}: the device was lost before the image was read back", gpu.describe()))),
+    }
+}
+
+/// Two timestamps around the compute pass, where the device has TIMESTAMP_QUERY.
+struct Timer {
+    queries: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+}
+
+impl Timer {
+    const BYTES: u64 = 16;
+
+    fn new(gpu: &GpuContext) -> Option<Timer> {
+        if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("raycast time"), ty: wgpu::QueryType::Timestamp, count: 2 });
+        let resolved = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps"),
+            size: Self::BYTES,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        Some(Timer { queries, resolved })
+    }
+
+    fn writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites { query_set: &self.queries, beginning_of_pass_write_index: Some(0), end_of_pass_write_index: Some(1) }
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder, into: &wgpu::Buffer, offset: u64) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, into, offset, Self::BYTES);
+    }
+
+    fn ms(&self, gpu: &GpuContext, bytes: &[u8]) -> f64 {
+        let t: [u64; 2] = bytemuck::pod_read_unaligned(&bytes[..16]);
+        t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 * 1e-6
+    }
+}

@@ -1,0 +1,235 @@
+//! The byte layouts both backends read, in one place: each is `#[repr(C)]` and `bytemuck::Pod`, and
+//! `shaders/common/layout.wgsl` declares the same structs field for field (sizes checked below at
+//! compile time, offsets by the test that parses the shader), so a change on one side is a compile
+//! error or a failing test on the other, never a silent mismatch.
+//!
+//! The CPU reads `BvhNode` and `TableHeader` itself; the rest is what the GPU walk is given instead of
+//! the CPU's richer structures:
+//! * `WalkVertex`: position (f32, relative to the mesh's f64 origin, as `TetMesh` stores it) and the
+//!   point field's value, 16 bytes per point;
+//! * `WalkCell`: a tet as the XOR of its four vertex indices and its four neighbours ordered by the rank
+//!   of the vertex opposite each face, 20 bytes per tet. A walk always knows three of the four vertices
+//!   (the face it entered by), so the XOR gives the fourth, and ranking the four indices gives the slot
+//!   of the face it leaves by: no vertex list and no face index is stored (Aman et al. 2022 store 16-20
+//!   bytes per tet the same way);
+//! * `BoundaryFace`: a boundary face's vertices in outward order and its tet, in BVH leaf order;
+//! * `WalkCamera`, `WalkParams`, `IsoLayerLayout`: the per-frame uniforms;
+//! * `WalkCounters`: lost rays, stuck rays and tet steps (64-bit, as two words), atomics on the GPU.
+
+use crate::camera::{Camera, Projection};
+use glam::DVec3;
+
+/// A node of the boundary BVH (`raycast::bvh`), 32 bytes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BvhNode {
+    pub min: [f32; 3],
+    /// Leaf: first index into the face list; inner node: index of the right child (the left is next).
+    pub first_or_right: u32,
+    pub max: [f32; 3],
+    /// Leaf: number of faces; 0 for an inner node.
+    pub count: u32,
+}
+
+/// The pre-integration table's shape and ranges (`optics::preintegration`), 32 bytes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TableHeader {
+    pub s_min: f32,
+    pub s_max: f32,
+    pub max_length: f32,
+    pub n_scalar: u32,
+    pub n_length: u32,
+    /// (n_scalar - 1) / (s_max - s_min) and (n_length - 1) / max_length, computed once by the CPU so
+    /// both backends index the table with the same bits (GPU division is not correctly rounded).
+    pub scalar_scale: f32,
+    pub length_scale: f32,
+    pub _pad: u32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WalkVertex {
+    pub position: [f32; 3],
+    /// The point field's value (0 for a cell field, whose values are per tet).
+    pub value: f32,
+}
+
+/// Marks a boundary face in `WalkCell::next`.
+pub const NO_NEIGHBOR: u32 = u32::MAX;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WalkCell {
+    /// v0 ^ v1 ^ v2 ^ v3.
+    pub xor_ids: u32,
+    /// `next[r]`: the tet across the face opposite the vertex of rank r (0: the smallest index), or
+    /// `NO_NEIGHBOR`.
+    pub next: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BoundaryFace {
+    /// The face's vertices in `TET_FACES` (outward) order.
+    pub ids: [u32; 3],
+    pub tet: u32,
+}
+
+pub const PERSPECTIVE: u32 = 0;
+pub const ORTHOGRAPHIC: u32 = 1;
+/// `WalkCamera::start_tet` when the eye is not inside the mesh.
+pub const NO_START: u32 = u32::MAX;
+
+/// `Camera::ray`'s inputs in f32, relative to the mesh origin, and the tet the eye is in.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WalkCamera {
+    pub eye: [f32; 3],
+    /// `PERSPECTIVE` or `ORTHOGRAPHIC`.
+    pub projection: u32,
+    pub forward: [f32; 3],
+    /// tan(fov_y / 2) for perspective, the half height for orthographic.
+    pub scale: f32,
+    pub right: [f32; 3],
+    pub aspect: f32,
+    pub up: [f32; 3],
+    pub width: u32,
+    pub height: u32,
+    /// The tet a perspective eye is inside, or `NO_START`.
+    pub start_tet: u32,
+    /// 1 / width and 1 / height: the shader multiplies, so pixel centres are exact where the CPU's are.
+    pub inv_size: [f32; 2],
+    /// The start tet's vertices (its `TetMesh` order) and the eye's barycentric weights in it.
+    pub start_ids: [u32; 4],
+    pub start_weights: [f32; 4],
+}
+
+impl WalkCamera {
+    /// `camera` relative to `origin`; `start`: the tet the eye is in, its vertices and weights.
+    pub fn new(camera: &Camera, origin: DVec3, start: Option<(u32, [u32; 4], [f64; 4])>) -> WalkCamera {
+        let (forward, right, up) = camera.basis();
+        let f = |v: DVec3| v.as_vec3().to_array();
+        let (projection, scale) = match camera.projection {
+            Projection::Perspective { fov_y_deg } => (PERSPECTIVE, (fov_y_deg.to_radians() * 0.5).tan()),
+            Projection::Orthographic { half_height } => (ORTHOGRAPHIC, half_height),
+        };
+        let (start_tet, start_ids, weights) = start.unwrap_or((NO_START, [0; 4], [0.0; 4]));
+        WalkCamera {
+            eye: f(camera.eye - origin),
+            projection,
+            forward: f(forward),
+            scale: scale as f32,
+            right: f(right),
+            aspect: (camera.width as f64 / camera.height as f64) as f32,
+            up: f(up),
+            width: camera.width,
+            height: camera.height,
+            start_tet,
+            inv_size: [1.0 / camera.width as f32, 1.0 / camera.height as f32],
+            start_ids,
+            start_weights: weights.map(|w| w as f32),
+        }
+    }
+}
+
+/// An isosurface as the walk reads it: linear RGB, the isovalue and the opacity.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct IsoLayerLayout {
+    pub color: [f32; 3],
+    pub value: f32,
+    pub opacity: f32,
+    pub _pad: [f32; 3],
+}
+
+/// `WalkParams::flags` bits.
+pub const FLAG_CONVEX: u32 = 1;
+pub const FLAG_CELL_FIELD: u32 = 2;
+
+/// Everything else the walk reads per frame.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WalkParams {
+    pub table: TableHeader,
+    pub early_termination: f32,
+    pub max_steps: u32,
+    /// How far before a boundary exit the re-entry search starts (non-convex meshes).
+    pub reentry_slack: f32,
+    pub flags: u32,
+    pub iso_count: u32,
+    pub node_count: u32,
+    pub _pad: [u32; 2],
+    pub isos: [IsoLayerLayout; crate::optics::MAX_ISO_LAYERS],
+}
+
+/// What the walk counts, summed over all rays.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WalkCounters {
+    pub lost_rays: u32,
+    pub stuck_rays: u32,
+    pub steps_lo: u32,
+    pub steps_hi: u32,
+}
+
+impl WalkCounters {
+    pub fn tet_steps(&self) -> u64 {
+        (self.steps_hi as u64) << 32 | self.steps_lo as u64
+    }
+}
+
+// The WGSL structs have these sizes (vec3 members align to 16 bytes there, hence the explicit padding).
+const _: () = {
+    use std::mem::size_of;
+    assert!(size_of::<BvhNode>() == 32);
+    assert!(size_of::<TableHeader>() == 32);
+    assert!(size_of::<WalkVertex>() == 16);
+    assert!(size_of::<WalkCell>() == 20);
+    assert!(size_of::<BoundaryFace>() == 16);
+    assert!(size_of::<WalkCamera>() == 112);
+    assert!(size_of::<IsoLayerLayout>() == 32);
+    assert!(size_of::<WalkParams>() == 64 + 32 * crate::optics::MAX_ISO_LAYERS);
+    assert!(size_of::<WalkCounters>() == 16);
+};
+
+/// The walk cells of a mesh: for each tet the XOR of its vertices and its neighbours (`FaceAdjacency`
+/// entries `4 * tet + face`, face `f` opposite vertex `f`) reordered by the rank of the opposite vertex.
+pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32]) -> Vec<WalkCell> {
+    use rayon::prelude::*;
+    tets.par_iter()
+        .zip(neighbors.par_chunks_exact(4))
+        .map(|(t, n)| {
+            let mut next = [NO_NEIGHBOR; 4];
+            for f in 0..4 {
+                let rank = t.iter().filter(|&&v| v < t[f]).count();
+                next[rank] = if n[f] == crate::mesh::adjacency::BOUNDARY { NO_NEIGHBOR } else { n[f] / 4 };
+            }
+            WalkCell { xor_ids: t[0] ^ t[1] ^ t[2] ^ t[3], next }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_walk_cell_gives_back_the_fourth_vertex_and_the_neighbour_across_each_face() {
+        let mesh = crate::mesh::generate::structured_grid([3, 2, 2], crate::mesh::generate::GridSplit::Five, |_| 0.0);
+        let adjacency = crate::mesh::FaceAdjacency::build(&mesh).unwrap();
+        let cells = walk_cells(mesh.tets(), adjacency.neighbors());
+        for (t, ids) in mesh.tets().iter().enumerate() {
+            for f in 0..4 {
+                // Knowing the three vertices of face f, the XOR names the fourth, and the rank of the
+                // vertex the face is opposite picks the neighbour the adjacency has there.
+                let others: Vec<u32> = (0..4).filter(|&k| k != f).map(|k| ids[k]).collect();
+                assert_eq!(cells[t].xor_ids ^ others[0] ^ others[1] ^ others[2], ids[f]);
+                let rank = ids.iter().filter(|&&v| v < ids[f]).count();
+                let n = adjacency.neighbor(t, f);
+                let expected = if n == crate::mesh::adjacency::BOUNDARY { NO_NEIGHBOR } else { n / 4 };
+                assert_eq!(cells[t].next[rank], expected, "tet {t} face {f}");
+            }
+        }
+    }
+}
