@@ -41,11 +41,35 @@ struct RayResult {
     stuck: bool,
 }
 
-// The slot a step replaces, from the signs of cross(d, a), cross(d, b), cross(d, c) as bits 0, 1, 2;
-// 3: all signs equal, which consistent signs never give (see traverse.rs).
-const DROP = array<u32, 8>(3u, 2u, 0u, 0u, 1u, 2u, 1u, 3u);
-const SUCC = array<u32, 3>(1u, 2u, 0u);
-const PRED = array<u32, 3>(2u, 0u, 1u);
+// traverse.rs's DROP: the slot a step replaces, from the signs of cross(d, a), cross(d, b),
+// cross(d, c) as bits 0, 1, 2; 3: all signs equal, which consistent signs never give. The table
+// [3, 2, 0, 0, 1, 2, 1, 3] packed two bits an entry.
+const DROP_PACKED: u32 = 0xd90bu;
+
+fn drop_slot(signs: u32) -> u32 {
+    return (DROP_PACKED >> (2u * signs)) & 3u;
+}
+
+// The slot whose exit condition fails by the least when all three signs agree: with all positive,
+// slot m's condition fails by |q[PRED[m]]|, with all negative by |q[SUCC[m]]| (SUCC = [1, 2, 0],
+// PRED = [2, 0, 1]); the first on ties, as the CPU's min_by.
+fn least_violated(signs: u32, q0: f32, q1: f32, q2: f32) -> u32 {
+    let all_positive = signs == 7u;
+    let v = vec3<f32>(abs(select(q1, q2, all_positive)), abs(select(q2, q0, all_positive)), abs(select(q0, q1, all_positive)));
+    if (v.x <= v.y && v.x <= v.z) {
+        return 0u;
+    }
+    return select(2u, 1u, v.y <= v.z);
+}
+
+// A slot after the step: the new vertex where `is_dropped`, the same corner otherwise; either way
+// with its new weight.
+fn replaced(c: Corner, is_dropped: bool, d: u32, d_proj: vec3<f32>, d_value: f32, weight: f32) -> Corner {
+    if (is_dropped) {
+        return Corner(d, d_proj, d_value, weight);
+    }
+    return Corner(c.id, c.proj, c.value, weight);
+}
 // split::TET_FACES: the outward vertex order of the face opposite each vertex.
 const TET_FACES = array<vec3<u32>, 4>(vec3<u32>(1u, 2u, 3u), vec3<u32>(0u, 3u, 2u), vec3<u32>(0u, 1u, 3u), vec3<u32>(0u, 2u, 1u));
 
@@ -203,43 +227,35 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             let d = cell.xor_ids ^ corners[0].id ^ corners[1].id ^ corners[2].id;
             let d_proj = project(ray, vertices[d].position);
             let d_value = value_at(d);
-            let q = array<Side, 3>(side(d, d_proj, corners[0].id, corners[0].proj), side(d, d_proj, corners[1].id, corners[1].proj), side(d, d_proj, corners[2].id, corners[2].proj));
-            let signs = u32(q[0].positive) | (u32(q[1].positive) << 1u) | (u32(q[2].positive) << 2u);
-            var m = DROP[signs];
+            let q0 = side(d, d_proj, corners[0].id, corners[0].proj);
+            let q1 = side(d, d_proj, corners[1].id, corners[1].proj);
+            let q2 = side(d, d_proj, corners[2].id, corners[2].proj);
+            let signs = u32(q0.positive) | (u32(q1.positive) << 1u) | (u32(q2.positive) << 2u);
+            var m = drop_slot(signs);
             if (m == 3u) {
                 // All three signs equal (cannot happen with exact signs; kept as the CPU has it): drop
                 // the slot whose condition fails by the least.
                 r.lost = true;
-                var least = FAR;
-                for (var k = 0u; k < 3u; k++) {
-                    let violation = select(abs(q[SUCC[k]].value), abs(q[PRED[k]].value), signs == 7u);
-                    if (violation < least) {
-                        least = violation;
-                        m = k;
-                    }
-                }
-                if (m == 3u) {
-                    m = 0u;
-                }
+                m = least_violated(signs, q0.value, q1.value, q2.value);
             }
-            // The exit face keeps d in slot m: slot m keeps its weight, the other two take new ones.
-            var raw = array<f32, 3>(corners[0].weight, corners[1].weight, corners[2].weight);
-            raw[SUCC[m]] = max(-q[PRED[m]].value, 0.0);
-            raw[PRED[m]] = max(q[SUCC[m]].value, 0.0);
-            var z = array<f32, 3>(corners[0].proj.z, corners[1].proj.z, corners[2].proj.z);
-            var v = array<f32, 3>(corners[0].value, corners[1].value, corners[2].value);
-            z[m] = d_proj.z;
-            v[m] = d_value;
+            // The exit face keeps d in slot m: slot m keeps its weight, the other two take new ones
+            // (slot SUCC[m] gets -q[PRED[m]], slot PRED[m] gets q[SUCC[m]]). Written per slot with
+            // selects, so the cell stays in registers (a dynamically indexed array would not).
+            let raw0 = select(select(max(q2.value, 0.0), max(-q1.value, 0.0), m == 2u), corners[0].weight, m == 0u);
+            let raw1 = select(select(max(q0.value, 0.0), max(-q2.value, 0.0), m == 0u), corners[1].weight, m == 1u);
+            let raw2 = select(select(max(q1.value, 0.0), max(-q0.value, 0.0), m == 1u), corners[2].weight, m == 2u);
+            let z = vec3<f32>(select(corners[0].proj.z, d_proj.z, m == 0u), select(corners[1].proj.z, d_proj.z, m == 1u), select(corners[2].proj.z, d_proj.z, m == 2u));
+            let v = vec3<f32>(select(corners[0].value, d_value, m == 0u), select(corners[1].value, d_value, m == 1u), select(corners[2].value, d_value, m == 2u));
             // Weighted means of the exit corners: one division for depth and scalar.
-            let sum = raw[0] + raw[1] + raw[2];
-            var w = vec3<f32>(raw[0], raw[1], raw[2]);
+            let sum = raw0 + raw1 + raw2;
+            var w = vec3<f32>(raw0, raw1, raw2);
             var inv = 1.0 / sum;
             if (!(sum > 0.0)) {
                 w = vec3<f32>(1.0);
                 inv = 1.0 / 3.0;
             }
-            let t_out = max(dot(w, vec3<f32>(z[0], z[1], z[2])) * inv, t_in);
-            var s_out = dot(w, vec3<f32>(v[0], v[1], v[2])) * inv;
+            let t_out = max(dot(w, z) * inv, t_in);
+            var s_out = dot(w, v) * inv;
             if (cell_field()) {
                 s_out = cell_values[tet];
             }
@@ -260,7 +276,7 @@ fn cast_ray(ray: RayFrame) -> RayResult {
                 }
             }
             // The exit face is the one opposite the dropped corner: its slot is that vertex's rank.
-            let dropped = corners[m].id;
+            let dropped = select(select(corners[2].id, corners[1].id, m == 1u), corners[0].id, m == 0u);
             let rank = u32(corners[0].id < dropped) + u32(corners[1].id < dropped) + u32(corners[2].id < dropped) + u32(d < dropped);
             let next = cell.next[rank];
             if (next == NO_NEIGHBOR) {
@@ -271,9 +287,10 @@ fn cast_ray(ray: RayFrame) -> RayResult {
                 in_cell = false;
                 break;
             }
-            corners[m] = Corner(d, d_proj, d_value, raw[m]);
-            corners[SUCC[m]].weight = raw[SUCC[m]];
-            corners[PRED[m]].weight = raw[PRED[m]];
+            // Into the neighbour: d replaces slot m, every slot takes its new weight.
+            corners[0] = replaced(corners[0], m == 0u, d, d_proj, d_value, raw0);
+            corners[1] = replaced(corners[1], m == 1u, d, d_proj, d_value, raw1);
+            corners[2] = replaced(corners[2], m == 2u, d, d_proj, d_value, raw2);
             tet = next;
             t_in = t_out;
             s_in = s_out;

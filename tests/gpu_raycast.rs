@@ -21,7 +21,7 @@ const MAX_RMSE: f64 = 1e-4;
 const MAX_ABS: f64 = 2.0 / 255.0;
 
 /// A device, or None where there is no Vulkan driver (and CI, which installs lavapipe, did not ask).
-fn gpu() -> Option<GpuContext> {
+fn open() -> Option<GpuContext> {
     match GpuContext::new() {
         Ok(g) => Some(g),
         Err(e) => {
@@ -30,6 +30,12 @@ fn gpu() -> Option<GpuContext> {
             None
         }
     }
+}
+
+/// One device for the tests of this file, so the walk compiles once (seconds on lavapipe).
+fn gpu() -> Option<&'static GpuContext> {
+    static GPU: std::sync::OnceLock<Option<GpuContext>> = std::sync::OnceLock::new();
+    GPU.get_or_init(open).as_ref()
 }
 
 fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
@@ -90,7 +96,7 @@ fn every_fixture_gives_the_cpu_picture_perspective_and_orthographic() {
         let tf = field_tf(&mesh, field);
         for (az, el) in [(20.0, 30.0), (135.0, -10.0)] {
             for (kind, camera) in [("perspective", perspective(&mesh, az, el, 40)), ("orthographic", orthographic(&mesh, az, el, 40))] {
-                let b = render_both(&gpu, &mesh, field, &tf, &camera, &[], 0.99);
+                let b = render_both(gpu, &mesh, field, &tf, &camera, &[], 0.99);
                 assert_eq!(b.gpu_stats.render.convex, name == "sphere.vtu", "{name}");
                 assert_same_picture(&b, &format!("{name} {kind} az {az} el {el}"));
             }
@@ -104,7 +110,7 @@ fn isosurfaces_inside_the_volume_match_the_cpu() {
     let mesh = tetvr::load(&fixture("torus.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
     let tf = field_tf(&mesh, "wave");
     let isos = [IsoLayer { value: 0.3, color: [0.9, 0.5, 0.1], opacity: 1.0 }, IsoLayer { value: -0.2, color: [0.2, 0.3, 0.9], opacity: 0.4 }];
-    let b = render_both(&gpu, &mesh, "wave", &tf, &perspective(&mesh, 25.0, 35.0, 40), &isos, 0.99);
+    let b = render_both(gpu, &mesh, "wave", &tf, &perspective(&mesh, 25.0, 35.0, 40), &isos, 0.99);
     assert_same_picture(&b, "torus with two isosurfaces");
     assert!(b.gpu.pixels.iter().filter(|p| p[3] > 0.9).count() > 100, "the opaque surface shows");
 }
@@ -116,17 +122,17 @@ fn the_real_meshes_give_the_cpu_picture() {
     let mesh = tetvr::load(&post, &FieldSelection::Names(vec!["Pressure".into()])).unwrap();
     let tf = field_tf(&mesh, "Pressure");
     for (az, el) in [(0.0, 0.0), (30.0, 20.0), (90.0, 90.0)] {
-        let b = render_both(&gpu, &mesh, "Pressure", &tf, &perspective(&mesh, az, el, 48), &[], 0.99);
+        let b = render_both(gpu, &mesh, "Pressure", &tf, &perspective(&mesh, az, el, 48), &[], 0.99);
         assert_same_picture(&b, &format!("post.vtk az {az} el {el}"));
     }
-    let b = render_both(&gpu, &mesh, "Pressure", &tf, &orthographic(&mesh, 30.0, 20.0, 48), &[], 0.99);
+    let b = render_both(gpu, &mesh, "Pressure", &tf, &orthographic(&mesh, 30.0, 20.0, 48), &[], 0.99);
     assert_same_picture(&b, "post.vtk orthographic");
     let Some(kiefer) = shared_data("kiefer/dataset.vtu") else { return };
     let name = "Equivalent (von-Mises) Stress (psi)";
     let mesh = tetvr::load(&kiefer, &FieldSelection::Names(vec![name.into()])).unwrap();
     let tf = field_tf(&mesh, name);
     for (kind, camera) in [("perspective", perspective(&mesh, 30.0, 20.0, 48)), ("orthographic", orthographic(&mesh, 30.0, 20.0, 48))] {
-        let b = render_both(&gpu, &mesh, name, &tf, &camera, &[], 0.99);
+        let b = render_both(gpu, &mesh, name, &tf, &camera, &[], 0.99);
         assert_same_picture(&b, &format!("kiefer (cell field) {kind}"));
     }
 }
@@ -147,7 +153,7 @@ fn rays_exactly_along_grid_edges_and_through_vertices_are_never_lost() {
         // 8 pixels: every ray on a vertical grid edge, through a vertex at every layer; 16: through face
         // diagonals and cube centres.
         for width in [8, 16, 32] {
-            let b = render_both(&gpu, &mesh, "f", &tf, &top_down(width), &[], 1.0);
+            let b = render_both(gpu, &mesh, "f", &tf, &top_down(width), &[], 1.0);
             assert_same_picture(&b, &format!("{split:?} top-down {width}"));
             for (i, p) in b.gpu.pixels.iter().enumerate() {
                 assert!((p[3] as f64 - alpha).abs() < 1e-4, "{split:?} width {width} pixel {i}: {} vs {alpha}", p[3]);
@@ -155,7 +161,7 @@ fn rays_exactly_along_grid_edges_and_through_vertices_are_never_lost() {
         }
         // Down the cube diagonal: rays through vertices in every direction at once.
         let cam = Camera::framing(mesh.bounds(), 45.0, 35.264_389_682_754_654, Projection::Orthographic { half_height: 1.0 }, 32, 32);
-        assert_same_picture(&render_both(&gpu, &mesh, "f", &tf, &cam, &[], 1.0), &format!("{split:?} diagonal"));
+        assert_same_picture(&render_both(gpu, &mesh, "f", &tf, &cam, &[], 1.0), &format!("{split:?} diagonal"));
     }
 }
 
@@ -166,7 +172,7 @@ fn a_camera_inside_the_mesh_starts_in_the_tet_around_the_eye() {
     let tf = field_tf(&mesh, "f");
     let eye = DVec3::new(0.1, -0.2, 0.05);
     let camera = Camera { eye, target: eye + DVec3::new(1.0, 0.3, 0.2), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 90.0 }, width: 24, height: 24 };
-    let b = render_both(&gpu, &mesh, "f", &tf, &camera, &[], 0.99);
+    let b = render_both(gpu, &mesh, "f", &tf, &camera, &[], 0.99);
     assert_same_picture(&b, "eye inside the grid");
     assert!(b.gpu.pixels.iter().all(|p| p[3] > 0.0), "every ray starts inside the mesh");
 }
@@ -182,14 +188,14 @@ fn disjoint_flat_tets_never_trap_a_ray() {
     let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [4, 5, 6, 7]], vec![field]).unwrap();
     let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
     let camera = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::new(0.0, 0.0, 0.25), up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
-    let b = render_both(&gpu, &mesh, "f", &tf, &camera, &[], 1.0);
+    let b = render_both(gpu, &mesh, "f", &tf, &camera, &[], 1.0);
     assert_same_picture(&b, "two flat tets");
     assert!(b.gpu_stats.render.tet_steps >= 200, "most rays cross both tets: {:?}", b.gpu_stats.render);
 }
 
 #[test]
 fn a_mesh_past_the_binding_limit_is_refused_by_name() {
-    let Some(mut gpu) = gpu() else { return };
+    let Some(mut gpu) = open() else { return };
     let mesh = structured_grid([8, 8, 8], GridSplit::Five, |p| p.x as f32);
     // 2,560 tets: 51,200 bytes of walk cells, past a binding limit lowered to 32 KiB.
     gpu.limits.max_storage_buffer_binding_size = 32 << 10;

@@ -1,5 +1,6 @@
 //! Subcommands, one file each.
 
+mod backend;
 mod bench;
 mod compare;
 mod devices;

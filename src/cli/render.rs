@@ -1,3 +1,4 @@
+use super::backend::{self, Backend};
 use super::scene::{parse_rgb, parse_table, SceneArgs};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
@@ -31,8 +32,12 @@ pub struct Args {
     /// (the classic screen-space approximation, for comparison).
     #[arg(long, default_value = "perspective", value_parser = ["perspective", "linear"])]
     interpolation: String,
-    #[arg(long, default_value = "cpu", value_parser = ["cpu"])]
+    #[arg(long, default_value = "cpu", value_parser = backend::CHOICES, help = backend::HELP)]
     backend: String,
+    /// For timing: render this many frames after one warm-up frame; the stats report the fastest
+    /// (`ms`, `gpu_ms`) and the median (`median_ms`).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    frames: u32,
     /// Pre-integration table size SCALARxSCALARxLENGTH (lengths spaced uniformly up to the longest edge).
     #[arg(long, default_value = "128x128x64", value_parser = parse_table, conflicts_with_all = ["samples", "reference"])]
     preint: TableSize,
@@ -104,6 +109,16 @@ struct Stats<'a, R: Serialize> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let cpu_only = if args.method == "project" {
+        Some("cell projection (--method project)")
+    } else if args.reference {
+        Some("the f64 reference (--reference)")
+    } else if args.samples.is_some() {
+        Some("post-classification sampling (--samples)")
+    } else {
+        None
+    };
+    let backend = Backend::open(&args.backend, cpu_only)?;
     let scene = args.scene.load()?;
     let (input, field, tf, camera) = (&scene.input, &scene.field, &scene.tf, &scene.camera);
     let mesh = &input.mesh;
@@ -142,12 +157,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         let caster = Raycaster::new(mesh, field)?.with_isosurfaces(args.isos.clone())?;
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
-        let (image, stats) = caster.render(camera, integrator, settings, &progress);
+        let (image, stats, json) = match integrator {
+            Integrator::Table(table) => timed_raycast(&backend, &caster, camera, table, settings, args.frames, &progress)?,
+            _ => {
+                let (image, stats) = caster.render(camera, integrator, settings, &progress);
+                let json = serde_json::to_value(&stats)?;
+                (image, stats, json)
+            }
+        };
         let summary = format!(
-            "{:.1} ms ({:.1} M tet steps/s), {} lost, {} stuck rays",
-            stats.ms, stats.million_steps_per_s, stats.lost_rays, stats.stuck_rays
+            "{:.1} ms on the {} ({:.1} M tet steps/s), {} lost, {} stuck rays",
+            stats.ms,
+            backend.name().to_uppercase(),
+            stats.million_steps_per_s,
+            stats.lost_rays,
+            stats.stuck_rays
         );
-        (image, summary, serde_json::to_value(stats)?)
+        (image, summary, json)
     };
     bar.finish_and_clear();
     image.save(&args.output, args.background)?;
@@ -157,7 +183,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             file: &input.label,
             field,
             method: &args.method,
-            backend: &args.backend,
+            backend: backend.name(),
             integrator: name,
             width: camera.width,
             height: camera.height,
@@ -169,6 +195,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         std::fs::write(path, serde_json::to_string_pretty(&s)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// Ray cast `frames` frames after a warm-up when more than one is asked for: the stats keep the
+/// fastest frame and add the median (`median_ms`).
+fn timed_raycast(
+    backend: &Backend,
+    caster: &Raycaster,
+    camera: &tetvr::camera::Camera,
+    table: &tetvr::optics::PreintegrationTable,
+    settings: RaycastSettings,
+    frames: u32,
+    progress: &(dyn Fn(u64) + Sync),
+) -> anyhow::Result<(tetvr::image::Image, tetvr::raycast::RenderStats, serde_json::Value)> {
+    if frames == 1 {
+        return backend.raycast(caster, camera, table, settings, progress);
+    }
+    let quiet = |_: u64| {};
+    backend.raycast(caster, camera, table, settings, &quiet)?;
+    let mut runs = Vec::new();
+    for _ in 0..frames {
+        runs.push(backend.raycast(caster, camera, table, settings, &quiet)?);
+    }
+    let mut ms: Vec<f64> = runs.iter().map(|r| r.1.ms).collect();
+    ms.sort_by(f64::total_cmp);
+    let median = ms[ms.len() / 2];
+    let (image, stats, mut json) = runs.into_iter().min_by(|a, b| a.1.ms.total_cmp(&b.1.ms)).expect("at least one frame");
+    json["median_ms"] = median.into();
+    json["frames"] = frames.into();
+    Ok((image, stats, json))
 }
 
 /// One line on what a projection did: time, order, anomalies.

@@ -5,9 +5,12 @@ use crate::{Error, Result};
 
 pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
+    /// The limits buffers are checked against (the adapter's own; a test may lower them).
     pub limits: wgpu::Limits,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    /// Compiled once per device: a driver may take seconds to compile the walk (lavapipe does).
+    pub(crate) raycast_pipeline: std::sync::OnceLock<wgpu::ComputePipeline>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -36,7 +39,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("{} ({:?}): cannot open a device: {e}", info.name, info.backend)))?;
-        Ok(GpuContext { info, limits, device, queue })
+        Ok(GpuContext { info, limits, device, queue, raycast_pipeline: Default::default() })
     }
 
     /// One line naming the adapter, its driver and backend.

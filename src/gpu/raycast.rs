@@ -140,19 +140,6 @@ impl<'a> GpuRaycaster<'a> {
             })
             .collect();
         let cell_values: &[f32] = if point_field { &[] } else { &field.values };
-        let module = scoped(gpu, "compiling shaders/raycast.wgsl", || {
-            gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("raycast.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source().into()) })
-        })?;
-        let pipeline = scoped(gpu, "building the raycast pipeline", || {
-            gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("raycast"),
-                layout: None,
-                module: &module,
-                entry_point: Some("raycast"),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        })?;
         let (lo, hi) = mesh.bounds();
         let mut flags = if convex { layout::FLAG_CONVEX } else { 0 };
         if !point_field {
@@ -178,9 +165,9 @@ impl<'a> GpuRaycaster<'a> {
             nodes: storage(gpu, "the boundary BVH", &bvh.nodes)?,
             boundary: storage(gpu, "the boundary faces", &boundary)?,
             node_count: bvh.nodes.len() as u32,
+            pipeline: pipeline(gpu)?.clone(),
             gpu,
             mesh,
-            pipeline,
             flags,
             isos,
             host_bytes: caster.memory_bytes(),
@@ -283,6 +270,27 @@ impl<'a> GpuRaycaster<'a> {
     }
 }
 
+/// The walk's pipeline, compiled on first use.
+fn pipeline(gpu: &GpuContext) -> Result<&wgpu::ComputePipeline> {
+    if let Some(p) = gpu.raycast_pipeline.get() {
+        return Ok(p);
+    }
+    let module = scoped(gpu, "compiling shaders/raycast.wgsl", || {
+        gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("raycast.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source().into()) })
+    })?;
+    let pipeline = scoped(gpu, "building the raycast pipeline", || {
+        gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("raycast"),
+            layout: None,
+            module: &module,
+            entry_point: Some("raycast"),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    })?;
+    Ok(gpu.raycast_pipeline.get_or_init(|| pipeline))
+}
+
 impl IsoLayerLayout {
     fn zeroed_layer() -> IsoLayerLayout {
         bytemuck::Zeroable::zeroed()
@@ -344,5 +352,125 @@ impl Timer {
     fn ms(&self, gpu: &GpuContext, bytes: &[u8]) -> f64 {
         let t: [u64; 2] = bytemuck::pod_read_unaligned(&bytes[..16]);
         t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 * 1e-6
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout::*;
+    use std::mem::{offset_of, size_of};
+    use wgpu::naga;
+
+    /// (size, [(member, offset)]) of a Rust layout, padding members left out.
+    macro_rules! rust_layout {
+        ($t:ty, $($f:ident),*) => { (stringify!($t), size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*]) };
+    }
+
+    #[test]
+    fn the_wgsl_structs_have_the_rust_layouts_offsets() {
+        let module = naga::front::wgsl::parse_str(&shader_source()).expect("the shader parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let layouts = [
+            rust_layout!(BvhNode, min, first_or_right, max, count),
+            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, scalar_scale, length_scale),
+            rust_layout!(WalkVertex, position, value),
+            rust_layout!(WalkCell, xor_ids, next),
+            rust_layout!(BoundaryFace, ids, tet),
+            rust_layout!(WalkCamera, eye, projection, forward, scale, right, aspect, up, width, height, start_tet, inv_size, start_ids, start_weights),
+            rust_layout!(IsoLayerLayout, color, value, opacity),
+            rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, isos),
+        ];
+        for (name, size, members) in layouts {
+            let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name} is not declared in WGSL"));
+            let naga::TypeInner::Struct { members: wgsl, span } = &ty.inner else { panic!("{name} is not a struct") };
+            assert_eq!(*span as usize, size, "{name}: WGSL size");
+            assert_eq!(layouter[handle].size as usize, size, "{name}: WGSL size");
+            for (member, offset) in members {
+                let m = wgsl.iter().find(|m| m.name.as_deref() == Some(member)).unwrap_or_else(|| panic!("{name}.{member} is not in WGSL"));
+                assert_eq!(m.offset as usize, offset, "{name}.{member}");
+            }
+        }
+    }
+
+    /// The exact sign the shader takes where the CPU calls orient2d, checked on the device against f64
+    /// (products of two f32 are exact in f64, so the sign of their difference is too).
+    #[test]
+    fn the_integer_sign_of_a_cross_product_is_exact_on_the_device() {
+        let gpu = match GpuContext::new() {
+            Ok(g) => g,
+            Err(e) => {
+                assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
+                eprintln!("skipped: {e}");
+                return;
+            }
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut inputs: Vec<[f32; 4]> = Vec::new();
+        for _ in 0..20_000 {
+            let r = next();
+            // A random f32 of any sign and exponent in [2^-40, 2^40], subnormals and zeros included.
+            let f = |bits: u64| {
+                let x = f32::from_bits(((bits & 0x807f_ffff) as u32) | (((bits >> 40) % 81 + 87) as u32) << 23);
+                match bits % 97 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => f32::from_bits((bits >> 8) as u32 & 0x807f_ffff),
+                    _ => x,
+                }
+            };
+            let (a, b) = ([f(r), f(next())], [f(next()), f(next())]);
+            inputs.push([a[0], a[1], b[0], b[1]]);
+            // Near-collinear: b a multiple of a, nudged by an ulp, where the rounded product is useless.
+            let k = f(next());
+            let nudge = |x: f32, s: u64| if x == 0.0 { x } else { f32::from_bits(x.to_bits() + (s % 3) as u32 - 1) };
+            inputs.push([a[0], a[1], nudge(a[0] * k, next()), nudge(a[1] * k, next())]);
+        }
+        let expected: Vec<i32> = inputs
+            .iter()
+            .map(|v| {
+                let d = v[0] as f64 * v[3] as f64 - v[1] as f64 * v[2] as f64;
+                (d > 0.0) as i32 - (d < 0.0) as i32
+            })
+            .collect();
+        let source = format!(
+            "{}\n@group(0) @binding(0) var<storage, read> inputs: array<vec4<f32>>;\n\
+             @group(0) @binding(1) var<storage, read_write> signs: array<i32>;\n\
+             @compute @workgroup_size(64) fn probe(@builtin(global_invocation_id) id: vec3<u32>) {{\n\
+             if (id.x < arrayLength(&inputs)) {{ let v = inputs[id.x]; signs[id.x] = exact_cross_sign(v.xy, v.zw); }} }}",
+            include_str!("../../shaders/common/plucker.wgsl")
+        );
+        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("probe"), source: wgpu::ShaderSource::Wgsl(source.into()) });
+        let pipeline = gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: None, layout: None, module: &module, entry_point: Some("probe"), compilation_options: Default::default(), cache: None });
+        let input = storage(&gpu, "inputs", &inputs).unwrap();
+        let bytes = (inputs.len() * 4) as u64;
+        let output = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: None, size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: None, size: bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() }, wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() }],
+        });
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, bytes);
+        gpu.queue.submit([encoder.finish()]);
+        let got: Vec<i32> = bytemuck::cast_slice(&map_read(&gpu, &readback).unwrap()).to_vec();
+        let wrong: Vec<_> = (0..inputs.len()).filter(|&i| got[i] != expected[i]).map(|i| (inputs[i], got[i], expected[i])).take(5).collect();
+        assert!(wrong.is_empty(), "{} of {} signs wrong, e.g. {wrong:?}", (0..inputs.len()).filter(|&i| got[i] != expected[i]).count(), inputs.len());
+        let zeros = expected.iter().filter(|&&s| s == 0).count();
+        assert!(zeros > 100, "exact zeros are exercised: {zeros}");
     }
 }

@@ -1,0 +1,89 @@
+//! `--backend cpu|gpu|auto`, shared by `render`, `compare` and `bench`: where ray casting runs.
+
+use tetvr::camera::Camera;
+use tetvr::image::Image;
+use tetvr::optics::PreintegrationTable;
+use tetvr::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
+
+pub const CHOICES: [&str; 3] = ["cpu", "gpu", "auto"];
+
+pub const HELP: &str = "Where ray casting runs: cpu (rayon), gpu (the wgpu compute shader; an error if no adapter opens), \
+                        or auto (the GPU when a hardware adapter opens, else the CPU, saying which and why). The GPU \
+                        integrates with the pre-integration table; --reference, --samples and --method project run on \
+                        the CPU";
+
+pub enum Backend {
+    Cpu,
+    #[cfg(feature = "gpu")]
+    Gpu(Box<tetvr::gpu::GpuContext>),
+}
+
+impl Backend {
+    /// Open the backend `choice` names. `cpu_only`: why this request cannot run on the GPU, if it cannot.
+    pub fn open(choice: &str, cpu_only: Option<&str>) -> anyhow::Result<Backend> {
+        match (choice, cpu_only) {
+            ("cpu", _) => Ok(Backend::Cpu),
+            ("gpu", Some(why)) => anyhow::bail!("--backend gpu: {why} runs on the CPU only; use --backend cpu or auto"),
+            ("auto", Some(why)) => {
+                eprintln!("tetvr: backend cpu ({why} runs on the CPU only)");
+                Ok(Backend::Cpu)
+            }
+            _ => open_gpu(choice == "auto"),
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(_) => "gpu",
+        }
+    }
+
+    /// Ray cast `camera` with `table`; the GPU's own statistics come as JSON next to the shared ones.
+    pub fn raycast(&self, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, RenderStats, serde_json::Value)> {
+        match self {
+            Backend::Cpu => {
+                let (image, stats) = caster.render(camera, Integrator::Table(table), settings, progress);
+                let json = serde_json::to_value(&stats)?;
+                Ok((image, stats, json))
+            }
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(gpu) => {
+                let walk = tetvr::gpu::GpuRaycaster::new(gpu, caster)?;
+                let (image, stats) = walk.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table)?, settings)?;
+                let json = serde_json::to_value(&stats)?;
+                Ok((image, stats.render, json))
+            }
+        }
+    }
+}
+
+#[cfg(feature = "gpu")]
+fn open_gpu(auto: bool) -> anyhow::Result<Backend> {
+    match tetvr::gpu::GpuContext::new() {
+        Ok(gpu) if auto && gpu.info.device_type == wgpu::DeviceType::Cpu => {
+            eprintln!("tetvr: backend cpu ({} is a software driver, slower than the CPU backend)", gpu.info.name);
+            Ok(Backend::Cpu)
+        }
+        Ok(gpu) => {
+            eprintln!("tetvr: backend gpu ({})", gpu.describe());
+            Ok(Backend::Gpu(Box::new(gpu)))
+        }
+        Err(e) if auto => {
+            eprintln!("tetvr: backend cpu ({e})");
+            Ok(Backend::Cpu)
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+#[cfg(not(feature = "gpu"))]
+fn open_gpu(auto: bool) -> anyhow::Result<Backend> {
+    let why = "this tetvr was built without the `gpu` feature";
+    if auto {
+        eprintln!("tetvr: backend cpu ({why})");
+        return Ok(Backend::Cpu);
+    }
+    anyhow::bail!("--backend gpu: {why}; rebuild with default features")
+}
