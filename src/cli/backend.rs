@@ -40,17 +40,34 @@ impl Backend {
         }
     }
 
-    /// Ray cast `camera` with `table`; the GPU's own statistics come as JSON next to the shared ones.
-    pub fn raycast(&self, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, RenderStats, serde_json::Value)> {
+    /// Prepare `caster`'s mesh for this backend (on the GPU: pack and upload it, once).
+    pub fn walk<'a>(&'a self, caster: &'a Raycaster<'a>) -> anyhow::Result<Walk<'a>> {
         match self {
-            Backend::Cpu => {
+            Backend::Cpu => Ok(Walk::Cpu(caster)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(gpu) => Ok(Walk::Gpu(gpu, tetvr::gpu::GpuRaycaster::new(gpu, caster)?)),
+        }
+    }
+}
+
+/// A mesh ready to ray cast on one backend.
+pub enum Walk<'a> {
+    Cpu(&'a Raycaster<'a>),
+    #[cfg(feature = "gpu")]
+    Gpu(&'a tetvr::gpu::GpuContext, tetvr::gpu::GpuRaycaster<'a>),
+}
+
+impl Walk<'_> {
+    /// Ray cast `camera` with `table`; the GPU's own statistics come as JSON next to the shared ones.
+    pub fn render(&self, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, RenderStats, serde_json::Value)> {
+        match self {
+            Walk::Cpu(caster) => {
                 let (image, stats) = caster.render(camera, Integrator::Table(table), settings, progress);
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats, json))
             }
             #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu) => {
-                let walk = tetvr::gpu::GpuRaycaster::new(gpu, caster)?;
+            Walk::Gpu(gpu, walk) => {
                 let (image, stats) = walk.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table)?, settings)?;
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats.render, json))

@@ -1,3 +1,4 @@
+use super::backend::Backend;
 use super::scene::SceneArgs;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -19,6 +20,8 @@ pub struct Args {
     /// row always shows the default table with termination at 0.99, to show what that costs.
     #[arg(long, default_value_t = 1.0)]
     early_termination: f64,
+    #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES, help = "Also measure the pre-integrated ray caster on the GPU: gpu, or auto where a hardware adapter opens (cpu: CPU rows only)")]
+    backend: String,
     /// Timed runs per configuration (the fastest counts).
     #[arg(long, default_value_t = 3)]
     runs: u32,
@@ -44,6 +47,7 @@ struct Row {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let backend = Backend::open(&args.backend, None)?;
     let scene = args.scene.load()?;
     let (input, field, range, tf, camera) = (&scene.input, &scene.field, scene.range, &scene.tf, &scene.camera);
     let mesh = &input.mesh;
@@ -53,11 +57,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (reference, _) = caster.render(camera, Integrator::Exact(tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     let mut rows = Vec::new();
     // Each configuration: the fastest of `runs` renders, the error of the last against the reference.
-    let mut measure = |method: String, family: &'static str, setup_ms: f64, render: &dyn Fn() -> (Image, f64, Option<(u64, u64)>)| -> anyhow::Result<()> {
+    let mut measure = |method: String, family: &'static str, setup_ms: f64, render: &dyn Fn() -> anyhow::Result<(Image, f64, Option<(u64, u64)>)>| -> anyhow::Result<()> {
         let mut best = f64::INFINITY;
         let mut last = None;
         for _ in 0..args.runs.max(1) {
-            let (img, ms, rays) = render();
+            let (img, ms, rays) = render()?;
             best = best.min(ms);
             last = Some((img, rays));
         }
@@ -70,7 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let cast = |integrator: Integrator, ert: f64| {
         let (img, s) = caster.render(camera, integrator, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet);
-        (img, s.ms, Some((s.lost_rays, s.stuck_rays)))
+        Ok((img, s.ms, Some((s.lost_rays, s.stuck_rays))))
     };
     for n in [1u32, 2, 4, 8, 16] {
         measure(format!("sampling, {n} per segment"), "post-classification sampling", 0.0, &|| cast(Integrator::Samples { n, tf }, args.early_termination))?;
@@ -80,6 +84,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let table = PreintegrationTable::build(tf, range, longest, TableSize { scalar: s, length: l })?;
         let setup = start.elapsed().as_secs_f64() * 1e3;
         measure(format!("pre-integrated {s}x{s}x{l}"), "pre-integration table", setup, &|| cast(Integrator::Table(&table), args.early_termination))?;
+    }
+    // The GPU twin with the same tables, where one was asked for (a warm-up frame first: drivers
+    // may finish compiling a pipeline at its first dispatch).
+    if !matches!(backend, Backend::Cpu) {
+        let walk = backend.walk(&caster)?;
+        let gpu_cast = |table: &PreintegrationTable, ert: f64| -> anyhow::Result<(Image, f64, Option<(u64, u64)>)> {
+            let (img, s, _) = walk.render(camera, table, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet)?;
+            Ok((img, s.ms, Some((s.lost_rays, s.stuck_rays))))
+        };
+        for (s, l) in [(16, 8), (32, 16), (64, 32), (128, 64), (256, 128)] {
+            let table = PreintegrationTable::build(tf, range, longest, TableSize { scalar: s, length: l })?;
+            gpu_cast(&table, args.early_termination)?;
+            measure(format!("GPU pre-integrated {s}x{s}x{l}"), "pre-integration table, GPU", 0.0, &|| gpu_cast(&table, args.early_termination))?;
+        }
     }
     let start = Instant::now();
     let table = PreintegrationTable::build(tf, range, longest, TableSize::default())?;
@@ -95,7 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let settings = ProjectSettings { interpolation, early_termination: args.early_termination };
         let project = || {
             let (img, s) = projector.render(camera, Integrator::Table(&table), settings, &quiet);
-            (img, s.ms, None)
+            Ok((img, s.ms, None))
         };
         measure(method.into(), "cell projection (128x128x64 table)", setup, &project)?;
     }
@@ -126,8 +144,18 @@ fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()
         .build_cartesian_2d((x0 * 0.8..x1 * 1.25).log_scale(), (y0 * 0.5..y1 * 2.0).log_scale())
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     c.configure_mesh().x_desc("ms per frame").y_desc("RMSE against the f64 reference").draw().map_err(|e| anyhow::anyhow!("{e}"))?;
-    for (family, color) in [("post-classification sampling", RED), ("pre-integration table", BLUE), ("default", BLACK), ("cell projection (128x128x64 table)", GREEN)] {
+    let families = [
+        ("post-classification sampling", RED),
+        ("pre-integration table", BLUE),
+        ("pre-integration table, GPU", MAGENTA),
+        ("default", BLACK),
+        ("cell projection (128x128x64 table)", GREEN),
+    ];
+    for (family, color) in families {
         let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.family == family).map(|r| (r.ms, r.rmse.max(1e-9))).collect();
+        if pts.is_empty() {
+            continue;
+        }
         c.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(|e| anyhow::anyhow!("{e}"))?
             .label(family)
@@ -135,7 +163,7 @@ fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()
         c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     for r in rows {
-        let label = r.method.replace("sampling, ", "").replace("pre-integrated ", "").replace("projection, ", "");
+        let label = r.method.replace("sampling, ", "").replace("GPU pre-integrated ", "GPU ").replace("pre-integrated ", "").replace("projection, ", "");
         c.draw_series(std::iter::once(Text::new(label, (r.ms, r.rmse.max(1e-9)), ("sans-serif", 12)))).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(|e| anyhow::anyhow!("{e}"))?;

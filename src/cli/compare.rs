@@ -1,3 +1,4 @@
+use super::backend::Backend;
 use super::scene::{parse_rgb, parse_table, SceneArgs};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -7,10 +8,11 @@ use tetvr::optics::Integrator;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{RaycastSettings, Raycaster};
 
-const METHODS: [&str; 5] = ["raycast", "project", "project-centroid", "project-linear", "reference"];
+const METHODS: [&str; 6] = ["raycast", "raycast-gpu", "project", "project-centroid", "project-linear", "reference"];
 
 #[derive(clap::Args)]
-#[command(after_help = "Methods:\n  raycast           cell-to-cell ray casting, pre-integrated\n  \
+#[command(after_help = "Methods:\n  raycast           cell-to-cell ray casting, pre-integrated (on --backend)\n  \
+                        raycast-gpu       the same on the GPU (shaders/raycast.wgsl)\n  \
                         project           Shirley-Tuchman projection, MPVO order (exact, gap constraints)\n  \
                         project-centroid  projection sorted by cell-centre depth (VTK's order)\n  \
                         project-linear    projection with linear screen-space interpolation (VTK's)\n  \
@@ -25,6 +27,8 @@ pub struct Args {
     /// Comma-separated methods to render, in sheet order.
     #[arg(long, value_delimiter = ',', default_value = "raycast,project,project-centroid,reference", value_parser = METHODS)]
     methods: Vec<String>,
+    #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES, help = "Where `raycast` runs: cpu, gpu or auto (see `tetvr render --help`); `raycast-gpu` always runs on the GPU")]
+    backend: String,
     /// Pre-integration table size for the fast methods.
     #[arg(long, default_value = "128x128x64", value_parser = parse_table)]
     preint: TableSize,
@@ -68,13 +72,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let reference_settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
     let (reference, reference_stats) = caster.render(camera, Integrator::Exact(&scene.tf), reference_settings, &quiet);
     let fast = Integrator::Table(&table);
+    let backend = Backend::open(&args.backend, None)?;
+    let gpu = if args.methods.iter().any(|m| m == "raycast-gpu") { Some(Backend::open("gpu", None)?) } else { None };
+    let fast_settings = RaycastSettings { early_termination: args.early_termination, ..Default::default() };
     let mut panels: Vec<(String, Image)> = Vec::new();
     let mut rows = Vec::new();
     for method in &args.methods {
         let (image, ms, lost, conflicts) = match method.as_str() {
             "reference" => (reference.clone(), reference_stats.ms, Some(reference_stats.lost_rays), None),
-            "raycast" => {
-                let (image, s) = caster.render(camera, fast, RaycastSettings { early_termination: args.early_termination, ..Default::default() }, &quiet);
+            "raycast" | "raycast-gpu" => {
+                let on = if method == "raycast" { &backend } else { gpu.as_ref().expect("opened above") };
+                let (image, s, _) = on.walk(&caster)?.render(camera, &table, fast_settings, &quiet)?;
                 (image, s.ms, Some(s.lost_rays), None)
             }
             projection => {

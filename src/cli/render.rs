@@ -158,7 +158,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let caster = Raycaster::new(mesh, field)?.with_isosurfaces(args.isos.clone())?;
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
-            Integrator::Table(table) => timed_raycast(&backend, &caster, camera, table, settings, args.frames, &progress)?,
+            Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, table, settings, args.frames, &progress)?,
             _ => {
                 let (image, stats) = caster.render(camera, integrator, settings, &progress);
                 let json = serde_json::to_value(&stats)?;
@@ -200,8 +200,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// Ray cast `frames` frames after a warm-up when more than one is asked for: the stats keep the
 /// fastest frame and add the median (`median_ms`).
 fn timed_raycast(
-    backend: &Backend,
-    caster: &Raycaster,
+    walk: &backend::Walk,
     camera: &tetvr::camera::Camera,
     table: &tetvr::optics::PreintegrationTable,
     settings: RaycastSettings,
@@ -209,13 +208,13 @@ fn timed_raycast(
     progress: &(dyn Fn(u64) + Sync),
 ) -> anyhow::Result<(tetvr::image::Image, tetvr::raycast::RenderStats, serde_json::Value)> {
     if frames == 1 {
-        return backend.raycast(caster, camera, table, settings, progress);
+        return walk.render(camera, table, settings, progress);
     }
     let quiet = |_: u64| {};
-    backend.raycast(caster, camera, table, settings, &quiet)?;
+    walk.render(camera, table, settings, &quiet)?;
     let mut runs = Vec::new();
     for _ in 0..frames {
-        runs.push(backend.raycast(caster, camera, table, settings, &quiet)?);
+        runs.push(walk.render(camera, table, settings, &quiet)?);
     }
     let mut ms: Vec<f64> = runs.iter().map(|r| r.1.ms).collect();
     ms.sort_by(f64::total_cmp);
