@@ -188,3 +188,60 @@ fn bench_measures_every_configuration_against_the_reference_for_the_view_asked()
     assert!(rmse("projection, MPVO") < 1e-3);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
 }
+
+/// The environment of a machine without a GPU: no Vulkan driver, and wgpu asked for Vulkan only.
+const NO_DRIVER: [(&str, &str); 2] = [("WGPU_BACKEND", "vulkan"), ("VK_DRIVER_FILES", "/nonexistent")];
+
+fn tetvr_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).envs(env.iter().copied()).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+#[test]
+fn backend_gpu_without_an_adapter_says_what_to_install_and_auto_falls_back_saying_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    let (code, _, err) = tetvr_env(&["render", "--size", "16x16", "--backend", "gpu", "-o", png.to_str().unwrap()], &NO_DRIVER);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers") && err.contains("--backend cpu"), "{err}");
+    assert!(!png.exists(), "nothing written on error");
+    let stats = dir.path().join("s.json");
+    let (code, _, err) = tetvr_env(&["render", "--size", "16x16", "--backend", "auto", "-o", png.to_str().unwrap(), "--stats", stats.to_str().unwrap()], &NO_DRIVER);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("backend cpu (GPU: no GPU adapter"), "{err}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(v["backend"], "cpu");
+    // What the GPU cannot run is refused by name, or run on the CPU by auto.
+    let (code, _, err) = tetvr_env(&["render", "--size", "16x16", "--backend", "gpu", "--method", "project", "-o", png.to_str().unwrap()], &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cell projection (--method project) runs on the CPU only"), "{err}");
+}
+
+#[test]
+fn render_on_the_gpu_reports_the_adapter_and_the_cpu_stats_keys() {
+    if tetvr(&["devices"]).0 != 0 {
+        assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set but no adapter opens");
+        eprintln!("skipped: no GPU adapter");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (gpu_exr, cpu_exr, stats) = (dir.path().join("g.exr"), dir.path().join("c.exr"), dir.path().join("g.json"));
+    // The default scene: 163,840 tets, where the boundary is a small part of the mesh.
+    let common = ["render", "--size", "32x24"];
+    let (code, _, err) = tetvr(&[&common[..], &["--backend", "gpu", "--frames", "2", "-o", gpu_exr.to_str().unwrap(), "--stats", stats.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = tetvr(&[&common[..], &["-o", cpu_exr.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(v["backend"], "gpu");
+    for key in ["ms", "rays", "tet_steps", "lost_rays", "stuck_rays", "million_steps_per_s", "bytes_per_tet", "setup_ms", "convex", "adapter", "upload_ms", "device_bytes_per_tet", "median_ms"] {
+        assert!(!v[key].is_null(), "missing {key}: {v}");
+    }
+    assert_eq!((v["rays"].as_u64(), v["lost_rays"].as_u64(), v["stuck_rays"].as_u64()), (Some(32 * 24), Some(0), Some(0)));
+    // The mesh data the walk reads: 20 bytes per tet of cells, 16 per vertex (3.5 per tet here) and the
+    // boundary faces and their BVH (2.4 per tet here).
+    let device = v["device_bytes_per_tet"].as_f64().unwrap();
+    assert!(device > 25.0 && device < 27.0, "{device}");
+    let d: Value = serde_json::from_str(&tetvr(&["diff", gpu_exr.to_str().unwrap(), cpu_exr.to_str().unwrap(), "--json"]).1).unwrap();
+    assert!(d["rmse"].as_f64().unwrap() < 1e-4 && d["max_abs"].as_f64().unwrap() < 2.0 / 255.0, "{d}");
+}

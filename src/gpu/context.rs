@@ -18,7 +18,7 @@ fn instance() -> wgpu::Instance {
 }
 
 const NO_GPU: &str = "install a Vulkan driver (on Debian: apt-get install mesa-vulkan-drivers, which includes the \
-                      lavapipe software driver) or use the CPU backend";
+                      lavapipe software driver) or use the CPU backend (--backend cpu, or auto to fall back)";
 
 impl GpuContext {
     /// The highest-performance adapter there is, or an error saying what to install.

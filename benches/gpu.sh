@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# GPU ray-casting benchmark, one call: builds tetvr (CPU + GPU, without TetGen so the binary needs no
+# libtet), generates the wavelet grids of 1M, 5M and 35M tets, renders each at 1024x1024 on the GPU
+# (a warm-up frame, then FRAMES frames: fastest and median) and on the CPU (for the picture and the
+# speed-up), and prints one Markdown table: frame time, shader time (timestamp queries), rays/s,
+# tet steps, lost and stuck rays, device bytes per tet, upload time, and the GPU picture's error
+# against the CPU's.
+#
+#   benches/gpu.sh                                  the full table (about 5 minutes on 16 cores + one GPU)
+#   CELLS="16 24" SIZE=128x128 FRAMES=2 benches/gpu.sh   a quick run (lavapipe, to try the script)
+#
+# Environment: CELLS (grid cubes per axis, 5 tets per cube), SIZE, FRAMES, OUT (work folder),
+# CPU_FRAMES (CPU frames per mesh; 0 skips the CPU), TETVR (a prebuilt binary instead of building).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+CELLS=${CELLS:-58 100 192}
+SIZE=${SIZE:-1024x1024}
+FRAMES=${FRAMES:-10}
+CPU_FRAMES=${CPU_FRAMES:-1}
+OUT=${OUT:-target/gpu-bench}
+export NODEVICE_SELECT=1
+mkdir -p "$OUT"
+
+if [ -z "${TETVR:-}" ]; then
+    echo "building (release, features gpu) ..." >&2
+    cargo build --release --quiet --no-default-features --features gpu
+    TETVR=target/release/tetvr
+fi
+"$TETVR" devices >&2
+
+rows=()
+for c in $CELLS; do
+    mesh="$OUT/grid$c.vtu"
+    [ -f "$mesh" ] || { echo "generating $c^3 x 5 tets ..." >&2; "$TETVR" generate -o "$mesh" grid --cells "$c" >&2; }
+    echo "GPU, $mesh ..." >&2
+    "$TETVR" render "$mesh" --backend gpu --size "$SIZE" --frames "$FRAMES" -o "$OUT/gpu$c.exr" --stats "$OUT/gpu$c.json" >&2
+    cpu_ms="-"
+    error="-"
+    if [ "$CPU_FRAMES" -gt 0 ]; then
+        echo "CPU, $mesh ..." >&2
+        "$TETVR" render "$mesh" --backend cpu --size "$SIZE" --frames "$CPU_FRAMES" -o "$OUT/cpu$c.exr" --stats "$OUT/cpu$c.json" >&2
+        "$TETVR" diff "$OUT/gpu$c.exr" "$OUT/cpu$c.exr" --json > "$OUT/diff$c.json"
+    fi
+    rows+=("$c")
+done
+
+# One table from the JSON the commands wrote (python3 where there is one, else the raw JSON).
+if command -v python3 >/dev/null; then
+    python3 - "$OUT" "$SIZE" "${rows[@]}" <<'EOF'
+import json, os, sys
+out, size, cells = sys.argv[1], sys.argv[2], sys.argv[3:]
+def load(name):
+    path = os.path.join(out, name)
+    return json.load(open(path)) if os.path.exists(path) else None
+first = load(f"gpu{cells[0]}.json")
+print(f"\nGPU ray casting, {size}, wavelet grids (5 tets per cube), viridis, perspective, early termination 0.99")
+print(f"adapter: {first['adapter']}\n")
+print("| tets | frame ms (median) | shader ms | fps (shader) | M rays/s (shader) | M tet steps | lost | stuck | device B/tet | upload ms | CPU ms | GPU vs CPU RMSE / max |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+for c in cells:
+    g, cpu, d = load(f"gpu{c}.json"), load(f"cpu{c}.json"), load(f"diff{c}.json")
+    shader = g.get("gpu_ms")
+    t = shader if shader else g["ms"]
+    cpu_ms = f"{cpu['ms']:.1f}" if cpu else "-"
+    err = f"{d['rmse']:.1e} / {d['max_abs']:.1e}" if d else "-"
+    shader_s = f"{shader:.2f}" if shader else "-"
+    print(f"| {g['tets']:,} | {g['ms']:.2f} ({g.get('median_ms', g['ms']):.2f}) | {shader_s} | {1e3 / t:.1f} | {g['rays'] / t / 1e3:.1f} | {g['tet_steps'] / 1e6:.1f} "
+          f"| {g['lost_rays']} | {g['stuck_rays']} | {g['device_bytes_per_tet']:.1f} | {g['upload_ms']:.0f} | {cpu_ms} | {err} |")
+EOF
+else
+    for c in "${rows[@]}"; do cat "$OUT/gpu$c.json"; [ -f "$OUT/diff$c.json" ] && cat "$OUT/diff$c.json"; done
+fi
