@@ -18,7 +18,7 @@
 @group(0) @binding(4) var<storage, read> cell_values: array<f32>;
 @group(0) @binding(5) var<storage, read> nodes: array<BvhNode>;
 @group(0) @binding(6) var<storage, read> boundary: array<BoundaryFace>;
-@group(0) @binding(7) var<storage, read> table: array<vec4<f32>>;
+// binding 7 (and 10): the table, from table_buffer.wgsl or table_texture.wgsl
 @group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
 // lost rays, stuck rays, tet steps (low and high word)
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 4>;

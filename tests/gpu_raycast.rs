@@ -8,7 +8,7 @@ mod common;
 use common::{fixture, shared_data};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
-use tetvr::gpu::{GpuContext, GpuRaycaster, GpuRenderStats, GpuTable};
+use tetvr::gpu::{GpuContext, GpuRaycaster, GpuRenderStats, GpuTable, TableKind};
 use tetvr::image::Image;
 use tetvr::mesh::generate::{structured_grid, GridSplit};
 use tetvr::optics::preintegration::TableSize;
@@ -65,7 +65,7 @@ fn render_both(gpu: &GpuContext, mesh: &TetMesh, field: &str, tf: &TransferFunct
     let settings = RaycastSettings { early_termination: ert, ..Default::default() };
     let (cpu, cpu_stats) = caster.render(camera, Integrator::Table(&table), settings, &|_| {});
     let gpu_caster = GpuRaycaster::new(gpu, &caster).unwrap();
-    let (gpu_image, gpu_stats) = gpu_caster.render(camera, &GpuTable::upload(gpu, &table).unwrap(), settings).unwrap();
+    let (gpu_image, gpu_stats) = gpu_caster.render(camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
     Both { cpu, cpu_stats, gpu: gpu_image, gpu_stats }
 }
 
@@ -202,4 +202,34 @@ fn a_mesh_past_the_binding_limit_is_refused_by_name() {
     let caster = Raycaster::new(&mesh, "f").unwrap();
     let e = GpuRaycaster::new(&gpu, &caster).err().expect("refused").to_string();
     assert!(e.contains("walk cells") && e.contains("51200 bytes") && e.contains("32768 bytes") && e.contains("max_storage_buffer_binding_size"), "{e}");
+}
+
+#[test]
+fn a_texture_table_filtered_by_the_sampler_stays_within_the_bounds() {
+    let Some(gpu) = gpu() else { return };
+    let mesh = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let tf = field_tf(&mesh, "wave");
+    let (lo, hi) = mesh.field("wave").unwrap().range();
+    let table = PreintegrationTable::build(&tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap();
+    let caster = Raycaster::new(&mesh, "wave").unwrap();
+    let camera = perspective(&mesh, 20.0, 30.0, 40);
+    let settings = RaycastSettings::default();
+    let (cpu, _) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
+    let walk = GpuRaycaster::new(gpu, &caster).unwrap();
+    for kind in [TableKind::TextureF16, TableKind::TextureF32] {
+        let uploaded = match GpuTable::upload(gpu, &table, kind) {
+            Ok(t) => t,
+            Err(e) => {
+                // Only f32 filtering is optional, and the refusal names it.
+                assert!(kind == TableKind::TextureF32 && e.to_string().contains("FLOAT32_FILTERABLE"), "{e}");
+                continue;
+            }
+        };
+        let (image, stats) = walk.render(&camera, &uploaded, settings).unwrap();
+        assert_eq!(stats.gpu_table, kind.name());
+        let d = image.diff(&cpu).unwrap();
+        eprintln!("{}: GPU vs CPU RMSE {:.2e}, max {:.2e}", kind.name(), d.rmse, d.max_abs);
+        assert_eq!((stats.render.lost_rays, stats.render.stuck_rays), (0, 0));
+        assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{}: {d:?}", kind.name());
+    }
 }

@@ -1,35 +1,11 @@
-// Twin of PreintegrationTable::lookup (src/optics/preintegration.rs): trilinear lookup of a segment's
-// premultiplied colour and opacity in the (s_front, s_back, length) table, the same arithmetic in the
-// same order, from a storage buffer `table` laid out as the CPU's `data`.
+// Twin of PreintegrationTable::lookup (src/optics/preintegration.rs): a segment's premultiplied colour
+// and opacity from the (s_front, s_back, length) table. `lookup_in_range` comes from one of
+// table_buffer.wgsl (the CPU's arithmetic on the CPU's f32 entries, the default) or
+// table_texture.wgsl (the sampler's trilinear filter on a 3D texture).
 
 // Clamped to [0, last]; NaN goes to 0, as the CPU's max(0.0) sends it.
 fn table_coordinate(v: f32, last: f32) -> f32 {
     return select(0.0, min(v, last), v > 0.0);
-}
-
-fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
-    let ns = h.n_scalar;
-    let nl = h.n_length;
-    let x = table_coordinate((s_front - h.s_min) * h.scalar_scale, f32(ns - 1u));
-    let y = table_coordinate((s_back - h.s_min) * h.scalar_scale, f32(ns - 1u));
-    let z = table_coordinate(length * h.length_scale, f32(nl - 1u));
-    let i = min(u32(x), ns - 2u);
-    let j = min(u32(y), ns - 2u);
-    let l = min(u32(z), nl - 2u);
-    let fi = x - f32(i);
-    let fj = y - f32(j);
-    let fl = z - f32(l);
-    let next_front = ns * nl;
-    let base = i * next_front + j * nl + l;
-    let front = blend(base, fl) * (1.0 - fj) + blend(base + nl, fl) * fj;
-    let back = blend(base + next_front, fl) * (1.0 - fj) + blend(base + next_front + nl, fl) * fj;
-    return front * (1.0 - fi) + back * fi;
-}
-
-// The two length neighbours of one (front, back) pair, interpolated.
-fn blend(r: u32, fl: f32) -> vec4<f32> {
-    let a = table[r];
-    return a + (table[r + 1u] - a) * fl;
 }
 
 // Zero, negative and NaN lengths contribute nothing; segments longer than the table's range are split

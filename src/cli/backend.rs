@@ -12,6 +12,13 @@ pub const HELP: &str = "Where ray casting runs: cpu (rayon), gpu (the wgpu compu
                         integrates with the pre-integration table; --reference, --samples and --method project run on \
                         the CPU";
 
+/// `--gpu-table`: how the GPU walk reads the pre-integration table.
+pub const GPU_TABLES: [&str; 3] = ["buffer", "texture-f16", "texture-f32"];
+
+pub const GPU_TABLE_HELP: &str = "How the GPU reads the pre-integration table: buffer (the CPU's f32 entries and arithmetic: \
+                                  the CPU's picture), texture-f16 or texture-f32 (a 3D texture and the sampler's trilinear \
+                                  filter; f32 needs FLOAT32_FILTERABLE). `tetvr bench --backend gpu` measures each";
+
 pub enum Backend {
     Cpu,
     #[cfg(feature = "gpu")]
@@ -58,17 +65,20 @@ pub enum Walk<'a> {
 }
 
 impl Walk<'_> {
-    /// Ray cast `camera` with `table`; the GPU's own statistics come as JSON next to the shared ones.
-    pub fn render(&self, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, RenderStats, serde_json::Value)> {
+    /// Ray cast `camera` with `table` (read as `gpu_table` says on the GPU); the GPU's own statistics
+    /// come as JSON next to the shared ones.
+    pub fn render(&self, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, RenderStats, serde_json::Value)> {
         match self {
             Walk::Cpu(caster) => {
+                let _ = gpu_table;
                 let (image, stats) = caster.render(camera, Integrator::Table(table), settings, progress);
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats, json))
             }
             #[cfg(feature = "gpu")]
             Walk::Gpu(gpu, walk) => {
-                let (image, stats) = walk.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table)?, settings)?;
+                let kind = tetvr::gpu::TableKind::parse(gpu_table).ok_or_else(|| anyhow::anyhow!("--gpu-table {gpu_table}: use one of {}", GPU_TABLES.join(", ")))?;
+                let (image, stats) = walk.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table, kind)?, settings)?;
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats.render, json))
             }

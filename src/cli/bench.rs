@@ -89,14 +89,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // may finish compiling a pipeline at its first dispatch).
     if !matches!(backend, Backend::Cpu) {
         let walk = backend.walk(&caster)?;
-        let gpu_cast = |table: &PreintegrationTable, ert: f64| -> anyhow::Result<(Image, f64, Option<(u64, u64)>)> {
-            let (img, s, _) = walk.render(camera, table, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet)?;
+        let gpu_cast = |table: &PreintegrationTable, kind: &str| -> anyhow::Result<(Image, f64, Option<(u64, u64)>)> {
+            let (img, s, _) = walk.render(camera, table, kind, RaycastSettings { early_termination: args.early_termination, ..Default::default() }, &quiet)?;
             Ok((img, s.ms, Some((s.lost_rays, s.stuck_rays))))
         };
         for (s, l) in [(16, 8), (32, 16), (64, 32), (128, 64), (256, 128)] {
             let table = PreintegrationTable::build(tf, range, longest, TableSize { scalar: s, length: l })?;
-            gpu_cast(&table, args.early_termination)?;
-            measure(format!("GPU pre-integrated {s}x{s}x{l}"), "pre-integration table, GPU", 0.0, &|| gpu_cast(&table, args.early_termination))?;
+            for (kind, family) in [("buffer", "GPU, table in a buffer"), ("texture-f16", "GPU, table in an f16 texture"), ("texture-f32", "GPU, table in an f32 texture")] {
+                match gpu_cast(&table, kind) {
+                    Ok(_) => measure(format!("GPU {kind} {s}x{s}x{l}"), family, 0.0, &|| gpu_cast(&table, kind))?,
+                    Err(e) => eprintln!("GPU {kind} {s}x{s}x{l}: skipped: {e}"),
+                }
+            }
         }
     }
     let start = Instant::now();
@@ -147,7 +151,9 @@ fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()
     let families = [
         ("post-classification sampling", RED),
         ("pre-integration table", BLUE),
-        ("pre-integration table, GPU", MAGENTA),
+        ("GPU, table in a buffer", MAGENTA),
+        ("GPU, table in an f16 texture", CYAN),
+        ("GPU, table in an f32 texture", YELLOW),
         ("default", BLACK),
         ("cell projection (128x128x64 table)", GREEN),
     ];
@@ -163,7 +169,7 @@ fn chart(rows: &[Row], path: &std::path::Path, title: &str) -> anyhow::Result<()
         c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     for r in rows {
-        let label = r.method.replace("sampling, ", "").replace("GPU pre-integrated ", "GPU ").replace("pre-integrated ", "").replace("projection, ", "");
+        let label = r.method.replace("sampling, ", "").replace("GPU buffer ", "GPU ").replace("GPU texture-", "tex ").replace("pre-integrated ", "").replace("projection, ", "");
         c.draw_series(std::iter::once(Text::new(label, (r.ms, r.rmse.max(1e-9)), ("sans-serif", 12)))).map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -29,6 +29,8 @@ pub struct Args {
     methods: Vec<String>,
     #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES, help = "Where `raycast` runs: cpu, gpu or auto (see `tetvr render --help`); `raycast-gpu` always runs on the GPU")]
     backend: String,
+    #[arg(long, default_value = "buffer", value_parser = super::backend::GPU_TABLES, help = super::backend::GPU_TABLE_HELP)]
+    gpu_table: String,
     /// Pre-integration table size for the fast methods.
     #[arg(long, default_value = "128x128x64", value_parser = parse_table)]
     preint: TableSize,
@@ -82,7 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "reference" => (reference.clone(), reference_stats.ms, Some(reference_stats.lost_rays), None),
             "raycast" | "raycast-gpu" => {
                 let on = if method == "raycast" { &backend } else { gpu.as_ref().expect("opened above") };
-                let (image, s, _) = on.walk(&caster)?.render(camera, &table, fast_settings, &quiet)?;
+                let (image, s, _) = on.walk(&caster)?.render(camera, &table, &args.gpu_table, fast_settings, &quiet)?;
                 (image, s.ms, Some(s.lost_rays), None)
             }
             projection => {

@@ -34,6 +34,8 @@ pub struct Args {
     interpolation: String,
     #[arg(long, default_value = "cpu", value_parser = backend::CHOICES, help = backend::HELP)]
     backend: String,
+    #[arg(long, default_value = "buffer", value_parser = backend::GPU_TABLES, help = backend::GPU_TABLE_HELP)]
+    gpu_table: String,
     /// For timing: render this many frames after one warm-up frame; the stats report the fastest
     /// (`ms`, `gpu_ms`) and the median (`median_ms`).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
@@ -158,7 +160,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let caster = Raycaster::new(mesh, field)?.with_isosurfaces(args.isos.clone())?;
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
-            Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, table, settings, args.frames, &progress)?,
+            Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, (table, &args.gpu_table), settings, args.frames, &progress)?,
             _ => {
                 let (image, stats) = caster.render(camera, integrator, settings, &progress);
                 let json = serde_json::to_value(&stats)?;
@@ -202,19 +204,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn timed_raycast(
     walk: &backend::Walk,
     camera: &tetvr::camera::Camera,
-    table: &tetvr::optics::PreintegrationTable,
+    (table, gpu_table): (&tetvr::optics::PreintegrationTable, &str),
     settings: RaycastSettings,
     frames: u32,
     progress: &(dyn Fn(u64) + Sync),
 ) -> anyhow::Result<(tetvr::image::Image, tetvr::raycast::RenderStats, serde_json::Value)> {
     if frames == 1 {
-        return walk.render(camera, table, settings, progress);
+        return walk.render(camera, table, gpu_table, settings, progress);
     }
     let quiet = |_: u64| {};
-    walk.render(camera, table, settings, &quiet)?;
+    walk.render(camera, table, gpu_table, settings, &quiet)?;
     let mut runs = Vec::new();
     for _ in 0..frames {
-        runs.push(walk.render(camera, table, settings, &quiet)?);
+        runs.push(walk.render(camera, table, gpu_table, settings, &quiet)?);
     }
     let mut ms: Vec<f64> = runs.iter().map(|r| r.1.ms).collect();
     ms.sort_by(f64::total_cmp);

@@ -10,7 +10,8 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     /// Compiled once per device: a driver may take seconds to compile the walk (lavapipe does).
-    pub(crate) raycast_pipeline: std::sync::OnceLock<wgpu::ComputePipeline>,
+    /// The walk reading its table from a buffer, and from a texture.
+    pub(crate) raycast_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
 }
 
 fn instance() -> wgpu::Instance {
@@ -30,8 +31,9 @@ impl GpuContext {
         .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e}): {NO_GPU}")))?;
         let info = adapter.get_info();
         let limits = adapter.limits();
-        // Timestamps, where the adapter has them, time the shaders alone (`gpu_ms`).
-        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        // Timestamps, where the adapter has them, time the shaders alone (`gpu_ms`); f32 textures can
+        // hold the pre-integration table where they can be filtered.
+        let features = adapter.features() & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_FILTERABLE);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("tetvr"),
             required_features: features,
@@ -39,7 +41,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("{} ({:?}): cannot open a device: {e}", info.name, info.backend)))?;
-        Ok(GpuContext { info, limits, device, queue, raycast_pipeline: Default::default() })
+        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default() })
     }
 
     /// One line naming the adapter, its driver and backend.

@@ -5,4 +5,4 @@ mod context;
 pub mod raycast;
 
 pub use context::{adapters, GpuContext};
-pub use raycast::{GpuRaycaster, GpuRenderStats, GpuTable};
+pub use raycast::{GpuRaycaster, GpuRenderStats, GpuTable, TableKind};

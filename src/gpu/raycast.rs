@@ -18,12 +18,46 @@ use crate::{Error, Result};
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
+/// How the walk reads the pre-integration table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableKind {
+    /// A storage buffer of the CPU's f32 entries, interpolated with the CPU's arithmetic (the default:
+    /// the same picture as the CPU to f32 rounding).
+    Buffer,
+    /// A 3D Rgba16Float texture, interpolated by the sampler (filterable on every device).
+    TextureF16,
+    /// A 3D Rgba32Float texture, interpolated by the sampler (needs FLOAT32_FILTERABLE).
+    TextureF32,
+}
+
+impl TableKind {
+    pub const NAMES: [&'static str; 3] = ["buffer", "texture-f16", "texture-f32"];
+
+    pub fn parse(name: &str) -> Option<TableKind> {
+        Some(match name {
+            "buffer" => TableKind::Buffer,
+            "texture-f16" => TableKind::TextureF16,
+            "texture-f32" => TableKind::TextureF32,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    fn is_texture(self) -> bool {
+        self != TableKind::Buffer
+    }
+}
+
 /// The shader: the shared layouts and stages, then the walk (WGSL has no includes).
-pub fn shader_source() -> String {
+pub fn shader_source(table: TableKind) -> String {
     [
         include_str!("../../shaders/common/layout.wgsl"),
         include_str!("../../shaders/common/plucker.wgsl"),
         include_str!("../../shaders/common/preintegration.wgsl"),
+        if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/common/bvh.wgsl"),
         include_str!("../../shaders/raycast.wgsl"),
@@ -34,16 +68,86 @@ pub fn shader_source() -> String {
 /// The pre-integration table on the device.
 pub struct GpuTable {
     header: layout::TableHeader,
-    buffer: wgpu::Buffer,
+    kind: TableKind,
+    binding: TableBinding,
+}
+
+enum TableBinding {
+    Buffer(wgpu::Buffer),
+    Texture(wgpu::TextureView, wgpu::Sampler),
 }
 
 impl GpuTable {
-    pub fn upload(gpu: &GpuContext, table: &PreintegrationTable) -> Result<GpuTable> {
-        let bytes: &[u8] = bytemuck::cast_slice(&table.data);
-        check_size(gpu, "the pre-integration table", bytes.len() as u64)?;
-        let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("table"), contents: bytes, usage: wgpu::BufferUsages::STORAGE });
-        Ok(GpuTable { header: table.header, buffer })
+    pub fn upload(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<GpuTable> {
+        let binding = match kind {
+            TableKind::Buffer => {
+                let bytes: &[u8] = bytemuck::cast_slice(&table.data);
+                check_size(gpu, "the pre-integration table", bytes.len() as u64)?;
+                TableBinding::Buffer(gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("table"), contents: bytes, usage: wgpu::BufferUsages::STORAGE }))
+            }
+            TableKind::TextureF16 | TableKind::TextureF32 => texture(gpu, table, kind)?,
+        };
+        Ok(GpuTable { header: table.header, kind, binding })
     }
+
+    pub fn kind(&self) -> TableKind {
+        self.kind
+    }
+
+    fn bytes(&self) -> u64 {
+        match &self.binding {
+            TableBinding::Buffer(b) => b.size(),
+            TableBinding::Texture(v, _) => {
+                let t = v.texture();
+                let texel = if self.kind == TableKind::TextureF16 { 8 } else { 16 };
+                (t.width() * t.height() * t.depth_or_array_layers()) as u64 * texel
+            }
+        }
+    }
+}
+
+/// The table as a filtered 3D texture: x the length, y s_back, z s_front, as `data` is laid out.
+fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<TableBinding> {
+    let (ns, nl) = (table.header.n_scalar, table.header.n_length);
+    let f32_texture = kind == TableKind::TextureF32;
+    if f32_texture && !gpu.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) {
+        return Err(Error::Gpu(format!("{} cannot filter Rgba32Float textures (no FLOAT32_FILTERABLE): use --gpu-table texture-f16 or buffer", gpu.info.name)));
+    }
+    let max = gpu.device.limits().max_texture_dimension_3d;
+    if ns.max(nl) > max {
+        return Err(Error::Gpu(format!("a {ns}x{ns}x{nl} table is past {}'s largest 3D texture ({max} per side): use --gpu-table buffer", gpu.info.name)));
+    }
+    let size = wgpu::Extent3d { width: nl, height: ns, depth_or_array_layers: ns };
+    let (format, bytes): (wgpu::TextureFormat, Vec<u8>) = if f32_texture {
+        (wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&table.data).to_vec())
+    } else {
+        let halves: Vec<u16> = table.data.iter().flatten().map(|&v| half::f16::from_f32(v).to_bits()).collect();
+        (wgpu::TextureFormat::Rgba16Float, bytemuck::cast_slice(&halves).to_vec())
+    };
+    let texel = if f32_texture { 16 } else { 8 };
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("table"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    gpu.queue.write_texture(
+        texture.as_image_copy(),
+        &bytes,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nl * texel), rows_per_image: Some(ns) },
+        size,
+    );
+    let sampler = gpu.device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("table"),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    Ok(TableBinding::Texture(texture.create_view(&Default::default()), sampler))
 }
 
 /// The CPU's `RenderStats` and what only the GPU has.
@@ -59,12 +163,13 @@ pub struct GpuRenderStats {
     pub upload_ms: f64,
     /// Device memory of the walk's mesh data (vertices, cells, cell values, BVH, boundary), per tet.
     pub device_bytes_per_tet: f64,
+    /// How the table was read: buffer, texture-f16 or texture-f32.
+    pub gpu_table: &'static str,
 }
 
 pub struct GpuRaycaster<'a> {
     gpu: &'a GpuContext,
     mesh: &'a crate::TetMesh,
-    pipeline: wgpu::ComputePipeline,
     vertices: wgpu::Buffer,
     cells: wgpu::Buffer,
     cell_values: wgpu::Buffer,
@@ -165,7 +270,6 @@ impl<'a> GpuRaycaster<'a> {
             nodes: storage(gpu, "the boundary BVH", &bvh.nodes)?,
             boundary: storage(gpu, "the boundary faces", &boundary)?,
             node_count: bvh.nodes.len() as u32,
-            pipeline: pipeline(gpu)?.clone(),
             gpu,
             mesh,
             flags,
@@ -221,14 +325,24 @@ impl<'a> GpuRaycaster<'a> {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary, &table.buffer, &image, &counters];
+        let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
+        let pipeline = pipeline(gpu, table.kind)?;
         scoped(gpu, "running the raycast shader", || {
-            let entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
-            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &self.pipeline.get_bind_group_layout(0), entries: &entries });
+            let mut entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            match &table.binding {
+                TableBinding::Buffer(b) => entries.push(wgpu::BindGroupEntry { binding: 7, resource: b.as_entire_binding() }),
+                TableBinding::Texture(view, sampler) => {
+                    entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) });
+                    entries.push(wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(sampler) });
+                }
+            }
+            entries.push(wgpu::BindGroupEntry { binding: 8, resource: image.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast") });
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("raycast"), timestamp_writes: timer.as_ref().map(Timer::writes) });
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &bind_group, &[]);
                 pass.dispatch_workgroups(camera.width.div_ceil(8), camera.height.div_ceil(8), 1);
             }
@@ -255,7 +369,7 @@ impl<'a> GpuRaycaster<'a> {
             lost_rays: counts.lost_rays as u64,
             stuck_rays: counts.stuck_rays as u64,
             million_steps_per_s: steps as f64 / (gpu_ms.unwrap_or(ms) * 1e3),
-            bytes_per_tet: (self.host_bytes as u64 + table.buffer.size()) as f64 / self.mesh.tet_count() as f64,
+            bytes_per_tet: (self.host_bytes as u64 + table.bytes()) as f64 / self.mesh.tet_count() as f64,
             setup_ms: self.setup_ms,
             convex: self.flags & layout::FLAG_CONVEX != 0,
         };
@@ -265,18 +379,20 @@ impl<'a> GpuRaycaster<'a> {
             gpu_ms,
             upload_ms: self.upload_ms,
             device_bytes_per_tet: self.device_bytes as f64 / self.mesh.tet_count() as f64,
+            gpu_table: table.kind.name(),
         };
         Ok((out, stats))
     }
 }
 
-/// The walk's pipeline, compiled on first use.
-fn pipeline(gpu: &GpuContext) -> Result<&wgpu::ComputePipeline> {
-    if let Some(p) = gpu.raycast_pipeline.get() {
+/// The walk's pipeline for this kind of table, compiled on first use.
+fn pipeline(gpu: &GpuContext, table: TableKind) -> Result<&wgpu::ComputePipeline> {
+    let cached = &gpu.raycast_pipelines[table.is_texture() as usize];
+    if let Some(p) = cached.get() {
         return Ok(p);
     }
     let module = scoped(gpu, "compiling shaders/raycast.wgsl", || {
-        gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("raycast.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source().into()) })
+        gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("raycast.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source(table).into()) })
     })?;
     let pipeline = scoped(gpu, "building the raycast pipeline", || {
         gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -288,7 +404,7 @@ fn pipeline(gpu: &GpuContext) -> Result<&wgpu::ComputePipeline> {
             cache: None,
         })
     })?;
-    Ok(gpu.raycast_pipeline.get_or_init(|| pipeline))
+    Ok(cached.get_or_init(|| pipeline))
 }
 
 impl IsoLayerLayout {
@@ -369,7 +485,7 @@ mod tests {
 
     #[test]
     fn the_wgsl_structs_have_the_rust_layouts_offsets() {
-        let module = naga::front::wgsl::parse_str(&shader_source()).expect("the shader parses");
+        let module = naga::front::wgsl::parse_str(&shader_source(TableKind::Buffer)).expect("the shader parses");
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let layouts = [
