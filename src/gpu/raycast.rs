@@ -80,12 +80,8 @@ enum TableBinding {
 impl GpuTable {
     pub fn upload(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<GpuTable> {
         let binding = match kind {
-            TableKind::Buffer => {
-                let bytes: &[u8] = bytemuck::cast_slice(&table.data);
-                check_size(gpu, "the pre-integration table", bytes.len() as u64)?;
-                TableBinding::Buffer(gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("table"), contents: bytes, usage: wgpu::BufferUsages::STORAGE }))
-            }
-            TableKind::TextureF16 | TableKind::TextureF32 => texture(gpu, table, kind)?,
+            TableKind::Buffer => TableBinding::Buffer(storage(gpu, "the pre-integration table", &table.data)?),
+            TableKind::TextureF16 | TableKind::TextureF32 => scoped(gpu, "uploading the pre-integration table", || texture(gpu, table, kind))??,
         };
         Ok(GpuTable { header: table.header, kind, binding })
     }
@@ -219,7 +215,9 @@ fn storage<T: bytemuck::Pod + bytemuck::Zeroable>(gpu: &GpuContext, label: &str,
     let data = if data.is_empty() { &one[..] } else { data };
     let bytes: &[u8] = bytemuck::cast_slice(data);
     check_size(gpu, label, bytes.len() as u64)?;
-    Ok(gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE }))
+    scoped(gpu, &format!("uploading {label}"), || {
+        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE })
+    })
 }
 
 impl<'a> GpuRaycaster<'a> {
@@ -295,7 +293,7 @@ impl<'a> GpuRaycaster<'a> {
             Start::Inside { tet, weights } => Some((tet, self.mesh.tets()[tet as usize], weights)),
             Start::Outside => None,
         };
-        let mut isos = [IsoLayerLayout::zeroed_layer(); MAX_ISO_LAYERS];
+        let mut isos: [IsoLayerLayout; MAX_ISO_LAYERS] = [bytemuck::Zeroable::zeroed(); MAX_ISO_LAYERS];
         isos[..self.isos.len()].copy_from_slice(&self.isos);
         let params = WalkParams {
             table: table.header,
@@ -308,23 +306,24 @@ impl<'a> GpuRaycaster<'a> {
             _pad: [0; 2],
             isos,
         };
-        let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
-        let camera_buffer = uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start)));
-        let params_buffer = uniform("walk", bytemuck::bytes_of(&params));
         let image_bytes = pixels * 16;
-        let image = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("image"), size: image_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
-        let counters = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("counters"),
-            contents: bytemuck::bytes_of(&WalkCounters::default()),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        });
-        let timer = Timer::new(gpu);
-        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: image_bytes + 16 + Timer::BYTES,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu))?;
+        let (camera_buffer, params_buffer, image, counters, readback) = scoped(gpu, "allocating the frame's buffers", || {
+            let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
+            let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+            (
+                uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))),
+                uniform("walk", bytemuck::bytes_of(&params)),
+                gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("image"), size: image_bytes, usage: storage, mapped_at_creation: false }),
+                gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("counters"), contents: bytemuck::bytes_of(&WalkCounters::default()), usage: storage }),
+                gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("readback"),
+                    size: image_bytes + 16 + Timer::BYTES,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+            )
+        })?;
         let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
         let pipeline = pipeline(gpu, table.kind)?;
         scoped(gpu, "running the raycast shader", || {
@@ -405,12 +404,6 @@ fn pipeline(gpu: &GpuContext, table: TableKind) -> Result<&wgpu::ComputePipeline
         })
     })?;
     Ok(cached.get_or_init(|| pipeline))
-}
-
-impl IsoLayerLayout {
-    fn zeroed_layer() -> IsoLayerLayout {
-        bytemuck::Zeroable::zeroed()
-    }
 }
 
 /// How long a frame may take before the device is declared hung (the walk's loops are all bounded,
