@@ -52,7 +52,7 @@ impl Backend {
         match self {
             Backend::Cpu => Ok(Walk::Cpu(caster)),
             #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu) => Ok(Walk::Gpu(gpu, tetvr::gpu::GpuRaycaster::new(gpu, caster)?)),
+            Backend::Gpu(gpu) => Ok(Walk::Gpu(gpu, Box::new(tetvr::gpu::GpuRaycaster::new(gpu, caster)?))),
         }
     }
 }
@@ -61,7 +61,7 @@ impl Backend {
 pub enum Walk<'a> {
     Cpu(&'a Raycaster<'a>),
     #[cfg(feature = "gpu")]
-    Gpu(&'a tetvr::gpu::GpuContext, tetvr::gpu::GpuRaycaster<'a>),
+    Gpu(&'a tetvr::gpu::GpuContext, Box<tetvr::gpu::GpuRaycaster<'a>>),
 }
 
 impl Walk<'_> {

@@ -33,6 +33,9 @@ pub struct Args {
     json: Option<PathBuf>,
 }
 
+/// One measured frame: the picture, its milliseconds, and (ray casting) lost and stuck rays.
+type Frame = (Image, f64, Option<(u64, u64)>);
+
 #[derive(Serialize, Clone)]
 struct Row {
     method: String,
@@ -57,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (reference, _) = caster.render(camera, Integrator::Exact(tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     let mut rows = Vec::new();
     // Each configuration: the fastest of `runs` renders, the error of the last against the reference.
-    let mut measure = |method: String, family: &'static str, setup_ms: f64, render: &dyn Fn() -> anyhow::Result<(Image, f64, Option<(u64, u64)>)>| -> anyhow::Result<()> {
+    let mut measure = |method: String, family: &'static str, setup_ms: f64, render: &dyn Fn() -> anyhow::Result<Frame>| -> anyhow::Result<()> {
         let mut best = f64::INFINITY;
         let mut last = None;
         for _ in 0..args.runs.max(1) {
@@ -89,7 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // may finish compiling a pipeline at its first dispatch).
     if !matches!(backend, Backend::Cpu) {
         let walk = backend.walk(&caster)?;
-        let gpu_cast = |table: &PreintegrationTable, kind: &str| -> anyhow::Result<(Image, f64, Option<(u64, u64)>)> {
+        let gpu_cast = |table: &PreintegrationTable, kind: &str| -> anyhow::Result<Frame> {
             let (img, s, _) = walk.render(camera, table, kind, RaycastSettings { early_termination: args.early_termination, ..Default::default() }, &quiet)?;
             Ok((img, s.ms, Some((s.lost_rays, s.stuck_rays))))
         };
