@@ -5,14 +5,13 @@
 #![cfg(feature = "gpu")]
 
 mod common;
-use common::{fixture, shared_data};
+use common::{field_tf, fixture, shared_data, table, top_down};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::gpu::{GpuContext, GpuRaycaster, GpuRenderStats, GpuTable, TableKind};
 use tetvr::image::Image;
 use tetvr::mesh::generate::{structured_grid, GridSplit};
-use tetvr::optics::preintegration::TableSize;
-use tetvr::optics::{PreintegrationTable, TransferFunction};
+use tetvr::optics::TransferFunction;
 use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster, RenderStats};
 use tetvr::{FieldSelection, TetMesh};
 
@@ -38,19 +37,6 @@ fn gpu() -> Option<&'static GpuContext> {
     GPU.get_or_init(open).as_ref()
 }
 
-fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
-    let (lo, hi) = mesh.field(field).unwrap().range();
-    let (lo, hi) = (lo as f64, hi as f64);
-    let (b, h) = mesh.bounds();
-    let span = hi - lo;
-    TransferFunction::new(
-        &[(lo, [0.1, 0.2, 0.9]), (lo + 0.5 * span, [0.9, 0.9, 0.2]), (hi, [0.9, 0.1, 0.1])],
-        &[(lo, 0.05), (lo + 0.4 * span, 0.6), (lo + 0.6 * span, 0.1), (hi, 0.8)],
-        (h - b).length() / 8.0,
-    )
-    .unwrap()
-}
-
 struct Both {
     cpu: Image,
     cpu_stats: RenderStats,
@@ -59,8 +45,7 @@ struct Both {
 }
 
 fn render_both(gpu: &GpuContext, mesh: &TetMesh, field: &str, tf: &TransferFunction, camera: &Camera, isos: &[IsoLayer], ert: f64) -> Both {
-    let (lo, hi) = mesh.field(field).unwrap().range();
-    let table = PreintegrationTable::build(tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap();
+    let table = table(mesh, field, tf);
     let caster = Raycaster::new(mesh, field).unwrap().with_isosurfaces(isos.to_vec()).unwrap();
     let settings = RaycastSettings { early_termination: ert, ..Default::default() };
     let (cpu, cpu_stats) = caster.render(camera, Integrator::Table(&table), settings, &|_| {});
@@ -137,11 +122,6 @@ fn the_real_meshes_give_the_cpu_picture() {
     }
 }
 
-/// An orthographic camera looking straight down -z whose pixel centres sit at x, y = odd / width.
-fn top_down(width: u32) -> Camera {
-    Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width, height: width }
-}
-
 #[test]
 fn rays_exactly_along_grid_edges_and_through_vertices_are_never_lost() {
     let Some(gpu) = gpu() else { return };
@@ -209,8 +189,7 @@ fn a_texture_table_filtered_by_the_sampler_stays_within_the_bounds() {
     let Some(gpu) = gpu() else { return };
     let mesh = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
     let tf = field_tf(&mesh, "wave");
-    let (lo, hi) = mesh.field("wave").unwrap().range();
-    let table = PreintegrationTable::build(&tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap();
+    let table = table(&mesh, "wave", &tf);
     let caster = Raycaster::new(&mesh, "wave").unwrap();
     let camera = perspective(&mesh, 20.0, 30.0, 40);
     let settings = RaycastSettings::default();

@@ -3,7 +3,7 @@
 //! near plane, and strong perspective.
 
 mod common;
-use common::fixture;
+use common::{field_tf, fixture};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::image::Image;
@@ -30,19 +30,6 @@ fn raycast(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator)
     let (image, stats) = caster.render(camera, integrator, RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
     image
-}
-
-fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
-    let (lo, hi) = mesh.field(field).unwrap().range();
-    let (lo, hi) = (lo as f64, hi as f64);
-    let (b, h) = mesh.bounds();
-    let span = hi - lo;
-    TransferFunction::new(
-        &[(lo, [0.1, 0.2, 0.9]), (lo + 0.5 * span, [0.9, 0.9, 0.2]), (hi, [0.9, 0.1, 0.1])],
-        &[(lo, 0.05), (lo + 0.4 * span, 0.6), (lo + 0.6 * span, 0.1), (hi, 0.8)],
-        (h - b).length() / 8.0,
-    )
-    .unwrap()
 }
 
 fn load(name: &str, field: &str) -> TetMesh {

@@ -3,7 +3,7 @@
 //! boundaries, far-from-origin coordinates.
 
 mod common;
-use common::{fixture, shared_data};
+use common::{field_tf, fixture, shared_data, table, top_down};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::image::Image;
@@ -18,37 +18,6 @@ fn no_progress(_: u64) {}
 fn render(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator, ert: f64) -> (Image, RenderStats) {
     let rc = Raycaster::new(mesh, field).unwrap();
     rc.render(camera, integrator, RaycastSettings { early_termination: ert, ..Default::default() }, &no_progress)
-}
-
-fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
-    let (lo, hi) = mesh.field(field).unwrap().range();
-    let (lo, hi) = (lo as f64, hi as f64);
-    let (b, h) = mesh.bounds();
-    let unit = (h - b).length() / 8.0;
-    let span = hi - lo;
-    TransferFunction::new(
-        &[(lo, [0.1, 0.2, 0.9]), (lo + 0.5 * span, [0.9, 0.9, 0.2]), (hi, [0.9, 0.1, 0.1])],
-        &[(lo, 0.05), (lo + 0.4 * span, 0.6), (lo + 0.6 * span, 0.1), (hi, 0.8)],
-        unit,
-    )
-    .unwrap()
-}
-
-fn table(mesh: &TetMesh, field: &str, tf: &TransferFunction) -> PreintegrationTable {
-    let (lo, hi) = mesh.field(field).unwrap().range();
-    PreintegrationTable::build(tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap()
-}
-
-/// An orthographic camera looking straight down -z whose pixel centres sit at x, y = odd / width.
-fn top_down(width: u32) -> Camera {
-    Camera {
-        eye: DVec3::new(0.0, 0.0, 5.0),
-        target: DVec3::ZERO,
-        up: DVec3::Y,
-        projection: Projection::Orthographic { half_height: 1.0 },
-        width,
-        height: width,
-    }
 }
 
 #[test]

@@ -1,5 +1,10 @@
 #![allow(dead_code)]
+use glam::DVec3;
 use std::path::{Path, PathBuf};
+use tetvr::camera::{Camera, Projection};
+use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::{PreintegrationTable, TransferFunction};
+use tetvr::TetMesh;
 
 pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
@@ -14,4 +19,30 @@ pub fn shared_data(name: &str) -> Option<PathBuf> {
         eprintln!("skipped: {} is absent (the real meshes live in ../shared/data beside the project)", p.display());
         None
     }
+}
+
+/// A transfer function with structure over the field's range (two colour ramps, an opacity bump and
+/// dip), its unit an eighth of the bounding-box diagonal: what the renderer tests compare methods on.
+pub fn field_tf(mesh: &TetMesh, field: &str) -> TransferFunction {
+    let (lo, hi) = mesh.field(field).unwrap().range();
+    let (lo, hi) = (lo as f64, hi as f64);
+    let (b, h) = mesh.bounds();
+    let span = hi - lo;
+    TransferFunction::new(
+        &[(lo, [0.1, 0.2, 0.9]), (lo + 0.5 * span, [0.9, 0.9, 0.2]), (hi, [0.9, 0.1, 0.1])],
+        &[(lo, 0.05), (lo + 0.4 * span, 0.6), (lo + 0.6 * span, 0.1), (hi, 0.8)],
+        (h - b).length() / 8.0,
+    )
+    .unwrap()
+}
+
+/// The default-size table over the field's range.
+pub fn table(mesh: &TetMesh, field: &str, tf: &TransferFunction) -> PreintegrationTable {
+    let (lo, hi) = mesh.field(field).unwrap().range();
+    PreintegrationTable::build(tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default()).unwrap()
+}
+
+/// An orthographic camera looking straight down -z whose pixel centres sit at x, y = odd / width.
+pub fn top_down(width: u32) -> Camera {
+    Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width, height: width }
 }
