@@ -5,7 +5,7 @@
 #![cfg(feature = "gpu")]
 
 mod common;
-use common::{field_tf, fixture, shared_data, table, top_down};
+use common::{field_tf, fixture, flat_tets_scene, shared_data, table, top_down};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::gpu::{GpuContext, GpuRaycaster, GpuRenderStats, GpuTable, TableKind};
@@ -160,14 +160,7 @@ fn a_camera_inside_the_mesh_starts_in_the_tet_around_the_eye() {
 #[test]
 fn disjoint_flat_tets_never_trap_a_ray() {
     let Some(gpu) = gpu() else { return };
-    let mut points = Vec::new();
-    for z in [0.0, 0.5] {
-        points.extend([[-1.0, -1.0, z], [1.0, -1.0, z], [0.0, 1.0, z], [0.1, 0.0, z + 1e-13]]);
-    }
-    let field = tetvr::Field { name: "f".into(), association: tetvr::Association::Point, components: 1, values: vec![1.0; 8] };
-    let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [4, 5, 6, 7]], vec![field]).unwrap();
-    let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
-    let camera = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::new(0.0, 0.0, 0.25), up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
+    let (mesh, tf, camera) = flat_tets_scene();
     let b = render_both(gpu, &mesh, "f", &tf, &camera, &[], 1.0);
     assert_same_picture(&b, "two flat tets");
     assert!(b.gpu_stats.render.tet_steps >= 200, "most rays cross both tets: {:?}", b.gpu_stats.render);

@@ -3,7 +3,7 @@
 //! boundaries, far-from-origin coordinates.
 
 mod common;
-use common::{field_tf, fixture, shared_data, table, top_down};
+use common::{field_tf, fixture, flat_tets_scene, shared_data, table, top_down};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::image::Image;
@@ -212,14 +212,7 @@ fn flat_tets_thinner_than_the_reentry_slack_never_trap_a_ray() {
     // Two separate near-flat tets (1e-13 thick, far below the 1e-9 re-entry slack) one above the other:
     // a ray leaves each through its back face at almost the depth it entered, and the next entry search
     // must not find the same face again.
-    let mut points = Vec::new();
-    for z in [0.0, 0.5] {
-        points.extend([[-1.0, -1.0, z], [1.0, -1.0, z], [0.0, 1.0, z], [0.1, 0.0, z + 1e-13]]);
-    }
-    let field = tetvr::Field { name: "f".into(), association: tetvr::Association::Point, components: 1, values: vec![1.0; 8] };
-    let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [4, 5, 6, 7]], vec![field]).unwrap();
-    let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
-    let camera = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::new(0.0, 0.0, 0.25), up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
+    let (mesh, tf, camera) = flat_tets_scene();
     let rc = Raycaster::new(&mesh, "f").unwrap();
     let (_, stats) = rc.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, max_steps: 1000 }, &no_progress);
     assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{stats:?}");
