@@ -124,3 +124,22 @@ fn a_translated_mesh_keeps_its_f32_positions() {
         }
     }
 }
+
+#[test]
+fn grid_level_field_data_is_metadata_not_an_error() {
+    let mesh = tetvr::load(&fixture("real_world/field_data.vtu"), &FieldSelection::All).unwrap();
+    assert_eq!(mesh.tet_count(), 5);
+    let values = &mesh.field("Nodal Stress").unwrap().values;
+    assert_eq!(values[7], 6.0, "x + 2y + 3z at (1, 1, 1)");
+    let metadata: Vec<(&str, &[f64])> = mesh.report().metadata.iter().map(|m| (m.name.as_str(), m.values.as_slice())).collect();
+    // The String array is skipped; the numeric ones are kept by name.
+    assert_eq!(metadata, [("TimeValue", &[0.25][..]), ("Step", &[7.0][..])]);
+}
+
+#[test]
+fn legacy_array_names_decode_vtk_escapes_and_dataset_field_data_is_kept() {
+    let mesh = tetvr::load(&fixture("real_world/escaped_names.vtk"), &FieldSelection::Names(vec!["Nodal Stress".into()])).unwrap();
+    assert_eq!(mesh.field("Nodal Stress").unwrap().values[7], 6.0);
+    let time = &mesh.report().metadata[0];
+    assert_eq!((time.name.as_str(), time.values.as_slice()), ("TIME", &[1.5][..]));
+}

@@ -120,5 +120,10 @@ fn print_table(i: &Info) {
             f.max
         );
     }
+    for (k, m) in r.metadata.iter().enumerate() {
+        let shown: Vec<String> = m.values.iter().take(8).map(|v| v.to_string()).collect();
+        let more = if m.values.len() > 8 { format!(" ... ({} values)", m.values.len()) } else { String::new() };
+        println!("{}{} = {}{more}", if k == 0 { "metadata        " } else { "                " }, m.name, shown.join(", "));
+    }
     println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
 }

@@ -7,6 +7,31 @@ use crate::error::Result;
 use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
 use std::path::Path;
 
+/// Dataset-level FIELD arrays up to this many values are kept as metadata (time values, globals).
+const MAX_METADATA_VALUES: usize = 1 << 16;
+
+/// An array name as VTK writes it: `%XX` (two hex digits) stands for the byte 0xXX, so names with spaces
+/// survive the whitespace-separated format ("Nodal%20Stress" is "Nodal Stress"), as vtkDataReader reads it.
+fn decode_name(token: &str) -> String {
+    let bytes = token.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = bytes.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok()).and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (bytes[i], hex) {
+            (b'%', Some(b)) => {
+                out.push(b);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
 /// Legacy VTK type names.
 fn scalar_type(name: &str) -> Option<Scalar> {
     Some(match name.to_ascii_lowercase().as_str() {
@@ -118,7 +143,7 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
             "CELL_DATA" => association = Some((Association::Cell, r.count("the cell data count")?)),
             "SCALARS" => {
                 let (assoc, n) = data_block(&r, association, "SCALARS")?;
-                let name = r.c.token("an array name")?.to_string();
+                let name = decode_name(r.c.token("an array name")?);
                 let ty = r.scalar_type()?;
                 // An optional component count, then an optional LOOKUP_TABLE line.
                 let mut components = 1;
@@ -141,7 +166,7 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
             }
             kw @ ("VECTORS" | "NORMALS" | "TENSORS") => {
                 let (assoc, n) = data_block(&r, association, kw)?;
-                let name = r.c.token("an array name")?.to_string();
+                let name = decode_name(r.c.token("an array name")?);
                 let ty = r.scalar_type()?;
                 let k = if kw == "TENSORS" { 9 } else { 3 };
                 read_field(&mut r, &mut raw, selection, &name, assoc, n, k, ty)?;
@@ -168,14 +193,18 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
                 r.c.token("a field data name")?;
                 let arrays = r.count("the array count")?;
                 for _ in 0..arrays {
-                    let name = r.c.token("an array name")?.to_string();
+                    let name = decode_name(r.c.token("an array name")?);
                     let components = r.count("the component count")?;
                     let tuples = r.count("the tuple count")?;
                     let ty = r.scalar_type()?;
                     match association {
-                        // Dataset-level FIELD data (before POINTS): time stamps and such, not per point.
                         Some((assoc, n)) if tuples == n => {
                             read_field(&mut r, &mut raw, selection, &name, assoc, n, components, ty)?
+                        }
+                        // Dataset-level FIELD data (before POINTS): time values and such, kept as metadata.
+                        None if components * tuples <= MAX_METADATA_VALUES => {
+                            let values = r.numbers(components * tuples, ty, &name)?;
+                            raw.metadata.push((name, values));
                         }
                         _ => r.skip_numbers(components * tuples, ty, &name)?,
                     }
@@ -261,4 +290,19 @@ fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u64>)> {
         return Err(r.c.error(format!("CELLS: the list size is {b} but the cells use {i}")));
     }
     Ok((offsets, connectivity))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decode_name;
+
+    #[test]
+    fn percent_escapes_in_array_names_decode_as_vtk_writes_them() {
+        assert_eq!(decode_name("Nodal%20Stress"), "Nodal Stress");
+        assert_eq!(decode_name("a%25b%2fc"), "a%b/c");
+        // Not an escape: kept as written.
+        assert_eq!(decode_name("100%"), "100%");
+        assert_eq!(decode_name("x%zz"), "x%zz");
+        assert_eq!(decode_name("Pressure"), "Pressure");
+    }
 }

@@ -36,6 +36,8 @@ enum Section {
     Cells,
     PointData,
     CellData,
+    /// Grid-level `<FieldData>` (time values, global variables): metadata, not per point or cell.
+    FieldData,
     Other,
 }
 
@@ -73,6 +75,8 @@ struct File<'a> {
     /// Appended bytes after the `_`, and whether they are base64 text.
     appended: Option<(&'a [u8], bool)>,
     pieces: Vec<Piece<'a>>,
+    /// The arrays of `<FieldData>` blocks, wherever they stand.
+    field_data: Vec<ArrayDesc<'a>>,
 }
 
 fn attr(e: &BytesStart, key: &str) -> Option<String> {
@@ -85,6 +89,9 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
     for piece in &file.pieces {
         append_piece(&file, piece, &mut raw, selection)?;
     }
+    for a in &file.field_data {
+        raw.metadata.push((a.name.clone(), file.values(a, None)?));
+    }
     Ok(raw)
 }
 
@@ -94,7 +101,7 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
     let appended_at = find(data, b"<AppendedData");
     let xml = &data[..appended_at.unwrap_or(data.len())];
     let mut reader = quick_xml::Reader::from_reader(xml);
-    let mut file = File { path, big_endian: false, header: Ty::U32, compressed: false, appended: None, pieces: Vec::new() };
+    let mut file = File { path, big_endian: false, header: Ty::U32, compressed: false, appended: None, pieces: Vec::new(), field_data: Vec::new() };
     let mut seen_root = false;
     let mut closed_root = false;
     let mut section = Section::Other;
@@ -145,8 +152,13 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
                     b"Cells" => section = Section::Cells,
                     b"PointData" => section = Section::PointData,
                     b"CellData" => section = Section::CellData,
+                    b"FieldData" => section = Section::FieldData,
                     b"DataArray" => {
                         let ty_name = attr(&e, "type").unwrap_or_default();
+                        if section == Section::FieldData && scalar_type(&ty_name).is_none() {
+                            // Field data may hold strings (names, units): metadata tetvr does not show.
+                            continue;
+                        }
                         let ty = scalar_type(&ty_name).ok_or_else(|| err(at, format!("DataArray type '{ty_name}' is not a numeric type")))?;
                         let components = attr(&e, "NumberOfComponents").and_then(|v| v.parse().ok()).unwrap_or(1);
                         let format = attr(&e, "format").unwrap_or_else(|| "ascii".into());
@@ -185,7 +197,7 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
                         push_array(&mut file, desc, path, at)?;
                     }
                 }
-                b"Points" | b"Cells" | b"PointData" | b"CellData" => section = Section::Other,
+                b"Points" | b"Cells" | b"PointData" | b"CellData" | b"FieldData" => section = Section::Other,
                 b"VTKFile" => closed_root = true,
                 _ => {}
             },
@@ -216,6 +228,10 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
 }
 
 fn push_array<'a>(file: &mut File<'a>, desc: ArrayDesc<'a>, path: &Path, at: usize) -> Result<()> {
+    if desc.section == Section::FieldData {
+        file.field_data.push(desc);
+        return Ok(());
+    }
     let piece = file
         .pieces
         .last_mut()
@@ -266,6 +282,7 @@ impl File<'_> {
         self.pieces
             .iter()
             .flat_map(|p| &p.arrays)
+            .chain(&self.field_data)
             .filter_map(|a| match a.payload {
                 Payload::Appended(o) if o > offset => Some(o),
                 _ => None,

@@ -63,6 +63,9 @@ pub struct RawMesh {
     pub available_fields: Vec<(String, Association)>,
     /// Things the reader noticed that the user should know but that do not stop the load.
     pub warnings: Vec<String>,
+    /// Dataset-level values that belong to no point or cell (VTK's field data: time values, global
+    /// variables), by name.
+    pub metadata: Vec<(String, Vec<f64>)>,
 }
 
 impl RawMesh {

@@ -54,6 +54,15 @@ pub struct BuildReport {
     /// Tets given with negative orientation, reoriented.
     pub inverted_fixed: usize,
     pub warnings: Vec<String>,
+    /// The file's dataset-level values (VTK field data such as TimeValue), by name.
+    pub metadata: Vec<Metadata>,
+}
+
+/// One dataset-level array: a name and its values.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Metadata {
+    pub name: String,
+    pub values: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
