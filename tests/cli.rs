@@ -245,3 +245,36 @@ fn render_on_the_gpu_reports_the_adapter_and_the_cpu_stats_keys() {
     let d: Value = serde_json::from_str(&tetvr(&["diff", gpu_exr.to_str().unwrap(), cpu_exr.to_str().unwrap(), "--json"]).1).unwrap();
     assert!(d["rmse"].as_f64().unwrap() < 1e-4 && d["max_abs"].as_f64().unwrap() < 2.0 / 255.0, "{d}");
 }
+
+#[test]
+fn range_takes_values_or_percentiles_and_log_scale_refuses_a_field_with_values_at_or_below_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, stats) = (dir.path().join("r.png"), dir.path().join("r.json"));
+    let sphere = fixture("sphere.vtu");
+    let info = json(&["info", sphere.to_str().unwrap(), "--json"]);
+    let radius = info["fields"].as_array().unwrap().iter().find(|f| f["name"] == "radius").unwrap().clone();
+    let render = |extra: &[&str]| tetvr(&[&["render", sphere.to_str().unwrap(), "--size", "16x16", "-o", png.to_str().unwrap(), "--stats", stats.to_str().unwrap()], extra].concat());
+    // Ranges compare as f32, the precision of the field (and of info's percentiles).
+    let range = || -> Vec<f32> {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        v["range"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect()
+    };
+    assert_eq!(render(&["--field", "radius", "--range", "p2:p98"]).0, 0);
+    let p = &radius["percentiles"];
+    let at = |k: &str| p[k].as_f64().unwrap() as f32;
+    assert_eq!(range(), [at("p2"), at("p98")]);
+    assert_eq!(render(&["--field", "radius", "--range", "0.25:p50"]).0, 0);
+    assert_eq!(range(), [0.25, at("p50")]);
+    // Log scale: the range in the field's units, the transfer function over their log10 (the default
+    // scene's wavelet field is positive).
+    let (code, _, err) = tetvr(&["render", "--size", "16x16", "--scale", "log", "--range", "10:1000", "-o", png.to_str().unwrap(), "--stats", stats.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(range(), [1.0, 3.0]);
+    let (code, _, err) = render(&["--field", "wave", "--scale", "log"]);
+    assert_eq!(code, 2);
+    let min = info["fields"].as_array().unwrap().iter().find(|f| f["name"] == "wave").unwrap()["min"].as_f64().unwrap() as f32;
+    assert!(err.contains("values <= 0") && err.contains(&format!("minimum {min}")), "{err}");
+    let (code, _, err) = render(&["--field", "radius", "--range", "0.9:0.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("minimum (0.9) is above the maximum (0.1)"), "{err}");
+}

@@ -18,7 +18,7 @@ const METHODS: [&str; 6] = ["raycast", "raycast-gpu", "project", "project-centro
                         project-linear    projection with linear screen-space interpolation (VTK's)\n  \
                         reference         the f64 ground truth (always computed; shown when listed)\n\n\
                         The sheet has one column per method: the picture on top, below it the per-pixel error \
-                        against the reference (black 0, white at --scale); the reference's column shows the \
+                        against the reference (black 0, white at --error-scale); the reference's column shows the \
                         colour scale.\n\nExamples:\n  tetvr compare                                 the default scene: raycast, project, project-centroid, reference\n  \
                         tetvr compare mesh.vtu --field p --methods raycast,project --json")]
 pub struct Args {
@@ -38,8 +38,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0.99)]
     early_termination: f64,
     /// The error shown as white in the heat maps [default: the largest error of any method].
-    #[arg(long)]
-    scale: Option<f64>,
+    #[arg(long, value_name = "ERROR")]
+    error_scale: Option<f64>,
     /// Background behind the pictures, as R,G,B in 0..1 (sRGB).
     #[arg(long, default_value = "1,1,1", value_parser = parse_rgb)]
     background: [f32; 3],
@@ -108,7 +108,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
         panels.push((method.clone(), image));
     }
-    let scale = args.scale.unwrap_or_else(|| rows.iter().map(|r| r.max_abs).fold(0.0, f64::max)).max(1e-12);
+    let scale = args.error_scale.unwrap_or_else(|| rows.iter().map(|r| r.max_abs).fold(0.0, f64::max)).max(1e-12);
     sheet(&panels, &reference, scale, args.background).save(&args.output, [0.0; 3])?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);

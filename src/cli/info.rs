@@ -19,6 +19,17 @@ struct FieldInfo {
     components: usize,
     min: f32,
     max: f32,
+    /// The 2nd, 25th, 50th, 75th and 98th percentiles of the values, to choose a `--range` from.
+    percentiles: Percentiles,
+}
+
+#[derive(Serialize)]
+struct Percentiles {
+    p2: f32,
+    p25: f32,
+    p50: f32,
+    p75: f32,
+    p98: f32,
 }
 
 #[derive(Serialize)]
@@ -67,7 +78,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .iter()
             .map(|f| {
                 let (min, max) = f.range();
-                FieldInfo { name: f.name.clone(), association: f.association, components: f.components, min, max }
+                let p = |q: f64| f.percentile(q).unwrap_or(0.0);
+                let percentiles = Percentiles { p2: p(2.0), p25: p(25.0), p50: p(50.0), p75: p(75.0), p98: p(98.0) };
+                FieldInfo { name: f.name.clone(), association: f.association, components: f.components, min, max, percentiles }
             })
             .collect(),
         inverted_fixed: mesh.report().inverted_fixed,
@@ -111,13 +124,19 @@ fn print_table(i: &Info) {
     }
     for (k, f) in i.fields.iter().enumerate() {
         let comps = if f.components > 1 { format!(", magnitude of {} components", f.components) } else { String::new() };
+        let q = &f.percentiles;
         println!(
-            "{}{} ({}{comps})  [{}, {}]",
+            "{}{} ({}{comps})  [{}, {}]  p2 {} p25 {} p50 {} p75 {} p98 {}",
             if k == 0 { "fields          " } else { "                " },
             f.name,
             f.association,
             f.min,
-            f.max
+            f.max,
+            q.p2,
+            q.p25,
+            q.p50,
+            q.p75,
+            q.p98
         );
     }
     for (k, m) in r.metadata.iter().enumerate() {

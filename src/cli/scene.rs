@@ -4,6 +4,7 @@ use super::{load_input, print_warnings, Input};
 use std::path::PathBuf;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::opacity_unit::chord_unit;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::FieldSelection;
 
@@ -20,7 +21,9 @@ pub struct SceneArgs {
     /// Opacity at the top of the field range for presets (and JSON maps without opacity points).
     #[arg(long, default_value_t = 0.6)]
     pub max_opacity: f64,
-    /// The length a transfer-function opacity refers to, in world units [default: bounding-box diagonal / 20].
+    /// The length a transfer-function opacity refers to, in world units [default: the length for which a
+    /// ray through the mesh's mean chord (4 x volume / boundary area) reaches opacity 0.5, with the
+    /// field's volume-weighted mean extinction; diagonal / 20 where the field is transparent everywhere].
     #[arg(long)]
     pub opacity_unit: Option<f64>,
     /// Image size WIDTHxHEIGHT.
@@ -38,13 +41,64 @@ pub struct SceneArgs {
     /// Orthographic instead of perspective projection.
     #[arg(long)]
     pub ortho: bool,
+    /// The field range the transfer function spans, MIN:MAX in the field's units, either end a value or
+    /// a percentile of the field's values (p2:p98 leaves out the extreme 2% at each end; `tetvr info`
+    /// prints percentiles) [default: the field's min:max].
+    #[arg(long, value_name = "MIN:MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    pub range: Option<(RangeEnd, RangeEnd)>,
+    /// linear, or log: render log10 of a positive field (stress, energy, density), interpolated
+    /// linearly in the log inside each tet; --range stays in the field's own units.
+    #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
+    pub scale: String,
+}
+
+/// One end of `--range`: a value or a percentile of the field's values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RangeEnd {
+    Value(f64),
+    Percentile(f64),
+}
+
+fn parse_range(s: &str) -> Result<(RangeEnd, RangeEnd), String> {
+    let (a, b) = s.split_once(':').ok_or("expected MIN:MAX, e.g. 0:350 or p2:p98")?;
+    let end = |t: &str| -> Result<RangeEnd, String> {
+        let t = t.trim();
+        match t.strip_prefix('p') {
+            Some(p) => p.parse::<f64>().ok().filter(|p| (0.0..=100.0).contains(p)).map(RangeEnd::Percentile).ok_or_else(|| format!("'{t}': a percentile is p0 to p100")),
+            None => t.parse::<f64>().ok().filter(|v| v.is_finite()).map(RangeEnd::Value).ok_or_else(|| format!("'{t}' is not a number or a percentile (p2)")),
+        }
+    };
+    Ok((end(a)?, end(b)?))
+}
+
+/// `--range` against `field` (already on the render's scale; `log`: values are given in the field's
+/// units and taken to log10).
+fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &tetvr::Field, log: bool) -> anyhow::Result<(f64, f64)> {
+    let (lo, hi) = field.range();
+    let Some((a, b)) = range else { return Ok((lo as f64, hi as f64)) };
+    let at = |e: RangeEnd| -> anyhow::Result<f64> {
+        match e {
+            RangeEnd::Percentile(p) => Ok(field.percentile(p).unwrap_or(0.0) as f64),
+            RangeEnd::Value(v) if log && v <= 0.0 => anyhow::bail!("--range {v}: a log scale needs positive range ends"),
+            RangeEnd::Value(v) if log => Ok(v.log10()),
+            RangeEnd::Value(v) => Ok(v),
+        }
+    };
+    let (lo, hi) = (at(a)?, at(b)?);
+    if lo > hi {
+        anyhow::bail!("--range: the minimum ({lo}) is above the maximum ({hi}){}", if log { " (log10)" } else { "" });
+    }
+    Ok((lo, hi))
 }
 
 /// A loaded scene: the mesh, which field, its range, the transfer function and the camera.
 pub struct Scene {
     pub input: Input,
     pub field: String,
+    /// The transfer function's span, on the render's scale (log10 of the field when `log`).
     pub range: (f64, f64),
+    /// The length a transfer-function opacity refers to (world units).
+    pub opacity_unit: f64,
     pub tf: TransferFunction,
     pub camera: Camera,
 }
@@ -55,21 +109,32 @@ impl SceneArgs {
             Some(f) => FieldSelection::Names(vec![f.clone()]),
             None => FieldSelection::All,
         };
-        let input = load_input(self.file.as_deref(), &selection)?;
-        let mesh = &input.mesh;
-        print_warnings(mesh);
+        let mut input = load_input(self.file.as_deref(), &selection)?;
+        print_warnings(&input.mesh);
         let field = match &self.field {
             Some(f) => f.clone(),
-            None => mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: the mesh has no fields to render", input.label))?,
+            None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: the mesh has no fields to render", input.label))?,
         };
-        let (lo, hi) = mesh.field(&field)?.range();
-        let range = (lo as f64, hi as f64);
+        let log = self.scale == "log";
+        if log {
+            let logged = input.mesh.field(&field)?.log10()?;
+            input.mesh.add_field(logged)?;
+        }
+        let mesh = &input.mesh;
+        let range = resolve_range(self.range, mesh.field(&field)?, log)?;
         let bounds = mesh.bounds();
-        let unit = self.opacity_unit.unwrap_or((bounds.1 - bounds.0).length() / 20.0);
-        let tf = transfer_function(&self.tf, range, self.max_opacity, unit)?;
+        let opacity_unit = match self.opacity_unit {
+            Some(unit) => unit,
+            None => {
+                let adjacency = tetvr::FaceAdjacency::build(mesh)?;
+                let per_unit_one = transfer_function(&self.tf, range, self.max_opacity, 1.0)?;
+                chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0)
+            }
+        };
+        let tf = transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?;
         let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
         let camera = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
-        Ok(Scene { input, field, range, tf, camera })
+        Ok(Scene { input, field, range, opacity_unit, tf, camera })
     }
 }
 

@@ -34,6 +34,29 @@ impl Field {
             (lo, hi)
         }
     }
+
+    /// The `p`-th percentile (0..=100) of the values, by nearest rank; None for an empty field.
+    pub fn percentile(&self, p: f64) -> Option<f32> {
+        let mut v = self.values.clone();
+        if v.is_empty() {
+            return None;
+        }
+        let k = ((p.clamp(0.0, 100.0) / 100.0) * (v.len() - 1) as f64).round() as usize;
+        let (_, x, _) = v.select_nth_unstable_by(k, f32::total_cmp);
+        Some(*x)
+    }
+
+    /// The field on a log10 scale (for positive, heavy-tailed fields: stress, energy, density), or an
+    /// error naming the smallest value where one is not positive.
+    pub fn log10(&self) -> Result<Field> {
+        if let Some((i, &v)) = self.values.iter().enumerate().filter(|(_, &v)| v <= 0.0).min_by(|a, b| a.1.total_cmp(b.1)) {
+            return Err(Error::Usage(format!(
+                "field '{}' has values <= 0 (minimum {v} at {} {i}): a log scale needs a positive field; use --range and a linear scale",
+                self.name, self.association
+            )));
+        }
+        Ok(Field { values: self.values.par_iter().map(|v| v.log10()).collect(), ..self.clone() })
+    }
 }
 
 /// What loading did to the input, so a user can tell a faithful mesh from a repaired one.

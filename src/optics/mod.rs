@@ -3,6 +3,7 @@
 
 pub mod integrator;
 pub mod iso_layer;
+pub mod opacity_unit;
 pub mod preintegration;
 pub mod segment;
 pub mod transfer_function;

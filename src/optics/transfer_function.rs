@@ -91,8 +91,8 @@ impl TransferFunction {
         Ok(TransferFunction { color, extinction, breaks })
     }
 
-    /// A preset colour map over `range`, transparent over the lowest quarter of the range (usually
-    /// background), then opacity rising linearly to `max_opacity` at the high end.
+    /// A preset colour map over `range`, opacity rising linearly from 0 at the low end to `max_opacity`
+    /// at the high end (ParaView's default ramp).
     pub fn preset(name: &str, range: (f64, f64), max_opacity: f64, unit_distance: f64) -> Result<TransferFunction> {
         let colors: &[[f64; 3]] = match name {
             "viridis" => &VIRIDIS,
@@ -108,7 +108,7 @@ impl TransferFunction {
         let (lo, hi) = range;
         let at = |k: usize, n: usize| lo + (hi - lo) * k as f64 / (n - 1).max(1) as f64;
         let color: Vec<(f64, [f64; 3])> = colors.iter().enumerate().map(|(k, &c)| (at(k, colors.len()), c)).collect();
-        TransferFunction::new(&color, &[(lo, 0.0), (lo + 0.25 * (hi - lo), 0.0), (hi, max_opacity)], unit_distance)
+        TransferFunction::new(&color, &[(lo, 0.0), (hi, max_opacity)], unit_distance)
     }
 
     /// A ParaView colormap JSON (a list of presets or one preset object): `RGBPoints` (x, r, g, b, ...)
