@@ -51,6 +51,29 @@ impl Camera {
         Camera { eye: center + toward * distance, target: center, up, projection, width, height }
     }
 
+    /// VTK's camera: eye at `position` looking at `focal_point`, `view_up` projected to be orthogonal to
+    /// the view direction, `projection` as given; or an error naming what is degenerate.
+    pub fn look_at(position: DVec3, focal_point: DVec3, view_up: DVec3, projection: Projection, width: u32, height: u32) -> Result<Camera, String> {
+        let forward = focal_point - position;
+        if !(forward.length() > 0.0) {
+            return Err(format!("the camera position {position} is its focal point: they must differ"));
+        }
+        if !(forward.cross(view_up).length() > 1e-12 * forward.length() * view_up.length()) {
+            return Err(format!("the view-up {view_up} is parallel to the view direction {}: choose another", forward.normalize()));
+        }
+        Ok(Camera { eye: position, target: focal_point, up: view_up, projection, width, height })
+    }
+
+    /// VTK's Zoom: a factor above 1 narrows the view angle (perspective: tan(fov / 2) / factor) or the
+    /// parallel scale (orthographic: half height / factor).
+    pub fn zoomed(mut self, factor: f64) -> Camera {
+        self.projection = match self.projection {
+            Projection::Perspective { fov_y_deg } => Projection::Perspective { fov_y_deg: 2.0 * ((fov_y_deg.to_radians() * 0.5).tan() / factor).atan().to_degrees() },
+            Projection::Orthographic { half_height } => Projection::Orthographic { half_height: half_height / factor },
+        };
+        self
+    }
+
     /// (forward, right, up): the orthonormal view basis; screen x runs along `right`, y along -`up`.
     pub fn basis(&self) -> (DVec3, DVec3, DVec3) {
         let forward = (self.target - self.eye).normalize();
@@ -81,6 +104,23 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_vtk_camera_gives_the_hand_computed_ray() {
+        // Eye at (1, 2, 10) looking at (1, 2, 0), up +y, 90 degrees, 4 x 2 pixels (aspect 2): pixel
+        // (0, 0)'s centre is at x = (2 * 0.5 / 4 - 1) * 2 = -1.5, y = 1 - 2 * 0.5 / 2 = 0.5 in units of
+        // tan(45) = 1, so its ray runs along (-1.5, 0.5, -1) in world axes (right = +x, up = +y).
+        let cam = Camera::look_at(DVec3::new(1.0, 2.0, 10.0), DVec3::new(1.0, 2.0, 0.0), DVec3::Y, Projection::Perspective { fov_y_deg: 90.0 }, 4, 2).unwrap();
+        let r = cam.ray(0, 0, DVec3::ZERO);
+        assert!((r.direction - DVec3::new(-1.5, 0.5, -1.0).normalize()).length() < 1e-12, "{:?}", r.direction);
+        assert_eq!(r.origin, DVec3::new(1.0, 2.0, 10.0));
+        // Zoom 2 halves tan(fov / 2): the same pixel's ray leans half as far.
+        let r = cam.zoomed(2.0).ray(0, 0, DVec3::ZERO);
+        assert!((r.direction - DVec3::new(-0.75, 0.25, -1.0).normalize()).length() < 1e-12, "{:?}", r.direction);
+        // An up vector along the view, or an eye at the focal point, is refused by name.
+        assert!(Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Z, Projection::Perspective { fov_y_deg: 30.0 }, 4, 4).unwrap_err().contains("parallel"));
+        assert!(Camera::look_at(DVec3::ZERO, DVec3::ZERO, DVec3::Y, Projection::Perspective { fov_y_deg: 30.0 }, 4, 4).unwrap_err().contains("focal point"));
+    }
 
     #[test]
     fn the_default_framing_sees_the_whole_bounding_sphere() {

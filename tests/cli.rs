@@ -278,3 +278,24 @@ fn range_takes_values_or_percentiles_and_log_scale_refuses_a_field_with_values_a
     assert_eq!(code, 2);
     assert!(err.contains("minimum (0.9) is above the maximum (0.1)"), "{err}");
 }
+
+#[test]
+fn a_vtk_camera_from_the_command_line_is_the_one_rendered() {
+    let dir = tempfile::tempdir().unwrap();
+    let (exr, stats) = (dir.path().join("c.exr"), dir.path().join("c.json"));
+    let sphere = fixture("sphere.vtu");
+    let args = ["render", sphere.to_str().unwrap(), "--field", "radius", "--size", "33x33", "--position", "0,0,5", "--focal-point", "0,0,0", "--view-up", "0,1,0", "--view-angle", "20"];
+    let (code, _, err) = tetvr(&[&args[..], &["-o", exr.to_str().unwrap(), "--stats", stats.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let c = &v["camera"];
+    assert_eq!((c["position"].clone(), c["focal_point"].clone(), c["view_up"].clone()), (serde_json::json!([0.0, 0.0, 5.0]), serde_json::json!([0.0, 0.0, 0.0]), serde_json::json!([0.0, 1.0, 0.0])));
+    assert_eq!(c["view_angle"], 20.0);
+    // The centre ray goes through the unit ball; a corner ray passes 5 tan(10 deg) sqrt(2) = 1.25 from
+    // the centre, outside it.
+    let img = tetvr::image::Image::load(&exr).unwrap();
+    assert!(img.pixels[16 * 33 + 16][3] > 0.0 && img.pixels[0][3] == 0.0);
+    let (code, _, err) = tetvr(&["render", sphere.to_str().unwrap(), "--position", "0,0,1", "--view-up", "0,0,2", "--focal-point", "0,0,0", "-o", exr.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("parallel to the view direction"), "{err}");
+}

@@ -105,6 +105,8 @@ struct Stats<'a, R: Serialize> {
     range: (f64, f64),
     scale: &'a str,
     opacity_unit: f64,
+    /// The view in VTK's terms, to reproduce it there: position, focal point, view up, view angle.
+    camera: CameraStats,
     width: u32,
     height: u32,
     tets: usize,
@@ -112,6 +114,28 @@ struct Stats<'a, R: Serialize> {
     render: R,
     table_ms: f64,
     load_ms: f64,
+}
+
+#[derive(Serialize)]
+struct CameraStats {
+    position: [f64; 3],
+    focal_point: [f64; 3],
+    view_up: [f64; 3],
+    /// Vertical view angle in degrees (perspective).
+    view_angle: Option<f64>,
+    /// Half the view's height in world units (orthographic).
+    parallel_scale: Option<f64>,
+}
+
+impl CameraStats {
+    fn of(c: &tetvr::camera::Camera) -> CameraStats {
+        use tetvr::camera::Projection;
+        let (view_angle, parallel_scale) = match c.projection {
+            Projection::Perspective { fov_y_deg } => (Some(fov_y_deg), None),
+            Projection::Orthographic { half_height } => (None, Some(half_height)),
+        };
+        CameraStats { position: c.eye.to_array(), focal_point: c.target.to_array(), view_up: c.basis().2.to_array(), view_angle, parallel_scale }
+    }
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -194,6 +218,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             range: scene.range,
             scale: &args.scene.scale,
             opacity_unit: scene.opacity_unit,
+            camera: CameraStats::of(camera),
             width: camera.width,
             height: camera.height,
             tets: mesh.tet_count(),

@@ -35,9 +35,22 @@ pub struct SceneArgs {
     /// Degrees above the xy plane.
     #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
     pub elevation: f64,
-    /// Vertical field of view in degrees (perspective).
-    #[arg(long, default_value_t = 30.0)]
+    /// Vertical field of view in degrees (perspective; VTK's ViewAngle).
+    #[arg(long, visible_alias = "view-angle", default_value_t = 30.0)]
     pub fov: f64,
+    /// Camera position X,Y,Z in world units (VTK's Position); with it the view is VTK's look-at camera
+    /// instead of --azimuth/--elevation framing.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub position: Option<glam::DVec3>,
+    /// The point the camera looks at (VTK's FocalPoint) [default: the centre of the bounds].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub focal_point: Option<glam::DVec3>,
+    /// The camera's up direction (VTK's ViewUp) [default: +z, or +y looking along z].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub view_up: Option<glam::DVec3>,
+    /// VTK's Zoom: above 1 narrows the view (the view angle's tangent, or the parallel scale, divided).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_zoom)]
+    pub zoom: f64,
     /// Orthographic instead of perspective projection.
     #[arg(long)]
     pub ortho: bool,
@@ -133,7 +146,15 @@ impl SceneArgs {
         };
         let tf = transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?;
         let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
-        let camera = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
+        let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
+        let camera = match (self.position, self.focal_point, self.view_up) {
+            (None, None, None) => framed,
+            (position, focal, up) => {
+                let up = up.unwrap_or(framed.up);
+                Camera::look_at(position.unwrap_or(framed.eye), focal.unwrap_or(framed.target), up, framed.projection, self.size.0, self.size.1).map_err(|e| anyhow::anyhow!(e))?
+            }
+        }
+        .zoomed(self.zoom);
         Ok(Scene { input, field, range, opacity_unit, tf, camera })
     }
 }
@@ -160,6 +181,18 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
         return Err("width and height must be 1..16384".into());
     }
     Ok((w, h))
+}
+
+fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
+    let v: Vec<f64> = s.split(',').map(|x| x.trim().parse::<f64>().map_err(|_| format!("bad number '{x}'"))).collect::<Result<_, _>>()?;
+    match v[..] {
+        [x, y, z] if [x, y, z].iter().all(|c| c.is_finite()) => Ok(glam::DVec3::new(x, y, z)),
+        _ => Err("expected X,Y,Z, e.g. 0,-5,2".into()),
+    }
+}
+
+fn parse_zoom(s: &str) -> Result<f64, String> {
+    s.parse::<f64>().ok().filter(|z| *z > 0.0 && z.is_finite()).ok_or_else(|| format!("'{s}': the zoom is a positive factor"))
 }
 
 pub fn parse_table(s: &str) -> Result<TableSize, String> {
