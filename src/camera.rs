@@ -55,10 +55,10 @@ impl Camera {
     /// the view direction, `projection` as given; or an error naming what is degenerate.
     pub fn look_at(position: DVec3, focal_point: DVec3, view_up: DVec3, projection: Projection, width: u32, height: u32) -> Result<Camera, String> {
         let forward = focal_point - position;
-        if !(forward.length() > 0.0) {
+        if forward.length() == 0.0 {
             return Err(format!("the camera position {position} is its focal point: they must differ"));
         }
-        if !(forward.cross(view_up).length() > 1e-12 * forward.length() * view_up.length()) {
+        if forward.cross(view_up).length() <= 1e-12 * forward.length() * view_up.length() {
             return Err(format!("the view-up {view_up} is parallel to the view direction {}: choose another", forward.normalize()));
         }
         Ok(Camera { eye: position, target: focal_point, up: view_up, projection, width, height })

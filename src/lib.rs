@@ -11,6 +11,7 @@ pub mod image;
 pub mod io;
 pub mod iso;
 pub mod layout;
+pub mod legend;
 pub mod mesh;
 pub mod optics;
 pub mod project;

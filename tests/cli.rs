@@ -299,3 +299,24 @@ fn a_vtk_camera_from_the_command_line_is_the_one_rendered() {
     assert_eq!(code, 2);
     assert!(err.contains("parallel to the view direction"), "{err}");
 }
+
+#[test]
+fn a_png_carries_a_legend_whose_labels_are_the_range_asked_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, stats) = (dir.path().join("l.png"), dir.path().join("l.json"));
+    let sphere = fixture("sphere.vtu");
+    let run = |extra: &[&str]| {
+        let (code, _, err) = tetvr(&[&["render", sphere.to_str().unwrap(), "--field", "radius", "--size", "200x160", "-o", png.to_str().unwrap(), "--stats", stats.to_str().unwrap()], extra].concat());
+        assert_eq!(code, 0, "{err}");
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        v["legend"].clone()
+    };
+    let legend = run(&["--range", "0.25:0.75"]);
+    assert_eq!(legend["title"], "radius");
+    let labels: Vec<&str> = legend["ticks"].as_array().unwrap().iter().map(|t| t[1].as_str().unwrap()).collect();
+    assert_eq!((labels[0], labels[labels.len() - 1]), ("0.25", "0.75"), "{labels:?}");
+    // --no-legend draws none: the same render gives another picture.
+    let with_legend = std::fs::read(&png).unwrap();
+    assert!(run(&["--no-legend", "--range", "0.25:0.75"]).is_null());
+    assert_ne!(with_legend, std::fs::read(&png).unwrap());
+}

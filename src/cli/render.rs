@@ -4,6 +4,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
+use tetvr::legend::Legend;
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::transfer_function::srgb_to_linear;
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
@@ -59,7 +60,10 @@ pub struct Args {
     /// (white, gray, red, green, blue, orange, yellow), opacity 0..1 (default 1). Repeatable.
     #[arg(long = "iso", value_name = "V[:COLOUR[:OPACITY]]", value_parser = parse_iso, allow_hyphen_values = true)]
     isos: Vec<IsoLayer>,
-    /// Output image: .png (8-bit sRGB) or .exr (linear float).
+    /// No colour legend in PNG output (EXR output, for measuring, never has one).
+    #[arg(long)]
+    no_legend: bool,
+    /// Output image: .png (8-bit sRGB, with a colour legend) or .exr (linear float).
     #[arg(short, long, default_value = "tetvr.png")]
     output: PathBuf,
     /// Write render statistics as JSON here.
@@ -107,6 +111,8 @@ struct Stats<'a, R: Serialize> {
     opacity_unit: f64,
     /// The view in VTK's terms, to reproduce it there: position, focal point, view up, view angle.
     camera: CameraStats,
+    /// The legend drawn into a PNG: the title and the tick labels, bottom to top.
+    legend: Option<Legend>,
     width: u32,
     height: u32,
     tets: usize,
@@ -206,6 +212,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (image, summary, json)
     };
     bar.finish_and_clear();
+    let mut image = image;
+    let png = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let legend = (png && !args.no_legend).then(|| Legend::new(field, scene.range, scene.log));
+    let legend = legend.filter(|l| l.draw(&mut image, tf, scene.opacity_unit, args.background));
     image.save(&args.output, args.background)?;
     println!("{}: {}x{} {} {}: {summary}", args.output.display(), camera.width, camera.height, args.method, name);
     if let Some(path) = &args.stats {
@@ -219,6 +229,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             scale: &args.scene.scale,
             opacity_unit: scene.opacity_unit,
             camera: CameraStats::of(camera),
+            legend,
             width: camera.width,
             height: camera.height,
             tets: mesh.tet_count(),

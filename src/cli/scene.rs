@@ -110,6 +110,8 @@ pub struct Scene {
     pub field: String,
     /// The transfer function's span, on the render's scale (log10 of the field when `log`).
     pub range: (f64, f64),
+    /// The field is rendered as its log10 (`--scale log`).
+    pub log: bool,
     /// The length a transfer-function opacity refers to (world units).
     pub opacity_unit: f64,
     pub tf: TransferFunction,
@@ -155,7 +157,7 @@ impl SceneArgs {
             }
         }
         .zoomed(self.zoom);
-        Ok(Scene { input, field, range, opacity_unit, tf, camera })
+        Ok(Scene { input, field, range, log, opacity_unit, tf, camera })
     }
 }
 
