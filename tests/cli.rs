@@ -320,3 +320,38 @@ fn a_png_carries_a_legend_whose_labels_are_the_range_asked_for() {
     assert!(run(&["--no-legend", "--range", "0.25:0.75"]).is_null());
     assert_ne!(with_legend, std::fs::read(&png).unwrap());
 }
+
+#[test]
+fn quality_show_marks_exactly_the_cells_that_fail_the_test() {
+    let dir = tempfile::tempdir().unwrap();
+    let (exr, vtu) = (dir.path().join("bad.exr"), dir.path().join("q.vtu"));
+    let slivers = fixture("slivers.vtu");
+    let v = json(&["quality", slivers.to_str().unwrap(), "--show", "min_dihedral<5", "--json", "-o", exr.to_str().unwrap(), "--write-vtu", vtu.to_str().unwrap(), "--size", "48x48"]);
+    let indices: Vec<u64> = v["show"]["indices"].as_array().unwrap().iter().map(|i| i.as_u64().unwrap()).collect();
+    assert_eq!(indices.len() as u64, v["slivers"].as_u64().unwrap(), "the sliver count uses the same 5-degree test");
+    assert!(!indices.is_empty());
+    // Against the metric written beside the marks: marked exactly where min_dihedral < 5.
+    let mesh = tetvr::load(&vtu, &tetvr::FieldSelection::All).unwrap();
+    let (angle, shown) = (mesh.field("quality:min_dihedral").unwrap(), mesh.field("quality:shown").unwrap());
+    for (i, (&a, &s)) in angle.values.iter().zip(&shown.values).enumerate() {
+        let marked = indices.binary_search(&(i as u64)).is_ok();
+        assert_eq!(s == 1.0, marked, "cell {i}");
+        assert_eq!(marked, a < 5.0, "cell {i}: min dihedral {a}");
+    }
+    // The worst come first, each with its value and a centroid inside the bounds.
+    let worst = v["show"]["worst"].as_array().unwrap();
+    let values: Vec<f64> = worst.iter().map(|w| w["value"].as_f64().unwrap()).collect();
+    assert!(values.windows(2).all(|p| p[0] <= p[1]) && values[0] == v["min_dihedral_deg"]["min"].as_f64().unwrap());
+    // The marked cells show opaque in the picture.
+    let img = tetvr::image::Image::load(&exr).unwrap();
+    assert!(img.pixels.iter().any(|p| p[3] > 0.9), "marked cells are drawn opaque");
+    // Any quality metric renders as a cell field, computed on demand.
+    let stats = dir.path().join("s.json");
+    let (code, _, err) = tetvr(&["render", slivers.to_str().unwrap(), "--field", "quality:min_dihedral", "--size", "16x16", "-o", exr.to_str().unwrap(), "--stats", stats.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!((s["field"].as_str(), s["range"][0].as_f64().map(|x| x as f32)), (Some("quality:min_dihedral"), Some(v["min_dihedral_deg"]["min"].as_f64().unwrap() as f32)));
+    let (code, _, err) = tetvr(&["quality", slivers.to_str().unwrap(), "--show", "min_angle<5"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown metric 'min_angle'") && err.contains("min_dihedral"), "{err}");
+}

@@ -1,7 +1,13 @@
+use super::scene::parse_size;
 use super::{load_input, print_warnings};
-use std::path::PathBuf;
-use tetvr::mesh::quality::MeshQuality;
-use tetvr::FieldSelection;
+use std::path::{Path, PathBuf};
+use tetvr::camera::{Camera, Projection};
+use tetvr::legend::Legend;
+use tetvr::mesh::quality::{metric, MeshQuality, METRICS};
+use tetvr::optics::transfer_function::linear_to_srgb;
+use tetvr::optics::{Integrator, TransferFunction};
+use tetvr::raycast::{RaycastSettings, Raycaster};
+use tetvr::{Association, FaceAdjacency, Field, FieldSelection, TetMesh};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -17,6 +23,77 @@ pub struct Args {
     /// quality:max_dihedral and quality:edge_ratio (zlib-compressed appended .vtu, opens in ParaView).
     #[arg(long, value_name = "OUT.vtu")]
     write_vtu: Option<PathBuf>,
+    /// Show where the cells failing a test are: 'METRIC<VALUE' (or <=, >, >=; metrics volume,
+    /// radius_ratio, min_dihedral, max_dihedral, edge_ratio), drawn opaque and coloured by the metric
+    /// inside a faint rest of the mesh, to --output. --json lists them; --write-vtu adds quality:shown.
+    #[arg(long, value_name = "'METRIC<VALUE'", value_parser = parse_predicate)]
+    show: Option<Predicate>,
+    /// The --show picture (.png with a legend, or .exr).
+    #[arg(short, long, default_value = "quality.png")]
+    output: PathBuf,
+    /// The --show picture's size WIDTHxHEIGHT.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    size: (u32, u32),
+}
+
+/// A test a cell fails: metric, comparison, value.
+#[derive(Debug, Clone)]
+pub struct Predicate {
+    metric: &'static str,
+    op: &'static str,
+    value: f64,
+}
+
+impl Predicate {
+    fn holds(&self, v: f64) -> bool {
+        match self.op {
+            "<" => v < self.value,
+            "<=" => v <= self.value,
+            ">" => v > self.value,
+            _ => v >= self.value,
+        }
+    }
+
+    /// The worst cells come first: the smallest values under < and <=, the largest under > and >=.
+    fn worse(&self, a: f64, b: f64) -> std::cmp::Ordering {
+        if self.op.starts_with('<') { a.total_cmp(&b) } else { b.total_cmp(&a) }
+    }
+}
+
+impl std::fmt::Display for Predicate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {} {}", self.metric, self.op, self.value)
+    }
+}
+
+fn parse_predicate(s: &str) -> Result<Predicate, String> {
+    let at = s.find(['<', '>']).ok_or("expected METRIC<VALUE, e.g. 'min_dihedral<5' (also <=, >, >=)")?;
+    let (name, rest) = (s[..at].trim(), &s[at..]);
+    let op = ["<=", ">=", "<", ">"].into_iter().find(|op| rest.starts_with(op)).expect("found above");
+    let metric = METRICS.iter().find(|m| m.0 == name).map(|m| m.0).ok_or_else(|| {
+        format!("unknown metric '{name}'; the metrics are {}", METRICS.iter().map(|m| m.0).collect::<Vec<_>>().join(", "))
+    })?;
+    let value: f64 = rest[op.len()..].trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| format!("'{}' is not a number", rest[op.len()..].trim()))?;
+    Ok(Predicate { metric, op, value })
+}
+
+/// What --show found: the cells failing the test, the worst first.
+#[derive(serde::Serialize)]
+struct Shown {
+    predicate: String,
+    cells: usize,
+    /// Every failing cell's index, ascending.
+    indices: Vec<u32>,
+    /// Up to 20 worst: index, centroid (world coordinates) and the metric's value.
+    worst: Vec<WorstCell>,
+    picture: String,
+}
+
+#[derive(serde::Serialize)]
+struct WorstCell {
+    index: u32,
+    centroid: [f64; 3],
+    value: f64,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -29,11 +106,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.histogram {
         quality.write_histogram(path, &format!("tet quality: {} ({} tets)", input.label, report.tets))?;
     }
+    let shown = args.show.as_ref().map(|p| show(&input.mesh, &quality, p, args.size, &args.output)).transpose()?;
     if let Some(path) = &args.write_vtu {
-        tetvr::write_vtu(path, &input.mesh, &quality.fields(), Default::default())?;
+        let mut fields = quality.fields();
+        if let Some(s) = &shown {
+            let mut marks = vec![0.0f32; input.mesh.tet_count()];
+            for &i in &s.indices {
+                marks[i as usize] = 1.0;
+            }
+            fields.push(Field { name: "quality:shown".into(), association: Association::Cell, components: 1, values: marks });
+        }
+        tetvr::write_vtu(path, &input.mesh, &fields, Default::default())?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            #[serde(flatten)]
+            report: &'a tetvr::mesh::quality::QualityReport,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            show: Option<&'a Shown>,
+        }
+        println!("{}", serde_json::to_string_pretty(&Out { report: &report, show: shown.as_ref() })?);
         return Ok(());
     }
     println!("file                {}", input.label);
@@ -51,5 +144,62 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("slivers             {} (min dihedral < {} deg)", report.slivers, report.sliver_threshold_deg);
     println!("inverted            {} (reoriented on load)", report.inverted);
     println!("degenerate          {} (|volume| <= 1e-12 x bounding-box volume)", report.degenerate);
+    if let Some(s) = &shown {
+        println!("shown               {} of {} cells have {} ({}: opaque, coloured by {}; the rest faint)", s.cells, report.tets, s.predicate, s.picture, args.show.as_ref().map_or("", |p| p.metric));
+        for w in s.worst.iter().take(5) {
+            println!("                    cell {} at ({:.6}, {:.6}, {:.6}): {}", w.index, w.centroid[0], w.centroid[1], w.centroid[2], w.value);
+        }
+    }
     Ok(())
+}
+
+/// Mark the cells failing `predicate` and draw them: opaque and coloured by the metric, the rest of the
+/// mesh a faint grey (opacity 0.15 through a mean chord), rendered with exact segment integrals.
+fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32, u32), output: &Path) -> anyhow::Result<Shown> {
+    let of = metric(predicate.metric).expect("parsed from METRICS");
+    let values: Vec<f64> = quality.per_tet.iter().map(of).collect();
+    let mut indices: Vec<u32> = (0..values.len() as u32).filter(|&i| predicate.holds(values[i as usize])).collect();
+    let (lo, hi) = indices.iter().map(|&i| values[i as usize]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if indices.is_empty() { (0.0, 1.0) } else if hi > lo { (lo, hi.min(f32::MAX as f64)) } else { (lo, lo + lo.abs().max(1.0) * 1e-3) };
+    // The rest of the mesh sits below the colour range, where the transfer function is a faint grey.
+    let rest = lo - (hi - lo);
+    let marked: std::collections::HashSet<u32> = indices.iter().copied().collect();
+    let field = Field {
+        name: "quality:shown".into(),
+        association: Association::Cell,
+        components: 1,
+        values: (0..values.len() as u32).map(|i| if marked.contains(&i) { values[i as usize].min(hi) as f32 } else { rest as f32 }).collect(),
+    };
+    let mut shown_mesh = mesh.clone();
+    shown_mesh.add_field(field)?;
+    let adjacency = FaceAdjacency::build(mesh)?;
+    let chord = tetvr::optics::opacity_unit::mean_chord(mesh, &adjacency);
+    let cell_size = (quality.per_tet.iter().map(|q| q.volume.abs()).sum::<f64>() / values.len() as f64).cbrt();
+    // A marked cell is opaque over four of its own sizes; the rest reaches 0.15 over a mean chord.
+    let marked_opacity = 1.0 - (-4.0 * chord / cell_size.max(1e-300)).exp();
+    let viridis = TransferFunction::preset("viridis", (lo, hi), 1.0, 1.0)?;
+    let mut colors = vec![(rest, [0.72, 0.72, 0.72])];
+    colors.extend((0..16).map(|k| lo + (hi - lo) * k as f64 / 15.0).map(|s| (s, viridis.color(s).map(linear_to_srgb))));
+    let tf = TransferFunction::new(&colors, &[(rest, 0.15), (lo, marked_opacity), (hi, marked_opacity)], chord)?;
+    let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, size.0, size.1);
+    let caster = Raycaster::new(&shown_mesh, "quality:shown")?;
+    let (mut image, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings::default(), &|_| {});
+    let background = [1.0f32; 3];
+    if output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) && !indices.is_empty() {
+        Legend::new(&format!("{predicate} ({} cells)", indices.len()), (lo, hi), false).draw(&mut image, &tf, chord, background);
+    }
+    image.save(output, background)?;
+    let mut worst = indices.clone();
+    worst.sort_by(|&a, &b| predicate.worse(values[a as usize], values[b as usize]));
+    let worst = worst
+        .iter()
+        .take(20)
+        .map(|&i| {
+            let c = mesh.corners(i as usize);
+            let centroid = (c[0] + c[1] + c[2] + c[3]) * 0.25 + mesh.origin();
+            WorstCell { index: i, centroid: centroid.to_array(), value: values[i as usize] }
+        })
+        .collect();
+    indices.sort_unstable();
+    Ok(Shown { predicate: predicate.to_string(), cells: indices.len(), indices, worst, picture: output.display().to_string() })
 }

@@ -4,6 +4,7 @@ use super::{load_input, print_warnings, Input};
 use std::path::PathBuf;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::preintegration::TableSize;
+use tetvr::mesh::quality::{MeshQuality, METRICS};
 use tetvr::optics::opacity_unit::chord_unit;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::FieldSelection;
@@ -12,7 +13,9 @@ use tetvr::FieldSelection;
 pub struct SceneArgs {
     /// Mesh file. Without one, the built-in default scene (wavelet field on a 5-tets-per-cube grid).
     pub file: Option<PathBuf>,
-    /// Field to render (default: the first field in the file).
+    /// Field to render (default: the first field in the file); quality:volume, quality:radius_ratio,
+    /// quality:min_dihedral, quality:max_dihedral or quality:edge_ratio computes a mesh-quality metric
+    /// as a cell field.
     #[arg(long)]
     pub field: Option<String>,
     /// Transfer function: a preset (viridis, cool-warm, grayscale) or a ParaView colormap .json.
@@ -120,12 +123,22 @@ pub struct Scene {
 
 impl SceneArgs {
     pub fn load(&self) -> anyhow::Result<Scene> {
-        let selection = match &self.field {
-            Some(f) => FieldSelection::Names(vec![f.clone()]),
-            None => FieldSelection::All,
+        // quality:<metric> is computed from the geometry, not read.
+        let quality = self.field.as_deref().and_then(|f| f.strip_prefix("quality:"));
+        let selection = match (&self.field, quality) {
+            (Some(_), Some(_)) => FieldSelection::None,
+            (Some(f), None) => FieldSelection::Names(vec![f.clone()]),
+            (None, _) => FieldSelection::All,
         };
         let mut input = load_input(self.file.as_deref(), &selection)?;
         print_warnings(&input.mesh);
+        if let Some(name) = quality {
+            let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {
+                let names: Vec<String> = METRICS.iter().map(|m| format!("quality:{}", m.0)).collect();
+                anyhow::anyhow!("--field quality:{name}: no such metric; the quality fields are {}", names.join(", "))
+            })?;
+            input.mesh.add_field(field)?;
+        }
         let field = match &self.field {
             Some(f) => f.clone(),
             None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: the mesh has no fields to render", input.label))?,

@@ -83,6 +83,23 @@ impl Summary {
     }
 }
 
+/// A per-tet metric, read off its `TetQuality`.
+pub type Metric = fn(&TetQuality) -> f64;
+
+/// The metrics by the names their cell fields and `tetvr quality --show` use.
+pub const METRICS: [(&str, Metric); 5] = [
+    ("volume", |q| q.volume),
+    ("radius_ratio", |q| q.radius_ratio),
+    ("min_dihedral", |q| q.min_dihedral_deg),
+    ("max_dihedral", |q| q.max_dihedral_deg),
+    ("edge_ratio", |q| q.edge_ratio),
+];
+
+/// The metric named `name`, if there is one.
+pub fn metric(name: &str) -> Option<Metric> {
+    METRICS.iter().find(|m| m.0 == name).map(|m| m.1)
+}
+
 /// Quality of a whole mesh: per-tet metrics and their summary.
 #[derive(Debug, Clone)]
 pub struct MeshQuality {
@@ -133,19 +150,18 @@ impl MeshQuality {
     /// The metrics as cell fields named `quality:<metric>`. Infinite edge ratios (a zero-length edge) are
     /// stored as f32::MAX so the field stays finite.
     pub fn fields(&self) -> Vec<Field> {
-        let field = |name: &str, f: &(dyn Fn(&TetQuality) -> f64 + Sync)| Field {
+        METRICS.iter().map(|&(name, _)| self.field(name).expect("a listed metric")).collect()
+    }
+
+    /// The metric `name` (one of `METRICS`) as the cell field `quality:<name>`.
+    pub fn field(&self, name: &str) -> Option<Field> {
+        let metric = metric(name)?;
+        Some(Field {
             name: format!("quality:{name}"),
             association: Association::Cell,
             components: 1,
-            values: self.per_tet.par_iter().map(|q| (f(q).min(f32::MAX as f64)) as f32).collect(),
-        };
-        vec![
-            field("volume", &|q| q.volume),
-            field("radius_ratio", &|q| q.radius_ratio),
-            field("min_dihedral", &|q| q.min_dihedral_deg),
-            field("max_dihedral", &|q| q.max_dihedral_deg),
-            field("edge_ratio", &|q| q.edge_ratio),
-        ]
+            values: self.per_tet.par_iter().map(|q| (metric(q).min(f32::MAX as f64)) as f32).collect(),
+        })
     }
 
     /// Write histograms of radius ratio, min and max dihedral angle and edge ratio to an SVG file.
