@@ -143,3 +143,52 @@ fn legacy_array_names_decode_vtk_escapes_and_dataset_field_data_is_kept() {
     let time = &mesh.report().metadata[0];
     assert_eq!((time.name.as_str(), time.values.as_slice()), ("TIME", &[1.5][..]));
 }
+
+#[test]
+fn a_partitioned_pvtu_merges_into_the_mesh_in_one_piece() {
+    use tetvr::camera::{Camera, Projection};
+    use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
+    let merged = load("real_world/partitioned.pvtu");
+    let whole = load("real_world/whole.vtu");
+    assert_eq!((merged.tet_count(), merged.point_count()), (whole.tet_count(), whole.point_count()));
+    assert_eq!(merged.report().points_welded, 12, "the 4 x 3 interface points, once each");
+    // No internal boundary: the adjacency sees the box's faces only.
+    let boundary = |m: &TetMesh| FaceAdjacency::build(m).unwrap().boundary_faces().len();
+    assert_eq!(boundary(&merged), boundary(&whole));
+    assert_eq!(merged.field("cell").unwrap().values, whole.field("cell").unwrap().values);
+    // Ghost cells dropped and points welded by their global ids (piece 1's copies are moved by 1e-9,
+    // so coordinates alone would leave a crack), the merge helpers not shown as fields.
+    let ghosted = load("real_world/ghost.pvtu");
+    assert_eq!((ghosted.tet_count(), boundary(&ghosted)), (whole.tet_count(), boundary(&whole)));
+    assert_eq!(ghosted.field("cell").unwrap().values, whole.field("cell").unwrap().values);
+    assert!(ghosted.field("vtkGhostType").is_err() && ghosted.field("GlobalPointIds").is_err());
+    // The same picture.
+    for field in ["p", "cell"] {
+        let render = |m: &TetMesh| {
+            let tf = common::field_tf(m, field);
+            let camera = Camera::framing(m.bounds(), 30.0, 25.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+            Raycaster::new(m, field).unwrap().render(&camera, Integrator::Exact(&tf), RaycastSettings::default(), &|_| {}).0
+        };
+        let d = render(&merged).diff(&render(&whole)).unwrap();
+        assert!(d.max_abs < 1e-6, "{field}: {d:?}");
+    }
+}
+
+#[test]
+fn a_pvd_series_reads_the_step_asked_for() {
+    use tetvr::io::{load_step, TimeStep};
+    let path = fixture("real_world/series.pvd");
+    let at = |step: TimeStep| {
+        let m = load_step(&path, &FieldSelection::All, step).unwrap();
+        let time = m.report().metadata.iter().find(|d| d.name == "TimeValue").unwrap().values[0];
+        (time, m.field("p").unwrap().range().1)
+    };
+    // Steps in time order whatever the file's order; p = (1 + t)(x + 2y + 3z), 16 at the far corner.
+    assert_eq!(at(TimeStep::First), (0.0, 16.0));
+    assert_eq!(at(TimeStep::Index(2)), (1.0, 32.0));
+    assert_eq!(at(TimeStep::Time(0.7)), (0.5, 16.0), "the nearest step: the two-piece .pvtu");
+    let steps = tetvr::io::partitioned::collection_steps(&path).unwrap();
+    assert_eq!(steps.iter().map(|s| s.time).collect::<Vec<_>>(), [0.0, 0.5, 1.0]);
+    let e = load_step(&path, &FieldSelection::All, TimeStep::Index(3)).unwrap_err().to_string();
+    assert!(e.contains("--step 3") && e.contains("3 steps"), "{e}");
+}

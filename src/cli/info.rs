@@ -5,8 +5,10 @@ use tetvr::{Association, FaceAdjacency, FieldSelection};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Mesh file (.vtu, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
+    /// Mesh file (.vtu, .pvtu, .pvd, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
     file: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    steps: super::StepArgs,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -51,10 +53,13 @@ struct Info {
     load: tetvr::mesh::BuildReport,
     load_ms: f64,
     adjacency_ms: f64,
+    /// A .pvd series: every step's time and files (the one read is `--time`/`--step`'s, else the first).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    time_steps: Vec<tetvr::io::partitioned::Step>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let input = load_input(args.file.as_deref(), &FieldSelection::All)?;
+    let input = load_input(args.file.as_deref(), &FieldSelection::All, args.steps)?;
     let mesh = &input.mesh;
     print_warnings(mesh);
     let start = Instant::now();
@@ -91,6 +96,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         load: mesh.report().clone(),
         load_ms: input.load_ms,
         adjacency_ms,
+        time_steps: match &args.file {
+            Some(f) if f.extension().is_some_and(|e| e.eq_ignore_ascii_case("pvd")) => tetvr::io::partitioned::collection_steps(f)?,
+            _ => Vec::new(),
+        },
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
@@ -143,6 +152,13 @@ fn print_table(i: &Info) {
         let shown: Vec<String> = m.values.iter().take(8).map(|v| v.to_string()).collect();
         let more = if m.values.len() > 8 { format!(" ... ({} values)", m.values.len()) } else { String::new() };
         println!("{}{} = {}{more}", if k == 0 { "metadata        " } else { "                " }, m.name, shown.join(", "));
+    }
+    if r.points_welded > 0 {
+        println!("pieces          merged: {} interface points welded", r.points_welded);
+    }
+    for (k, step) in i.time_steps.iter().enumerate() {
+        let files: Vec<String> = step.files.iter().map(|f| f.display().to_string()).collect();
+        println!("{}{k}: t = {} ({})", if k == 0 { "time steps      " } else { "                " }, step.time, files.join(", "));
     }
     println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
 }

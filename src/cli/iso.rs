@@ -15,6 +15,8 @@ use tetvr::{Association, FieldSelection};
 pub struct Args {
     /// Mesh file. Without one, the built-in default scene.
     file: Option<PathBuf>,
+    #[command(flatten)]
+    steps: super::StepArgs,
     /// Point field to contour.
     #[arg(long)]
     field: String,
@@ -59,7 +61,7 @@ struct Stats {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut wanted = vec![args.field.clone()];
     wanted.extend(args.colour_by.clone());
-    let input = load_input(args.file.as_deref(), &FieldSelection::Names(wanted))?;
+    let input = load_input(args.file.as_deref(), &FieldSelection::Names(wanted), args.steps)?;
     let mesh = &input.mesh;
     print_warnings(mesh);
     let field = mesh.field(&args.field)?;

@@ -88,10 +88,31 @@ pub struct Input {
     pub load_ms: f64,
 }
 
-pub fn load_input(file: Option<&Path>, fields: &FieldSelection) -> anyhow::Result<Input> {
+/// `--time` / `--step`: which dataset of a `.pvd` time series a command reads.
+#[derive(clap::Args, Clone, Copy, Default)]
+pub struct StepArgs {
+    /// For a .pvd series: the step whose time is nearest T (`tetvr info` lists the steps).
+    #[arg(long, value_name = "T", conflicts_with = "step", allow_hyphen_values = true)]
+    pub time: Option<f64>,
+    /// For a .pvd series: the N-th step (0-based, in time order) [default: the first].
+    #[arg(long, value_name = "N")]
+    pub step: Option<usize>,
+}
+
+impl StepArgs {
+    pub fn time_step(&self) -> tetvr::io::TimeStep {
+        match (self.time, self.step) {
+            (Some(t), _) => tetvr::io::TimeStep::Time(t),
+            (None, Some(n)) => tetvr::io::TimeStep::Index(n),
+            (None, None) => tetvr::io::TimeStep::First,
+        }
+    }
+}
+
+pub fn load_input(file: Option<&Path>, fields: &FieldSelection, step: StepArgs) -> anyhow::Result<Input> {
     let start = Instant::now();
     let (label, mesh) = match file {
-        Some(path) => (path.display().to_string(), tetvr::load(path, fields)?),
+        Some(path) => (path.display().to_string(), tetvr::io::load_step(path, fields, step.time_step())?),
         None => ("built-in default scene (wavelet field on a 5-tets-per-cube grid)".to_string(), tetvr::mesh::generate::default_scene()),
     };
     Ok(Input { label, mesh, load_ms: start.elapsed().as_secs_f64() * 1e3 })

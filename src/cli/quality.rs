@@ -11,8 +11,10 @@ use tetvr::{Association, FaceAdjacency, Field, FieldSelection, TetMesh};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Mesh file (.vtu, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
+    /// Mesh file (.vtu, .pvtu, .pvd, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
     file: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    steps: super::StepArgs,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -99,7 +101,7 @@ struct WorstCell {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Quality needs geometry only; fields are decoded only if the mesh is written back out.
     let fields = if args.write_vtu.is_some() { FieldSelection::All } else { FieldSelection::None };
-    let input = load_input(args.file.as_deref(), &fields)?;
+    let input = load_input(args.file.as_deref(), &fields, args.steps)?;
     print_warnings(&input.mesh);
     let quality = MeshQuality::compute(&input.mesh);
     let report = quality.report(&input.mesh);

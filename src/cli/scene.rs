@@ -13,6 +13,8 @@ use tetvr::FieldSelection;
 pub struct SceneArgs {
     /// Mesh file. Without one, the built-in default scene (wavelet field on a 5-tets-per-cube grid).
     pub file: Option<PathBuf>,
+    #[command(flatten)]
+    pub steps: super::StepArgs,
     /// Field to render (default: the first field in the file); quality:volume, quality:radius_ratio,
     /// quality:min_dihedral, quality:max_dihedral or quality:edge_ratio computes a mesh-quality metric
     /// as a cell field.
@@ -130,7 +132,7 @@ impl SceneArgs {
             (Some(f), None) => FieldSelection::Names(vec![f.clone()]),
             (None, _) => FieldSelection::All,
         };
-        let mut input = load_input(self.file.as_deref(), &selection)?;
+        let mut input = load_input(self.file.as_deref(), &selection, self.steps)?;
         print_warnings(&input.mesh);
         if let Some(name) = quality {
             let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {

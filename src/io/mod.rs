@@ -2,6 +2,7 @@
 
 mod cursor;
 pub mod gmsh;
+pub mod partitioned;
 pub mod points_csv;
 mod scalar;
 pub mod surface;
@@ -15,20 +16,29 @@ use crate::mesh::build::build;
 use crate::mesh::{FieldSelection, RawMesh, TetMesh};
 use std::path::Path;
 
+pub use partitioned::TimeStep;
 pub use vtu_write::{write_vtu, VtuOptions};
 
 /// The formats tetvr reads, for `--help` and error messages.
-pub const FORMATS: &str = ".vtu (VTK XML), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";
+pub const FORMATS: &str = ".vtu (VTK XML), .pvtu (its pieces), .pvd (a time series), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";
 
 fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
-/// Read a file into the cell soup, decoding only the fields `fields` asks for.
+/// Read a file into the cell soup, decoding only the fields `fields` asks for (a `.pvd` series: its first
+/// step).
 pub fn read_raw(path: &Path, fields: &FieldSelection) -> Result<RawMesh> {
+    read_step(path, fields, TimeStep::First)
+}
+
+/// `read_raw`, with the time step of a `.pvd` series.
+pub fn read_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<RawMesh> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
         "vtu" => vtu::read(path, &read_bytes(path)?, fields),
+        "pvtu" => partitioned::read_pvtu(path, &read_bytes(path)?, fields),
+        "pvd" => partitioned::read_pvd(path, fields, step),
         "vtk" => vtk_legacy::read(path, &read_bytes(path)?, fields),
         "msh" => gmsh::read(path, &read_bytes(path)?, fields),
         "node" | "ele" => {
@@ -41,7 +51,12 @@ pub fn read_raw(path: &Path, fields: &FieldSelection) -> Result<RawMesh> {
 
 /// Load a mesh: read, check that every requested field exists, validate and convert to a `TetMesh`.
 pub fn load(path: &Path, fields: &FieldSelection) -> Result<TetMesh> {
-    let raw = read_raw(path, fields)?;
+    load_step(path, fields, TimeStep::First)
+}
+
+/// `load`, with the time step of a `.pvd` series.
+pub fn load_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<TetMesh> {
+    let raw = read_step(path, fields, step)?;
     if let FieldSelection::Names(names) = fields {
         for n in names {
             if !raw.available_fields.iter().any(|(a, _)| a == n) {

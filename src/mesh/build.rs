@@ -14,6 +14,7 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
         points_in_file: raw.points.len(),
         cells_in_file: raw.cell_count(),
         warnings: raw.warnings.clone(),
+        points_welded: raw.welded_points,
         metadata: raw.metadata.iter().map(|(name, values)| super::tet_mesh::Metadata { name: name.clone(), values: values.clone() }).collect(),
         ..Default::default()
     };

@@ -66,6 +66,8 @@ pub struct RawMesh {
     /// Dataset-level values that belong to no point or cell (VTK's field data: time values, global
     /// variables), by name.
     pub metadata: Vec<(String, Vec<f64>)>,
+    /// Copies of points shared by the pieces of a partitioned file, welded into one.
+    pub welded_points: usize,
 }
 
 impl RawMesh {

@@ -76,6 +76,8 @@ pub struct BuildReport {
     pub unused_points_dropped: usize,
     /// Tets given with negative orientation, reoriented.
     pub inverted_fixed: usize,
+    /// Points the pieces of a partitioned file (.pvtu, .pvd parts) shared, welded into one.
+    pub points_welded: usize,
     pub warnings: Vec<String>,
     /// The file's dataset-level values (VTK field data such as TimeValue), by name.
     pub metadata: Vec<Metadata>,

@@ -1,0 +1,194 @@
+//! Datasets in several files, as parallel solvers and ParaView write them: `.pvtu` (the pieces of one
+//! mesh, one `.vtu` each) and `.pvd` (a collection of datasets over time steps and parts).
+//!
+//! Pieces are merged into one cell soup. Points on the interfaces between pieces appear in each piece
+//! that touches them; they are welded, by the global point ids where the file names an array of them
+//! (`GlobalIds` on `<PPointData>`), else by exact coordinates, so the face adjacency has no internal
+//! boundary and the merged mesh renders as the same mesh in one piece would. Ghost cells (nonzero
+//! `vtkGhostType`) are dropped: they are copies of a neighbour's cells.
+
+use super::{read_bytes, read_raw};
+use crate::error::{Error, Result};
+use crate::mesh::{Association, FieldSelection, RawMesh};
+use quick_xml::events::Event;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Which dataset of a `.pvd` time series to read.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum TimeStep {
+    /// The first step, as ParaView opens a series.
+    #[default]
+    First,
+    /// The step whose time is nearest this one (the earlier on a tie).
+    Time(f64),
+    /// The n-th step (0-based), in time order.
+    Index(usize),
+}
+
+/// One time step of a collection: its time and the files of its parts.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Step {
+    pub time: f64,
+    pub files: Vec<PathBuf>,
+}
+
+const GHOST: &str = "vtkGhostType";
+
+fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
+    e.try_get_attribute(key).ok().flatten().map(|a| String::from_utf8_lossy(&a.value).into_owned())
+}
+
+/// Every element `tag` of an XML file with the attributes `keys` (None where absent), and the
+/// `VTKFile` type.
+fn elements(path: &Path, data: &[u8], tag: &[u8], keys: &[&str]) -> Result<(String, Vec<Vec<Option<String>>>)> {
+    let mut reader = quick_xml::Reader::from_reader(data);
+    let (mut ty, mut out) = (String::new(), Vec::new());
+    loop {
+        let at = reader.buffer_position() as usize;
+        match reader.read_event() {
+            Ok(Event::Start(e)) | Ok(Event::Empty(e)) => {
+                if e.name().as_ref() == b"VTKFile" {
+                    ty = attr(&e, "type").unwrap_or_default();
+                } else if e.name().as_ref() == tag {
+                    out.push(keys.iter().map(|k| attr(&e, k)).collect());
+                }
+            }
+            Ok(Event::Eof) => break,
+            Ok(_) => {}
+            Err(e) => return Err(Error::format(path, Some(crate::error::Location::Byte(at)), format!("malformed XML: {e}"))),
+        }
+    }
+    Ok((ty, out))
+}
+
+/// A `.pvtu`: its pieces, read and merged.
+pub fn read_pvtu(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawMesh> {
+    let (ty, pieces) = elements(path, data, b"Piece", &["Source"])?;
+    if ty != "PUnstructuredGrid" {
+        return Err(Error::format(path, None, format!("VTKFile type '{ty}': a .pvtu holds a PUnstructuredGrid")));
+    }
+    let (_, point_data) = elements(path, data, b"PPointData", &["GlobalIds"])?;
+    let global_ids = point_data.into_iter().find_map(|a| a[0].clone());
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let files: Vec<PathBuf> = pieces
+        .into_iter()
+        .map(|a| a[0].clone().map(|s| dir.join(s)).ok_or_else(|| Error::format(path, None, "a <Piece> without a Source file")))
+        .collect::<Result<_>>()?;
+    if files.is_empty() {
+        return Err(Error::format(path, None, "no <Piece Source=...> in the file"));
+    }
+    merge_files(path, &files, &["vtu"], selection, global_ids.as_deref())
+}
+
+/// The time steps of a `.pvd` collection, in time order, each with the files of its parts.
+pub fn collection_steps(path: &Path) -> Result<Vec<Step>> {
+    let data = read_bytes(path)?;
+    let (ty, sets) = elements(path, &data, b"DataSet", &["timestep", "file"])?;
+    if ty != "Collection" {
+        return Err(Error::format(path, None, format!("VTKFile type '{ty}': a .pvd holds a Collection")));
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut steps: Vec<Step> = Vec::new();
+    for set in sets {
+        let file = set[1].clone().ok_or_else(|| Error::format(path, None, "a <DataSet> without a file"))?;
+        let time = match &set[0] {
+            None => 0.0,
+            Some(t) => t.trim().parse::<f64>().ok().filter(|t| t.is_finite()).ok_or_else(|| Error::format(path, None, format!("<DataSet file=\"{file}\">: timestep '{t}' is not a number")))?,
+        };
+        match steps.iter_mut().find(|s| s.time == time) {
+            Some(s) => s.files.push(dir.join(file)),
+            None => steps.push(Step { time, files: vec![dir.join(file)] }),
+        }
+    }
+    if steps.is_empty() {
+        return Err(Error::format(path, None, "no <DataSet> in the collection"));
+    }
+    steps.sort_by(|a, b| a.time.total_cmp(&b.time));
+    Ok(steps)
+}
+
+/// A `.pvd`: the step `step` picks, its parts read and merged.
+pub fn read_pvd(path: &Path, selection: &FieldSelection, step: TimeStep) -> Result<RawMesh> {
+    let steps = collection_steps(path)?;
+    let chosen = match step {
+        TimeStep::First => &steps[0],
+        TimeStep::Index(n) => steps.get(n).ok_or_else(|| Error::Usage(format!("{}: --step {n}, but the series has {} steps (0 to {})", path.display(), steps.len(), steps.len() - 1)))?,
+        TimeStep::Time(t) => steps.iter().min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs())).expect("not empty"),
+    };
+    let mut raw = merge_files(path, &chosen.files, &["vtu", "pvtu"], selection, None)?;
+    raw.metadata.push(("TimeValue".into(), vec![chosen.time]));
+    Ok(raw)
+}
+
+/// Read each file (with the ghost marks and global ids the merge needs) and merge them. Only the
+/// extensions `allowed` may be pieces (so a collection cannot name itself).
+fn merge_files(path: &Path, files: &[PathBuf], allowed: &[&str], selection: &FieldSelection, global_ids: Option<&str>) -> Result<RawMesh> {
+    let extra: Vec<String> = [Some(GHOST), global_ids].into_iter().flatten().map(String::from).collect();
+    let piece_selection = match selection {
+        FieldSelection::All => FieldSelection::All,
+        FieldSelection::None => FieldSelection::Names(extra.clone()),
+        FieldSelection::Names(n) => FieldSelection::Names(n.iter().cloned().chain(extra.iter().cloned()).collect()),
+    };
+    let mut pieces = Vec::with_capacity(files.len());
+    for f in files {
+        let ext = f.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        if !allowed.contains(&ext.as_str()) {
+            return Err(Error::format(path, None, format!("piece {}: a piece here is {}", f.display(), allowed.join(" or "))));
+        }
+        pieces.push(read_raw(f, &piece_selection).map_err(|e| e.in_file(f))?);
+    }
+    // The ghost marks and global ids are the merge's, unless asked for by name.
+    let asked = |name: &str| matches!(selection, FieldSelection::Names(n) if n.iter().any(|m| m == name));
+    let keep = |name: &str| (name != GHOST && Some(name) != global_ids) || asked(name);
+    merge(path, pieces, global_ids, &keep)
+}
+
+/// Concatenate pieces into one soup: points, cells, fields; ghost cells dropped, interface points
+/// welded (connectivity points at the first copy; the unused copies are dropped by `build`).
+fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn Fn(&str) -> bool) -> Result<RawMesh> {
+    let mut out = RawMesh { available_fields: pieces[0].available_fields.clone(), metadata: pieces[0].metadata.clone(), ..Default::default() };
+    out.available_fields.retain(|(n, _)| keep(n));
+    let names: Vec<(String, Association, usize)> = pieces[0].fields.iter().filter(|f| keep(&f.name)).map(|f| (f.name.clone(), f.association, f.components)).collect();
+    let mut values: Vec<Vec<f32>> = vec![Vec::new(); names.len()];
+    let mut first_of: HashMap<[u64; 3], u64> = HashMap::new();
+    let mut first_of_id: HashMap<u64, u64> = HashMap::new();
+    let mut welded = 0usize;
+    for (k, piece) in pieces.into_iter().enumerate() {
+        let field = |name: &str| piece.fields.iter().find(|f| f.name == name);
+        let ghost = field(GHOST).filter(|f| f.association == Association::Cell);
+        let ids = global_ids.and_then(field).filter(|f| f.association == Association::Point);
+        // Where each of this piece's points lands in the merged list.
+        let base = out.points.len() as u64;
+        let mut at = Vec::with_capacity(piece.points.len());
+        for (i, p) in piece.points.iter().enumerate() {
+            let new = base + i as u64;
+            let first = match ids {
+                Some(f) => *first_of_id.entry(f.values[i] as u64).or_insert(new),
+                None => *first_of.entry(p.map(f64::to_bits)).or_insert(new),
+            };
+            welded += (first != new) as usize;
+            at.push(first);
+        }
+        out.points.extend_from_slice(&piece.points);
+        let kept: Vec<usize> = (0..piece.cell_count()).filter(|&c| ghost.is_none_or(|g| g.values[c] == 0.0)).collect();
+        for &c in &kept {
+            out.push_cell(piece.cell_types[c], piece.cell(c).iter().map(|&v| at.get(v as usize).copied().unwrap_or(u64::MAX)));
+        }
+        for (slot, (name, association, _)) in names.iter().enumerate() {
+            let f = field(name).filter(|f| f.association == *association).ok_or_else(|| {
+                Error::format(path, None, format!("piece {k} has no {association} field '{name}' (piece 0 has it): every piece needs the same fields"))
+            })?;
+            match association {
+                Association::Point => values[slot].extend_from_slice(&f.values),
+                Association::Cell => values[slot].extend(kept.iter().map(|&c| f.values[c])),
+            }
+        }
+        out.warnings.extend(piece.warnings);
+    }
+    for ((name, association, components), values) in names.into_iter().zip(values) {
+        out.fields.push(crate::mesh::raw_mesh::RawField { name, association, components, values });
+    }
+    out.welded_points = welded;
+    Ok(out)
+}
