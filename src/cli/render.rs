@@ -14,7 +14,7 @@ use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
 #[command(after_help = "Optical model: emission-absorption; a transfer-function opacity a means a slab --opacity-unit thick \
                         has opacity a. Colours are linear RGB (preset colours are decoded from sRGB); PNG output is \
                         sRGB over --background, EXR output is linear premultiplied RGBA.\n\n\
-                        Examples:\n  tetvr render                                   the built-in default scene -> tetvr.png\n  \
+                        Examples:\n  tetvr render                                   the built-in default scene, with two isosurfaces -> tetvr.png\n  \
                         tetvr render mesh.vtu --field p --tf cool-warm --size 1024x768 -o p.png --stats p.json\n  \
                         tetvr render mesh.vtu --field p --reference -o ref.exr      f64 ground truth\n  \
                         tetvr render mesh.vtu --field p --samples 4 -o s4.exr        post-classification baseline\n  \
@@ -170,6 +170,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
     };
     let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
+    let isos = if args.scene.file.is_none() && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
 
     let rays = camera.width as u64 * camera.height as u64;
     let bar = ProgressBar::with_draw_target(Some(rays), ProgressDrawTarget::hidden());
@@ -184,14 +185,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let (image, summary, stats) = if args.method == "project" {
         let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
-        let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(args.isos.clone())?;
+        let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(isos.clone())?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
         let settings = ProjectSettings { interpolation, early_termination: ert };
         let (image, stats) = projector.render(camera, integrator, settings, &progress);
         let summary = project_summary(&stats, &args.sort);
         (image, summary, serde_json::to_value(stats)?)
     } else {
-        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(args.isos.clone())?;
+        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(isos.clone())?;
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
             Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, (table, &args.gpu_table), settings, args.frames, &progress)?,
@@ -240,6 +241,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         std::fs::write(path, serde_json::to_string_pretty(&s)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// The built-in default scene shows what tetvr does at a glance: the volume with two isosurfaces of
+/// the wavelet field inside it, an opaque orange core and a translucent blue shell.
+fn default_scene_isosurfaces((lo, hi): (f64, f64)) -> Vec<IsoLayer> {
+    let at = |f: f64| lo + f * (hi - lo);
+    [(at(0.66), "orange", 1.0), (at(0.42), "#3366ff", 0.35)]
+        .map(|(value, colour, opacity)| parse_iso(&format!("{value}:{colour}:{opacity}")).expect("valid colours"))
+        .to_vec()
 }
 
 /// Ray cast `frames` frames after a warm-up when more than one is asked for: the stats keep the
