@@ -192,3 +192,13 @@ fn a_pvd_series_reads_the_step_asked_for() {
     let e = load_step(&path, &FieldSelection::All, TimeStep::Index(3)).unwrap_err().to_string();
     assert!(e.contains("--step 3") && e.contains("3 steps"), "{e}");
 }
+
+#[test]
+fn pentagonal_and_hexagonal_prisms_load_split_around_their_centroids() {
+    let mesh = load("real_world/prisms.vtk");
+    assert_eq!((mesh.tet_count(), mesh.report().cells_split, mesh.report().prism_centroids_added), (136, 8, 8));
+    // The centroids take the mean of their corners' values: z = 0.5 or 1.5, between the layers.
+    let z = &mesh.field("z").unwrap().values;
+    assert_eq!(z.iter().filter(|&&v| v == 0.5 || v == 1.5).count(), 8);
+    assert_eq!(FaceAdjacency::build(&mesh).unwrap().boundary_faces().len(), 86);
+}

@@ -129,3 +129,77 @@ fn pyramid_blocks_split_conformingly() {
         check_block(raw, 3, &format!("pyramid seed {seed}"));
     }
 }
+
+/// A hexagon with regular pentagons on three alternate edges, extruded two layers: hexagonal and
+/// pentagonal prisms sharing caps (between layers) and quads (hexagon to pentagon). Points numbered in
+/// a shuffled order. Returns the cell soup and its volume.
+fn prism_column(seed: u64) -> (RawMesh, f64) {
+    use std::f64::consts::PI;
+    let hexagon: Vec<[f64; 2]> = (0..6).map(|k| [(k as f64 * PI / 3.0).cos(), (k as f64 * PI / 3.0).sin()]).collect();
+    let mut polygons = vec![hexagon.clone()];
+    for e in [0, 2, 4] {
+        // The regular pentagon on edge (e, e + 1), outward, corners in the hexagon's (counter-clockwise)
+        // turning sense: it starts with the edge reversed, so the shared quad's corners match.
+        let (a, b) = (hexagon[(e + 1) % 6], hexagon[e]);
+        let mut p = vec![a, b];
+        for k in 2..5 {
+            let (q, r) = (p[k - 2], p[k - 1]);
+            let (dx, dy) = (r[0] - q[0], r[1] - q[1]);
+            let turn = 2.0 * PI / 5.0;
+            p.push([r[0] + dx * turn.cos() - dy * turn.sin(), r[1] + dx * turn.sin() + dy * turn.cos()]);
+        }
+        polygons.push(p);
+    }
+    // Shared 2D points by their rounded coordinates, three levels z = 0, 1, 2.
+    let mut plane: Vec<[f64; 2]> = Vec::new();
+    let mut id = |p: [f64; 2]| -> usize {
+        match plane.iter().position(|q| (q[0] - p[0]).abs() < 1e-9 && (q[1] - p[1]).abs() < 1e-9) {
+            Some(i) => i,
+            None => {
+                plane.push(p);
+                plane.len() - 1
+            }
+        }
+    };
+    let rings: Vec<Vec<usize>> = polygons.iter().map(|poly| poly.iter().map(|&p| id(p)).collect()).collect();
+    let n = plane.len();
+    let label = shuffled(3 * n, seed);
+    let mut raw = RawMesh { points: vec![[0.0; 3]; 3 * n], ..Default::default() };
+    for z in 0..3 {
+        for (i, p) in plane.iter().enumerate() {
+            raw.points[label[z * n + i] as usize] = [p[0], p[1], z as f64];
+        }
+    }
+    let mut volume = 0.0;
+    for ring in &rings {
+        let area: f64 = (0..ring.len()).map(|k| {
+            let (p, q) = (plane[ring[k]], plane[ring[(k + 1) % ring.len()]]);
+            p[0] * q[1] - p[1] * q[0]
+        }).sum::<f64>().abs() / 2.0;
+        volume += 2.0 * area;
+        let code = if ring.len() == 6 { 16 } else { 15 };
+        for z in 0..2 {
+            let corners = ring.iter().map(|&i| label[z * n + i]).chain(ring.iter().map(|&i| label[(z + 1) * n + i]));
+            raw.push_cell(code, corners);
+        }
+    }
+    (raw, volume)
+}
+
+#[test]
+fn pentagonal_and_hexagonal_prisms_split_conformingly_around_their_centroids() {
+    for seed in 1..=60u64 {
+        let (raw, volume) = prism_column(seed * 0x9e37_79b9);
+        let mesh = build(raw).unwrap();
+        // 2 hexagonal prisms of 20 tets (8 cap and 12 side triangles), 6 pentagonal of 16.
+        assert_eq!(mesh.tet_count(), 2 * 20 + 6 * 16, "seed {seed}");
+        assert_eq!(mesh.report().prism_centroids_added, 8);
+        let adj = FaceAdjacency::build(&mesh).unwrap();
+        // Crack-free: of the 136 cell-face triangles, the 13 cap and 12 quad triangles between cells
+        // pair up; the rest is the column's outside.
+        assert_eq!(adj.boundary_faces().len(), 136 - 2 * 25, "seed {seed}");
+        let v: f64 = mesh.tets().iter().map(|&t| six_volume(mesh.positions(), t) / 6.0).sum();
+        assert!((v - volume).abs() < 1e-6 * volume, "seed {seed}: volume {v} vs {volume} (f32 positions)");
+        assert!(mesh.tets().iter().all(|&t| six_volume(mesh.positions(), t) > 1e-9), "seed {seed}: a flat tet");
+    }
+}

@@ -2,7 +2,8 @@
 
 use super::cell_type::{classify, CellClass, NodeCount};
 use super::raw_mesh::{Association, RawMesh};
-use super::split::split_cell;
+use super::cell_type::Shape;
+use super::split::{split_cell, split_prism};
 use super::tet_mesh::{check_points, BuildReport, Field, TetMesh};
 use crate::{Error, Result};
 
@@ -19,7 +20,7 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
         ..Default::default()
     };
     let wants_cell_map = raw.fields.iter().any(|f| f.association == Association::Cell);
-    let (tets, tet_cell) = cells_to_tets(&raw, &mut report, wants_cell_map)?;
+    let (tets, tet_cell, centroids) = cells_to_tets(&raw, &mut report, wants_cell_map)?;
     if tets.is_empty() {
         return Err(Error::mesh(format!(
             "no volume cells (tets, hexes, wedges, pyramids) among the {} cells{}",
@@ -47,12 +48,19 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
             )));
         }
         let values = match f.association {
-            Association::Point => f.values.clone(),
+            // A prism's centroid takes the mean of its corners' values.
+            Association::Point => f.values.iter().copied().chain(centroids.iter().map(|c| c.iter().map(|&v| f.values[v as usize]).sum::<f32>() / c.len() as f32)).collect(),
             Association::Cell => tet_cell.iter().map(|&c| f.values[c as usize]).collect(),
         };
         fields.push(Field { name: f.name.clone(), association: f.association, components: f.components, values });
     }
-    let (points, tets) = drop_unused_points(&raw.points, tets, &mut fields, &mut report);
+    let mut points = raw.points.clone();
+    points.extend(centroids.iter().map(|c| {
+        let sum = c.iter().fold([0.0; 3], |a, &v| std::array::from_fn(|k| a[k] + raw.points[v as usize][k]));
+        sum.map(|x| x / c.len() as f64)
+    }));
+    report.prism_centroids_added = centroids.len();
+    let (points, tets) = drop_unused_points(&points, tets, &mut fields, &mut report);
     if report.higher_order_cells > 0 {
         report.warnings.push(format!(
             "{} quadratic or higher-order cells were reduced to their corner nodes",
@@ -69,14 +77,18 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
 }
 
 /// Split every volume cell into tets; `tet_cell[t]` is the input cell tet `t` came from (when asked).
-fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) -> Result<(Vec<[u32; 4]>, Vec<u32>)> {
+/// Pentagonal and hexagonal prisms are split around a new point at their centroid: the last return
+/// value lists their corners, in the order the new points are numbered after the file's.
+#[allow(clippy::type_complexity)]
+fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) -> Result<(Vec<[u32; 4]>, Vec<u32>, Vec<Vec<u32>>)> {
     let n_points = raw.points.len();
     if n_points > u32::MAX as usize {
         return Err(Error::mesh(format!("{n_points} points is more than tetvr's limit of {}", u32::MAX)));
     }
     let mut tets = Vec::with_capacity(raw.cell_count());
     let mut tet_cell = Vec::new();
-    let mut corners = [0u32; 8];
+    let mut centroids: Vec<Vec<u32>> = Vec::new();
+    let mut corners = [0u32; 12];
     for i in 0..raw.cell_count() {
         let code = raw.cell_types[i];
         let nodes = raw.cell(i);
@@ -119,7 +131,16 @@ fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) 
         report.higher_order_cells += higher_order as usize;
         report.cells_split += (k > 4) as usize;
         let before = tets.len();
-        split_cell(shape, &corners[..k], &mut tets);
+        if matches!(shape, Shape::PentagonalPrism | Shape::HexagonalPrism) {
+            let centroid = n_points + centroids.len();
+            if centroid > u32::MAX as usize {
+                return Err(Error::mesh(format!("cell {i}: {centroid} points with the prisms' centroids is more than tetvr's limit of {}", u32::MAX)));
+            }
+            split_prism(&corners[..k], centroid as u32, &mut tets);
+            centroids.push(corners[..k].to_vec());
+        } else {
+            split_cell(shape, &corners[..k], &mut tets);
+        }
         // A repeated vertex (a hex collapsed into a wedge, say) leaves tets with no volume and no faces.
         let mut kept = before;
         for j in before..tets.len() {
@@ -136,7 +157,7 @@ fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) 
             tet_cell.resize(tets.len(), i as u32);
         }
     }
-    Ok((tets, tet_cell))
+    Ok((tets, tet_cell, centroids))
 }
 
 /// Keep only the points some tet uses, renumbering tets and point fields.

@@ -10,6 +10,10 @@ pub enum Shape {
     Voxel,
     Wedge,
     Pyramid,
+    /// VTK's pentagonal prism: corners 0-4 one pentagon, 5-9 the other, i + 5 opposite i.
+    PentagonalPrism,
+    /// VTK's hexagonal prism: corners 0-5 one hexagon, 6-11 the other, i + 6 opposite i.
+    HexagonalPrism,
 }
 
 impl Shape {
@@ -19,6 +23,8 @@ impl Shape {
             Shape::Hex | Shape::Voxel => 8,
             Shape::Wedge => 6,
             Shape::Pyramid => 5,
+            Shape::PentagonalPrism => 10,
+            Shape::HexagonalPrism => 12,
         }
     }
 }
@@ -35,7 +41,7 @@ pub enum CellClass {
     Volume { shape: Shape, nodes: NodeCount, higher_order: bool },
     /// Points, lines and surfaces: skipped, counted in the load report.
     LowerDimensional,
-    /// A volume cell tetvr does not split (polyhedra, pentagonal prisms...).
+    /// A volume cell tetvr does not split (polyhedra, convex point sets).
     Unsupported(&'static str),
 }
 
@@ -70,8 +76,8 @@ pub fn classify(code: u8) -> Option<CellClass> {
         72 | 79 => vol(Shape::Hex, AtLeast(8), true),
         73 | 80 => vol(Shape::Wedge, AtLeast(6), true),
         74 | 81 => vol(Shape::Pyramid, AtLeast(5), true),
-        15 => Unsupported("pentagonal prism"),
-        16 => Unsupported("hexagonal prism"),
+        15 => vol(Shape::PentagonalPrism, Exactly(10), false),
+        16 => vol(Shape::HexagonalPrism, Exactly(12), false),
         41 => Unsupported("convex point set"),
         42 => Unsupported("polyhedron"),
         _ => return None,

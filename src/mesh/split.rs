@@ -1,4 +1,4 @@
-//! Conforming split of hexahedra, wedges and pyramids into tets.
+//! Conforming split of hexahedra, wedges, pyramids and pentagonal and hexagonal prisms into tets.
 //!
 //! Every quadrilateral face is cut along the diagonal through its smallest *global* vertex index, so the
 //! two cells sharing a face always cut it the same way and the tet mesh has no cracks (Dompierre et al.,
@@ -7,6 +7,12 @@
 //! positively oriented tets whose faces pair up inside the cell, cover each cut boundary triangle once and
 //! whose volumes sum to the cell's. The rule guarantees a pattern with a solution needing no extra
 //! (Steiner) point; the table is built for every pattern the rule can produce and a test checks them all.
+//!
+//! Pentagonal and hexagonal prisms (`split_prism`) have no such guarantee (their caps alone have 5 or
+//! 14 triangulations), so they get one extra point at their centroid: every face is triangulated by
+//! the same rule as above (quads through the smallest global index, the polygon caps fanned from
+//! their smallest global index), and each triangle is joined to the centroid. Neighbours still agree
+//! on every shared face, whatever their shape.
 
 use super::cell_type::Shape;
 use std::collections::{HashMap, HashSet};
@@ -47,7 +53,7 @@ fn reference(shape: Shape) -> &'static RefCell {
         Shape::Hex | Shape::Voxel => &HEX,
         Shape::Wedge => &WEDGE,
         Shape::Pyramid => &PYRAMID,
-        Shape::Tet => unreachable!("tets are not split"),
+        Shape::Tet | Shape::PentagonalPrism | Shape::HexagonalPrism => unreachable!("not split by table"),
     }
 }
 
@@ -284,6 +290,7 @@ pub fn split_cell(shape: Shape, corners: &[u32], out: &mut Vec<[u32; 4]>) {
             out.push([corners[0], corners[1], corners[2], corners[3]]);
             return;
         }
+        Shape::PentagonalPrism | Shape::HexagonalPrism => unreachable!("prisms need a centroid: split_prism"),
         Shape::Hex | Shape::Voxel => &t.hex,
         Shape::Wedge => &t.wedge,
         Shape::Pyramid => &t.pyramid,
@@ -291,6 +298,33 @@ pub fn split_cell(shape: Shape, corners: &[u32], out: &mut Vec<[u32; 4]>) {
     let pattern = diagonal_pattern(reference(shape), corners);
     for local in &table[&pattern] {
         out.push(local.map(|i| corners[i as usize]));
+    }
+}
+
+/// Split an n-gonal prism (corners 0..n one cap, n..2n the other, i + n opposite i; n = 5 or 6) around
+/// its centroid, the point with global index `centroid`: every face triangle joined to it, the quads cut
+/// through their smallest global index and the caps fanned from theirs. Orientation is left to `build`.
+pub fn split_prism(corners: &[u32], centroid: u32, out: &mut Vec<[u32; 4]>) {
+    let n = corners.len() / 2;
+    let mut tri = |a: u32, b: u32, c: u32| out.push([a, b, c, centroid]);
+    for cap in [&corners[..n], &corners[n..]] {
+        let apex = (0..n).min_by_key(|&k| cap[k]).expect("a cap has corners");
+        for k in 1..n - 1 {
+            tri(cap[apex], cap[(apex + k) % n], cap[(apex + k + 1) % n]);
+        }
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let quad = [corners[i], corners[j], corners[j + n], corners[i + n]];
+        let smallest = (0..4).min_by_key(|&k| (quad[k], k)).expect("four corners");
+        let [a, b, c, d] = quad;
+        if smallest % 2 == 0 {
+            tri(a, b, c);
+            tri(a, c, d);
+        } else {
+            tri(a, b, d);
+            tri(b, c, d);
+        }
     }
 }
 

@@ -78,6 +78,8 @@ pub struct BuildReport {
     pub inverted_fixed: usize,
     /// Points the pieces of a partitioned file (.pvtu, .pvd parts) shared, welded into one.
     pub points_welded: usize,
+    /// Pentagonal and hexagonal prisms split around a point added at each one's centroid.
+    pub prism_centroids_added: usize,
     pub warnings: Vec<String>,
     /// The file's dataset-level values (VTK field data such as TimeValue), by name.
     pub metadata: Vec<Metadata>,
