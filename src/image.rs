@@ -40,6 +40,12 @@ impl Image {
     /// Write by extension: `.png` (composited over `background`, linear RGB, then sRGB-encoded) or
     /// `.exr` (linear premultiplied RGBA, the values error is measured on).
     pub fn save(&self, path: &Path, background: [f32; 3]) -> Result<()> {
+        self.save_encoded(path, background, true)
+    }
+
+    /// `save`, where `srgb` false writes a PNG's composited values as they are: pictures composited in
+    /// display space (VTK's convention, `--compositing display`) are already display values.
+    pub fn save_encoded(&self, path: &Path, background: [f32; 3], srgb: bool) -> Result<()> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         let fail = |e: image::ImageError| Error::Usage(format!("{}: cannot write image: {e}", path.display()));
         match ext.as_str() {
@@ -48,7 +54,8 @@ impl Image {
                 for (px, p) in out.pixels_mut().zip(&self.pixels) {
                     let c = [0, 1, 2].map(|k| {
                         let v = p[k] + (1.0 - p[3]) * background[k];
-                        (linear_to_srgb(v.clamp(0.0, 1.0) as f64) * 255.0).round() as u8
+                        let v = v.clamp(0.0, 1.0) as f64;
+                        ((if srgb { linear_to_srgb(v) } else { v }) * 255.0).round() as u8
                     });
                     *px = image::Rgb(c);
                 }

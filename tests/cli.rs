@@ -355,3 +355,27 @@ fn quality_show_marks_exactly_the_cells_that_fail_the_test() {
     assert_eq!(code, 2);
     assert!(err.contains("unknown metric 'min_angle'") && err.contains("min_dihedral"), "{err}");
 }
+
+#[test]
+fn display_compositing_interpolates_the_colour_map_as_given_as_vtk_does() {
+    // A thick slab at the middle of a black-to-white colour map, opaque: the picture is the map's mid
+    // colour. Linear compositing decodes the map to linear light (mid grey 0.5 in light, written as
+    // sRGB 188); display compositing keeps the values as given (0.5 written as 128, which reads back as
+    // 0.214 in light).
+    let dir = tempfile::tempdir().unwrap();
+    let slab = dir.path().join("slab.vtu");
+    let mesh = tetvr::mesh::generate::structured_grid([4, 4, 4], tetvr::mesh::generate::GridSplit::Five, |p| (0.5 + 0.25 * p.x) as f32);
+    tetvr::write_vtu(&slab, &mesh, &[], Default::default()).unwrap();
+    let map = dir.path().join("bw.json");
+    std::fs::write(&map, r#"{"RGBPoints":[0.25,0,0,0, 0.75,1,1,1],"Points":[0.25,1,0.5,0, 0.75,1,0.5,0]}"#).unwrap();
+    let centre = |compositing: &str| {
+        let png = dir.path().join(format!("{compositing}.png"));
+        let args = ["render", slab.to_str().unwrap(), "--tf", map.to_str().unwrap(), "--opacity-unit", "1", "--size", "33x33", "--position", "0,0,6", "--focal-point", "0,0,0", "--view-up", "0,1,0", "--no-legend"];
+        let (code, _, err) = tetvr(&[&args[..], &["--compositing", compositing, "-o", png.to_str().unwrap()]].concat());
+        assert_eq!(code, 0, "{err}");
+        tetvr::image::Image::load(&png).unwrap().pixels[16 * 33 + 16][0]
+    };
+    let (linear, display) = (centre("linear"), centre("display"));
+    assert!((linear - 0.5).abs() < 0.01, "{linear}");
+    assert!((display - tetvr::optics::transfer_function::srgb_to_linear(0.5) as f32).abs() < 0.01, "{display}");
+}

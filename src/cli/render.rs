@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tetvr::legend::Legend;
 use tetvr::optics::preintegration::TableSize;
-use tetvr::optics::transfer_function::srgb_to_linear;
+use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
 
@@ -108,6 +108,7 @@ struct Stats<'a, R: Serialize> {
     /// The field range the transfer function spans (log10 of the field with --scale log).
     range: (f64, f64),
     scale: &'a str,
+    compositing: &'a str,
     opacity_unit: f64,
     /// The view in VTK's terms, to reproduce it there: position, focal point, view up, view angle.
     camera: CameraStats,
@@ -170,7 +171,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
     };
     let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
-    let isos = if args.scene.file.is_none() && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
+    let mut isos = if args.scene.file.is_none() && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
+    // In display space the colours stay as given, the background too (both were decoded from sRGB).
+    let display = args.scene.display_space();
+    let background = if display { args.background.map(|c| linear_to_srgb(c as f64) as f32) } else { args.background };
+    if display {
+        for iso in &mut isos {
+            iso.color = iso.color.map(linear_to_srgb);
+        }
+    }
 
     let rays = camera.width as u64 * camera.height as u64;
     let bar = ProgressBar::with_draw_target(Some(rays), ProgressDrawTarget::hidden());
@@ -216,8 +225,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut image = image;
     let png = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
     let legend = (png && !args.no_legend).then(|| Legend::new(field, scene.range, scene.log));
-    let legend = legend.filter(|l| l.draw(&mut image, tf, scene.opacity_unit, args.background));
-    image.save(&args.output, args.background)?;
+    let legend = legend.filter(|l| l.draw(&mut image, tf, scene.opacity_unit, background));
+    image.save_encoded(&args.output, background, !display)?;
     println!("{}: {}x{} {} {}: {summary}", args.output.display(), camera.width, camera.height, args.method, name);
     if let Some(path) = &args.stats {
         let s = Stats {
@@ -228,6 +237,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             integrator: name,
             range: scene.range,
             scale: &args.scene.scale,
+            compositing: &args.scene.compositing,
             opacity_unit: scene.opacity_unit,
             camera: CameraStats::of(camera),
             legend,

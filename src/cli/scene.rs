@@ -64,6 +64,11 @@ pub struct SceneArgs {
     /// prints percentiles) [default: the field's min:max].
     #[arg(long, value_name = "MIN:MAX", value_parser = parse_range, allow_hyphen_values = true)]
     pub range: Option<(RangeEnd, RangeEnd)>,
+    /// linear: decode colour maps from sRGB and blend in linear light (physically right: twice the
+    /// emission is twice the light); display: interpolate and blend the colour map's values as given,
+    /// as VTK and ParaView do, so a ParaView colour map gives ParaView's look.
+    #[arg(long, default_value = "linear", value_parser = ["linear", "display"])]
+    pub compositing: String,
     /// linear, or log: render log10 of a positive field (stress, energy, density), interpolated
     /// linearly in the log inside each tet; --range stays in the field's own units.
     #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
@@ -162,6 +167,7 @@ impl SceneArgs {
             }
         };
         let tf = transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?;
+        let tf = if self.display_space() { tf.in_display_space() } else { tf };
         let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
         let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
         let camera = match (self.position, self.focal_point, self.view_up) {
@@ -173,6 +179,13 @@ impl SceneArgs {
         }
         .zoomed(self.zoom);
         Ok(Scene { input, field, range, log, opacity_unit, tf, camera })
+    }
+}
+
+impl SceneArgs {
+    /// `--compositing display`: colours interpolated, blended and written as given.
+    pub fn display_space(&self) -> bool {
+        self.compositing == "display"
     }
 }
 

@@ -150,6 +150,16 @@ impl TransferFunction {
     }
 
     /// Linear RGB at scalar `s`.
+    /// The same transfer function with its colours in display space: the control colours as given
+    /// (sRGB values), not decoded to linear light. VTK and ParaView interpolate and blend colour maps
+    /// this way; `--compositing display` renders in this space.
+    pub fn in_display_space(mut self) -> TransferFunction {
+        for c in &mut self.color {
+            c.1 = c.1.map(linear_to_srgb);
+        }
+        self
+    }
+
     pub fn color(&self, s: f64) -> [f64; 3] {
         lerp_points(&self.color, s, |&v| v, |a, b, t| [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * t))
     }
