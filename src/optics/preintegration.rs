@@ -13,7 +13,7 @@
 //! with pieces fine enough for `max_length`; each length step then multiplies every node's
 //! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
 
-use super::segment::{control_pieces, GAUSS8, MAX_PIECE_DEPTH};
+use super::segment::{control_pieces, GAUSS8, INVISIBLE_DEPTH, MAX_PIECE_DEPTH};
 use super::transfer_function::TransferFunction;
 use crate::{Error, Result};
 use glam::Vec4;
@@ -69,7 +69,7 @@ impl PreintegrationTable {
             || (Vec::new(), Vec::new()),
             |(cuts, nodes), (pair, row)| {
                 let (s0, s1) = (s_at(pair / ns), s_at(pair % ns));
-                let total_depth = pair_nodes(tf, s0, s1, max_length, cuts, nodes);
+                let total_depth = pair_nodes(tf, s0, s1, max_length, dl, cuts, nodes);
                 fill_row(nodes, total_depth, dl, row);
             },
         );
@@ -161,17 +161,41 @@ impl PreintegrationTable {
 }
 
 /// Gauss nodes of segment s0 -> s1 for lengths up to `max_length`; returns the total depth per unit length.
-fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, cuts: &mut Vec<f64>, nodes: &mut Vec<Node>) -> f64 {
+/// Nodes stop where the depth at the shortest table length `dl` passes `INVISIBLE_DEPTH`: no entry sees
+/// past there (the total depth, which gives alpha, is still the whole segment's).
+#[allow(clippy::too_many_arguments)]
+fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64, cuts: &mut Vec<f64>, nodes: &mut Vec<Node>) -> f64 {
     control_pieces(tf, s0, s1, cuts);
     nodes.clear();
     let s_at = |u: f64| s0 + (s1 - s0) * u;
     let mut depth = 0.0;
     for w in cuts.windows(2) {
         let (ua, ub) = (w[0], w[1]);
+        if depth * dl > INVISIBLE_DEPTH {
+            // Hidden at every table length: only the total depth is still needed.
+            depth += 0.5 * (tf.extinction(s_at(ua)) + tf.extinction(s_at(ub))) * (ub - ua);
+            continue;
+        }
         let piece_depth = 0.5 * (tf.extinction(s_at(ua)) + tf.extinction(s_at(ub))) * (ub - ua) * max_length;
         let n = (piece_depth / MAX_PIECE_DEPTH).ceil().max(1.0) as usize;
-        for k in 0..n {
-            let (pa, pb) = (ua + (ub - ua) * k as f64 / n as f64, ua + (ub - ua) * (k + 1) as f64 / n as f64);
+        let tau_max = tf.extinction(s_at(ua)).max(tf.extinction(s_at(ub)));
+        let mut pa = ua;
+        let mut k = 0;
+        while pa < ub {
+            if depth * dl > INVISIBLE_DEPTH {
+                // The rest of this piece's depth (tau is linear in u here), then no more nodes.
+                depth += 0.5 * (tf.extinction(s_at(pa)) + tf.extinction(s_at(ub))) * (ub - pa);
+                break;
+            }
+            // Pieces of optical depth MAX_PIECE_DEPTH at the longest table length that still sees this
+            // far: the full range while the segment is not yet opaque there, then ever shorter lengths,
+            // so pieces grow geometrically through an opaque segment instead of staying small.
+            let pb = if depth * max_length <= INVISIBLE_DEPTH {
+                k += 1;
+                if k >= n { ub } else { ua + (ub - ua) * k as f64 / n as f64 }
+            } else {
+                (pa + MAX_PIECE_DEPTH * depth / (INVISIBLE_DEPTH * tau_max)).min(ub)
+            };
             let (ta, tb) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
             let h = pb - pa;
             for &(x, wgt) in &GAUSS8 {
@@ -181,21 +205,27 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, cuts: &m
                 nodes.push(Node { weighted: c.map(|ci| wgt * h * tau * ci), depth: d });
             }
             depth += h * (ta + tb) / 2.0;
+            pa = pb;
         }
     }
     depth
 }
 
-/// Entries for lengths 0, dl, 2 dl, ...: C(L) = L sum w c tau exp(-L d), alpha(L) = 1 - exp(-L D).
+/// Entries for lengths 0, dl, 2 dl, ...: C(L) = L sum w c tau exp(-L d), alpha(L) = 1 - exp(-L D). Nodes
+/// are in increasing depth: at each length only those not yet past `INVISIBLE_DEPTH` are summed.
 fn fill_row(nodes: &[Node], total_depth: f64, dl: f64, row: &mut [[f32; 4]]) {
     let steps: Vec<f64> = nodes.iter().map(|n| (-dl * n.depth).exp()).collect();
     let mut transmit: Vec<f64> = vec![1.0; nodes.len()];
     let total_step = (-dl * total_depth).exp();
     let mut total = 1.0;
+    let mut live = nodes.len();
     for (l, entry) in row.iter_mut().enumerate() {
         let length = l as f64 * dl;
+        while live > 0 && nodes[live - 1].depth * length > INVISIBLE_DEPTH {
+            live -= 1;
+        }
         let mut rgb = [0.0f64; 3];
-        for ((n, t), step) in nodes.iter().zip(transmit.iter_mut()).zip(&steps) {
+        for ((n, t), step) in nodes[..live].iter().zip(transmit.iter_mut()).zip(&steps) {
             for (acc, w) in rgb.iter_mut().zip(n.weighted) {
                 *acc += w * *t;
             }
@@ -225,6 +255,25 @@ mod tests {
             assert!(max_err(got, exact(&t, s0, s1, len)) < 2e-6, "({i},{j},{l}): {got:?}");
         }
         assert_eq!(table.lookup(0.2, 0.7, 0.0), [0.0; 4]);
+    }
+
+    #[test]
+    fn an_extreme_opacity_builds_in_bounded_work_and_matches_the_exact_integral() {
+        // Opacity 0.6 per 1e-7 of a length range of 1: an optical depth of 9e6 over the longest segment,
+        // which used to mean 18 million Gauss pieces for every (front, back) pair. Now the nodes stop
+        // where even the shortest table length sees nothing further.
+        let t = TransferFunction::new(&[(0.0, [0.2, 0.4, 0.9]), (1.0, [0.9, 0.3, 0.1])], &[(0.0, 0.0), (0.5, 0.6), (1.0, 0.1)], 1e-7).unwrap();
+        let table = PreintegrationTable::build(&t, (0.0, 1.0), 1.0, TableSize { scalar: 17, length: 9 }).unwrap();
+        for (i, j, l) in [(0, 16, 8), (16, 0, 1), (8, 8, 4), (3, 11, 1)] {
+            let (s0, s1, len) = (i as f64 / 16.0, j as f64 / 16.0, l as f64 / 8.0);
+            let got = table.lookup(s0 as f32, s1 as f32, len as f32);
+            let want = exact(&t, s0, s1, len);
+            assert!(max_err(got, want) < 1e-6, "({i},{j},{l}): {got:?} vs {want:?}");
+            assert!(want[3] > 0.999, "opaque: {want:?}");
+        }
+        // A segment starting where the field is clear shows the colour where opacity begins (blue).
+        let got = table.lookup(0.0, 1.0, 1.0);
+        assert!(got[3] > 0.999 && got[2] > 0.5 && got[0] < 0.1, "{got:?}");
     }
 
     #[test]

@@ -38,6 +38,11 @@ pub const GAUSS8: [(f64, f64); 8] = {
 /// The largest optical depth one Gauss piece may span.
 pub const MAX_PIECE_DEPTH: f64 = 0.5;
 
+/// Optical depth past which the rest of a segment is invisible: transmittance exp(-30) = 9e-14, below
+/// f32 and far below 8-bit output. Integrals stop there, so an extreme opacity (a unit of 1e-6 of the
+/// mesh) costs no more than an opaque one instead of millions of pieces.
+pub const INVISIBLE_DEPTH: f64 = 30.0;
+
 /// The pieces of [0, 1] (in the segment's parameter u) between control-point crossings of s0 -> s1.
 pub fn control_pieces(tf: &TransferFunction, s0: f64, s1: f64, out: &mut Vec<f64>) {
     out.clear();
@@ -72,12 +77,17 @@ pub fn integrate_segment_with(tf: &TransferFunction, s0: f64, s1: f64, length: f
     let s_at = |u: f64| s0 + (s1 - s0) * u;
     let mut rgb = [0.0f64; 3];
     let mut transmittance = 1.0f64;
+    let invisible = (-INVISIBLE_DEPTH).exp();
     for w in cuts.windows(2) {
         let (ua, ub) = (w[0], w[1]);
         let (ta, tb) = (tf.extinction(s_at(ua)), tf.extinction(s_at(ub)));
         let depth = 0.5 * (ta + tb) * (ub - ua) * length;
         let n = (depth / max_piece_depth).ceil().max(1.0) as usize;
         for k in 0..n {
+            if transmittance < invisible {
+                // Everything behind is hidden: alpha is 1 to 1e-13, the colour complete to as much.
+                return [rgb[0], rgb[1], rgb[2], 1.0 - transmittance];
+            }
             let (pa, pb) = (ua + (ub - ua) * k as f64 / n as f64, ua + (ub - ua) * (k + 1) as f64 / n as f64);
             let (tau_a, tau_b) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
             let h = (pb - pa) * length;
