@@ -156,6 +156,10 @@ fn a_partitioned_pvtu_merges_into_the_mesh_in_one_piece() {
     let boundary = |m: &TetMesh| FaceAdjacency::build(m).unwrap().boundary_faces().len();
     assert_eq!(boundary(&merged), boundary(&whole));
     assert_eq!(merged.field("cell").unwrap().values, whole.field("cell").unwrap().values);
+    // The legacy pieces of a .pvtk merge the same way.
+    let legacy = load("real_world/partitioned.pvtk");
+    assert_eq!((legacy.tet_count(), legacy.report().points_welded, boundary(&legacy)), (whole.tet_count(), 12, boundary(&whole)));
+    assert_eq!(legacy.field("cell").unwrap().values, whole.field("cell").unwrap().values);
     // Ghost cells dropped and points welded by their global ids (piece 1's copies are moved by 1e-9,
     // so coordinates alone would leave a crack), the merge helpers not shown as fields.
     let ghosted = load("real_world/ghost.pvtu");

@@ -5,7 +5,7 @@ use tetvr::{Association, FaceAdjacency, FieldSelection};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Mesh file (.vtu, .pvtu, .pvd, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
+    /// Mesh file (.vtu, .pvtu, .pvtk, .pvd, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
     file: Option<std::path::PathBuf>,
     #[command(flatten)]
     steps: super::StepArgs,

@@ -25,7 +25,7 @@ use tetvr::{FieldSelection, TetMesh};
     about = "Look inside unstructured tetrahedral meshes: cell-to-cell ray casting and cell projection with \
              pre-integration, measured against an f64 reference; isosurfaces; mesh quality; meshing through TetGen",
     long_about = None,
-    after_help = "Input formats: .vtu (VTK XML: ascii, base64, appended raw/base64, zlib), .vtk (legacy ASCII/BINARY), \
+    after_help = "Input formats: .vtu (VTK XML: ascii, base64, appended raw/base64, zlib), .pvtu/.pvtk (pieces, merged), .pvd (time series: --time/--step), .vtk (legacy ASCII/BINARY), \
                   .msh (Gmsh 4.1 ascii/binary), .node/.ele (TetGen).\n\
                   Hexahedra, wedges and pyramids are split into tets without cracks; quadratic cells keep their corners.\n\n\
                   Examples:\n  tetvr render                       render the built-in default scene to tetvr.png\n  \

@@ -20,7 +20,7 @@ pub use partitioned::TimeStep;
 pub use vtu_write::{write_vtu, VtuOptions};
 
 /// The formats tetvr reads, for `--help` and error messages.
-pub const FORMATS: &str = ".vtu (VTK XML), .pvtu (its pieces), .pvd (a time series), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";
+pub const FORMATS: &str = ".vtu (VTK XML), .pvtu and .pvtk (their pieces), .pvd (a time series), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";
 
 fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
@@ -38,6 +38,7 @@ pub fn read_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result
     match ext.as_str() {
         "vtu" => vtu::read(path, &read_bytes(path)?, fields),
         "pvtu" => partitioned::read_pvtu(path, &read_bytes(path)?, fields),
+        "pvtk" => partitioned::read_pvtk(path, &read_bytes(path)?, fields),
         "pvd" => partitioned::read_pvd(path, fields, step),
         "vtk" => vtk_legacy::read(path, &read_bytes(path)?, fields),
         "msh" => gmsh::read(path, &read_bytes(path)?, fields),

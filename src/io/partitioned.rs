@@ -1,5 +1,6 @@
 //! Datasets in several files, as parallel solvers and ParaView write them: `.pvtu` (the pieces of one
-//! mesh, one `.vtu` each) and `.pvd` (a collection of datasets over time steps and parts).
+//! mesh, one `.vtu` each), `.pvtk` (the same for legacy `.vtk` pieces) and `.pvd` (a collection of
+//! datasets over time steps and parts).
 //!
 //! Pieces are merged into one cell soup. Points on the interfaces between pieces appear in each piece
 //! that touches them; they are welded, by the global point ids where the file names an array of them
@@ -50,6 +51,9 @@ fn elements(path: &Path, data: &[u8], tag: &[u8], keys: &[&str]) -> Result<(Stri
             Ok(Event::Start(e)) | Ok(Event::Empty(e)) => {
                 if e.name().as_ref() == b"VTKFile" {
                     ty = attr(&e, "type").unwrap_or_default();
+                } else if e.name().as_ref() == b"File" {
+                    // A .pvtk's root: <File version="pvtk-1.0" dataType="vtkUnstructuredGrid" ...>.
+                    ty = attr(&e, "dataType").unwrap_or_default();
                 } else if e.name().as_ref() == tag {
                     out.push(keys.iter().map(|k| attr(&e, k)).collect());
                 }
@@ -79,6 +83,23 @@ pub fn read_pvtu(path: &Path, data: &[u8], selection: &FieldSelection) -> Result
         return Err(Error::format(path, None, "no <Piece Source=...> in the file"));
     }
     merge_files(path, &files, &["vtu"], selection, global_ids.as_deref())
+}
+
+/// A `.pvtk` (vtkPDataSetWriter's index of legacy pieces): its pieces, read and merged.
+pub fn read_pvtk(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawMesh> {
+    let (ty, pieces) = elements(path, data, b"Piece", &["fileName"])?;
+    if ty != "vtkUnstructuredGrid" {
+        return Err(Error::format(path, None, format!("dataType '{ty}': tetvr reads a .pvtk of vtkUnstructuredGrid pieces")));
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let files: Vec<PathBuf> = pieces
+        .into_iter()
+        .map(|a| a[0].clone().map(|s| dir.join(s)).ok_or_else(|| Error::format(path, None, "a <Piece> without a fileName")))
+        .collect::<Result<_>>()?;
+    if files.is_empty() {
+        return Err(Error::format(path, None, "no <Piece fileName=...> in the file"));
+    }
+    merge_files(path, &files, &["vtk"], selection, None)
 }
 
 /// The time steps of a `.pvd` collection, in time order, each with the files of its parts.
