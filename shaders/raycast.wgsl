@@ -207,6 +207,12 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             }
             after_t = e.t;
             after_face = e.face;
+            if ((walk.flags & FLAG_CONTEXT) != 0u) {
+                r.rgba = composite(r.rgba, shade(CONTEXT_SURFACE, face_cos(e.p0, e.p1, e.p2)));
+                if (r.rgba.w >= walk.early_termination) {
+                    return r;
+                }
+            }
             tet = e.tet;
             corners = entered(e);
             if (cell_field()) {
@@ -280,6 +286,16 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             let rank = u32(corners[0].id < dropped) + u32(corners[1].id < dropped) + u32(corners[2].id < dropped) + u32(d < dropped);
             let next = cell.next[rank];
             if (next == NO_NEIGHBOR) {
+                if ((walk.flags & FLAG_CONTEXT) != 0u) {
+                    // The exit face: d in slot m, the two other slots kept.
+                    let a = select(corners[0].proj, d_proj, m == 0u);
+                    let b = select(corners[1].proj, d_proj, m == 1u);
+                    let c = select(corners[2].proj, d_proj, m == 2u);
+                    r.rgba = composite(r.rgba, shade(CONTEXT_SURFACE, face_cos(a, b, c)));
+                    if (r.rgba.w >= walk.early_termination) {
+                        return r;
+                    }
+                }
                 if (convex) {
                     return r;
                 }

@@ -146,6 +146,8 @@ pub struct IsoLayerLayout {
 /// `WalkParams::flags` bits.
 pub const FLAG_CONVEX: u32 = 1;
 pub const FLAG_CELL_FIELD: u32 = 2;
+/// Draw the boundary as context (`optics::iso_layer::CONTEXT_SURFACE`; the shader has its constants).
+pub const FLAG_CONTEXT: u32 = 4;
 
 /// Everything else the walk reads per frame.
 #[repr(C)]

@@ -205,3 +205,20 @@ fn a_texture_table_filtered_by_the_sampler_stays_within_the_bounds() {
         assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{}: {d:?}", kind.name());
     }
 }
+
+#[test]
+fn the_context_surface_is_the_cpus_on_the_gpu() {
+    let Some(gpu) = gpu() else { return };
+    let mesh = tetvr::load(&fixture("torus.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let tf = field_tf(&mesh, "wave");
+    let table = table(&mesh, "wave", &tf);
+    let caster = Raycaster::new(&mesh, "wave").unwrap().with_context_surface(true);
+    let camera = perspective(&mesh, 25.0, 35.0, 40);
+    let settings = RaycastSettings::default();
+    let (cpu, cpu_stats) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
+    let (image, gpu_stats) = GpuRaycaster::new(gpu, &caster).unwrap().render(&camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+    assert_same_picture(&Both { cpu: cpu.clone(), cpu_stats, gpu: image, gpu_stats }, "torus with its context surface");
+    // The layers are there: the picture differs from the one without them.
+    let (plain, _) = Raycaster::new(&mesh, "wave").unwrap().render(&camera, Integrator::Table(&table), settings, &|_| {});
+    assert!(plain.diff(&cpu).unwrap().max_abs > 0.05);
+}

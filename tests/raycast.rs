@@ -218,3 +218,26 @@ fn flat_tets_thinner_than_the_reentry_slack_never_trap_a_ray() {
     assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{stats:?}");
     assert!(stats.tet_steps >= 2 * 100, "most rays cross both tets: {stats:?}");
 }
+
+#[test]
+fn the_context_surface_adds_one_faint_layer_per_boundary_crossing() {
+    // A transparent volume: only the boundary shows. A convex sphere is crossed twice by every ray that
+    // meets it, so its pixels are two layers of opacity 0.12 (1 - 0.88^2); the torus adds two more
+    // where a ray passes through both sides of the ring.
+    let clear = TransferFunction::new(&[(0.0, [1.0; 3])], &[(0.0, 0.0)], 1.0).unwrap();
+    for (name, most) in [("sphere.vtu", 2), ("torus.vtu", 4)] {
+        let mesh = tetvr::load(&fixture(name), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+        let cam = Camera::framing(mesh.bounds(), 20.0, 30.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+        let caster = Raycaster::new(&mesh, "wave").unwrap().with_context_surface(true);
+        let (img, stats) = caster.render(&cam, Integrator::Exact(&clear), RaycastSettings { early_termination: 1.0, ..Default::default() }, &no_progress);
+        assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
+        let layers = |a: f32| ((1.0 - a as f64).ln() / (0.88f64).ln()).round() as u32;
+        let counts: Vec<u32> = img.pixels.iter().map(|p| layers(p[3])).collect();
+        assert!(counts.iter().all(|&n| n % 2 == 0 && n <= most), "{name}: {:?}", counts.iter().max());
+        assert!(counts.contains(&most), "{name}");
+        for p in img.pixels.iter().filter(|p| p[3] > 0.0) {
+            let n = layers(p[3]) as i32;
+            assert!((p[3] as f64 - (1.0 - 0.88f64.powi(n))).abs() < 1e-6, "{name}: alpha {}", p[3]);
+        }
+    }
+}

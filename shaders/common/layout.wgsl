@@ -78,3 +78,4 @@ const NO_START: u32 = 0xffffffffu;
 const PERSPECTIVE: u32 = 0u;
 const FLAG_CONVEX: u32 = 1u;
 const FLAG_CELL_FIELD: u32 = 2u;
+const FLAG_CONTEXT: u32 = 4u;

@@ -60,6 +60,11 @@ pub struct Args {
     /// (white, gray, red, green, blue, orange, yellow), opacity 0..1 (default 1). Repeatable.
     #[arg(long = "iso", value_name = "V[:COLOUR[:OPACITY]]", value_parser = parse_iso, allow_hyphen_values = true)]
     isos: Vec<IsoLayer>,
+    /// surface: draw the mesh's boundary as a faint grey, shaded surface where rays enter and leave it,
+    /// in depth order with the volume, so the part's shape shows where the field is transparent (ray
+    /// casting, both backends); none: the volume alone.
+    #[arg(long, default_value = "none", value_parser = ["none", "surface"])]
+    context: String,
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
     no_legend: bool,
@@ -146,6 +151,9 @@ impl CameraStats {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.method == "project" && args.context != "none" {
+        anyhow::bail!("--context {} is drawn by the ray caster: use --method raycast, or --context none with projection", args.context);
+    }
     let cpu_only = if args.method == "project" {
         Some("cell projection (--method project)")
     } else if args.reference {
@@ -201,7 +209,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let summary = project_summary(&stats, &args.sort);
         (image, summary, serde_json::to_value(stats)?)
     } else {
-        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(isos.clone())?;
+        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(isos.clone())?.with_context_surface(args.context == "surface");
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
             Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, (table, &args.gpu_table), settings, args.frames, &progress)?,

@@ -248,6 +248,9 @@ impl<'a> GpuRaycaster<'a> {
         if !point_field {
             flags |= layout::FLAG_CELL_FIELD;
         }
+        if caster.context_surface() {
+            flags |= layout::FLAG_CONTEXT;
+        }
         let isos = isos
             .iter()
             .map(|i| IsoLayerLayout { color: i.color.map(|c| c as f32), value: i.value as f32, opacity: i.opacity as f32, _pad: [0.0; 3] })

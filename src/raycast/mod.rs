@@ -59,6 +59,7 @@ pub struct Raycaster<'a> {
     bvh: BoundaryBvh,
     convex: Option<ConvexBoundary>,
     isos: Vec<IsoLayer>,
+    context: bool,
     setup_ms: f64,
 }
 
@@ -84,7 +85,7 @@ impl<'a> Raycaster<'a> {
         let adjacency = FaceAdjacency::build(mesh)?;
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: false, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
@@ -92,6 +93,16 @@ impl<'a> Raycaster<'a> {
         crate::optics::iso_layer::check_isosurfaces(&isos, self.field)?;
         self.isos = isos;
         Ok(self)
+    }
+
+    /// Draw the mesh's boundary as a faint shaded surface where rays cross it (`--context surface`).
+    pub fn with_context_surface(mut self, on: bool) -> Self {
+        self.context = on;
+        self
+    }
+
+    pub fn context_surface(&self) -> bool {
+        self.context
     }
 
     /// What the GPU walk is built from: the mesh, the field, the adjacency, the boundary BVH, whether
@@ -122,6 +133,7 @@ impl<'a> Raycaster<'a> {
             reentry_slack: 1e-9 * (hi - lo).length(),
             convex: self.convex.as_ref(),
             isos: &self.isos,
+            context: self.context,
         };
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));

@@ -8,7 +8,7 @@ use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
-use crate::optics::iso_layer::composite_segment;
+use crate::optics::iso_layer::{composite_segment, face_cos, shade, CONTEXT_SURFACE};
 use crate::optics::segment::{composite, Rgba};
 pub use crate::optics::{Integrator, IsoLayer};
 use glam::Vec3;
@@ -30,6 +30,8 @@ pub struct Walker<'a> {
     pub convex: Option<&'a ConvexBoundary>,
     /// Isosurfaces to draw (point fields only).
     pub isos: &'a [IsoLayer],
+    /// Draw the boundary as a faint surface (`optics::iso_layer::CONTEXT_SURFACE`) where rays cross it.
+    pub context: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -170,7 +172,7 @@ impl Walker<'_> {
         // Without isosurfaces, segments wait in a short queue and are looked up a few steps behind the
         // walk, so the table lookups (long dependent chains) overlap with the walk's own work. Compositing
         // still stops at the same segment: the picture is the same, the walk may run LAG - 1 steps on.
-        let queued = self.isos.is_empty() || self.association == Association::Cell;
+        let queued = (self.isos.is_empty() || self.association == Association::Cell) && !self.context;
         let mut queue = [(0.0f64, 0.0f64, 0.0f64); LAG];
         let mut waiting = 0;
         loop {
@@ -183,6 +185,9 @@ impl Walker<'_> {
                     }
                     Some(e) => {
                         last_entry = (e.t, e.tet_face);
+                        if self.context && context_layer(&mut r, [e.proj[0], e.proj[1], e.proj[2]], max_alpha) {
+                            return r;
+                        }
                         let c = self.entered(&e);
                         let s = match self.association {
                             Association::Cell => self.values[c.tet] as f64,
@@ -244,6 +249,10 @@ impl Walker<'_> {
                 // The exit face is the one opposite the dropped corner.
                 let next = self.adjacency.neighbor(cell.tet, local_index(cell.ids, c[m].id));
                 if next == BOUNDARY {
+                    // The exit face: d in slot m, the two other slots kept.
+                    if self.context && context_layer(&mut r, [d_proj, c[SUCC[m]].proj, c[PRED[m]].proj], max_alpha) {
+                        return r;
+                    }
                     if self.convex.is_some() {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);
                         return r;
@@ -286,6 +295,13 @@ fn drain(r: &mut RayResult, integrator: Integrator, queue: &[(f64, f64, f64)], m
         }
     }
     false
+}
+
+/// Composite the boundary's context layer for the face with these corners; true once opaque enough.
+fn context_layer(r: &mut RayResult, face: [Projected; 3], max_alpha: f64) -> bool {
+    let p = face.map(|q| [q.x, q.y, q.z]);
+    composite(&mut r.rgba, shade(&CONTEXT_SURFACE, face_cos(p[0], p[1], p[2])));
+    r.rgba[3] >= max_alpha
 }
 
 /// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from
