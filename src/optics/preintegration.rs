@@ -176,26 +176,35 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64,
             depth += 0.5 * (tf.extinction(s_at(ua)) + tf.extinction(s_at(ub))) * (ub - ua);
             continue;
         }
-        let piece_depth = 0.5 * (tf.extinction(s_at(ua)) + tf.extinction(s_at(ub))) * (ub - ua) * max_length;
-        let n = (piece_depth / MAX_PIECE_DEPTH).ceil().max(1.0) as usize;
-        let tau_max = tf.extinction(s_at(ua)).max(tf.extinction(s_at(ub)));
+        // tau is linear in u on a control interval: tau(u) = tau_a + slope (u - ua).
+        let (tau_a, tau_b) = (tf.extinction(s_at(ua)), tf.extinction(s_at(ub)));
+        let slope = (tau_b - tau_a) / (ub - ua);
         let mut pa = ua;
-        let mut k = 0;
         while pa < ub {
+            let t0 = tau_a + slope * (pa - ua);
             if depth * dl > INVISIBLE_DEPTH {
-                // The rest of this piece's depth (tau is linear in u here), then no more nodes.
-                depth += 0.5 * (tf.extinction(s_at(pa)) + tf.extinction(s_at(ub))) * (ub - pa);
+                // The rest of this piece's depth, then no more nodes.
+                depth += 0.5 * (t0 + tau_b) * (ub - pa);
                 break;
             }
-            // Pieces of optical depth MAX_PIECE_DEPTH at the longest table length that still sees this
-            // far: the full range while the segment is not yet opaque there, then ever shorter lengths,
-            // so pieces grow geometrically through an opaque segment instead of staying small.
-            let pb = if depth * max_length <= INVISIBLE_DEPTH {
-                k += 1;
-                if k >= n { ub } else { ua + (ub - ua) * k as f64 / n as f64 }
+            // Each piece has optical depth MAX_PIECE_DEPTH at the longest table length that still sees
+            // this far: the full range while the segment is not yet opaque there, then ever shorter
+            // lengths, so pieces grow geometrically through an opaque segment instead of staying small.
+            let seen = if depth * max_length > INVISIBLE_DEPTH { INVISIBLE_DEPTH / depth } else { max_length };
+            let target = MAX_PIECE_DEPTH / seen;
+            // The width over which the integral of the linear tau from pa reaches `target` (the root of
+            // t0 h + slope h^2 / 2 = target, in the form without cancellation; a falling tau is bounded
+            // by its value at pa).
+            let h = if slope >= 0.0 {
+                let denominator = t0 + (t0 * t0 + 2.0 * slope * target).sqrt();
+                if denominator > 0.0 { 2.0 * target / denominator } else { f64::INFINITY }
+            } else if t0 > 0.0 {
+                target / t0
             } else {
-                (pa + MAX_PIECE_DEPTH * depth / (INVISIBLE_DEPTH * tau_max)).min(ub)
+                f64::INFINITY
             };
+            // At least one representable step, so an absurd extinction cannot stall the loop.
+            let pb = if h < ub - pa { (pa + h).max(pa.next_up()) } else { ub };
             let (ta, tb) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
             let h = pb - pa;
             for &(x, wgt) in &GAUSS8 {
