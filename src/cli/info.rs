@@ -83,8 +83,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .iter()
             .map(|f| {
                 let (min, max) = f.range();
-                let p = |q: f64| f.percentile(q).unwrap_or(0.0);
-                let percentiles = Percentiles { p2: p(2.0), p25: p(25.0), p50: p(50.0), p75: p(75.0), p98: p(98.0) };
+                let p = f.percentiles(&[2.0, 25.0, 50.0, 75.0, 98.0]).unwrap_or(vec![0.0; 5]);
+                let percentiles = Percentiles { p2: p[0], p25: p[1], p50: p[2], p75: p[3], p98: p[4] };
                 FieldInfo { name: f.name.clone(), association: f.association, components: f.components, min, max, percentiles }
             })
             .collect(),

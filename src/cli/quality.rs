@@ -7,7 +7,7 @@ use tetvr::mesh::quality::{metric, MeshQuality, METRICS};
 use tetvr::optics::transfer_function::linear_to_srgb;
 use tetvr::optics::{Integrator, TransferFunction};
 use tetvr::raycast::{RaycastSettings, Raycaster};
-use tetvr::{Association, FaceAdjacency, Field, FieldSelection, TetMesh};
+use tetvr::{Association, Field, FieldSelection, TetMesh};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -174,8 +174,9 @@ fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32
     };
     let mut shown_mesh = mesh.clone();
     shown_mesh.add_field(field)?;
-    let adjacency = FaceAdjacency::build(mesh)?;
-    let chord = tetvr::optics::opacity_unit::mean_chord(mesh, &adjacency);
+    // The ray caster's own face adjacency gives the mean chord too.
+    let caster = Raycaster::new(&shown_mesh, "quality:shown")?;
+    let chord = tetvr::optics::opacity_unit::mean_chord(&shown_mesh, caster.parts().2);
     let cell_size = (quality.per_tet.iter().map(|q| q.volume.abs()).sum::<f64>() / values.len() as f64).cbrt();
     // A marked cell is opaque over four of its own sizes; the rest reaches 0.15 over a mean chord.
     let marked_opacity = 1.0 - (-4.0 * chord / cell_size.max(1e-300)).exp();
@@ -184,7 +185,6 @@ fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32
     colors.extend((0..16).map(|k| lo + (hi - lo) * k as f64 / 15.0).map(|s| (s, viridis.color(s).map(linear_to_srgb))));
     let tf = TransferFunction::new(&colors, &[(rest, 0.15), (lo, marked_opacity), (hi, marked_opacity)], chord)?;
     let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, size.0, size.1);
-    let caster = Raycaster::new(&shown_mesh, "quality:shown")?;
     let (mut image, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings::default(), &|_| {});
     let background = [1.0f32; 3];
     if output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) && !indices.is_empty() {

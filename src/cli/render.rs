@@ -200,7 +200,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         bar.inc(n);
     };
-    let (image, summary, stats) = if args.method == "project" {
+    let (mut image, summary, stats) = if args.method == "project" {
         let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
         let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(isos.clone())?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
@@ -230,7 +230,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (image, summary, json)
     };
     bar.finish_and_clear();
-    let mut image = image;
     let png = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
     let legend = (png && !args.no_legend).then(|| Legend::new(field, scene.range, scene.log));
     let legend = legend.filter(|l| l.draw(&mut image, tf, scene.opacity_unit, background));

@@ -291,7 +291,8 @@ impl<'a> GpuRaycaster<'a> {
         let gpu = self.gpu;
         let begin = Instant::now();
         let pixels = camera.width as u64 * camera.height as u64;
-        check_size(gpu, "the image", pixels * 16)?;
+        let image_bytes = pixels * 16;
+        check_size(gpu, "the image", image_bytes)?;
         let start = match eye_start(self.mesh, camera) {
             Start::Inside { tet, weights } => Some((tet, self.mesh.tets()[tet as usize], weights)),
             Start::Outside => None,
@@ -309,7 +310,6 @@ impl<'a> GpuRaycaster<'a> {
             _pad: [0; 2],
             isos,
         };
-        let image_bytes = pixels * 16;
         let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu))?;
         let (camera_buffer, params_buffer, image, counters, readback) = scoped(gpu, "allocating the frame's buffers", || {
             let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });

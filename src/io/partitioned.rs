@@ -74,14 +74,7 @@ pub fn read_pvtu(path: &Path, data: &[u8], selection: &FieldSelection) -> Result
     }
     let (_, point_data) = elements(path, data, b"PPointData", &["GlobalIds"])?;
     let global_ids = point_data.into_iter().find_map(|a| a[0].clone());
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let files: Vec<PathBuf> = pieces
-        .into_iter()
-        .map(|a| a[0].clone().map(|s| dir.join(s)).ok_or_else(|| Error::format(path, None, "a <Piece> without a Source file")))
-        .collect::<Result<_>>()?;
-    if files.is_empty() {
-        return Err(Error::format(path, None, "no <Piece Source=...> in the file"));
-    }
+    let files = piece_files(path, pieces, "Source")?;
     merge_files(path, &files, &["vtu"], selection, global_ids.as_deref())
 }
 
@@ -91,15 +84,21 @@ pub fn read_pvtk(path: &Path, data: &[u8], selection: &FieldSelection) -> Result
     if ty != "vtkUnstructuredGrid" {
         return Err(Error::format(path, None, format!("dataType '{ty}': tetvr reads a .pvtk of vtkUnstructuredGrid pieces")));
     }
+    let files = piece_files(path, pieces, "fileName")?;
+    merge_files(path, &files, &["vtk"], selection, None)
+}
+
+/// The files `<Piece>` elements name in their attribute `key` (read by `elements`), beside `path`.
+fn piece_files(path: &Path, pieces: Vec<Vec<Option<String>>>, key: &str) -> Result<Vec<PathBuf>> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let files: Vec<PathBuf> = pieces
         .into_iter()
-        .map(|a| a[0].clone().map(|s| dir.join(s)).ok_or_else(|| Error::format(path, None, "a <Piece> without a fileName")))
+        .map(|a| a[0].clone().map(|s| dir.join(s)).ok_or_else(|| Error::format(path, None, format!("a <Piece> without a {key}"))))
         .collect::<Result<_>>()?;
     if files.is_empty() {
-        return Err(Error::format(path, None, "no <Piece fileName=...> in the file"));
+        return Err(Error::format(path, None, format!("no <Piece {key}=...> in the file")));
     }
-    merge_files(path, &files, &["vtk"], selection, None)
+    Ok(files)
 }
 
 /// The time steps of a `.pvd` collection, in time order, each with the files of its parts.

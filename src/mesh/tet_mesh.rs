@@ -37,13 +37,18 @@ impl Field {
 
     /// The `p`-th percentile (0..=100) of the values, by nearest rank; None for an empty field.
     pub fn percentile(&self, p: f64) -> Option<f32> {
+        self.percentiles(&[p]).map(|v| v[0])
+    }
+
+    /// Several percentiles from one copy of the values (each selection leaves it partitioned, which
+    /// the next one may start from); None for an empty field.
+    pub fn percentiles(&self, ps: &[f64]) -> Option<Vec<f32>> {
         let mut v = self.values.clone();
         if v.is_empty() {
             return None;
         }
-        let k = ((p.clamp(0.0, 100.0) / 100.0) * (v.len() - 1) as f64).round() as usize;
-        let (_, x, _) = v.select_nth_unstable_by(k, f32::total_cmp);
-        Some(*x)
+        let last = (v.len() - 1) as f64;
+        Some(ps.iter().map(|p| *v.select_nth_unstable_by(((p.clamp(0.0, 100.0) / 100.0) * last).round() as usize, f32::total_cmp).1).collect())
     }
 
     /// The field on a log10 scale (for positive, heavy-tailed fields: stress, energy, density), or an
