@@ -207,8 +207,12 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             }
             after_t = e.t;
             after_face = e.face;
-            if ((walk.flags & FLAG_CONTEXT) != 0u) {
-                r.rgba = composite(r.rgba, shade(CONTEXT_SURFACE, face_cos(e.p0, e.p1, e.p2)));
+            if ((walk.flags & (FLAG_CONTEXT_SURFACE | FLAG_CONTEXT_OUTLINE)) != 0u) {
+                // The entry face's mask is in its cell, at the rank of the vertex it is opposite.
+                let cell = cells[e.tet];
+                let opposite = cell.xor_ids ^ e.ids.x ^ e.ids.y ^ e.ids.z;
+                let mask = cell.next[face_rank(e.ids, opposite)] & 7u;
+                r.rgba = composite(r.rgba, context_layer(e.ids, e.p0, e.p1, e.p2, e.t, mask));
                 if (r.rgba.w >= walk.early_termination) {
                     return r;
                 }
@@ -285,13 +289,14 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             let dropped = select(select(corners[2].id, corners[1].id, m == 1u), corners[0].id, m == 0u);
             let rank = u32(corners[0].id < dropped) + u32(corners[1].id < dropped) + u32(corners[2].id < dropped) + u32(d < dropped);
             let next = cell.next[rank];
-            if (next == NO_NEIGHBOR) {
-                if ((walk.flags & FLAG_CONTEXT) != 0u) {
+            if (next >= NO_NEIGHBOR) {
+                if ((walk.flags & (FLAG_CONTEXT_SURFACE | FLAG_CONTEXT_OUTLINE)) != 0u) {
                     // The exit face: d in slot m, the two other slots kept.
                     let a = select(corners[0].proj, d_proj, m == 0u);
                     let b = select(corners[1].proj, d_proj, m == 1u);
                     let c = select(corners[2].proj, d_proj, m == 2u);
-                    r.rgba = composite(r.rgba, shade(CONTEXT_SURFACE, face_cos(a, b, c)));
+                    let ids = vec3<u32>(select(corners[0].id, d, m == 0u), select(corners[1].id, d, m == 1u), select(corners[2].id, d, m == 2u));
+                    r.rgba = composite(r.rgba, context_layer(ids, a, b, c, t_out, next & 7u));
                     if (r.rgba.w >= walk.early_termination) {
                         return r;
                     }

@@ -55,8 +55,10 @@ pub struct WalkVertex {
     pub value: f32,
 }
 
-/// Marks a boundary face in `WalkCell::next`.
-pub const NO_NEIGHBOR: u32 = u32::MAX;
+/// Marks a boundary face in `WalkCell::next`: an entry at or above it is no tet (no binding holds 2^32 - 8
+/// cells), and its low three bits are the face's feature-edge mask (`FeatureEdges::face_mask`) for
+/// `--context outline`, so the outline costs the walk no byte more per tet.
+pub const NO_NEIGHBOR: u32 = 0xffff_fff8;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -146,8 +148,10 @@ pub struct IsoLayerLayout {
 /// `WalkParams::flags` bits.
 pub const FLAG_CONVEX: u32 = 1;
 pub const FLAG_CELL_FIELD: u32 = 2;
-/// Draw the boundary as context (`optics::iso_layer::CONTEXT_SURFACE`; the shader has its constants).
-pub const FLAG_CONTEXT: u32 = 4;
+/// Draw the boundary as context (`optics::context`; the shader has its constants): its surface, or the
+/// feature edges the cells' boundary masks name.
+pub const FLAG_CONTEXT_SURFACE: u32 = 4;
+pub const FLAG_CONTEXT_OUTLINE: u32 = 8;
 
 /// Everything else the walk reads per frame.
 #[repr(C)]
@@ -196,8 +200,9 @@ const _: () = {
 };
 
 /// The walk cells of a mesh: for each tet the XOR of its vertices and its neighbours (`FaceAdjacency`
-/// entries `4 * tet + face`, face `f` opposite vertex `f`) reordered by the rank of the opposite vertex.
-pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32]) -> Vec<WalkCell> {
+/// entries `4 * tet + face`, face `f` opposite vertex `f`) reordered by the rank of the opposite vertex;
+/// boundary faces carry their feature-edge masks when `features` is given.
+pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32], features: Option<&crate::mesh::FeatureEdges>) -> Vec<WalkCell> {
     use rayon::prelude::*;
     tets.par_iter()
         .zip(neighbors.par_chunks_exact(4))
@@ -205,7 +210,12 @@ pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32]) -> Vec<WalkCell> {
             let mut next = [NO_NEIGHBOR; 4];
             for f in 0..4 {
                 let rank = t.iter().filter(|&&v| v < t[f]).count();
-                next[rank] = if n[f] == crate::mesh::adjacency::BOUNDARY { NO_NEIGHBOR } else { n[f] / 4 };
+                next[rank] = if n[f] == crate::mesh::adjacency::BOUNDARY {
+                    let face = crate::mesh::split::TET_FACES[f].map(|k| t[k]);
+                    NO_NEIGHBOR | features.map_or(0, |e| e.face_mask(face))
+                } else {
+                    n[f] / 4
+                };
             }
             WalkCell { xor_ids: t[0] ^ t[1] ^ t[2] ^ t[3], next }
         })
@@ -220,7 +230,8 @@ mod tests {
     fn a_walk_cell_gives_back_the_fourth_vertex_and_the_neighbour_across_each_face() {
         let mesh = crate::mesh::generate::structured_grid([3, 2, 2], crate::mesh::generate::GridSplit::Five, |_| 0.0);
         let adjacency = crate::mesh::FaceAdjacency::build(&mesh).unwrap();
-        let cells = walk_cells(mesh.tets(), adjacency.neighbors());
+        let features = crate::mesh::FeatureEdges::build(&mesh, &adjacency, crate::mesh::feature_edges::FEATURE_ANGLE_DEG);
+        let cells = walk_cells(mesh.tets(), adjacency.neighbors(), Some(&features));
         for (t, ids) in mesh.tets().iter().enumerate() {
             for f in 0..4 {
                 // Knowing the three vertices of face f, the XOR names the fourth, and the rank of the
@@ -229,7 +240,8 @@ mod tests {
                 assert_eq!(cells[t].xor_ids ^ others[0] ^ others[1] ^ others[2], ids[f]);
                 let rank = ids.iter().filter(|&&v| v < ids[f]).count();
                 let n = adjacency.neighbor(t, f);
-                let expected = if n == crate::mesh::adjacency::BOUNDARY { NO_NEIGHBOR } else { n / 4 };
+                let face = crate::mesh::split::TET_FACES[f].map(|k| ids[k]);
+                let expected = if n == crate::mesh::adjacency::BOUNDARY { NO_NEIGHBOR | features.face_mask(face) } else { n / 4 };
                 assert_eq!(cells[t].next[rank], expected, "tet {t} face {f}");
             }
         }

@@ -379,3 +379,27 @@ fn display_compositing_interpolates_the_colour_map_as_given_as_vtk_does() {
     assert!((linear - 0.5).abs() < 0.01, "{linear}");
     assert!((display - tetvr::optics::transfer_function::srgb_to_linear(0.5) as f32).abs() < 0.01, "{display}");
 }
+
+#[test]
+fn both_methods_draw_the_outline_context_and_a_bad_kind_names_the_choices() {
+    let dir = tempfile::tempdir().unwrap();
+    let block = fixture("holed_block.vtu");
+    let mut images = Vec::new();
+    for method in ["raycast", "project"] {
+        let (exr, stats) = (dir.path().join(format!("{method}.exr")), dir.path().join(format!("{method}.json")));
+        let mut args = vec!["render", block.to_str().unwrap(), "--method", method, "--context", "outline", "--size", "48x48", "-o", exr.to_str().unwrap(), "--stats", stats.to_str().unwrap()];
+        if method == "raycast" {
+            args.push("--reference");
+        }
+        let (code, _, err) = tetvr(&args);
+        assert_eq!(code, 0, "{method}: {err}");
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(v["context"], "outline", "{method}");
+        images.push(exr);
+    }
+    let d = json(&["diff", images[0].to_str().unwrap(), images[1].to_str().unwrap(), "--json"]);
+    assert!(d["rmse"].as_f64().unwrap() < 2e-3, "projection (table) against the ray-cast reference, both outlined: {d}");
+    let (code, _, err) = tetvr(&["render", block.to_str().unwrap(), "--context", "edges"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("none, surface or outline"), "{err}");
+}

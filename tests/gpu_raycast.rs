@@ -207,18 +207,21 @@ fn a_texture_table_filtered_by_the_sampler_stays_within_the_bounds() {
 }
 
 #[test]
-fn the_context_surface_is_the_cpus_on_the_gpu() {
+fn the_context_layers_are_the_cpus_on_the_gpu() {
+    use tetvr::optics::context::ContextKind;
     let Some(gpu) = gpu() else { return };
-    let mesh = tetvr::load(&fixture("torus.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let mesh = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
     let tf = field_tf(&mesh, "wave");
     let table = table(&mesh, "wave", &tf);
-    let caster = Raycaster::new(&mesh, "wave").unwrap().with_context_surface(true);
     let camera = perspective(&mesh, 25.0, 35.0, 40);
     let settings = RaycastSettings::default();
-    let (cpu, cpu_stats) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
-    let (image, gpu_stats) = GpuRaycaster::new(gpu, &caster).unwrap().render(&camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
-    assert_same_picture(&Both { cpu: cpu.clone(), cpu_stats, gpu: image, gpu_stats }, "torus with its context surface");
-    // The layers are there: the picture differs from the one without them.
     let (plain, _) = Raycaster::new(&mesh, "wave").unwrap().render(&camera, Integrator::Table(&table), settings, &|_| {});
-    assert!(plain.diff(&cpu).unwrap().max_abs > 0.05);
+    for kind in [ContextKind::Surface, ContextKind::Outline] {
+        let caster = Raycaster::new(&mesh, "wave").unwrap().with_context(kind);
+        let (cpu, cpu_stats) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
+        let (image, gpu_stats) = GpuRaycaster::new(gpu, &caster).unwrap().render(&camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+        assert_same_picture(&Both { cpu: cpu.clone(), cpu_stats, gpu: image, gpu_stats }, &format!("holed block with its context {kind:?}"));
+        // The layers are there: the picture differs from the one without them.
+        assert!(plain.diff(&cpu).unwrap().max_abs > 0.05, "{kind:?}");
+    }
 }

@@ -231,3 +231,29 @@ fn stats_account_for_every_tet() {
     assert_eq!(classified + s.empty_tets + s.clipped_tets + s.culled_tets, s.tets, "{s:?}");
     assert!(s.fragments > 0 && s.bytes_per_tet > 0.0 && s.order.sort_ms >= 0.0);
 }
+
+#[test]
+fn the_context_layers_match_the_ray_caster_from_outside_and_from_inside_the_mesh() {
+    // The holed block (non-convex: rays cross the boundary up to four times; sharp edges) from outside,
+    // and a grid seen from an eye inside it (boundary tets across the near plane, drawn per pixel).
+    use tetvr::optics::context::ContextKind;
+    let block = load("holed_block.vtu", "wave");
+    let grid = structured_grid([6, 6, 6], GridSplit::Five, |p| (p.x + p.y * p.z) as f32);
+    let outside = Camera::framing(block.bounds(), 25.0, 35.0, Projection::Perspective { fov_y_deg: 30.0 }, 64, 64);
+    let eye = DVec3::new(0.9, 0.1, -0.2);
+    let inside = Camera { eye, target: eye + DVec3::new(-1.0, 0.3, 0.2), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 90.0 }, width: 48, height: 48 };
+    for (mesh, field, camera, what) in [(&block, "wave", &outside, "holed block"), (&grid, "f", &inside, "grid from inside")] {
+        let tf = field_tf(mesh, field);
+        let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+        let plain = raycast(mesh, field, camera, Integrator::Exact(&tf));
+        for kind in [ContextKind::Surface, ContextKind::Outline] {
+            let (cast, _) = Raycaster::new(mesh, field).unwrap().with_context(kind).render(camera, Integrator::Exact(&tf), settings, &quiet);
+            let projector = Projector::new(mesh, field, VisibilitySort::Mpvo).unwrap().with_context(kind).unwrap();
+            let (projected, stats) = projector.render(camera, Integrator::Exact(&tf), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 }, &quiet);
+            let (d, layers) = (projected.diff(&cast).unwrap(), cast.diff(&plain).unwrap());
+            eprintln!("{what} {kind:?}: projection vs ray caster {d:?}; layers vs none {layers:?}; {} clipped", stats.clipped_tets);
+            assert!(layers.max_abs > 0.05, "{what} {kind:?}: the layer shows: {layers:?}");
+            assert!(d.rmse < 1e-6 && d.max_abs < 1e-5, "{what} {kind:?}: {d:?}");
+        }
+    }
+}

@@ -228,7 +228,7 @@ fn the_context_surface_adds_one_faint_layer_per_boundary_crossing() {
     for (name, most) in [("sphere.vtu", 2), ("torus.vtu", 4)] {
         let mesh = tetvr::load(&fixture(name), &FieldSelection::Names(vec!["wave".into()])).unwrap();
         let cam = Camera::framing(mesh.bounds(), 20.0, 30.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
-        let caster = Raycaster::new(&mesh, "wave").unwrap().with_context_surface(true);
+        let caster = Raycaster::new(&mesh, "wave").unwrap().with_context(tetvr::optics::context::ContextKind::Surface);
         let (img, stats) = caster.render(&cam, Integrator::Exact(&clear), RaycastSettings { early_termination: 1.0, ..Default::default() }, &no_progress);
         assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
         let layers = |a: f32| ((1.0 - a as f64).ln() / (0.88f64).ln()).round() as u32;
@@ -238,6 +238,53 @@ fn the_context_surface_adds_one_faint_layer_per_boundary_crossing() {
         for p in img.pixels.iter().filter(|p| p[3] > 0.0) {
             let n = layers(p[3]) as i32;
             assert!((p[3] as f64 - (1.0 - 0.88f64.powi(n))).abs() < 1e-6, "{name}: alpha {}", p[3]);
+        }
+    }
+}
+
+#[test]
+fn the_outline_draws_the_feature_edges_and_nothing_else() {
+    // A grid box seen obliquely: its feature edges are the box's 12 edges. Every pixel the outline
+    // changes lies within 1.5 pixels of a projected box edge (1.6: the walk measures pixels at the
+    // crossing's distance along the ray, a few percent off the screen distance at the edge), and the
+    // middle of every edge is drawn.
+    use tetvr::optics::context::ContextKind;
+    use tetvr::project::screen::ScreenTransform;
+    let mesh = structured_grid([4, 3, 2], GridSplit::Six, |p| p.x as f32);
+    let clear = TransferFunction::new(&[(0.0, [1.0; 3])], &[(0.0, 0.0)], 1.0).unwrap();
+    for projection in [Projection::Perspective { fov_y_deg: 30.0 }, Projection::Orthographic { half_height: 1.6 }] {
+        let cam = Camera::framing(mesh.bounds(), 30.0, 25.0, projection, 96, 80);
+        let caster = Raycaster::new(&mesh, "f").unwrap().with_context(ContextKind::Outline);
+        assert_eq!(caster.feature_edges().map(|e| e.len()), Some(4 * 4 + 3 * 4 + 2 * 4), "grid segments along the 12 box edges");
+        let (img, stats) = caster.render(&cam, Integrator::Exact(&clear), RaycastSettings { early_termination: 1.0, ..Default::default() }, &no_progress);
+        assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0));
+        let view = ScreenTransform::new(&cam, DVec3::ZERO);
+        let (lo, hi) = mesh.bounds();
+        let corner = |i: usize| DVec3::new([lo.x, hi.x][i & 1], [lo.y, hi.y][(i >> 1) & 1], [lo.z, hi.z][i >> 2]);
+        let edges: Vec<(DVec3, DVec3)> = (0..8).flat_map(|i| [1, 2, 4].into_iter().filter(move |b| i & b == 0).map(move |b| (corner(i), corner(i | b)))).collect();
+        assert_eq!(edges.len(), 12);
+        let screen = |p: DVec3| {
+            let (x, y, _) = view.project(p);
+            glam::DVec2::new(x, y)
+        };
+        let distance = |q: glam::DVec2, (a, b): (DVec3, DVec3)| {
+            let (a, b) = (screen(a), screen(b));
+            let u = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            (a + (b - a) * u - q).length()
+        };
+        for (i, p) in img.pixels.iter().enumerate() {
+            let q = glam::DVec2::new((i as u32 % cam.width) as f64 + 0.5, (i as u32 / cam.width) as f64 + 0.5);
+            let nearest = edges.iter().map(|&e| distance(q, e)).fold(f64::INFINITY, f64::min);
+            if p[3] > 0.0 {
+                assert!(nearest < 1.6, "{projection:?}: pixel {q} drawn {nearest:.2} px from every edge");
+            }
+        }
+        for &(a, b) in &edges {
+            let m = screen((a + b) * 0.5);
+            let (x, y) = (m.x.floor() as u32, m.y.floor() as u32);
+            let near = (y.saturating_sub(1)..=y + 1).flat_map(|y| (x.saturating_sub(1)..=x + 1).map(move |x| (x, y)));
+            let drawn = near.filter(|&(x, y)| x < cam.width && y < cam.height).map(|(x, y)| img.pixels[(y * cam.width + x) as usize][3]).fold(0.0f32, f32::max);
+            assert!(drawn > 0.3, "{projection:?}: the edge {a} - {b} is not drawn at its middle ({drawn})");
         }
     }
 }

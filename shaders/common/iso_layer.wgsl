@@ -69,16 +69,3 @@ fn shade(iso: IsoLayerLayout, cos: f32) -> vec4<f32> {
     let a = iso.opacity;
     return vec4<f32>((iso.color * light + specular) * a, a);
 }
-
-// optics::iso_layer::CONTEXT_SURFACE: the boundary drawn as a faint grey layer where a ray crosses it.
-const CONTEXT_SURFACE = IsoLayerLayout(vec3<f32>(0.55, 0.55, 0.55), 0.0, 0.12, 0.0, 0.0, 0.0);
-
-// |cos| between the ray (+z in the ray frame) and the normal of the triangle a, b, c (1 if degenerate).
-fn face_cos(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
-    let n = cross(b - a, c - a);
-    let len = length(n);
-    if (!(len > 0.0)) {
-        return 1.0;
-    }
-    return abs(n.z) / len;
-}

@@ -73,9 +73,10 @@ struct WalkParams {
     isos: array<IsoLayerLayout, 16>,
 }
 
-const NO_NEIGHBOR: u32 = 0xffffffffu;
+const NO_NEIGHBOR: u32 = 0xfffffff8u;
 const NO_START: u32 = 0xffffffffu;
 const PERSPECTIVE: u32 = 0u;
 const FLAG_CONVEX: u32 = 1u;
 const FLAG_CELL_FIELD: u32 = 2u;
-const FLAG_CONTEXT: u32 = 4u;
+const FLAG_CONTEXT_SURFACE: u32 = 4u;
+const FLAG_CONTEXT_OUTLINE: u32 = 8u;

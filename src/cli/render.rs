@@ -5,6 +5,7 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
 use tetvr::legend::Legend;
+use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
@@ -60,11 +61,13 @@ pub struct Args {
     /// (white, gray, red, green, blue, orange, yellow), opacity 0..1 (default 1). Repeatable.
     #[arg(long = "iso", value_name = "V[:COLOUR[:OPACITY]]", value_parser = parse_iso, allow_hyphen_values = true)]
     isos: Vec<IsoLayer>,
-    /// surface: draw the mesh's boundary as a faint grey, shaded surface where rays enter and leave it,
-    /// in depth order with the volume, so the part's shape shows where the field is transparent (ray
-    /// casting, both backends); none: the volume alone.
-    #[arg(long, default_value = "none", value_parser = ["none", "surface"])]
-    context: String,
+    /// The mesh's boundary drawn as context, in depth order with the volume, so the part's shape shows
+    /// where the field is transparent: surface, a faint grey shaded surface where rays enter and leave
+    /// the mesh; outline, its feature edges (where boundary faces turn by more than 30 degrees, as
+    /// ParaView's Feature Edges) as dark lines; none, the volume alone. Every method and backend.
+    /// [default: outline for the built-in scene, none for a file]
+    #[arg(long, value_parser = parse_context)]
+    context: Option<ContextKind>,
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
     no_legend: bool,
@@ -74,6 +77,15 @@ pub struct Args {
     /// Write render statistics as JSON here.
     #[arg(long, value_name = "OUT.json")]
     stats: Option<PathBuf>,
+}
+
+fn parse_context(s: &str) -> Result<ContextKind, String> {
+    match s {
+        "none" => Ok(ContextKind::None),
+        "surface" => Ok(ContextKind::Surface),
+        "outline" => Ok(ContextKind::Outline),
+        other => Err(format!("'{other}': use none, surface or outline")),
+    }
 }
 
 fn parse_iso(s: &str) -> Result<IsoLayer, String> {
@@ -114,6 +126,8 @@ struct Stats<'a, R: Serialize> {
     range: (f64, f64),
     scale: &'a str,
     compositing: &'a str,
+    /// What `--context` drew: none, surface or outline.
+    context: ContextKind,
     opacity_unit: f64,
     /// The view in VTK's terms, to reproduce it there: position, focal point, view up, view angle.
     camera: CameraStats,
@@ -151,9 +165,6 @@ impl CameraStats {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.method == "project" && args.context != "none" {
-        anyhow::bail!("--context {} is drawn by the ray caster: use --method raycast, or --context none with projection", args.context);
-    }
     let cpu_only = if args.method == "project" {
         Some("cell projection (--method project)")
     } else if args.reference {
@@ -179,7 +190,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
     };
     let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
-    let mut isos = if args.scene.file.is_none() && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
+    let builtin = args.scene.file.is_none();
+    let mut isos = if builtin && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
+    let context = args.context.unwrap_or(if builtin { ContextKind::Outline } else { ContextKind::None });
     // In display space the colours stay as given, the background too (both were decoded from sRGB).
     let display = args.scene.display_space();
     let background = if display { args.background.map(|c| linear_to_srgb(c as f64) as f32) } else { args.background };
@@ -202,14 +215,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let (mut image, summary, stats) = if args.method == "project" {
         let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
-        let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(isos.clone())?;
+        let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(isos.clone())?.with_context(context)?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
         let settings = ProjectSettings { interpolation, early_termination: ert };
         let (image, stats) = projector.render(camera, integrator, settings, &progress);
         let summary = project_summary(&stats, &args.sort);
         (image, summary, serde_json::to_value(stats)?)
     } else {
-        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(isos.clone())?.with_context_surface(args.context == "surface");
+        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(isos.clone())?.with_context(context);
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
             Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, (table, &args.gpu_table), settings, args.frames, &progress)?,
@@ -245,6 +258,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             range: scene.range,
             scale: &args.scene.scale,
             compositing: &args.scene.compositing,
+            context,
             opacity_unit: scene.opacity_unit,
             camera: CameraStats::of(camera),
             legend,

@@ -12,6 +12,7 @@ use crate::image::Image;
 use crate::layout::{self, BoundaryFace, IsoLayerLayout, WalkCamera, WalkCounters, WalkParams, WalkVertex};
 use crate::mesh::split::TET_FACES;
 use crate::mesh::Association;
+use crate::optics::context::ContextKind;
 use crate::optics::{PreintegrationTable, MAX_ISO_LAYERS};
 use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Start};
 use crate::{Error, Result};
@@ -59,6 +60,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/preintegration.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/iso_layer.wgsl"),
+        include_str!("../../shaders/common/context.wgsl"),
         include_str!("../../shaders/common/bvh.wgsl"),
         include_str!("../../shaders/raycast.wgsl"),
     ]
@@ -232,7 +234,7 @@ impl<'a> GpuRaycaster<'a> {
             .enumerate()
             .map(|(i, &position)| WalkVertex { position, value: if point_field { field.values[i] } else { 0.0 } })
             .collect();
-        let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors());
+        let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors(), caster.feature_edges());
         let boundary: Vec<BoundaryFace> = bvh
             .faces
             .iter()
@@ -248,9 +250,11 @@ impl<'a> GpuRaycaster<'a> {
         if !point_field {
             flags |= layout::FLAG_CELL_FIELD;
         }
-        if caster.context_surface() {
-            flags |= layout::FLAG_CONTEXT;
-        }
+        flags |= match caster.context() {
+            ContextKind::None => 0,
+            ContextKind::Surface => layout::FLAG_CONTEXT_SURFACE,
+            ContextKind::Outline => layout::FLAG_CONTEXT_OUTLINE,
+        };
         let isos = isos
             .iter()
             .map(|i| IsoLayerLayout { color: i.color.map(|c| c as f32), value: i.value as f32, opacity: i.opacity as f32, _pad: [0.0; 3] })

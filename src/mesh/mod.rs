@@ -4,6 +4,7 @@ pub mod adjacency;
 pub mod build;
 pub mod cell_type;
 pub mod convexity;
+pub mod feature_edges;
 pub mod generate;
 pub mod locate;
 pub mod quality;
@@ -13,5 +14,6 @@ pub mod tetgen;
 pub mod tet_mesh;
 
 pub use adjacency::FaceAdjacency;
+pub use feature_edges::FeatureEdges;
 pub use raw_mesh::{Association, FieldSelection, RawMesh};
 pub use tet_mesh::{BuildReport, Field, TetMesh};

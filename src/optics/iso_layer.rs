@@ -56,22 +56,6 @@ pub fn composite_segment(acc: &mut Rgba, integrator: Integrator, isos: &[IsoLaye
     acc[3] >= max_alpha
 }
 
-/// The mesh's boundary drawn as context (`--context surface`): a faint grey, headlight-shaded layer
-/// where a ray enters or leaves the mesh, so the part's shape shows where the field is transparent.
-pub const CONTEXT_SURFACE: IsoLayer = IsoLayer { value: 0.0, color: [0.55, 0.55, 0.55], opacity: 0.12 };
-
-/// |cos| between the ray (+z in the ray frame) and the normal of the triangle with these corners in the
-/// ray frame (1 for a degenerate triangle).
-pub fn face_cos(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let (u, v) = (glam::DVec3::from_array(b) - glam::DVec3::from_array(a), glam::DVec3::from_array(c) - glam::DVec3::from_array(a));
-    let n = u.cross(v);
-    if n.length_squared() > 0.0 {
-        (n.z / n.length()).abs()
-    } else {
-        1.0
-    }
-}
-
 /// Headlight Blinn-Phong: the light looks along the ray.
 pub fn shade(iso: &IsoLayer, cos: f64) -> Rgba {
     let light = 0.25 + 0.65 * cos;

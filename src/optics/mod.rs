@@ -1,6 +1,7 @@
 //! Optics shared by every method: transfer function, the emission-absorption segment integral, and the
 //! pre-integration table.
 
+pub mod context;
 pub mod integrator;
 pub mod iso_layer;
 pub mod opacity_unit;

@@ -9,16 +9,20 @@
 //! Builds only what the sort needs: the face adjacency for MPVO, nothing for the centroid sort.
 
 pub mod classify;
+pub mod context;
 pub mod order;
 pub mod raster;
 pub mod screen;
 
 use crate::camera::Camera;
 use crate::image::Image;
-use crate::mesh::{Association, FaceAdjacency, TetMesh};
+use crate::mesh::feature_edges::FEATURE_ANGLE_DEG;
+use crate::mesh::{Association, FaceAdjacency, FeatureEdges, TetMesh};
+use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
 use crate::optics::{Integrator, IsoLayer};
 use crate::Result;
 use classify::{classify, Class};
+use context::{FaceContext, Facing};
 use glam::Vec3;
 pub use order::{OrderStats, VisibilityGraph, VisibilitySort};
 pub use raster::Interpolation;
@@ -75,6 +79,9 @@ pub struct Projector<'a> {
     mesh: &'a TetMesh,
     field: &'a crate::Field,
     isos: Vec<IsoLayer>,
+    context: ContextKind,
+    /// Built for `ContextKind::Outline` only.
+    feature_edges: Option<FeatureEdges>,
     sort: VisibilitySort,
     /// With the adjacency: whether the mesh is convex (then no gap constraints are needed).
     adjacency: Option<(FaceAdjacency, bool)>,
@@ -105,7 +112,7 @@ impl<'a> Projector<'a> {
             VisibilitySort::Mpvo => Some(adjacency_and_convexity(mesh)?),
             VisibilitySort::Centroid => None,
         };
-        Ok(Projector { mesh, field, isos: Vec::new(), sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Projector { mesh, field, isos: Vec::new(), context: ContextKind::None, feature_edges: None, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, as the ray caster does.
@@ -116,13 +123,44 @@ impl<'a> Projector<'a> {
     }
 
     /// Also build the adjacency for a centroid sort, to count the visibility relations it violates.
-    pub fn with_conflict_count(mut self) -> Result<Self> {
+    pub fn with_conflict_count(self) -> Result<Self> {
+        self.with_adjacency()
+    }
+
+    fn with_adjacency(mut self) -> Result<Self> {
         if self.adjacency.is_none() {
             let start = Instant::now();
             self.adjacency = Some(adjacency_and_convexity(self.mesh)?);
             self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
         }
         Ok(self)
+    }
+
+    /// Draw the mesh's boundary as context (`--context`, `optics::context`) as the ray caster does: it
+    /// needs the adjacency (built here for a centroid sort) and, for an outline, the feature edges.
+    pub fn with_context(mut self, kind: ContextKind) -> Result<Self> {
+        if kind == ContextKind::None {
+            return Ok(self);
+        }
+        self = self.with_adjacency()?;
+        if kind == ContextKind::Outline {
+            let start = Instant::now();
+            let adjacency = &self.adjacency.as_ref().expect("built above").0;
+            self.feature_edges = Some(FeatureEdges::build(self.mesh, adjacency, FEATURE_ANGLE_DEG));
+            self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
+        }
+        self.context = kind;
+        Ok(self)
+    }
+
+    fn face_context<'v>(&'v self, camera: &Camera, view: &'v ScreenTransform, max_alpha: f64) -> Option<FaceContext<'v>> {
+        let layer = match (self.context, &self.feature_edges) {
+            (ContextKind::Surface, _) => ContextLayer::Surface,
+            (ContextKind::Outline, Some(edges)) => ContextLayer::Outline { edges, footprint: PixelFootprint::of(camera) },
+            _ => return None,
+        };
+        let adjacency = &self.adjacency.as_ref()?.0;
+        Some(FaceContext { layer, mesh: self.mesh, adjacency, view, max_alpha })
     }
 
     fn scalars(&self, t: usize, ids: [u32; 4]) -> [f32; 4] {
@@ -158,6 +196,7 @@ impl<'a> Projector<'a> {
         let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, tiles_x, tiles_y)).collect();
         let (columns, rows) = view.length_factors();
         let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
+        let context = self.face_context(camera, &view, settings.early_termination);
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 5])> = (0..tiles_x * tiles_y)
             .into_par_iter()
             .map(|index| {
@@ -168,7 +207,7 @@ impl<'a> Projector<'a> {
                 let mut counts = [0u64; 5];
                 for (bins, _) in &chunks {
                     for &entry in &bins[index as usize] {
-                        self.draw(entry, &screen, &view, &mut tile, &shading, index, tiles_x, &mut counts);
+                        self.draw(entry, &screen, &view, &mut tile, &shading, context.as_ref(), index, tiles_x, &mut counts);
                     }
                 }
                 progress((width * height) as u64);
@@ -197,6 +236,7 @@ impl<'a> Projector<'a> {
         };
         let bytes = self.mesh.memory_bytes()
             + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes())
+            + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
             + graph_bytes
             + std::mem::size_of_val(screen.as_slice())
             + order.len() * 4
@@ -254,19 +294,30 @@ impl<'a> Projector<'a> {
         (bins, counts)
     }
 
-    /// Draw one binned tet into the tile; counts once per tet (in its first tile) its class (three,
-    /// four, degenerate, flat: `counts` 0, 1, 2, 4), and every fragment (`counts[3]`).
+    /// Draw one binned tet into the tile, between its context faces when it has boundary faces; counts
+    /// once per tet (in its first tile) its class (three, four, degenerate, flat: `counts` 0, 1, 2, 4),
+    /// and every fragment (`counts[3]`).
     #[allow(clippy::too_many_arguments)]
-    fn draw(&self, entry: u32, screen: &[ScreenVertex], view: &ScreenTransform, tile: &mut Tile, shading: &Shading, index: u32, tiles_x: u32, counts: &mut [u64; 5]) {
+    fn draw(&self, entry: u32, screen: &[ScreenVertex], view: &ScreenTransform, tile: &mut Tile, shading: &Shading, context: Option<&FaceContext>, index: u32, tiles_x: u32, counts: &mut [u64; 5]) {
         let t = (entry & !CLIPPED) as usize;
         let ids = self.mesh.tets()[t];
         let s = self.scalars(t, ids);
+        let context = context.filter(|c| c.on_boundary(t));
         if entry & CLIPPED != 0 {
             let clipped = ClippedTet::new(self.mesh.corners(t), s, view);
+            if let Some(c) = context {
+                c.draw_clipped_faces(t, &clipped, tile, Facing::Front);
+            }
             tile.gradient = clipped.gradient;
             clipped.draw(tile, view, shading);
             counts[3] += tile.flush(shading, view);
+            if let Some(c) = context {
+                c.draw_clipped_faces(t, &clipped, tile, Facing::Back);
+            }
             return;
+        }
+        if let Some(c) = context {
+            c.draw_faces(t, screen, tile, Facing::Front);
         }
         if !shading.isos.is_empty() {
             tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
@@ -286,6 +337,9 @@ impl<'a> Projector<'a> {
             raster::draw_triangle(tile, tri, shading);
         }
         counts[3] += tile.flush(shading, view);
+        if let Some(c) = context {
+            c.draw_faces(t, screen, tile, Facing::Back);
+        }
     }
 }
 

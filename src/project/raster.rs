@@ -307,6 +307,19 @@ pub fn draw_triangle(tile: &mut Tile, tri: &[Corner; 3], shading: &Shading) {
 /// Visit the image pixels a triangle (either orientation) covers, with the view depth of its plane at
 /// each (perspective-correct), by the same coverage rule as `draw_triangle`.
 pub fn covered_depths(tri: &[Corner; 3], width: u32, height: u32, perspective: bool, mut visit: impl FnMut(u32, u32, f64)) {
+    let depth = |c: &Corner| if perspective { 1.0 / c.z_front as f64 } else { c.z_front as f64 };
+    // The plane through three points is the same in either orientation (both signs flip).
+    let p = tri.map(|c| (c.x as f64, c.y as f64));
+    let plane = Plane::through(p, [depth(&tri[0]), depth(&tri[1]), depth(&tri[2])], 1.0 / orient(p[0], p[1], p[2]));
+    covered_pixels(tri, (0, 0, width, height), |x, y| {
+        let v = plane.c + plane.gx * (x as f64 + 0.5) + plane.gy * (y as f64 + 0.5);
+        visit(x, y, if perspective { 1.0 / v } else { v });
+    });
+}
+
+/// Visit the pixels of the rectangle `(x0, y0, width, height)` a triangle (either orientation) covers,
+/// by the same coverage rule as `draw_triangle`.
+pub fn covered_pixels(tri: &[Corner; 3], rect: (u32, u32, u32, u32), mut visit: impl FnMut(u32, u32)) {
     let mut t = *tri;
     let mut p = t.map(|c| (c.x as f64, c.y as f64));
     let mut area = orient(p[0], p[1], p[2]);
@@ -315,24 +328,20 @@ pub fn covered_depths(tri: &[Corner; 3], width: u32, height: u32, perspective: b
         p.swap(1, 2);
         area = -area;
     }
-    // Zero, negative or NaN area covers nothing.
+    // Zero or NaN area covers nothing.
     if area.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return;
     }
     let (min_x, max_x) = (t[0].x.min(t[1].x).min(t[2].x), t[0].x.max(t[1].x).max(t[2].x));
     let (min_y, max_y) = (t[0].y.min(t[1].y).min(t[2].y), t[0].y.max(t[1].y).max(t[2].y));
-    let (Some((x0, x1)), Some((y0, y1))) = (centre_span(min_x as f64, max_x as f64, 0, width), centre_span(min_y as f64, max_y as f64, 0, height)) else {
+    let (Some((x0, x1)), Some((y0, y1))) = (centre_span(min_x as f64, max_x as f64, rect.0, rect.2), centre_span(min_y as f64, max_y as f64, rect.1, rect.3)) else {
         return;
     };
     let edges = [Edge::new(&t[1], &t[2]), Edge::new(&t[2], &t[0]), Edge::new(&t[0], &t[1])];
-    let depth = |c: &Corner| if perspective { 1.0 / c.z_front as f64 } else { c.z_front as f64 };
-    let plane = Plane::through(p, [depth(&t[0]), depth(&t[1]), depth(&t[2])], 1.0 / area);
     for y in y0..=y1 {
-        let py = y as f64 + 0.5;
-        let Some((first, last)) = row_span(&edges, py, x0, x1) else { continue };
+        let Some((first, last)) = row_span(&edges, y as f64 + 0.5, x0, x1) else { continue };
         for x in first..=last {
-            let v = plane.c + plane.gx * (x as f64 + 0.5) + plane.gy * py;
-            visit(x, y, if perspective { 1.0 / v } else { v });
+            visit(x, y);
         }
     }
 }
@@ -383,23 +392,44 @@ impl ClippedTet {
 
     /// The ray parameters (view depths, from 0 on) where the ray is inside every face plane.
     fn interval(&self, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
-        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-        for &(n, offset) in &self.planes {
+        self.crossing(o, d).map(|c| (c.t0, c.t1))
+    }
+
+    /// Where the ray through `o` along `d` is inside the tet, and the faces it enters and leaves by.
+    pub fn crossing(&self, o: DVec3, d: DVec3) -> Option<Crossing> {
+        let mut c = Crossing { t0: 0.0, t1: f64::INFINITY, entry: None, exit: 0 };
+        for (f, &(n, offset)) in self.planes.iter().enumerate() {
             let (start, slope) = (n.dot(o) - offset, n.dot(d));
             if slope > 0.0 {
-                t1 = t1.min(-start / slope);
+                let t = -start / slope;
+                if t < c.t1 {
+                    (c.t1, c.exit) = (t, f);
+                }
             } else if slope < 0.0 {
-                t0 = t0.max(-start / slope);
+                let t = -start / slope;
+                if t > c.t0 {
+                    (c.t0, c.entry) = (t, Some(f));
+                }
             } else if start > 0.0 {
                 return None;
             }
         }
-        (t0 < t1).then_some((t0, t1))
+        (c.t0 < c.t1).then_some(c)
     }
 
     fn scalar(&self, p: DVec3) -> f64 {
         self.gradient.dot(p) + self.constant
     }
+}
+
+/// A pixel ray's passage through a clipped tet: view depths and the faces (local indices) it enters
+/// by (None: it starts inside, at the eye) and leaves by.
+#[derive(Debug, Clone, Copy)]
+pub struct Crossing {
+    pub t0: f64,
+    pub t1: f64,
+    pub entry: Option<usize>,
+    pub exit: usize,
 }
 
 /// Pixels the part of a tet or triangle (`p`, 3 or 4 corners) in front of the near plane can cover: the

@@ -12,7 +12,9 @@ use crate::camera::{Camera, Projection};
 use crate::image::Image;
 use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::locate::PointLocator;
-use crate::mesh::{FaceAdjacency, TetMesh};
+use crate::mesh::feature_edges::FEATURE_ANGLE_DEG;
+use crate::mesh::{FaceAdjacency, FeatureEdges, TetMesh};
+use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
 use crate::Result;
 use bvh::BoundaryBvh;
 use plucker::RayFrame;
@@ -59,7 +61,9 @@ pub struct Raycaster<'a> {
     bvh: BoundaryBvh,
     convex: Option<ConvexBoundary>,
     isos: Vec<IsoLayer>,
-    context: bool,
+    context: ContextKind,
+    /// Built for `ContextKind::Outline` only.
+    feature_edges: Option<FeatureEdges>,
     setup_ms: f64,
 }
 
@@ -85,7 +89,7 @@ impl<'a> Raycaster<'a> {
         let adjacency = FaceAdjacency::build(mesh)?;
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: false, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: ContextKind::None, feature_edges: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
@@ -95,14 +99,31 @@ impl<'a> Raycaster<'a> {
         Ok(self)
     }
 
-    /// Draw the mesh's boundary as a faint shaded surface where rays cross it (`--context surface`).
-    pub fn with_context_surface(mut self, on: bool) -> Self {
-        self.context = on;
+    /// Draw the mesh's boundary as context where rays cross it (`--context`, `optics::context`); an
+    /// outline builds the feature edges.
+    pub fn with_context(mut self, kind: ContextKind) -> Self {
+        let start = Instant::now();
+        self.feature_edges = (kind == ContextKind::Outline).then(|| FeatureEdges::build(self.mesh, &self.adjacency, FEATURE_ANGLE_DEG));
+        self.context = kind;
+        self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
         self
     }
 
-    pub fn context_surface(&self) -> bool {
+    pub fn context(&self) -> ContextKind {
         self.context
+    }
+
+    /// The feature edges an outline draws (present with `ContextKind::Outline`).
+    pub fn feature_edges(&self) -> Option<&FeatureEdges> {
+        self.feature_edges.as_ref()
+    }
+
+    fn context_layer(&self, camera: &Camera) -> ContextLayer<'_> {
+        match (self.context, &self.feature_edges) {
+            (ContextKind::Surface, _) => ContextLayer::Surface,
+            (ContextKind::Outline, Some(edges)) => ContextLayer::Outline { edges, footprint: PixelFootprint::of(camera) },
+            _ => ContextLayer::None,
+        }
     }
 
     /// What the GPU walk is built from: the mesh, the field, the adjacency, the boundary BVH, whether
@@ -116,7 +137,11 @@ impl<'a> Raycaster<'a> {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.mesh.memory_bytes() + self.adjacency.memory_bytes() + self.bvh.memory_bytes() + self.convex.as_ref().map_or(0, ConvexBoundary::memory_bytes)
+        self.mesh.memory_bytes()
+            + self.adjacency.memory_bytes()
+            + self.bvh.memory_bytes()
+            + self.convex.as_ref().map_or(0, ConvexBoundary::memory_bytes)
+            + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
     }
 
     /// Render; `progress` is told how many rays each finished tile cast.
@@ -133,7 +158,7 @@ impl<'a> Raycaster<'a> {
             reentry_slack: 1e-9 * (hi - lo).length(),
             convex: self.convex.as_ref(),
             isos: &self.isos,
-            context: self.context,
+            context: self.context_layer(camera),
         };
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));

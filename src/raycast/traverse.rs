@@ -8,7 +8,8 @@ use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
-use crate::optics::iso_layer::{composite_segment, face_cos, shade, CONTEXT_SURFACE};
+use crate::optics::context::{face_cos, ContextLayer};
+use crate::optics::iso_layer::composite_segment;
 use crate::optics::segment::{composite, Rgba};
 pub use crate::optics::{Integrator, IsoLayer};
 use glam::Vec3;
@@ -30,8 +31,8 @@ pub struct Walker<'a> {
     pub convex: Option<&'a ConvexBoundary>,
     /// Isosurfaces to draw (point fields only).
     pub isos: &'a [IsoLayer],
-    /// Draw the boundary as a faint surface (`optics::iso_layer::CONTEXT_SURFACE`) where rays cross it.
-    pub context: bool,
+    /// The layer drawn where a ray crosses the boundary (`optics::context`).
+    pub context: ContextLayer<'a>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -144,6 +145,17 @@ impl Walker<'_> {
         Some(e)
     }
 
+    /// Composite the context layer where the ray crosses the boundary face with vertices `ids` (their
+    /// projections `face`) at distance `t`; true once opaque enough to stop.
+    fn context_layer(&self, r: &mut RayResult, ids: [u32; 3], face: [Projected; 3], t: f64, max_alpha: f64) -> bool {
+        let p = face.map(|q| [q.x, q.y, q.z]);
+        let Some(layer) = self.context.at_crossing(ids, face.map(|q| [q.x, q.y]), t, || face_cos(p[0], p[1], p[2])) else {
+            return false;
+        };
+        composite(&mut r.rgba, layer);
+        r.rgba[3] >= max_alpha
+    }
+
     /// Walk one ray; stop at `max_alpha` accumulated opacity or `max_steps` tets. `hint`: see `entry`
     /// (one per run of neighbouring rays).
     ///
@@ -172,7 +184,7 @@ impl Walker<'_> {
         // Without isosurfaces, segments wait in a short queue and are looked up a few steps behind the
         // walk, so the table lookups (long dependent chains) overlap with the walk's own work. Compositing
         // still stops at the same segment: the picture is the same, the walk may run LAG - 1 steps on.
-        let queued = (self.isos.is_empty() || self.association == Association::Cell) && !self.context;
+        let queued = (self.isos.is_empty() || self.association == Association::Cell) && matches!(self.context, ContextLayer::None);
         let mut queue = [(0.0f64, 0.0f64, 0.0f64); LAG];
         let mut waiting = 0;
         loop {
@@ -185,7 +197,7 @@ impl Walker<'_> {
                     }
                     Some(e) => {
                         last_entry = (e.t, e.tet_face);
-                        if self.context && context_layer(&mut r, [e.proj[0], e.proj[1], e.proj[2]], max_alpha) {
+                        if self.context_layer(&mut r, e.ids, e.proj, e.t, max_alpha) {
                             return r;
                         }
                         let c = self.entered(&e);
@@ -250,7 +262,8 @@ impl Walker<'_> {
                 let next = self.adjacency.neighbor(cell.tet, local_index(cell.ids, c[m].id));
                 if next == BOUNDARY {
                     // The exit face: d in slot m, the two other slots kept.
-                    if self.context && context_layer(&mut r, [d_proj, c[SUCC[m]].proj, c[PRED[m]].proj], max_alpha) {
+                    let face = ([d, c[SUCC[m]].id, c[PRED[m]].id], [d_proj, c[SUCC[m]].proj, c[PRED[m]].proj]);
+                    if self.context_layer(&mut r, face.0, face.1, t_out, max_alpha) {
                         return r;
                     }
                     if self.convex.is_some() {
@@ -295,13 +308,6 @@ fn drain(r: &mut RayResult, integrator: Integrator, queue: &[(f64, f64, f64)], m
         }
     }
     false
-}
-
-/// Composite the boundary's context layer for the face with these corners; true once opaque enough.
-fn context_layer(r: &mut RayResult, face: [Projected; 3], max_alpha: f64) -> bool {
-    let p = face.map(|q| [q.x, q.y, q.z]);
-    composite(&mut r.rgba, shade(&CONTEXT_SURFACE, face_cos(p[0], p[1], p[2])));
-    r.rgba[3] >= max_alpha
 }
 
 /// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from
