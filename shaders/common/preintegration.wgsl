@@ -1,7 +1,21 @@
 // Twin of PreintegrationTable::lookup (src/optics/preintegration.rs): a segment's premultiplied colour
 // and opacity from the (s_front, s_back, length) table. `lookup_in_range` comes from one of
 // table_buffer.wgsl (the CPU's arithmetic on the CPU's f32 entries, the default) or
-// table_texture.wgsl (the sampler's trilinear filter on a 3D texture).
+// table_texture.wgsl (the sampler's trilinear filter on a 3D texture); either gives an entry
+// (chromaticity, optical depth) that `decode` turns into premultiplied RGBA.
+
+// preintegration::opacity_of_depth: 1 - exp(-d), four Taylor terms below 1/16.
+fn opacity_of_depth(d: f32) -> f32 {
+    if (d < 0.0625) {
+        return d * (1.0 - d * (0.5 - d * (1.0 / 6.0 - d * (1.0 / 24.0))));
+    }
+    return 1.0 - exp(-d);
+}
+
+fn decode(entry: vec4<f32>) -> vec4<f32> {
+    let alpha = opacity_of_depth(entry.w);
+    return vec4<f32>(entry.xyz * alpha, alpha);
+}
 
 // Clamped to [0, last]; NaN goes to 0, as the CPU's max(0.0) sends it.
 fn table_coordinate(v: f32, last: f32) -> f32 {
@@ -15,7 +29,7 @@ fn lookup(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
         return vec4<f32>(0.0);
     }
     if (length <= h.max_length) {
-        return lookup_in_range(h, s_front, s_back, length);
+        return decode(lookup_in_range(h, s_front, s_back, length));
     }
     return lookup_split(h, s_front, s_back, length);
 }
@@ -31,7 +45,7 @@ fn lookup_split(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<
     for (var k = 0u; k < u32(n); k++) {
         let a = f32(k) / n;
         let b = f32(k + 1u) / n;
-        let seg = lookup_in_range(h, s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece);
+        let seg = decode(lookup_in_range(h, s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece));
         acc += (1.0 - acc.w) * seg;
     }
     return acc;

@@ -104,6 +104,9 @@ impl GpuTable {
     }
 }
 
+/// The largest optical depth an f16 texel holds (f16's largest finite value is 65504).
+const F16_MAX_DEPTH: f32 = 65000.0;
+
 /// The table as a filtered 3D texture: x the length, y s_back, z s_front, as `data` is laid out.
 fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<TableBinding> {
     let (ns, nl) = (table.header.n_scalar, table.header.n_length);
@@ -119,7 +122,9 @@ fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Re
     let (format, bytes): (wgpu::TextureFormat, Vec<u8>) = if f32_texture {
         (wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&table.data).to_vec())
     } else {
-        let halves: Vec<u16> = table.data.iter().flatten().map(|&v| half::f16::from_f32(v).to_bits()).collect();
+        // Depths past f16's range (65504) clamp: at that depth nothing behind shows anyway, and an
+        // infinity would make the filter's zero weights NaN.
+        let halves: Vec<u16> = table.data.iter().flat_map(|e| [e[0], e[1], e[2], e[3].min(F16_MAX_DEPTH)]).map(|v| half::f16::from_f32(v).to_bits()).collect();
         (wgpu::TextureFormat::Rgba16Float, bytemuck::cast_slice(&halves).to_vec())
     };
     let texel = if f32_texture { 16 } else { 8 };

@@ -8,7 +8,13 @@
 //! the scalar one. Longer segments (a user-set smaller range) are split into equal pieces and composited.
 //!
 //! Entries are the exact segment integral of `segment.rs` (diagonal s_front == s_back included: no
-//! 1/(s_back - s_front) singularity). Built fast by reusing work along the length axis: for one
+//! 1/(s_back - s_front) singularity), stored as optical depth and chromaticity (colour / opacity)
+//! rather than premultiplied RGBA, and decoded after interpolation (`decode`). For one (s_front, s_back)
+//! pair the depth is exactly linear in the length (the scalar runs from s_front to s_back whatever the
+//! length), so the length axis interpolates opacity without error at any extinction; opacity itself
+//! saturates within one length step once the depth per step is large (--opacity-unit 1e-6 of the mesh
+//! put errors of 0.7 into the picture that way), and the chromaticity, a weighted mean of the colour
+//! map, stays within the map's range and varies slowly. Built fast by reusing work along the length axis: for one
 //! (s_front, s_back) pair the Gauss nodes and their optical depth per unit length are computed once,
 //! with pieces fine enough for `max_length`; each length step then multiplies every node's
 //! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
@@ -36,7 +42,8 @@ impl Default for TableSize {
 #[derive(Debug, Clone)]
 pub struct PreintegrationTable {
     pub header: TableHeader,
-    /// RGBA premultiplied, index `(front * n_scalar + back) * n_length + length_step`.
+    /// (chromaticity r, g, b, optical depth), index `(front * n_scalar + back) * n_length + length_step`;
+    /// `decode` turns an interpolated entry into premultiplied RGBA.
     pub data: Vec<[f32; 4]>,
     /// Shape constants of the lookup, computed once: the largest index coordinate per axis as f32
     /// (n - 1), the last cell's first entry (n - 2), and the step between front and back entries.
@@ -97,7 +104,7 @@ impl PreintegrationTable {
         std::mem::size_of_val(self.data.as_slice())
     }
 
-    /// Trilinear lookup of a segment no longer than `max_length`. Written for the per-fragment loop:
+    /// Trilinear lookup of the entry of a segment no longer than `max_length` (not yet decoded). Written for the per-fragment loop:
     /// multiplications instead of divisions, shape constants computed once, unchecked float-to-int
     /// casts on clamped values (Rust's saturating cast costs more than the interpolation), one bounds
     /// check for all eight entries.
@@ -137,7 +144,7 @@ impl PreintegrationTable {
         }
         let max = self.header.max_length;
         if length <= max {
-            return self.lookup_in_range(s_front, s_back, length);
+            return decode(self.lookup_in_range(s_front, s_back, length));
         }
         self.lookup_split(s_front, s_back, length)
     }
@@ -150,13 +157,31 @@ impl PreintegrationTable {
         let mut acc = [0f32; 4];
         for k in 0..n as usize {
             let (a, b) = (k as f32 / n, (k + 1) as f32 / n);
-            let seg = self.lookup_in_range(s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece);
+            let seg = decode(self.lookup_in_range(s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece));
             let t = 1.0 - acc[3];
             for c in 0..4 {
                 acc[c] += t * seg[c];
             }
         }
         acc
+    }
+}
+
+/// Premultiplied RGBA of an entry (chromaticity, optical depth): opacity 1 - exp(-depth), by its Taylor
+/// series where the exponential would round it away. `shaders/common/preintegration.wgsl` decodes alike.
+#[inline(always)]
+pub fn decode(entry: [f32; 4]) -> [f32; 4] {
+    let alpha = opacity_of_depth(entry[3]);
+    [entry[0] * alpha, entry[1] * alpha, entry[2] * alpha, alpha]
+}
+
+/// 1 - exp(-d) in f32: four Taylor terms below 1/16 (error below 1e-8), the exponential above.
+#[inline(always)]
+pub fn opacity_of_depth(d: f32) -> f32 {
+    if d < 0.0625 {
+        d * (1.0 - d * (0.5 - d * (1.0 / 6.0 - d * (1.0 / 24.0))))
+    } else {
+        1.0 - (-d).exp()
     }
 }
 
@@ -225,8 +250,9 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64,
 fn fill_row(nodes: &[Node], total_depth: f64, dl: f64, row: &mut [[f32; 4]]) {
     let steps: Vec<f64> = nodes.iter().map(|n| (-dl * n.depth).exp()).collect();
     let mut transmit: Vec<f64> = vec![1.0; nodes.len()];
-    let total_step = (-dl * total_depth).exp();
-    let mut total = 1.0;
+    // The extinction-weighted mean colour: the zero-length limit of colour / opacity, and the
+    // chromaticity of a segment whose opacity rounds to zero.
+    let mean: [f64; 3] = std::array::from_fn(|k| if total_depth > 0.0 { nodes.iter().map(|n| n.weighted[k]).sum::<f64>() / total_depth } else { 0.0 });
     let mut live = nodes.len();
     for (l, entry) in row.iter_mut().enumerate() {
         let length = l as f64 * dl;
@@ -240,8 +266,19 @@ fn fill_row(nodes: &[Node], total_depth: f64, dl: f64, row: &mut [[f32; 4]]) {
             }
             *t *= step;
         }
-        *entry = [(rgb[0] * length) as f32, (rgb[1] * length) as f32, (rgb[2] * length) as f32, (1.0 - total) as f32];
-        total *= total_step;
+        let depth = total_depth * length;
+        let alpha = -(-depth).exp_m1();
+        let chroma = if alpha > 1e-12 { rgb.map(|c| c * length / alpha) } else { mean };
+        *entry = [chroma[0] as f32, chroma[1] as f32, chroma[2] as f32, depth as f32];
+    }
+    // A zero-length segment has no colour to show, so the first column's chromaticity serves only the
+    // segments shorter than one step: give it the first step's. Where a step is optically deep the
+    // chromaticity leaves the mean for the front colour within a sliver of the step, and short segments
+    // there are almost opaque (interpolating from the mean tinted them: specks of 0.3); where it is
+    // thin the two agree to first order and the opacity is small.
+    if row.len() > 1 {
+        let first = row[1];
+        row[0][..3].copy_from_slice(&first[..3]);
     }
 }
 
