@@ -257,3 +257,31 @@ fn the_context_layers_match_the_ray_caster_from_outside_and_from_inside_the_mesh
         }
     }
 }
+
+#[test]
+fn parts_meeting_at_coincident_faces_are_ordered_across_the_interface() {
+    // A grid whose upper half has its own copies of the points on z = 0: two parts that touch without
+    // sharing a face, so MPVO alone does not order them. A ray leaves one at the depth it enters the
+    // other; the gap sampling must order the one it leaves first, though the two depths round apart.
+    let grid = structured_grid([4, 4, 4], GridSplit::Five, |p| (p.x + p.y * p.z) as f32);
+    let mut points: Vec<[f64; 3]> = grid.positions().iter().map(|p| (glam::Vec3::from_array(*p).as_dvec3() + grid.origin()).to_array()).collect();
+    let n = points.len() as u32;
+    points.extend_from_within(..);
+    let tets: Vec<[u32; 4]> = (0..grid.tet_count()).map(|t| {
+        let upper = grid.corners(t).iter().map(|p| p.z).sum::<f64>() > 0.0;
+        grid.tets()[t].map(|v| if upper { v + n } else { v })
+    }).collect();
+    let values = grid.field("f").unwrap().values.repeat(2);
+    let field = tetvr::Field { name: "f".into(), association: tetvr::Association::Point, components: 1, values };
+    let mesh = TetMesh::from_tets(&points, tets, vec![field]).unwrap();
+    let tf = field_tf(&mesh, "f");
+    let table = PreintegrationTable::build(&tf, (-2.0, 2.0), mesh.longest_edge(), TableSize::default()).unwrap();
+    for (az, el) in [(30.0, 40.0), (200.0, -35.0)] {
+        let camera = Camera::framing(mesh.bounds(), az, el, Projection::Perspective { fov_y_deg: 30.0 }, 64, 64);
+        let (projected, stats) = mpvo(&mesh, "f", &camera, Integrator::Table(&table));
+        let d = projected.diff(&raycast(&mesh, "f", &camera, Integrator::Table(&table))).unwrap();
+        eprintln!("az {az} el {el}: {d:?}, {} gap constraints", stats.order.gap_constraints);
+        assert!(stats.order.gap_constraints > 0);
+        assert!(d.rmse < 1e-5 && d.max_abs < 1e-3, "az {az} el {el}: {d:?}");
+    }
+}

@@ -286,6 +286,10 @@ struct BoundaryHit {
     entering: bool,
 }
 
+/// Relative depth within which an exit and an entry on one pixel are the same surface met from both
+/// sides (f32 depths interpolated over different corners round apart by a few 1e-7).
+const COINCIDENT: f32 = 1e-5;
+
 /// "a before b" wherever a pixel ray leaves the mesh through a face of a and next enters through b.
 fn gap_constraints(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, screen: &[ScreenVertex]) -> Vec<(u32, u32)> {
     let positions = mesh.positions();
@@ -323,8 +327,19 @@ fn gap_constraints(mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTrans
     hits.par_sort_unstable_by(|a, b| a.pixel.cmp(&b.pixel).then(a.depth.total_cmp(&b.depth)));
     let mut pairs: Vec<(u32, u32)> = hits
         .windows(2)
-        .filter(|w| w[0].pixel == w[1].pixel && !w[0].entering && w[1].entering && w[1].depth > w[0].depth && w[0].tet != w[1].tet)
-        .map(|w| (w[0].tet, w[1].tet))
+        .filter_map(|w| {
+            let (a, b) = (&w[0], &w[1]);
+            if a.pixel != b.pixel || a.tet == b.tet || a.entering == b.entering {
+                return None;
+            }
+            if !a.entering {
+                return Some((a.tet, b.tet));
+            }
+            // An entry just before an exit, within rounding: two parts meeting at coincident boundary
+            // faces (duplicated points, a non-conforming interface). The ray leaves one part where it
+            // enters the other, so the one it leaves comes first.
+            (b.depth - a.depth <= COINCIDENT * b.depth.abs()).then_some((b.tet, a.tet))
+        })
         .collect();
     pairs.par_sort_unstable();
     pairs.dedup();
