@@ -7,8 +7,23 @@ fn main() {
     println!("cargo::rustc-check-cfg=cfg(tetgen_linked)");
     println!("cargo:rerun-if-env-changed=TETVR_REQUIRE_TETGEN");
     println!("cargo:rerun-if-env-changed=TETGEN_INCLUDE_DIR");
+    commit();
     #[cfg(feature = "tetgen")]
     tetgen();
+}
+
+/// The commit being built, for the provenance line of measurements (`TETVR_COMMIT`; "unknown" outside
+/// a git checkout).
+fn commit() {
+    let git = |args: &[&str]| std::process::Command::new("git").args(args).output().ok().filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let commit = git(&["rev-parse", "--short=7", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    println!("cargo:rustc-env=TETVR_COMMIT={commit}");
+    if let Some(dir) = git(&["rev-parse", "--git-dir"]) {
+        println!("cargo:rerun-if-changed={dir}/HEAD");
+        if let Some(head) = git(&["symbolic-ref", "-q", "HEAD"]) {
+            println!("cargo:rerun-if-changed={dir}/{head}");
+        }
+    }
 }
 
 #[cfg(feature = "tetgen")]

@@ -16,6 +16,7 @@ pub mod mesh;
 pub mod optics;
 pub mod project;
 pub mod raycast;
+pub mod stability;
 
 pub use error::{Error, Result};
 pub use io::{load, write_vtu};

@@ -9,9 +9,11 @@ mod generate;
 mod info;
 mod iso;
 mod mesh;
+mod provenance;
 mod quality;
 mod render;
 mod scene;
+mod stability;
 
 use clap::{Parser, Subcommand};
 use std::path::Path;
@@ -50,6 +52,8 @@ enum Command {
     Compare(compare::Args),
     /// Measure speed against accuracy: sampling, table sizes and projection against the f64 reference; table and SVG chart.
     Bench(bench::Args),
+    /// Run every known failure case by every method and backend against its truth; write stability.md and .json.
+    Stability(stability::Args),
     /// Extract isosurfaces (Marching Tetrahedra, interval-tree indexed) to PLY, OBJ or STL.
     Iso(iso::Args),
     /// Compare two images: RMSE, max abs error, PSNR, optional heat map.
@@ -71,6 +75,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Diff(args) => diff::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Stability(args) => stability::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Iso(args) => iso::run(args),
         Command::Info(args) => info::run(args),

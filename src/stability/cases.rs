@@ -1,0 +1,302 @@
+//! The cases of the stability suite, and the small meshes they need (tests use them too).
+
+use super::{Bound, Case, Env, Method, Scene, Setup, Truth};
+use crate::camera::{Camera, Projection};
+use crate::image::Image;
+use crate::mesh::generate::structured::wavelet;
+use crate::mesh::generate::{boundary_layer, structured_grid, BoundaryLayer, GridSplit};
+use crate::optics::segment::{integrate_segment, Rgba};
+use crate::optics::TransferFunction;
+use crate::{Association, Field, FieldSelection, TetMesh};
+use glam::DVec3;
+use Method::*;
+
+/// The pre-integration table's error on smooth transfer functions (its 128 x 128 x 64 entries,
+/// trilinear in optical depth and chromaticity).
+const TABLE: Bound = Bound::Within { rmse: 1e-3, max: 1e-2 };
+/// The table on transfer-function features five or more entries wide.
+const FEATURES: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
+/// The f64 reference of a mesh moved or scaled against the reference in place: rounding only.
+const SAME: Bound = Bound::Within { rmse: 1e-4, max: 2e-3 };
+/// The f64 reference against an analytic answer.
+const EXACT: Bound = Bound::Within { rmse: 1e-6, max: 1e-5 };
+const NARROW: &str = "a transfer-function feature narrower than two table entries (1/64 of the range at the default 128) aliases: --preint 1024x1024x64 resolves it";
+const STEP: &str = "a discontinuous transfer function is smeared over one table entry: segments whose scalars sit within 1/128 of the range of the step are wrong, up to 0.15; a finer table narrows the band";
+const CENTROID: &str = "a centroid sort is no visibility order on a non-convex mesh or one with long cells: cells composite out of order";
+
+/// The methods that draw a volume, each held to `table` (the reference to `reference`).
+fn volume_rows(reference: Bound, table: Bound) -> Vec<(Method, Bound)> {
+    vec![(Reference, reference), (Raycast, table), (RaycastGpu, table), (Project, table), (ProjectGpu, table)]
+}
+
+pub fn all() -> Vec<Case> {
+    let walk = |b: Bound| volume_rows(Bound::Truth, b);
+    let mut non_convex = walk(TABLE);
+    non_convex.push((ProjectCentroid, Bound::KnownLimit(CENTROID)));
+    let sampled = |table: Bound| {
+        let mut rows = walk(table);
+        rows.extend([2, 8, 32].map(|n| (Samples(n), Bound::KnownLimit("post-classification sampling misses features narrower than its sample spacing; the table integrates them exactly"))));
+        rows
+    };
+    vec![
+        Case { name: "grid5-axis-rays", what: "orthographic rays exactly through the vertices, along the edges and inside the faces of a 5-tet grid; linear field, so each ray's exact answer is one segment", rows: volume_rows(EXACT, TABLE), setup: |_| axis_grid(GridSplit::Five, |p| (p.x + 2.0 * p.y + 3.0 * p.z) as f32) },
+        Case { name: "grid6-axis-rays", what: "the same through a 6-tet (Kuhn) grid, whose diagonal faces the rays run inside", rows: volume_rows(EXACT, TABLE), setup: |_| axis_grid(GridSplit::Six, |p| (p.x + 2.0 * p.y + 3.0 * p.z) as f32) },
+        Case { name: "constant-field", what: "s_front == s_back everywhere (the table's diagonal); exact answer 1 - exp(-tau L)", rows: volume_rows(EXACT, TABLE), setup: |_| axis_grid(GridSplit::Five, |_| 0.5) },
+        Case { name: "slivers", what: "the sliver fixture: near-degenerate tets with dihedral angles near 0 and 180 degrees", rows: walk(TABLE), setup: |env| fixture_scene(env, "slivers.vtu", "wave") },
+        Case { name: "boundary-layer", what: "a CFD boundary-layer mesh: needles and plates with aspect ratios in the hundreds", rows: walk(TABLE), setup: |_| boundary_layer_scene() },
+        Case { name: "post-vtk", what: "post.vtk (../shared/data): a real mesh with 1,975 slivers", rows: walk(TABLE), setup: |env| shared_scene(env, "post.vtk", "Pressure") },
+        Case { name: "flat-tets", what: "two tets 1e-13 thick, one above the other: exit and re-entry at almost the same depth", rows: walk(TABLE), setup: |_| flat_scene() },
+        Case { name: "torus", what: "a non-convex ring: rays leave and re-enter", rows: non_convex.clone(), setup: |env| fixture_scene(env, "torus.vtu", "wave") },
+        Case { name: "nested-shells", what: "two nested shells: a ray leaves and re-enters twice; MPVO needs gap constraints", rows: non_convex.clone(), setup: |env| fixture_scene(env, "nested_shells.vtu", "radius") },
+        Case { name: "holed-block", what: "a block with a square through-hole: concave edges, re-entry through the hole", rows: non_convex, setup: |env| fixture_scene(env, "holed_block.vtu", "wave") },
+        Case {
+            name: "cyclic-sticks",
+            what: "three sticks each lying over the next: no visibility order exists",
+            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE), (Project, Bound::KnownLimit("no order exists: MPVO finds the cycle and breaks it at one relation, so one crossing composites out of order")), (ProjectGpu, TABLE)],
+            setup: |_| sticks_scene(),
+        },
+        Case { name: "camera-inside", what: "the eye inside the mesh: rays start in the tet around the eye, cells cross the near plane", rows: walk(TABLE), setup: |_| inside_scene() },
+        Case { name: "tf-spikes", what: "three opacity spikes 4% of the range wide (five table entries) on a smooth field: sampling misses them, the table must not", rows: sampled(FEATURES), setup: |_| wavelet_scene(spikes_4_percent) },
+        Case {
+            name: "tf-spikes-narrow",
+            what: "the spikes 0.5% of the range wide, narrower than one entry of the default table",
+            rows: {
+                let mut rows = sampled(Bound::KnownLimit(NARROW));
+                rows.push((RaycastTable(1024), FEATURES));
+                rows
+            },
+            setup: |_| wavelet_scene(spikes_half_percent),
+        },
+        Case { name: "tf-step", what: "opacity stepping from 0 to 1 at mid-range", rows: sampled(Bound::KnownLimit(STEP)), setup: |_| wavelet_scene(step) },
+        Case { name: "opacity-deep", what: "opacity unit 1e-6 of the mesh size: optical depths of millions (the table build must stay bounded)", rows: walk(TABLE), setup: |_| depth_scene(1e-6) },
+        Case { name: "opacity-thin", what: "opacity unit 1e6 of the mesh size: optical depths near zero", rows: walk(TABLE), setup: |_| depth_scene(1e6) },
+        Case { name: "long-segments", what: "a table whose lengths reach 1/8 of the longest edge: longer segments are looked up in pieces", rows: walk(TABLE), setup: |_| long_segment_scene() },
+        Case { name: "translated-1e7", what: "the torus moved by 1e7 along every axis: the same picture as in place", rows: volume_rows(SAME, TABLE), setup: |env| transformed_scene(env, DVec3::splat(1e7), 1.0) },
+        Case { name: "scaled-1e-6", what: "the torus scaled by 1e-6 (opacity unit too): the same picture", rows: volume_rows(SAME, TABLE), setup: |env| transformed_scene(env, DVec3::ZERO, 1e-6) },
+        Case { name: "iso-at-vertex-values", what: "isovalues exactly equal to vertex values (|p|^2 on a dyadic grid): the surfaces stay closed", rows: vec![(Iso, Bound::Closed), (IsoGpu, Bound::Closed)], setup: |_| iso_at_vertices() },
+        Case { name: "nan-field", what: "a NaN field value: refused, naming the point", rows: vec![(Load, Bound::Refused("non-finite value (NaN) at point 7"))], setup: |_| Setup::Refusal(with_bad_value(f32::NAN)) },
+        Case { name: "infinite-field", what: "an infinite field value: refused, naming the point", rows: vec![(Load, Bound::Refused("non-finite value (inf) at point 7"))], setup: |_| Setup::Refusal(with_bad_value(f32::INFINITY)) },
+    ]
+}
+
+fn viridis(range: (f64, f64), unit: f64) -> TransferFunction {
+    TransferFunction::preset("viridis", range, 1.0, unit).expect("a known preset")
+}
+
+/// A picture whose every pixel is `pixel(ray origin, ray direction)` (world coordinates).
+fn analytic(camera: &Camera, pixel: impl Fn(DVec3, DVec3) -> Rgba) -> Image {
+    let mut image = Image::new(camera.width, camera.height);
+    for y in 0..camera.height {
+        for x in 0..camera.width {
+            let ray = camera.ray(x, y, DVec3::ZERO);
+            image.pixels[(y * camera.width + x) as usize] = pixel(ray.origin, ray.direction).map(|c| c as f32);
+        }
+    }
+    image
+}
+
+/// An 8^3 grid over [-1, 1]^3 seen straight down z, orthographically, with pixel centres every 1/32:
+/// every 8th pixel's ray runs exactly along a vertex line (through vertices and along edges), the
+/// rows and columns between run inside faces. All the coordinates are dyadic, so exact in f32 and f64.
+/// `field` must be linear: the truth is one exact segment from z = 1 to z = -1.
+fn axis_grid(split: GridSplit, field: fn(DVec3) -> f32) -> Setup {
+    let mesh = structured_grid([8, 8, 8], split, field);
+    let (lo, hi) = mesh.field("f").expect("the grid's field").range();
+    let range = if lo < hi { (lo as f64, hi as f64) } else { (lo as f64 - 1.0, hi as f64 + 1.0) };
+    let tf = viridis(range, 1.0);
+    let offset = DVec3::new(1.0 / 64.0, 1.0 / 64.0, 0.0);
+    let camera = Camera { eye: offset + DVec3::Z * 3.0, target: offset, up: DVec3::Y, projection: Projection::Orthographic { half_height: 0.5 }, width: 32, height: 32 };
+    let truth = analytic(&camera, |o, _| integrate_segment(&tf, field(DVec3::new(o.x, o.y, 1.0)) as f64, field(DVec3::new(o.x, o.y, -1.0)) as f64, 2.0));
+    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Image(truth), table_length: None })
+}
+
+/// A mesh with `field` over its range, viridis with an opacity unit of 1/8 of the diagonal, seen in
+/// perspective from azimuth 30, elevation 20.
+fn scene(mesh: TetMesh, field: &str) -> Setup {
+    let (lo, hi) = mesh.field(field).expect("a loaded field").range();
+    let (a, b) = mesh.bounds();
+    let tf = viridis((lo as f64, hi as f64), (b - a).length() / 8.0);
+    let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+    Setup::Render(Scene { mesh, field: field.into(), tf, camera, truth: Truth::Reference, table_length: None })
+}
+
+fn load(path: &std::path::Path, field: &str) -> Result<TetMesh, String> {
+    if !path.exists() {
+        return Err(format!("{} is not here", path.display()));
+    }
+    crate::load(path, &FieldSelection::Names(vec![field.into()])).map_err(|e| e.to_string())
+}
+
+fn fixture_scene(env: &Env, name: &str, field: &str) -> Setup {
+    match load(&env.fixtures.join(name), field) {
+        Ok(mesh) => scene(mesh, field),
+        Err(e) => Setup::Skip(e),
+    }
+}
+
+fn shared_scene(env: &Env, name: &str, field: &str) -> Setup {
+    let Some(dir) = &env.shared_data else { return Setup::Skip("../shared/data is not here".into()) };
+    match load(&dir.join(name), field) {
+        Ok(mesh) => scene(mesh, field),
+        Err(e) => Setup::Skip(e),
+    }
+}
+
+fn boundary_layer_scene() -> Setup {
+    match boundary_layer(BoundaryLayer { wall_points_per_side: 10, layers: 12, ..Default::default() }) {
+        Ok(mesh) => scene(mesh, "u"),
+        Err(e) => Setup::Skip(e.to_string()),
+    }
+}
+
+fn point_field(name: &str, values: Vec<f32>) -> Field {
+    Field { name: name.into(), association: Association::Point, components: 1, values }
+}
+
+/// Two separate near-flat tets (1e-13 thick, below any re-entry slack) one above the other, with a
+/// constant field: a ray leaves each tet at almost the depth it entered, and the next entry search must
+/// not find the same face again. Seen orthographically from above, 16 pixels square.
+pub fn flat_tets() -> (TetMesh, Camera) {
+    let mut points = Vec::new();
+    for z in [0.0, 0.5] {
+        points.extend([[-1.0, -1.0, z], [1.0, -1.0, z], [0.0, 1.0, z], [0.1, 0.0, z + 1e-13]]);
+    }
+    let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [4, 5, 6, 7]], vec![point_field("f", vec![1.0; 8])]).expect("two valid tets");
+    let camera = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::new(0.0, 0.0, 0.25), up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
+    (mesh, camera)
+}
+
+fn flat_scene() -> Setup {
+    let (mesh, camera) = flat_tets();
+    let tf = TransferFunction::new(&[(0.0, [1.0; 3])], &[(0.0, 0.5)], 1.0).expect("a valid transfer function");
+    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None })
+}
+
+/// Three long thin tets, each lying over the next where they cross on screen (seen from +z): no
+/// visibility order exists. Field "f" is constant on each stick (0, 1, 2), so the order shows.
+pub fn three_sticks() -> TetMesh {
+    let (r, h, w) = (1.0f64, 0.6f64, 0.35f64);
+    let half = 1.3 * r * 3f64.sqrt();
+    let mut points = Vec::new();
+    for k in 0..3 {
+        let phi = (120.0 * k as f64).to_radians();
+        let (n, t) = (DVec3::new(phi.cos(), phi.sin(), 0.0), DVec3::new(-phi.sin(), phi.cos(), 0.0));
+        let centre = n * r;
+        // z rises along the stick, so stick k is on top where it crosses stick k + 1.
+        let rise = h * half / (r * 3f64.sqrt());
+        points.push(centre - t * half - DVec3::Z * rise);
+        points.push(centre + t * half + DVec3::Z * rise);
+        // Both side corners lift by w: the stick has a ridge, so its four corners are not coplanar.
+        points.push(centre + n * w + DVec3::Z * w);
+        points.push(centre - n * w + DVec3::Z * w);
+    }
+    let points: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
+    let tets = (0..3u32).map(|k| [4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3]).collect();
+    TetMesh::from_tets(&points, tets, vec![point_field("f", (0..12).map(|i| (i / 4) as f32).collect())]).expect("three valid tets")
+}
+
+fn sticks_scene() -> Setup {
+    let tf = TransferFunction::new(&[(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 1.0, 0.0]), (2.0, [0.0, 0.0, 1.0])], &[(0.0, 0.9)], 0.1).expect("a valid transfer function");
+    let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 48, height: 48 };
+    Setup::Render(Scene { mesh: three_sticks(), field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None })
+}
+
+fn inside_scene() -> Setup {
+    let mesh = structured_grid([10, 10, 10], GridSplit::Five, |p| (p.x + 0.5 * p.y * p.y + p.z) as f32);
+    let Setup::Render(mut s) = scene(mesh, "f") else { unreachable!("scene renders") };
+    let eye = DVec3::new(0.13, -0.27, 0.05);
+    s.camera = Camera { eye, target: eye + DVec3::new(1.0, 0.4, -0.3), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 48, height: 48 };
+    Setup::Render(s)
+}
+
+/// The wavelet on a coarse 6^3 grid (a tet's scalars span about a tenth of the range, so sampling
+/// steps over narrow features) under transfer function `tf(range, unit)`.
+fn wavelet_scene(tf: fn((f64, f64), f64) -> TransferFunction) -> Setup {
+    let mesh = structured_grid([6, 6, 6], GridSplit::Five, wavelet);
+    let Setup::Render(mut s) = scene(mesh, "f") else { unreachable!("scene renders") };
+    let (lo, hi) = s.mesh.field("f").expect("the grid's field").range();
+    let (a, b) = s.mesh.bounds();
+    s.tf = tf((lo as f64, hi as f64), (b - a).length() / 4.0);
+    Setup::Render(s)
+}
+
+/// Three opacity spikes `width` of the range wide (peak 0.8) at 30, 50 and 70% of the range.
+fn spikes((lo, hi): (f64, f64), unit: f64, width: f64) -> TransferFunction {
+    let at = |f: f64| lo + f * (hi - lo);
+    let mut opacity = vec![(lo, 0.0)];
+    for c in [0.3, 0.5, 0.7] {
+        opacity.extend([(at(c - width / 2.0), 0.0), (at(c), 0.8), (at(c + width / 2.0), 0.0)]);
+    }
+    opacity.push((hi, 0.0));
+    let colour = [(lo, [0.2, 0.3, 0.9]), (at(0.5), [0.9, 0.9, 0.2]), (hi, [0.9, 0.2, 0.1])];
+    TransferFunction::new(&colour, &opacity, unit / 8.0).expect("a valid transfer function")
+}
+
+fn spikes_4_percent(range: (f64, f64), unit: f64) -> TransferFunction {
+    spikes(range, unit, 0.04)
+}
+
+fn spikes_half_percent(range: (f64, f64), unit: f64) -> TransferFunction {
+    spikes(range, unit, 0.005)
+}
+
+/// Opacity 0 below mid-range, 1 above (a step of 0.1% of the range).
+fn step((lo, hi): (f64, f64), unit: f64) -> TransferFunction {
+    let mid = 0.5 * (lo + hi);
+    let opacity = [(lo, 0.0), (mid, 0.0), (mid + 1e-3 * (hi - lo), 1.0), (hi, 1.0)];
+    TransferFunction::new(&[(lo, [0.2, 0.3, 0.9]), (hi, [0.9, 0.2, 0.1])], &opacity, unit).expect("a valid transfer function")
+}
+
+/// The wavelet grid with the opacity unit at `factor` times the mesh's diagonal.
+fn depth_scene(factor: f64) -> Setup {
+    let mesh = structured_grid([12, 12, 12], GridSplit::Five, wavelet);
+    let Setup::Render(mut s) = scene(mesh, "f") else { unreachable!("scene renders") };
+    let (lo, hi) = s.mesh.field("f").expect("the grid's field").range();
+    let (a, b) = s.mesh.bounds();
+    s.tf = viridis((lo as f64, hi as f64), factor * (b - a).length());
+    Setup::Render(s)
+}
+
+fn long_segment_scene() -> Setup {
+    let mesh = structured_grid([6, 6, 6], GridSplit::Five, wavelet);
+    let Setup::Render(mut s) = scene(mesh, "f") else { unreachable!("scene renders") };
+    s.table_length = Some(s.mesh.longest_edge() / 8.0);
+    Setup::Render(s)
+}
+
+/// The torus moved by `offset` and scaled by `scale` (its opacity unit and camera with it); the truth
+/// is the f64 reference of the torus in place.
+fn transformed_scene(env: &Env, offset: DVec3, scale: f64) -> Setup {
+    let Setup::Render(base) = fixture_scene(env, "torus.vtu", "wave") else { return Setup::Skip("the torus fixture is not here".into()) };
+    let world: Vec<[f64; 3]> = base.mesh.positions().iter().map(|p| ((glam::Vec3::from_array(*p).as_dvec3() + base.mesh.origin()) * scale + offset).to_array()).collect();
+    let field = base.mesh.field("wave").expect("the torus field").clone();
+    let mesh = match TetMesh::from_tets(&world, base.mesh.tets().to_vec(), vec![field]) {
+        Ok(m) => m,
+        Err(e) => return Setup::Skip(e.to_string()),
+    };
+    let caster = crate::raycast::Raycaster::new(&base.mesh, "wave").expect("the torus builds");
+    let settings = crate::raycast::RaycastSettings { early_termination: 1.0, ..Default::default() };
+    let (truth, _) = caster.render(&base.camera, crate::optics::Integrator::Exact(&base.tf), settings, &|_| {});
+    let (lo, hi) = mesh.field("wave").expect("the field").range();
+    let (a, b) = base.mesh.bounds();
+    let tf = viridis((lo as f64, hi as f64), (b - a).length() / 8.0 * scale);
+    let c = base.camera;
+    let camera = Camera { eye: c.eye * scale + offset, target: c.target * scale + offset, ..c };
+    Setup::Render(Scene { mesh, field: "wave".into(), tf, camera, truth: Truth::Image(truth), table_length: None })
+}
+
+/// |p|^2 on an 8^3 grid over [-1, 1]^3 (vertex values are multiples of 1/16, exact), cut at values
+/// that many vertices have exactly.
+fn iso_at_vertices() -> Setup {
+    let mesh = structured_grid([8, 8, 8], GridSplit::Five, |p| p.length_squared() as f32);
+    Setup::Iso { mesh, field: "f".into(), isovalues: vec![0.0625, 0.25, 0.5, 0.5625] }
+}
+
+/// A small grid whose field has `bad` at point 7.
+fn with_bad_value(bad: f32) -> crate::Result<TetMesh> {
+    let grid = structured_grid([2, 2, 2], GridSplit::Five, |p| p.x as f32);
+    let world: Vec<[f64; 3]> = grid.positions().iter().map(|p| (glam::Vec3::from_array(*p).as_dvec3() + grid.origin()).to_array()).collect();
+    let mut values = grid.field("f").expect("the grid's field").values.clone();
+    values[7] = bad;
+    TetMesh::from_tets(&world, grid.tets().to_vec(), vec![point_field("f", values)])
+}

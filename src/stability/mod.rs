@@ -1,0 +1,411 @@
+//! The stability suite (`tetvr stability`): every known case where a cell-to-cell walk, a projection or
+//! a marching-tets extraction can fail, run by each method and backend, measured against its truth (an
+//! analytic answer where one exists, else the f64 reference walk), and judged against the bound its row
+//! states. `tests/stability.rs` runs every case, so a regression fails CI.
+//!
+//! Methods run without early ray termination: the suite measures the method's own error, not the cost of
+//! stopping at 99% opacity (at most 1% of a pixel, and the same for every method).
+
+pub mod cases;
+pub mod report;
+
+use crate::camera::Camera;
+use crate::image::Image;
+use crate::optics::preintegration::TableSize;
+use crate::optics::{Integrator, PreintegrationTable, TransferFunction};
+use crate::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
+use crate::raycast::{RaycastSettings, Raycaster};
+use crate::TetMesh;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// One way of drawing a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The f64 reference walk: exact segment integrals.
+    Reference,
+    /// The CPU walk with the pre-integration table.
+    Raycast,
+    /// The GPU walk (wgpu) with the same table.
+    RaycastGpu,
+    /// Cell projection, MPVO visibility order.
+    Project,
+    /// Cell projection in centroid order.
+    ProjectCentroid,
+    /// GPU cell projection (issue 16: not built yet; its rows say so).
+    ProjectGpu,
+    /// The CPU walk with post-classification sampling, N samples per segment.
+    Samples(u32),
+    /// The CPU walk with an N x N x 64 table (the default is 128).
+    RaycastTable(usize),
+    /// Marching tetrahedra on the CPU.
+    Iso,
+    /// GPU marching tetrahedra (issue 17: not built yet).
+    IsoGpu,
+    /// Building the mesh and its field (for input that must be refused).
+    Load,
+}
+
+impl Method {
+    pub fn name(&self) -> String {
+        match self {
+            Method::Reference => "reference".into(),
+            Method::Raycast => "raycast".into(),
+            Method::RaycastGpu => "raycast-gpu".into(),
+            Method::Project => "project".into(),
+            Method::ProjectCentroid => "project-centroid".into(),
+            Method::ProjectGpu => "project-gpu".into(),
+            Method::Samples(n) => format!("samples-{n}"),
+            Method::RaycastTable(n) => format!("raycast-table{n}"),
+            Method::Iso => "iso".into(),
+            Method::IsoGpu => "iso-gpu".into(),
+            Method::Load => "load".into(),
+        }
+    }
+}
+
+/// What a row must meet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// Error against the truth within these (RMSE and max over all channels of the premultiplied
+    /// RGBA), and no lost or stuck ray, no NaN pixel, no order conflict.
+    Within { rmse: f64, max: f64 },
+    /// Measured, not held to an error bound, because the method is known to fail here (the text says
+    /// why). Still never a NaN pixel or a stuck ray.
+    KnownLimit(&'static str),
+    /// The input must be refused with a message containing this text.
+    Refused(&'static str),
+    /// Every isosurface closed: each edge shared by exactly two triangles, once in each direction.
+    Closed,
+    /// The row is the case's truth (the f64 reference): no error to measure, but no lost or stuck ray
+    /// and no NaN pixel either.
+    Truth,
+}
+
+impl Bound {
+    pub fn describe(&self) -> String {
+        match self {
+            Bound::Within { rmse, max } => format!("RMSE <= {rmse:.0e}, max <= {max:.0e}"),
+            Bound::KnownLimit(_) => "known limit".into(),
+            Bound::Refused(text) => format!("refused, naming \"{text}\""),
+            Bound::Closed => "closed surface".into(),
+            Bound::Truth => "the truth: no lost, stuck or NaN".into(),
+        }
+    }
+}
+
+/// The outcome of a row.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "verdict", content = "why", rename_all = "kebab-case")]
+pub enum Verdict {
+    Pass,
+    Fail(String),
+    KnownLimit(String),
+    /// Could not run here (no GPU, a file that is not present, a method not built yet).
+    Skipped(String),
+}
+
+/// One case x method: what was measured and the verdict.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Row {
+    pub case: &'static str,
+    pub method: String,
+    pub bound: String,
+    pub lost_rays: Option<u64>,
+    pub stuck_rays: Option<u64>,
+    pub nan_pixels: Option<u64>,
+    pub rmse: Option<f64>,
+    pub max_abs: Option<f64>,
+    /// Projection: visibility relations drawn out of order.
+    pub order_conflicts: Option<u64>,
+    /// Projection: cycles broken to find an order.
+    pub cycle_breaks: Option<u64>,
+    pub iso_closed: Option<bool>,
+    pub ms: Option<f64>,
+    /// The refusal's message, for input that must be refused.
+    pub message: Option<String>,
+    #[serde(flatten)]
+    pub verdict: Verdict,
+}
+
+impl Row {
+    fn new(case: &'static str, method: Method, bound: Bound, verdict: Verdict) -> Row {
+        Row {
+            case,
+            method: method.name(),
+            bound: bound.describe(),
+            lost_rays: None,
+            stuck_rays: None,
+            nan_pixels: None,
+            rmse: None,
+            max_abs: None,
+            order_conflicts: None,
+            cycle_breaks: None,
+            iso_closed: None,
+            ms: None,
+            message: None,
+            verdict,
+        }
+    }
+}
+
+/// Where the truth of a rendered case comes from.
+pub enum Truth {
+    /// The f64 reference walk of the same scene.
+    Reference,
+    /// A picture known by other means: an analytic integral, or the same scene untransformed.
+    Image(Image),
+}
+
+/// A scene to render by several methods.
+pub struct Scene {
+    pub mesh: TetMesh,
+    pub field: String,
+    pub tf: TransferFunction,
+    pub camera: Camera,
+    pub truth: Truth,
+    /// The table's longest length (default: the mesh's longest edge).
+    pub table_length: Option<f64>,
+}
+
+/// What a case sets up.
+pub enum Setup {
+    Render(Scene),
+    /// Isosurfaces of a point field.
+    Iso { mesh: TetMesh, field: String, isovalues: Vec<f32> },
+    /// Building input that must be refused: the result of the attempt.
+    Refusal(crate::Result<TetMesh>),
+    /// The case cannot run here (the text says why).
+    Skip(String),
+}
+
+/// One stability case: a name, what it exercises, its rows, and how to build it.
+pub struct Case {
+    pub name: &'static str,
+    pub what: &'static str,
+    pub rows: Vec<(Method, Bound)>,
+    pub setup: fn(&Env) -> Setup,
+}
+
+/// Where the GPU rows run.
+pub enum Gpu<'a> {
+    /// No GPU rows: why (no adapter, `--backend cpu`, built without the feature).
+    Off(String),
+    #[cfg(feature = "gpu")]
+    On(&'a crate::gpu::GpuContext),
+    #[cfg(not(feature = "gpu"))]
+    #[doc(hidden)]
+    _Unused(std::marker::PhantomData<&'a ()>),
+}
+
+/// What the cases read from outside: the fixtures, the real meshes and the GPU.
+pub struct Env<'a> {
+    pub fixtures: PathBuf,
+    /// `../shared/data` where present.
+    pub shared_data: Option<PathBuf>,
+    pub gpu: Gpu<'a>,
+}
+
+impl Env<'_> {
+    /// The fixtures and real meshes next to this source tree.
+    pub fn from_source_tree(gpu: Gpu<'_>) -> Env<'_> {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        let shared = root.join("../shared/data");
+        Env { fixtures: root.join("fixtures"), shared_data: shared.is_dir().then_some(shared), gpu }
+    }
+}
+
+/// Run one case: a row per method.
+pub fn run_case(case: &Case, env: &Env) -> Vec<Row> {
+    match (case.setup)(env) {
+        Setup::Skip(why) => case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Skipped(why.clone()))).collect(),
+        Setup::Refusal(result) => case.rows.iter().map(|&(m, b)| refusal_row(case.name, m, b, &result)).collect(),
+        Setup::Iso { mesh, field, isovalues } => case.rows.iter().map(|&(m, b)| iso_row(case.name, m, b, &mesh, &field, &isovalues)).collect(),
+        Setup::Render(scene) => render_rows(case, &scene, env),
+    }
+}
+
+fn refusal_row(case: &'static str, method: Method, bound: Bound, result: &crate::Result<TetMesh>) -> Row {
+    let verdict = match (result, bound) {
+        (Err(e), Bound::Refused(text)) if e.to_string().contains(text) => Verdict::Pass,
+        (Err(e), _) => Verdict::Fail(format!("refused, but the message does not name what it should: {e}")),
+        (Ok(_), _) => Verdict::Fail("accepted input that must be refused".into()),
+    };
+    let mut row = Row::new(case, method, bound, verdict);
+    row.message = result.as_ref().err().map(|e| e.to_string());
+    row
+}
+
+fn iso_row(case: &'static str, method: Method, bound: Bound, mesh: &TetMesh, field: &str, isovalues: &[f32]) -> Row {
+    if method == Method::IsoGpu {
+        return Row::new(case, method, bound, Verdict::Skipped("GPU marching tetrahedra are not built yet (issue 17)".into()));
+    }
+    let values = &mesh.field(field).expect("the case's own field").values;
+    let start = Instant::now();
+    let closed = isovalues.iter().all(|&v| crate::iso::marching_tets::extract(mesh, values, &[v], None, None).is_closed());
+    let mut row = Row::new(case, method, bound, if closed { Verdict::Pass } else { Verdict::Fail("an isosurface has an open or doubled edge".into()) });
+    row.ms = Some(start.elapsed().as_secs_f64() * 1e3);
+    row.iso_closed = Some(closed);
+    row
+}
+
+/// A rendered picture and the counts that come with it.
+struct Drawn {
+    image: Image,
+    ms: f64,
+    lost: Option<u64>,
+    stuck: Option<u64>,
+    conflicts: Option<u64>,
+    cycle_breaks: Option<u64>,
+}
+
+fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
+    let field = scene.mesh.field(&scene.field).expect("the case's own field");
+    let (lo, hi) = field.range();
+    let length = scene.table_length.unwrap_or_else(|| scene.mesh.longest_edge());
+    let table = match PreintegrationTable::build(&scene.tf, (lo as f64, hi as f64), length, TableSize::default()) {
+        Ok(t) => t,
+        Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the table does not build: {e}")))).collect(),
+    };
+    let caster = match Raycaster::new(&scene.mesh, &scene.field) {
+        Ok(c) => c,
+        Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the ray caster does not build: {e}")))).collect(),
+    };
+    let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    let quiet = |_: u64| {};
+    let raycast = |integrator: Integrator| {
+        let (image, s) = caster.render(&scene.camera, integrator, settings, &quiet);
+        Drawn { image, ms: s.ms, lost: Some(s.lost_rays), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
+    };
+    let reference = raycast(Integrator::Exact(&scene.tf));
+    let truth = match &scene.truth {
+        Truth::Reference => &reference.image,
+        Truth::Image(image) => image,
+    };
+    let mut rows = Vec::new();
+    for &(method, bound) in &case.rows {
+        let drawn = match method {
+            Method::Reference => Ok(Drawn { image: reference.image.clone(), ..reference }),
+            Method::Raycast => Ok(raycast(Integrator::Table(&table))),
+            Method::Samples(n) => Ok(raycast(Integrator::Samples { n, tf: &scene.tf })),
+            Method::RaycastTable(n) => PreintegrationTable::build(&scene.tf, (lo as f64, hi as f64), length, TableSize { scalar: n, length: 64 }).map(|t| raycast(Integrator::Table(&t))),
+            Method::Project | Method::ProjectCentroid => {
+                let sort = if method == Method::Project { VisibilitySort::Mpvo } else { VisibilitySort::Centroid };
+                Projector::new(&scene.mesh, &scene.field, sort).and_then(|p| p.with_conflict_count()).map(|p| {
+                    let (image, s) = p.render(&scene.camera, Integrator::Table(&table), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 }, &quiet);
+                    Drawn { image, ms: s.ms, lost: None, stuck: None, conflicts: s.order.order_conflicts, cycle_breaks: Some(s.order.cycle_breaks) }
+                })
+            }
+            Method::RaycastGpu => match gpu_raycast(env, &caster, &scene.camera, &table, settings) {
+                Some(drawn) => drawn,
+                None => {
+                    rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
+                    continue;
+                }
+            },
+            Method::ProjectGpu => {
+                rows.push(Row::new(case.name, method, bound, Verdict::Skipped("GPU cell projection is not built yet (issue 16)".into())));
+                continue;
+            }
+            Method::Iso | Method::IsoGpu | Method::Load => {
+                rows.push(Row::new(case.name, method, bound, Verdict::Fail("not a rendering method".into())));
+                continue;
+            }
+        };
+        rows.push(match drawn {
+            Ok(d) => judge(case.name, method, bound, &d, truth),
+            Err(e) => Row::new(case.name, method, bound, Verdict::Fail(e.to_string())),
+        });
+    }
+    rows
+}
+
+fn gpu_off(env: &Env) -> String {
+    match &env.gpu {
+        Gpu::Off(why) => why.clone(),
+        #[allow(unreachable_patterns)]
+        _ => "no GPU".into(),
+    }
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_raycast(env: &Env, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings) -> Option<crate::Result<Drawn>> {
+    let Gpu::On(gpu) = env.gpu else { return None };
+    let run = || {
+        let walk = crate::gpu::GpuRaycaster::new(gpu, caster)?;
+        let (image, s) = walk.render(camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
+        Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.render.ms), lost: Some(s.render.lost_rays), stuck: Some(s.render.stuck_rays), conflicts: None, cycle_breaks: None })
+    };
+    Some(run())
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_raycast(_: &Env, _: &Raycaster, _: &Camera, _: &PreintegrationTable, _: RaycastSettings) -> Option<crate::Result<Drawn>> {
+    None
+}
+
+/// Measure a picture against the truth and hold it to the bound (a `Bound::Truth` row reports its
+/// counts, not an error against itself).
+fn judge(case: &'static str, method: Method, bound: Bound, d: &Drawn, truth: &Image) -> Row {
+    let nan = d.image.pixels.iter().filter(|p| p.iter().any(|c| !c.is_finite())).count() as u64;
+    let diff = (bound != Bound::Truth).then(|| d.image.diff(truth)).transpose();
+    let mut row = Row::new(case, method, bound, Verdict::Pass);
+    (row.lost_rays, row.stuck_rays, row.nan_pixels, row.ms) = (d.lost, d.stuck, Some(nan), Some(d.ms));
+    (row.order_conflicts, row.cycle_breaks) = (d.conflicts, d.cycle_breaks);
+    let diff = match diff {
+        Ok(diff) => diff,
+        Err(e) => {
+            row.verdict = Verdict::Fail(e.to_string());
+            return row;
+        }
+    };
+    if let Some(diff) = &diff {
+        (row.rmse, row.max_abs) = (Some(diff.rmse), Some(diff.max_abs));
+    }
+    let mut failures = Vec::new();
+    if nan > 0 {
+        failures.push(format!("{nan} NaN pixels"));
+    }
+    if d.stuck.unwrap_or(0) > 0 {
+        failures.push(format!("{} stuck rays", d.stuck.unwrap_or(0)));
+    }
+    match bound {
+        Bound::Truth => {
+            if d.lost.unwrap_or(0) > 0 {
+                failures.push(format!("{} lost rays", d.lost.unwrap_or(0)));
+            }
+        }
+        Bound::Within { rmse, max } => {
+            if d.lost.unwrap_or(0) > 0 {
+                failures.push(format!("{} lost rays", d.lost.unwrap_or(0)));
+            }
+            if d.conflicts.unwrap_or(0) > 0 {
+                failures.push(format!("{} order conflicts", d.conflicts.unwrap_or(0)));
+            }
+            if let Some(diff) = &diff {
+                // NaN errors fail too: only a number within the bound passes.
+                let within = |v: f64, bound: f64| v.partial_cmp(&bound).is_some_and(|o| o.is_le());
+                if !within(diff.rmse, rmse) || !within(diff.max_abs, max) {
+                    failures.push(format!("error RMSE {:.2e}, max {:.2e} past the bound", diff.rmse, diff.max_abs));
+                }
+            }
+        }
+        Bound::KnownLimit(why) if failures.is_empty() => row.verdict = Verdict::KnownLimit(why.into()),
+        Bound::KnownLimit(_) => {}
+        Bound::Refused(_) | Bound::Closed => failures.push("drawn, but the row expects a refusal or a surface".into()),
+    }
+    if !failures.is_empty() {
+        row.verdict = Verdict::Fail(failures.join("; "));
+    }
+    row
+}
+
+/// Every case, or those whose name contains `filter`.
+pub fn run(env: &Env, filter: Option<&str>, mut progress: impl FnMut(&Case)) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for case in cases::all().iter().filter(|c| filter.is_none_or(|f| c.name.contains(f))) {
+        progress(case);
+        rows.extend(run_case(case, env));
+    }
+    rows
+}
