@@ -10,7 +10,7 @@ use tetvr::stability::{self, report, Env, Gpu};
   tetvr stability --case grid --backend cpu   the grid cases, CPU rows only
   tetvr stability --list                  the cases and what each exercises")]
 pub struct Args {
-    /// Write stability.md and stability.json here.
+    /// Write stability.md (every row), summary.md (a line per case) and stability.json here.
     #[arg(long, default_value = "stability")]
     out: PathBuf,
     /// Where the GPU rows run: gpu (an error if no adapter opens), auto (any adapter that opens,
@@ -65,7 +65,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
     let md = report::markdown(&rows, &cases, &header);
     let json = serde_json::json!({ "provenance": provenance, "adapter": adapter, "rows": rows });
-    for (name, text) in [("stability.md", md.clone()), ("stability.json", serde_json::to_string_pretty(&json)?)] {
+    let summary = report::summary(&rows, &cases, &header);
+    for (name, text) in [("stability.md", md.clone()), ("summary.md", summary), ("stability.json", serde_json::to_string_pretty(&json)?)] {
         let path = args.out.join(name);
         std::fs::write(&path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }

@@ -197,7 +197,7 @@ pub fn three_sticks() -> TetMesh {
 
 fn sticks_scene() -> Setup {
     let tf = TransferFunction::new(&[(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 1.0, 0.0]), (2.0, [0.0, 0.0, 1.0])], &[(0.0, 0.9)], 0.1).expect("a valid transfer function");
-    let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 48, height: 48 };
+    let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
     Setup::Render(Scene { mesh: three_sticks(), field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None })
 }
 

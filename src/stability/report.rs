@@ -61,3 +61,30 @@ pub fn tally(rows: &[Row]) -> (usize, usize, usize, usize) {
     let n = |f: fn(&Verdict) -> bool| rows.iter().filter(|r| f(&r.verdict)).count();
     (n(|v| matches!(v, Verdict::Pass)), n(|v| matches!(v, Verdict::Fail(_))), n(|v| matches!(v, Verdict::KnownLimit(_))), n(|v| matches!(v, Verdict::Skipped(_))))
 }
+
+/// One line per case: the error of each volume method (RMSE / max, and its verdict) and the other rows'
+/// verdicts, for the README.
+pub fn summary(rows: &[Row], cases: &[Case], header: &str) -> String {
+    const COLUMNS: [&str; 3] = ["raycast", "raycast-gpu", "project"];
+    let mut out = format!("{header}\n\n| case | {} | other rows |\n|---|---|---|---|---|\n", COLUMNS.join(" | "));
+    let mark = |v: &Verdict| match v {
+        Verdict::Pass => "pass",
+        Verdict::Fail(_) => "**FAIL**",
+        Verdict::KnownLimit(_) => "known limit",
+        Verdict::Skipped(_) => "skipped",
+    };
+    for c in cases {
+        let of_case: Vec<&Row> = rows.iter().filter(|r| r.case == c.name).collect();
+        if of_case.is_empty() {
+            continue;
+        }
+        let cell = |method: &str| match of_case.iter().find(|r| r.method == method) {
+            Some(r) if r.rmse.is_some() => format!("{} / {} {}", error(r.rmse), error(r.max_abs), mark(&r.verdict)),
+            Some(r) => mark(&r.verdict).to_string(),
+            None => "-".into(),
+        };
+        let others: Vec<String> = of_case.iter().filter(|r| !COLUMNS.contains(&r.method.as_str())).map(|r| format!("{} {}", r.method, mark(&r.verdict))).collect();
+        out += &format!("| {} | {} | {} | {} | {} |\n", c.name, cell("raycast"), cell("raycast-gpu"), cell("project"), others.join(", "));
+    }
+    out
+}
