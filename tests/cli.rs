@@ -403,3 +403,27 @@ fn both_methods_draw_the_outline_context_and_a_bad_kind_names_the_choices() {
     assert_ne!(code, 0);
     assert!(err.contains("none, surface or outline"), "{err}");
 }
+
+#[test]
+fn the_vtk_opacity_model_takes_extinction_as_opacity_per_unit() {
+    // A constant opacity 0.5 per unit 4 through a chord of 2 (orthographic, along z through [-1, 1]^3):
+    // slab: 1 - 0.5^(2/4) = 0.293; VTK's extinction 0.5 / 4: 1 - exp(-0.25) = 0.221.
+    let dir = tempfile::tempdir().unwrap();
+    let cube = dir.path().join("cube.vtu");
+    let mesh = tetvr::mesh::generate::structured_grid([4, 4, 4], tetvr::mesh::generate::GridSplit::Five, |p| p.x as f32);
+    tetvr::write_vtu(&cube, &mesh, &[], Default::default()).unwrap();
+    let map = dir.path().join("white.json");
+    std::fs::write(&map, r#"{"RGBPoints":[-1,1,1,1, 1,1,1,1],"Points":[-1,0.5,0.5,0, 1,0.5,0.5,0]}"#).unwrap();
+    let centre = |model: &str| {
+        let (exr, stats) = (dir.path().join(format!("{model}.exr")), dir.path().join(format!("{model}.json")));
+        let args = ["render", cube.to_str().unwrap(), "--tf", map.to_str().unwrap(), "--opacity-unit", "4", "--size", "33x33", "--ortho", "--position", "0,0,6", "--focal-point", "0,0,0", "--view-up", "0,1,0", "--reference"];
+        let (code, _, err) = tetvr(&[&args[..], &["--opacity-model", model, "-o", exr.to_str().unwrap(), "--stats", stats.to_str().unwrap()]].concat());
+        assert_eq!(code, 0, "{err}");
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(v["opacity_model"], model);
+        tetvr::image::Image::load(&exr).unwrap().pixels[16 * 33 + 16][3] as f64
+    };
+    let (slab, vtk) = (centre("slab"), centre("vtk"));
+    assert!((slab - (1.0 - 0.5f64.powf(0.5))).abs() < 1e-5, "{slab}");
+    assert!((vtk - (1.0 - (-0.25f64).exp())).abs() < 1e-5, "{vtk}");
+}

@@ -126,6 +126,8 @@ struct Stats<'a, R: Serialize> {
     range: (f64, f64),
     scale: &'a str,
     compositing: &'a str,
+    /// slab or vtk (`--opacity-model`).
+    opacity_model: &'a str,
     /// What `--context` drew: none, surface or outline.
     context: ContextKind,
     opacity_unit: f64,
@@ -258,6 +260,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             range: scene.range,
             scale: &args.scene.scale,
             compositing: &args.scene.compositing,
+            opacity_model: &args.scene.opacity_model,
             context,
             opacity_unit: scene.opacity_unit,
             camera: CameraStats::of(camera),

@@ -69,6 +69,11 @@ pub struct SceneArgs {
     /// as VTK and ParaView do, so a ParaView colour map gives ParaView's look.
     #[arg(long, default_value = "linear", value_parser = ["linear", "display"])]
     pub compositing: String,
+    /// slab: an opacity a means a slab --opacity-unit thick has opacity a (extinction -ln(1 - a) / unit);
+    /// vtk: extinction a / unit, as VTK's unstructured-grid mappers and ParaView take it, to reproduce
+    /// their pictures (the same opacity then looks fainter: 0.5 per unit gives 0.39 through one unit).
+    #[arg(long, default_value = "slab", value_parser = ["slab", "vtk"])]
+    pub opacity_model: String,
     /// linear, or log: render log10 of a positive field (stress, energy, density), interpolated
     /// linearly in the log inside each tet; --range stays in the field's own units.
     #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
@@ -162,11 +167,11 @@ impl SceneArgs {
             Some(unit) => unit,
             None => {
                 let adjacency = tetvr::FaceAdjacency::build(mesh)?;
-                let per_unit_one = transfer_function(&self.tf, range, self.max_opacity, 1.0)?;
+                let per_unit_one = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, 1.0)?, 1.0);
                 chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0)
             }
         };
-        let tf = transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?;
+        let tf = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if self.display_space() { tf.in_display_space() } else { tf };
         let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
         let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
@@ -186,6 +191,15 @@ impl SceneArgs {
     /// `--compositing display`: colours interpolated, blended and written as given.
     pub fn display_space(&self) -> bool {
         self.compositing == "display"
+    }
+
+    /// `tf` (built with opacity unit `unit`) under `--opacity-model`.
+    fn opacity_model(&self, tf: TransferFunction, unit: f64) -> TransferFunction {
+        if self.opacity_model == "vtk" {
+            tf.in_vtk_opacity_model(unit)
+        } else {
+            tf
+        }
     }
 }
 

@@ -160,6 +160,17 @@ impl TransferFunction {
         self
     }
 
+    /// The same opacities under VTK's model (`--opacity-model vtk`): extinction = opacity / unit, what
+    /// VTK's unstructured-grid mappers and ParaView integrate, instead of -ln(1 - opacity) / unit (a slab
+    /// one unit thick has the opacity given). `unit_distance` is the one this function was built with.
+    pub fn in_vtk_opacity_model(mut self, unit_distance: f64) -> TransferFunction {
+        for e in &mut self.extinction {
+            let opacity = -(-e.1 * unit_distance).exp_m1();
+            e.1 = opacity / unit_distance;
+        }
+        self
+    }
+
     pub fn color(&self, s: f64) -> [f64; 3] {
         lerp_points(&self.color, s, |&v| v, |a, b, t| [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * t))
     }
