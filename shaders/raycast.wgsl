@@ -314,7 +314,11 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             corners[2] = replaced(corners[2], m == 2u, d, d_proj, d_value, raw2);
             tet = next;
             t_in = t_out;
+            // A cell field is constant in each tet: the neighbour's value at both ends.
             s_in = s_out;
+            if (cell_field()) {
+                s_in = cell_values[tet];
+            }
         }
     }
     return r;

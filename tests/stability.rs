@@ -58,6 +58,8 @@ stability_cases! {
     grid5_axis_rays => "grid5-axis-rays",
     grid6_axis_rays => "grid6-axis-rays",
     constant_field => "constant-field",
+    cell_field => "cell-field",
+    kiefer => "kiefer",
     slivers => "slivers",
     boundary_layer => "boundary-layer",
     post_vtk => "post-vtk",

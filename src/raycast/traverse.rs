@@ -280,7 +280,14 @@ impl Walker<'_> {
                 cell.tet = (next / 4) as usize;
                 cell.ids = self.mesh.tets()[cell.tet];
                 cell.face = (next % 4) as usize;
-                (t_in, s_in) = (t_out, s_out);
+                // A point field goes on from the exit value; a cell field is constant in each tet, so the
+                // next segment has the neighbour's value at both ends (carrying this tet's value in
+                // made every segment a ramp between two cells).
+                t_in = t_out;
+                s_in = match self.association {
+                    Association::Cell => self.values[cell.tet] as f64,
+                    Association::Point => s_out,
+                };
             }
         }
     }

@@ -42,6 +42,8 @@ pub fn all() -> Vec<Case> {
         Case { name: "grid5-axis-rays", what: "orthographic rays exactly through the vertices, along the edges and inside the faces of a 5-tet grid; linear field, so each ray's exact answer is one segment", rows: volume_rows(EXACT, TABLE), setup: |_| axis_grid(GridSplit::Five, |p| (p.x + 2.0 * p.y + 3.0 * p.z) as f32) },
         Case { name: "grid6-axis-rays", what: "the same through a 6-tet (Kuhn) grid, whose diagonal faces the rays run inside", rows: volume_rows(EXACT, TABLE), setup: |_| axis_grid(GridSplit::Six, |p| (p.x + 2.0 * p.y + 3.0 * p.z) as f32) },
         Case { name: "constant-field", what: "s_front == s_back everywhere (the table's diagonal); exact answer 1 - exp(-tau L)", rows: volume_rows(EXACT, TABLE), setup: |_| axis_grid(GridSplit::Five, |_| 0.5) },
+        Case { name: "cell-field", what: "a cell field (constant in each tet) on the sphere fixture, against brute force: every ray through every tet", rows: volume_rows(EXACT, TABLE), setup: |env| brute_force_scene(fixture_scene(env, "sphere.vtu", "centroid_x")) },
+        Case { name: "kiefer", what: "kiefer (../shared/data): real FEM output, a cell field on 56,786 tets of a non-convex part, against brute force", rows: volume_rows(EXACT, TABLE), setup: |env| brute_force_scene(shared_scene(env, "kiefer/dataset.vtu", "Equivalent (von-Mises) Stress (psi)")) },
         Case { name: "slivers", what: "the sliver fixture: near-degenerate tets with dihedral angles near 0 and 180 degrees", rows: walk(TABLE), setup: |env| fixture_scene(env, "slivers.vtu", "wave") },
         Case { name: "boundary-layer", what: "a CFD boundary-layer mesh: needles and plates with aspect ratios in the hundreds", rows: walk(TABLE), setup: |_| boundary_layer_scene() },
         Case { name: "post-vtk", what: "post.vtk (../shared/data): a real mesh with 1,975 slivers", rows: walk(TABLE), setup: |env| shared_scene(env, "post.vtk", "Pressure") },
@@ -118,6 +120,14 @@ fn scene(mesh: TetMesh, field: &str) -> Setup {
     let tf = viridis((lo as f64, hi as f64), (b - a).length() / 8.0);
     let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
     Setup::Render(Scene { mesh, field: field.into(), tf, camera, truth: Truth::Reference, table_length: None })
+}
+
+/// The scene held to the brute-force truth instead of the reference walk.
+fn brute_force_scene(setup: Setup) -> Setup {
+    match setup {
+        Setup::Render(scene) => Setup::Render(Scene { truth: Truth::BruteForce, ..scene }),
+        other => other,
+    }
 }
 
 fn load(path: &std::path::Path, field: &str) -> Result<TetMesh, String> {
@@ -220,8 +230,9 @@ fn wavelet_scene(tf: fn((f64, f64), f64) -> TransferFunction) -> Setup {
     Setup::Render(s)
 }
 
-/// Three opacity spikes `width` of the range wide (peak 0.8) at 30, 50 and 70% of the range.
-fn spikes((lo, hi): (f64, f64), unit: f64, width: f64) -> TransferFunction {
+/// Three opacity spikes `width` of the range wide (peak 0.8) at 30, 50 and 70% of the range, over
+/// a blue-yellow-red map, opacities per `unit` / 8 (`tetvr bench`'s high-frequency scene uses it too).
+pub fn spikes((lo, hi): (f64, f64), unit: f64, width: f64) -> TransferFunction {
     let at = |f: f64| lo + f * (hi - lo);
     let mut opacity = vec![(lo, 0.0)];
     for c in [0.3, 0.5, 0.7] {

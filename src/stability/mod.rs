@@ -153,6 +153,8 @@ impl Row {
 pub enum Truth {
     /// The f64 reference walk of the same scene.
     Reference,
+    /// `brute_force`: every ray against every tet, independent of the walk and of projection.
+    BruteForce,
     /// A picture known by other means: an analytic integral, or the same scene untransformed.
     Image(Image),
 }
@@ -278,9 +280,14 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
         Drawn { image, ms: s.ms, lost: Some(s.lost_rays), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
     };
     let reference = raycast(Integrator::Exact(&scene.tf));
+    let brute;
     let truth = match &scene.truth {
         Truth::Reference => &reference.image,
         Truth::Image(image) => image,
+        Truth::BruteForce => {
+            brute = brute_force(&scene.mesh, &scene.field, &scene.tf, &scene.camera);
+            &brute
+        }
     };
     let mut rows = Vec::new();
     for &(method, bound) in &case.rows {
@@ -398,6 +405,63 @@ fn judge(case: &'static str, method: Method, bound: Bound, d: &Drawn, truth: &Im
         row.verdict = Verdict::Fail(failures.join("; "));
     }
     row
+}
+
+/// The exact picture by brute force, independent of the walk and of projection: every pixel's ray
+/// against every tet's four face planes in f64, the pieces sorted by depth, each integrated exactly
+/// (a point field's linear values at the piece's ends, a cell field's constant) and composited front to
+/// back. O(pixels x tets): for meshes of thousands of tets.
+pub fn brute_force(mesh: &TetMesh, field: &str, tf: &TransferFunction, camera: &Camera) -> Image {
+    use rayon::prelude::*;
+    let field = mesh.field(field).expect("the case's own field");
+    let tets: Vec<([(glam::DVec3, f64); 4], glam::DVec3, f64)> = (0..mesh.tet_count())
+        .map(|t| {
+            let p = mesh.corners(t);
+            let planes = crate::mesh::split::TET_FACES.map(|[a, b, c]| {
+                let n = (p[b] - p[a]).cross(p[c] - p[a]);
+                (n, n.dot(p[a]))
+            });
+            let ids = mesh.tets()[t];
+            match field.association {
+                crate::Association::Cell => (planes, glam::DVec3::ZERO, field.values[t] as f64),
+                crate::Association::Point => {
+                    let s = ids.map(|v| field.values[v as usize]);
+                    let g = crate::iso::marching_tets::tet_gradient(p, s);
+                    (planes, g, s[0] as f64 - g.dot(p[0]))
+                }
+            }
+        })
+        .collect();
+    let mut image = Image::new(camera.width, camera.height);
+    image.pixels.par_iter_mut().enumerate().for_each(|(i, px)| {
+        let ray = camera.ray(i as u32 % camera.width, i as u32 / camera.width, mesh.origin());
+        let (o, d) = (ray.origin, ray.direction);
+        let mut pieces: Vec<(f64, f64, f64, f64)> = Vec::new();
+        for (planes, g, c) in &tets {
+            let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+            let mut inside = true;
+            for &(n, offset) in planes {
+                let (start, slope) = (n.dot(o) - offset, n.dot(d));
+                if slope > 0.0 {
+                    t1 = t1.min(-start / slope);
+                } else if slope < 0.0 {
+                    t0 = t0.max(-start / slope);
+                } else if start > 0.0 {
+                    inside = false;
+                }
+            }
+            if inside && t0 < t1 {
+                pieces.push((t0, t1, g.dot(o + d * t0) + c, g.dot(o + d * t1) + c));
+            }
+        }
+        pieces.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut acc = [0.0f64; 4];
+        for (t0, t1, s0, s1) in pieces {
+            crate::optics::segment::composite(&mut acc, crate::optics::segment::integrate_segment(tf, s0, s1, t1 - t0));
+        }
+        *px = acc.map(|v| v as f32);
+    });
+    image
 }
 
 /// Every case, or those whose name contains `filter`.
