@@ -427,3 +427,25 @@ fn the_vtk_opacity_model_takes_extinction_as_opacity_per_unit() {
     assert!((slab - (1.0 - 0.5f64.powf(0.5))).abs() < 1e-5, "{slab}");
     assert!((vtk - (1.0 - (-0.25f64).exp())).abs() < 1e-5, "{vtk}");
 }
+
+#[test]
+fn bench_all_scenes_writes_a_row_per_scene_and_configuration_with_provenance_and_a_size_chart() {
+    let dir = tempfile::tempdir().unwrap();
+    let (svg, csv) = (dir.path().join("b.svg"), dir.path().join("b.csv"));
+    let (code, out, err) = tetvr(&["bench", "--scenes", "all", "--sizes", "3,5", "--size", "20x16", "--runs", "1", "-o", svg.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("opacity spikes") && out.contains("time against mesh size"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for column in ["scene", "tets", "method", "ms", "rmse", "date", "machine", "commit", "adapter"] {
+        assert!(header.contains(&column), "no column {column} in {header:?}");
+    }
+    let scene_column = header.iter().position(|c| *c == "scene").unwrap();
+    let scenes: std::collections::BTreeSet<&str> = text.lines().skip(1).map(|l| l.split(',').nth(scene_column).unwrap()).collect();
+    // The default scene, its spiked transfer function and the size sweep at least (the real meshes
+    // join where ../shared/data is present).
+    assert!(scenes.len() >= 3, "{scenes:?}");
+    for path in [svg.clone(), dir.path().join("b-sizes.svg")] {
+        assert!(std::fs::read_to_string(&path).unwrap().contains("<svg"), "{}", path.display());
+    }
+}

@@ -9,7 +9,7 @@ use tetvr::optics::opacity_unit::chord_unit;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::FieldSelection;
 
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub struct SceneArgs {
     /// Mesh file. Without one, the built-in default scene (wavelet field on a 5-tets-per-cube grid).
     pub file: Option<PathBuf>,

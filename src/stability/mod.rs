@@ -414,7 +414,9 @@ fn judge(case: &'static str, method: Method, bound: Bound, d: &Drawn, truth: &Im
 pub fn brute_force(mesh: &TetMesh, field: &str, tf: &TransferFunction, camera: &Camera) -> Image {
     use rayon::prelude::*;
     let field = mesh.field(field).expect("the case's own field");
-    let tets: Vec<([(glam::DVec3, f64); 4], glam::DVec3, f64)> = (0..mesh.tet_count())
+    // Per tet: the outward face planes (normal, offset) and the field as gradient . p + constant.
+    type Planes = [(glam::DVec3, f64); 4];
+    let tets: Vec<(Planes, glam::DVec3, f64)> = (0..mesh.tet_count())
         .map(|t| {
             let p = mesh.corners(t);
             let planes = crate::mesh::split::TET_FACES.map(|[a, b, c]| {
