@@ -19,7 +19,7 @@
 //! with pieces fine enough for `max_length`; each length step then multiplies every node's
 //! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
 
-use super::segment::{control_pieces, GAUSS8, INVISIBLE_DEPTH, MAX_PIECE_DEPTH};
+use super::segment::{control_pieces, GAUSS8, INVISIBLE_DEPTH};
 use super::transfer_function::TransferFunction;
 use crate::{Error, Result};
 use glam::Vec4;
@@ -186,6 +186,13 @@ pub fn opacity_of_depth(d: f32) -> f32 {
 }
 
 /// Gauss nodes of segment s0 -> s1 for lengths up to `max_length`; returns the total depth per unit length.
+/// Optical depth of one table piece at the longest length that sees it. Eight Gauss-Legendre nodes
+/// integrate exp(-x) over a depth of 4 to about 1e-12 (the remainder h^17 (8!)^4 / (17 (16!)^3)), far
+/// below the entries' f32; the reference's pieces of 1/2 (`segment::MAX_PIECE_DEPTH`) would cost the
+/// table eight times the nodes wherever the medium is opaque (post.vtk at an opacity unit of 1e-6:
+/// 1.26 s against 46 ms at the default unit).
+const TABLE_PIECE_DEPTH: f64 = 4.0;
+
 /// Nodes stop where the depth at the shortest table length `dl` passes `INVISIBLE_DEPTH`: no entry sees
 /// past there (the total depth, which gives alpha, is still the whole segment's).
 #[allow(clippy::too_many_arguments)]
@@ -212,11 +219,11 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64,
                 depth += 0.5 * (t0 + tau_b) * (ub - pa);
                 break;
             }
-            // Each piece has optical depth MAX_PIECE_DEPTH at the longest table length that still sees
+            // Each piece has optical depth TABLE_PIECE_DEPTH at the longest table length that still sees
             // this far: the full range while the segment is not yet opaque there, then ever shorter
             // lengths, so pieces grow geometrically through an opaque segment instead of staying small.
             let seen = if depth * max_length > INVISIBLE_DEPTH { INVISIBLE_DEPTH / depth } else { max_length };
-            let target = MAX_PIECE_DEPTH / seen;
+            let target = TABLE_PIECE_DEPTH / seen;
             // The width over which the integral of the linear tau from pa reaches `target` (the root of
             // t0 h + slope h^2 / 2 = target, in the form without cancellation; a falling tau is bounded
             // by its value at pa).
