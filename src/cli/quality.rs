@@ -178,17 +178,21 @@ fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32
     let caster = Raycaster::new(&shown_mesh, "quality:shown")?;
     let chord = tetvr::optics::opacity_unit::mean_chord(&shown_mesh, caster.parts().2);
     let cell_size = (quality.per_tet.iter().map(|q| q.volume.abs()).sum::<f64>() / values.len() as f64).cbrt();
-    // A marked cell is opaque over four of its own sizes; the rest reaches 0.15 over a mean chord.
-    let marked_opacity = 1.0 - (-4.0 * chord / cell_size.max(1e-300)).exp();
+    // A marked cell turns opaque within 1% of the mean cell size (optical depth 10 there), so a sliver
+    // shows even through its thin side; the rest reaches 0.15 over a mean chord. (Each cell is drawn
+    // with its own constant value, so a marked cell's opacity is its own, not its neighbours'.)
+    let unit = cell_size.max(1e-300) / 100.0;
+    let marked_opacity = 1.0 - (-10.0f64).exp();
+    let rest_opacity = 1.0 - 0.85f64.powf(unit / chord);
     let viridis = TransferFunction::preset("viridis", (lo, hi), 1.0, 1.0)?;
     let mut colors = vec![(rest, [0.72, 0.72, 0.72])];
     colors.extend((0..16).map(|k| lo + (hi - lo) * k as f64 / 15.0).map(|s| (s, viridis.color(s).map(linear_to_srgb))));
-    let tf = TransferFunction::new(&colors, &[(rest, 0.15), (lo, marked_opacity), (hi, marked_opacity)], chord)?;
+    let tf = TransferFunction::new(&colors, &[(rest, rest_opacity), (lo, marked_opacity), (hi, marked_opacity)], unit)?;
     let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, size.0, size.1);
     let (mut image, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings::default(), &|_| {});
     let background = [1.0f32; 3];
     if output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) && !indices.is_empty() {
-        Legend::new(&format!("{predicate} ({} cells)", indices.len()), (lo, hi), false).draw(&mut image, &tf, chord, background);
+        Legend::new(&format!("{predicate} ({} cells)", indices.len()), (lo, hi), false).draw(&mut image, &tf, unit, background);
     }
     image.save(output, background)?;
     let mut worst = indices.clone();
