@@ -141,34 +141,9 @@ fn a_camera_inside_the_mesh_sees_what_the_ray_caster_sees() {
     }
 }
 
-/// Three long thin tets, each lying over the next where they cross on screen: no order is right.
-fn three_sticks() -> TetMesh {
-    let (r, h, w) = (1.0f64, 0.6f64, 0.35f64);
-    let half = 1.3 * r * 3f64.sqrt();
-    let mut points = Vec::new();
-    for k in 0..3 {
-        let phi = (120.0 * k as f64).to_radians();
-        let (n, t) = (DVec3::new(phi.cos(), phi.sin(), 0.0), DVec3::new(-phi.sin(), phi.cos(), 0.0));
-        let centre = n * r;
-        // z rises along the stick from -h' to +h', so stick k is on top where it crosses stick k + 1.
-        let rise = h * half / (r * 3f64.sqrt());
-        points.push(centre - t * half - DVec3::Z * rise);
-        points.push(centre + t * half + DVec3::Z * rise);
-        // Both side corners lift by w: the stick has a ridge, so its four corners are not coplanar.
-        points.push(centre + n * w + DVec3::Z * w);
-        points.push(centre - n * w + DVec3::Z * w);
-    }
-    let points: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
-    let tets = (0..3u32).map(|k| [4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3]).collect();
-    // One colour per stick (the field is constant on each): then the compositing order shows.
-    let values = (0..12).map(|i| (i / 4) as f32).collect();
-    let field = tetvr::Field { name: "f".into(), association: tetvr::Association::Point, components: 1, values };
-    TetMesh::from_tets(&points, tets, vec![field]).unwrap()
-}
-
 #[test]
 fn a_visibility_cycle_is_detected_reported_and_broken() {
-    let mesh = three_sticks();
+    let mesh = tetvr::stability::cases::three_sticks();
     let tf = TransferFunction::new(&[(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 1.0, 0.0]), (2.0, [0.0, 0.0, 1.0])], &[(0.0, 0.9)], 0.1).unwrap();
     let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
     let (image, stats) = mpvo(&mesh, "f", &camera, Integrator::Exact(&tf));

@@ -47,18 +47,9 @@ pub fn top_down(width: u32) -> Camera {
     Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width, height: width }
 }
 
-/// Two separate near-flat tets (1e-13 thick, below any re-entry slack) one above the other, a constant
-/// field, a transfer function of opacity 0.5 per unit, and a 16-pixel orthographic view down through
-/// both: a ray leaves each tet at almost the depth it entered, and the next entry search must not find
-/// the same face again.
+/// `stability::cases::flat_tets` with a transfer function of opacity 0.5 per unit and a constant colour.
 pub fn flat_tets_scene() -> (TetMesh, TransferFunction, Camera) {
-    let mut points = Vec::new();
-    for z in [0.0, 0.5] {
-        points.extend([[-1.0, -1.0, z], [1.0, -1.0, z], [0.0, 1.0, z], [0.1, 0.0, z + 1e-13]]);
-    }
-    let field = tetvr::Field { name: "f".into(), association: tetvr::Association::Point, components: 1, values: vec![1.0; 8] };
-    let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [4, 5, 6, 7]], vec![field]).unwrap();
+    let (mesh, camera) = tetvr::stability::cases::flat_tets();
     let tf = TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
-    let camera = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::new(0.0, 0.0, 0.25), up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
     (mesh, tf, camera)
 }
