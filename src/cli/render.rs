@@ -177,7 +177,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None
     };
     let backend = Backend::open(&args.backend, cpu_only)?;
-    let scene = args.scene.load()?;
+    let mut scene = args.scene.load()?;
+    let adjacency = scene.adjacency.take();
     let (input, field, tf, camera) = (&scene.input, &scene.field, &scene.tf, &scene.camera);
     let mesh = &input.mesh;
     let table_start = Instant::now();
@@ -217,14 +218,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let (mut image, summary, stats) = if args.method == "project" {
         let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
-        let projector = Projector::new(mesh, field, sort)?.with_isosurfaces(isos.clone())?.with_context(context)?;
+        let projector = Projector::with_adjacency(mesh, field, sort, adjacency)?.with_isosurfaces(isos.clone())?.with_context(context)?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
         let settings = ProjectSettings { interpolation, early_termination: ert };
         let (image, stats) = projector.render(camera, integrator, settings, &progress);
         let summary = project_summary(&stats, &args.sort);
         (image, summary, serde_json::to_value(stats)?)
     } else {
-        let caster = Raycaster::new(mesh, field)?.with_isosurfaces(isos.clone())?.with_context(context);
+        let caster = Raycaster::with_adjacency(mesh, field, adjacency)?.with_isosurfaces(isos.clone())?.with_context(context);
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
             Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, (table, &args.gpu_table), settings, args.frames, &progress)?,

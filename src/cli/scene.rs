@@ -131,6 +131,9 @@ pub struct Scene {
     pub opacity_unit: f64,
     pub tf: TransferFunction,
     pub camera: Camera,
+    /// The face adjacency, where the default opacity unit needed it: renderers take it instead of
+    /// building their own.
+    pub adjacency: Option<tetvr::FaceAdjacency>,
 }
 
 impl SceneArgs {
@@ -163,12 +166,13 @@ impl SceneArgs {
         let mesh = &input.mesh;
         let range = resolve_range(self.range, mesh.field(&field)?, log)?;
         let bounds = mesh.bounds();
-        let opacity_unit = match self.opacity_unit {
-            Some(unit) => unit,
+        let (opacity_unit, adjacency) = match self.opacity_unit {
+            Some(unit) => (unit, None),
             None => {
                 let adjacency = tetvr::FaceAdjacency::build(mesh)?;
                 let per_unit_one = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, 1.0)?, 1.0);
-                chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0)
+                let unit = chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0);
+                (unit, Some(adjacency))
             }
         };
         let tf = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?, opacity_unit);
@@ -183,7 +187,7 @@ impl SceneArgs {
             }
         }
         .zoomed(self.zoom);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, camera })
+        Ok(Scene { input, field, range, log, opacity_unit, tf, camera, adjacency })
     }
 }
 

@@ -103,14 +103,24 @@ fn adjacency_and_convexity(mesh: &TetMesh) -> Result<(FaceAdjacency, bool)> {
 impl<'a> Projector<'a> {
     /// A projector for one field; MPVO builds the face adjacency, the centroid sort builds nothing.
     pub fn new(mesh: &'a TetMesh, field_name: &str, sort: VisibilitySort) -> Result<Projector<'a>> {
+        Projector::with_adjacency(mesh, field_name, sort, None)
+    }
+
+    /// The same, taking the mesh's face adjacency where the caller has already built it (kept for a
+    /// centroid sort too, which then counts its order conflicts).
+    pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, sort: VisibilitySort, adjacency: Option<FaceAdjacency>) -> Result<Projector<'a>> {
         if mesh.tet_count() >= CLIPPED as usize {
             return Err(crate::Error::Usage(format!("{} tets: projection handles at most 2^31 - 1", mesh.tet_count())));
         }
         let field = mesh.field(field_name)?;
         let start = Instant::now();
-        let adjacency = match sort {
-            VisibilitySort::Mpvo => Some(adjacency_and_convexity(mesh)?),
-            VisibilitySort::Centroid => None,
+        let adjacency = match (sort, adjacency) {
+            (_, Some(a)) => {
+                let convex = crate::mesh::convexity::is_convex(mesh, &a);
+                Some((a, convex))
+            }
+            (VisibilitySort::Mpvo, None) => Some(adjacency_and_convexity(mesh)?),
+            (VisibilitySort::Centroid, None) => None,
         };
         Ok(Projector { mesh, field, isos: Vec::new(), context: ContextKind::None, feature_edges: None, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
@@ -124,10 +134,10 @@ impl<'a> Projector<'a> {
 
     /// Also build the adjacency for a centroid sort, to count the visibility relations it violates.
     pub fn with_conflict_count(self) -> Result<Self> {
-        self.with_adjacency()
+        self.ensure_adjacency()
     }
 
-    fn with_adjacency(mut self) -> Result<Self> {
+    fn ensure_adjacency(mut self) -> Result<Self> {
         if self.adjacency.is_none() {
             let start = Instant::now();
             self.adjacency = Some(adjacency_and_convexity(self.mesh)?);
@@ -142,7 +152,7 @@ impl<'a> Projector<'a> {
         if kind == ContextKind::None {
             return Ok(self);
         }
-        self = self.with_adjacency()?;
+        self = self.ensure_adjacency()?;
         if kind == ContextKind::Outline {
             let start = Instant::now();
             let adjacency = &self.adjacency.as_ref().expect("built above").0;

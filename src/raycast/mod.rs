@@ -84,9 +84,18 @@ pub fn eye_start(mesh: &TetMesh, camera: &Camera) -> Start {
 
 impl<'a> Raycaster<'a> {
     pub fn new(mesh: &'a TetMesh, field_name: &str) -> Result<Raycaster<'a>> {
+        Raycaster::with_adjacency(mesh, field_name, None)
+    }
+
+    /// The same, taking the mesh's face adjacency where the caller has already built it (`render`
+    /// builds it for the default opacity unit).
+    pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, adjacency: Option<FaceAdjacency>) -> Result<Raycaster<'a>> {
         let start = Instant::now();
         let field = mesh.field(field_name)?;
-        let adjacency = FaceAdjacency::build(mesh)?;
+        let adjacency = match adjacency {
+            Some(a) => a,
+            None => FaceAdjacency::build(mesh)?,
+        };
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
         Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: ContextKind::None, feature_edges: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
