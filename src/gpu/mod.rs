@@ -1,8 +1,11 @@
 //! GPU backend (feature `gpu`): wgpu device set-up and the host side of each shader. Every compute stage in `shaders/` gets a host file
 //! here and a CPU twin of the same name; the data layouts both read live in one module.
 
+mod common;
 mod context;
 pub mod raycast;
+pub mod table;
 
 pub use context::{adapters, GpuContext};
-pub use raycast::{GpuRaycaster, GpuRenderStats, GpuTable, TableKind};
+pub use raycast::{GpuRaycaster, GpuRenderStats};
+pub use table::{GpuTable, TableKind};

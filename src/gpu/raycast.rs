@@ -6,6 +6,8 @@
 //! counters. Every buffer is checked against the device's limits first, so a mesh too large for one
 //! binding is refused with the sizes and the limit named, never a validation panic.
 
+use super::common::{check_size, map_read, scoped, storage, Timer};
+use super::table::{GpuTable, TableBinding, TableKind};
 use super::GpuContext;
 use crate::camera::Camera;
 use crate::image::Image;
@@ -13,44 +15,11 @@ use crate::layout::{self, BoundaryFace, IsoLayerLayout, WalkCamera, WalkCounters
 use crate::mesh::split::TET_FACES;
 use crate::mesh::Association;
 use crate::optics::context::ContextKind;
-use crate::optics::{PreintegrationTable, MAX_ISO_LAYERS};
+use crate::optics::MAX_ISO_LAYERS;
 use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Start};
-use crate::{Error, Result};
-use std::time::{Duration, Instant};
+use crate::Result;
+use std::time::Instant;
 use wgpu::util::DeviceExt;
-
-/// How the walk reads the pre-integration table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TableKind {
-    /// A storage buffer of the CPU's f32 entries, interpolated with the CPU's arithmetic (the default:
-    /// the same picture as the CPU to f32 rounding).
-    Buffer,
-    /// A 3D Rgba16Float texture, interpolated by the sampler (filterable on every device).
-    TextureF16,
-    /// A 3D Rgba32Float texture, interpolated by the sampler (needs FLOAT32_FILTERABLE).
-    TextureF32,
-}
-
-impl TableKind {
-    pub const NAMES: [&'static str; 3] = ["buffer", "texture-f16", "texture-f32"];
-
-    pub fn parse(name: &str) -> Option<TableKind> {
-        Some(match name {
-            "buffer" => TableKind::Buffer,
-            "texture-f16" => TableKind::TextureF16,
-            "texture-f32" => TableKind::TextureF32,
-            _ => return None,
-        })
-    }
-
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
-
-    fn is_texture(self) -> bool {
-        self != TableKind::Buffer
-    }
-}
 
 /// The shader: the shared layouts and stages, then the walk (WGSL has no includes).
 pub fn shader_source(table: TableKind) -> String {
@@ -65,92 +34,6 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/raycast.wgsl"),
     ]
     .join("\n")
-}
-
-/// The pre-integration table on the device.
-pub struct GpuTable {
-    header: layout::TableHeader,
-    kind: TableKind,
-    binding: TableBinding,
-}
-
-enum TableBinding {
-    Buffer(wgpu::Buffer),
-    Texture(wgpu::TextureView, wgpu::Sampler),
-}
-
-impl GpuTable {
-    pub fn upload(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<GpuTable> {
-        let binding = match kind {
-            TableKind::Buffer => TableBinding::Buffer(storage(gpu, "the pre-integration table", &table.data)?),
-            TableKind::TextureF16 | TableKind::TextureF32 => scoped(gpu, "uploading the pre-integration table", || texture(gpu, table, kind))??,
-        };
-        Ok(GpuTable { header: table.header, kind, binding })
-    }
-
-    pub fn kind(&self) -> TableKind {
-        self.kind
-    }
-
-    fn bytes(&self) -> u64 {
-        match &self.binding {
-            TableBinding::Buffer(b) => b.size(),
-            TableBinding::Texture(v, _) => {
-                let t = v.texture();
-                let texel = if self.kind == TableKind::TextureF16 { 8 } else { 16 };
-                (t.width() * t.height() * t.depth_or_array_layers()) as u64 * texel
-            }
-        }
-    }
-}
-
-/// The largest optical depth an f16 texel holds (f16's largest finite value is 65504).
-const F16_MAX_DEPTH: f32 = 65000.0;
-
-/// The table as a filtered 3D texture: x the length, y s_back, z s_front, as `data` is laid out.
-fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<TableBinding> {
-    let (ns, nl) = (table.header.n_scalar, table.header.n_length);
-    let f32_texture = kind == TableKind::TextureF32;
-    if f32_texture && !gpu.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) {
-        return Err(Error::Gpu(format!("{} cannot filter Rgba32Float textures (no FLOAT32_FILTERABLE): use --gpu-table texture-f16 or buffer", gpu.info.name)));
-    }
-    let max = gpu.device.limits().max_texture_dimension_3d;
-    if ns.max(nl) > max {
-        return Err(Error::Gpu(format!("a {ns}x{ns}x{nl} table is past {}'s largest 3D texture ({max} per side): use --gpu-table buffer", gpu.info.name)));
-    }
-    let size = wgpu::Extent3d { width: nl, height: ns, depth_or_array_layers: ns };
-    let (format, bytes): (wgpu::TextureFormat, Vec<u8>) = if f32_texture {
-        (wgpu::TextureFormat::Rgba32Float, bytemuck::cast_slice(&table.data).to_vec())
-    } else {
-        // Depths past f16's range (65504) clamp: at that depth nothing behind shows anyway, and an
-        // infinity would make the filter's zero weights NaN.
-        let halves: Vec<u16> = table.data.iter().flat_map(|e| [e[0], e[1], e[2], e[3].min(F16_MAX_DEPTH)]).map(|v| half::f16::from_f32(v).to_bits()).collect();
-        (wgpu::TextureFormat::Rgba16Float, bytemuck::cast_slice(&halves).to_vec())
-    };
-    let texel = if f32_texture { 16 } else { 8 };
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("table"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    gpu.queue.write_texture(
-        texture.as_image_copy(),
-        &bytes,
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nl * texel), rows_per_image: Some(ns) },
-        size,
-    );
-    let sampler = gpu.device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("table"),
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        ..Default::default()
-    });
-    Ok(TableBinding::Texture(texture.create_view(&Default::default()), sampler))
 }
 
 /// The CPU's `RenderStats` and what only the GPU has.
@@ -186,45 +69,6 @@ pub struct GpuRaycaster<'a> {
     setup_ms: f64,
     upload_ms: f64,
     reentry_slack: f32,
-}
-
-/// Errors the device reports while the shader is built or run, as one message.
-fn scoped<T>(gpu: &GpuContext, what: &str, work: impl FnOnce() -> T) -> Result<T> {
-    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let memory = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let value = work();
-    let errors = [pollster::block_on(memory.pop()), pollster::block_on(validation.pop())];
-    match errors.into_iter().flatten().next() {
-        Some(e) => Err(Error::Gpu(format!("{} ({what}): {e}", gpu.describe()))),
-        None => Ok(value),
-    }
-}
-
-/// One binding may hold at most `max_storage_buffer_binding_size` bytes (128 MiB on portable
-/// WebGPU and lavapipe; more on most discrete GPUs).
-fn check_size(gpu: &GpuContext, what: &str, bytes: u64) -> Result<()> {
-    let limit = gpu.limits.max_storage_buffer_binding_size.min(gpu.limits.max_buffer_size);
-    if bytes > limit {
-        return Err(Error::Gpu(format!(
-            "{what} needs {bytes} bytes ({:.1} MiB) in one binding, but {} allows {limit} bytes ({:.1} MiB, \
-             max_storage_buffer_binding_size): render a smaller mesh or image, or use --backend cpu",
-            bytes as f64 / 1048576.0,
-            gpu.info.name,
-            limit as f64 / 1048576.0
-        )));
-    }
-    Ok(())
-}
-
-/// A storage buffer holding `data` (at least one element: empty bindings are invalid).
-fn storage<T: bytemuck::Pod + bytemuck::Zeroable>(gpu: &GpuContext, label: &str, data: &[T]) -> Result<wgpu::Buffer> {
-    let one = [T::zeroed()];
-    let data = if data.is_empty() { &one[..] } else { data };
-    let bytes: &[u8] = bytemuck::cast_slice(data);
-    check_size(gpu, label, bytes.len() as u64)?;
-    scoped(gpu, &format!("uploading {label}"), || {
-        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE })
-    })
 }
 
 impl<'a> GpuRaycaster<'a> {
@@ -416,64 +260,6 @@ fn pipeline(gpu: &GpuContext, table: TableKind) -> Result<&wgpu::ComputePipeline
         })
     })?;
     Ok(cached.get_or_init(|| pipeline))
-}
-
-/// How long a frame may take before the device is declared hung (the walk's loops are all bounded,
-/// so only a broken driver gets here).
-const DEVICE_TIMEOUT: Duration = Duration::from_secs(600);
-
-/// Map `buffer` for reading and wait, with the device's errors (a lost device, a timeout) as messages.
-fn map_read(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::BufferView> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.device
-        .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(DEVICE_TIMEOUT) })
-        .map_err(|e| Error::Gpu(format!("{}: the device did not finish the frame: {e}", gpu.describe())))?;
-    match rx.recv() {
-        Ok(Ok(())) => buffer.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
-        Ok(Err(e)) => Err(Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
-        Err(_) => Err(Error::Gpu(format!("{}: the device was lost before the image was read back", gpu.describe()))),
-    }
-}
-
-/// Two timestamps around the compute pass, where the device has TIMESTAMP_QUERY.
-struct Timer {
-    queries: wgpu::QuerySet,
-    resolved: wgpu::Buffer,
-}
-
-impl Timer {
-    const BYTES: u64 = 16;
-
-    fn new(gpu: &GpuContext) -> Option<Timer> {
-        if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
-            return None;
-        }
-        let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("raycast time"), ty: wgpu::QueryType::Timestamp, count: 2 });
-        let resolved = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamps"),
-            size: Self::BYTES,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        Some(Timer { queries, resolved })
-    }
-
-    fn writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
-        wgpu::ComputePassTimestampWrites { query_set: &self.queries, beginning_of_pass_write_index: Some(0), end_of_pass_write_index: Some(1) }
-    }
-
-    fn resolve(&self, encoder: &mut wgpu::CommandEncoder, into: &wgpu::Buffer, offset: u64) {
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolved, 0);
-        encoder.copy_buffer_to_buffer(&self.resolved, 0, into, offset, Self::BYTES);
-    }
-
-    fn ms(&self, gpu: &GpuContext, bytes: &[u8]) -> f64 {
-        let t: [u64; 2] = bytemuck::pod_read_unaligned(&bytes[..16]);
-        t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 * 1e-6
-    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,104 @@
+//! What every GPU stage's host side does the same way: device errors as messages, buffers checked
+//! against the device's limits, reading results back with a timeout, and timestamp queries.
+
+use super::GpuContext;
+use crate::{Error, Result};
+use std::time::Duration;
+use wgpu::util::DeviceExt;
+
+/// Errors the device reports while the shader is built or run, as one message.
+pub(crate) fn scoped<T>(gpu: &GpuContext, what: &str, work: impl FnOnce() -> T) -> Result<T> {
+    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let memory = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let value = work();
+    let errors = [pollster::block_on(memory.pop()), pollster::block_on(validation.pop())];
+    match errors.into_iter().flatten().next() {
+        Some(e) => Err(Error::Gpu(format!("{} ({what}): {e}", gpu.describe()))),
+        None => Ok(value),
+    }
+}
+
+/// One binding may hold at most `max_storage_buffer_binding_size` bytes (128 MiB on portable
+/// WebGPU and lavapipe; more on most discrete GPUs).
+pub(crate) fn check_size(gpu: &GpuContext, what: &str, bytes: u64) -> Result<()> {
+    let limit = gpu.limits.max_storage_buffer_binding_size.min(gpu.limits.max_buffer_size);
+    if bytes > limit {
+        return Err(Error::Gpu(format!(
+            "{what} needs {bytes} bytes ({:.1} MiB) in one binding, but {} allows {limit} bytes ({:.1} MiB, \
+             max_storage_buffer_binding_size): render a smaller mesh or image, or use --backend cpu",
+            bytes as f64 / 1048576.0,
+            gpu.info.name,
+            limit as f64 / 1048576.0
+        )));
+    }
+    Ok(())
+}
+
+/// A storage buffer holding `data` (at least one element: empty bindings are invalid).
+pub(crate) fn storage<T: bytemuck::Pod + bytemuck::Zeroable>(gpu: &GpuContext, label: &str, data: &[T]) -> Result<wgpu::Buffer> {
+    let one = [T::zeroed()];
+    let data = if data.is_empty() { &one[..] } else { data };
+    let bytes: &[u8] = bytemuck::cast_slice(data);
+    check_size(gpu, label, bytes.len() as u64)?;
+    scoped(gpu, &format!("uploading {label}"), || {
+        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE })
+    })
+}
+
+/// How long a frame may take before the device is declared hung (the walk's loops are all bounded,
+/// so only a broken driver gets here).
+const DEVICE_TIMEOUT: Duration = Duration::from_secs(600);
+
+/// Map `buffer` for reading and wait, with the device's errors (a lost device, a timeout) as messages.
+pub(crate) fn map_read(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::BufferView> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(DEVICE_TIMEOUT) })
+        .map_err(|e| Error::Gpu(format!("{}: the device did not finish the frame: {e}", gpu.describe())))?;
+    match rx.recv() {
+        Ok(Ok(())) => buffer.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
+        Ok(Err(e)) => Err(Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
+        Err(_) => Err(Error::Gpu(format!("{}: the device was lost before the image was read back", gpu.describe()))),
+    }
+}
+
+/// Two timestamps around the compute pass, where the device has TIMESTAMP_QUERY.
+pub(crate) struct Timer {
+    queries: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+}
+
+impl Timer {
+    pub(crate) const BYTES: u64 = 16;
+
+    pub(crate) fn new(gpu: &GpuContext) -> Option<Timer> {
+        if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("raycast time"), ty: wgpu::QueryType::Timestamp, count: 2 });
+        let resolved = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps"),
+            size: Self::BYTES,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        Some(Timer { queries, resolved })
+    }
+
+    pub(crate) fn writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites { query_set: &self.queries, beginning_of_pass_write_index: Some(0), end_of_pass_write_index: Some(1) }
+    }
+
+    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, into: &wgpu::Buffer, offset: u64) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, into, offset, Self::BYTES);
+    }
+
+    pub(crate) fn ms(&self, gpu: &GpuContext, bytes: &[u8]) -> f64 {
+        let t: [u64; 2] = bytemuck::pod_read_unaligned(&bytes[..16]);
+        t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 * 1e-6
+    }
+}
