@@ -199,6 +199,58 @@ const _: () = {
     assert!(size_of::<WalkCounters>() == 16);
 };
 
+/// `shaders/project.wgsl`'s frame: `ScreenTransform`'s view in f32, relative to the mesh origin, and
+/// what drawing reads.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ProjectFrame {
+    pub table: TableHeader,
+    pub eye: [f32; 3],
+    /// 1 for a perspective view.
+    pub perspective: u32,
+    pub forward: [f32; 3],
+    /// tan(fov / 2), or the orthographic half height.
+    pub scale: f32,
+    pub right: [f32; 3],
+    pub aspect: f32,
+    pub up: [f32; 3],
+    pub early_termination: f32,
+    pub width: u32,
+    pub height: u32,
+    /// Tiles per image row (`PROJECT_TILE` pixels square).
+    pub tiles_x: u32,
+    /// `PROJECT_CELL_FIELD`, `PROJECT_PERSPECTIVE_CORRECT`.
+    pub flags: u32,
+}
+
+/// `ProjectFrame::flags` bits: the field is per tet; depth and scalars are interpolated
+/// perspective-correctly (`Interpolation::Perspective` in a perspective view).
+pub const PROJECT_CELL_FIELD: u32 = 1;
+pub const PROJECT_PERSPECTIVE_CORRECT: u32 = 2;
+/// Pixels per side of the GPU projector's tiles (one workgroup each).
+pub const PROJECT_TILE: u32 = 16;
+/// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s PASS_ENTRIES).
+pub const PROJECT_PASS_ENTRIES: u32 = 2048;
+
+/// What the GPU projector counts, as `ProjectStats` does: tets drawn as 3 or 4 triangles, degenerate
+/// and flat ones (each in its first tile), and fragments (a 64-bit count in two words).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ProjectCounters {
+    pub three: u32,
+    pub four: u32,
+    pub degenerate: u32,
+    pub flat: u32,
+    pub fragments_low: u32,
+    pub fragments_high: u32,
+    pub _pad: [u32; 2],
+}
+
+const _: () = {
+    assert!(size_of::<ProjectFrame>() == 112);
+    assert!(size_of::<ProjectCounters>() == 32);
+};
+
 /// The walk cells of a mesh: for each tet the XOR of its vertices and its neighbours (`FaceAdjacency`
 /// entries `4 * tet + face`, face `f` opposite vertex `f`) reordered by the rank of the opposite vertex;
 /// boundary faces carry their feature-edge masks when `features` is given.

@@ -80,3 +80,30 @@ const FLAG_CONVEX: u32 = 1u;
 const FLAG_CELL_FIELD: u32 = 2u;
 const FLAG_CONTEXT_SURFACE: u32 = 4u;
 const FLAG_CONTEXT_OUTLINE: u32 = 8u;
+
+struct ProjectFrame {
+    table: TableHeader,
+    eye: vec3<f32>,
+    perspective: u32,
+    forward: vec3<f32>,
+    scale: f32,
+    right: vec3<f32>,
+    aspect: f32,
+    up: vec3<f32>,
+    early_termination: f32,
+    width: u32,
+    height: u32,
+    tiles_x: u32,
+    flags: u32,
+}
+
+struct ScreenVertex {
+    x: f32,
+    y: f32,
+    z: f32,
+    clipped: u32,
+}
+
+const PROJECT_CELL_FIELD: u32 = 1u;
+const PROJECT_PERSPECTIVE_CORRECT: u32 = 2u;
+const PROJECT_TILE: u32 = 16u;

@@ -12,6 +12,8 @@ pub struct GpuContext {
     /// Compiled once per device: a driver may take seconds to compile the walk (lavapipe does).
     /// The walk reading its table from a buffer, and from a texture.
     pub(crate) raycast_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
+    /// The projector's drawing, likewise.
+    pub(crate) project_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
 }
 
 fn instance() -> wgpu::Instance {
@@ -41,7 +43,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("{} ({:?}): cannot open a device: {e}", info.name, info.backend)))?;
-        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default() })
+        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default(), project_pipelines: Default::default() })
     }
 
     /// One line naming the adapter, its driver and backend.

@@ -3,9 +3,11 @@
 
 mod common;
 mod context;
+pub mod project;
 pub mod raycast;
 pub mod table;
 
 pub use context::{adapters, GpuContext};
+pub use project::{GpuProjectStats, GpuProjector};
 pub use raycast::{GpuRaycaster, GpuRenderStats};
 pub use table::{GpuTable, TableKind};

@@ -266,6 +266,7 @@ fn pipeline(gpu: &GpuContext, table: TableKind) -> Result<&wgpu::ComputePipeline
 mod tests {
     use super::*;
     use crate::layout::*;
+    use crate::project::screen::ScreenVertex;
     use std::mem::{offset_of, size_of};
     use wgpu::naga;
 
@@ -288,6 +289,8 @@ mod tests {
             rust_layout!(WalkCamera, eye, projection, forward, scale, right, aspect, up, width, height, start_tet, inv_size, start_ids, start_weights),
             rust_layout!(IsoLayerLayout, color, value, opacity),
             rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, isos),
+            rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags),
+            rust_layout!(ScreenVertex, x, y, z, clipped),
         ];
         for (name, size, members) in layouts {
             let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name} is not declared in WGSL"));

@@ -89,10 +89,21 @@ pub struct Projector<'a> {
 }
 
 const TILE: u32 = 64;
-const CLIPPED: u32 = 1 << 31;
+/// Marks a binned tet with a vertex off screen (drawn by the exact per-pixel path).
+pub(crate) const CLIPPED: u32 = 1 << 31;
 
 /// Per-chunk binning counts: culled, empty, clipped.
-type BinCounts = [u64; 3];
+pub(crate) type BinCounts = [u64; 3];
+
+/// A frame's screen vertices and visibility order (`Projector::prepare`).
+pub(crate) struct Prepared {
+    pub view: ScreenTransform,
+    pub screen: Vec<ScreenVertex>,
+    pub order: Vec<u32>,
+    pub order_stats: OrderStats,
+    pub graph_bytes: usize,
+    pub project_ms: f64,
+}
 
 fn adjacency_and_convexity(mesh: &TetMesh) -> Result<(FaceAdjacency, bool)> {
     let adjacency = FaceAdjacency::build(mesh)?;
@@ -183,27 +194,12 @@ impl<'a> Projector<'a> {
     /// Render; `progress` is told how many pixels each finished tile holds.
     pub fn render(&self, camera: &Camera, integrator: Integrator, settings: ProjectSettings, progress: &(dyn Fn(u64) + Sync)) -> (Image, ProjectStats) {
         let start = Instant::now();
-        let view = ScreenTransform::new(camera, self.mesh.origin());
-        let screen: Vec<ScreenVertex> = self.mesh.positions().par_iter().map(|p| view.vertex(Vec3::from_array(*p).as_dvec3())).collect();
-        let project_ms = start.elapsed().as_secs_f64() * 1e3;
-
-        let sort_start = Instant::now();
-        let mut order_stats = OrderStats::default();
-        let mut graph_bytes = 0;
-        let order = match (self.sort, &self.adjacency) {
-            (VisibilitySort::Mpvo, Some((adjacency, convex))) => {
-                let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, &view, &screen);
-                graph_bytes = graph.memory_bytes();
-                graph.order(self.mesh, adjacency, &view, &mut order_stats)
-            }
-            _ => order::centroid_order(self.mesh, &view),
-        };
-        order_stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
+        let Prepared { view, screen, order, mut order_stats, graph_bytes, project_ms } = self.prepare(camera);
 
         let draw_start = Instant::now();
         let (tiles_x, tiles_y) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
-        let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, tiles_x, tiles_y)).collect();
+        let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, TILE, tiles_x, tiles_y)).collect();
         let (columns, rows) = view.length_factors();
         let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
         let context = self.face_context(camera, &view, settings.early_termination);
@@ -237,9 +233,7 @@ impl<'a> Projector<'a> {
         let bin_entries: usize = chunks.iter().map(|(bins, _)| bins.iter().map(Vec::len).sum::<usize>()).sum();
         let draw_ms = draw_start.elapsed().as_secs_f64() * 1e3;
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        if self.sort == VisibilitySort::Centroid {
-            order_stats.order_conflicts = self.adjacency.as_ref().map(|(adjacency, convex)| VisibilityGraph::build(self.mesh, adjacency, *convex, &view, &screen).conflicts(adjacency, &order));
-        }
+        order_stats.order_conflicts = order_stats.order_conflicts.or_else(|| self.centroid_conflicts(&view, &screen, &order));
         let table_bytes = match integrator {
             Integrator::Table(t) => t.memory_bytes(),
             _ => 0,
@@ -274,8 +268,61 @@ impl<'a> Projector<'a> {
         (image, stats)
     }
 
-    /// Bin one chunk of the order into tiles (keeping the order within each tile).
-    fn bin(&self, chunk: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
+    /// The first half of every frame, the CPU's and the GPU's: the screen vertices and the visibility
+    /// order (MPVO or centroid), timed.
+    pub(crate) fn prepare(&self, camera: &Camera) -> Prepared {
+        let start = Instant::now();
+        let view = ScreenTransform::new(camera, self.mesh.origin());
+        let screen: Vec<ScreenVertex> = self.mesh.positions().par_iter().map(|p| view.vertex(Vec3::from_array(*p).as_dvec3())).collect();
+        let project_ms = start.elapsed().as_secs_f64() * 1e3;
+        let sort_start = Instant::now();
+        let mut order_stats = OrderStats::default();
+        let mut graph_bytes = 0;
+        let order = match (self.sort, &self.adjacency) {
+            (VisibilitySort::Mpvo, Some((adjacency, convex))) => {
+                let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, &view, &screen);
+                graph_bytes = graph.memory_bytes();
+                graph.order(self.mesh, adjacency, &view, &mut order_stats)
+            }
+            _ => order::centroid_order(self.mesh, &view),
+        };
+        order_stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
+        Prepared { view, screen, order, order_stats, graph_bytes, project_ms }
+    }
+
+    /// For a centroid sort with the adjacency built: the visibility relations its order violates.
+    pub(crate) fn centroid_conflicts(&self, view: &ScreenTransform, screen: &[ScreenVertex], order: &[u32]) -> Option<u64> {
+        if self.sort != VisibilitySort::Centroid {
+            return None;
+        }
+        self.adjacency.as_ref().map(|(adjacency, convex)| VisibilityGraph::build(self.mesh, adjacency, *convex, view, screen).conflicts(adjacency, order))
+    }
+
+    pub(crate) fn mesh(&self) -> &'a TetMesh {
+        self.mesh
+    }
+
+    pub(crate) fn field(&self) -> &'a crate::Field {
+        self.field
+    }
+
+    /// Isosurfaces or context layers asked for (the GPU projector draws neither yet).
+    pub(crate) fn has_layers(&self) -> bool {
+        !self.isos.is_empty() || self.context != ContextKind::None
+    }
+
+    pub(crate) fn setup_ms(&self) -> f64 {
+        self.setup_ms
+    }
+
+    /// The host memory the projector holds (mesh, adjacency, feature edges), without a frame's.
+    pub(crate) fn memory_bytes(&self) -> usize {
+        self.mesh.memory_bytes() + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes()) + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
+    }
+
+    /// Bin one chunk of the order into `tile`-pixel square tiles (keeping the order within each tile);
+    /// counts culled, empty and clipped tets.
+    pub(crate) fn bin(&self, chunk: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
         let mut bins = vec![Vec::new(); (tiles_x * tiles_y) as usize];
         let mut counts = [0u64; 3];
         for &t in chunk {
@@ -295,8 +342,8 @@ impl<'a> Projector<'a> {
                 counts[1] += 1;
                 continue;
             };
-            for ty in y0 / TILE..=y1 / TILE {
-                for tx in x0 / TILE..=x1 / TILE {
+            for ty in y0 / tile..=y1 / tile {
+                for tx in x0 / tile..=x1 / tile {
                     bins[(ty * tiles_x + tx) as usize].push(entry);
                 }
             }

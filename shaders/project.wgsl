@@ -1,0 +1,419 @@
+// Twin of the CPU projector's drawing: Projector::draw of src/project/mod.rs, `classify` of
+// src/project/classify.rs and the rasterizer of src/project/raster.rs, with the same names. The
+// CPU prepares the frame as it does for itself (screen vertices, the MPVO or centroid order, tets
+// binned into 16 x 16 tiles in that order); here one workgroup draws one tile, one invocation per
+// pixel, walking the tile's tets front to back. What differs, and why:
+// * each invocation tests its own pixel against a tet's 3 or 4 triangles instead of filling spans
+//   row by row (the same edge crossings and ownership rule, in f32 where the CPU uses f64: pixel
+//   centres within rounding of an edge may go to the other side, still exactly once);
+// * attributes are evaluated from the triangle's first corner rather than from the origin, which
+//   keeps f32 precise far from it;
+// * a segment composites as soon as it is found (the CPU queues one tet's fragments to overlap its
+//   table lookups; a GPU hides latency with other pixels).
+// Isosurfaces and context layers are not drawn here yet (the host refuses them by name).
+
+@group(0) @binding(0) var<uniform> frame: ProjectFrame;
+@group(0) @binding(1) var<storage, read> screen: array<ScreenVertex>;
+@group(0) @binding(2) var<storage, read> vertices: array<WalkVertex>;
+@group(0) @binding(3) var<storage, read> tets: array<vec4<u32>>;
+@group(0) @binding(4) var<storage, read> cell_values: array<f32>;
+// tiles + 1 offsets into the entries that follow them: tile k's tets, in drawing order, are
+// bins[bins[k] .. bins[k + 1]], with CLIPPED set for a tet drawn by the exact per-pixel path.
+@group(0) @binding(5) var<storage, read> bins: array<u32>;
+// binding 7 (and 10): the table, from table_buffer.wgsl or table_texture.wgsl
+@group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
+// tets of 3 and 4 triangles, degenerate and flat tets, fragments (low and high word)
+@group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 8>;
+// x: which PASS_ENTRIES-long slice of every tile's list this dispatch draws (see `project`).
+@group(0) @binding(11) var<uniform> pass_slice: vec4<u32>;
+
+// Entries a tile draws per dispatch. Lavapipe stops a loop after 65535 iterations of the loops inside
+// it (about 11 per tet here): a long list is drawn in slices, each dispatch going on from the image
+// the last one left (the host orders them), so the picture never depends on that limit.
+const PASS_ENTRIES: u32 = 2048u;
+
+var<workgroup> group_fragments: atomic<u32>;
+
+const CLIPPED: u32 = 0x80000000u;
+// classify::THICK: the key of a class-4 thick vertex.
+const THICK: u32 = 0xffffffffu;
+const CLASS_THREE: u32 = 0u;
+const CLASS_FOUR: u32 = 1u;
+const CLASS_FLAT: u32 = 2u;
+
+// classify::Corner.
+struct Corner {
+    x: f32,
+    y: f32,
+    key: u32,
+    z_front: f32,
+    z_back: f32,
+    s_front: f32,
+    s_back: f32,
+}
+
+// classify::Splat: up to four triangles, positively oriented.
+struct Splat {
+    t: array<array<Corner, 3>, 4>,
+    count: u32,
+    kind: u32,
+    degenerate: bool,
+}
+
+// classify::orient: twice the signed area of (a, b, c).
+fn orient(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>) -> f32 {
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+fn perspective_view() -> bool {
+    return frame.perspective != 0u;
+}
+
+// classify::silhouette.
+fn silhouette(v: ScreenVertex, key: u32, s: f32) -> Corner {
+    return Corner(v.x, v.y, key, v.z, v.z, s, s);
+}
+
+// classify::on_plane for three corners: depth and scalar under screen-space weights w.
+fn on_plane3(w: vec3<f32>, z: vec3<f32>, s: vec3<f32>) -> vec2<f32> {
+    if (perspective_view()) {
+        let inv = dot(w, 1.0 / z);
+        return vec2<f32>(1.0 / inv, dot(w, s / z) / inv);
+    }
+    return vec2<f32>(dot(w, z), dot(w, s));
+}
+
+fn on_plane2(u: f32, z: vec2<f32>, s: vec2<f32>) -> vec2<f32> {
+    let w = vec2<f32>(1.0 - u, u);
+    if (perspective_view()) {
+        let inv = dot(w, 1.0 / z);
+        return vec2<f32>(1.0 / inv, dot(w, s / z) / inv);
+    }
+    return vec2<f32>(dot(w, z), dot(w, s));
+}
+
+// classify::thick: the thick vertex at (x, y) from two (depth, scalar) points on its ray.
+fn thick(x: f32, y: f32, key: u32, a: vec2<f32>, b: vec2<f32>) -> Corner {
+    if (a.x <= b.x) {
+        return Corner(x, y, key, a.x, b.x, a.y, b.y);
+    }
+    return Corner(x, y, key, b.x, a.x, b.y, a.y);
+}
+
+// split::TET_FACES.
+const TET_FACES = array<vec3<u32>, 4>(vec3<u32>(1u, 2u, 3u), vec3<u32>(0u, 3u, 2u), vec3<u32>(0u, 1u, 3u), vec3<u32>(0u, 2u, 1u));
+
+// classify::classify: a tet's 3 or 4 Shirley-Tuchman triangles around its thick vertex.
+fn classify(v: array<ScreenVertex, 4>, ids: vec4<u32>, s: vec4<f32>) -> Splat {
+    var out: Splat;
+    var p: array<vec2<f32>, 4>;
+    for (var k = 0u; k < 4u; k++) {
+        p[k] = vec2<f32>(v[k].x, v[k].y);
+    }
+    var area: array<f32, 4>;
+    var positive = 0u;
+    var negative = 0u;
+    out.degenerate = false;
+    for (var f = 0u; f < 4u; f++) {
+        let face = TET_FACES[f];
+        area[f] = orient(p[face.x], p[face.y], p[face.z]);
+        positive += u32(area[f] > 0.0);
+        negative += u32(area[f] < 0.0);
+        out.degenerate = out.degenerate || area[f] == 0.0;
+    }
+    if (positive == 0u) {
+        out.count = 0u;
+        out.kind = CLASS_FLAT;
+        return out;
+    }
+    let idv = array<u32, 4>(ids.x, ids.y, ids.z, ids.w);
+    let sv = array<f32, 4>(s.x, s.y, s.z, s.w);
+    var corners: array<Corner, 4>;
+    for (var k = 0u; k < 4u; k++) {
+        corners[k] = silhouette(v[k], idv[k], sv[k]);
+    }
+    var hull_sign: f32;
+    if (positive == 1u || negative == 1u) {
+        // The lone face's opposite vertex i projects inside (or on the border of) face (j, k, l).
+        let lone_positive = positive == 1u;
+        var i = 0u;
+        for (var f = 0u; f < 4u; f++) {
+            if ((lone_positive && area[f] > 0.0) || (!lone_positive && area[f] < 0.0)) {
+                i = f;
+                break;
+            }
+        }
+        let face = TET_FACES[i];
+        let j = face.x;
+        let k = face.y;
+        let l = face.z;
+        let a = area[i];
+        let w = clamp(vec3<f32>(orient(p[i], p[k], p[l]) / a, orient(p[j], p[i], p[l]) / a, orient(p[j], p[k], p[i]) / a), vec3<f32>(0.0), vec3<f32>(1.0));
+        let opposite = on_plane3(w / (w.x + w.y + w.z), vec3<f32>(v[j].z, v[k].z, v[l].z), vec3<f32>(sv[j], sv[k], sv[l]));
+        let t = thick(v[i].x, v[i].y, idv[i], vec2<f32>(v[i].z, sv[i]), opposite);
+        out.t[0] = array<Corner, 3>(t, corners[j], corners[k]);
+        out.t[1] = array<Corner, 3>(t, corners[k], corners[l]);
+        out.t[2] = array<Corner, 3>(t, corners[l], corners[j]);
+        out.count = 3u;
+        out.kind = CLASS_THREE;
+        hull_sign = a;
+    } else {
+        // 2:2. The positive faces c, d (the faces opposite those vertices) share the edge (a, b).
+        var c = 4u;
+        var d = 4u;
+        for (var f = 0u; f < 4u; f++) {
+            if (area[f] > 0.0) {
+                if (c == 4u) {
+                    c = f;
+                } else if (d == 4u) {
+                    d = f;
+                }
+            }
+        }
+        var a = 4u;
+        var b = 4u;
+        for (var k = 0u; k < 4u; k++) {
+            if (k != c && k != d) {
+                if (a == 4u) {
+                    a = k;
+                } else {
+                    b = k;
+                }
+            }
+        }
+        let da = orient(p[c], p[d], p[a]);
+        let db = orient(p[c], p[d], p[b]);
+        let dc = orient(p[a], p[b], p[c]);
+        let dd = orient(p[a], p[b], p[d]);
+        let u = clamp(da / (da - db), 0.0, 1.0);
+        let tt = clamp(dc / (dc - dd), 0.0, 1.0);
+        let x = p[a].x + u * (p[b].x - p[a].x);
+        let y = p[a].y + u * (p[b].y - p[a].y);
+        let on_ab = on_plane2(u, vec2<f32>(v[a].z, v[b].z), vec2<f32>(sv[a], sv[b]));
+        let on_cd = on_plane2(tt, vec2<f32>(v[c].z, v[d].z), vec2<f32>(sv[c], sv[d]));
+        let xc = thick(x, y, THICK, on_ab, on_cd);
+        out.t[0] = array<Corner, 3>(xc, corners[a], corners[c]);
+        out.t[1] = array<Corner, 3>(xc, corners[c], corners[b]);
+        out.t[2] = array<Corner, 3>(xc, corners[b], corners[d]);
+        out.t[3] = array<Corner, 3>(xc, corners[d], corners[a]);
+        out.count = 4u;
+        out.kind = CLASS_FOUR;
+        hull_sign = orient(p[a], p[c], p[b]);
+    }
+    if (hull_sign < 0.0) {
+        for (var n = 0u; n < out.count; n++) {
+            let second = out.t[n][1];
+            out.t[n][1] = out.t[n][2];
+            out.t[n][2] = second;
+        }
+    }
+    return out;
+}
+
+// raster::Edge::new and Edge::limit at one pixel centre: whether (px, py) is on the triangle's side
+// of the edge a -> b, by the crossing computed from the edge's lower-keyed end (so the triangle on
+// the other side computes the same crossing) and the ownership rule for centres exactly on it.
+fn inside_edge(a: Corner, b: Corner, px: f32, py: f32) -> bool {
+    var lo = a;
+    var hi = b;
+    var sign = 1.0;
+    if (a.key > b.key) {
+        lo = b;
+        hi = a;
+        sign = -1.0;
+    }
+    let dx = hi.x - lo.x;
+    let dy = hi.y - lo.y;
+    let canonical_owns = dy < 0.0 || (dy == 0.0 && dx > 0.0);
+    let owns = canonical_owns == (sign > 0.0);
+    if (dy == 0.0) {
+        let e = sign * dx * (py - lo.y);
+        return e > 0.0 || (e == 0.0 && owns);
+    }
+    let x = lo.x + (dx / dy) * (py - lo.y);
+    if (sign * dy < 0.0) {
+        return px > x || (px == x && owns);
+    }
+    return px < x || (px == x && owns);
+}
+
+// The attribute with values v at the triangle's corners p, at q: the plane through them, evaluated
+// from the first corner (raster::Plane::through, in f32).
+fn plane_at(p: array<vec2<f32>, 3>, v: vec3<f32>, inv_area: f32, q: vec2<f32>) -> f32 {
+    let d1 = p[1] - p[0];
+    let d2 = p[2] - p[0];
+    let v1 = v.y - v.x;
+    let v2 = v.z - v.x;
+    let gx = (v1 * d2.y - v2 * d1.y) * inv_area;
+    let gy = (v2 * d1.x - v1 * d2.x) * inv_area;
+    return v.x + gx * (q.x - p[0].x) + gy * (q.y - p[0].y);
+}
+
+// The segment (s_front, s_back, length) of pixel q inside the triangle (raster::draw_triangle's
+// per-fragment arithmetic); `factor` is the pixel's ray length per unit depth.
+fn fragment(tri: array<Corner, 3>, q: vec2<f32>, factor: f32) -> vec3<f32> {
+    let p = array<vec2<f32>, 3>(vec2<f32>(tri[0].x, tri[0].y), vec2<f32>(tri[1].x, tri[1].y), vec2<f32>(tri[2].x, tri[2].y));
+    let inv_area = 1.0 / orient(p[0], p[1], p[2]);
+    var values: array<vec4<f32>, 3>;
+    let perspective = (frame.flags & PROJECT_PERSPECTIVE_CORRECT) != 0u;
+    for (var k = 0u; k < 3u; k++) {
+        let c = tri[k];
+        if (perspective) {
+            values[k] = vec4<f32>(1.0 / c.z_front, c.s_front / c.z_front, 1.0 / c.z_back, c.s_back / c.z_back);
+        } else {
+            values[k] = vec4<f32>(c.z_back - c.z_front, c.s_front, c.s_back, 0.0);
+        }
+    }
+    var a: vec4<f32>;
+    for (var m = 0u; m < 4u; m++) {
+        let v = vec3<f32>(values[0][m], values[1][m], values[2][m]);
+        // Within the corners' range (a rounding guard, as on the CPU).
+        a[m] = clamp(plane_at(p, v, inv_area, q), min(v.x, min(v.y, v.z)), max(v.x, max(v.y, v.z)));
+    }
+    if (perspective) {
+        let zf = 1.0 / a.x;
+        let zb = 1.0 / a.z;
+        return vec3<f32>(a.y * zf, a.w * zb, max(zb - zf, 0.0) * factor);
+    }
+    return vec3<f32>(a.y, a.z, max(a.x, 0.0) * factor);
+}
+
+// ScreenTransform::ray: the ray through pixel (x, y), with direction . forward = 1.
+struct PixelRay {
+    origin: vec3<f32>,
+    direction: vec3<f32>,
+}
+
+fn pixel_ray(x: u32, y: u32) -> PixelRay {
+    let px = (2.0 * (f32(x) + 0.5) / f32(frame.width) - 1.0) * frame.aspect;
+    let py = 1.0 - 2.0 * (f32(y) + 0.5) / f32(frame.height);
+    if (perspective_view()) {
+        return PixelRay(frame.eye, frame.forward + frame.right * (px * frame.scale) + frame.up * (py * frame.scale));
+    }
+    return PixelRay(frame.eye + frame.right * (px * frame.scale) + frame.up * (py * frame.scale), frame.forward);
+}
+
+// ClippedTet::crossing for the pixel's ray: the segment inside tet `ids` (positions relative to the
+// mesh origin), or a zero length where the ray misses it.
+fn clipped_fragment(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec3<f32> {
+    var p: array<vec3<f32>, 4>;
+    p[0] = vertices[ids.x].position;
+    p[1] = vertices[ids.y].position;
+    p[2] = vertices[ids.z].position;
+    p[3] = vertices[ids.w].position;
+    var t0 = 0.0;
+    var t1 = 3.0e38;
+    for (var f = 0u; f < 4u; f++) {
+        let face = TET_FACES[f];
+        let n = cross(p[face.y] - p[face.x], p[face.z] - p[face.x]);
+        let start = dot(n, ray.origin) - dot(n, p[face.x]);
+        let slope = dot(n, ray.direction);
+        if (slope > 0.0) {
+            t1 = min(t1, -start / slope);
+        } else if (slope < 0.0) {
+            t0 = max(t0, -start / slope);
+        } else if (start > 0.0) {
+            return vec3<f32>(0.0);
+        }
+    }
+    if (!(t0 < t1)) {
+        return vec3<f32>(0.0);
+    }
+    // The linear field: s0 + g . (x - p0) (iso::marching_tets::tet_gradient).
+    let e1 = p[1] - p[0];
+    let e2 = p[2] - p[0];
+    let e3 = p[3] - p[0];
+    let det = dot(e1, cross(e2, e3));
+    var g = vec3<f32>(0.0);
+    if (det != 0.0) {
+        g = (cross(e2, e3) * (s.y - s.x) + cross(e3, e1) * (s.z - s.x) + cross(e1, e2) * (s.w - s.x)) / det;
+    }
+    let a = ray.origin + ray.direction * t0 - p[0];
+    let b = ray.origin + ray.direction * t1 - p[0];
+    return vec3<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction));
+}
+
+// Projector::scalars.
+fn scalars(t: u32, ids: vec4<u32>) -> vec4<f32> {
+    if ((frame.flags & PROJECT_CELL_FIELD) != 0u) {
+        return vec4<f32>(cell_values[t]);
+    }
+    return vec4<f32>(vertices[ids.x].value, vertices[ids.y].value, vertices[ids.z].value, vertices[ids.w].value);
+}
+
+// pixel_bounds' first pixel (raster::centre_span): the tile a tet is counted in.
+fn first_tile(v: array<ScreenVertex, 4>) -> u32 {
+    let lo = vec2<f32>(min(min(v[0].x, v[1].x), min(v[2].x, v[3].x)), min(min(v[0].y, v[1].y), min(v[2].y, v[3].y)));
+    let first = vec2<u32>(max(ceil(lo - 0.5), vec2<f32>(0.0)));
+    return (first.y / PROJECT_TILE) * frame.tiles_x + first.x / PROJECT_TILE;
+}
+
+@compute @workgroup_size(16, 16)
+fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id) local: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let tile = group.y * frame.tiles_x + group.x;
+    let x = group.x * PROJECT_TILE + local.x;
+    let y = group.y * PROJECT_TILE + local.y;
+    let on_image = x < frame.width && y < frame.height;
+    let q = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
+    let ray = pixel_ray(x, y);
+    // ScreenTransform::length_factors: the ray's length per unit of view depth.
+    let factor = length(ray.direction);
+    let begin = bins[tile] + pass_slice.x * PASS_ENTRIES;
+    let end = min(bins[tile + 1u], begin + PASS_ENTRIES);
+    var acc = vec4<f32>(0.0);
+    if (pass_slice.x > 0u && on_image) {
+        acc = image[y * frame.width + x];
+    }
+    var fragments = 0u;
+    for (var k = begin; k < end; k++) {
+        let entry = bins[k];
+        let t = entry & ~CLIPPED;
+        let ids = tets[t];
+        let s = scalars(t, ids);
+        var seg = vec3<f32>(0.0);
+        var covered = false;
+        if ((entry & CLIPPED) != 0u) {
+            seg = clipped_fragment(ids, s, ray);
+            covered = seg.z > 0.0;
+        } else {
+            let v = array<ScreenVertex, 4>(screen[ids.x], screen[ids.y], screen[ids.z], screen[ids.w]);
+            let splat = classify(v, ids, s);
+            if (lid == 0u && first_tile(v) == tile) {
+                atomicAdd(&counters[select(select(3u, 1u, splat.kind == CLASS_FOUR), 0u, splat.kind == CLASS_THREE)], 1u);
+                if (splat.degenerate) {
+                    atomicAdd(&counters[2], 1u);
+                }
+            }
+            for (var n = 0u; n < splat.count; n++) {
+                let tri = splat.t[n];
+                let area = orient(vec2<f32>(tri[0].x, tri[0].y), vec2<f32>(tri[1].x, tri[1].y), vec2<f32>(tri[2].x, tri[2].y));
+                // Zero, negative or NaN area covers nothing.
+                if (!(area > 0.0)) {
+                    continue;
+                }
+                if (inside_edge(tri[1], tri[2], q.x, q.y) && inside_edge(tri[2], tri[0], q.x, q.y) && inside_edge(tri[0], tri[1], q.x, q.y)) {
+                    seg = fragment(tri, q, factor);
+                    covered = true;
+                    break;
+                }
+            }
+        }
+        if (covered && on_image && acc.w < frame.early_termination) {
+            acc = composite(acc, lookup(frame.table, seg.x, seg.y, seg.z));
+            fragments++;
+        }
+    }
+    if (on_image) {
+        image[y * frame.width + x] = acc;
+    }
+    // One global add of the tile's fragments, carried into the high word when the low one wraps.
+    atomicAdd(&group_fragments, fragments);
+    workgroupBarrier();
+    if (lid == 0u) {
+        let n = atomicLoad(&group_fragments);
+        let old = atomicAdd(&counters[4], n);
+        if (old + n < old) {
+            atomicAdd(&counters[5], 1u);
+        }
+    }
+}

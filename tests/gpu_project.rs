@@ -1,0 +1,116 @@
+//! The GPU projector (shaders/project.wgsl) against its CPU twin, on lavapipe in CI: the same
+//! picture within RMSE 1e-4 and max 2/255 on every fixture, the real meshes, a grid whose pixel
+//! centres lie exactly on edges and faces, a camera inside the mesh (tets across the near plane),
+//! and the same visibility statistics (the order is the CPU's). Images stay small.
+#![cfg(feature = "gpu")]
+
+mod common;
+use common::{field_tf, fixture, shared_data, table};
+use glam::DVec3;
+use tetvr::camera::{Camera, Projection};
+use tetvr::gpu::{GpuContext, GpuProjector, GpuTable, TableKind};
+use tetvr::mesh::generate::{structured_grid, GridSplit};
+use tetvr::optics::Integrator;
+use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
+use tetvr::{FieldSelection, TetMesh};
+
+const MAX_RMSE: f64 = 1e-4;
+const MAX_ABS: f64 = 2.0 / 255.0;
+
+fn gpu() -> Option<&'static GpuContext> {
+    static GPU: std::sync::OnceLock<Option<GpuContext>> = std::sync::OnceLock::new();
+    GPU.get_or_init(|| match GpuContext::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
+            eprintln!("skipped: {e}");
+            None
+        }
+    })
+    .as_ref()
+}
+
+/// Project on both backends with the same table and settings; assert the same picture and counts.
+fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, sort: VisibilitySort, settings: ProjectSettings, what: &str) {
+    let tf = field_tf(mesh, field);
+    let table = table(mesh, field, &tf);
+    let projector = Projector::new(mesh, field, sort).unwrap().with_conflict_count().unwrap();
+    let (cpu, cs) = projector.render(camera, Integrator::Table(&table), settings, &|_| {});
+    let (image, gs) = GpuProjector::new(gpu, &projector).unwrap().render(camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+    let d = image.diff(&cpu).unwrap();
+    let g = &gs.project;
+    eprintln!("{what}: GPU vs CPU RMSE {:.2e}, max {:.2e} at {:?}; fragments GPU {} CPU {}", d.rmse, d.max_abs, d.max_at, g.fragments, cs.fragments);
+    assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{what}: {d:?}");
+    assert_eq!((g.three_triangle_tets, g.four_triangle_tets, g.clipped_tets, g.culled_tets), (cs.three_triangle_tets, cs.four_triangle_tets, cs.clipped_tets, cs.culled_tets), "{what}: tet classes");
+    assert_eq!((g.order.cycle_breaks, g.order.order_conflicts, g.order.gap_constraints), (cs.order.cycle_breaks, cs.order.order_conflicts, cs.order.gap_constraints), "{what}: the order is the CPU's");
+    let (a, b) = (g.fragments as f64, cs.fragments as f64);
+    assert!((a - b).abs() <= 1e-3 * b + 4.0, "{what}: fragments GPU {a} CPU {b}");
+}
+
+#[test]
+fn every_fixture_gives_the_cpu_projection_with_both_orders() {
+    let Some(gpu) = gpu() else { return };
+    for (name, field) in [("sphere.vtu", "wave"), ("torus.vtu", "wave"), ("holed_block.vtu", "wave"), ("nested_shells.vtu", "radius"), ("slivers.vtu", "wave"), ("sphere.vtu", "centroid_x")] {
+        let mesh = tetvr::load(&fixture(name), &FieldSelection::Names(vec![field.into()])).unwrap();
+        for (az, el, projection) in [(20.0, 30.0, Projection::Perspective { fov_y_deg: 30.0 }), (135.0, -10.0, Projection::Orthographic { half_height: 1.2 })] {
+            let camera = Camera::framing(mesh.bounds(), az, el, projection, 40, 40);
+            for sort in [VisibilitySort::Mpvo, VisibilitySort::Centroid] {
+                assert_same(gpu, &mesh, field, &camera, sort, ProjectSettings::default(), &format!("{name} {field} az {az} {sort:?}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn shared_edges_tile_the_screen_on_the_gpu_with_the_analytic_opacity() {
+    // A constant field on [-1, 1]^3 in cubes of 1/4 seen top-down, 16 pixels: every pixel centre lies
+    // on a vertical grid edge and face (the worst case for a fill rule), each pixel exactly once.
+    let Some(gpu) = gpu() else { return };
+    for split in [GridSplit::Five, GridSplit::Six] {
+        let mesh = structured_grid([8, 8, 8], split, |_| 1.0);
+        let tf = tetvr::optics::TransferFunction::new(&[(0.0, [1.0, 1.0, 1.0])], &[(0.0, 0.5)], 1.0).unwrap();
+        let table = tetvr::optics::PreintegrationTable::build(&tf, (0.0, 2.0), mesh.longest_edge(), Default::default()).unwrap();
+        let top = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
+        let projector = Projector::new(&mesh, "f", VisibilitySort::Mpvo).unwrap();
+        let settings = ProjectSettings { early_termination: 1.0, ..Default::default() };
+        let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&top, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+        let alpha = 1.0 - 0.25f64;
+        for (i, p) in image.pixels.iter().enumerate() {
+            assert!((p[3] as f64 - alpha).abs() < 1e-5, "{split:?} pixel {i}: {} vs {alpha}", p[3]);
+        }
+    }
+}
+
+#[test]
+fn a_camera_inside_the_mesh_and_the_cyclic_sticks_give_the_cpus_picture() {
+    let Some(gpu) = gpu() else { return };
+    let grid = structured_grid([10, 10, 10], GridSplit::Five, |p| (p.x + 0.5 * p.y * p.y + p.z) as f32);
+    let eye = DVec3::new(0.13, -0.27, 0.05);
+    let inside = Camera { eye, target: eye + DVec3::new(1.0, 0.4, -0.3), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 40, height: 40 };
+    assert_same(gpu, &grid, "f", &inside, VisibilitySort::Mpvo, ProjectSettings::default(), "grid from inside");
+    let sticks = tetvr::stability::cases::three_sticks();
+    let top = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 48, height: 48 };
+    assert_same(gpu, &sticks, "f", &top, VisibilitySort::Mpvo, ProjectSettings::default(), "cyclic sticks");
+    let linear = ProjectSettings { interpolation: Interpolation::Linear, ..Default::default() };
+    assert_same(gpu, &grid, "f", &Camera::framing(grid.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 40.0 }, 40, 40), VisibilitySort::Mpvo, linear, "linear interpolation");
+}
+
+#[test]
+fn the_real_meshes_give_the_cpus_projection() {
+    let Some(gpu) = gpu() else { return };
+    for (file, field) in [("post.vtk", "Pressure"), ("kiefer/dataset.vtu", "Equivalent (von-Mises) Stress (psi)")] {
+        let Some(path) = shared_data(file) else { return };
+        let mesh = tetvr::load(&path, &FieldSelection::Names(vec![field.into()])).unwrap();
+        let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+        assert_same(gpu, &mesh, field, &camera, VisibilitySort::Mpvo, ProjectSettings::default(), file);
+    }
+}
+
+#[test]
+fn layers_the_gpu_projector_cannot_draw_are_refused_by_name() {
+    let Some(gpu) = gpu() else { return };
+    let mesh = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let projector = Projector::new(&mesh, "wave", VisibilitySort::Mpvo).unwrap().with_context(tetvr::optics::context::ContextKind::Outline).unwrap();
+    let e = GpuProjector::new(gpu, &projector).err().expect("refused").to_string();
+    assert!(e.contains("--context") && e.contains("--backend cpu"), "{e}");
+}
