@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# GPU ray-casting benchmark, one call: builds tetvr (CPU + GPU, without TetGen so the binary needs no
-# libtet), generates the wavelet grids of 1M, 5M and 35M tets, renders each at 1024x1024 on the GPU
-# (a warm-up frame, then FRAMES frames: fastest and median) and on the CPU (for the picture and the
-# speed-up), and prints one Markdown table: frame time, shader time (timestamp queries), rays/s,
-# tet steps, lost and stuck rays, device bytes per tet, upload time, and the GPU picture's error
-# against the CPU's.
+# GPU benchmark, one call: builds tetvr (CPU + GPU, without TetGen so the binary needs no libtet),
+# generates the wavelet grids of 1M, 5M and 35M tets, renders each at 1024x1024 on the GPU (a warm-up
+# frame, then FRAMES frames: fastest and median) and on the CPU (for the picture and the speed-up),
+# by ray casting and by cell projection in both visibility orders, and prints two Markdown tables:
+# frame time, shader time (timestamp queries), rays or tets per second, lost and stuck rays, device
+# bytes per tet, and the GPU picture's error against the CPU's.
 #
 #   benches/gpu.sh                                  the full table (about 5 minutes on 16 cores + one GPU)
 #   CELLS="16 24" SIZE=128x128 FRAMES=2 benches/gpu.sh   a quick run (lavapipe, to try the script)
@@ -41,6 +41,14 @@ for c in $CELLS; do
         "$TETVR" render "$mesh" --backend cpu --size "$SIZE" --frames "$CPU_FRAMES" -o "$OUT/cpu$c.exr" --stats "$OUT/cpu$c.json" >&2
         "$TETVR" diff "$OUT/gpu$c.exr" "$OUT/cpu$c.exr" --json > "$OUT/diff$c.json"
     fi
+    for sort in mpvo centroid; do
+        echo "GPU projection ($sort), $mesh ..." >&2
+        "$TETVR" render "$mesh" --method project --sort "$sort" --backend gpu --size "$SIZE" --frames "$FRAMES" -o "$OUT/pgpu$sort$c.exr" --stats "$OUT/pgpu$sort$c.json" >&2
+        if [ "$CPU_FRAMES" -gt 0 ]; then
+            "$TETVR" render "$mesh" --method project --sort "$sort" --backend cpu --size "$SIZE" --frames "$CPU_FRAMES" -o "$OUT/pcpu$sort$c.exr" --stats "$OUT/pcpu$sort$c.json" >&2
+            "$TETVR" diff "$OUT/pgpu$sort$c.exr" "$OUT/pcpu$sort$c.exr" --json > "$OUT/pdiff$sort$c.json"
+        fi
+    done
     rows+=("$c")
 done
 
@@ -66,6 +74,21 @@ for c in cells:
     shader_s = f"{shader:.2f}" if shader else "-"
     print(f"| {g['tets']:,} | {g['ms']:.2f} ({g.get('median_ms', g['ms']):.2f}) | {shader_s} | {1e3 / t:.1f} | {g['rays'] / t / 1e3:.1f} | {g['tet_steps'] / 1e6:.1f} "
           f"| {g['lost_rays']} | {g['stuck_rays']} | {g['device_bytes_per_tet']:.1f} | {g['upload_ms']:.0f} | {cpu_ms} | {err} |")
+print(f"\nGPU cell projection, {size}: the order and the bins made on the CPU (prepare ms), then drawn on the GPU\n")
+print("| tets | order | frame ms (median) | prepare ms | sort ms | shader ms | M tets/s (shader) | fragments | device B/tet | CPU ms | GPU vs CPU RMSE / max |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
+for c in cells:
+    for sort in ["mpvo", "centroid"]:
+        g, cpu, d = load(f"pgpu{sort}{c}.json"), load(f"pcpu{sort}{c}.json"), load(f"pdiff{sort}{c}.json")
+        if not g:
+            continue
+        shader = g.get("gpu_ms")
+        t = shader if shader else g["ms"]
+        cpu_ms = f"{cpu['ms']:.1f}" if cpu else "-"
+        err = f"{d['rmse']:.1e} / {d['max_abs']:.1e}" if d else "-"
+        shader_s = f"{shader:.2f}" if shader else "-"
+        print(f"| {g['tets']:,} | {sort} | {g['ms']:.1f} ({g.get('median_ms', g['ms']):.1f}) | {g['prepare_ms']:.1f} | {g['sort_ms']:.1f} | {shader_s} | {g['tets'] / t / 1e3:.1f} "
+              f"| {g['fragments']:,} | {g['device_bytes_per_tet']:.1f} | {cpu_ms} | {err} |")
 EOF
 else
     for c in "${rows[@]}"; do cat "$OUT/gpu$c.json"; [ -f "$OUT/diff$c.json" ] && cat "$OUT/diff$c.json"; done

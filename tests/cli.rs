@@ -211,10 +211,11 @@ fn backend_gpu_without_an_adapter_says_what_to_install_and_auto_falls_back_sayin
     assert!(err.contains("backend cpu (GPU: no GPU adapter"), "{err}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(v["backend"], "cpu");
-    // What the GPU cannot run is refused by name, or run on the CPU by auto.
+    // What the GPU cannot run is refused by name, or run on the CPU by auto: projection of the default
+    // scene, which draws isosurfaces and its outline.
     let (code, _, err) = tetvr_env(&["render", "--size", "16x16", "--backend", "gpu", "--method", "project", "-o", png.to_str().unwrap()], &[]);
     assert_eq!(code, 2);
-    assert!(err.contains("cell projection (--method project) runs on the CPU only"), "{err}");
+    assert!(err.contains("cell projection with isosurfaces or --context layers") && err.contains("runs on the CPU only"), "{err}");
 }
 
 #[test]
@@ -448,4 +449,29 @@ fn bench_all_scenes_writes_a_row_per_scene_and_configuration_with_provenance_and
     for path in [svg.clone(), dir.path().join("b-sizes.svg")] {
         assert!(std::fs::read_to_string(&path).unwrap().contains("<svg"), "{}", path.display());
     }
+}
+
+#[test]
+fn projection_on_the_gpu_reports_the_adapter_and_the_cpu_projectors_stats_keys() {
+    if tetvr(&["devices"]).0 != 0 {
+        assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set but no adapter opens");
+        eprintln!("skipped: no GPU adapter");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (gpu_exr, cpu_exr, stats) = (dir.path().join("g.exr"), dir.path().join("c.exr"), dir.path().join("g.json"));
+    let torus = fixture("torus.vtu");
+    let common = ["render", torus.to_str().unwrap(), "--method", "project", "--size", "32x24"];
+    let (code, out, err) = tetvr(&[&common[..], &["--backend", "gpu", "--frames", "2", "-o", gpu_exr.to_str().unwrap(), "--stats", stats.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("on the GPU"), "{out}");
+    let (code, _, err) = tetvr(&[&common[..], &["-o", cpu_exr.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(v["backend"], "gpu");
+    for key in ["ms", "sort_ms", "gap_constraints", "order_conflicts", "three_triangle_tets", "four_triangle_tets", "fragments", "bytes_per_tet", "adapter", "prepare_ms", "device_bytes_per_tet", "median_ms"] {
+        assert!(!v[key].is_null(), "missing {key}: {v}");
+    }
+    let d: Value = serde_json::from_str(&tetvr(&["diff", gpu_exr.to_str().unwrap(), cpu_exr.to_str().unwrap(), "--json"]).1).unwrap();
+    assert!(d["rmse"].as_f64().unwrap() < 1e-4 && d["max_abs"].as_f64().unwrap() < 2.0 / 255.0, "{d}");
 }

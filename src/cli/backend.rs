@@ -3,14 +3,15 @@
 use tetvr::camera::Camera;
 use tetvr::image::Image;
 use tetvr::optics::PreintegrationTable;
+use tetvr::project::{ProjectSettings, ProjectStats, Projector};
 use tetvr::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
 
 pub const CHOICES: [&str; 3] = ["cpu", "gpu", "auto"];
 
-pub const HELP: &str = "Where ray casting runs: cpu (rayon), gpu (the wgpu compute shader; an error if no adapter opens), \
-                        or auto (the GPU when a hardware adapter opens, else the CPU, saying which and why). The GPU \
-                        integrates with the pre-integration table; --reference, --samples and --method project run on \
-                        the CPU";
+pub const HELP: &str = "Where ray casting or projection runs: cpu (rayon), gpu (the wgpu compute shaders; an error if no \
+                        adapter opens), or auto (the GPU when a hardware adapter opens, else the CPU, saying which and \
+                        why). The GPU integrates with the pre-integration table; --reference, --samples, and projection \
+                        with isosurfaces or --context layers run on the CPU";
 
 /// `--gpu-table`: how the GPU walk reads the pre-integration table.
 pub const GPU_TABLES: [&str; 3] = ["buffer", "texture-f16", "texture-f32"];
@@ -53,6 +54,26 @@ impl Backend {
             Backend::Cpu => Ok(Walk::Cpu(caster)),
             #[cfg(feature = "gpu")]
             Backend::Gpu(gpu) => Ok(Walk::Gpu(gpu, Box::new(tetvr::gpu::GpuRaycaster::new(gpu, caster)?))),
+        }
+    }
+
+    /// Project `projector`'s mesh with `table` on this backend (read as `gpu_table` says on the GPU);
+    /// the GPU's own statistics come as JSON next to the shared ones.
+    pub fn project(&self, projector: &Projector, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, ProjectStats, serde_json::Value)> {
+        match self {
+            Backend::Cpu => {
+                let _ = gpu_table;
+                let (image, stats) = projector.render(camera, Integrator::Table(table), settings, progress);
+                let json = serde_json::to_value(&stats)?;
+                Ok((image, stats, json))
+            }
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(gpu) => {
+                let kind = tetvr::gpu::TableKind::parse(gpu_table).ok_or_else(|| anyhow::anyhow!("--gpu-table {gpu_table}: use one of {}", GPU_TABLES.join(", ")))?;
+                let (image, stats) = tetvr::gpu::GpuProjector::new(gpu, projector)?.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table, kind)?, settings)?;
+                let json = serde_json::to_value(&stats)?;
+                Ok((image, stats.project, json))
+            }
         }
     }
 }

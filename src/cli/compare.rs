@@ -8,7 +8,7 @@ use tetvr::optics::Integrator;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{RaycastSettings, Raycaster};
 
-const METHODS: [&str; 6] = ["raycast", "raycast-gpu", "project", "project-centroid", "project-linear", "reference"];
+const METHODS: [&str; 8] = ["raycast", "raycast-gpu", "project", "project-centroid", "project-linear", "project-gpu", "project-centroid-gpu", "reference"];
 
 #[derive(clap::Args)]
 #[command(after_help = "Methods:\n  raycast           cell-to-cell ray casting, pre-integrated (on --backend)\n  \
@@ -73,9 +73,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let caster = Raycaster::new(mesh, field)?;
     let reference_settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
     let (reference, reference_stats) = caster.render(camera, Integrator::Exact(&scene.tf), reference_settings, &quiet);
-    let fast = Integrator::Table(&table);
     let backend = Backend::open(&args.backend, None)?;
-    let gpu = if args.methods.iter().any(|m| m == "raycast-gpu") { Some(Backend::open("gpu", None)?) } else { None };
+    let gpu = if args.methods.iter().any(|m| m.ends_with("-gpu")) { Some(Backend::open("gpu", None)?) } else { None };
     let fast_settings = RaycastSettings { early_termination: args.early_termination, ..Default::default() };
     let mut panels: Vec<(String, Image)> = Vec::new();
     let mut rows = Vec::new();
@@ -88,10 +87,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 (image, s.ms, Some(s.lost_rays), None)
             }
             projection => {
-                let sort = if projection == "project-centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
+                let sort = if projection.starts_with("project-centroid") { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
                 let interpolation = if projection == "project-linear" { Interpolation::Linear } else { Interpolation::Perspective };
                 let projector = Projector::new(mesh, field, sort)?.with_conflict_count()?;
-                let (image, s) = projector.render(camera, fast, ProjectSettings { interpolation, early_termination: args.early_termination }, &quiet);
+                let on = if projection.ends_with("-gpu") { gpu.as_ref().expect("opened above") } else { &Backend::Cpu };
+                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination: args.early_termination }, &quiet)?;
                 (image, s.ms, None, s.order.order_conflicts)
             }
         };

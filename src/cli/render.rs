@@ -9,7 +9,7 @@ use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
-use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
+use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster, RenderStats};
 
 #[derive(clap::Args)]
 #[command(after_help = "Optical model: emission-absorption; a transfer-function opacity a means a slab --opacity-unit thick \
@@ -167,8 +167,11 @@ impl CameraStats {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let cpu_only = if args.method == "project" {
-        Some("cell projection (--method project)")
+    let builtin = args.scene.file.is_none();
+    let context = args.context.unwrap_or(if builtin { ContextKind::Outline } else { ContextKind::None });
+    let layers = !args.isos.is_empty() || builtin || context != ContextKind::None;
+    let cpu_only = if args.method == "project" && layers {
+        Some("cell projection with isosurfaces or --context layers (the default scene has both)")
     } else if args.reference {
         Some("the f64 reference (--reference)")
     } else if args.samples.is_some() {
@@ -193,9 +196,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
     };
     let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
-    let builtin = args.scene.file.is_none();
     let mut isos = if builtin && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
-    let context = args.context.unwrap_or(if builtin { ContextKind::Outline } else { ContextKind::None });
     // In display space the colours stay as given, the background too (both were decoded from sRGB).
     let display = args.scene.display_space();
     let background = if display { args.background.map(|c| linear_to_srgb(c as f64) as f32) } else { args.background };
@@ -221,14 +222,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let projector = Projector::with_adjacency(mesh, field, sort, adjacency)?.with_isosurfaces(isos.clone())?.with_context(context)?;
         let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
         let settings = ProjectSettings { interpolation, early_termination: ert };
-        let (image, stats) = projector.render(camera, integrator, settings, &progress);
-        let summary = project_summary(&stats, &args.sort);
-        (image, summary, serde_json::to_value(stats)?)
+        let (image, stats, json) = match integrator {
+            Integrator::Table(table) => timed(args.frames, &progress, |s: &ProjectStats| s.ms, |p| backend.project(&projector, camera, table, &args.gpu_table, settings, p))?,
+            _ => {
+                let (image, stats) = projector.render(camera, integrator, settings, &progress);
+                let json = serde_json::to_value(&stats)?;
+                (image, stats, json)
+            }
+        };
+        let summary = format!("{} on the {}", project_summary(&stats, &args.sort), backend.name().to_uppercase());
+        (image, summary, json)
     } else {
         let caster = Raycaster::with_adjacency(mesh, field, adjacency)?.with_isosurfaces(isos.clone())?.with_context(context);
         let settings = RaycastSettings { early_termination: ert, ..Default::default() };
         let (image, stats, json) = match integrator {
-            Integrator::Table(table) => timed_raycast(&backend.walk(&caster)?, camera, (table, &args.gpu_table), settings, args.frames, &progress)?,
+            Integrator::Table(table) => {
+                let walk = backend.walk(&caster)?;
+                timed(args.frames, &progress, |s: &RenderStats| s.ms, |p| walk.render(camera, table, &args.gpu_table, settings, p))?
+            }
             _ => {
                 let (image, stats) = caster.render(camera, integrator, settings, &progress);
                 let json = serde_json::to_value(&stats)?;
@@ -287,29 +298,22 @@ fn default_scene_isosurfaces((lo, hi): (f64, f64)) -> Vec<IsoLayer> {
         .to_vec()
 }
 
-/// Ray cast `frames` frames after a warm-up when more than one is asked for: the stats keep the
-/// fastest frame and add the median (`median_ms`).
-fn timed_raycast(
-    walk: &backend::Walk,
-    camera: &tetvr::camera::Camera,
-    (table, gpu_table): (&tetvr::optics::PreintegrationTable, &str),
-    settings: RaycastSettings,
-    frames: u32,
-    progress: &(dyn Fn(u64) + Sync),
-) -> anyhow::Result<(tetvr::image::Image, tetvr::raycast::RenderStats, serde_json::Value)> {
+/// Render `frames` frames after a warm-up when more than one is asked for: the stats keep the fastest
+/// frame (`ms_of` reads a frame's time) and add the median (`median_ms`).
+fn timed<T>(frames: u32, progress: &(dyn Fn(u64) + Sync), ms_of: impl Fn(&T) -> f64, render: impl Fn(&(dyn Fn(u64) + Sync)) -> anyhow::Result<(tetvr::image::Image, T, serde_json::Value)>) -> anyhow::Result<(tetvr::image::Image, T, serde_json::Value)> {
     if frames == 1 {
-        return walk.render(camera, table, gpu_table, settings, progress);
+        return render(progress);
     }
     let quiet = |_: u64| {};
-    walk.render(camera, table, gpu_table, settings, &quiet)?;
+    render(&quiet)?;
     let mut runs = Vec::new();
     for _ in 0..frames {
-        runs.push(walk.render(camera, table, gpu_table, settings, &quiet)?);
+        runs.push(render(&quiet)?);
     }
-    let mut ms: Vec<f64> = runs.iter().map(|r| r.1.ms).collect();
+    let mut ms: Vec<f64> = runs.iter().map(|r| ms_of(&r.1)).collect();
     ms.sort_by(f64::total_cmp);
     let median = ms[ms.len() / 2];
-    let (image, stats, mut json) = runs.into_iter().min_by(|a, b| a.1.ms.total_cmp(&b.1.ms)).expect("at least one frame");
+    let (image, stats, mut json) = runs.into_iter().min_by(|a, b| ms_of(&a.1).total_cmp(&ms_of(&b.1))).expect("at least one frame");
     json["median_ms"] = median.into();
     json["frames"] = frames.into();
     Ok((image, stats, json))

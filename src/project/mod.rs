@@ -298,25 +298,26 @@ impl<'a> Projector<'a> {
         self.adjacency.as_ref().map(|(adjacency, convex)| VisibilityGraph::build(self.mesh, adjacency, *convex, view, screen).conflicts(adjacency, order))
     }
 
-    pub(crate) fn mesh(&self) -> &'a TetMesh {
+    /// The mesh and the field it draws.
+    pub fn mesh(&self) -> &'a TetMesh {
         self.mesh
     }
 
-    pub(crate) fn field(&self) -> &'a crate::Field {
+    pub fn field(&self) -> &'a crate::Field {
         self.field
     }
 
     /// Isosurfaces or context layers asked for (the GPU projector draws neither yet).
-    pub(crate) fn has_layers(&self) -> bool {
+    pub fn has_layers(&self) -> bool {
         !self.isos.is_empty() || self.context != ContextKind::None
     }
 
-    pub(crate) fn setup_ms(&self) -> f64 {
+    pub fn setup_ms(&self) -> f64 {
         self.setup_ms
     }
 
     /// The host memory the projector holds (mesh, adjacency, feature edges), without a frame's.
-    pub(crate) fn memory_bytes(&self) -> usize {
+    pub fn memory_bytes(&self) -> usize {
         self.mesh.memory_bytes() + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes()) + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
     }
 

@@ -22,6 +22,7 @@ const SAME: Bound = Bound::Within { rmse: 1e-4, max: 2e-3 };
 const EXACT: Bound = Bound::Within { rmse: 1e-6, max: 1e-5 };
 const NARROW: &str = "a transfer-function feature narrower than two table entries (1/64 of the range at the default 128) aliases: --preint 1024x1024x64 resolves it";
 const STEP: &str = "a discontinuous transfer function is smeared over one table entry: segments whose scalars sit within 1/128 of the range of the step are wrong, up to 0.15; a finer table narrows the band";
+const CYCLE: &str = "no order exists: MPVO finds the cycle and breaks it at one relation, so one crossing composites out of order";
 const CENTROID: &str = "a centroid sort is no visibility order on a non-convex mesh or one with long cells: cells composite out of order";
 
 /// The methods that draw a volume, each held to `table` (the reference to `reference`).
@@ -54,7 +55,7 @@ pub fn all() -> Vec<Case> {
         Case {
             name: "cyclic-sticks",
             what: "three sticks each lying over the next: no visibility order exists",
-            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE), (Project, Bound::KnownLimit("no order exists: MPVO finds the cycle and breaks it at one relation, so one crossing composites out of order")), (ProjectGpu, TABLE)],
+            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE), (Project, Bound::KnownLimit(CYCLE)), (ProjectGpu, Bound::KnownLimit(CYCLE))],
             setup: |_| sticks_scene(),
         },
         Case { name: "camera-inside", what: "the eye inside the mesh: rays start in the tet around the eye, cells cross the near plane", rows: walk(TABLE), setup: |_| inside_scene() },

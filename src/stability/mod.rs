@@ -32,7 +32,7 @@ pub enum Method {
     Project,
     /// Cell projection in centroid order.
     ProjectCentroid,
-    /// GPU cell projection (issue 16: not built yet; its rows say so).
+    /// GPU cell projection, MPVO visibility order.
     ProjectGpu,
     /// The CPU walk with post-classification sampling, N samples per segment.
     Samples(u32),
@@ -310,10 +310,13 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
                     continue;
                 }
             },
-            Method::ProjectGpu => {
-                rows.push(Row::new(case.name, method, bound, Verdict::Skipped("GPU cell projection is not built yet (issue 16)".into())));
-                continue;
-            }
+            Method::ProjectGpu => match gpu_project(env, scene, &table) {
+                Some(drawn) => drawn,
+                None => {
+                    rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
+                    continue;
+                }
+            },
             Method::Iso | Method::IsoGpu | Method::Load => {
                 rows.push(Row::new(case.name, method, bound, Verdict::Fail("not a rendering method".into())));
                 continue;
@@ -344,6 +347,24 @@ fn gpu_raycast(env: &Env, caster: &Raycaster, camera: &Camera, table: &Preintegr
         Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.render.ms), lost: Some(s.render.lost_rays), stuck: Some(s.render.stuck_rays), conflicts: None, cycle_breaks: None })
     };
     Some(run())
+}
+
+/// The GPU projector (MPVO order) with the same table, where a GPU is on.
+#[cfg(feature = "gpu")]
+fn gpu_project(env: &Env, scene: &Scene, table: &PreintegrationTable) -> Option<crate::Result<Drawn>> {
+    let Gpu::On(gpu) = env.gpu else { return None };
+    let run = || {
+        let projector = Projector::new(&scene.mesh, &scene.field, VisibilitySort::Mpvo)?;
+        let settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 };
+        let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&scene.camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
+        Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.project.ms), lost: None, stuck: None, conflicts: s.project.order.order_conflicts, cycle_breaks: Some(s.project.order.cycle_breaks) })
+    };
+    Some(run())
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_project(_: &Env, _: &Scene, _: &PreintegrationTable) -> Option<crate::Result<Drawn>> {
+    None
 }
 
 #[cfg(not(feature = "gpu"))]

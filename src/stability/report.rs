@@ -65,8 +65,8 @@ pub fn tally(rows: &[Row]) -> (usize, usize, usize, usize) {
 /// One line per case: the error of each volume method (RMSE / max, and its verdict) and the other rows'
 /// verdicts, for the README.
 pub fn summary(rows: &[Row], cases: &[Case], header: &str) -> String {
-    const COLUMNS: [&str; 3] = ["raycast", "raycast-gpu", "project"];
-    let mut out = format!("{header}\n\n| case | {} | other rows |\n|---|---|---|---|---|\n", COLUMNS.join(" | "));
+    const COLUMNS: [&str; 4] = ["raycast", "raycast-gpu", "project", "project-gpu"];
+    let mut out = format!("{header}\n\n| case | {} | other rows |\n|---|---|---|---|---|---|\n", COLUMNS.join(" | "));
     let mark = |v: &Verdict| match v {
         Verdict::Pass => "pass",
         Verdict::Fail(_) => "**FAIL**",
@@ -84,7 +84,7 @@ pub fn summary(rows: &[Row], cases: &[Case], header: &str) -> String {
             None => "-".into(),
         };
         let others: Vec<String> = of_case.iter().filter(|r| !COLUMNS.contains(&r.method.as_str())).map(|r| format!("{} {}", r.method, mark(&r.verdict))).collect();
-        out += &format!("| {} | {} | {} | {} | {} |\n", c.name, cell("raycast"), cell("raycast-gpu"), cell("project"), others.join(", "));
+        out += &format!("| {} | {} | {} | {} | {} | {} |\n", c.name, cell("raycast"), cell("raycast-gpu"), cell("project"), cell("project-gpu"), others.join(", "));
     }
     out
 }
