@@ -102,7 +102,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Backend::Gpu(g) => g.describe(),
     };
     let scenes = scenes(&args)?;
-    let gpu_configs = if matches!(backend, Backend::Cpu) { 0 } else { TABLES.len() * GPU_TABLES.len() };
+    let gpu_configs = if matches!(backend, Backend::Cpu) { 0 } else { TABLES.len() * GPU_TABLES.len() + 1 };
     let per_scene = (SAMPLES.len() + TABLES.len() + 1 + 3 + gpu_configs) as u64 * args.runs.max(1) as u64;
     let sizes = if args.scenes == "all" { args.sizes.len() as u64 * 3 } else { 0 };
     let bar = ProgressBar::with_draw_target(Some(per_scene * scenes.len() as u64 + sizes), ProgressDrawTarget::stderr());
@@ -261,6 +261,17 @@ fn measure_scene(name: &str, scene: &Scene, cx: &Context) -> anyhow::Result<Vec<
     }
     let (table, setup) = build((128, 64))?;
     rows.push(measured(cx, cx.runs, id, "pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, &reference, &|| cast(Integrator::Table(&table), 0.99))?);
+    // GPU projection (MPVO, the table in a buffer) where a GPU was asked for, after a warm-up frame.
+    if !matches!(cx.backend, Backend::Cpu) {
+        let projector = Projector::new(mesh, field, VisibilitySort::Mpvo)?;
+        let settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: ert };
+        let project = || {
+            let (img, s, _) = cx.backend.project(&projector, camera, &table, "buffer", settings, &quiet)?;
+            Ok((img, s.ms, None))
+        };
+        project()?;
+        rows.push(measured(cx, cx.runs, id, "GPU projection, MPVO".into(), "GPU cell projection (128x128x64 table)", setup, &reference, &project)?);
+    }
     // Cell projection with the same table: exact (MPVO) and the two classic approximations.
     for (method, sort, interpolation) in [
         ("projection, MPVO", VisibilitySort::Mpvo, Interpolation::Perspective),
@@ -322,7 +333,7 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
 }
 
 /// The series of the charts: family, colour.
-const FAMILIES: [(&str, plotters::style::RGBColor); 7] = [
+const FAMILIES: [(&str, plotters::style::RGBColor); 8] = [
     ("post-classification sampling", plotters::style::RGBColor(214, 39, 40)),
     ("pre-integration table", plotters::style::RGBColor(31, 119, 180)),
     ("GPU, table in a buffer", plotters::style::RGBColor(148, 103, 189)),
@@ -330,6 +341,7 @@ const FAMILIES: [(&str, plotters::style::RGBColor); 7] = [
     ("GPU, table in an f32 texture", plotters::style::RGBColor(188, 189, 34)),
     ("default", plotters::style::RGBColor(0, 0, 0)),
     ("cell projection (128x128x64 table)", plotters::style::RGBColor(44, 160, 44)),
+    ("GPU cell projection (128x128x64 table)", plotters::style::RGBColor(140, 86, 75)),
 ];
 
 /// Tick labels a reader can read: milliseconds as plain numbers, errors as powers of ten.
@@ -368,6 +380,7 @@ fn short_label(method: &str) -> String {
         .replace("GPU texture-", "tex ")
         .replace("pre-integrated ", "")
         .replace(", early termination 0.99", " ert")
+        .replace("GPU projection, ", "GPU proj ")
         .replace("projection, ", "proj ")
         .replace("linear interpolation", "linear")
         .replace("centroid sort", "centroid")
