@@ -218,11 +218,19 @@ fn backend_gpu_without_an_adapter_says_what_to_install_and_auto_falls_back_sayin
     assert!(err.contains("cell projection with isosurfaces or --context layers") && err.contains("runs on the CPU only"), "{err}");
 }
 
-#[test]
-fn render_on_the_gpu_reports_the_adapter_and_the_cpu_stats_keys() {
+/// Whether a GPU adapter opens (where none does, and CI did not ask for one, GPU tests skip).
+fn gpu_opens() -> bool {
     if tetvr(&["devices"]).0 != 0 {
         assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set but no adapter opens");
         eprintln!("skipped: no GPU adapter");
+        return false;
+    }
+    true
+}
+
+#[test]
+fn render_on_the_gpu_reports_the_adapter_and_the_cpu_stats_keys() {
+    if !gpu_opens() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -453,9 +461,7 @@ fn bench_all_scenes_writes_a_row_per_scene_and_configuration_with_provenance_and
 
 #[test]
 fn projection_on_the_gpu_reports_the_adapter_and_the_cpu_projectors_stats_keys() {
-    if tetvr(&["devices"]).0 != 0 {
-        assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set but no adapter opens");
-        eprintln!("skipped: no GPU adapter");
+    if !gpu_opens() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -102,3 +102,81 @@ impl Timer {
         t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 * 1e-6
     }
 }
+
+/// A frame's outputs on the device, the same for every stage: the image (RGBA f32 per pixel), a
+/// block of counters, and the buffer both come back through with the pass's timestamps.
+pub(crate) struct FrameOutput {
+    pub image: wgpu::Buffer,
+    pub counters: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    width: u32,
+    height: u32,
+    counter_bytes: u64,
+    pub timer: Option<Timer>,
+}
+
+impl FrameOutput {
+    pub fn new<C: bytemuck::Pod>(gpu: &GpuContext, width: u32, height: u32, counters: &C) -> Result<FrameOutput> {
+        let image_bytes = width as u64 * height as u64 * 16;
+        check_size(gpu, "the image", image_bytes)?;
+        let counter_bytes = std::mem::size_of::<C>() as u64;
+        let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu))?;
+        scoped(gpu, "allocating the frame's buffers", || {
+            let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+            FrameOutput {
+                image: gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("image"), size: image_bytes, usage, mapped_at_creation: false }),
+                counters: gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("counters"), contents: bytemuck::bytes_of(counters), usage }),
+                readback: gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("readback"),
+                    size: image_bytes + counter_bytes + Timer::BYTES,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                width,
+                height,
+                counter_bytes,
+                timer,
+            }
+        })
+    }
+
+    fn image_bytes(&self) -> u64 {
+        self.width as u64 * self.height as u64 * 16
+    }
+
+    /// The copies into the read-back buffer, after the frame's passes.
+    pub fn copy_out(&self, encoder: &mut wgpu::CommandEncoder) {
+        let image_bytes = self.image_bytes();
+        encoder.copy_buffer_to_buffer(&self.image, 0, &self.readback, 0, image_bytes);
+        encoder.copy_buffer_to_buffer(&self.counters, 0, &self.readback, image_bytes, self.counter_bytes);
+        if let Some(t) = &self.timer {
+            t.resolve(encoder, &self.readback, image_bytes + self.counter_bytes);
+        }
+    }
+
+    /// Wait for the frame and read back the image, the counters and the pass's milliseconds.
+    pub fn read<C: bytemuck::Pod>(self, gpu: &GpuContext) -> Result<(crate::image::Image, C, Option<f64>)> {
+        let (image_bytes, counter_bytes) = (self.image_bytes() as usize, self.counter_bytes as usize);
+        let bytes = map_read(gpu, &self.readback)?;
+        let mut image = crate::image::Image::new(self.width, self.height);
+        image.pixels.copy_from_slice(bytemuck::cast_slice(&bytes[..image_bytes]));
+        let counts: C = bytemuck::pod_read_unaligned(&bytes[image_bytes..image_bytes + counter_bytes]);
+        let ms = self.timer.as_ref().map(|t| t.ms(gpu, &bytes[image_bytes + counter_bytes..]));
+        drop(bytes);
+        self.readback.unmap();
+        Ok((image, counts, ms))
+    }
+}
+
+/// The compute pipeline of `source`'s `entry`, compiled on first use and kept in `cache` (a driver may
+/// take seconds to compile: lavapipe does).
+pub(crate) fn cached_pipeline<'g>(gpu: &'g GpuContext, cache: &'g std::sync::OnceLock<wgpu::ComputePipeline>, file: &str, entry: &str, source: impl FnOnce() -> String) -> Result<&'g wgpu::ComputePipeline> {
+    if let Some(p) = cache.get() {
+        return Ok(p);
+    }
+    let module = scoped(gpu, &format!("compiling {file}"), || gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(file), source: wgpu::ShaderSource::Wgsl(source().into()) }))?;
+    let pipeline = scoped(gpu, &format!("building the {entry} pipeline"), || {
+        gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: None, module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
+    })?;
+    Ok(cache.get_or_init(|| pipeline))
+}

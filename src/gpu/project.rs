@@ -5,8 +5,8 @@
 //! 16 x 16 pixel tiles (`Projector::bin`); the shader draws one tile per workgroup. The mesh (positions
 //! and values, tet indices) is uploaded once; each frame uploads the screen vertices and the bins.
 
-use super::common::{check_size, map_read, scoped, storage, Timer};
-use super::table::{GpuTable, TableBinding, TableKind};
+use super::common::{cached_pipeline, scoped, storage, FrameOutput, Timer};
+use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
@@ -103,46 +103,26 @@ impl<'a> GpuProjector<'a> {
         let binned = chunks.iter().fold([0u64; 3], |acc, (_, c)| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
         let prepare_ms = begin.elapsed().as_secs_f64() * 1e3;
 
-        let pixels = camera.width as u64 * camera.height as u64;
-        let image_bytes = pixels * 16;
-        check_size(gpu, "the image", image_bytes)?;
+        let output = FrameOutput::new(gpu, camera.width, camera.height, &ProjectCounters::default())?;
         let screen = storage(gpu, "the screen vertices", &prepared.screen)?;
         let bin_buffer = storage(gpu, "the tile bins", &bins)?;
         let frame = frame(camera, mesh.origin(), table, settings, tiles_x, self.projector.field().association);
-        let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu))?;
-        let (frame_buffer, image, counters, readback) = scoped(gpu, "allocating the frame's buffers", || {
-            let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
-            (
-                gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("frame"), contents: bytemuck::bytes_of(&frame), usage: wgpu::BufferUsages::UNIFORM }),
-                gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("image"), size: image_bytes, usage: storage, mapped_at_creation: false }),
-                gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("counters"), contents: bytemuck::bytes_of(&ProjectCounters::default()), usage: storage }),
-                gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("readback"),
-                    size: image_bytes + 32 + Timer::BYTES,
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }),
-            )
+        let frame_buffer = scoped(gpu, "allocating the frame's uniform", || {
+            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("frame"), contents: bytemuck::bytes_of(&frame), usage: wgpu::BufferUsages::UNIFORM })
         })?;
         // Dispatches in slices of PASS_ENTRIES of each tile's list (shaders/project.wgsl says why).
         let longest = (0..tiles).map(|t| bins[t + 1] - bins[t]).max().unwrap_or(0);
         let slices = longest.div_ceil(PASS_ENTRIES).max(1);
-        let pipeline = pipeline(gpu, table.kind)?;
+        let pipeline = cached_pipeline(gpu, &gpu.project_pipelines[table.kind.is_texture() as usize], "project.wgsl", "project", || shader_source(table.kind))?;
         scoped(gpu, "running the projection shader", || {
+            let buffers = [&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values, &bin_buffer];
+            let mut entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            entries.extend(table.bind_entries());
+            entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
             let slice_buffers: Vec<wgpu::Buffer> = (0..slices)
                 .map(|k| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("slice"), contents: bytemuck::bytes_of(&[k, 0u32, 0, 0]), usage: wgpu::BufferUsages::UNIFORM }))
                 .collect();
-            let buffers = [&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values, &bin_buffer];
-            let mut entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
-            match &table.binding {
-                TableBinding::Buffer(b) => entries.push(wgpu::BindGroupEntry { binding: 7, resource: b.as_entire_binding() }),
-                TableBinding::Texture(view, sampler) => {
-                    entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) });
-                    entries.push(wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(sampler) });
-                }
-            }
-            entries.push(wgpu::BindGroupEntry { binding: 8, resource: image.as_entire_binding() });
-            entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
             let layout = pipeline.get_bind_group_layout(0);
             let groups: Vec<wgpu::BindGroup> = slice_buffers
                 .iter()
@@ -155,27 +135,17 @@ impl<'a> GpuProjector<'a> {
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("project") });
             {
                 // Dispatches of one pass run in order, each seeing the image the last one wrote.
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("project"), timestamp_writes: timer.as_ref().map(Timer::writes) });
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("project"), timestamp_writes: output.timer.as_ref().map(Timer::writes) });
                 pass.set_pipeline(pipeline);
                 for group in &groups {
                     pass.set_bind_group(0, group, &[]);
                     pass.dispatch_workgroups(tiles_x, tiles_y, 1);
                 }
             }
-            encoder.copy_buffer_to_buffer(&image, 0, &readback, 0, image_bytes);
-            encoder.copy_buffer_to_buffer(&counters, 0, &readback, image_bytes, 32);
-            if let Some(t) = &timer {
-                t.resolve(&mut encoder, &readback, image_bytes + 32);
-            }
+            output.copy_out(&mut encoder);
             gpu.queue.submit([encoder.finish()]);
         })?;
-        let bytes = map_read(gpu, &readback)?;
-        let mut out = Image::new(camera.width, camera.height);
-        out.pixels.copy_from_slice(bytemuck::cast_slice(&bytes[..image_bytes as usize]));
-        let counts: ProjectCounters = bytemuck::pod_read_unaligned(&bytes[image_bytes as usize..image_bytes as usize + 32]);
-        let gpu_ms = timer.map(|t| t.ms(gpu, &bytes[image_bytes as usize + 32..]));
-        drop(bytes);
-        readback.unmap();
+        let (out, counts, gpu_ms): (Image, ProjectCounters, Option<f64>) = output.read(gpu)?;
         let ms = begin.elapsed().as_secs_f64() * 1e3;
         let mut order = prepared.order_stats;
         order.order_conflicts = order.order_conflicts.or_else(|| self.projector.centroid_conflicts(&prepared.view, &prepared.screen, &prepared.order));
@@ -240,26 +210,4 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: Proje
         tiles_x,
         flags,
     }
-}
-
-/// The drawing pipeline for this kind of table, compiled on first use.
-fn pipeline(gpu: &GpuContext, table: TableKind) -> Result<&wgpu::ComputePipeline> {
-    let cached = &gpu.project_pipelines[table.is_texture() as usize];
-    if let Some(p) = cached.get() {
-        return Ok(p);
-    }
-    let module = scoped(gpu, "compiling shaders/project.wgsl", || {
-        gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("project.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source(table).into()) })
-    })?;
-    let pipeline = scoped(gpu, "building the projection pipeline", || {
-        gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("project"),
-            layout: None,
-            module: &module,
-            entry_point: Some("project"),
-            compilation_options: Default::default(),
-            cache: None,
-        })
-    })?;
-    Ok(cached.get_or_init(|| pipeline))
 }

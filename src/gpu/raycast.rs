@@ -6,8 +6,8 @@
 //! counters. Every buffer is checked against the device's limits first, so a mesh too large for one
 //! binding is refused with the sizes and the limit named, never a validation panic.
 
-use super::common::{check_size, map_read, scoped, storage, Timer};
-use super::table::{GpuTable, TableBinding, TableKind};
+use super::common::{cached_pipeline, scoped, storage, FrameOutput, Timer};
+use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::Camera;
 use crate::image::Image;
@@ -144,8 +144,6 @@ impl<'a> GpuRaycaster<'a> {
         let gpu = self.gpu;
         let begin = Instant::now();
         let pixels = camera.width as u64 * camera.height as u64;
-        let image_bytes = pixels * 16;
-        check_size(gpu, "the image", image_bytes)?;
         let start = match eye_start(self.mesh, camera) {
             Start::Inside { tet, weights } => Some((tet, self.mesh.tets()[tet as usize], weights)),
             Start::Outside => None,
@@ -163,58 +161,30 @@ impl<'a> GpuRaycaster<'a> {
             _pad: [0; 2],
             isos,
         };
-        let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu))?;
-        let (camera_buffer, params_buffer, image, counters, readback) = scoped(gpu, "allocating the frame's buffers", || {
+        let output = FrameOutput::new(gpu, camera.width, camera.height, &WalkCounters::default())?;
+        let (camera_buffer, params_buffer) = scoped(gpu, "allocating the frame's uniforms", || {
             let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
-            let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
-            (
-                uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))),
-                uniform("walk", bytemuck::bytes_of(&params)),
-                gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("image"), size: image_bytes, usage: storage, mapped_at_creation: false }),
-                gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("counters"), contents: bytemuck::bytes_of(&WalkCounters::default()), usage: storage }),
-                gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("readback"),
-                    size: image_bytes + 16 + Timer::BYTES,
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }),
-            )
+            (uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))), uniform("walk", bytemuck::bytes_of(&params)))
         })?;
         let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
-        let pipeline = pipeline(gpu, table.kind)?;
+        let pipeline = cached_pipeline(gpu, &gpu.raycast_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast", || shader_source(table.kind))?;
         scoped(gpu, "running the raycast shader", || {
             let mut entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
-            match &table.binding {
-                TableBinding::Buffer(b) => entries.push(wgpu::BindGroupEntry { binding: 7, resource: b.as_entire_binding() }),
-                TableBinding::Texture(view, sampler) => {
-                    entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) });
-                    entries.push(wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(sampler) });
-                }
-            }
-            entries.push(wgpu::BindGroupEntry { binding: 8, resource: image.as_entire_binding() });
-            entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
+            entries.extend(table.bind_entries());
+            entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast") });
             {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("raycast"), timestamp_writes: timer.as_ref().map(Timer::writes) });
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("raycast"), timestamp_writes: output.timer.as_ref().map(Timer::writes) });
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &bind_group, &[]);
                 pass.dispatch_workgroups(camera.width.div_ceil(8), camera.height.div_ceil(8), 1);
             }
-            encoder.copy_buffer_to_buffer(&image, 0, &readback, 0, image_bytes);
-            encoder.copy_buffer_to_buffer(&counters, 0, &readback, image_bytes, 16);
-            if let Some(t) = &timer {
-                t.resolve(&mut encoder, &readback, image_bytes + 16);
-            }
+            output.copy_out(&mut encoder);
             gpu.queue.submit([encoder.finish()]);
         })?;
-        let bytes = map_read(gpu, &readback)?;
-        let mut out = Image::new(camera.width, camera.height);
-        out.pixels.copy_from_slice(bytemuck::cast_slice(&bytes[..image_bytes as usize]));
-        let counts: WalkCounters = bytemuck::pod_read_unaligned(&bytes[image_bytes as usize..image_bytes as usize + 16]);
-        let gpu_ms = timer.map(|t| t.ms(gpu, &bytes[image_bytes as usize + 16..]));
-        drop(bytes);
-        readback.unmap();
+        let (out, counts, gpu_ms): (Image, WalkCounters, Option<f64>) = output.read(gpu)?;
         let ms = begin.elapsed().as_secs_f64() * 1e3;
         let steps = counts.tet_steps();
         let render = RenderStats {
@@ -240,31 +210,10 @@ impl<'a> GpuRaycaster<'a> {
     }
 }
 
-/// The walk's pipeline for this kind of table, compiled on first use.
-fn pipeline(gpu: &GpuContext, table: TableKind) -> Result<&wgpu::ComputePipeline> {
-    let cached = &gpu.raycast_pipelines[table.is_texture() as usize];
-    if let Some(p) = cached.get() {
-        return Ok(p);
-    }
-    let module = scoped(gpu, "compiling shaders/raycast.wgsl", || {
-        gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("raycast.wgsl"), source: wgpu::ShaderSource::Wgsl(shader_source(table).into()) })
-    })?;
-    let pipeline = scoped(gpu, "building the raycast pipeline", || {
-        gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("raycast"),
-            layout: None,
-            module: &module,
-            entry_point: Some("raycast"),
-            compilation_options: Default::default(),
-            cache: None,
-        })
-    })?;
-    Ok(cached.get_or_init(|| pipeline))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use super::super::common::map_read;
     use crate::layout::*;
     use crate::project::screen::ScreenVertex;
     use std::mem::{offset_of, size_of};

@@ -64,6 +64,18 @@ impl GpuTable {
         self.kind
     }
 
+    /// The bind-group entries of the table: binding 7, and the sampler at 10 for a texture (what
+    /// `shaders/common/table_buffer.wgsl` and `table_texture.wgsl` declare).
+    pub(crate) fn bind_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
+        match &self.binding {
+            TableBinding::Buffer(b) => vec![wgpu::BindGroupEntry { binding: 7, resource: b.as_entire_binding() }],
+            TableBinding::Texture(view, sampler) => vec![
+                wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) },
+                wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(sampler) },
+            ],
+        }
+    }
+
     pub(crate) fn bytes(&self) -> u64 {
         match &self.binding {
             TableBinding::Buffer(b) => b.size(),
