@@ -1,8 +1,8 @@
-// Twin of the CPU projector's drawing: Projector::draw of src/project/mod.rs, `classify` of
-// src/project/classify.rs and the rasterizer of src/project/raster.rs, with the same names. The
-// CPU prepares the frame as it does for itself (screen vertices, the MPVO or centroid order, tets
-// binned into 16 x 16 tiles in that order); here one workgroup draws one tile, one invocation per
-// pixel, walking the tile's tets front to back. What differs, and why:
+// Twin of the CPU projector's drawing: Projector::draw of src/project/mod.rs and the rasterizer of
+// src/project/raster.rs, with the same names. The CPU prepares the frame as it does for itself (screen
+// vertices, the MPVO or centroid order, tets binned into 16 x 16 tiles in that order); the first pass
+// (project_classify.wgsl) classifies every tet once; here one workgroup draws one tile, one invocation
+// per pixel, walking the tile's tets front to back. What differs, and why:
 // * each invocation tests its own pixel against a tet's 3 or 4 triangles instead of filling spans
 //   row by row (the same edge crossings and ownership rule, in f32 where the CPU uses f64: pixel
 //   centres within rounding of an edge may go to the other side, still exactly once);
@@ -35,181 +35,6 @@ const PASS_ENTRIES: u32 = 2048u;
 var<workgroup> group_fragments: atomic<u32>;
 
 const CLIPPED: u32 = 0x80000000u;
-// classify::THICK: the key of a class-4 thick vertex.
-const THICK: u32 = 0xffffffffu;
-const CLASS_THREE: u32 = 0u;
-const CLASS_FOUR: u32 = 1u;
-const CLASS_FLAT: u32 = 2u;
-
-// classify::Corner.
-struct Corner {
-    x: f32,
-    y: f32,
-    key: u32,
-    z_front: f32,
-    z_back: f32,
-    s_front: f32,
-    s_back: f32,
-}
-
-// classify::Splat: up to four triangles, positively oriented.
-struct Splat {
-    t: array<array<Corner, 3>, 4>,
-    count: u32,
-    kind: u32,
-    degenerate: bool,
-}
-
-// classify::orient: twice the signed area of (a, b, c).
-fn orient(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>) -> f32 {
-    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-}
-
-fn perspective_view() -> bool {
-    return frame.perspective != 0u;
-}
-
-// classify::silhouette.
-fn silhouette(v: ScreenVertex, key: u32, s: f32) -> Corner {
-    return Corner(v.x, v.y, key, v.z, v.z, s, s);
-}
-
-// classify::on_plane for three corners: depth and scalar under screen-space weights w.
-fn on_plane3(w: vec3<f32>, z: vec3<f32>, s: vec3<f32>) -> vec2<f32> {
-    if (perspective_view()) {
-        let inv = dot(w, 1.0 / z);
-        return vec2<f32>(1.0 / inv, dot(w, s / z) / inv);
-    }
-    return vec2<f32>(dot(w, z), dot(w, s));
-}
-
-fn on_plane2(u: f32, z: vec2<f32>, s: vec2<f32>) -> vec2<f32> {
-    let w = vec2<f32>(1.0 - u, u);
-    if (perspective_view()) {
-        let inv = dot(w, 1.0 / z);
-        return vec2<f32>(1.0 / inv, dot(w, s / z) / inv);
-    }
-    return vec2<f32>(dot(w, z), dot(w, s));
-}
-
-// classify::thick: the thick vertex at (x, y) from two (depth, scalar) points on its ray.
-fn thick(x: f32, y: f32, key: u32, a: vec2<f32>, b: vec2<f32>) -> Corner {
-    if (a.x <= b.x) {
-        return Corner(x, y, key, a.x, b.x, a.y, b.y);
-    }
-    return Corner(x, y, key, b.x, a.x, b.y, a.y);
-}
-
-// split::TET_FACES.
-const TET_FACES = array<vec3<u32>, 4>(vec3<u32>(1u, 2u, 3u), vec3<u32>(0u, 3u, 2u), vec3<u32>(0u, 1u, 3u), vec3<u32>(0u, 2u, 1u));
-
-// classify::classify: a tet's 3 or 4 Shirley-Tuchman triangles around its thick vertex.
-fn classify(v: array<ScreenVertex, 4>, ids: vec4<u32>, s: vec4<f32>) -> Splat {
-    var out: Splat;
-    var p: array<vec2<f32>, 4>;
-    for (var k = 0u; k < 4u; k++) {
-        p[k] = vec2<f32>(v[k].x, v[k].y);
-    }
-    var area: array<f32, 4>;
-    var positive = 0u;
-    var negative = 0u;
-    out.degenerate = false;
-    for (var f = 0u; f < 4u; f++) {
-        let face = TET_FACES[f];
-        area[f] = orient(p[face.x], p[face.y], p[face.z]);
-        positive += u32(area[f] > 0.0);
-        negative += u32(area[f] < 0.0);
-        out.degenerate = out.degenerate || area[f] == 0.0;
-    }
-    if (positive == 0u) {
-        out.count = 0u;
-        out.kind = CLASS_FLAT;
-        return out;
-    }
-    let idv = array<u32, 4>(ids.x, ids.y, ids.z, ids.w);
-    let sv = array<f32, 4>(s.x, s.y, s.z, s.w);
-    var corners: array<Corner, 4>;
-    for (var k = 0u; k < 4u; k++) {
-        corners[k] = silhouette(v[k], idv[k], sv[k]);
-    }
-    var hull_sign: f32;
-    if (positive == 1u || negative == 1u) {
-        // The lone face's opposite vertex i projects inside (or on the border of) face (j, k, l).
-        let lone_positive = positive == 1u;
-        var i = 0u;
-        for (var f = 0u; f < 4u; f++) {
-            if ((lone_positive && area[f] > 0.0) || (!lone_positive && area[f] < 0.0)) {
-                i = f;
-                break;
-            }
-        }
-        let face = TET_FACES[i];
-        let j = face.x;
-        let k = face.y;
-        let l = face.z;
-        let a = area[i];
-        let w = clamp(vec3<f32>(orient(p[i], p[k], p[l]) / a, orient(p[j], p[i], p[l]) / a, orient(p[j], p[k], p[i]) / a), vec3<f32>(0.0), vec3<f32>(1.0));
-        let opposite = on_plane3(w / (w.x + w.y + w.z), vec3<f32>(v[j].z, v[k].z, v[l].z), vec3<f32>(sv[j], sv[k], sv[l]));
-        let t = thick(v[i].x, v[i].y, idv[i], vec2<f32>(v[i].z, sv[i]), opposite);
-        out.t[0] = array<Corner, 3>(t, corners[j], corners[k]);
-        out.t[1] = array<Corner, 3>(t, corners[k], corners[l]);
-        out.t[2] = array<Corner, 3>(t, corners[l], corners[j]);
-        out.count = 3u;
-        out.kind = CLASS_THREE;
-        hull_sign = a;
-    } else {
-        // 2:2. The positive faces c, d (the faces opposite those vertices) share the edge (a, b).
-        var c = 4u;
-        var d = 4u;
-        for (var f = 0u; f < 4u; f++) {
-            if (area[f] > 0.0) {
-                if (c == 4u) {
-                    c = f;
-                } else if (d == 4u) {
-                    d = f;
-                }
-            }
-        }
-        var a = 4u;
-        var b = 4u;
-        for (var k = 0u; k < 4u; k++) {
-            if (k != c && k != d) {
-                if (a == 4u) {
-                    a = k;
-                } else {
-                    b = k;
-                }
-            }
-        }
-        let da = orient(p[c], p[d], p[a]);
-        let db = orient(p[c], p[d], p[b]);
-        let dc = orient(p[a], p[b], p[c]);
-        let dd = orient(p[a], p[b], p[d]);
-        let u = clamp(da / (da - db), 0.0, 1.0);
-        let tt = clamp(dc / (dc - dd), 0.0, 1.0);
-        let x = p[a].x + u * (p[b].x - p[a].x);
-        let y = p[a].y + u * (p[b].y - p[a].y);
-        let on_ab = on_plane2(u, vec2<f32>(v[a].z, v[b].z), vec2<f32>(sv[a], sv[b]));
-        let on_cd = on_plane2(tt, vec2<f32>(v[c].z, v[d].z), vec2<f32>(sv[c], sv[d]));
-        let xc = thick(x, y, THICK, on_ab, on_cd);
-        out.t[0] = array<Corner, 3>(xc, corners[a], corners[c]);
-        out.t[1] = array<Corner, 3>(xc, corners[c], corners[b]);
-        out.t[2] = array<Corner, 3>(xc, corners[b], corners[d]);
-        out.t[3] = array<Corner, 3>(xc, corners[d], corners[a]);
-        out.count = 4u;
-        out.kind = CLASS_FOUR;
-        hull_sign = orient(p[a], p[c], p[b]);
-    }
-    if (hull_sign < 0.0) {
-        for (var n = 0u; n < out.count; n++) {
-            let second = out.t[n][1];
-            out.t[n][1] = out.t[n][2];
-            out.t[n][2] = second;
-        }
-    }
-    return out;
-}
-
 // raster::Edge::new and Edge::limit at one pixel centre: whether (px, py) is on the triangle's side
 // of the edge a -> b, by the crossing computed from the edge's lower-keyed end (so the triangle on
 // the other side computes the same crossing) and the ownership rule for centres exactly on it.
@@ -377,15 +202,32 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
             covered = seg.z > 0.0;
         } else {
             let v = array<ScreenVertex, 4>(screen[ids.x], screen[ids.y], screen[ids.z], screen[ids.w]);
-            let splat = classify(v, ids, s);
+            let rec = splats[t];
+            let count = (rec.code >> 8u) & 7u;
             if (lid == 0u && first_tile(v) == tile) {
-                atomicAdd(&counters[select(select(3u, 1u, splat.kind == CLASS_FOUR), 0u, splat.kind == CLASS_THREE)], 1u);
-                if (splat.degenerate) {
+                // Three-, four-triangle, degenerate and flat tets, each once (in its first tile).
+                if (count == 0u) {
+                    atomicAdd(&counters[3], 1u);
+                } else {
+                    atomicAdd(&counters[select(0u, 1u, (rec.code & (1u << 11u)) != 0u)], 1u);
+                }
+                if ((rec.code & (1u << 12u)) != 0u) {
                     atomicAdd(&counters[2], 1u);
                 }
             }
-            for (var n = 0u; n < splat.count; n++) {
-                let tri = splat.t[n];
+            let idv = array<u32, 4>(ids.x, ids.y, ids.z, ids.w);
+            let sv = array<f32, 4>(s.x, s.y, s.z, s.w);
+            let apex = Corner(rec.thick_xy.x, rec.thick_xy.y, rec.thick_key, rec.thick_z.x, rec.thick_z.y, rec.thick_s.x, rec.thick_s.y);
+            let swapped = (rec.code & (1u << 13u)) != 0u;
+            for (var n = 0u; n < count; n++) {
+                let i = (rec.code >> (2u * n)) & 3u;
+                let j = (rec.code >> (2u * ((n + 1u) % count))) & 3u;
+                let ci = silhouette(v[i], idv[i], sv[i]);
+                let cj = silhouette(v[j], idv[j], sv[j]);
+                var tri = array<Corner, 3>(apex, ci, cj);
+                if (swapped) {
+                    tri = array<Corner, 3>(apex, cj, ci);
+                }
                 let area = orient(vec2<f32>(tri[0].x, tri[0].y), vec2<f32>(tri[1].x, tri[1].y), vec2<f32>(tri[2].x, tri[2].y));
                 // Zero, negative or NaN area covers nothing.
                 if (!(area > 0.0)) {

@@ -12,8 +12,8 @@ pub struct GpuContext {
     /// Compiled once per device: a driver may take seconds to compile the walk (lavapipe does).
     /// The walk reading its table from a buffer, and from a texture.
     pub(crate) raycast_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
-    /// The projector's drawing, likewise.
-    pub(crate) project_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
+    /// The projector's classification and drawing, likewise.
+    pub(crate) project_pipelines: [[std::sync::OnceLock<wgpu::ComputePipeline>; 2]; 2],
 }
 
 fn instance() -> wgpu::Instance {

@@ -42,16 +42,22 @@ pub struct GpuProjector<'a> {
     vertices: wgpu::Buffer,
     tets: wgpu::Buffer,
     cell_values: wgpu::Buffer,
+    /// Each tet's classification (shaders/project_classify.wgsl's SplatRecord), rewritten every frame.
+    splats: wgpu::Buffer,
     mesh_bytes: u64,
     upload_ms: f64,
 }
 
-/// The shader: the shared layouts and stages, then the drawing.
+/// Bytes of one tet's classification (shaders/project_classify.wgsl's SplatRecord).
+const SPLAT_RECORD_BYTES: u64 = 32;
+
+/// The shaders: the shared layouts and stages, the classification, then the drawing.
 pub fn shader_source(table: TableKind) -> String {
     [
         include_str!("../../shaders/common/layout.wgsl"),
         include_str!("../../shaders/common/preintegration.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
+        include_str!("../../shaders/project_classify.wgsl"),
         include_str!("../../shaders/project.wgsl"),
     ]
     .join("\n")
@@ -69,13 +75,23 @@ impl<'a> GpuProjector<'a> {
         let point_field = field.association == Association::Point;
         let vertices: Vec<WalkVertex> = mesh.positions().iter().enumerate().map(|(i, &position)| WalkVertex { position, value: if point_field { field.values[i] } else { 0.0 } }).collect();
         let cell_values: &[f32] = if point_field { &[] } else { &field.values };
+        // The drawing pass reads nine storage buffers (the walk reads eight).
+        if gpu.limits.max_storage_buffers_per_shader_stage < 9 {
+            return Err(Error::Gpu(format!("{}: GPU projection needs 9 storage buffers per shader stage, the adapter allows {}: use --backend cpu", gpu.describe(), gpu.limits.max_storage_buffers_per_shader_stage)));
+        }
+        let splat_bytes = mesh.tet_count() as u64 * SPLAT_RECORD_BYTES;
+        super::common::check_size(gpu, "the tets' classifications (32 bytes per tet)", splat_bytes)?;
+        let splats = scoped(gpu, "allocating the tets' classifications", || {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("splats"), size: splat_bytes.max(SPLAT_RECORD_BYTES), usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false })
+        })?;
         let out = GpuProjector {
             gpu,
             projector,
+            splats,
             vertices: storage(gpu, "the vertices", &vertices)?,
             tets: storage(gpu, "the tets", mesh.tets())?,
             cell_values: storage(gpu, "the cell field", cell_values)?,
-            mesh_bytes: (std::mem::size_of_val(vertices.as_slice()) + std::mem::size_of_val(mesh.tets()) + std::mem::size_of_val(cell_values)) as u64,
+            mesh_bytes: (std::mem::size_of_val(vertices.as_slice()) + std::mem::size_of_val(mesh.tets()) + std::mem::size_of_val(cell_values)) as u64 + splat_bytes,
             upload_ms: 0.0,
         };
         Ok(GpuProjector { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
@@ -113,10 +129,16 @@ impl<'a> GpuProjector<'a> {
         // Dispatches in slices of PASS_ENTRIES of each tile's list (shaders/project.wgsl says why).
         let longest = (0..tiles).map(|t| bins[t + 1] - bins[t]).max().unwrap_or(0);
         let slices = longest.div_ceil(PASS_ENTRIES).max(1);
-        let pipeline = cached_pipeline(gpu, &gpu.project_pipelines[table.kind.is_texture() as usize], "project.wgsl", "project", || shader_source(table.kind))?;
-        scoped(gpu, "running the projection shader", || {
-            let buffers = [&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values, &bin_buffer];
-            let mut entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+        let texture = table.kind.is_texture() as usize;
+        let classify = cached_pipeline(gpu, &gpu.project_pipelines[texture][0], "project_classify.wgsl", "classify_tets", || shader_source(table.kind))?;
+        let pipeline = cached_pipeline(gpu, &gpu.project_pipelines[texture][1], "project.wgsl", "project", || shader_source(table.kind))?;
+        scoped(gpu, "running the projection shaders", || {
+            let buffers = [&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values];
+            let mut shared: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            shared.push(wgpu::BindGroupEntry { binding: 12, resource: self.splats.as_entire_binding() });
+            let classify_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("classify"), layout: &classify.get_bind_group_layout(0), entries: &shared });
+            let mut entries = shared.clone();
+            entries.push(wgpu::BindGroupEntry { binding: 5, resource: bin_buffer.as_entire_binding() });
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
@@ -136,6 +158,10 @@ impl<'a> GpuProjector<'a> {
             {
                 // Dispatches of one pass run in order, each seeing the image the last one wrote.
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("project"), timestamp_writes: output.timer.as_ref().map(Timer::writes) });
+                // Classify every tet once, then draw the tiles in slices (dispatches run in order).
+                pass.set_pipeline(classify);
+                pass.set_bind_group(0, &classify_group, &[]);
+                pass.dispatch_workgroups((mesh.tet_count() as u32).div_ceil(64), 1, 1);
                 pass.set_pipeline(pipeline);
                 for group in &groups {
                     pass.set_bind_group(0, group, &[]);
