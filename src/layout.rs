@@ -251,6 +251,18 @@ const _: () = {
     assert!(size_of::<ProjectCounters>() == 32);
 };
 
+/// The GPU stages' vertices: positions relative to the mesh origin and the point field's values (0 for
+/// a cell field, whose values go in `cell_values`).
+pub fn walk_vertices(mesh: &crate::TetMesh, field: &crate::Field) -> Vec<WalkVertex> {
+    let point_field = field.association == crate::Association::Point;
+    mesh.positions().iter().enumerate().map(|(i, &position)| WalkVertex { position, value: if point_field { field.values[i] } else { 0.0 } }).collect()
+}
+
+/// A cell field's values, per tet, for the GPU stages (none for a point field).
+pub fn cell_values(field: &crate::Field) -> &[f32] {
+    if field.association == crate::Association::Cell { &field.values } else { &[] }
+}
+
 /// The walk cells of a mesh: for each tet the XOR of its vertices and its neighbours (`FaceAdjacency`
 /// entries `4 * tet + face`, face `f` opposite vertex `f`) reordered by the rank of the opposite vertex;
 /// boundary faces carry their feature-edge masks when `features` is given.

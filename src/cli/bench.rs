@@ -156,8 +156,8 @@ fn scenes(args: &Args) -> anyhow::Result<Vec<(String, Scene)>> {
     if args.scenes != "all" {
         return Ok(vec![(name, base)]);
     }
-    let mut spiked = args.scene.load()?;
-    spiked.tf = tetvr::stability::cases::spikes(spiked.range, spiked.opacity_unit * 8.0, 0.02);
+    // The same mesh and view under a transfer function of narrow spikes (loaded once, not again).
+    let spiked = Scene { tf: tetvr::stability::cases::spikes(base.range, base.opacity_unit * 8.0, 0.02), ..base.clone() };
     let mut out = vec![(name.clone(), base), (format!("{name}, opacity spikes 2% wide"), spiked)];
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
     for (file, field, label) in [("post.vtk", "Pressure", "post.vtk"), ("kiefer/dataset.vtu", "Equivalent (von-Mises) Stress (psi)", "kiefer")] {

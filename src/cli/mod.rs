@@ -87,6 +87,7 @@ pub fn run() -> anyhow::Result<()> {
 }
 
 /// The mesh a command works on: a file, or the built-in default scene when none is given.
+#[derive(Clone)]
 pub struct Input {
     pub label: String,
     pub mesh: TetMesh,

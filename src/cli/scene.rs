@@ -120,6 +120,7 @@ fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &tetvr::Field, log:
 }
 
 /// A loaded scene: the mesh, which field, its range, the transfer function and the camera.
+#[derive(Clone)]
 pub struct Scene {
     pub input: Input,
     pub field: String,

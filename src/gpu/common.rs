@@ -180,3 +180,8 @@ pub(crate) fn cached_pipeline<'g>(gpu: &'g GpuContext, cache: &'g std::sync::Onc
     })?;
     Ok(cache.get_or_init(|| pipeline))
 }
+
+/// Bind-group entries for `buffers` at bindings 0, 1, 2, ... (each stage's leading bindings).
+pub(crate) fn numbered_entries<'b>(buffers: &[&'b wgpu::Buffer]) -> Vec<wgpu::BindGroupEntry<'b>> {
+    buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect()
+}

@@ -5,16 +5,15 @@
 //! 16 x 16 pixel tiles (`Projector::bin`); the shader draws one tile per workgroup. The mesh (positions
 //! and values, tet indices) is uploaded once; each frame uploads the screen vertices and the bins.
 
-use super::common::{cached_pipeline, scoped, storage, FrameOutput, Timer};
+use super::common::{cached_pipeline, numbered_entries, scoped, storage, FrameOutput, Timer};
 use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
-use crate::layout::{self, ProjectCounters, ProjectFrame, WalkVertex, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
+use crate::layout::{self, ProjectCounters, ProjectFrame, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
 use crate::mesh::Association;
 use crate::project::{Interpolation, ProjectSettings, ProjectStats, Projector};
 use crate::{Error, Result};
-use rayon::prelude::*;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
@@ -72,13 +71,11 @@ impl<'a> GpuProjector<'a> {
         }
         let start = Instant::now();
         let (mesh, field) = (projector.mesh(), projector.field());
-        let point_field = field.association == Association::Point;
-        let vertices: Vec<WalkVertex> = mesh.positions().iter().enumerate().map(|(i, &position)| WalkVertex { position, value: if point_field { field.values[i] } else { 0.0 } }).collect();
-        let cell_values: &[f32] = if point_field { &[] } else { &field.values };
         // The drawing pass reads nine storage buffers (the walk reads eight).
         if gpu.limits.max_storage_buffers_per_shader_stage < 9 {
             return Err(Error::Gpu(format!("{}: GPU projection needs 9 storage buffers per shader stage, the adapter allows {}: use --backend cpu", gpu.describe(), gpu.limits.max_storage_buffers_per_shader_stage)));
         }
+        let (vertices, cell_values) = (layout::walk_vertices(mesh, field), layout::cell_values(field));
         let splat_bytes = mesh.tet_count() as u64 * SPLAT_RECORD_BYTES;
         super::common::check_size(gpu, "the tets' classifications (32 bytes per tet)", splat_bytes)?;
         let splats = scoped(gpu, "allocating the tets' classifications", || {
@@ -103,20 +100,18 @@ impl<'a> GpuProjector<'a> {
         let begin = Instant::now();
         let prepared = self.projector.prepare(camera);
         let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
-        let chunk_len = prepared.order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
-        let chunks: Vec<_> = prepared.order.par_chunks(chunk_len).map(|chunk| self.projector.bin(chunk, &prepared.screen, &prepared.view, PROJECT_TILE, tiles_x, tiles_y)).collect();
+        let binned = self.projector.bin_order(&prepared.order, &prepared.screen, &prepared.view, PROJECT_TILE, tiles_x, tiles_y);
         // The bins as one buffer: tiles + 1 offsets, then every tile's tets in drawing order.
         let tiles = (tiles_x * tiles_y) as usize;
-        let mut bins: Vec<u32> = Vec::with_capacity(tiles + 1 + chunks.iter().map(|(b, _)| b.iter().map(Vec::len).sum::<usize>()).sum::<usize>());
+        let mut bins: Vec<u32> = Vec::with_capacity(tiles + 1 + binned.entries());
         bins.resize(tiles + 1, 0);
         for tile in 0..tiles {
             bins[tile] = bins.len() as u32;
-            for (chunk, _) in &chunks {
+            for chunk in &binned.chunks {
                 bins.extend_from_slice(&chunk[tile]);
             }
         }
         bins[tiles] = bins.len() as u32;
-        let binned = chunks.iter().fold([0u64; 3], |acc, (_, c)| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
         let prepare_ms = begin.elapsed().as_secs_f64() * 1e3;
 
         let output = FrameOutput::new(gpu, camera.width, camera.height, &ProjectCounters::default())?;
@@ -133,8 +128,7 @@ impl<'a> GpuProjector<'a> {
         let classify = cached_pipeline(gpu, &gpu.project_pipelines[texture][0], "project_classify.wgsl", "classify_tets", || shader_source(table.kind))?;
         let pipeline = cached_pipeline(gpu, &gpu.project_pipelines[texture][1], "project.wgsl", "project", || shader_source(table.kind))?;
         scoped(gpu, "running the projection shaders", || {
-            let buffers = [&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values];
-            let mut shared: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            let mut shared = numbered_entries(&[&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values]);
             shared.push(wgpu::BindGroupEntry { binding: 12, resource: self.splats.as_entire_binding() });
             let classify_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("classify"), layout: &classify.get_bind_group_layout(0), entries: &shared });
             let mut entries = shared.clone();
@@ -185,9 +179,9 @@ impl<'a> GpuProjector<'a> {
             order,
             draw_ms: ms - prepare_ms,
             tets,
-            culled_tets: binned[0],
-            empty_tets: binned[1],
-            clipped_tets: binned[2],
+            culled_tets: binned.counts[0],
+            empty_tets: binned.counts[1],
+            clipped_tets: binned.counts[2],
             three_triangle_tets: counts.three as u64,
             four_triangle_tets: counts.four as u64,
             flat_tets: counts.flat as u64,

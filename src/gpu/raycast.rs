@@ -6,12 +6,12 @@
 //! counters. Every buffer is checked against the device's limits first, so a mesh too large for one
 //! binding is refused with the sizes and the limit named, never a validation panic.
 
-use super::common::{cached_pipeline, scoped, storage, FrameOutput, Timer};
+use super::common::{cached_pipeline, numbered_entries, scoped, storage, FrameOutput, Timer};
 use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::Camera;
 use crate::image::Image;
-use crate::layout::{self, BoundaryFace, IsoLayerLayout, WalkCamera, WalkCounters, WalkParams, WalkVertex};
+use crate::layout::{self, BoundaryFace, IsoLayerLayout, WalkCamera, WalkCounters, WalkParams};
 use crate::mesh::split::TET_FACES;
 use crate::mesh::Association;
 use crate::optics::context::ContextKind;
@@ -77,12 +77,7 @@ impl<'a> GpuRaycaster<'a> {
         let start = Instant::now();
         let (mesh, field, adjacency, bvh, convex, isos) = caster.parts();
         let point_field = field.association == Association::Point;
-        let vertices: Vec<WalkVertex> = mesh
-            .positions()
-            .iter()
-            .enumerate()
-            .map(|(i, &position)| WalkVertex { position, value: if point_field { field.values[i] } else { 0.0 } })
-            .collect();
+        let vertices = layout::walk_vertices(mesh, field);
         let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors(), caster.feature_edges());
         let boundary: Vec<BoundaryFace> = bvh
             .faces
@@ -93,7 +88,7 @@ impl<'a> GpuRaycaster<'a> {
                 BoundaryFace { ids: TET_FACES[face].map(|k| t[k]), tet: tet as u32 }
             })
             .collect();
-        let cell_values: &[f32] = if point_field { &[] } else { &field.values };
+        let cell_values = layout::cell_values(field);
         let (lo, hi) = mesh.bounds();
         let mut flags = if convex { layout::FLAG_CONVEX } else { 0 };
         if !point_field {
@@ -169,7 +164,7 @@ impl<'a> GpuRaycaster<'a> {
         let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
         let pipeline = cached_pipeline(gpu, &gpu.raycast_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast", || shader_source(table.kind))?;
         scoped(gpu, "running the raycast shader", || {
-            let mut entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            let mut entries = numbered_entries(&buffers);
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });

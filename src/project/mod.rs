@@ -93,7 +93,21 @@ const TILE: u32 = 64;
 pub(crate) const CLIPPED: u32 = 1 << 31;
 
 /// Per-chunk binning counts: culled, empty, clipped.
-pub(crate) type BinCounts = [u64; 3];
+type BinCounts = [u64; 3];
+
+/// The order binned into tiles (`Projector::bin_order`): per chunk of the order, each tile's tets, and
+/// the culled, empty and clipped counts over all chunks.
+pub(crate) struct Binned {
+    pub chunks: Vec<Vec<Vec<u32>>>,
+    pub counts: BinCounts,
+}
+
+impl Binned {
+    /// Tet entries over all tiles (a tet in several tiles counts in each).
+    pub fn entries(&self) -> usize {
+        self.chunks.iter().map(|bins| bins.iter().map(Vec::len).sum::<usize>()).sum()
+    }
+}
 
 /// A frame's screen vertices and visibility order (`Projector::prepare`).
 pub(crate) struct Prepared {
@@ -198,8 +212,7 @@ impl<'a> Projector<'a> {
 
         let draw_start = Instant::now();
         let (tiles_x, tiles_y) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
-        let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
-        let chunks: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, &screen, &view, TILE, tiles_x, tiles_y)).collect();
+        let binned = self.bin_order(&order, &screen, &view, TILE, tiles_x, tiles_y);
         let (columns, rows) = view.length_factors();
         let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
         let context = self.face_context(camera, &view, settings.early_termination);
@@ -211,7 +224,7 @@ impl<'a> Projector<'a> {
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
                 let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO };
                 let mut counts = [0u64; 5];
-                for (bins, _) in &chunks {
+                for bins in &binned.chunks {
                     for &entry in &bins[index as usize] {
                         self.draw(entry, &screen, &view, &mut tile, &shading, context.as_ref(), index, tiles_x, &mut counts);
                     }
@@ -229,8 +242,6 @@ impl<'a> Projector<'a> {
                 counts[k] += c[k];
             }
         }
-        let binned: BinCounts = chunks.iter().fold([0; 3], |acc, (_, c)| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
-        let bin_entries: usize = chunks.iter().map(|(bins, _)| bins.iter().map(Vec::len).sum::<usize>()).sum();
         let draw_ms = draw_start.elapsed().as_secs_f64() * 1e3;
         let ms = start.elapsed().as_secs_f64() * 1e3;
         order_stats.order_conflicts = order_stats.order_conflicts.or_else(|| self.centroid_conflicts(&view, &screen, &order));
@@ -244,7 +255,7 @@ impl<'a> Projector<'a> {
             + graph_bytes
             + std::mem::size_of_val(screen.as_slice())
             + order.len() * 4
-            + bin_entries * 4
+            + binned.entries() * 4
             + table_bytes;
         let tets = self.mesh.tet_count() as u64;
         let stats = ProjectStats {
@@ -254,9 +265,9 @@ impl<'a> Projector<'a> {
             order: order_stats,
             draw_ms,
             tets,
-            culled_tets: binned[0],
-            empty_tets: binned[1],
-            clipped_tets: binned[2],
+            culled_tets: binned.counts[0],
+            empty_tets: binned.counts[1],
+            clipped_tets: binned.counts[2],
             three_triangle_tets: counts[0],
             four_triangle_tets: counts[1],
             flat_tets: counts[4],
@@ -321,9 +332,18 @@ impl<'a> Projector<'a> {
         self.mesh.memory_bytes() + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes()) + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
     }
 
+    /// Bin the visibility order into `tile`-pixel square tiles, in parallel over chunks of the order (a
+    /// tile draws chunk after chunk, so its tets stay in order); the CPU's and the GPU's drawing both.
+    pub(crate) fn bin_order(&self, order: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> Binned {
+        let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
+        let binned: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, screen, view, tile, tiles_x, tiles_y)).collect();
+        let counts = binned.iter().fold([0; 3], |acc, (_, c)| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
+        Binned { chunks: binned.into_iter().map(|(bins, _)| bins).collect(), counts }
+    }
+
     /// Bin one chunk of the order into `tile`-pixel square tiles (keeping the order within each tile);
     /// counts culled, empty and clipped tets.
-    pub(crate) fn bin(&self, chunk: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
+    fn bin(&self, chunk: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
         let mut bins = vec![Vec::new(); (tiles_x * tiles_y) as usize];
         let mut counts = [0u64; 3];
         for &t in chunk {
