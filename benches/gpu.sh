@@ -74,9 +74,9 @@ for c in cells:
     shader_s = f"{shader:.2f}" if shader else "-"
     print(f"| {g['tets']:,} | {g['ms']:.2f} ({g.get('median_ms', g['ms']):.2f}) | {shader_s} | {1e3 / t:.1f} | {g['rays'] / t / 1e3:.1f} | {g['tet_steps'] / 1e6:.1f} "
           f"| {g['lost_rays']} | {g['stuck_rays']} | {g['device_bytes_per_tet']:.1f} | {g['upload_ms']:.0f} | {cpu_ms} | {err} |")
-print(f"\nGPU cell projection, {size}: the order and the bins made on the CPU (prepare ms), then drawn on the GPU\n")
-print("| tets | order | frame ms (median) | prepare ms | sort ms | shader ms | M tets/s (shader) | fragments | device B/tet | CPU ms | GPU vs CPU RMSE / max |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+print(f"\nGPU cell projection, {size}: screen vertices (and an MPVO order) on the CPU (prepare ms); a centroid order sorted, the bins, classification and drawing on the GPU\n")
+print("| tets | order | sorted on | frame ms (median) | prepare ms | sort ms | bin ms (GPU) | shader ms | M tets/s (shader) | fragments | device B/tet | CPU ms | GPU vs CPU RMSE / max |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for c in cells:
     for sort in ["mpvo", "centroid"]:
         g, cpu, d = load(f"pgpu{sort}{c}.json"), load(f"pcpu{sort}{c}.json"), load(f"pdiff{sort}{c}.json")
@@ -87,7 +87,8 @@ for c in cells:
         cpu_ms = f"{cpu['ms']:.1f}" if cpu else "-"
         err = f"{d['rmse']:.1e} / {d['max_abs']:.1e}" if d else "-"
         shader_s = f"{shader:.2f}" if shader else "-"
-        print(f"| {g['tets']:,} | {sort} | {g['ms']:.1f} ({g.get('median_ms', g['ms']):.1f}) | {g['prepare_ms']:.1f} | {g['sort_ms']:.1f} | {shader_s} | {g['tets'] / t / 1e3:.1f} "
+        bin_s = f"{g['bin_gpu_ms']:.2f}" if g.get("bin_gpu_ms") is not None else "-"
+        print(f"| {g['tets']:,} | {sort} | {g['sorted_on']} | {g['ms']:.1f} ({g.get('median_ms', g['ms']):.1f}) | {g['prepare_ms']:.1f} | {g['sort_ms']:.2f} | {bin_s} | {shader_s} | {g['tets'] / t / 1e3:.1f} "
               f"| {g['fragments']:,} | {g['device_bytes_per_tet']:.1f} | {cpu_ms} | {err} |")
 EOF
 else

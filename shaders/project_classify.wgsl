@@ -167,8 +167,9 @@ struct SplatRecord {
 @group(0) @binding(12) var<storage, read_write> splats: array<SplatRecord>;
 
 @compute @workgroup_size(64)
-fn classify_tets(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let t = gid.x;
+fn classify_tets(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    // Workgroups numbered over rows (common::dispatch_linear: more than 65535 of them past 4M tets).
+    let t = (id.y * groups.x + id.x) * 64u + lid;
     if (t >= arrayLength(&tets)) {
         return;
     }

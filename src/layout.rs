@@ -246,8 +246,77 @@ pub struct ProjectCounters {
     pub _pad: [u32; 2],
 }
 
+/// `shaders/project_bin.wgsl`'s parameters: how many ordered tets it bins, the tile rows, and how many
+/// entries `clipped` holds.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BinParams {
+    pub n: u32,
+    pub tiles_y: u32,
+    pub clipped_count: u32,
+    pub _pad: u32,
+}
+
+/// A tet with a clipped vertex, placed on the CPU (exactly, in f64: `Projector::place`) because f32 cannot
+/// bound what a near plane at 1e-9 of the view distance cuts off: sorted by `tet`, which project_bin.wgsl
+/// finds by binary search. `kind` is `BIN_CULLED`, `BIN_EMPTY` or `BIN_DRAWN`; `lo`/`hi` pack the pixel
+/// bounds as `x | y << 16`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ClippedPlacement {
+    pub tet: u32,
+    pub kind: u32,
+    pub lo: u32,
+    pub hi: u32,
+}
+
+pub const BIN_CULLED: u32 = 0;
+pub const BIN_EMPTY: u32 = 1;
+pub const BIN_DRAWN: u32 = 2;
+
+/// What project_bin.wgsl counts as `Projector::bin` does, and the longest tile list (the drawing's
+/// slices).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BinCounters {
+    pub culled: u32,
+    pub empty: u32,
+    pub clipped: u32,
+    pub longest: u32,
+}
+
+/// `shaders/sort_radix.wgsl`'s parameters for one pass: pairs, the digit's shift, blocks of
+/// `SORT_BLOCK` pairs.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SortParams {
+    pub n: u32,
+    pub shift: u32,
+    pub blocks: u32,
+    pub _pad: u32,
+}
+
+/// Pairs one `sort_radix.wgsl` workgroup sorts, and the bits of its digit.
+pub const SORT_BLOCK: u32 = 2048;
+pub const SORT_DIGIT_BITS: u32 = 4;
+
+/// `shaders/scan.wgsl`'s parameters: how many counts it scans (in blocks of `SCAN_BLOCK`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ScanParams {
+    pub n: u32,
+    pub _pad: [u32; 3],
+}
+
+pub const SCAN_BLOCK: u32 = 1024;
+
 const _: () = {
     assert!(size_of::<ProjectFrame>() == 112);
+    assert!(size_of::<BinParams>() == 16);
+    assert!(size_of::<ClippedPlacement>() == 16);
+    assert!(size_of::<BinCounters>() == 16);
+    assert!(size_of::<SortParams>() == 16);
+    assert!(size_of::<ScanParams>() == 16);
     assert!(size_of::<ProjectCounters>() == 32);
 };
 

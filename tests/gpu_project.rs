@@ -1,7 +1,8 @@
 //! The GPU projector (shaders/project.wgsl) against its CPU twin, on lavapipe in CI: the same
 //! picture within RMSE 1e-4 and max 2/255 on every fixture, the real meshes, a grid whose pixel
 //! centres lie exactly on edges and faces, a camera inside the mesh (tets across the near plane),
-//! and the same visibility statistics (the order is the CPU's). Images stay small.
+//! and the same visibility statistics (an MPVO order is the CPU's; a centroid order, sorted on the
+//! device, gives the CPU's conflict count). Images stay small.
 #![cfg(feature = "gpu")]
 
 mod common;
@@ -41,7 +42,9 @@ fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, s
     let g = &gs.project;
     eprintln!("{what}: GPU vs CPU RMSE {:.2e}, max {:.2e} at {:?}; fragments GPU {} CPU {}", d.rmse, d.max_abs, d.max_at, g.fragments, cs.fragments);
     assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{what}: {d:?}");
-    assert_eq!((g.three_triangle_tets, g.four_triangle_tets, g.clipped_tets, g.culled_tets), (cs.three_triangle_tets, cs.four_triangle_tets, cs.clipped_tets, cs.culled_tets), "{what}: tet classes");
+    assert_eq!((g.three_triangle_tets, g.four_triangle_tets, g.clipped_tets, g.culled_tets, g.empty_tets), (cs.three_triangle_tets, cs.four_triangle_tets, cs.clipped_tets, cs.culled_tets, cs.empty_tets), "{what}: tet classes");
+    let expected_sort = if sort == VisibilitySort::Centroid { "gpu" } else { "cpu" };
+    assert_eq!(gs.sorted_on, expected_sort, "{what}: where the order was sorted");
     assert_eq!((g.order.cycle_breaks, g.order.order_conflicts, g.order.gap_constraints), (cs.order.cycle_breaks, cs.order.order_conflicts, cs.order.gap_constraints), "{what}: the order is the CPU's");
     let (a, b) = (g.fragments as f64, cs.fragments as f64);
     assert!((a - b).abs() <= 1e-3 * b + 4.0, "{what}: fragments GPU {a} CPU {b}");
@@ -93,6 +96,24 @@ fn a_camera_inside_the_mesh_and_the_cyclic_sticks_give_the_cpus_picture() {
     assert_same(gpu, &sticks, "f", &top, VisibilitySort::Mpvo, ProjectSettings::default(), "cyclic sticks");
     let linear = ProjectSettings { interpolation: Interpolation::Linear, ..Default::default() };
     assert_same(gpu, &grid, "f", &Camera::framing(grid.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 40.0 }, 40, 40), VisibilitySort::Mpvo, linear, "linear interpolation");
+}
+
+/// The centroid order sorted on the device (many sort blocks) and the tile lists binned there, with
+/// workgroups split over rows as past 65535 per dimension (the limit lowered to 5 here).
+#[test]
+fn a_centroid_order_sorted_on_the_gpu_is_the_cpus_with_dispatches_split_over_rows() {
+    if gpu().is_none() {
+        return;
+    }
+    let mut gpu = GpuContext::new().unwrap();
+    gpu.limits.max_compute_workgroups_per_dimension = 5;
+    let grid = structured_grid([18, 18, 18], GridSplit::Five, |p| (p.x * p.y + (3.0 * p.z).sin()) as f32);
+    assert!(grid.tet_count() > 25_000);
+    for (az, projection) in [(25.0, Projection::Perspective { fov_y_deg: 35.0 }), (200.0, Projection::Orthographic { half_height: 1.0 })] {
+        let camera = Camera::framing(grid.bounds(), az, 35.0, projection, 48, 40);
+        assert_same(&gpu, &grid, "f", &camera, VisibilitySort::Centroid, ProjectSettings::default(), &format!("grid centroid az {az}"));
+        assert_same(&gpu, &grid, "f", &camera, VisibilitySort::Mpvo, ProjectSettings::default(), &format!("grid MPVO az {az}"));
+    }
 }
 
 #[test]

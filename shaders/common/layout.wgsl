@@ -107,3 +107,42 @@ struct ScreenVertex {
 const PROJECT_CELL_FIELD: u32 = 1u;
 const PROJECT_PERSPECTIVE_CORRECT: u32 = 2u;
 const PROJECT_TILE: u32 = 16u;
+
+struct BinParams {
+    n: u32,
+    tiles_y: u32,
+    clipped_count: u32,
+    _pad: u32,
+}
+
+struct ClippedPlacement {
+    tet: u32,
+    kind: u32,
+    lo: u32,
+    hi: u32,
+}
+
+const BIN_CULLED: u32 = 0u;
+const BIN_EMPTY: u32 = 1u;
+const BIN_DRAWN: u32 = 2u;
+
+struct BinCounters {
+    culled: u32,
+    empty: u32,
+    clipped: u32,
+    longest: u32,
+}
+
+struct SortParams {
+    n: u32,
+    shift: u32,
+    blocks: u32,
+    _pad: u32,
+}
+
+struct ScanParams {
+    n: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}

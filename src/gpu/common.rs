@@ -65,42 +65,101 @@ pub(crate) fn map_read(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::
     }
 }
 
-/// Two timestamps around the compute pass, where the device has TIMESTAMP_QUERY.
+/// Two timestamps around each of a frame's compute passes, where the device has TIMESTAMP_QUERY.
 pub(crate) struct Timer {
     queries: wgpu::QuerySet,
     resolved: wgpu::Buffer,
+    passes: u32,
 }
 
 impl Timer {
+    /// Bytes one pass's two timestamps take.
     pub(crate) const BYTES: u64 = 16;
 
-    pub(crate) fn new(gpu: &GpuContext) -> Option<Timer> {
+    pub(crate) fn new(gpu: &GpuContext, passes: u32) -> Option<Timer> {
         if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
-        let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("raycast time"), ty: wgpu::QueryType::Timestamp, count: 2 });
+        let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("pass times"), ty: wgpu::QueryType::Timestamp, count: 2 * passes });
         let resolved = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("timestamps"),
-            size: Self::BYTES,
+            size: Self::BYTES * passes as u64,
             usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        Some(Timer { queries, resolved })
+        Some(Timer { queries, resolved, passes })
+    }
+
+    pub(crate) fn bytes(&self) -> u64 {
+        Self::BYTES * self.passes as u64
+    }
+
+    /// The timestamp writes of pass `k`.
+    pub(crate) fn pass(&self, k: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites { query_set: &self.queries, beginning_of_pass_write_index: Some(2 * k), end_of_pass_write_index: Some(2 * k + 1) }
     }
 
     pub(crate) fn writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
-        wgpu::ComputePassTimestampWrites { query_set: &self.queries, beginning_of_pass_write_index: Some(0), end_of_pass_write_index: Some(1) }
+        self.pass(0)
     }
 
     pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, into: &wgpu::Buffer, offset: u64) {
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolved, 0);
-        encoder.copy_buffer_to_buffer(&self.resolved, 0, into, offset, Self::BYTES);
+        encoder.resolve_query_set(&self.queries, 0..2 * self.passes, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, into, offset, self.bytes());
+    }
+
+    /// Milliseconds of each pass, from the resolved timestamps in `bytes`.
+    pub(crate) fn pass_ms(&self, gpu: &GpuContext, bytes: &[u8]) -> Vec<f64> {
+        let period = gpu.queue.get_timestamp_period() as f64 * 1e-6;
+        (0..self.passes as usize)
+            .map(|k| {
+                let t: [u64; 2] = bytemuck::pod_read_unaligned(&bytes[16 * k..16 * k + 16]);
+                t[1].saturating_sub(t[0]) as f64 * period
+            })
+            .collect()
     }
 
     pub(crate) fn ms(&self, gpu: &GpuContext, bytes: &[u8]) -> f64 {
-        let t: [u64; 2] = bytemuck::pod_read_unaligned(&bytes[..16]);
-        t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 * 1e-6
+        self.pass_ms(gpu, bytes).iter().sum()
     }
+}
+
+/// Dispatch `groups` workgroups of a stage that numbers them `id.y * num_workgroups.x + id.x`: past the
+/// device's per-dimension limit (65535 on most) the rest go in further rows, and the stage skips
+/// workgroup numbers past its work.
+pub(crate) fn dispatch_linear(gpu: &GpuContext, pass: &mut wgpu::ComputePass, groups: u32) {
+    let row = gpu.limits.max_compute_workgroups_per_dimension.max(1);
+    pass.dispatch_workgroups(groups.clamp(1, row), groups.div_ceil(row).max(1), 1);
+}
+
+/// A uniform buffer holding `value`.
+pub(crate) fn uniform<T: bytemuck::Pod>(gpu: &GpuContext, label: &str, value: &T) -> wgpu::Buffer {
+    gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytemuck::bytes_of(value), usage: wgpu::BufferUsages::UNIFORM })
+}
+
+/// A zeroed storage buffer of `bytes` (at least 4), checked against the device's limits; `COPY_SRC`
+/// and `COPY_DST` so a stage's result can be copied on or read back.
+pub(crate) fn zeroed(gpu: &GpuContext, label: &str, bytes: u64) -> Result<wgpu::Buffer> {
+    check_size(gpu, label, bytes)?;
+    scoped(gpu, &format!("allocating {label}"), || {
+        gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: bytes.max(4).next_multiple_of(4),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    })
+}
+
+/// A buffer to read `bytes` back into.
+pub(crate) fn readback(gpu: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes.max(4).next_multiple_of(4), usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false })
+}
+
+/// A bind group for `pipeline`'s group 0 from (binding, buffer) pairs.
+pub(crate) fn bind_group(gpu: &GpuContext, label: &str, pipeline: &wgpu::ComputePipeline, buffers: &[(u32, &wgpu::Buffer)]) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers.iter().map(|&(binding, b)| wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }).collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: &pipeline.get_bind_group_layout(0), entries: &entries })
 }
 
 /// A frame's outputs on the device, the same for every stage: the image (RGBA f32 per pixel), a
@@ -120,7 +179,7 @@ impl FrameOutput {
         let image_bytes = width as u64 * height as u64 * 16;
         check_size(gpu, "the image", image_bytes)?;
         let counter_bytes = std::mem::size_of::<C>() as u64;
-        let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu))?;
+        let timer = scoped(gpu, "creating the timestamp queries", || Timer::new(gpu, 1))?;
         scoped(gpu, "allocating the frame's buffers", || {
             let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
             FrameOutput {
@@ -179,6 +238,20 @@ pub(crate) fn cached_pipeline<'g>(gpu: &'g GpuContext, cache: &'g std::sync::Onc
         gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: None, module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
     })?;
     Ok(cache.get_or_init(|| pipeline))
+}
+
+/// The pipeline of a small stage's `entry` (scan, sort, binning, isosurfaces: entry names are unique
+/// across `shaders/`), compiled from `source` on first use.
+pub(crate) fn stage_pipeline(gpu: &GpuContext, file: &str, entry: &'static str, source: impl FnOnce() -> String) -> Result<wgpu::ComputePipeline> {
+    if let Some(p) = gpu.stage_pipelines.lock().expect("no panics while compiling").get(entry) {
+        return Ok(p.clone());
+    }
+    let module = scoped(gpu, &format!("compiling {file}"), || gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(file), source: wgpu::ShaderSource::Wgsl(source().into()) }))?;
+    let pipeline = scoped(gpu, &format!("building the {entry} pipeline"), || {
+        gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: None, module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
+    })?;
+    gpu.stage_pipelines.lock().expect("no panics while compiling").insert(entry, pipeline.clone());
+    Ok(pipeline)
 }
 
 /// Bind-group entries for `buffers` at bindings 0, 1, 2, ... (each stage's leading bindings).

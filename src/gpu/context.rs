@@ -14,6 +14,8 @@ pub struct GpuContext {
     pub(crate) raycast_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
     /// The projector's classification and drawing, likewise.
     pub(crate) project_pipelines: [[std::sync::OnceLock<wgpu::ComputePipeline>; 2]; 2],
+    /// The small stages (scan, sort, binning, isosurfaces) by entry point, compiled on first use.
+    pub(crate) stage_pipelines: std::sync::Mutex<std::collections::HashMap<&'static str, wgpu::ComputePipeline>>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -43,7 +45,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("{} ({:?}): cannot open a device: {e}", info.name, info.backend)))?;
-        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default(), project_pipelines: Default::default() })
+        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default(), project_pipelines: Default::default(), stage_pipelines: Default::default() })
     }
 
     /// One line naming the adapter, its driver and backend.

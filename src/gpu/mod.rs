@@ -5,6 +5,8 @@ mod common;
 mod context;
 pub mod project;
 pub mod raycast;
+mod scan;
+mod sort;
 pub mod table;
 
 pub use context::{adapters, GpuContext};

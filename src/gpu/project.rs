@@ -1,21 +1,26 @@
-//! Host side of `shaders/project.wgsl`: the GPU twin of the CPU projector's drawing (`crate::project`).
+//! Host side of GPU projection: the GPU twin of the CPU projector (`crate::project`).
 //!
-//! The CPU prepares every frame as it does for itself (`Projector::prepare`: screen vertices and the
-//! MPVO or centroid order, gap constraints and cycle breaking included) and bins the ordered tets into
-//! 16 x 16 pixel tiles (`Projector::bin`); the shader draws one tile per workgroup. The mesh (positions
-//! and values, tet indices) is uploaded once; each frame uploads the screen vertices and the bins.
+//! The CPU puts the vertices on the screen (`Projector::screen_vertices`), computes an MPVO order
+//! (gap constraints and cycle breaking included: `Projector::order`) and places the few tets with a
+//! clipped vertex exactly in f64 (`Projector::clipped_placements`). The GPU does the rest: a centroid
+//! order (shaders/sort_keys.wgsl, sort_radix.wgsl), binning the order into 16 x 16 pixel tiles in
+//! drawing order (project_bin.wgsl, with scan.wgsl and the radix sort), classifying each tet once
+//! (project_classify.wgsl) and drawing one tile per workgroup (project.wgsl). The mesh (positions and
+//! values, tet indices) is uploaded once; a frame uploads the screen vertices (and an MPVO order), and
+//! waits once mid-frame for the number of tile entries, which sizes the tile lists.
 
-use super::common::{cached_pipeline, numbered_entries, scoped, storage, FrameOutput, Timer};
+use super::common::{bind_group, cached_pipeline, dispatch_linear, map_read, numbered_entries, readback, scoped, stage_pipeline, storage, uniform, zeroed, FrameOutput, Timer};
+use super::scan::exclusive_scan;
+use super::sort::{key_bits, SortPairs};
 use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
-use crate::layout::{self, ProjectCounters, ProjectFrame, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
+use crate::layout::{self, BinParams, ClippedPlacement, ProjectCounters, ProjectFrame, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
 use crate::mesh::Association;
-use crate::project::{Interpolation, ProjectSettings, ProjectStats, Projector};
+use crate::project::{Bounds, Interpolation, OrderStats, Placement, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use crate::{Error, Result};
 use std::time::Instant;
-use wgpu::util::DeviceExt;
 
 /// The CPU projector's statistics and what only the GPU has.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -24,10 +29,16 @@ pub struct GpuProjectStats {
     pub project: ProjectStats,
     /// The adapter, its driver and backend.
     pub adapter: String,
-    /// The drawing pass alone, from timestamp queries (absent where the adapter has none).
+    /// The GPU's passes (a centroid sort, binning, classification and drawing), from timestamp queries
+    /// (absent where the adapter has none).
     pub gpu_ms: Option<f64>,
-    /// Preparing the frame on the CPU: screen vertices, the order and the bins (part of `ms`).
+    /// Preparing the frame on the CPU: screen vertices, an MPVO order, the clipped tets' bounds (part
+    /// of `ms`).
     pub prepare_ms: f64,
+    /// Where the visibility order was sorted: "gpu" (centroid, shaders/sort_*.wgsl) or "cpu" (MPVO).
+    pub sorted_on: &'static str,
+    /// Binning the order into tiles on the GPU, from timestamp queries.
+    pub bin_gpu_ms: Option<f64>,
     /// Uploading the mesh (once per mesh, not part of `ms`).
     pub upload_ms: f64,
     /// Device memory of the mesh and the frame (vertices, tets, values, screen vertices, bins), per tet.
@@ -94,51 +105,120 @@ impl<'a> GpuProjector<'a> {
         Ok(GpuProjector { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
     }
 
-    /// Render one frame: prepared on the CPU, drawn on the GPU.
+    /// Render one frame: screen vertices (and an MPVO order) on the CPU; a centroid order, the tile
+    /// bins, classification and drawing on the GPU.
     pub fn render(&self, camera: &Camera, table: &GpuTable, settings: ProjectSettings) -> Result<(Image, GpuProjectStats)> {
         let (gpu, mesh) = (self.gpu, self.projector.mesh());
         let begin = Instant::now();
-        let prepared = self.projector.prepare(camera);
-        let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
-        let binned = self.projector.bin_order(&prepared.order, &prepared.screen, &prepared.view, PROJECT_TILE, tiles_x, tiles_y);
-        // The bins as one buffer: tiles + 1 offsets, then every tile's tets in drawing order.
-        let tiles = (tiles_x * tiles_y) as usize;
-        let mut bins: Vec<u32> = Vec::with_capacity(tiles + 1 + binned.entries());
-        bins.resize(tiles + 1, 0);
-        for tile in 0..tiles {
-            bins[tile] = bins.len() as u32;
-            for chunk in &binned.chunks {
-                bins.extend_from_slice(&chunk[tile]);
-            }
-        }
-        bins[tiles] = bins.len() as u32;
+        let (view, screen_vertices, project_ms) = self.projector.screen_vertices(camera);
+        let cpu_order = (self.projector.sort() == VisibilitySort::Mpvo).then(|| self.projector.order(&view, &screen_vertices));
+        let clipped: Vec<ClippedPlacement> = self.projector.clipped_placements(&screen_vertices, &view).into_iter().map(|(t, p)| clipped_placement(t, p)).collect();
         let prepare_ms = begin.elapsed().as_secs_f64() * 1e3;
 
-        let output = FrameOutput::new(gpu, camera.width, camera.height, &ProjectCounters::default())?;
-        let screen = storage(gpu, "the screen vertices", &prepared.screen)?;
-        let bin_buffer = storage(gpu, "the tile bins", &bins)?;
+        let n = mesh.tet_count() as u32;
+        let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
+        let tiles = tiles_x * tiles_y;
         let frame = frame(camera, mesh.origin(), table, settings, tiles_x, self.projector.field().association);
-        let frame_buffer = scoped(gpu, "allocating the frame's uniform", || {
-            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("frame"), contents: bytemuck::bytes_of(&frame), usage: wgpu::BufferUsages::UNIFORM })
-        })?;
-        // Dispatches in slices of PASS_ENTRIES of each tile's list (shaders/project.wgsl says why).
-        let longest = (0..tiles).map(|t| bins[t + 1] - bins[t]).max().unwrap_or(0);
+        let frame_buffer = uniform(gpu, "frame", &frame);
+        let screen = storage(gpu, "the screen vertices", &screen_vertices)?;
+        let clipped_buffer = storage(gpu, "the clipped tets' placements", &clipped)?;
+        let params = uniform(gpu, "binning", &BinParams { n, tiles_y, clipped_count: clipped.len() as u32, _pad: 0 });
+        let position_counts = zeroed(gpu, "the tets' tile counts (4 bytes per tet)", (n as u64 + 1) * 4)?;
+        let tile_counts = zeroed(gpu, "the tiles' counts", (tiles as u64 + 1) * 4)?;
+        let bin_counters = zeroed(gpu, "the binning counters", 16)?;
+        let times = Timer::new(gpu, 3);
+        let mut frame_bytes = (std::mem::size_of_val(screen_vertices.as_slice()) + std::mem::size_of_val(clipped.as_slice())) as u64 + (n as u64 + tiles as u64 + 2) * 4;
+
+        // First submission: the order (sorted here for a centroid order), each tet's tiles counted and
+        // scanned; the total sizes the tile lists.
+        let (uploaded, sorted) = match &cpu_order {
+            Some((order, _, _)) => (Some(storage(gpu, "the visibility order", order)?), None),
+            None => (None, Some(SortPairs::new(gpu, "the centroid sort", n)?)),
+        };
+        let submitted = Instant::now();
+        let (order_buffer, counts, gpu_order) = scoped(gpu, "binning the tets into tiles", || -> Result<_> {
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("project bin") });
+            let order_buffer = match (&uploaded, &sorted) {
+                (Some(order), _) => order,
+                (None, Some(pairs)) => {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("centroid sort"), timestamp_writes: times.as_ref().map(|t| t.pass(0)) });
+                    let keys = stage_pipeline(gpu, "sort_keys.wgsl", "centroid_keys", sort_keys_source)?;
+                    pass.set_pipeline(&keys);
+                    pass.set_bind_group(0, &bind_group(gpu, "centroid keys", &keys, &[(0, &frame_buffer), (2, &self.vertices), (3, &self.tets), (4, &pairs.keys[0]), (5, &pairs.values[0])]), &[]);
+                    dispatch_linear(gpu, &mut pass, n.div_ceil(64));
+                    &pairs.values[pairs.sort(gpu, &mut pass, 32)?]
+                }
+                (None, None) => unreachable!("an order is uploaded or sorted"),
+            };
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bin count"), timestamp_writes: times.as_ref().map(|t| t.pass(1)) });
+                let count = stage_pipeline(gpu, "project_bin.wgsl", "bin_count", bin_source)?;
+                let buffers = [(0, &frame_buffer), (1, &screen), (3, &self.tets), (4, order_buffer), (5, &params), (6, &position_counts), (7, &tile_counts), (8, &bin_counters), (12, &clipped_buffer)];
+                pass.set_pipeline(&count);
+                pass.set_bind_group(0, &bind_group(gpu, "bin count", &count, &buffers), &[]);
+                dispatch_linear(gpu, &mut pass, n.div_ceil(64));
+                let longest = stage_pipeline(gpu, "project_bin.wgsl", "bin_longest", bin_source)?;
+                pass.set_pipeline(&longest);
+                pass.set_bind_group(0, &bind_group(gpu, "bin longest", &longest, &[(0, &frame_buffer), (5, &params), (7, &tile_counts), (8, &bin_counters)]), &[]);
+                dispatch_linear(gpu, &mut pass, tiles.div_ceil(64));
+                exclusive_scan(gpu, &mut pass, &position_counts, n + 1)?;
+            }
+            let back = readback(gpu, "the binning counts", 20);
+            encoder.copy_buffer_to_buffer(&bin_counters, 0, &back, 0, 16);
+            encoder.copy_buffer_to_buffer(&position_counts, n as u64 * 4, &back, 16, 4);
+            // The centroid order back to the CPU only to count its conflicts (compare and the tests ask).
+            let order_back = (sorted.is_some() && self.projector.counts_conflicts()).then(|| readback(gpu, "the centroid order", n as u64 * 4));
+            if let Some(b) = &order_back {
+                encoder.copy_buffer_to_buffer(order_buffer, 0, b, 0, n as u64 * 4);
+            }
+            gpu.queue.submit([encoder.finish()]);
+            let counts: [u32; 5] = bytemuck::pod_read_unaligned(&map_read(gpu, &back)?);
+            let gpu_order = order_back.map(|b| map_read(gpu, &b).map(|bytes| bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())).transpose()?;
+            Ok((order_buffer, counts, gpu_order))
+        })??;
+        let binning_wall_ms = submitted.elapsed().as_secs_f64() * 1e3;
+        let [culled, empty, clipped_tets, longest, entries] = counts;
+
+        // Second submission: the tile lists written, sorted by tile and put after their offsets, then the
+        // tets classified and drawn tile by tile in slices of PASS_ENTRIES (shaders/project.wgsl says why).
+        let lists = SortPairs::new(gpu, "the tile lists", entries)?;
+        let bins = zeroed(gpu, "the tile bins", (tiles as u64 + 1 + entries as u64) * 4)?;
+        frame_bytes += lists.bytes() + (tiles as u64 + 1 + entries as u64) * 4 + sorted.as_ref().map_or(n as u64 * 4, SortPairs::bytes);
+        let output = FrameOutput::new(gpu, camera.width, camera.height, &ProjectCounters::default())?;
         let slices = longest.div_ceil(PASS_ENTRIES).max(1);
         let texture = table.kind.is_texture() as usize;
         let classify = cached_pipeline(gpu, &gpu.project_pipelines[texture][0], "project_classify.wgsl", "classify_tets", || shader_source(table.kind))?;
         let pipeline = cached_pipeline(gpu, &gpu.project_pipelines[texture][1], "project.wgsl", "project", || shader_source(table.kind))?;
-        scoped(gpu, "running the projection shaders", || {
+        let times_back = times.as_ref().map(|t| readback(gpu, "the pass times", t.bytes()));
+        scoped(gpu, "running the projection shaders", || -> Result<()> {
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("project") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bin emit"), timestamp_writes: times.as_ref().map(|t| t.pass(2)) });
+                let emit = stage_pipeline(gpu, "project_bin.wgsl", "bin_emit", bin_source)?;
+                let buffers = [(0, &frame_buffer), (1, &screen), (3, &self.tets), (4, order_buffer), (5, &params), (6, &position_counts), (9, &lists.keys[0]), (10, &lists.values[0]), (12, &clipped_buffer)];
+                pass.set_pipeline(&emit);
+                pass.set_bind_group(0, &bind_group(gpu, "bin emit", &emit, &buffers), &[]);
+                dispatch_linear(gpu, &mut pass, n.div_ceil(64));
+                let sorted_lists = lists.sort(gpu, &mut pass, key_bits(tiles))?;
+                exclusive_scan(gpu, &mut pass, &tile_counts, tiles + 1)?;
+                let offsets = stage_pipeline(gpu, "project_bin.wgsl", "bin_offsets", bin_source)?;
+                pass.set_pipeline(&offsets);
+                pass.set_bind_group(0, &bind_group(gpu, "bin offsets", &offsets, &[(0, &frame_buffer), (5, &params), (7, &tile_counts), (11, &bins)]), &[]);
+                dispatch_linear(gpu, &mut pass, (tiles + 1).div_ceil(64));
+                drop(pass);
+                if entries > 0 {
+                    encoder.copy_buffer_to_buffer(&lists.values[sorted_lists], 0, &bins, (tiles as u64 + 1) * 4, entries as u64 * 4);
+                }
+            }
             let mut shared = numbered_entries(&[&frame_buffer, &screen, &self.vertices, &self.tets, &self.cell_values]);
             shared.push(wgpu::BindGroupEntry { binding: 12, resource: self.splats.as_entire_binding() });
             let classify_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("classify"), layout: &classify.get_bind_group_layout(0), entries: &shared });
             let mut entries = shared.clone();
-            entries.push(wgpu::BindGroupEntry { binding: 5, resource: bin_buffer.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 5, resource: bins.as_entire_binding() });
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
-            let slice_buffers: Vec<wgpu::Buffer> = (0..slices)
-                .map(|k| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("slice"), contents: bytemuck::bytes_of(&[k, 0u32, 0, 0]), usage: wgpu::BufferUsages::UNIFORM }))
-                .collect();
+            let slice_buffers: Vec<wgpu::Buffer> = (0..slices).map(|k| uniform(gpu, "slice", &[k, 0u32, 0, 0])).collect();
             let layout = pipeline.get_bind_group_layout(0);
             let groups: Vec<wgpu::BindGroup> = slice_buffers
                 .iter()
@@ -148,14 +228,13 @@ impl<'a> GpuProjector<'a> {
                     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("project"), layout: &layout, entries: &entries })
                 })
                 .collect();
-            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("project") });
             {
                 // Dispatches of one pass run in order, each seeing the image the last one wrote.
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("project"), timestamp_writes: output.timer.as_ref().map(Timer::writes) });
                 // Classify every tet once, then draw the tiles in slices (dispatches run in order).
                 pass.set_pipeline(classify);
                 pass.set_bind_group(0, &classify_group, &[]);
-                pass.dispatch_workgroups((mesh.tet_count() as u32).div_ceil(64), 1, 1);
+                dispatch_linear(gpu, &mut pass, n.div_ceil(64));
                 pass.set_pipeline(pipeline);
                 for group in &groups {
                     pass.set_bind_group(0, group, &[]);
@@ -163,30 +242,51 @@ impl<'a> GpuProjector<'a> {
                 }
             }
             output.copy_out(&mut encoder);
+            if let (Some(t), Some(back)) = (&times, &times_back) {
+                t.resolve(&mut encoder, back, 0);
+            }
             gpu.queue.submit([encoder.finish()]);
-        })?;
-        let (out, counts, gpu_ms): (Image, ProjectCounters, Option<f64>) = output.read(gpu)?;
+            Ok(())
+        })??;
+        let (out, counters, draw_gpu_ms): (Image, ProjectCounters, Option<f64>) = output.read(gpu)?;
+        let pass_ms = match (&times, &times_back) {
+            (Some(t), Some(back)) => Some(t.pass_ms(gpu, &map_read(gpu, back)?)),
+            _ => None,
+        };
         let ms = begin.elapsed().as_secs_f64() * 1e3;
-        let mut order = prepared.order_stats;
-        order.order_conflicts = order.order_conflicts.or_else(|| self.projector.centroid_conflicts(&prepared.view, &prepared.screen, &prepared.order));
-        let tets = mesh.tet_count() as u64;
-        let frame_bytes = (std::mem::size_of_val(prepared.screen.as_slice()) + bins.len() * 4) as u64;
-        let host = self.projector.memory_bytes() as u64 + prepared.graph_bytes as u64 + frame_bytes + prepared.order.len() as u64 * 4 + table.bytes();
+
+        let tets = n as u64;
+        let (mut order, graph_bytes) = match cpu_order {
+            Some((_, stats, graph_bytes)) => (stats, graph_bytes),
+            None => {
+                // Timestamps time the sort pass alone; without them, the first submission's wall time.
+                let sort_ms = pass_ms.as_ref().map_or(binning_wall_ms, |p| p[0]);
+                (OrderStats { sort_ms, ..Default::default() }, 0)
+            }
+        };
+        if let Some(gpu_order) = &gpu_order {
+            order.order_conflicts = self.projector.centroid_conflicts(&view, &screen_vertices, gpu_order);
+        }
+        let host = self.projector.memory_bytes() as u64 + graph_bytes as u64 + table.bytes() + (std::mem::size_of_val(screen_vertices.as_slice()) + std::mem::size_of_val(clipped.as_slice())) as u64;
+        let gpu_ms = match (&pass_ms, draw_gpu_ms) {
+            (Some(p), Some(draw)) => Some(p.iter().sum::<f64>() + draw),
+            _ => None,
+        };
         let project = ProjectStats {
             ms,
             setup_ms: self.projector.setup_ms(),
-            project_ms: prepared.project_ms,
+            project_ms,
             order,
             draw_ms: ms - prepare_ms,
             tets,
-            culled_tets: binned.counts[0],
-            empty_tets: binned.counts[1],
-            clipped_tets: binned.counts[2],
-            three_triangle_tets: counts.three as u64,
-            four_triangle_tets: counts.four as u64,
-            flat_tets: counts.flat as u64,
-            degenerate_tets: counts.degenerate as u64,
-            fragments: (counts.fragments_high as u64) << 32 | counts.fragments_low as u64,
+            culled_tets: culled as u64,
+            empty_tets: empty as u64,
+            clipped_tets: clipped_tets as u64,
+            three_triangle_tets: counters.three as u64,
+            four_triangle_tets: counters.four as u64,
+            flat_tets: counters.flat as u64,
+            degenerate_tets: counters.degenerate as u64,
+            fragments: (counters.fragments_high as u64) << 32 | counters.fragments_low as u64,
             million_tets_per_s: tets as f64 / (gpu_ms.unwrap_or(ms) * 1e3),
             bytes_per_tet: host as f64 / tets.max(1) as f64,
         };
@@ -195,12 +295,32 @@ impl<'a> GpuProjector<'a> {
             adapter: gpu.describe(),
             gpu_ms,
             prepare_ms,
+            sorted_on: if sorted.is_some() { "gpu" } else { "cpu" },
+            bin_gpu_ms: pass_ms.map(|p| p[1] + p[2]),
             upload_ms: self.upload_ms,
             device_bytes_per_tet: (self.mesh_bytes + frame_bytes) as f64 / tets.max(1) as f64,
             gpu_table: table.kind.name(),
         };
         Ok((out, stats))
     }
+}
+
+/// A clipped tet's placement as project_bin.wgsl reads it.
+fn clipped_placement(tet: u32, placement: Placement) -> ClippedPlacement {
+    let pack = |x: u32, y: u32| x.min(0xffff) | y.min(0xffff) << 16;
+    match placement.bounds {
+        Bounds::Culled => ClippedPlacement { tet, kind: layout::BIN_CULLED, lo: 0, hi: 0 },
+        Bounds::Empty => ClippedPlacement { tet, kind: layout::BIN_EMPTY, lo: 0, hi: 0 },
+        Bounds::Pixels(x0, y0, x1, y1) => ClippedPlacement { tet, kind: layout::BIN_DRAWN, lo: pack(x0, y0), hi: pack(x1, y1) },
+    }
+}
+
+fn sort_keys_source() -> String {
+    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/sort_keys.wgsl")].join("\n")
+}
+
+fn bin_source() -> String {
+    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/project_bin.wgsl")].join("\n")
 }
 
 /// The frame's uniform: `ScreenTransform`'s view, relative to the mesh origin.

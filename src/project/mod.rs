@@ -279,26 +279,46 @@ impl<'a> Projector<'a> {
         (image, stats)
     }
 
-    /// The first half of every frame, the CPU's and the GPU's: the screen vertices and the visibility
-    /// order (MPVO or centroid), timed.
+    /// The first half of every CPU frame: the screen vertices and the visibility order, timed.
     pub(crate) fn prepare(&self, camera: &Camera) -> Prepared {
+        let (view, screen, project_ms) = self.screen_vertices(camera);
+        let (order, order_stats, graph_bytes) = self.order(&view, &screen);
+        Prepared { view, screen, order, order_stats, graph_bytes, project_ms }
+    }
+
+    /// Every vertex on the screen (the CPU's and the GPU's frames), and the milliseconds it took.
+    pub(crate) fn screen_vertices(&self, camera: &Camera) -> (ScreenTransform, Vec<ScreenVertex>, f64) {
         let start = Instant::now();
         let view = ScreenTransform::new(camera, self.mesh.origin());
         let screen: Vec<ScreenVertex> = self.mesh.positions().par_iter().map(|p| view.vertex(Vec3::from_array(*p).as_dvec3())).collect();
-        let project_ms = start.elapsed().as_secs_f64() * 1e3;
+        (view, screen, start.elapsed().as_secs_f64() * 1e3)
+    }
+
+    /// The visibility order (MPVO or centroid) on the CPU, its statistics and the visibility graph's bytes.
+    pub(crate) fn order(&self, view: &ScreenTransform, screen: &[ScreenVertex]) -> (Vec<u32>, OrderStats, usize) {
         let sort_start = Instant::now();
         let mut order_stats = OrderStats::default();
         let mut graph_bytes = 0;
         let order = match (self.sort, &self.adjacency) {
             (VisibilitySort::Mpvo, Some((adjacency, convex))) => {
-                let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, &view, &screen);
+                let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, view, screen);
                 graph_bytes = graph.memory_bytes();
-                graph.order(self.mesh, adjacency, &view, &mut order_stats)
+                graph.order(self.mesh, adjacency, view, &mut order_stats)
             }
-            _ => order::centroid_order(self.mesh, &view),
+            _ => order::centroid_order(self.mesh, view),
         };
         order_stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
-        Prepared { view, screen, order, order_stats, graph_bytes, project_ms }
+        (order, order_stats, graph_bytes)
+    }
+
+    /// The order this projector sorts by.
+    pub fn sort(&self) -> VisibilitySort {
+        self.sort
+    }
+
+    /// Whether it counts the order conflicts of a centroid sort (it has the adjacency).
+    pub(crate) fn counts_conflicts(&self) -> bool {
+        self.sort == VisibilitySort::Centroid && self.adjacency.is_some()
     }
 
     /// For a centroid sort with the adjacency built: the visibility relations its order violates.
@@ -347,22 +367,20 @@ impl<'a> Projector<'a> {
         let mut bins = vec![Vec::new(); (tiles_x * tiles_y) as usize];
         let mut counts = [0u64; 3];
         for &t in chunk {
-            let ids = self.mesh.tets()[t as usize];
-            let v = ids.map(|i| screen[i as usize]);
-            let (entry, bounds) = if v.iter().any(|q| q.clipped != 0) {
-                if v.iter().all(|q| (q.z as f64) < view.z_near) {
+            let placement = self.place(t, screen, view);
+            counts[2] += placement.clipped as u64;
+            let (x0, y0, x1, y1) = match placement.bounds {
+                Bounds::Culled => {
                     counts[0] += 1;
                     continue;
                 }
-                counts[2] += 1;
-                (t | CLIPPED, raster::clipped_bounds(&self.mesh.corners(t as usize), view))
-            } else {
-                (t, pixel_bounds(&v, view))
+                Bounds::Empty => {
+                    counts[1] += 1;
+                    continue;
+                }
+                Bounds::Pixels(x0, y0, x1, y1) => (x0, y0, x1, y1),
             };
-            let Some((x0, y0, x1, y1)) = bounds else {
-                counts[1] += 1;
-                continue;
-            };
+            let entry = if placement.clipped { t | CLIPPED } else { t };
             for ty in y0 / tile..=y1 / tile {
                 for tx in x0 / tile..=x1 / tile {
                     bins[(ty * tiles_x + tx) as usize].push(entry);
@@ -370,6 +388,31 @@ impl<'a> Projector<'a> {
             }
         }
         (bins, counts)
+    }
+
+    /// Where tet `t` goes on the screen: behind the eye (culled), on no pixel centre (empty), or the
+    /// inclusive pixel bounds of the centres it may cover; `clipped`: drawn by the exact per-pixel path
+    /// (a vertex behind the near plane or outside the guard band; not counted when culled).
+    pub(crate) fn place(&self, t: u32, screen: &[ScreenVertex], view: &ScreenTransform) -> Placement {
+        let ids = self.mesh.tets()[t as usize];
+        let v = ids.map(|i| screen[i as usize]);
+        if v.iter().any(|q| q.clipped != 0) {
+            if v.iter().all(|q| (q.z as f64) < view.z_near) {
+                return Placement { bounds: Bounds::Culled, clipped: false };
+            }
+            return Placement { bounds: Bounds::of(raster::clipped_bounds(&self.mesh.corners(t as usize), view)), clipped: true };
+        }
+        Placement { bounds: Bounds::of(pixel_bounds(&v, view)), clipped: false }
+    }
+
+    /// The tets with a clipped vertex and where they go, sorted by tet (the GPU binning reads these
+    /// instead of bounding them in f32); empty when no screen vertex is clipped.
+    pub(crate) fn clipped_placements(&self, screen: &[ScreenVertex], view: &ScreenTransform) -> Vec<(u32, Placement)> {
+        if !screen.par_iter().any(|q| q.clipped != 0) {
+            return Vec::new();
+        }
+        let tets = self.mesh.tets();
+        (0..tets.len() as u32).into_par_iter().filter(|&t| tets[t as usize].iter().any(|&i| screen[i as usize].clipped != 0)).map(|t| (t, self.place(t, screen, view))).collect()
     }
 
     /// Draw one binned tet into the tile, between its context faces when it has boundary faces; counts
@@ -418,6 +461,27 @@ impl<'a> Projector<'a> {
         if let Some(c) = context {
             c.draw_faces(t, screen, tile, Facing::Back);
         }
+    }
+}
+
+/// Where a tet goes (`Projector::place`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Placement {
+    pub bounds: Bounds,
+    pub clipped: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Bounds {
+    Culled,
+    Empty,
+    /// Inclusive pixel bounds x0, y0, x1, y1.
+    Pixels(u32, u32, u32, u32),
+}
+
+impl Bounds {
+    fn of(pixels: Option<(u32, u32, u32, u32)>) -> Bounds {
+        pixels.map_or(Bounds::Empty, |(x0, y0, x1, y1)| Bounds::Pixels(x0, y0, x1, y1))
     }
 }
 

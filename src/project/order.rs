@@ -266,15 +266,21 @@ fn centroid_order_of(mesh: &TetMesh, view: &ScreenTransform, tets: Vec<u32>) -> 
         .map(|&t| {
             let ids = mesh.tets()[t as usize];
             let c = ids.iter().fold(Vec3::ZERO, |acc, &v| acc + Vec3::from_array(positions[v as usize])) * 0.25;
-            let depth = (c - eye).dot(forward);
-            // f32 bits made monotone as unsigned integers (negative depths first).
-            let bits = depth.to_bits();
-            let key = if bits >> 31 == 1 { !bits } else { bits | 0x8000_0000 };
-            (key as u64) << 32 | t as u64
+            (depth_key((c - eye).dot(forward)) as u64) << 32 | t as u64
         })
         .collect();
     keyed.par_sort_unstable();
     keyed.into_iter().map(|k| k as u32).collect()
+}
+
+/// An f32 depth's bits made monotone as an unsigned integer (negative depths first).
+pub(crate) fn depth_key(depth: f32) -> u32 {
+    let bits = depth.to_bits();
+    if bits >> 31 == 1 {
+        !bits
+    } else {
+        bits | 0x8000_0000
+    }
 }
 
 /// One boundary-face sample on a pixel's ray.
