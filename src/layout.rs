@@ -310,8 +310,55 @@ pub struct ScanParams {
 
 pub const SCAN_BLOCK: u32 = 1024;
 
+/// `shaders/sort_gather.wgsl`'s parameters: items, and where each item's key word sits in its record.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GatherParams {
+    pub n: u32,
+    pub stride: u32,
+    pub offset: u32,
+    pub _pad: u32,
+}
+
+/// Isovalues one GPU extraction takes (they travel in `IsoParams`).
+pub const MAX_GPU_ISOVALUES: usize = 256;
+
+/// `shaders/iso_scan.wgsl` and `iso_surface.wgsl`'s parameters.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct IsoParams {
+    pub tets: u32,
+    pub isovalue_count: u32,
+    /// Mesh vertices: also the lo key of a surface vertex at a mesh vertex (the CPU's AT_VERTEX).
+    pub points: u32,
+    /// Triangle corners (3 per triangle), once counted.
+    pub corners: u32,
+    /// Surface vertices, once numbered.
+    pub vertex_count: u32,
+    /// `ISO_COLOUR`: a second field is interpolated at the vertices.
+    pub flags: u32,
+    pub _pad: [u32; 2],
+    /// The isovalues, four per vec4.
+    pub isovalues: [[f32; 4]; MAX_GPU_ISOVALUES / 4],
+}
+
+pub const ISO_COLOUR: u32 = 1;
+
+/// One surface vertex as `iso_surface.wgsl` writes it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct IsoVertex {
+    pub position: [f32; 3],
+    pub colour: f32,
+    pub normal: [f32; 3],
+    pub _pad: f32,
+}
+
 const _: () = {
     assert!(size_of::<ProjectFrame>() == 112);
+    assert!(size_of::<GatherParams>() == 16);
+    assert!(size_of::<IsoParams>() == 32 + 4 * MAX_GPU_ISOVALUES);
+    assert!(size_of::<IsoVertex>() == 32);
     assert!(size_of::<BinParams>() == 16);
     assert!(size_of::<ClippedPlacement>() == 16);
     assert!(size_of::<BinCounters>() == 16);

@@ -146,3 +146,31 @@ struct ScanParams {
     _pad1: u32,
     _pad2: u32,
 }
+
+struct GatherParams {
+    n: u32,
+    stride: u32,
+    offset: u32,
+    _pad: u32,
+}
+
+struct IsoParams {
+    tets: u32,
+    isovalue_count: u32,
+    points: u32,
+    corners: u32,
+    vertex_count: u32,
+    flags: u32,
+    _pad0: u32,
+    _pad1: u32,
+    isovalues: array<vec4<f32>, 64>,
+}
+
+const ISO_COLOUR: u32 = 1u;
+
+struct IsoVertex {
+    position: vec3<f32>,
+    colour: f32,
+    normal: vec3<f32>,
+    _pad: f32,
+}

@@ -48,6 +48,20 @@ impl Backend {
         }
     }
 
+    /// Extract the isosurfaces of `values` on the GPU, with its statistics as JSON; None on the CPU
+    /// backend (the caller extracts there, with its interval tree when it has one).
+    pub fn iso(&self, mesh: &tetvr::TetMesh, values: &[f32], isovalues: &[f32], colour: Option<&[f32]>) -> anyhow::Result<Option<(tetvr::iso::IsoSurface, serde_json::Value)>> {
+        let _ = (mesh, values, isovalues, colour);
+        match self {
+            Backend::Cpu => Ok(None),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(gpu) => {
+                let (surface, stats) = tetvr::gpu::GpuIsoExtractor::new(gpu, mesh, values, colour)?.extract(isovalues)?;
+                Ok(Some((surface, serde_json::to_value(&stats)?)))
+            }
+        }
+    }
+
     /// Prepare `caster`'s mesh for this backend (on the GPU: pack and upload it, once).
     pub fn walk<'a>(&'a self, caster: &'a Raycaster<'a>) -> anyhow::Result<Walk<'a>> {
         match self {

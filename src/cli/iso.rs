@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tetvr::iso::export::write_surface;
 use tetvr::iso::interval_tree::tet_intervals;
-use tetvr::iso::{extract, IntervalTree};
+use tetvr::iso::{extract, IntervalTree, IsoSurface};
 use tetvr::{Association, FieldSelection};
 
 #[derive(clap::Args)]
@@ -30,9 +30,14 @@ pub struct Args {
     #[arg(short, long, default_value = "iso.ply")]
     output: PathBuf,
     /// Extract from an interval tree's candidates instead of scanning every tet. Building the tree
-    /// costs more than one scan, so without this flag it is built only for 8 or more isovalues.
+    /// costs more than one scan, so without this flag it is built only for 8 or more isovalues (CPU
+    /// only: the GPU scans every tet, all isovalues in one pass).
     #[arg(long)]
     index: bool,
+    /// Where extraction runs: cpu (rayon), gpu (the wgpu compute shaders, the CPU's surface: same
+    /// vertices in the same order, same triangles), or auto (the GPU when a hardware adapter opens).
+    #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES)]
+    backend: String,
     #[arg(long)]
     json: bool,
 }
@@ -44,6 +49,7 @@ const INDEX_PAYS_FROM: usize = 8;
 
 #[derive(Serialize)]
 struct Stats {
+    backend: &'static str,
     triangles: usize,
     vertices: usize,
     ms: f64,
@@ -78,6 +84,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         None => None,
     };
+    let cpu_only = if args.index {
+        Some("--index (the interval tree)")
+    } else if args.values.len() > tetvr::layout::MAX_GPU_ISOVALUES {
+        Some("extracting more than 256 isovalues at once")
+    } else {
+        None
+    };
+    let backend = super::backend::Backend::open(&args.backend, cpu_only)?;
+    let start = Instant::now();
+    if let Some((surface, gpu_stats)) = backend.iso(mesh, &field.values, &args.values, colour)? {
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let visited = mesh.tet_count() * args.values.len();
+        return report(&args, mesh, &surface, Stats::of(&surface, backend.name(), ms, false, 0.0, visited, &args.values), Some(gpu_stats));
+    }
     let indexed = args.index || args.values.len() >= INDEX_PAYS_FROM;
     let start = Instant::now();
     let tree = indexed.then(|| IntervalTree::build(&tet_intervals(mesh, &field.values)));
@@ -96,34 +116,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
     let ms = start.elapsed().as_secs_f64() * 1e3;
     let visited = candidates.as_ref().map_or(mesh.tet_count() * args.values.len(), |c| c.iter().map(Vec::len).sum());
-    write_surface(&args.output, &surface, mesh.origin(), args.colour_by.as_deref())?;
-    let stats = Stats {
-        triangles: surface.triangles.len(),
-        vertices: surface.positions.len(),
-        ms,
-        indexed,
-        index_ms,
-        candidate_tets: visited,
-        closed: surface.is_closed(),
-        area: surface.area(),
-        isovalues: args.values.clone(),
-    };
+    report(&args, mesh, &surface, Stats::of(&surface, backend.name(), ms, indexed, index_ms, visited, &args.values), None)
+}
+
+impl Stats {
+    fn of(surface: &IsoSurface, backend: &'static str, ms: f64, indexed: bool, index_ms: f64, candidate_tets: usize, isovalues: &[f32]) -> Stats {
+        Stats {
+            backend,
+            triangles: surface.triangles.len(),
+            vertices: surface.positions.len(),
+            ms,
+            indexed,
+            index_ms,
+            candidate_tets,
+            closed: surface.is_closed(),
+            area: surface.area(),
+            isovalues: isovalues.to_vec(),
+        }
+    }
+}
+
+/// Write the surface and say what was done (with the GPU's own statistics next to the shared ones).
+fn report(args: &Args, mesh: &tetvr::TetMesh, surface: &IsoSurface, stats: Stats, gpu: Option<serde_json::Value>) -> anyhow::Result<()> {
+    write_surface(&args.output, surface, mesh.origin(), args.colour_by.as_deref())?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&stats)?);
+        let mut json = serde_json::to_value(&stats)?;
+        if let (Some(serde_json::Value::Object(extra)), serde_json::Value::Object(out)) = (gpu, &mut json) {
+            out.extend(extra);
+        }
+        println!("{}", serde_json::to_string_pretty(&json)?);
     } else {
-        let how = if indexed {
-            format!("interval tree built in {index_ms:.1} ms, {} candidate tets", stats.candidate_tets)
+        let how = if stats.indexed {
+            format!("interval tree built in {:.1} ms, {} candidate tets", stats.index_ms, stats.candidate_tets)
         } else {
             format!("a scan of {} tets", stats.candidate_tets)
         };
         println!(
-            "{}: {} triangles, {} vertices, area {:.6}, {} in {:.1} ms ({how})",
+            "{}: {} triangles, {} vertices, area {:.6}, {} in {:.1} ms on the {} ({how})",
             args.output.display(),
             stats.triangles,
             stats.vertices,
             stats.area,
             if stats.closed { "closed" } else { "open" },
-            ms,
+            stats.ms,
+            stats.backend.to_uppercase(),
         );
     }
     Ok(())

@@ -3,6 +3,7 @@
 
 mod common;
 mod context;
+pub mod iso;
 pub mod project;
 pub mod raycast;
 mod scan;
@@ -10,6 +11,7 @@ mod sort;
 pub mod table;
 
 pub use context::{adapters, GpuContext};
+pub use iso::{GpuIsoExtractor, GpuIsoStats};
 pub use project::{GpuProjectStats, GpuProjector};
 pub use raycast::{GpuRaycaster, GpuRenderStats};
 pub use table::{GpuTable, TableKind};

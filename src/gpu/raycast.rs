@@ -235,6 +235,14 @@ mod tests {
             rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, isos),
             rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags),
             rust_layout!(ScreenVertex, x, y, z, clipped),
+            rust_layout!(BinParams, n, tiles_y, clipped_count),
+            rust_layout!(ClippedPlacement, tet, kind, lo, hi),
+            rust_layout!(BinCounters, culled, empty, clipped, longest),
+            rust_layout!(SortParams, n, shift, blocks),
+            rust_layout!(ScanParams, n),
+            rust_layout!(GatherParams, n, stride, offset),
+            rust_layout!(IsoParams, tets, isovalue_count, points, corners, vertex_count, flags, isovalues),
+            rust_layout!(IsoVertex, position, colour, normal),
         ];
         for (name, size, members) in layouts {
             let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name} is not declared in WGSL"));

@@ -4,7 +4,7 @@
 use super::common::{bind_group, dispatch_linear, stage_pipeline, uniform, zeroed};
 use super::scan::exclusive_scan;
 use super::GpuContext;
-use crate::layout::{SortParams, SORT_BLOCK, SORT_DIGIT_BITS};
+use crate::layout::{GatherParams, SortParams, SORT_BLOCK, SORT_DIGIT_BITS};
 use crate::Result;
 
 fn source() -> String {
@@ -33,11 +33,27 @@ impl SortPairs {
     /// Record the sort of the pairs in `keys[0]`, `values[0]` by their lowest `bits` bits; returns which
     /// of the two buffers holds the sorted pairs.
     pub fn sort(&self, gpu: &GpuContext, pass: &mut wgpu::ComputePass, bits: u32) -> Result<usize> {
+        self.sort_from(gpu, pass, bits, 0)
+    }
+
+    /// Record `keys[from]` = the word at `offset` of each value's `stride`-word record in `records`,
+    /// the next key of a sort by several keys (shaders/sort_gather.wgsl).
+    pub fn gather(&self, gpu: &GpuContext, pass: &mut wgpu::ComputePass, from: usize, records: &wgpu::Buffer, stride: u32, offset: u32) -> Result<()> {
+        let gather = stage_pipeline(gpu, "sort_gather.wgsl", "sort_gather", || [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/sort_gather.wgsl")].join("\n"))?;
+        let params = uniform(gpu, "gather", &GatherParams { n: self.n, stride, offset, _pad: 0 });
+        pass.set_pipeline(&gather);
+        pass.set_bind_group(0, &bind_group(gpu, "gather", &gather, &[(0, &params), (1, records), (2, &self.values[from]), (3, &self.keys[from])]), &[]);
+        dispatch_linear(gpu, pass, self.n.div_ceil(64));
+        Ok(())
+    }
+
+    /// The same, starting from the pairs in buffer `from` (0 or 1).
+    pub fn sort_from(&self, gpu: &GpuContext, pass: &mut wgpu::ComputePass, bits: u32, from: usize) -> Result<usize> {
         let histogram = stage_pipeline(gpu, "sort_radix.wgsl", "sort_histogram", source)?;
         let scatter = stage_pipeline(gpu, "sort_radix.wgsl", "sort_scatter", source)?;
         let blocks = self.n.div_ceil(SORT_BLOCK);
         let hist = zeroed(gpu, "the sort's digit counts", blocks as u64 * 16 * 4)?;
-        let mut from = 0;
+        let mut from = from;
         for shift in (0..bits).step_by(SORT_DIGIT_BITS as usize) {
             let params = uniform(gpu, "sort", &SortParams { n: self.n, shift, blocks, _pad: 0 });
             let to = 1 - from;

@@ -58,6 +58,38 @@ fn gradient_times_det(p: [DVec3; 4], f: [f32; 4]) -> (DVec3, f64) {
     (n1 * d1 + n2 * d2 + n3 * d3, e1.dot(n1))
 }
 
+/// For each inside mask (bit c: corner c has f >= iso), whether the case's triangles, enumerated as
+/// `tet_triangles` does, must be flipped to face increasing f in a positively oriented tet (det > 0).
+/// Negatively oriented tets flip the others; flat ones (det = 0) flip none. Orientation follows from
+/// the tet's sign and the case's corner permutation alone, never from a cross product of crossing
+/// points that may nearly coincide (shaders/iso_scan.wgsl reads the same table; a test derives it
+/// from the geometry).
+pub const POSITIVE_FLIPS: u16 = 0x32da;
+
+/// The inside mask of a tet's corners.
+pub fn inside_mask(inside: [bool; 4]) -> u32 {
+    inside.iter().enumerate().map(|(c, &i)| (i as u32) << c).sum()
+}
+
+/// Whether a tet of inside mask `mask` and orientation `det` (six times its signed volume) flips its
+/// triangles (`POSITIVE_FLIPS`).
+pub fn flips(mask: u32, det: f64) -> bool {
+    let positive = POSITIVE_FLIPS >> mask & 1 == 1;
+    if det > 0.0 {
+        positive
+    } else {
+        det < 0.0 && !positive
+    }
+}
+
+/// A tet's orientation as the extractor sees it: 1 positive, -1 negative, 0 flat (in f64 from the f32
+/// corners; what the GPU extractor is given per tet).
+pub fn tet_orientation(p: [DVec3; 4]) -> i32 {
+    let (e1, e2, e3) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
+    let det = e1.dot(e2.cross(e3));
+    (det > 0.0) as i32 - (det < 0.0) as i32
+}
+
 /// Append the triangles of tet `t` (corner values `f`) to `out`, as vertex keys oriented along the
 /// gradient. Each crossing edge's key and point are computed once.
 #[inline]
@@ -94,24 +126,38 @@ fn tet_triangles(mesh: &TetMesh, t: [u32; 4], f: [f32; 4], iso: f32, out: &mut V
     let (scaled, det) = gradient_times_det(p, f);
     let weighted = if det == 0.0 { DVec3::ZERO } else { scaled * (det.signum() / 6.0) };
     let weighted_gradient = weighted.as_vec3().to_array();
+    let flip = flips(inside_mask(inside), det);
     let mut emit = |a: usize, b: usize, c: usize| {
         let (ka, kb, kc) = (keys[a], keys[b], keys[c]);
         if ka == kb || kb == kc || ka == kc {
             return;
         }
-        let normal = (points[b] - points[a]).cross(points[c] - points[a]);
-        let keys = if normal.dot(weighted) >= 0.0 { [ka, kb, kc] } else { [ka, kc, kb] };
+        let keys = if flip { [ka, kc, kb] } else { [ka, kb, kc] };
         out.push(Triangle { keys, weighted_gradient });
     };
     if count == 3 {
         emit(0, 1, 2);
-    } else if (points[0] - points[2]).length_squared() <= (points[1] - points[3]).length_squared() {
-        // A quad: split on the shorter diagonal.
+    } else if splits_on_02(keys, (points[0] - points[2]).length_squared(), (points[1] - points[3]).length_squared()) {
         emit(0, 1, 2);
         emit(0, 2, 3);
     } else {
         emit(0, 1, 3);
         emit(1, 2, 3);
+    }
+}
+
+/// Diagonals of a quad whose squared lengths differ by at most this fraction of their sum tie.
+pub const DIAGONAL_TIE: f64 = 1e-3;
+
+/// Whether a quad (corner keys in cyclic order) is split on its diagonal 0-2: the shorter diagonal,
+/// or where the two tie (as on every symmetric grid), the one holding the lowest key. The tie rule
+/// makes the choice the same in f32 on the GPU as in f64 here: lengths that differ by rounding alone
+/// are decided by the keys.
+fn splits_on_02(keys: [Key; 4], d02: f64, d13: f64) -> bool {
+    if (d02 - d13).abs() <= DIAGONAL_TIE * (d02 + d13) {
+        keys[0].min(keys[2]) < keys[1].min(keys[3])
+    } else {
+        d02 < d13
     }
 }
 
@@ -404,6 +450,46 @@ mod tests {
             last = (ea, ev);
         }
         assert!(last.0 < 0.01 && last.1 < 0.01, "{last:?}");
+    }
+
+    /// The orientation table against the geometry: every case's triangles face increasing f, in tets
+    /// of both orientations and random shapes.
+    #[test]
+    fn the_flip_table_makes_every_case_face_increasing_values() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = [0u32; 16];
+        for _ in 0..4000 {
+            let p: [DVec3; 4] = std::array::from_fn(|_| DVec3::new(next(), next(), next()));
+            let f: [f32; 4] = std::array::from_fn(|_| next() as f32);
+            let iso = 0.5f32;
+            let Ok(mesh) = TetMesh::from_tets(&p.map(|q| q.to_array()), vec![[0, 1, 2, 3]], Vec::new()) else { continue };
+            // Both orientations: the stored tet is positive, its first two corners swapped negative.
+            let t = if next() < 0.5 { [0, 1, 2, 3] } else { [1, 0, 2, 3] };
+            let p = t.map(|v| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3());
+            let mut out = Vec::new();
+            tet_triangles(&mesh, t, f, iso, &mut out);
+            let gradient = tet_gradient(p, f);
+            for tri in &out {
+                let q = tri.keys.map(|k| {
+                    let corner = |v: u64| t.iter().position(|&x| x as u64 == v).unwrap();
+                    let (a, b) = (corner(k >> 32), corner(k & AT_VERTEX));
+                    let s = ((iso - f[a]) / (f[b] - f[a])) as f64;
+                    p[a] + (p[b] - p[a]) * s
+                });
+                let normal = (q[1] - q[0]).cross(q[2] - q[0]);
+                if normal.length() > 1e-6 && gradient.length() > 1e-6 {
+                    assert!(normal.dot(gradient) > 0.0, "f {f:?}, p {p:?}: a triangle faces decreasing f");
+                    checked[inside_mask(f.map(|v| v >= iso)) as usize] += 1;
+                }
+            }
+        }
+        assert!(checked[1..15].iter().all(|&c| c > 20), "every case is exercised: {checked:?}");
     }
 
     #[test]

@@ -11,6 +11,7 @@ pub mod report;
 
 use crate::camera::Camera;
 use crate::image::Image;
+use crate::iso::IsoSurface;
 use crate::optics::preintegration::TableSize;
 use crate::optics::{Integrator, PreintegrationTable, TransferFunction};
 use crate::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
@@ -40,7 +41,7 @@ pub enum Method {
     RaycastTable(usize),
     /// Marching tetrahedra on the CPU.
     Iso,
-    /// GPU marching tetrahedra (issue 17: not built yet).
+    /// GPU marching tetrahedra (shaders/iso_*.wgsl).
     IsoGpu,
     /// Building the mesh and its field (for input that must be refused).
     Load,
@@ -222,7 +223,7 @@ pub fn run_case(case: &Case, env: &Env) -> Vec<Row> {
     match (case.setup)(env) {
         Setup::Skip(why) => case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Skipped(why.clone()))).collect(),
         Setup::Refusal(result) => case.rows.iter().map(|&(m, b)| refusal_row(case.name, m, b, &result)).collect(),
-        Setup::Iso { mesh, field, isovalues } => case.rows.iter().map(|&(m, b)| iso_row(case.name, m, b, &mesh, &field, &isovalues)).collect(),
+        Setup::Iso { mesh, field, isovalues } => case.rows.iter().map(|&(m, b)| iso_row(case.name, m, b, &mesh, &field, &isovalues, env)).collect(),
         Setup::Render(scene) => render_rows(case, &scene, env),
     }
 }
@@ -238,17 +239,57 @@ fn refusal_row(case: &'static str, method: Method, bound: Bound, result: &crate:
     row
 }
 
-fn iso_row(case: &'static str, method: Method, bound: Bound, mesh: &TetMesh, field: &str, isovalues: &[f32]) -> Row {
-    if method == Method::IsoGpu {
-        return Row::new(case, method, bound, Verdict::Skipped("GPU marching tetrahedra are not built yet (issue 17)".into()));
-    }
+fn iso_row(case: &'static str, method: Method, bound: Bound, mesh: &TetMesh, field: &str, isovalues: &[f32], env: &Env) -> Row {
     let values = &mesh.field(field).expect("the case's own field").values;
     let start = Instant::now();
-    let closed = isovalues.iter().all(|&v| crate::iso::marching_tets::extract(mesh, values, &[v], None, None).is_closed());
-    let mut row = Row::new(case, method, bound, if closed { Verdict::Pass } else { Verdict::Fail("an isosurface has an open or doubled edge".into()) });
-    row.ms = Some(start.elapsed().as_secs_f64() * 1e3);
+    let cpu: Vec<IsoSurface> = isovalues.iter().map(|&v| crate::iso::marching_tets::extract(mesh, values, &[v], None, None)).collect();
+    let cpu_ms = start.elapsed().as_secs_f64() * 1e3;
+    let (surfaces, ms) = if method == Method::IsoGpu {
+        match gpu_iso(env, mesh, values, isovalues) {
+            None => return Row::new(case, method, bound, Verdict::Skipped(gpu_off(env))),
+            Some(Err(e)) => return Row::new(case, method, bound, Verdict::Fail(e.to_string())),
+            Some(Ok(found)) => found,
+        }
+    } else {
+        (cpu.clone(), cpu_ms)
+    };
+    let closed = surfaces.iter().all(IsoSurface::is_closed);
+    let counts = |s: &[IsoSurface]| s.iter().map(|s| (s.triangles.len(), s.positions.len())).collect::<Vec<_>>();
+    let verdict = if !closed {
+        Verdict::Fail("an isosurface has an open or doubled edge".into())
+    } else if counts(&surfaces) != counts(&cpu) {
+        Verdict::Fail(format!("(triangles, vertices) per isovalue {:?}, the CPU's {:?}", counts(&surfaces), counts(&cpu)))
+    } else {
+        Verdict::Pass
+    };
+    let mut row = Row::new(case, method, bound, verdict);
+    row.ms = Some(ms);
     row.iso_closed = Some(closed);
     row
+}
+
+/// Each isovalue's surface from the GPU extractor and its device milliseconds, where a GPU is on.
+#[cfg(feature = "gpu")]
+fn gpu_iso(env: &Env, mesh: &TetMesh, values: &[f32], isovalues: &[f32]) -> Option<crate::Result<(Vec<IsoSurface>, f64)>> {
+    let Gpu::On(gpu) = env.gpu else { return None };
+    let run = || {
+        let extractor = crate::gpu::GpuIsoExtractor::new(gpu, mesh, values, None)?;
+        let mut ms = 0.0;
+        let mut surfaces = Vec::new();
+        for &v in isovalues {
+            let start = Instant::now();
+            let (s, stats) = extractor.extract(&[v])?;
+            ms += stats.gpu_ms.unwrap_or(start.elapsed().as_secs_f64() * 1e3);
+            surfaces.push(s);
+        }
+        Ok((surfaces, ms))
+    };
+    Some(run())
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_iso(_: &Env, _: &TetMesh, _: &[f32], _: &[f32]) -> Option<crate::Result<(Vec<IsoSurface>, f64)>> {
+    None
 }
 
 /// A rendered picture and the counts that come with it.
