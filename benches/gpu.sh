@@ -2,7 +2,8 @@
 # GPU benchmark, one call: builds tetvr (CPU + GPU, without TetGen so the binary needs no libtet),
 # generates the wavelet grids of 1M, 5M and 35M tets, renders each at 1024x1024 on the GPU (a warm-up
 # frame, then FRAMES frames: fastest and median) and on the CPU (for the picture and the speed-up),
-# by ray casting and by cell projection in both visibility orders, and prints two Markdown tables:
+# by ray casting and by cell projection in both visibility orders, extracts a mid-range and a sparse
+# isosurface on both, and prints three Markdown tables:
 # frame time, shader time (timestamp queries), rays or tets per second, lost and stuck rays, device
 # bytes per tet, and the GPU picture's error against the CPU's.
 #
@@ -10,13 +11,15 @@
 #   CELLS="16 24" SIZE=128x128 FRAMES=2 benches/gpu.sh   a quick run (lavapipe, to try the script)
 #
 # Environment: CELLS (grid cubes per axis, 5 tets per cube), SIZE, FRAMES, OUT (work folder),
-# CPU_FRAMES (CPU frames per mesh; 0 skips the CPU), TETVR (a prebuilt binary instead of building).
+# CPU_FRAMES (CPU frames per mesh; 0 skips the CPU), ISO_RUNS (extractions per isovalue in one process:
+# the fastest is kept), TETVR (a prebuilt binary instead of building).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CELLS=${CELLS:-58 100 192}
 SIZE=${SIZE:-1024x1024}
 FRAMES=${FRAMES:-10}
 CPU_FRAMES=${CPU_FRAMES:-1}
+ISO_RUNS=${ISO_RUNS:-5}
 OUT=${OUT:-target/gpu-bench}
 export NODEVICE_SELECT=1
 mkdir -p "$OUT"
@@ -49,6 +52,19 @@ for c in $CELLS; do
             "$TETVR" diff "$OUT/pgpu$sort$c.exr" "$OUT/pcpu$sort$c.exr" --json > "$OUT/pdiff$sort$c.json"
         fi
     done
+    # Isosurfaces: a mid-range value (the median vertex value) and a sparse one (the 98th
+    # percentile: a small fraction of the cells), on the GPU and the CPU (a full scan on both).
+    if command -v python3 >/dev/null; then
+        read -r mid sparse < <("$TETVR" info "$mesh" --json | python3 -c 'import json,sys; p=json.load(sys.stdin)["fields"][0]["percentiles"]; print(p["p50"], p["p98"])')
+        for which in mid sparse; do
+            value=${!which}
+            for backend in gpu cpu; do
+                [ "$backend" = cpu ] && [ "$CPU_FRAMES" -eq 0 ] && continue
+                echo "isosurface ($which, $value) on the $backend, $mesh ..." >&2
+                "$TETVR" iso "$mesh" --field f --value "$value" --backend "$backend" --repeat "$ISO_RUNS" -o "$OUT/iso$backend$which$c.ply" --json > "$OUT/iso$backend$which$c.json"
+            done
+        done
+    fi
     rows+=("$c")
 done
 
@@ -90,6 +106,21 @@ for c in cells:
         bin_s = f"{g['bin_gpu_ms']:.2f}" if g.get("bin_gpu_ms") is not None else "-"
         print(f"| {g['tets']:,} | {sort} | {g['sorted_on']} | {g['ms']:.1f} ({g.get('median_ms', g['ms']):.1f}) | {g['prepare_ms']:.1f} | {g['sort_ms']:.2f} | {bin_s} | {shader_s} | {g['tets'] / t / 1e3:.1f} "
               f"| {g['fragments']:,} | {g['device_bytes_per_tet']:.1f} | {cpu_ms} | {err} |")
+print(f"\nGPU isosurfaces (Marching Tetrahedra, every tet scanned): the median and the 98th-percentile vertex value; transfers apart\n")
+print("| tets | isovalue | triangles | crossed cells (about) | wall ms | shader ms (count + emit and sort + number + vertices) | download ms | upload ms (once) | device B/tet | CPU ms | same counts |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
+for c in cells:
+    for which in ["mid", "sparse"]:
+        g, cpu = load(f"isogpu{which}{c}.json"), load(f"isocpu{which}{c}.json")
+        if not g:
+            continue
+        tets = load(f"gpu{c}.json")["tets"]
+        stages = " + ".join(f"{x:.2f}" for x in g["stage_gpu_ms"]) if g.get("stage_gpu_ms") else "-"
+        shader = f"{g['gpu_ms']:.2f} ({stages})" if g.get("gpu_ms") else "-"
+        same = ("yes" if (g["triangles"], g["vertices"]) == (cpu["triangles"], cpu["vertices"]) else "NO") if cpu else "-"
+        cpu_ms = f"{cpu['ms']:.1f}" if cpu else "-"
+        print(f"| {tets:,} | {which} {g['isovalues'][0]:.4g} | {g['triangles']:,} | {g['triangles'] / 1.3 / tets:.1%} | {g['ms']:.1f} | {shader} | {g['download_ms']:.1f} | {g['upload_ms']:.0f} "
+              f"| {g['device_bytes_per_tet']:.1f} | {cpu_ms} | {same} |")
 EOF
 else
     for c in "${rows[@]}"; do cat "$OUT/gpu$c.json"; [ -f "$OUT/diff$c.json" ] && cat "$OUT/diff$c.json"; done

@@ -48,16 +48,28 @@ impl Backend {
         }
     }
 
-    /// Extract the isosurfaces of `values` on the GPU, with its statistics as JSON; None on the CPU
-    /// backend (the caller extracts there, with its interval tree when it has one).
-    pub fn iso(&self, mesh: &tetvr::TetMesh, values: &[f32], isovalues: &[f32], colour: Option<&[f32]>) -> anyhow::Result<Option<(tetvr::iso::IsoSurface, serde_json::Value)>> {
-        let _ = (mesh, values, isovalues, colour);
+    /// Extract the isosurfaces of `values` on the GPU `repeat` times (the first compiles the shaders),
+    /// keeping the fastest: the surface, its wall milliseconds without the upload, the GPU's
+    /// statistics as JSON. None on the CPU backend (the caller extracts there, with its interval tree
+    /// when it has one).
+    pub fn iso(&self, mesh: &tetvr::TetMesh, values: &[f32], isovalues: &[f32], colour: Option<&[f32]>, repeat: usize) -> anyhow::Result<Option<(tetvr::iso::IsoSurface, f64, serde_json::Value)>> {
+        let _ = (mesh, values, isovalues, colour, repeat);
         match self {
             Backend::Cpu => Ok(None),
             #[cfg(feature = "gpu")]
             Backend::Gpu(gpu) => {
-                let (surface, stats) = tetvr::gpu::GpuIsoExtractor::new(gpu, mesh, values, colour)?.extract(isovalues)?;
-                Ok(Some((surface, serde_json::to_value(&stats)?)))
+                let extractor = tetvr::gpu::GpuIsoExtractor::new(gpu, mesh, values, colour)?;
+                let mut best: Option<(tetvr::iso::IsoSurface, f64, tetvr::gpu::GpuIsoStats)> = None;
+                for _ in 0..repeat.max(1) {
+                    let start = std::time::Instant::now();
+                    let (surface, stats) = extractor.extract(isovalues)?;
+                    let ms = start.elapsed().as_secs_f64() * 1e3;
+                    if best.as_ref().is_none_or(|b| ms < b.1) {
+                        best = Some((surface, ms, stats));
+                    }
+                }
+                let (surface, ms, stats) = best.expect("at least one extraction");
+                Ok(Some((surface, ms, serde_json::to_value(&stats)?)))
             }
         }
     }

@@ -38,6 +38,10 @@ pub struct Args {
     /// vertices in the same order, same triangles), or auto (the GPU when a hardware adapter opens).
     #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES)]
     backend: String,
+    /// Extract this many times and report the fastest (the first run on the GPU also compiles its
+    /// shaders).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
     #[arg(long)]
     json: bool,
 }
@@ -92,9 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None
     };
     let backend = super::backend::Backend::open(&args.backend, cpu_only)?;
-    let start = Instant::now();
-    if let Some((surface, gpu_stats)) = backend.iso(mesh, &field.values, &args.values, colour)? {
-        let ms = start.elapsed().as_secs_f64() * 1e3;
+    if let Some((surface, ms, gpu_stats)) = backend.iso(mesh, &field.values, &args.values, colour, args.repeat as usize)? {
         let visited = mesh.tet_count() * args.values.len();
         return report(&args, mesh, &surface, Stats::of(&surface, backend.name(), ms, false, 0.0, visited, &args.values), Some(gpu_stats));
     }
@@ -113,8 +115,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
             .collect()
     });
-    let surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
-    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let mut surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
+    let mut ms = start.elapsed().as_secs_f64() * 1e3;
+    for _ in 1..args.repeat {
+        let start = Instant::now();
+        surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
+        ms = ms.min(start.elapsed().as_secs_f64() * 1e3);
+    }
     let visited = candidates.as_ref().map_or(mesh.tet_count() * args.values.len(), |c| c.iter().map(Vec::len).sum());
     report(&args, mesh, &surface, Stats::of(&surface, backend.name(), ms, indexed, index_ms, visited, &args.values), None)
 }
