@@ -45,13 +45,45 @@ pub enum Error {
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// Longest message a file error carries: what a reader quotes from the file, or a parser crate's own
+/// report, is cut here.
+const MESSAGE_CHARS: usize = 300;
+
+/// A message as one line: runs of whitespace with a line break or a control character in them become
+/// one space (a quoted token may hold them, a parser crate's report often does), cut at
+/// `MESSAGE_CHARS`.
+fn one_line(message: String) -> String {
+    if !message.chars().any(char::is_control) && message.len() <= MESSAGE_CHARS {
+        return message;
+    }
+    let mut out = String::with_capacity(message.len().min(MESSAGE_CHARS + 3));
+    let (mut gap, mut kept) = (false, 0);
+    for c in message.chars() {
+        if c.is_control() || (gap && c.is_whitespace()) {
+            gap = true;
+            continue;
+        }
+        if gap && !out.ends_with(' ') {
+            out.push(' ');
+        }
+        gap = false;
+        if kept >= MESSAGE_CHARS {
+            out.push_str("...");
+            break;
+        }
+        out.push(c);
+        kept += 1;
+    }
+    out
+}
+
 impl Error {
     pub fn mesh(message: impl Into<String>) -> Self {
-        Error::Mesh { path: None, message: message.into() }
+        Error::Mesh { path: None, message: one_line(message.into()) }
     }
 
     pub fn format(path: &Path, at: Option<Location>, message: impl Into<String>) -> Self {
-        Error::Format { path: path.to_path_buf(), at, message: message.into() }
+        Error::Format { path: path.to_path_buf(), at, message: one_line(message.into()) }
     }
 
     pub fn io(path: &Path, error: std::io::Error) -> Self {

@@ -23,7 +23,25 @@ const CASES: &[(&str, &str)] = &[
     ("truncated.vtu", "truncated"),
     ("bad_base64.vtu", "bad base64"),
     ("not_unstructured.vtu", "VTKFile type 'PolyData'"),
+    // Found by fuzzing (fuzz/README.md): counts and sizes no file of this size can hold, refused before
+    // anything is allocated, and text from the file that broke the message over lines.
+    ("huge_node_count.msh", "the node count is 2321078066206547976, more than the 703 bytes left in the file can hold"),
+    ("zlib_header_claims_gigabytes.vtu", "its header claims 3221258391 bytes from 31 compressed bytes, more than zlib can inflate"),
+    ("compressor_name_with_newlines.vtu", "compressor 'vtkZLibDataCompressoAAAAAHAAAAAAAAAA=eJx...' is not supported"),
+    ("nul_in_piece_name.pvtu", "holds a control character: not a file name"),
+    ("huge_point_count.node", "the point count is 86666666655, more than the 13 bytes left in the file can hold"),
 ];
+
+/// Surfaces (for `tetvr mesh`) found by fuzzing: an error on one line naming the file.
+const SURFACE_CASES: &[(&str, &str)] = &[("multiline_parser_error.ply", "not a readable PLY file: Line 4: Couldn't parse line. String: 'properTy float x '")];
+
+#[test]
+fn each_malformed_surface_gives_one_line_naming_the_file_and_the_problem() {
+    for (name, expected) in SURFACE_CASES {
+        let e = tetvr::io::surface::read_surface(&fixture(&format!("malformed/{name}"))).expect_err("refused").to_string();
+        assert!(e.contains(name) && e.contains(expected) && !e.contains('\n'), "{name}: {e}");
+    }
+}
 
 /// Load and, like `tetvr info`, build the adjacency: some errors (duplicates, non-manifold) live there.
 fn load_error(name: &str) -> String {

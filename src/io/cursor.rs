@@ -28,6 +28,16 @@ impl<'a> Cursor<'a> {
         Error::format(self.path, Some(Location::Line(self.line)), message)
     }
 
+    /// A count read from the file, refused where the bytes left cannot hold that many items of at least
+    /// `min_bytes` each: nothing is allocated on a lying header's word.
+    pub fn plausible(&self, count: usize, min_bytes: usize, what: &str) -> Result<usize> {
+        let left = self.data.len().saturating_sub(self.pos);
+        if count > left / min_bytes.max(1) {
+            return Err(self.error(format!("{what} is {count}, more than the {left} bytes left in the file can hold")));
+        }
+        Ok(count)
+    }
+
     pub fn error_at_byte(&self, message: impl Into<String>) -> Error {
         Error::format(self.path, Some(Location::Byte(self.pos)), message)
     }

@@ -175,6 +175,8 @@ fn read_nodes(r: &mut Reader, raw: &mut RawMesh) -> Result<TagMap> {
     let total = r.size("the node count")? as usize;
     r.size("the minimum node tag")?;
     r.size("the maximum node tag")?;
+    // A node takes at least 8 bytes ("1\n0 0 0\n"; 32 in binary).
+    let total = r.c.plausible(total, 8, "the node count")?;
     raw.points.reserve(total);
     let mut map = HashMap::with_capacity(total);
     for _ in 0..blocks {
@@ -210,6 +212,8 @@ fn read_elements(r: &mut Reader, raw: &mut RawMesh, nodes: &TagMap) -> Result<Ta
     let total = r.size("the element count")? as usize;
     r.size("the minimum element tag")?;
     r.size("the maximum element tag")?;
+    // An element takes at least 4 bytes (its tag and one node, in ASCII).
+    let total = r.c.plausible(total, 4, "the element count")?;
     let mut map = HashMap::with_capacity(total);
     let mut conn = Vec::new();
     for _ in 0..blocks {
@@ -267,6 +271,10 @@ fn read_data(
     let ints: Vec<i64> = (0..n_ints).map(|_| r.c.parse::<i64>("an integer tag")).collect::<Result<_>>()?;
     let components = *ints.get(1).ok_or_else(|| r.c.error(format!("{section} '{name}': no component count")))? as usize;
     let rows = *ints.get(2).ok_or_else(|| r.c.error(format!("{section} '{name}': no entity count")))? as usize;
+    if !matches!(components, 1 | 3 | 9) {
+        return Err(r.c.error(format!("{section} '{name}': {components} components; Gmsh data has 1, 3 or 9")));
+    }
+    let rows = r.c.plausible(rows, 2 * components, &format!("{section} '{name}': the entity count"))?;
     r.start_binary();
     let wanted = selection.wants(&name);
     let mut values = vec![f64::NAN; if wanted { count * components } else { 0 }];

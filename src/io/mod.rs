@@ -2,6 +2,7 @@
 
 mod cursor;
 pub mod gmsh;
+pub mod inputs;
 pub mod partitioned;
 pub mod points_csv;
 mod scalar;
@@ -36,12 +37,10 @@ pub fn read_raw(path: &Path, fields: &FieldSelection) -> Result<RawMesh> {
 pub fn read_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<RawMesh> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
-        "vtu" => vtu::read(path, &read_bytes(path)?, fields),
+        "vtu" | "vtk" | "msh" => parse(path, &read_bytes(path)?, fields),
         "pvtu" => partitioned::read_pvtu(path, &read_bytes(path)?, fields),
         "pvtk" => partitioned::read_pvtk(path, &read_bytes(path)?, fields),
         "pvd" => partitioned::read_pvd(path, fields, step),
-        "vtk" => vtk_legacy::read(path, &read_bytes(path)?, fields),
-        "msh" => gmsh::read(path, &read_bytes(path)?, fields),
         "node" | "ele" => {
             let (node, ele) = tetgen_files::pair(path);
             tetgen_files::read(&node, &read_bytes(&node)?, &ele, &read_bytes(&ele)?, fields)
@@ -50,14 +49,21 @@ pub fn read_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result
     }
 }
 
-/// Load a mesh: read, check that every requested field exists, validate and convert to a `TetMesh`.
-pub fn load(path: &Path, fields: &FieldSelection) -> Result<TetMesh> {
-    load_step(path, fields, TimeStep::First)
+/// Read the bytes of a single-file mesh (`.vtu`, `.vtk`, `.msh`: the path's extension picks the reader
+/// and names the file in errors) into the cell soup; what `read_step` does for those formats.
+pub fn parse(path: &Path, data: &[u8], fields: &FieldSelection) -> Result<RawMesh> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match ext.as_str() {
+        "vtu" => vtu::read(path, data, fields),
+        "vtk" => vtk_legacy::read(path, data, fields),
+        "msh" => gmsh::read(path, data, fields),
+        _ => Err(Error::format(path, None, format!("'.{ext}' is not a single-file mesh format: parse reads .vtu, .vtk and .msh"))),
+    }
 }
 
-/// `load`, with the time step of a `.pvd` series.
-pub fn load_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<TetMesh> {
-    let raw = read_step(path, fields, step)?;
+/// Check the requested fields and build the `TetMesh`: the second half of `load`, for any reader's
+/// output.
+pub fn build_checked(path: &Path, raw: RawMesh, fields: &FieldSelection) -> Result<TetMesh> {
     if let FieldSelection::Names(names) = fields {
         for n in names {
             if !raw.available_fields.iter().any(|(a, _)| a == n) {
@@ -71,4 +77,15 @@ pub fn load_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result
         }
     }
     build(raw).map_err(|e| e.in_file(path))
+}
+
+/// Load a mesh: read, check that every requested field exists, validate and convert to a `TetMesh`.
+pub fn load(path: &Path, fields: &FieldSelection) -> Result<TetMesh> {
+    load_step(path, fields, TimeStep::First)
+}
+
+/// `load`, with the time step of a `.pvd` series.
+pub fn load_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<TetMesh> {
+    let raw = read_step(path, fields, step)?;
+    build_checked(path, raw, fields)
 }

@@ -93,7 +93,13 @@ fn piece_files(path: &Path, pieces: Vec<Vec<Option<String>>>, key: &str) -> Resu
     let dir = path.parent().unwrap_or(Path::new("."));
     let files: Vec<PathBuf> = pieces
         .into_iter()
-        .map(|a| a[0].clone().map(|s| dir.join(s)).ok_or_else(|| Error::format(path, None, format!("a <Piece> without a {key}"))))
+        .map(|a| {
+            let name = a[0].clone().ok_or_else(|| Error::format(path, None, format!("a <Piece> without a {key}")))?;
+            if name.chars().any(char::is_control) {
+                return Err(Error::format(path, None, format!("a <Piece {key}={:?}> holds a control character: not a file name", super::cursor::clip(&name))));
+            }
+            Ok(dir.join(name))
+        })
         .collect::<Result<_>>()?;
     if files.is_empty() {
         return Err(Error::format(path, None, format!("no <Piece {key}=...> in the file")));

@@ -10,7 +10,13 @@ pub struct Samples {
 }
 
 pub fn read_points_csv(path: &Path) -> Result<Samples> {
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::format(path, None, e.to_string()))?;
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_points_csv(path, &data)
+}
+
+/// Samples from the bytes of a CSV file (the path names it in errors).
+pub fn parse_points_csv(path: &Path, data: &[u8]) -> Result<Samples> {
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(data);
     let headers = reader.headers().map_err(|e| Error::format(path, Some(Location::Line(1)), e.to_string()))?.clone();
     let names: Vec<String> = headers.iter().map(|h| h.to_string()).collect();
     let axis = |k: &str| names.iter().position(|n| n.eq_ignore_ascii_case(k));

@@ -13,12 +13,18 @@ pub struct Surface {
 pub const SURFACE_FORMATS: &str = ".stl (ascii or binary), .obj, .ply (ascii or binary), .off";
 
 pub fn read_surface(path: &Path) -> Result<Surface> {
+    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_surface(path, &data)
+}
+
+/// A surface from the bytes of a file (its extension picks the format; the path names it in errors):
+/// every triangle's corners are points of the surface and every coordinate is finite.
+pub fn parse_surface(path: &Path, data: &[u8]) -> Result<Surface> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let fail = |m: String| Error::format(path, None, m);
     let surface = match ext.as_str() {
         "stl" => {
-            let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-            let m = stl_io::read_stl(&mut f).map_err(|e| fail(format!("not a readable STL file: {e}")))?;
+            let m = stl_io::read_stl(&mut std::io::Cursor::new(data)).map_err(|e| fail(format!("not a readable STL file: {e}")))?;
             Surface {
                 points: m.vertices.iter().map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).collect(),
                 triangles: m.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect(),
@@ -26,21 +32,29 @@ pub fn read_surface(path: &Path) -> Result<Surface> {
         }
         "obj" => {
             let opts = tobj::LoadOptions { triangulate: true, ignore_points: true, ignore_lines: true, ..Default::default() };
-            let (models, _) = tobj::load_obj(path, &opts).map_err(|e| fail(format!("not a readable OBJ file: {e}")))?;
+            // Materials are not read: a surface for meshing needs none.
+            let (models, _) = tobj::load_obj_buf(&mut std::io::BufReader::new(data), &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+                .map_err(|e| fail(format!("not a readable OBJ file: {e}")))?;
             let mut s = Surface::default();
             for m in models {
                 let base = s.points.len() as u32;
                 s.points.extend(m.mesh.positions.chunks_exact(3).map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]));
-                s.triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+                s.triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [t[0].saturating_add(base), t[1].saturating_add(base), t[2].saturating_add(base)]));
             }
             s
         }
-        "ply" => read_ply(path)?,
-        "off" => read_off(path)?,
+        "ply" => read_ply(path, data)?,
+        "off" => read_off(path, data)?,
         _ => return Err(fail(format!("unknown surface type '.{ext}': tetvr meshes {SURFACE_FORMATS}"))),
     };
     if surface.triangles.is_empty() {
         return Err(fail("the surface has no triangles".into()));
+    }
+    if let Some((i, t)) = surface.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as usize >= surface.points.len())) {
+        return Err(fail(format!("triangle {i} uses point {} but the surface has {} points", t.iter().max().unwrap(), surface.points.len())));
+    }
+    if let Some(i) = surface.points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(fail(format!("point {i} has a non-finite coordinate {:?}", surface.points[i])));
     }
     Ok(surface)
 }
@@ -51,12 +65,11 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
     }
 }
 
-fn read_ply(path: &Path) -> Result<Surface> {
+fn read_ply(path: &Path, data: &[u8]) -> Result<Surface> {
     use ply_rs_bw::ply::Property;
     let fail = |m: String| Error::format(path, None, m);
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let ply = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
-        .read_ply(&mut f)
+        .read_ply(&mut std::io::Cursor::new(data))
         .map_err(|e| fail(format!("not a readable PLY file: {e}")))?;
     let scalar = |p: Option<&Property>| -> Option<f64> {
         Some(match p? {
@@ -94,9 +107,8 @@ fn read_ply(path: &Path) -> Result<Surface> {
     Ok(s)
 }
 
-fn read_off(path: &Path) -> Result<Surface> {
-    let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let mut c = super::cursor::Cursor::new(path, &data).with_comments(b'#');
+fn read_off(path: &Path, data: &[u8]) -> Result<Surface> {
+    let mut c = super::cursor::Cursor::new(path, data).with_comments(b'#');
     let head = c.token("OFF")?;
     if !head.ends_with("OFF") {
         return Err(c.error(format!("expected the OFF header, found '{}'", super::cursor::clip(head))));

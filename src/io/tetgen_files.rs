@@ -22,6 +22,9 @@ pub fn read(node_path: &Path, node: &[u8], ele_path: &Path, ele: &[u8], selectio
     }
     let n_attr: usize = c.parse("the attribute count")?;
     let markers: usize = c.parse("the boundary marker flag (0 or 1)")?;
+    // A point line holds at least its number and three coordinates (8 bytes), and 2 per attribute.
+    let n = c.plausible(n, 8 + 2 * n_attr.min(1 << 20), "the point count")?;
+    let n_attr = c.plausible(n_attr, 2 * n.max(1), "the attribute count")?;
     let mut attrs = vec![Vec::with_capacity(n); n_attr];
     let mut base = 0u64;
     for i in 0..n {
@@ -55,6 +58,9 @@ pub fn read(node_path: &Path, node: &[u8], ele_path: &Path, ele: &[u8], selectio
         _ => return Err(c.error(format!("{per} nodes per tet: expected 4 or 10"))),
     };
     let n_attr: usize = c.parse("the attribute count")?;
+    // A tet line holds at least its number and its nodes (2 bytes each), and 2 per attribute.
+    let n_tets = c.plausible(n_tets, 2 * (1 + per), "the tet count")?;
+    let n_attr = c.plausible(n_attr, 2 * n_tets.max(1), "the attribute count")?;
     let mut regions = vec![Vec::with_capacity(n_tets); n_attr];
     let mut nodes = [0u64; 10];
     for i in 0..n_tets {

@@ -275,7 +275,8 @@ fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u64>)> {
     }
     // CELLS <cells> <size>: each cell is its node count followed by its nodes.
     let list = r.indices(b, if r.binary { Scalar::I32 } else { Scalar::F64 }, "CELLS")?;
-    let mut offsets = Vec::with_capacity(a + 1);
+    // Each cell holds at least its count: no more than `b` cells fit in the list just read.
+    let mut offsets = Vec::with_capacity(a.min(b) + 1);
     let mut connectivity = Vec::with_capacity(b.saturating_sub(a));
     offsets.push(0);
     let mut i = 0;

@@ -138,7 +138,7 @@ fn parse_structure<'a>(path: &'a Path, data: &'a [u8]) -> Result<File<'a>> {
                             None | Some("") => {}
                             Some("vtkZLibDataCompressor") => file.compressed = true,
                             Some(other) => {
-                                return Err(err(at, format!("compressor '{other}' is not supported: save with zlib or no compression")))
+                                return Err(err(at, format!("compressor '{}' is not supported: save with zlib or no compression", super::cursor::clip(other))))
                             }
                         }
                     }
@@ -303,14 +303,26 @@ impl File<'_> {
             let blocks = self.header_value(bytes, 0, a)?;
             let block_size = self.header_value(bytes, 1, a)?;
             let last_size = self.header_value(bytes, 2, a)?;
+            if blocks > bytes.len() / hs {
+                return Err(self.err(a, format!("its header claims {blocks} zlib blocks, more than its {} bytes can describe", bytes.len())));
+            }
             let mut offset = hs * (3 + blocks);
-            let mut out = Vec::with_capacity(blocks.saturating_sub(1) * block_size + last_size);
+            // Nothing is allocated on the header's word: deflate expands at most ZLIB_MAX_RATIO to 1.
+            let claimed_compressed = (0..blocks).try_fold(0usize, |sum, b| self.header_value(bytes, 3 + b, a).map(|c| sum.saturating_add(c)))?;
+            let compressed = claimed_compressed.min(bytes.len().saturating_sub(offset));
+            let claimed = blocks.saturating_sub(1).saturating_mul(block_size).saturating_add(last_size);
+            if claimed > compressed.saturating_mul(super::inputs::ZLIB_MAX_RATIO).saturating_add(1024) {
+                return Err(self.err(a, format!("its header claims {claimed} bytes from {compressed} compressed bytes, more than zlib can inflate (1032 to 1)")));
+            }
+            let mut out = Vec::with_capacity(claimed);
             for b in 0..blocks {
                 let csize = self.header_value(bytes, 3 + b, a)?;
-                let chunk = bytes.get(offset..offset + csize).ok_or_else(|| self.err(a, format!("compressed block {b} runs past the data")))?;
+                let chunk = bytes.get(offset..offset.saturating_add(csize)).ok_or_else(|| self.err(a, format!("compressed block {b} runs past the data")))?;
                 let expect = if b + 1 == blocks && last_size != 0 { last_size } else { block_size };
                 let before = out.len();
+                // One byte more than the header says, to notice a block that inflates further.
                 flate2::read::ZlibDecoder::new(chunk)
+                    .take(expect as u64 + 1)
                     .read_to_end(&mut out)
                     .map_err(|e| self.err(a, format!("zlib block {b}: {e}")))?;
                 if out.len() - before != expect {

@@ -116,9 +116,14 @@ impl TransferFunction {
     /// ignored: opacity is linear between points). Positions are rescaled from the file's own range to
     /// `range`, as ParaView does when it applies a preset. Without `Points`, opacity ramps 0..`max_opacity`.
     pub fn from_paraview_json(path: &Path, range: (f64, f64), max_opacity: f64, unit_distance: f64) -> Result<TransferFunction> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        TransferFunction::from_paraview_json_bytes(path, &data, range, max_opacity, unit_distance)
+    }
+
+    /// The same from the file's bytes (the path names it in errors).
+    pub fn from_paraview_json_bytes(path: &Path, data: &[u8], range: (f64, f64), max_opacity: f64, unit_distance: f64) -> Result<TransferFunction> {
         let fail = |m: &str| Error::format(path, None, m.to_string());
-        let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(&format!("not JSON: {e}")))?;
+        let json: serde_json::Value = serde_json::from_slice(data).map_err(|e| fail(&format!("not JSON: {e}")))?;
         let preset = match &json {
             serde_json::Value::Array(list) => list.iter().find(|p| p.get("RGBPoints").is_some()),
             obj => Some(obj).filter(|p| p.get("RGBPoints").is_some()),

@@ -317,6 +317,7 @@ impl<'a> Projector<'a> {
     }
 
     /// Whether it counts the order conflicts of a centroid sort (it has the adjacency).
+    #[cfg(feature = "gpu")]
     pub(crate) fn counts_conflicts(&self) -> bool {
         self.sort == VisibilitySort::Centroid && self.adjacency.is_some()
     }
@@ -407,6 +408,7 @@ impl<'a> Projector<'a> {
 
     /// The tets with a clipped vertex and where they go, sorted by tet (the GPU binning reads these
     /// instead of bounding them in f32); empty when no screen vertex is clipped.
+    #[cfg(feature = "gpu")]
     pub(crate) fn clipped_placements(&self, screen: &[ScreenVertex], view: &ScreenTransform) -> Vec<(u32, Placement)> {
         if !screen.par_iter().any(|q| q.clipped != 0) {
             return Vec::new();
