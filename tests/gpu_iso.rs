@@ -8,25 +8,13 @@
 #![cfg(feature = "gpu")]
 
 mod common;
-use common::{fixture, shared_data};
+use common::{fixture, gpu, shared_data};
 use glam::{DVec3, Vec3};
 use tetvr::gpu::{GpuContext, GpuIsoExtractor};
 use tetvr::iso::{extract, IsoSurface};
 use tetvr::mesh::generate::{structured_grid, GridSplit};
 use tetvr::{FieldSelection, TetMesh};
 
-fn gpu() -> Option<&'static GpuContext> {
-    static GPU: std::sync::OnceLock<Option<GpuContext>> = std::sync::OnceLock::new();
-    GPU.get_or_init(|| match GpuContext::new() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
-            eprintln!("skipped: {e}");
-            None
-        }
-    })
-    .as_ref()
-}
 
 /// Triangles as vertex sets, sorted: a quad split on the other diagonal changes two of them.
 fn triangle_sets(s: &IsoSurface) -> Vec<[u32; 3]> {

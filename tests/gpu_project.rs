@@ -6,7 +6,7 @@
 #![cfg(feature = "gpu")]
 
 mod common;
-use common::{field_tf, fixture, shared_data, table};
+use common::{field_tf, fixture, gpu, shared_data, table};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::gpu::{GpuContext, GpuProjector, GpuTable, TableKind};
@@ -18,18 +18,6 @@ use tetvr::{FieldSelection, TetMesh};
 const MAX_RMSE: f64 = 1e-4;
 const MAX_ABS: f64 = 2.0 / 255.0;
 
-fn gpu() -> Option<&'static GpuContext> {
-    static GPU: std::sync::OnceLock<Option<GpuContext>> = std::sync::OnceLock::new();
-    GPU.get_or_init(|| match GpuContext::new() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
-            eprintln!("skipped: {e}");
-            None
-        }
-    })
-    .as_ref()
-}
 
 /// Project on both backends with the same table and settings; assert the same picture and counts.
 fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, sort: VisibilitySort, settings: ProjectSettings, what: &str) {
@@ -105,7 +93,7 @@ fn a_centroid_order_sorted_on_the_gpu_is_the_cpus_with_dispatches_split_over_row
     if gpu().is_none() {
         return;
     }
-    let mut gpu = GpuContext::new().unwrap();
+    let Some(mut gpu) = GpuContext::for_tests() else { return };
     gpu.limits.max_compute_workgroups_per_dimension = 5;
     let grid = structured_grid([18, 18, 18], GridSplit::Five, |p| (p.x * p.y + (3.0 * p.z).sin()) as f32);
     assert!(grid.tet_count() > 25_000);

@@ -5,7 +5,7 @@
 #![cfg(feature = "gpu")]
 
 mod common;
-use common::{field_tf, fixture, flat_tets_scene, shared_data, table, top_down};
+use common::{field_tf, fixture, flat_tets_scene, gpu, shared_data, table, top_down};
 use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::gpu::{GpuContext, GpuRaycaster, GpuRenderStats, GpuTable, TableKind};
@@ -18,24 +18,6 @@ use tetvr::{FieldSelection, TetMesh};
 /// The bounds every comparison must meet (the ones issue 13 states).
 const MAX_RMSE: f64 = 1e-4;
 const MAX_ABS: f64 = 2.0 / 255.0;
-
-/// A device, or None where there is no Vulkan driver (and CI, which installs lavapipe, did not ask).
-fn open() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
-            eprintln!("skipped: {e}");
-            None
-        }
-    }
-}
-
-/// One device for the tests of this file, so the walk compiles once (seconds on lavapipe).
-fn gpu() -> Option<&'static GpuContext> {
-    static GPU: std::sync::OnceLock<Option<GpuContext>> = std::sync::OnceLock::new();
-    GPU.get_or_init(open).as_ref()
-}
 
 struct Both {
     cpu: Image,
@@ -168,7 +150,7 @@ fn disjoint_flat_tets_never_trap_a_ray() {
 
 #[test]
 fn a_mesh_past_the_binding_limit_is_refused_by_name() {
-    let Some(mut gpu) = open() else { return };
+    let Some(mut gpu) = GpuContext::for_tests() else { return };
     let mesh = structured_grid([8, 8, 8], GridSplit::Five, |p| p.x as f32);
     // 2,560 tets: 51,200 bytes of walk cells, past a binding limit lowered to 32 KiB.
     gpu.limits.max_storage_buffer_binding_size = 32 << 10;

@@ -7,14 +7,7 @@ use tetvr::stability::{cases, run_case, Env, Gpu, Verdict};
 #[cfg(feature = "gpu")]
 fn gpu() -> Option<&'static tetvr::gpu::GpuContext> {
     static GPU: std::sync::OnceLock<Option<tetvr::gpu::GpuContext>> = std::sync::OnceLock::new();
-    GPU.get_or_init(|| match tetvr::gpu::GpuContext::new() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
-            None
-        }
-    })
-    .as_ref()
+    GPU.get_or_init(tetvr::gpu::GpuContext::for_tests).as_ref()
 }
 
 fn env() -> Env<'static> {

@@ -48,6 +48,19 @@ impl GpuContext {
         Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default(), project_pipelines: Default::default(), stage_pipelines: Default::default() })
     }
 
+    /// A device for a test, or None with the reason on stderr where no adapter opens. Where CI installs
+    /// lavapipe it sets TETVR_REQUIRE_GPU=1, and a missing adapter panics instead of skipping.
+    pub fn for_tests() -> Option<GpuContext> {
+        match GpuContext::new() {
+            Ok(g) => Some(g),
+            Err(e) => {
+                assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
+                eprintln!("skipped: {e}");
+                None
+            }
+        }
+    }
+
     /// One line naming the adapter, its driver and backend.
     pub fn describe(&self) -> String {
         describe(&self.info)

@@ -260,14 +260,7 @@ mod tests {
     /// (products of two f32 are exact in f64, so the sign of their difference is too).
     #[test]
     fn the_integer_sign_of_a_cross_product_is_exact_on_the_device() {
-        let gpu = match GpuContext::new() {
-            Ok(g) => g,
-            Err(e) => {
-                assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
-                eprintln!("skipped: {e}");
-                return;
-            }
-        };
+        let Some(gpu) = GpuContext::for_tests() else { return };
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
             state ^= state << 13;

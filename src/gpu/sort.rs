@@ -83,17 +83,6 @@ mod tests {
     use super::*;
     use crate::gpu::common::{map_read, readback};
 
-    fn gpu() -> Option<GpuContext> {
-        match GpuContext::new() {
-            Ok(g) => Some(g),
-            Err(e) => {
-                assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set: {e}");
-                eprintln!("skipped: {e}");
-                None
-            }
-        }
-    }
-
     fn read(gpu: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Vec<u32> {
         let out = readback(gpu, "test", n as u64 * 4);
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
@@ -117,7 +106,7 @@ mod tests {
 
     #[test]
     fn the_scan_gives_the_running_totals_over_three_levels() {
-        let Some(gpu) = gpu() else { return };
+        let Some(gpu) = GpuContext::for_tests() else { return };
         let n = 1_100_000;
         let counts: Vec<u32> = random(n, 7).iter().map(|r| r % 5).collect();
         let data = zeroed(&gpu, "counts", n as u64 * 4).unwrap();
@@ -138,7 +127,7 @@ mod tests {
 
     #[test]
     fn the_sort_is_stable_and_ordered_as_the_cpus() {
-        let Some(gpu) = gpu() else { return };
+        let Some(gpu) = GpuContext::for_tests() else { return };
         for (n, bits, modulus) in [(70_001u32, 32, u32::MAX), (5_000, 12, 4096), (3, 4, 3), (2_048, 8, 7)] {
             let keys: Vec<u32> = random(n as usize, n as u64).iter().map(|r| if modulus == u32::MAX { *r } else { r % modulus }).collect();
             let pairs = SortPairs::new(&gpu, "test pairs", n).unwrap();

@@ -6,6 +6,14 @@ use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::TetMesh;
 
+/// One device for all the tests of a file, so each shader compiles once (seconds on lavapipe); None
+/// where no adapter opens (`GpuContext::for_tests`).
+#[cfg(feature = "gpu")]
+pub fn gpu() -> Option<&'static tetvr::gpu::GpuContext> {
+    static GPU: std::sync::OnceLock<Option<tetvr::gpu::GpuContext>> = std::sync::OnceLock::new();
+    GPU.get_or_init(tetvr::gpu::GpuContext::for_tests).as_ref()
+}
+
 pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
 }
