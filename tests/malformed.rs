@@ -30,6 +30,7 @@ const CASES: &[(&str, &str)] = &[
     ("compressor_name_with_newlines.vtu", "compressor 'vtkZLibDataCompressoAAAAAHAAAAAAAAAA=eJx...' is not supported"),
     ("nul_in_piece_name.pvtu", "holds a control character: not a file name"),
     ("huge_point_count.node", "the point count is 86666666655, more than the 13 bytes left in the file can hold"),
+    ("string_tag_count_loops.msh", "the string tag count is 1000000000000000, more than the 241 bytes left in the file can hold"),
 ];
 
 /// Surfaces (for `tetvr mesh`) found by fuzzing: an error on one line naming the file.

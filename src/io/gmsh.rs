@@ -254,7 +254,10 @@ fn read_data(
     section: &str,
 ) -> Result<()> {
     // The tag header is ASCII even in binary files.
+    // Each string tag takes a line (at least its newline): a count the file cannot hold would loop on
+    // at its end.
     let n_strings: usize = r.c.parse("the string tag count")?;
+    let n_strings = r.c.plausible(n_strings, 1, "the string tag count")?;
     let mut name = String::new();
     for i in 0..n_strings {
         let line = r.c.line();
