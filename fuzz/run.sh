@@ -6,13 +6,16 @@
 #
 #   fuzz/run.sh 1800          every target for 30 minutes
 #   TARGETS="vtu ply" fuzz/run.sh 60
+#   fuzz/run.sh table         the table of the last runs' logs, running nothing
 set -uo pipefail
 cd "$(dirname "$0")"
 SECONDS_EACH=${1:-1800}
 PARALLEL=${PARALLEL:-$(nproc)}
 TARGETS=${TARGETS:-$(sed -n 's/^name = "\(.*\)"/\1/p' Cargo.toml | grep -v tetvr-fuzz)}
 mkdir -p logs corpus-work
+if [ "$SECONDS_EACH" != table ]; then
 cargo +nightly fuzz build -O >&2 || exit 1
+fi
 
 run() {
     local t=$1
@@ -24,7 +27,8 @@ run() {
 }
 
 running=0
-for t in $TARGETS; do
+[ "$SECONDS_EACH" = table ] && TO_RUN="" || TO_RUN=$TARGETS
+for t in $TO_RUN; do
     run "$t" &
     running=$((running + 1))
     if [ "$running" -ge "$PARALLEL" ]; then
