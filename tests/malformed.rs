@@ -34,7 +34,10 @@ const CASES: &[(&str, &str)] = &[
 ];
 
 /// Surfaces (for `tetvr mesh`) found by fuzzing: an error on one line naming the file.
-const SURFACE_CASES: &[(&str, &str)] = &[("multiline_parser_error.ply", "not a readable PLY file: Line 4: Couldn't parse line. String: 'properTy float x '")];
+const SURFACE_CASES: &[(&str, &str)] = &[
+    ("multiline_parser_error.ply", "not a readable PLY file: Line 4: Couldn't parse line. String: 'properTy float x '"),
+    ("huge_face_count.ply", "element 'face' claims 12222222 entries, more than the 211 bytes after the header can hold"),
+];
 
 #[test]
 fn each_malformed_surface_gives_one_line_naming_the_file_and_the_problem() {

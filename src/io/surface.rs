@@ -65,9 +65,26 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
     }
 }
 
+/// Every `element NAME COUNT` of a PLY header whose COUNT the bytes after the header cannot hold (each
+/// element takes at least one byte), refused before the parser reserves room for it.
+fn check_ply_counts(path: &Path, data: &[u8]) -> Result<()> {
+    let Some(end) = data.windows(10).position(|w| w == b"end_header") else { return Ok(()) };
+    let body = data.len() - end;
+    for line in String::from_utf8_lossy(&data[..end]).lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if let ["element", name, count] = words[..] {
+            if count.parse::<u64>().is_ok_and(|n| n > body as u64) {
+                return Err(Error::format(path, None, format!("element '{}' claims {count} entries, more than the {body} bytes after the header can hold", super::cursor::clip(name))));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn read_ply(path: &Path, data: &[u8]) -> Result<Surface> {
     use ply_rs_bw::ply::Property;
     let fail = |m: String| Error::format(path, None, m);
+    check_ply_counts(path, data)?;
     let ply = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
         .read_ply(&mut std::io::Cursor::new(data))
         .map_err(|e| fail(format!("not a readable PLY file: {e}")))?;
