@@ -177,14 +177,10 @@ fn tet_triangles(t: u32, iso: f32) -> TetPieces {
     return out;
 }
 
-fn iso_index(id: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
-    return (id.y * groups.x + id.x) * 64u + lid;
-}
-
 // The work item (isovalue k, tet t) of invocation i: isovalue-major, as the CPU appends surfaces.
 @compute @workgroup_size(64)
 fn iso_count(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = iso_index(id, groups, lid);
+    let i = item_of(id, groups, lid);
     if (i >= params.tets * params.isovalue_count) {
         return;
     }
@@ -193,7 +189,7 @@ fn iso_count(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) grou
 
 @compute @workgroup_size(64)
 fn iso_emit(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = iso_index(id, groups, lid);
+    let i = item_of(id, groups, lid);
     if (i >= params.tets * params.isovalue_count) {
         return;
     }

@@ -19,10 +19,6 @@
 @group(0) @binding(10) var<storage, read_write> run_starts: array<u32>;
 @group(0) @binding(11) var<storage, read_write> surface_vertices: array<IsoVertex>;
 
-fn surface_index(id: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
-    return (id.y * groups.x + id.x) * 64u + lid;
-}
-
 fn key_of(corner: u32) -> vec3<u32> {
     return vec3<u32>(corner_keys[3u * corner], corner_keys[3u * corner + 1u], corner_keys[3u * corner + 2u]);
 }
@@ -33,7 +29,7 @@ fn is_head(i: u32) -> bool {
 
 @compute @workgroup_size(64)
 fn iso_heads(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = surface_index(id, groups, lid);
+    let i = item_of(id, groups, lid);
     if (i < params.corners) {
         heads[i] = u32(is_head(i));
     }
@@ -42,7 +38,7 @@ fn iso_heads(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) grou
 // After the scan, heads[i] counts the runs before sorted corner i.
 @compute @workgroup_size(64)
 fn iso_number(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = surface_index(id, groups, lid);
+    let i = item_of(id, groups, lid);
     if (i > params.corners) {
         return;
     }
@@ -60,7 +56,7 @@ fn iso_number(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) gro
 
 @compute @workgroup_size(64)
 fn iso_vertices(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let v = surface_index(id, groups, lid);
+    let v = item_of(id, groups, lid);
     if (v >= params.vertex_count) {
         return;
     }

@@ -76,13 +76,9 @@ fn place(t: u32) -> Placement {
     return Placement(BIN_DRAWN, vec4<u32>(u32(xs.x), u32(ys.x), u32(xs.y), u32(ys.y)) / PROJECT_TILE, t);
 }
 
-fn bin_index(id: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
-    return (id.y * groups.x + id.x) * 64u + lid;
-}
-
 @compute @workgroup_size(64)
 fn bin_count(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = bin_index(id, groups, lid);
+    let i = item_of(id, groups, lid);
     if (i >= params.n) {
         return;
     }
@@ -106,7 +102,7 @@ fn bin_count(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) grou
 // The longest tile list, for the host's count of drawing slices.
 @compute @workgroup_size(64)
 fn bin_longest(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let k = bin_index(id, groups, lid);
+    let k = item_of(id, groups, lid);
     if (k < frame.tiles_x * params.tiles_y) {
         atomicMax(&bin_counters[3], atomicLoad(&tile_counts[k]));
     }
@@ -114,7 +110,7 @@ fn bin_longest(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) gr
 
 @compute @workgroup_size(64)
 fn bin_emit(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = bin_index(id, groups, lid);
+    let i = item_of(id, groups, lid);
     if (i >= params.n) {
         return;
     }
@@ -136,7 +132,7 @@ fn bin_emit(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) group
 // following them (the host copies them in).
 @compute @workgroup_size(64)
 fn bin_offsets(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let k = bin_index(id, groups, lid);
+    let k = item_of(id, groups, lid);
     let tiles = frame.tiles_x * params.tiles_y;
     if (k <= tiles) {
         bins[k] = atomicLoad(&tile_counts[k]) + tiles + 1u;

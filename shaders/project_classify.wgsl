@@ -168,8 +168,8 @@ struct SplatRecord {
 
 @compute @workgroup_size(64)
 fn classify_tets(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    // Workgroups numbered over rows (common::dispatch_linear: more than 65535 of them past 4M tets).
-    let t = (id.y * groups.x + id.x) * 64u + lid;
+    // Workgroups numbered over rows (dispatch.wgsl: more than 65535 of them past 4M tets).
+    let t = item_of(id, groups, lid);
     if (t >= arrayLength(&tets)) {
         return;
     }

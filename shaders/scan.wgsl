@@ -15,14 +15,9 @@ const SCAN_BLOCK: u32 = 1024u;
 
 var<workgroup> partial: array<u32, 256>;
 
-// The workgroup's index in a 2D dispatch (the host splits more than 65535 workgroups over rows).
-fn scan_group(id: vec3<u32>, groups: vec3<u32>) -> u32 {
-    return id.y * groups.x + id.x;
-}
-
 @compute @workgroup_size(256)
 fn scan_blocks(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = scan_group(id, groups);
+    let block = workgroup_number(id, groups);
     if (block * SCAN_BLOCK >= params.n) {
         return;
     }
@@ -61,7 +56,7 @@ fn scan_blocks(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) gr
 
 @compute @workgroup_size(256)
 fn scan_add(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = scan_group(id, groups);
+    let block = workgroup_number(id, groups);
     if (block * SCAN_BLOCK >= params.n) {
         return;
     }

@@ -9,7 +9,7 @@
 
 @compute @workgroup_size(64)
 fn sort_gather(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let i = (id.y * groups.x + id.x) * 64u + lid;
+    let i = item_of(id, groups, lid);
     if (i < params.n) {
         keys_out[i] = source[ids[i] * params.stride + params.offset];
     }

@@ -19,7 +19,7 @@ fn depth_key(depth: f32) -> u32 {
 
 @compute @workgroup_size(64)
 fn centroid_keys(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let t = (id.y * groups.x + id.x) * 64u + lid;
+    let t = item_of(id, groups, lid);
     if (t >= arrayLength(&tets)) {
         return;
     }

@@ -27,17 +27,13 @@ var<workgroup> digit_counts: array<atomic<u32>, 16>;
 var<workgroup> prefix: array<array<vec4<u32>, 2>, 256>;
 var<workgroup> running: array<u32, 16>;
 
-fn sort_group(id: vec3<u32>, groups: vec3<u32>) -> u32 {
-    return id.y * groups.x + id.x;
-}
-
 fn digit_of(key: u32) -> u32 {
     return (key >> params.shift) & (SORT_DIGITS - 1u);
 }
 
 @compute @workgroup_size(256)
 fn sort_histogram(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = sort_group(id, groups);
+    let block = workgroup_number(id, groups);
     if (lid < SORT_DIGITS) {
         atomicStore(&digit_counts[lid], 0u);
     }
@@ -62,7 +58,7 @@ fn lane(counters: array<vec4<u32>, 2>, d: u32) -> u32 {
 
 @compute @workgroup_size(256)
 fn sort_scatter(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = sort_group(id, groups);
+    let block = workgroup_number(id, groups);
     if (block >= params.blocks) {
         return;
     }

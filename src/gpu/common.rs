@@ -124,8 +124,8 @@ impl Timer {
     }
 }
 
-/// Dispatch `groups` workgroups of a stage that numbers them `id.y * num_workgroups.x + id.x`: past the
-/// device's per-dimension limit (65535 on most) the rest go in further rows, and the stage skips
+/// Dispatch `groups` workgroups of a stage that numbers them as shaders/common/dispatch.wgsl does: past
+/// the device's per-dimension limit (65535 on most) the rest go in further rows, and the stage skips
 /// workgroup numbers past its work.
 pub(crate) fn dispatch_linear(gpu: &GpuContext, pass: &mut wgpu::ComputePass, groups: u32) {
     let row = gpu.limits.max_compute_workgroups_per_dimension.max(1);
@@ -238,6 +238,12 @@ pub(crate) fn cached_pipeline<'g>(gpu: &'g GpuContext, cache: &'g std::sync::Onc
         gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: None, module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
     })?;
     Ok(cache.get_or_init(|| pipeline))
+}
+
+/// A compute stage's source: the shared layouts, the workgroup numbering of `dispatch_linear`, then
+/// the stage itself.
+pub(crate) fn stage_source(stage: &str) -> String {
+    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/common/dispatch.wgsl"), stage].join("\n")
 }
 
 /// The pipeline of a small stage's `entry` (scan, sort, binning, isosurfaces: entry names are unique

@@ -7,7 +7,7 @@
 //! key first); mark, scan and number the runs of equal keys (the vertices); write each vertex. The host
 //! waits twice mid-way, for the triangle count and the vertex count, which size what follows.
 
-use super::common::{bind_group, dispatch_linear, map_read, readback, scoped, stage_pipeline, storage, uniform, zeroed, Timer};
+use super::common::{bind_group, dispatch_linear, map_read, readback, scoped, stage_pipeline, stage_source, storage, uniform, zeroed, Timer};
 use super::scan::exclusive_scan;
 use super::sort::{key_bits, SortPairs};
 use super::GpuContext;
@@ -47,11 +47,11 @@ pub struct GpuIsoExtractor<'a> {
 }
 
 fn scan_source() -> String {
-    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/iso_scan.wgsl")].join("\n")
+    stage_source(include_str!("../../shaders/iso_scan.wgsl"))
 }
 
 fn surface_source() -> String {
-    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/iso_surface.wgsl")].join("\n")
+    stage_source(include_str!("../../shaders/iso_surface.wgsl"))
 }
 
 /// Each tet's orientation as `tet_orientation` gives it, 2 bits per tet (1 positive, 2 negative, 0 flat).

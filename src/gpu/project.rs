@@ -9,7 +9,7 @@
 //! values, tet indices) is uploaded once; a frame uploads the screen vertices (and an MPVO order), and
 //! waits once mid-frame for the number of tile entries, which sizes the tile lists.
 
-use super::common::{bind_group, cached_pipeline, dispatch_linear, map_read, numbered_entries, readback, scoped, stage_pipeline, storage, uniform, zeroed, FrameOutput, Timer};
+use super::common::{bind_group, cached_pipeline, dispatch_linear, map_read, numbered_entries, readback, scoped, stage_pipeline, stage_source, storage, uniform, zeroed, FrameOutput, Timer};
 use super::scan::exclusive_scan;
 use super::sort::{key_bits, SortPairs};
 use super::table::{GpuTable, TableKind};
@@ -65,6 +65,7 @@ const SPLAT_RECORD_BYTES: u64 = 32;
 pub fn shader_source(table: TableKind) -> String {
     [
         include_str!("../../shaders/common/layout.wgsl"),
+        include_str!("../../shaders/common/dispatch.wgsl"),
         include_str!("../../shaders/common/preintegration.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/project_classify.wgsl"),
@@ -316,11 +317,11 @@ fn clipped_placement(tet: u32, placement: Placement) -> ClippedPlacement {
 }
 
 fn sort_keys_source() -> String {
-    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/sort_keys.wgsl")].join("\n")
+    stage_source(include_str!("../../shaders/sort_keys.wgsl"))
 }
 
 fn bin_source() -> String {
-    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/project_bin.wgsl")].join("\n")
+    stage_source(include_str!("../../shaders/project_bin.wgsl"))
 }
 
 /// The frame's uniform: `ScreenTransform`'s view, relative to the mesh origin.

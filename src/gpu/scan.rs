@@ -1,13 +1,13 @@
 //! Host side of `shaders/scan.wgsl`: an exclusive prefix sum of u32 counts in place on the device,
 //! the GPU twin of the running totals the CPU stages turn counts into offsets with.
 
-use super::common::{bind_group, dispatch_linear, stage_pipeline, uniform, zeroed};
+use super::common::{bind_group, dispatch_linear, stage_pipeline, stage_source, uniform, zeroed};
 use super::GpuContext;
 use crate::layout::{ScanParams, SCAN_BLOCK};
 use crate::Result;
 
 fn source() -> String {
-    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/scan.wgsl")].join("\n")
+    stage_source(include_str!("../../shaders/scan.wgsl"))
 }
 
 /// Record the exclusive scan of `data[..n]` into `pass` (blocks, then their totals recursively, then

@@ -1,14 +1,14 @@
 //! Host side of `shaders/sort_radix.wgsl`: a stable radix sort of (key, value) pairs of u32 on the
 //! device, the GPU twin of the CPU stages' sorts (the centroid order, the tile lists, edge keys).
 
-use super::common::{bind_group, dispatch_linear, stage_pipeline, uniform, zeroed};
+use super::common::{bind_group, dispatch_linear, stage_pipeline, stage_source, uniform, zeroed};
 use super::scan::exclusive_scan;
 use super::GpuContext;
 use crate::layout::{GatherParams, SortParams, SORT_BLOCK, SORT_DIGIT_BITS};
 use crate::Result;
 
 fn source() -> String {
-    [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/sort_radix.wgsl")].join("\n")
+    stage_source(include_str!("../../shaders/sort_radix.wgsl"))
 }
 
 /// Two (keys, values) buffers a sort ping-pongs between, each of `n` pairs.
@@ -39,7 +39,7 @@ impl SortPairs {
     /// Record `keys[from]` = the word at `offset` of each value's `stride`-word record in `records`,
     /// the next key of a sort by several keys (shaders/sort_gather.wgsl).
     pub fn gather(&self, gpu: &GpuContext, pass: &mut wgpu::ComputePass, from: usize, records: &wgpu::Buffer, stride: u32, offset: u32) -> Result<()> {
-        let gather = stage_pipeline(gpu, "sort_gather.wgsl", "sort_gather", || [include_str!("../../shaders/common/layout.wgsl"), include_str!("../../shaders/sort_gather.wgsl")].join("\n"))?;
+        let gather = stage_pipeline(gpu, "sort_gather.wgsl", "sort_gather", || stage_source(include_str!("../../shaders/sort_gather.wgsl")))?;
         let params = uniform(gpu, "gather", &GatherParams { n: self.n, stride, offset, _pad: 0 });
         pass.set_pipeline(&gather);
         pass.set_bind_group(0, &bind_group(gpu, "gather", &gather, &[(0, &params), (1, records), (2, &self.values[from]), (3, &self.keys[from])]), &[]);
