@@ -50,15 +50,8 @@ impl Image {
         let fail = |e: image::ImageError| Error::Usage(format!("{}: cannot write image: {e}", path.display()));
         match ext.as_str() {
             "png" => {
-                let mut out = image::RgbImage::new(self.width, self.height);
-                for (px, p) in out.pixels_mut().zip(&self.pixels) {
-                    let c = [0, 1, 2].map(|k| {
-                        let v = p[k] + (1.0 - p[3]) * background[k];
-                        let v = v.clamp(0.0, 1.0) as f64;
-                        ((if srgb { linear_to_srgb(v) } else { v }) * 255.0).round() as u8
-                    });
-                    *px = image::Rgb(c);
-                }
+                let bytes = self.to_rgb8(background, srgb).into_iter().flatten().collect();
+                let out = image::RgbImage::from_raw(self.width, self.height, bytes).expect("pixel count matches");
                 out.save(path).map_err(fail)
             }
             "exr" => {
@@ -68,6 +61,34 @@ impl Image {
             }
             other => Err(Error::Usage(format!("{}: unknown image type '.{other}': use .png or .exr", path.display()))),
         }
+    }
+
+    /// The 8-bit pixels a PNG holds: composited over `background`, sRGB-encoded unless `srgb` is false
+    /// (display-space pictures are display values already).
+    pub fn to_rgb8(&self, background: [f32; 3], srgb: bool) -> Vec<[u8; 3]> {
+        self.pixels
+            .iter()
+            .map(|p| {
+                [0, 1, 2].map(|k| {
+                    let v = p[k] + (1.0 - p[3]) * background[k];
+                    let v = v.clamp(0.0, 1.0) as f64;
+                    ((if srgb { linear_to_srgb(v) } else { v }) * 255.0).round() as u8
+                })
+            })
+            .collect()
+    }
+
+    /// This image enlarged to `width` x `height` by repeating pixels (a preview shown at full size).
+    pub fn enlarged(&self, width: u32, height: u32) -> Image {
+        let mut out = Image::new(width, height);
+        for y in 0..height {
+            let sy = (y as u64 * self.height as u64 / height as u64) as u32;
+            for x in 0..width {
+                let sx = (x as u64 * self.width as u64 / width as u64) as u32;
+                out.pixels[(y * width + x) as usize] = self.pixels[(sy * self.width + sx) as usize];
+            }
+        }
+        out
     }
 
     /// Read a `.exr` (linear values as written) or a `.png` (sRGB decoded to linear, opaque).

@@ -86,22 +86,51 @@ impl Backend {
     /// Project `projector`'s mesh with `table` on this backend (read as `gpu_table` says on the GPU);
     /// the GPU's own statistics come as JSON next to the shared ones.
     pub fn project(&self, projector: &Projector, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, ProjectStats, serde_json::Value)> {
+        self.projection(projector)?.render(camera, table, gpu_table, settings, progress)
+    }
+
+    /// Prepare `projector`'s mesh for this backend (on the GPU: pack and upload it, once), for a
+    /// caller that projects many frames.
+    pub fn projection<'a>(&'a self, projector: &'a Projector<'a>) -> anyhow::Result<Projection<'a>> {
         match self {
-            Backend::Cpu => {
+            Backend::Cpu => Ok(Projection::Cpu(projector)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(gpu) => Ok(Projection::Gpu(gpu, Box::new(tetvr::gpu::GpuProjector::new(gpu, projector)?))),
+        }
+    }
+}
+
+/// A mesh ready to project on one backend.
+pub enum Projection<'a> {
+    Cpu(&'a Projector<'a>),
+    #[cfg(feature = "gpu")]
+    Gpu(&'a tetvr::gpu::GpuContext, Box<tetvr::gpu::GpuProjector<'a>>),
+}
+
+impl Projection<'_> {
+    /// Project for `camera` with `table` (read as `gpu_table` says on the GPU); the GPU's own
+    /// statistics come as JSON next to the shared ones.
+    pub fn render(&self, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &(dyn Fn(u64) + Sync)) -> anyhow::Result<(Image, ProjectStats, serde_json::Value)> {
+        match self {
+            Projection::Cpu(projector) => {
                 let _ = gpu_table;
                 let (image, stats) = projector.render(camera, Integrator::Table(table), settings, progress);
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats, json))
             }
             #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu) => {
-                let kind = tetvr::gpu::TableKind::parse(gpu_table).ok_or_else(|| anyhow::anyhow!("--gpu-table {gpu_table}: use one of {}", GPU_TABLES.join(", ")))?;
-                let (image, stats) = tetvr::gpu::GpuProjector::new(gpu, projector)?.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table, kind)?, settings)?;
+            Projection::Gpu(gpu, projector) => {
+                let (image, stats) = projector.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table, table_kind(gpu_table)?)?, settings)?;
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats.project, json))
             }
         }
     }
+}
+
+#[cfg(feature = "gpu")]
+fn table_kind(gpu_table: &str) -> anyhow::Result<tetvr::gpu::TableKind> {
+    tetvr::gpu::TableKind::parse(gpu_table).ok_or_else(|| anyhow::anyhow!("--gpu-table {gpu_table}: use one of {}", GPU_TABLES.join(", ")))
 }
 
 /// A mesh ready to ray cast on one backend.
@@ -124,8 +153,7 @@ impl Walk<'_> {
             }
             #[cfg(feature = "gpu")]
             Walk::Gpu(gpu, walk) => {
-                let kind = tetvr::gpu::TableKind::parse(gpu_table).ok_or_else(|| anyhow::anyhow!("--gpu-table {gpu_table}: use one of {}", GPU_TABLES.join(", ")))?;
-                let (image, stats) = walk.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table, kind)?, settings)?;
+                let (image, stats) = walk.render(camera, &tetvr::gpu::GpuTable::upload(gpu, table, table_kind(gpu_table)?)?, settings)?;
                 let json = serde_json::to_value(&stats)?;
                 Ok((image, stats.render, json))
             }

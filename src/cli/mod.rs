@@ -14,6 +14,7 @@ mod quality;
 mod render;
 mod scene;
 mod stability;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::path::Path;
@@ -48,6 +49,8 @@ struct Cli {
 enum Command {
     /// Render a mesh's field to an image: cell-to-cell ray casting or cell projection, pre-integrated; or the f64 reference.
     Render(render::Args),
+    /// Open an interactive window: turn the mesh, edit the colours and isosurfaces, switch method and backend.
+    View(view::ViewArgs),
     /// Render one scene by several methods side by side with error heat maps; ms, RMSE and max error each.
     Compare(compare::Args),
     /// Measure speed against accuracy: sampling, table sizes and projection against the f64 reference; table and SVG chart.
@@ -73,6 +76,7 @@ enum Command {
 pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Render(args) => render::run(args),
+        Command::View(args) => view::run(args),
         Command::Diff(args) => diff::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Stability(args) => stability::run(args),
@@ -95,7 +99,7 @@ pub struct Input {
 }
 
 /// `--time` / `--step`: which dataset of a `.pvd` time series a command reads.
-#[derive(clap::Args, Clone, Copy, Default)]
+#[derive(clap::Args, Clone, Copy, Default, Debug, PartialEq)]
 pub struct StepArgs {
     /// For a .pvd series: the step whose time is nearest T (`tetvr info` lists the steps).
     #[arg(long, value_name = "T", conflicts_with = "step", allow_hyphen_values = true)]

@@ -39,11 +39,11 @@ pub struct Args {
 }
 
 /// A test a cell fails: metric, comparison, value.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Predicate {
-    metric: &'static str,
-    op: &'static str,
-    value: f64,
+    pub metric: &'static str,
+    pub op: &'static str,
+    pub value: f64,
 }
 
 impl Predicate {
@@ -68,7 +68,7 @@ impl std::fmt::Display for Predicate {
     }
 }
 
-fn parse_predicate(s: &str) -> Result<Predicate, String> {
+pub fn parse_predicate(s: &str) -> Result<Predicate, String> {
     let at = s.find(['<', '>']).ok_or("expected METRIC<VALUE, e.g. 'min_dihedral<5' (also <=, >, >=)")?;
     let (name, rest) = (s[..at].trim(), &s[at..]);
     let op = ["<=", ">=", "<", ">"].into_iter().find(|op| rest.starts_with(op)).expect("found above");
@@ -155,47 +155,83 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Mark the cells failing `predicate` and draw them: opaque and coloured by the metric, the rest of the
-/// mesh a faint grey (opacity 0.15 through a mean chord), rendered with exact segment integrals.
+/// The cells failing a test, as a scene: the mesh with a `quality:shown` cell field (the metric on
+/// the failing cells, a value below the colour range elsewhere) and the transfer function that draws
+/// them opaque, coloured by the metric, inside a faint grey rest of the mesh.
+pub struct ShownCells {
+    pub mesh: TetMesh,
+    pub tf: TransferFunction,
+    /// The opacity unit of `tf` (world units).
+    pub unit: f64,
+    /// The metric's range over the failing cells (the colour range).
+    pub range: (f64, f64),
+    /// Every failing cell's index, ascending.
+    pub indices: Vec<u32>,
+    /// The metric of every cell.
+    pub values: Vec<f64>,
+    pub predicate: Predicate,
+}
+
+impl ShownCells {
+    pub fn new(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, adjacency: &tetvr::FaceAdjacency) -> anyhow::Result<ShownCells> {
+        let of = metric(predicate.metric).expect("parsed from METRICS");
+        let values: Vec<f64> = quality.per_tet.iter().map(of).collect();
+        let indices: Vec<u32> = (0..values.len() as u32).filter(|&i| predicate.holds(values[i as usize])).collect();
+        let (lo, hi) = indices.iter().map(|&i| values[i as usize]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (lo, hi) = if indices.is_empty() { (0.0, 1.0) } else if hi > lo { (lo, hi.min(f32::MAX as f64)) } else { (lo, lo + lo.abs().max(1.0) * 1e-3) };
+        // The rest of the mesh sits below the colour range, where the transfer function is a faint grey.
+        let rest = lo - (hi - lo);
+        let mut shown = vec![rest as f32; values.len()];
+        for &i in &indices {
+            shown[i as usize] = values[i as usize].min(hi) as f32;
+        }
+        let mut shown_mesh = mesh.clone();
+        shown_mesh.add_field(Field { name: "quality:shown".into(), association: Association::Cell, components: 1, values: shown })?;
+        let chord = tetvr::optics::opacity_unit::mean_chord(&shown_mesh, adjacency);
+        let cell_size = (quality.per_tet.iter().map(|q| q.volume.abs()).sum::<f64>() / values.len() as f64).cbrt();
+        // A marked cell turns opaque within 1% of the mean cell size (optical depth 10 there), so a sliver
+        // shows even through its thin side; the rest reaches 0.15 over a mean chord. (Each cell is drawn
+        // with its own constant value, so a marked cell's opacity is its own, not its neighbours'.)
+        let unit = cell_size.max(1e-300) / 100.0;
+        let marked_opacity = 1.0 - (-10.0f64).exp();
+        let rest_opacity = 1.0 - 0.85f64.powf(unit / chord);
+        let viridis = TransferFunction::preset("viridis", (lo, hi), 1.0, 1.0)?;
+        let mut colors = vec![(rest, [0.72, 0.72, 0.72])];
+        colors.extend((0..16).map(|k| lo + (hi - lo) * k as f64 / 15.0).map(|s| (s, viridis.color(s).map(linear_to_srgb))));
+        let tf = TransferFunction::new(&colors, &[(rest, rest_opacity), (lo, marked_opacity), (hi, marked_opacity)], unit)?;
+        Ok(ShownCells { mesh: shown_mesh, tf, unit, range: (lo, hi), indices, values, predicate: predicate.clone() })
+    }
+
+    /// The ray caster that draws them (on the CPU, with exact segment integrals).
+    pub fn caster(&self, adjacency: tetvr::FaceAdjacency) -> anyhow::Result<Raycaster<'_>> {
+        Ok(Raycaster::with_adjacency(&self.mesh, "quality:shown", Some(adjacency))?)
+    }
+
+    pub fn render(&self, caster: &Raycaster, camera: &Camera) -> tetvr::image::Image {
+        caster.render(camera, Integrator::Exact(&self.tf), RaycastSettings::default(), &|_| {}).0
+    }
+
+    /// The legend naming the test and how many cells fail it (none when no cell does).
+    pub fn legend(&self) -> Option<Legend> {
+        (!self.indices.is_empty()).then(|| Legend::new(&format!("{} ({} cells)", self.predicate, self.indices.len()), self.range, false))
+    }
+}
+
+/// Mark the cells failing `predicate` and draw them to `output` (see `ShownCells`), from the default
+/// framing.
 fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32, u32), output: &Path) -> anyhow::Result<Shown> {
-    let of = metric(predicate.metric).expect("parsed from METRICS");
-    let values: Vec<f64> = quality.per_tet.iter().map(of).collect();
-    let mut indices: Vec<u32> = (0..values.len() as u32).filter(|&i| predicate.holds(values[i as usize])).collect();
-    let (lo, hi) = indices.iter().map(|&i| values[i as usize]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    let (lo, hi) = if indices.is_empty() { (0.0, 1.0) } else if hi > lo { (lo, hi.min(f32::MAX as f64)) } else { (lo, lo + lo.abs().max(1.0) * 1e-3) };
-    // The rest of the mesh sits below the colour range, where the transfer function is a faint grey.
-    let rest = lo - (hi - lo);
-    let marked: std::collections::HashSet<u32> = indices.iter().copied().collect();
-    let field = Field {
-        name: "quality:shown".into(),
-        association: Association::Cell,
-        components: 1,
-        values: (0..values.len() as u32).map(|i| if marked.contains(&i) { values[i as usize].min(hi) as f32 } else { rest as f32 }).collect(),
-    };
-    let mut shown_mesh = mesh.clone();
-    shown_mesh.add_field(field)?;
-    // The ray caster's own face adjacency gives the mean chord too.
-    let caster = Raycaster::new(&shown_mesh, "quality:shown")?;
-    let chord = tetvr::optics::opacity_unit::mean_chord(&shown_mesh, caster.parts().2);
-    let cell_size = (quality.per_tet.iter().map(|q| q.volume.abs()).sum::<f64>() / values.len() as f64).cbrt();
-    // A marked cell turns opaque within 1% of the mean cell size (optical depth 10 there), so a sliver
-    // shows even through its thin side; the rest reaches 0.15 over a mean chord. (Each cell is drawn
-    // with its own constant value, so a marked cell's opacity is its own, not its neighbours'.)
-    let unit = cell_size.max(1e-300) / 100.0;
-    let marked_opacity = 1.0 - (-10.0f64).exp();
-    let rest_opacity = 1.0 - 0.85f64.powf(unit / chord);
-    let viridis = TransferFunction::preset("viridis", (lo, hi), 1.0, 1.0)?;
-    let mut colors = vec![(rest, [0.72, 0.72, 0.72])];
-    colors.extend((0..16).map(|k| lo + (hi - lo) * k as f64 / 15.0).map(|s| (s, viridis.color(s).map(linear_to_srgb))));
-    let tf = TransferFunction::new(&colors, &[(rest, rest_opacity), (lo, marked_opacity), (hi, marked_opacity)], unit)?;
+    let adjacency = tetvr::FaceAdjacency::build(mesh)?;
+    let cells = ShownCells::new(mesh, quality, predicate, &adjacency)?;
+    let caster = cells.caster(adjacency)?;
     let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, size.0, size.1);
-    let (mut image, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings::default(), &|_| {});
+    let mut image = cells.render(&caster, &camera);
     let background = [1.0f32; 3];
-    if output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) && !indices.is_empty() {
-        Legend::new(&format!("{predicate} ({} cells)", indices.len()), (lo, hi), false).draw(&mut image, &tf, unit, background);
+    if let Some(legend) = cells.legend().filter(|_| output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))) {
+        legend.draw(&mut image, &cells.tf, cells.unit, background);
     }
     image.save(output, background)?;
-    let mut worst = indices.clone();
+    let values = &cells.values;
+    let mut worst = cells.indices.clone();
     worst.sort_by(|&a, &b| predicate.worse(values[a as usize], values[b as usize]));
     let worst = worst
         .iter()
@@ -206,6 +242,5 @@ fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32
             WorstCell { index: i, centroid: centroid.to_array(), value: values[i as usize] }
         })
         .collect();
-    indices.sort_unstable();
-    Ok(Shown { predicate: predicate.to_string(), cells: indices.len(), indices, worst, picture: output.display().to_string() })
+    Ok(Shown { predicate: predicate.to_string(), cells: cells.indices.len(), indices: cells.indices, worst, picture: output.display().to_string() })
 }

@@ -1,17 +1,19 @@
 use super::backend::{self, Backend};
-use super::scene::{parse_rgb, parse_table, SceneArgs};
+use super::scene::{parse_rgb, parse_table, Scene, SceneArgs};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
+use tetvr::image::Image;
 use tetvr::legend::Legend;
 use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
+use tetvr::camera::Camera;
 use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster, RenderStats};
 
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone, Debug, PartialEq)]
 #[command(after_help = "Optical model: emission-absorption; a transfer-function opacity a means a slab --opacity-unit thick \
                         has opacity a. Colours are linear RGB (preset colours are decoded from sRGB); PNG output is \
                         sRGB over --background, EXR output is linear premultiplied RGBA.\n\n\
@@ -25,61 +27,61 @@ pub struct Args {
     pub scene: SceneArgs,
     /// raycast: cell-to-cell ray casting; project: Shirley-Tuchman cell projection.
     #[arg(long, default_value = "raycast", value_parser = ["raycast", "project"])]
-    method: String,
+    pub method: String,
     /// Visibility order for --method project: mpvo (exact, with gap constraints for non-convex meshes
     /// and cycle detection) or centroid (by cell-centre depth, approximate, needs no adjacency).
     #[arg(long, default_value = "mpvo", value_parser = ["mpvo", "centroid"])]
-    sort: String,
+    pub sort: String,
     /// Interpolation across projected triangles for --method project: perspective (exact) or linear
     /// (the classic screen-space approximation, for comparison).
     #[arg(long, default_value = "perspective", value_parser = ["perspective", "linear"])]
-    interpolation: String,
+    pub interpolation: String,
     #[arg(long, default_value = "cpu", value_parser = backend::CHOICES, help = backend::HELP)]
-    backend: String,
+    pub backend: String,
     #[arg(long, default_value = "buffer", value_parser = backend::GPU_TABLES, help = backend::GPU_TABLE_HELP)]
-    gpu_table: String,
+    pub gpu_table: String,
     /// For timing: render this many frames after one warm-up frame; the stats report the fastest
     /// (`ms`, `gpu_ms`) and the median (`median_ms`).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
-    frames: u32,
+    pub frames: u32,
     /// Pre-integration table size SCALARxSCALARxLENGTH (lengths spaced uniformly up to the longest edge).
     #[arg(long, default_value = "128x128x64", value_parser = parse_table, conflicts_with_all = ["samples", "reference"])]
-    preint: TableSize,
+    pub preint: TableSize,
     /// Post-classification sampling with N samples per tet segment instead of pre-integration.
     #[arg(long, value_name = "N", conflicts_with = "reference", value_parser = clap::value_parser!(u32).range(1..))]
-    samples: Option<u32>,
+    pub samples: Option<u32>,
     /// The f64 ground truth: exact segment integrals, no early ray termination.
     #[arg(long)]
-    reference: bool,
+    pub reference: bool,
     /// Stop a ray at this opacity (costs at most 1 - value of each pixel's colour).
     #[arg(long, default_value_t = 0.99)]
-    early_termination: f64,
+    pub early_termination: f64,
     /// Background behind the volume in PNG output, as R,G,B in 0..1 (sRGB).
     #[arg(long, default_value = "1,1,1", value_parser = parse_rgb)]
-    background: [f32; 3],
+    pub background: [f32; 3],
     /// Draw an isosurface inside the volume: VALUE[:COLOUR[:OPACITY]], colour as #rrggbb or a name
     /// (white, gray, red, green, blue, orange, yellow), opacity 0..1 (default 1). Repeatable.
     #[arg(long = "iso", value_name = "V[:COLOUR[:OPACITY]]", value_parser = parse_iso, allow_hyphen_values = true)]
-    isos: Vec<IsoLayer>,
+    pub isos: Vec<IsoLayer>,
     /// The mesh's boundary drawn as context, in depth order with the volume, so the part's shape shows
     /// where the field is transparent: surface, a faint grey shaded surface where rays enter and leave
     /// the mesh; outline, its feature edges (where boundary faces turn by more than 30 degrees, as
     /// ParaView's Feature Edges) as dark lines; none, the volume alone. Every method and backend.
     /// [default: outline for the built-in scene, none for a file]
     #[arg(long, value_parser = parse_context)]
-    context: Option<ContextKind>,
+    pub context: Option<ContextKind>,
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
-    no_legend: bool,
+    pub no_legend: bool,
     /// Output image: .png (8-bit sRGB, with a colour legend) or .exr (linear float).
     #[arg(short, long, default_value = "tetvr.png")]
-    output: PathBuf,
+    pub output: PathBuf,
     /// Write render statistics as JSON here.
     #[arg(long, value_name = "OUT.json")]
-    stats: Option<PathBuf>,
+    pub stats: Option<PathBuf>,
 }
 
-fn parse_context(s: &str) -> Result<ContextKind, String> {
+pub fn parse_context(s: &str) -> Result<ContextKind, String> {
     match s {
         "none" => Ok(ContextKind::None),
         "surface" => Ok(ContextKind::Surface),
@@ -88,7 +90,18 @@ fn parse_context(s: &str) -> Result<ContextKind, String> {
     }
 }
 
-fn parse_iso(s: &str) -> Result<IsoLayer, String> {
+/// The colours `--iso` knows by name (sRGB).
+pub const ISO_COLOURS: [(&str, [f64; 3]); 7] = [
+    ("white", [1.0, 1.0, 1.0]),
+    ("gray", [0.6, 0.6, 0.6]),
+    ("red", [0.85, 0.15, 0.1]),
+    ("green", [0.2, 0.7, 0.25]),
+    ("blue", [0.15, 0.35, 0.9]),
+    ("orange", [1.0, 0.55, 0.1]),
+    ("yellow", [0.95, 0.85, 0.2]),
+];
+
+pub fn parse_iso(s: &str) -> Result<IsoLayer, String> {
     let mut parts = s.splitn(3, ':');
     let value: f64 = parts.next().unwrap_or("").trim().parse().map_err(|_| format!("'{s}': the isovalue must be a number"))?;
     let srgb = match parts.next().map(str::trim) {
@@ -97,15 +110,9 @@ fn parse_iso(s: &str) -> Result<IsoLayer, String> {
             let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map(|b| b as f64 / 255.0).map_err(|_| format!("bad colour '{hex}'"));
             [byte(1)?, byte(3)?, byte(5)?]
         }
-        Some(name) => match name {
-            "white" => [1.0, 1.0, 1.0],
-            "gray" | "grey" => [0.6, 0.6, 0.6],
-            "red" => [0.85, 0.15, 0.1],
-            "green" => [0.2, 0.7, 0.25],
-            "blue" => [0.15, 0.35, 0.9],
-            "orange" => [1.0, 0.55, 0.1],
-            "yellow" => [0.95, 0.85, 0.2],
-            other => return Err(format!("unknown colour '{other}': use #rrggbb or white, gray, red, green, blue, orange, yellow")),
+        Some(name) => match ISO_COLOURS.iter().find(|c| c.0 == name || (name == "grey" && c.0 == "gray")) {
+            Some(c) => c.1,
+            None => return Err(format!("unknown colour '{name}': use #rrggbb or white, gray, red, green, blue, orange, yellow")),
         },
     };
     let opacity: f64 = match parts.next() {
@@ -166,11 +173,23 @@ impl CameraStats {
     }
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let builtin = args.scene.file.is_none();
-    let context = args.context.unwrap_or(if builtin { ContextKind::Outline } else { ContextKind::None });
-    let layers = !args.isos.is_empty() || builtin || context != ContextKind::None;
-    let cpu_only = if args.method == "project" && layers {
+/// One rendered frame: the picture (linear, premultiplied, no legend yet), a one-line summary and
+/// the statistics as JSON.
+pub struct Frame {
+    pub image: Image,
+    pub summary: String,
+    pub stats: serde_json::Value,
+    /// Milliseconds the frame took (the fastest of `--frames`).
+    pub ms: f64,
+    /// Rays that left the mesh's walk without an exit (ray casting only): 0 unless something is wrong.
+    /// The window shows it; `render` has it in the summary line.
+    #[cfg_attr(not(feature = "view"), allow(dead_code))]
+    pub lost_rays: Option<u64>,
+}
+
+/// What runs on the CPU only in `args`, if anything: a backend of `gpu` is then refused, `auto` falls back.
+pub fn cpu_only(args: &Args) -> Option<&'static str> {
+    if args.method == "project" && args.layers() {
         Some("cell projection with isosurfaces or --context layers (the default scene has both)")
     } else if args.reference {
         Some("the f64 reference (--reference)")
@@ -178,34 +197,51 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some("post-classification sampling (--samples)")
     } else {
         None
-    };
-    let backend = Backend::open(&args.backend, cpu_only)?;
-    let mut scene = args.scene.load()?;
-    let adjacency = scene.adjacency.take();
-    let (input, field, tf, camera) = (&scene.input, &scene.field, &scene.tf, &scene.camera);
-    let mesh = &input.mesh;
-    let table_start = Instant::now();
-    let table;
-    let (integrator, name, ert) = if args.reference {
-        (Integrator::Exact(tf), "reference (exact f64 segments, no early termination)".to_string(), 1.0)
-    } else if let Some(n) = args.samples {
-        (Integrator::Samples { n, tf }, format!("post-classification, {n} samples per segment"), args.early_termination)
-    } else {
-        table = scene.table(args.preint)?;
-        let p = args.preint;
-        (Integrator::Table(&table), format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length), args.early_termination)
-    };
-    let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
-    let mut isos = if builtin && args.isos.is_empty() { default_scene_isosurfaces(scene.range) } else { args.isos.clone() };
-    // In display space the colours stay as given, the background too (both were decoded from sRGB).
-    let display = args.scene.display_space();
-    let background = if display { args.background.map(|c| linear_to_srgb(c as f64) as f32) } else { args.background };
-    if display {
-        for iso in &mut isos {
-            iso.color = iso.color.map(linear_to_srgb);
-        }
+    }
+}
+
+impl Args {
+    fn builtin(&self) -> bool {
+        self.scene.file.is_none()
     }
 
+    /// What `--context` draws (outline for the built-in scene unless told).
+    pub fn context(&self) -> ContextKind {
+        self.context.unwrap_or(if self.builtin() { ContextKind::Outline } else { ContextKind::None })
+    }
+
+    /// The isosurfaces drawn in the volume: `--iso`, or the default scene's two.
+    pub fn isosurfaces(&self, range: (f64, f64)) -> Vec<IsoLayer> {
+        if self.builtin() && self.isos.is_empty() { default_scene_isosurfaces(range) } else { self.isos.clone() }
+    }
+
+    fn layers(&self) -> bool {
+        !self.isos.is_empty() || self.builtin() || self.context() != ContextKind::None
+    }
+
+    /// The background as PNG output composites over (linear, or display values in display space).
+    pub fn background(&self) -> [f32; 3] {
+        if self.scene.display_space() { self.background.map(|c| linear_to_srgb(c as f64) as f32) } else { self.background }
+    }
+
+    /// The integrator's name as the summary and the stats give it.
+    fn integrator_name(&self) -> String {
+        if self.reference {
+            "reference (exact f64 segments, no early termination)".to_string()
+        } else if let Some(n) = self.samples {
+            format!("post-classification, {n} samples per segment")
+        } else {
+            let p = self.preint;
+            format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length)
+        }
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let backend = Backend::open(&args.backend, cpu_only(&args))?;
+    let mut scene = args.scene.load()?;
+    let adjacency = scene.adjacency.take();
+    let camera = scene.camera;
     let rays = camera.width as u64 * camera.height as u64;
     let bar = ProgressBar::with_draw_target(Some(rays), ProgressDrawTarget::hidden());
     bar.set_style(ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent}% {eta}").expect("static template"));
@@ -217,76 +253,126 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         bar.inc(n);
     };
-    let (mut image, summary, stats) = if args.method == "project" {
-        let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
-        let projector = Projector::with_adjacency(mesh, field, sort, adjacency)?.with_isosurfaces(isos.clone())?.with_context(context)?;
-        let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
-        let settings = ProjectSettings { interpolation, early_termination: ert };
-        let (image, stats, json) = match integrator {
-            Integrator::Table(table) => timed(args.frames, &progress, |s: &ProjectStats| s.ms, |p| backend.project(&projector, camera, table, &args.gpu_table, settings, p))?,
-            _ => {
-                let (image, stats) = projector.render(camera, integrator, settings, &progress);
-                let json = serde_json::to_value(&stats)?;
-                (image, stats, json)
-            }
-        };
-        let summary = format!("{} on the {}", project_summary(&stats, &args.sort), backend.name().to_uppercase());
-        (image, summary, json)
-    } else {
-        let caster = Raycaster::with_adjacency(mesh, field, adjacency)?.with_isosurfaces(isos.clone())?.with_context(context);
-        let settings = RaycastSettings { early_termination: ert, ..Default::default() };
-        let (image, stats, json) = match integrator {
-            Integrator::Table(table) => {
-                let walk = backend.walk(&caster)?;
-                timed(args.frames, &progress, |s: &RenderStats| s.ms, |p| walk.render(camera, table, &args.gpu_table, settings, p))?
-            }
-            _ => {
-                let (image, stats) = caster.render(camera, integrator, settings, &progress);
-                let json = serde_json::to_value(&stats)?;
-                (image, stats, json)
-            }
-        };
-        let summary = format!(
-            "{:.1} ms on the {} ({:.1} M tet steps/s), {} lost, {} stuck rays",
-            stats.ms,
-            backend.name().to_uppercase(),
-            stats.million_steps_per_s,
-            stats.lost_rays,
-            stats.stuck_rays
-        );
-        (image, summary, json)
-    };
+    let (frame, table_ms) = with_renderer(&args, &scene, adjacency, &backend, |render, table_ms| Ok((timed(args.frames, &progress, |p| render(&camera, p))?, table_ms)))?;
     bar.finish_and_clear();
+    save(&args, &scene, &camera, &backend, frame, table_ms)
+}
+
+/// Write `frame` as `render` does: to `--output` (a PNG with the legend unless `--no-legend`), the
+/// summary line on stdout, the statistics to `--stats`.
+pub fn save(args: &Args, scene: &Scene, camera: &Camera, backend: &Backend, mut frame: Frame, table_ms: f64) -> anyhow::Result<()> {
+    let (input, field) = (&scene.input, &scene.field);
     let png = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    let legend = (png && !args.no_legend).then(|| Legend::new(field, scene.range, scene.log));
-    let legend = legend.filter(|l| l.draw(&mut image, tf, scene.opacity_unit, background));
-    image.save_encoded(&args.output, background, !display)?;
-    println!("{}: {}x{} {} {}: {summary}", args.output.display(), camera.width, camera.height, args.method, name);
+    let legend = (png && !args.no_legend).then(|| draw_legend(&mut frame.image, args, scene)).flatten();
+    frame.image.save_encoded(&args.output, args.background(), !args.scene.display_space())?;
+    println!("{}: {}x{} {} {}: {}", args.output.display(), camera.width, camera.height, args.method, args.integrator_name(), frame.summary);
     if let Some(path) = &args.stats {
         let s = Stats {
             file: &input.label,
             field,
             method: &args.method,
             backend: backend.name(),
-            integrator: name,
+            integrator: args.integrator_name(),
             range: scene.range,
             scale: &args.scene.scale,
             compositing: &args.scene.compositing,
             opacity_model: &args.scene.opacity_model,
-            context,
+            context: args.context(),
             opacity_unit: scene.opacity_unit,
             camera: CameraStats::of(camera),
             legend,
             width: camera.width,
             height: camera.height,
-            tets: mesh.tet_count(),
-            render: stats,
+            tets: input.mesh.tet_count(),
+            render: frame.stats,
             table_ms,
             load_ms: input.load_ms,
         };
         std::fs::write(path, serde_json::to_string_pretty(&s)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// Draw the field's legend into `image` as PNG output has it; None where the image is too small.
+pub fn draw_legend(image: &mut Image, args: &Args, scene: &Scene) -> Option<Legend> {
+    let legend = Legend::new(&scene.field, scene.range, scene.log);
+    legend.draw(image, &scene.tf, scene.opacity_unit, args.background()).then_some(legend)
+}
+
+/// A function rendering one frame for a camera, reporting progress in rays or tets.
+pub type RenderFn<'r> = dyn Fn(&Camera, &(dyn Fn(u64) + Sync)) -> anyhow::Result<Frame> + 'r;
+
+/// Build what `args` renders `scene` with on `backend` (the ray caster or projector with its layers,
+/// the mesh on the GPU, the pre-integration table) and hand `frames` a function rendering one frame
+/// per camera, with the table's build time in ms. `render` renders one (or `--frames`); `view`
+/// renders one per view change and rebuilds only when the scene changes.
+pub fn with_renderer<T>(args: &Args, scene: &Scene, adjacency: Option<tetvr::FaceAdjacency>, backend: &Backend, frames: impl FnOnce(&RenderFn, f64) -> anyhow::Result<T>) -> anyhow::Result<T> {
+    let (mesh, field, tf) = (&scene.input.mesh, &scene.field, &scene.tf);
+    let table_start = Instant::now();
+    let table;
+    let (integrator, ert) = if args.reference {
+        (Integrator::Exact(tf), 1.0)
+    } else if let Some(n) = args.samples {
+        (Integrator::Samples { n, tf }, args.early_termination)
+    } else {
+        table = scene.table(args.preint)?;
+        (Integrator::Table(&table), args.early_termination)
+    };
+    let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
+    let context = args.context();
+    let mut isos = args.isosurfaces(scene.range);
+    // In display space the colours stay as given, the background too (both were decoded from sRGB).
+    if args.scene.display_space() {
+        for iso in &mut isos {
+            iso.color = iso.color.map(linear_to_srgb);
+        }
+    }
+    let on = backend.name().to_uppercase();
+    if args.method == "project" {
+        let sort = if args.sort == "centroid" { VisibilitySort::Centroid } else { VisibilitySort::Mpvo };
+        let projector = Projector::with_adjacency(mesh, field, sort, adjacency)?.with_isosurfaces(isos)?.with_context(context)?;
+        let interpolation = if args.interpolation == "linear" { Interpolation::Linear } else { Interpolation::Perspective };
+        let settings = ProjectSettings { interpolation, early_termination: ert };
+        let frame = |image, stats: ProjectStats, json| Frame { image, summary: format!("{} on the {on}", project_summary(&stats, &args.sort)), stats: json, ms: stats.ms, lost_rays: None };
+        match integrator {
+            Integrator::Table(table) => {
+                let projection = backend.projection(&projector)?;
+                frames(&|camera, p| projection.render(camera, table, &args.gpu_table, settings, p).map(|(i, s, j)| frame(i, s, j)), table_ms)
+            }
+            _ => frames(
+                &|camera, p| {
+                    let (image, stats) = projector.render(camera, integrator, settings, p);
+                    let json = serde_json::to_value(&stats)?;
+                    Ok(frame(image, stats, json))
+                },
+                table_ms,
+            ),
+        }
+    } else {
+        let caster = Raycaster::with_adjacency(mesh, field, adjacency)?.with_isosurfaces(isos)?.with_context(context);
+        let settings = RaycastSettings { early_termination: ert, ..Default::default() };
+        let frame = |image, stats: RenderStats, json| Frame {
+            image,
+            summary: format!("{:.1} ms on the {on} ({:.1} M tet steps/s), {} lost, {} stuck rays", stats.ms, stats.million_steps_per_s, stats.lost_rays, stats.stuck_rays),
+            stats: json,
+            ms: stats.ms,
+            lost_rays: Some(stats.lost_rays),
+        };
+        match integrator {
+            Integrator::Table(table) => {
+                let walk = backend.walk(&caster)?;
+                frames(&|camera, p| walk.render(camera, table, &args.gpu_table, settings, p).map(|(i, s, j)| frame(i, s, j)), table_ms)
+            }
+            _ => frames(
+                &|camera, p| {
+                    let (image, stats) = caster.render(camera, integrator, settings, p);
+                    let json = serde_json::to_value(&stats)?;
+                    Ok(frame(image, stats, json))
+                },
+                table_ms,
+            ),
+        }
+    }
 }
 
 /// The built-in default scene shows what tetvr does at a glance: the volume with two isosurfaces of
@@ -299,8 +385,8 @@ fn default_scene_isosurfaces((lo, hi): (f64, f64)) -> Vec<IsoLayer> {
 }
 
 /// Render `frames` frames after a warm-up when more than one is asked for: the stats keep the fastest
-/// frame (`ms_of` reads a frame's time) and add the median (`median_ms`).
-fn timed<T>(frames: u32, progress: &(dyn Fn(u64) + Sync), ms_of: impl Fn(&T) -> f64, render: impl Fn(&(dyn Fn(u64) + Sync)) -> anyhow::Result<(tetvr::image::Image, T, serde_json::Value)>) -> anyhow::Result<(tetvr::image::Image, T, serde_json::Value)> {
+/// frame and add the median (`median_ms`).
+fn timed(frames: u32, progress: &(dyn Fn(u64) + Sync), render: impl Fn(&(dyn Fn(u64) + Sync)) -> anyhow::Result<Frame>) -> anyhow::Result<Frame> {
     if frames == 1 {
         return render(progress);
     }
@@ -310,13 +396,13 @@ fn timed<T>(frames: u32, progress: &(dyn Fn(u64) + Sync), ms_of: impl Fn(&T) -> 
     for _ in 0..frames {
         runs.push(render(&quiet)?);
     }
-    let mut ms: Vec<f64> = runs.iter().map(|r| ms_of(&r.1)).collect();
+    let mut ms: Vec<f64> = runs.iter().map(|r| r.ms).collect();
     ms.sort_by(f64::total_cmp);
     let median = ms[ms.len() / 2];
-    let (image, stats, mut json) = runs.into_iter().min_by(|a, b| ms_of(&a.1).total_cmp(&ms_of(&b.1))).expect("at least one frame");
-    json["median_ms"] = median.into();
-    json["frames"] = frames.into();
-    Ok((image, stats, json))
+    let mut fastest = runs.into_iter().min_by(|a, b| a.ms.total_cmp(&b.ms)).expect("at least one frame");
+    fastest.stats["median_ms"] = median.into();
+    fastest.stats["frames"] = frames.into();
+    Ok(fastest)
 }
 
 /// One line on what a projection did: time, order, anomalies.

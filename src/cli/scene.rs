@@ -9,7 +9,7 @@ use tetvr::optics::opacity_unit::chord_unit;
 use tetvr::optics::{PreintegrationTable, TransferFunction};
 use tetvr::FieldSelection;
 
-#[derive(clap::Args, Clone)]
+#[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct SceneArgs {
     /// Mesh file. Without one, the built-in default scene (wavelet field on a 5-tets-per-cube grid).
     pub file: Option<PathBuf>,
@@ -87,7 +87,7 @@ pub enum RangeEnd {
     Percentile(f64),
 }
 
-fn parse_range(s: &str) -> Result<(RangeEnd, RangeEnd), String> {
+pub fn parse_range(s: &str) -> Result<(RangeEnd, RangeEnd), String> {
     let (a, b) = s.split_once(':').ok_or("expected MIN:MAX, e.g. 0:350 or p2:p98")?;
     let end = |t: &str| -> Result<RangeEnd, String> {
         let t = t.trim();
@@ -138,17 +138,28 @@ pub struct Scene {
 }
 
 impl SceneArgs {
+    /// Read the file (only the field asked for) and build the scene.
     pub fn load(&self) -> anyhow::Result<Scene> {
         // quality:<metric> is computed from the geometry, not read.
-        let quality = self.field.as_deref().and_then(|f| f.strip_prefix("quality:"));
-        let selection = match (&self.field, quality) {
+        let selection = match (&self.field, self.quality_metric()) {
             (Some(_), Some(_)) => FieldSelection::None,
             (Some(f), None) => FieldSelection::Names(vec![f.clone()]),
             (None, _) => FieldSelection::All,
         };
-        let mut input = load_input(self.file.as_deref(), &selection, self.steps)?;
+        let input = load_input(self.file.as_deref(), &selection, self.steps)?;
         print_warnings(&input.mesh);
-        if let Some(name) = quality {
+        self.scene_of(input, None)
+    }
+
+    fn quality_metric(&self) -> Option<&str> {
+        self.field.as_deref().and_then(|f| f.strip_prefix("quality:"))
+    }
+
+    /// The scene of a loaded `input`: the field (computed for quality:*, log10 for --scale log), its
+    /// range, the opacity unit, the transfer function and the camera. `adjacency`: the mesh's face
+    /// adjacency where the caller has it (the default opacity unit needs it; else it is built).
+    pub fn scene_of(&self, mut input: Input, adjacency: Option<tetvr::FaceAdjacency>) -> anyhow::Result<Scene> {
+        if let Some(name) = self.quality_metric() {
             let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {
                 let names: Vec<String> = METRICS.iter().map(|m| format!("quality:{}", m.0)).collect();
                 anyhow::anyhow!("--field quality:{name}: no such metric; the quality fields are {}", names.join(", "))
@@ -166,11 +177,14 @@ impl SceneArgs {
         }
         let mesh = &input.mesh;
         let range = resolve_range(self.range, mesh.field(&field)?, log)?;
-        let bounds = mesh.bounds();
         let (opacity_unit, adjacency) = match self.opacity_unit {
-            Some(unit) => (unit, None),
+            Some(unit) => (unit, adjacency),
             None => {
-                let adjacency = tetvr::FaceAdjacency::build(mesh)?;
+                let adjacency = match adjacency {
+                    Some(a) => a,
+                    None => tetvr::FaceAdjacency::build(mesh)?,
+                };
+                let bounds = mesh.bounds();
                 let per_unit_one = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, 1.0)?, 1.0);
                 let unit = chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0);
                 (unit, Some(adjacency))
@@ -178,6 +192,13 @@ impl SceneArgs {
         };
         let tf = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if self.display_space() { tf.in_display_space() } else { tf };
+        let camera = self.camera(mesh.bounds())?;
+        Ok(Scene { input, field, range, log, opacity_unit, tf, camera, adjacency })
+    }
+
+    /// The camera the flags describe for a mesh with these bounds: framed from --azimuth and
+    /// --elevation, or VTK's look-at where --position, --focal-point or --view-up is given; zoomed.
+    pub fn camera(&self, bounds: (glam::DVec3, glam::DVec3)) -> anyhow::Result<Camera> {
         let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
         let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
         let camera = match (self.position, self.focal_point, self.view_up) {
@@ -186,9 +207,8 @@ impl SceneArgs {
                 let up = up.unwrap_or(framed.up);
                 Camera::look_at(position.unwrap_or(framed.eye), focal.unwrap_or(framed.target), up, framed.projection, self.size.0, self.size.1).map_err(|e| anyhow::anyhow!(e))?
             }
-        }
-        .zoomed(self.zoom);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, camera, adjacency })
+        };
+        Ok(camera.zoomed(self.zoom))
     }
 }
 

@@ -10,7 +10,7 @@ mod scan;
 mod sort;
 pub mod table;
 
-pub use context::{adapters, GpuContext};
+pub use context::{adapters, describe as describe_adapter, GpuContext};
 pub use iso::{GpuIsoExtractor, GpuIsoStats};
 pub use project::{GpuProjectStats, GpuProjector};
 pub use raycast::{GpuRaycaster, GpuRenderStats};

@@ -1,0 +1,194 @@
+//! The view as `tetvr render` flags: what the window prints, so that any view can be rendered again in
+//! batch. Only flags that differ from render's defaults are written, each in a form that parses back to
+//! the same value (floats in Rust's shortest round-trip form).
+
+use crate::cli::render;
+use crate::cli::scene::RangeEnd;
+use clap::Parser;
+use tetvr::optics::context::ContextKind;
+use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
+
+#[derive(Parser)]
+#[command(name = "render")]
+struct RenderCommand {
+    #[command(flatten)]
+    args: render::Args,
+}
+
+/// `tetvr render`'s options with no flags given.
+pub fn defaults() -> render::Args {
+    RenderCommand::try_parse_from(["render"]).expect("render's defaults parse").args
+}
+
+/// Parse `flags` as `tetvr render` would.
+#[cfg(test)]
+pub fn parse<S: AsRef<str>>(flags: &[S]) -> Result<render::Args, clap::Error> {
+    RenderCommand::try_parse_from(std::iter::once("render").chain(flags.iter().map(AsRef::as_ref))).map(|c| c.args)
+}
+
+/// The flags that give `args`, one argument each, in render's order of help.
+pub fn flags(args: &render::Args) -> Vec<String> {
+    let d = defaults();
+    let (s, ds) = (&args.scene, &d.scene);
+    let mut out = Vec::new();
+    let mut push = |name: &str, value: String| out.push(format!("--{name}={value}"));
+    let vec3 = |v: glam::DVec3| format!("{},{},{}", v.x, v.y, v.z);
+    if let Some(t) = s.steps.time {
+        push("time", t.to_string());
+    }
+    if let Some(n) = s.steps.step {
+        push("step", n.to_string());
+    }
+    if let Some(f) = &s.field {
+        push("field", f.clone());
+    }
+    if s.tf != ds.tf {
+        push("tf", s.tf.clone());
+    }
+    if s.max_opacity != ds.max_opacity {
+        push("max-opacity", s.max_opacity.to_string());
+    }
+    if let Some(u) = s.opacity_unit {
+        push("opacity-unit", u.to_string());
+    }
+    if s.size != ds.size {
+        push("size", format!("{}x{}", s.size.0, s.size.1));
+    }
+    if s.azimuth != ds.azimuth {
+        push("azimuth", s.azimuth.to_string());
+    }
+    if s.elevation != ds.elevation {
+        push("elevation", s.elevation.to_string());
+    }
+    if s.fov != ds.fov {
+        push("fov", s.fov.to_string());
+    }
+    for (name, v) in [("position", s.position), ("focal-point", s.focal_point), ("view-up", s.view_up)] {
+        if let Some(v) = v {
+            push(name, vec3(v));
+        }
+    }
+    if s.zoom != ds.zoom {
+        push("zoom", s.zoom.to_string());
+    }
+    if let Some((lo, hi)) = s.range {
+        let end = |e: RangeEnd| match e {
+            RangeEnd::Value(v) => v.to_string(),
+            RangeEnd::Percentile(p) => format!("p{p}"),
+        };
+        push("range", format!("{}:{}", end(lo), end(hi)));
+    }
+    for (name, value, default) in [
+        ("compositing", &s.compositing, &ds.compositing),
+        ("opacity-model", &s.opacity_model, &ds.opacity_model),
+        ("scale", &s.scale, &ds.scale),
+        ("method", &args.method, &d.method),
+        ("sort", &args.sort, &d.sort),
+        ("interpolation", &args.interpolation, &d.interpolation),
+        ("backend", &args.backend, &d.backend),
+        ("gpu-table", &args.gpu_table, &d.gpu_table),
+    ] {
+        if value != default {
+            push(name, value.clone());
+        }
+    }
+    if args.frames != d.frames {
+        push("frames", args.frames.to_string());
+    }
+    if args.preint != d.preint {
+        push("preint", format!("{0}x{0}x{1}", args.preint.scalar, args.preint.length));
+    }
+    if let Some(n) = args.samples {
+        push("samples", n.to_string());
+    }
+    if args.early_termination != d.early_termination {
+        push("early-termination", args.early_termination.to_string());
+    }
+    if args.background != d.background {
+        push("background", args.background.map(|c| linear_to_srgb(c as f64).to_string()).join(","));
+    }
+    for iso in &args.isos {
+        // A named colour by its name (its sRGB values are not all multiples of 1/255), else #rrggbb.
+        let named = render::ISO_COLOURS.iter().find(|c| c.1.map(srgb_to_linear) == iso.color).map(|c| c.0.to_string());
+        let colour = named.unwrap_or_else(|| iso.color.iter().fold("#".to_string(), |hex, &c| hex + &format!("{:02x}", (linear_to_srgb(c).clamp(0.0, 1.0) * 255.0).round() as u8)));
+        push("iso", format!("{}:{colour}:{}", iso.value, iso.opacity));
+    }
+    if let Some(c) = args.context {
+        let name = match c {
+            ContextKind::None => "none",
+            ContextKind::Surface => "surface",
+            ContextKind::Outline => "outline",
+        };
+        push("context", name.to_string());
+    }
+    if args.output != d.output {
+        push("output", args.output.display().to_string());
+    }
+    if let Some(p) = &args.stats {
+        push("stats", p.display().to_string());
+    }
+    let mut all: Vec<String> = s.file.iter().map(|f| f.display().to_string()).collect();
+    all.extend(out);
+    if args.reference {
+        all.push("--reference".into());
+    }
+    if s.ortho {
+        all.push("--ortho".into());
+    }
+    if args.no_legend {
+        all.push("--no-legend".into());
+    }
+    all
+}
+
+/// `tetvr render` with `args`'s flags, quoted for a POSIX shell.
+pub fn command_line(args: &render::Args) -> String {
+    let mut line = String::from("tetvr render");
+    for f in flags(args) {
+        line.push(' ');
+        line.push_str(&quote(&f));
+    }
+    line
+}
+
+/// `word` as one POSIX shell word: as it is where that is safe, else in single quotes.
+pub fn quote(word: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "-_=.,:/+%@#".contains(c);
+    if !word.is_empty() && word.chars().all(safe) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn round_trip(given: &[&str]) {
+        let args = parse(given).unwrap_or_else(|e| panic!("{given:?}: {e}"));
+        let written = flags(&args);
+        let again = parse(&written).unwrap_or_else(|e| panic!("{written:?}: {e}"));
+        assert_eq!(again, args, "{given:?} written as {written:?}");
+    }
+
+    #[test]
+    fn every_flag_the_view_sets_parses_back_to_the_same_options() {
+        round_trip(&[]);
+        round_trip(&["mesh.vtu", "--field", "p", "--tf", "cool-warm", "--max-opacity", "0.35", "--size", "320x200"]);
+        round_trip(&["a b.vtk", "--position", "0.1,-2.5e-7,3", "--focal-point", "1,2,3", "--view-up", "0,0,1", "--fov", "41.5", "--zoom", "1.25"]);
+        round_trip(&["--range", "p2:p98", "--scale", "log", "--compositing", "display", "--opacity-model", "vtk", "--ortho"]);
+        round_trip(&["--range=-3.5:1e-9", "--method", "project", "--sort", "centroid", "--interpolation", "linear", "--backend", "gpu"]);
+        round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend"]);
+        round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--output", "x y.png", "--stats", "s.json", "--step", "2"]);
+        round_trip(&["--samples", "4", "--time", "0.5", "--field", "quality:radius_ratio", "--azimuth=-45", "--elevation", "80"]);
+    }
+
+    #[test]
+    fn the_defaults_write_no_flags_and_odd_words_are_quoted() {
+        assert!(flags(&defaults()).is_empty());
+        assert_eq!(quote("--range=-1:2"), "--range=-1:2");
+        assert_eq!(quote("--output=my file.png"), "'--output=my file.png'");
+        assert_eq!(quote("it's"), r"'it'\''s'");
+    }
+}

@@ -1,0 +1,212 @@
+//! What the window shows, as one value: the `render` options being edited (the camera among them, as an
+//! orbit), the quality mode, and a revision number that tells whether a frame on screen is current.
+//! The panel and the script change it through the same methods.
+
+use super::orbit::Orbit;
+use crate::cli::quality::Predicate;
+use crate::cli::render;
+use tetvr::camera::Camera;
+
+/// The methods the window switches between.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    Raycast,
+    ProjectMpvo,
+    ProjectCentroid,
+    /// The f64 reference: exact segment integrals on the CPU, no early termination.
+    Reference,
+}
+
+impl Method {
+    pub const ALL: [Method; 4] = [Method::Raycast, Method::ProjectMpvo, Method::ProjectCentroid, Method::Reference];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Raycast => "raycast",
+            Method::ProjectMpvo => "project-mpvo",
+            Method::ProjectCentroid => "project-centroid",
+            Method::Reference => "reference",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    pub fn of(args: &render::Args) -> Method {
+        match (args.reference, args.method.as_str(), args.sort.as_str()) {
+            (true, _, _) => Method::Reference,
+            (false, "project", "centroid") => Method::ProjectCentroid,
+            (false, "project", _) => Method::ProjectMpvo,
+            _ => Method::Raycast,
+        }
+    }
+
+    fn set(self, args: &mut render::Args) {
+        args.reference = self == Method::Reference;
+        args.samples = None;
+        args.method = if matches!(self, Method::ProjectMpvo | Method::ProjectCentroid) { "project" } else { "raycast" }.into();
+        args.sort = if self == Method::ProjectCentroid { "centroid" } else { "mpvo" }.into();
+    }
+}
+
+/// A field the mesh holds, with its range (for the range controls).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldInfo {
+    pub name: String,
+    pub range: (f64, f64),
+    pub point: bool,
+}
+
+pub struct View {
+    /// The render options; their camera flags are written from `orbit` when a frame is asked for.
+    args: render::Args,
+    pub orbit: Orbit,
+    home: Orbit,
+    /// Quality mode: the cells failing this test drawn opaque in a faint mesh, instead of the field.
+    quality: Option<Predicate>,
+    revision: u64,
+    pub fields: Vec<FieldInfo>,
+}
+
+impl View {
+    /// The view of `args` (as given on the command line) whose camera is `camera`.
+    pub fn new(args: render::Args, camera: &Camera, fields: Vec<FieldInfo>) -> View {
+        let orbit = Orbit::of(camera);
+        View { args, orbit, home: orbit, quality: None, revision: 0, fields }
+    }
+
+    /// Bumped by every change: a frame shows the revision it was asked for.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    pub fn args(&self) -> &render::Args {
+        &self.args
+    }
+
+    pub fn quality(&self) -> Option<&Predicate> {
+        self.quality.as_ref()
+    }
+
+    /// Change the options (a no-op change keeps the revision).
+    pub fn edit(&mut self, change: impl FnOnce(&mut render::Args)) {
+        let before = self.args.clone();
+        change(&mut self.args);
+        if self.args != before {
+            self.revision += 1;
+        }
+    }
+
+    /// Change the camera.
+    pub fn move_camera(&mut self, change: impl FnOnce(&mut Orbit)) {
+        let before = self.orbit;
+        change(&mut self.orbit);
+        if self.orbit != before {
+            self.revision += 1;
+        }
+    }
+
+    pub fn reset_camera(&mut self) {
+        let home = self.home;
+        self.move_camera(|o| *o = home);
+    }
+
+    pub fn set_quality(&mut self, predicate: Option<Predicate>) {
+        if self.quality != predicate {
+            self.quality = predicate;
+            self.revision += 1;
+        }
+    }
+
+    pub fn method(&self) -> Method {
+        Method::of(&self.args)
+    }
+
+    pub fn set_method(&mut self, method: Method) {
+        self.edit(|a| method.set(a));
+    }
+
+    /// The field shown (the first the mesh holds unless one was chosen).
+    pub fn field(&self) -> Option<&FieldInfo> {
+        match &self.args.scene.field {
+            Some(name) => self.fields.iter().find(|f| &f.name == name),
+            None => self.fields.first(),
+        }
+    }
+
+    /// What the CPU alone can render now, if anything (the backend then shows as the CPU).
+    pub fn cpu_only(&self) -> Option<&'static str> {
+        if self.quality.is_some() {
+            return Some("quality mode (exact segment integrals)");
+        }
+        render::cpu_only(&self.args)
+    }
+
+    /// The options a frame is rendered with: the camera written from the orbit, and the CPU where the
+    /// GPU cannot render what is asked. These are the flags the window prints.
+    pub fn frame_args(&self) -> render::Args {
+        let mut args = self.args.clone();
+        self.orbit.apply(&mut args.scene);
+        if self.cpu_only().is_some() {
+            args.backend = "cpu".into();
+        }
+        args
+    }
+
+    /// The same view from `tetvr render`, or in quality mode the `tetvr quality` command that draws
+    /// the same cells (from its default framing: `quality --show` has no camera flags).
+    pub fn command_line(&self) -> String {
+        let args = self.frame_args();
+        match &self.quality {
+            None => super::flags::command_line(&args),
+            Some(p) => {
+                let file = args.scene.file.as_ref().map(|f| format!(" {}", super::flags::quote(&f.display().to_string()))).unwrap_or_default();
+                format!("tetvr quality{file} --show {} --size {}x{}", super::flags::quote(&p.to_string().replace(' ', "")), args.scene.size.0, args.scene.size.1)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+    use tetvr::camera::Projection;
+
+    fn view() -> View {
+        let camera = Camera::look_at(DVec3::new(0.0, -5.0, 1.0), DVec3::ZERO, DVec3::Z, Projection::Perspective { fov_y_deg: 30.0 }, 32, 32).unwrap();
+        View::new(super::super::flags::defaults(), &camera, vec![FieldInfo { name: "p".into(), range: (0.0, 1.0), point: true }])
+    }
+
+    #[test]
+    fn each_change_bumps_the_revision_once_and_a_no_op_never() {
+        let mut v = view();
+        v.edit(|a| a.scene.tf = "cool-warm".into());
+        v.move_camera(|o| o.rotate(10.0, 0.0));
+        v.set_method(Method::ProjectCentroid);
+        assert_eq!(v.revision(), 3);
+        v.edit(|a| a.scene.tf = "cool-warm".into());
+        v.set_method(Method::ProjectCentroid);
+        v.move_camera(|_| {});
+        assert_eq!(v.revision(), 3);
+        assert_eq!((v.args().method.as_str(), v.args().sort.as_str()), ("project", "centroid"));
+        v.reset_camera();
+        assert_eq!(v.revision(), 4);
+    }
+
+    #[test]
+    fn what_the_gpu_cannot_render_is_asked_of_the_cpu_and_printed_so() {
+        let mut v = view();
+        v.edit(|a| a.backend = "gpu".into());
+        assert_eq!(v.frame_args().backend, "gpu");
+        v.set_method(Method::Reference);
+        assert_eq!(v.frame_args().backend, "cpu");
+        assert!(v.command_line().contains("--reference") && v.command_line().contains("--position="), "{}", v.command_line());
+        for m in Method::ALL {
+            assert_eq!(Method::parse(m.name()), Some(m));
+            v.set_method(m);
+            assert_eq!(v.method(), m);
+        }
+    }
+}

@@ -1,0 +1,285 @@
+//! The render thread. Frames are made by `render`'s own pipeline (`render::with_renderer`, then the
+//! legend and the 8-bit encoding a PNG gets), so a screenshot is the file `tetvr render` writes for the
+//! printed flags. Between frames it rebuilds only what a change needs: a camera or size change renders
+//! at once; a method, backend, isosurface or context change rebuilds the renderer (and re-uploads the
+//! mesh on the GPU); a field or transfer-function change rebuilds the scene. The face adjacency is built
+//! once and the GPU device opened once. Requests that arrive while a frame renders are merged: only the
+//! newest is rendered.
+
+use crate::cli::backend::Backend;
+use crate::cli::quality::{Predicate, ShownCells};
+use crate::cli::render::{self, RenderFn};
+use crate::cli::scene::{Scene, SceneArgs};
+use crate::cli::Input;
+use std::sync::mpsc::{Receiver, Sender};
+use std::time::Instant;
+use tetvr::image::Image;
+use tetvr::mesh::quality::MeshQuality;
+use tetvr::FaceAdjacency;
+
+pub struct Request {
+    pub revision: u64,
+    pub args: render::Args,
+    pub quality: Option<Predicate>,
+    /// 1: full resolution; n: 1/n of it along each axis (while the view moves), shown enlarged.
+    pub scale: u32,
+    /// Also render the f64 reference of this view and measure the frame against it.
+    pub measure: bool,
+    /// Also write the frame as `render` would: to `--output`, with the legend, and `--stats`.
+    pub screenshot: bool,
+}
+
+/// A frame ready to show.
+pub struct Shown {
+    pub revision: u64,
+    pub scale: u32,
+    pub width: u32,
+    pub height: u32,
+    /// sRGB RGBA, opaque, with the legend: shown as it is.
+    pub rgba: Vec<u8>,
+    /// Wall milliseconds in this thread: render, enlarging, legend and encoding.
+    pub ms: f64,
+    pub summary: String,
+    pub lost_rays: Option<u64>,
+    /// The range the colours span, in the field's units (for the range controls).
+    pub range: (f64, f64),
+    pub measured: Option<Measured>,
+    /// What a screenshot wrote (render's summary line).
+    pub saved: Option<String>,
+}
+
+/// The frame against the f64 reference of the same view (linear premultiplied RGBA, no legend).
+#[derive(Debug, Clone, Copy)]
+pub struct Measured {
+    pub rmse: f64,
+    pub max_abs: f64,
+    pub reference_ms: f64,
+}
+
+pub enum Reply {
+    Shown(Box<Shown>),
+    Failed { revision: u64, message: String },
+}
+
+/// Start the thread; `wake` is called after each reply (the window's event loop sleeps until then).
+pub fn spawn(input: Input, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>)> {
+    let (requests, inbox) = std::sync::mpsc::channel();
+    let (outbox, replies) = std::sync::mpsc::channel();
+    let worker = Worker { input, adjacency: None, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
+    std::thread::Builder::new().name("tetvr-render".into()).spawn(move || worker.serve())?;
+    Ok((requests, replies))
+}
+
+struct Worker {
+    input: Input,
+    adjacency: Option<FaceAdjacency>,
+    inbox: Receiver<Request>,
+    outbox: Sender<Reply>,
+    wake: Box<dyn Fn() + Send>,
+    /// Backends opened so far, by (choice, CPU-only reason): the GPU's device and compiled shaders live here.
+    backends: Vec<(String, Option<&'static str>, Backend)>,
+}
+
+/// What the next request needs rebuilt.
+enum Next {
+    Scene(Request),
+    Renderer(Request),
+    Closed,
+}
+
+/// The options with everything a frame alone sets (camera, size, output) at its default: two requests
+/// with equal keys share a renderer.
+fn renderer_key(args: &render::Args) -> render::Args {
+    let d = super::flags::defaults();
+    let mut key = args.clone();
+    key.scene = scene_key(&args.scene);
+    (key.output, key.stats, key.frames, key.no_legend) = (d.output, d.stats, d.frames, d.no_legend);
+    key
+}
+
+fn scene_key(scene: &SceneArgs) -> SceneArgs {
+    let d = super::flags::defaults().scene;
+    SceneArgs { size: d.size, azimuth: d.azimuth, elevation: d.elevation, fov: d.fov, position: None, focal_point: None, view_up: None, zoom: d.zoom, ortho: d.ortho, ..scene.clone() }
+}
+
+impl Worker {
+    fn serve(mut self) {
+        let Some(mut request) = self.next() else { return };
+        loop {
+            let revision = request.revision;
+            let next = match self.adjacency() {
+                Ok(adjacency) if request.quality.is_some() => self.quality(request, adjacency),
+                Ok(adjacency) => self.scene(request, adjacency),
+                Err(e) => Err(e),
+            };
+            request = match next {
+                Ok(Next::Scene(r) | Next::Renderer(r)) => r,
+                Ok(Next::Closed) => return,
+                Err(e) => {
+                    self.reply(Reply::Failed { revision, message: format!("{e:#}") });
+                    match self.next() {
+                        Some(r) => r,
+                        None => return,
+                    }
+                }
+            }
+        }
+    }
+
+    /// The newest request (waiting for one); None once the window has closed.
+    fn next(&self) -> Option<Request> {
+        let mut newest = self.inbox.recv().ok()?;
+        while let Ok(r) = self.inbox.try_recv() {
+            // A screenshot or a measurement asked for is never dropped for a newer view.
+            if newest.screenshot || newest.measure {
+                break;
+            }
+            newest = r;
+        }
+        Some(newest)
+    }
+
+    fn reply(&self, reply: Reply) {
+        if self.outbox.send(reply).is_ok() {
+            (self.wake)();
+        }
+    }
+
+    fn adjacency(&mut self) -> anyhow::Result<FaceAdjacency> {
+        if self.adjacency.is_none() {
+            self.adjacency = Some(FaceAdjacency::build(&self.input.mesh)?);
+        }
+        Ok(self.adjacency.clone().expect("built above"))
+    }
+
+    fn backend(&mut self, args: &render::Args) -> anyhow::Result<usize> {
+        let why = render::cpu_only(args);
+        if let Some(i) = self.backends.iter().position(|(c, w, _)| *c == args.backend && *w == why) {
+            return Ok(i);
+        }
+        self.backends.push((args.backend.clone(), why, Backend::open(&args.backend, why)?));
+        Ok(self.backends.len() - 1)
+    }
+
+    /// Build the scene `request` asks for and serve frames until a request needs another.
+    fn scene(&mut self, mut request: Request, adjacency: FaceAdjacency) -> anyhow::Result<Next> {
+        let scene = request.args.scene.scene_of(self.input.clone(), Some(adjacency.clone()))?;
+        let key = scene_key(&request.args.scene);
+        loop {
+            let backend = self.backend(&request.args)?;
+            let built = request.args.clone();
+            let backend = &self.backends[backend].2;
+            let next = render::with_renderer(&built, &scene, Some(adjacency.clone()), backend, |render, table_ms| {
+                let mut request = request;
+                loop {
+                    if let Err(e) = self.frame(render, &scene, backend, &request, table_ms, &adjacency) {
+                        self.reply(Reply::Failed { revision: request.revision, message: format!("{e:#}") });
+                    }
+                    let Some(next) = self.next() else { return Ok(Next::Closed) };
+                    if next.quality.is_some() || scene_key(&next.args.scene) != key {
+                        return Ok(Next::Scene(next));
+                    }
+                    if renderer_key(&next.args) != renderer_key(&request.args) {
+                        return Ok(Next::Renderer(next));
+                    }
+                    request = next;
+                }
+            })?;
+            match next {
+                Next::Renderer(r) => request = r,
+                other => return Ok(other),
+            }
+        }
+    }
+
+    /// Render `request`'s view, measure and save it where asked, and send it to the window.
+    fn frame(&self, render: &RenderFn, scene: &Scene, backend: &Backend, request: &Request, table_ms: f64, adjacency: &FaceAdjacency) -> anyhow::Result<()> {
+        let start = Instant::now();
+        let args = &request.args;
+        let bounds = scene.input.mesh.bounds();
+        let camera = args.scene.camera(bounds)?;
+        let scale = request.scale.max(1);
+        let mut small = args.scene.clone();
+        small.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
+        let frame = render(&small.camera(bounds)?, &|_| {})?;
+        let measured = if request.measure && scale == 1 { Some(measure(args, scene, &camera, &frame.image, adjacency)?) } else { None };
+        let mut image = if scale == 1 { frame.image.clone() } else { frame.image.enlarged(camera.width, camera.height) };
+        if !args.no_legend {
+            render::draw_legend(&mut image, args, scene);
+        }
+        let (summary, lost_rays) = (frame.summary.clone(), frame.lost_rays);
+        let saved = if request.screenshot && scale == 1 {
+            render::save(args, scene, &camera, backend, frame, table_ms)?;
+            Some(format!("wrote {}", args.output.display()))
+        } else {
+            None
+        };
+        let range = if scene.log { (10f64.powf(scene.range.0), 10f64.powf(scene.range.1)) } else { scene.range };
+        let rgba = rgba8(&image, args.background(), !args.scene.display_space());
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let shown = Shown { revision: request.revision, scale, width: camera.width, height: camera.height, rgba, ms, summary, lost_rays, range, measured, saved };
+        self.reply(Reply::Shown(Box::new(shown)));
+        Ok(())
+    }
+
+    /// Quality mode: the cells failing the test, drawn as `tetvr quality --show` draws them, from the
+    /// window's camera, until a request leaves the mode or changes the test.
+    fn quality(&mut self, request: Request, adjacency: FaceAdjacency) -> anyhow::Result<Next> {
+        let predicate = request.quality.clone().expect("asked for quality mode");
+        let mesh = &self.input.mesh;
+        let cells = ShownCells::new(mesh, &MeshQuality::compute(mesh), &predicate, &adjacency)?;
+        let caster = cells.caster(adjacency)?;
+        let legend = cells.legend();
+        let mut request = request;
+        loop {
+            let result = (|| -> anyhow::Result<()> {
+                let start = Instant::now();
+                let args = &request.args;
+                let camera = args.scene.camera(mesh.bounds())?;
+                let scale = request.scale.max(1);
+                let mut small = args.scene.clone();
+                small.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
+                let image = cells.render(&caster, &small.camera(mesh.bounds())?);
+                let mut image = if scale == 1 { image } else { image.enlarged(camera.width, camera.height) };
+                let background = [1.0f32; 3];
+                if let Some(l) = &legend {
+                    l.draw(&mut image, &cells.tf, cells.unit, background);
+                }
+                let saved = if request.screenshot && scale == 1 {
+                    image.save(&args.output, background)?;
+                    Some(format!("wrote {}", args.output.display()))
+                } else {
+                    None
+                };
+                let summary = format!("{} of {} cells have {}", cells.indices.len(), mesh.tet_count(), predicate);
+                let rgba = rgba8(&image, background, true);
+                let ms = start.elapsed().as_secs_f64() * 1e3;
+                let shown = Shown { revision: request.revision, scale, width: camera.width, height: camera.height, rgba, ms, summary, lost_rays: None, range: cells.range, measured: None, saved };
+                self.reply(Reply::Shown(Box::new(shown)));
+                Ok(())
+            })();
+            if let Err(e) = result {
+                self.reply(Reply::Failed { revision: request.revision, message: format!("{e:#}") });
+            }
+            let Some(next) = self.next() else { return Ok(Next::Closed) };
+            if next.quality.as_ref() != Some(&predicate) {
+                return Ok(Next::Scene(next));
+            }
+            request = next;
+        }
+    }
+}
+
+/// The frame against the f64 reference of the same view (the CPU's exact segment integrals).
+fn measure(args: &render::Args, scene: &Scene, camera: &tetvr::camera::Camera, image: &Image, adjacency: &FaceAdjacency) -> anyhow::Result<Measured> {
+    let start = Instant::now();
+    let mut reference = args.clone();
+    (reference.reference, reference.samples, reference.method, reference.backend) = (true, None, "raycast".into(), "cpu".into());
+    let truth = render::with_renderer(&reference, scene, Some(adjacency.clone()), &Backend::Cpu, |render, _| render(camera, &|_| {}))?;
+    let diff = image.diff(&truth.image)?;
+    Ok(Measured { rmse: diff.rmse, max_abs: diff.max_abs, reference_ms: start.elapsed().as_secs_f64() * 1e3 })
+}
+
+fn rgba8(image: &Image, background: [f32; 3], srgb: bool) -> Vec<u8> {
+    image.to_rgb8(background, srgb).into_iter().flat_map(|[r, g, b]| [r, g, b, 255]).collect()
+}

@@ -1,0 +1,89 @@
+//! `tetvr view` under Xvfb: a scripted session turns the mesh, changes the range, drags an isosurface,
+//! switches method and takes a screenshot; the screenshot must be byte for byte the PNG `tetvr render`
+//! writes with the flags the window printed. Without `xvfb-run` these tests skip, unless
+//! TETVR_REQUIRE_XVFB is set (CI installs it).
+#![cfg(feature = "view")]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tetvr() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_tetvr"));
+    c.env("NODEVICE_SELECT", "1");
+    c
+}
+
+fn xvfb() -> Option<Command> {
+    let found = Command::new("xvfb-run").arg("--help").output().is_ok();
+    if !found {
+        assert!(std::env::var_os("TETVR_REQUIRE_XVFB").is_none(), "TETVR_REQUIRE_XVFB is set but xvfb-run is not installed (apt-get install xvfb)");
+        eprintln!("skipped: xvfb-run is not installed (apt-get install xvfb)");
+        return None;
+    }
+    let mut c = Command::new("xvfb-run");
+    c.args(["-a", "-s", "-screen 0 1280x1024x24", env!("CARGO_BIN_EXE_tetvr")]).env("NODEVICE_SELECT", "1");
+    Some(c)
+}
+
+fn check(out: &Output, what: &str) {
+    assert!(out.status.success(), "{what} failed ({}):\n{}\n{}", out.status, String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+}
+
+/// Run `script` in the window on `scene` (view's arguments), then `tetvr render` with the flags the
+/// window wrote; both PNGs' bytes.
+fn view_then_render(dir: &Path, scene: &[&str], script: &str) -> Option<(Vec<u8>, Vec<u8>, String)> {
+    let mut view = xvfb()?;
+    let (shot, flags, script_file) = (dir.join("view.png"), dir.join("flags.txt"), dir.join("script.txt"));
+    std::fs::write(&script_file, format!("{script}\nscreenshot\nflags {}\nquit\n", flags.display())).unwrap();
+    let out = view.arg("view").args(scene).arg("--script").arg(&script_file).arg("-o").arg(&shot).output().unwrap();
+    check(&out, "tetvr view");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let printed: Vec<String> = std::fs::read_to_string(&flags).unwrap().lines().map(str::to_string).collect();
+    let rendered: PathBuf = dir.join("render.png");
+    let printed: Vec<&String> = printed.iter().filter(|f| !f.starts_with("--output=")).collect();
+    let out = tetvr().arg("render").args(&printed).arg("-o").arg(&rendered).output().unwrap();
+    check(&out, "tetvr render with the printed flags");
+    Some((std::fs::read(&shot).unwrap(), std::fs::read(&rendered).unwrap(), stdout))
+}
+
+#[test]
+fn a_scripted_gpu_view_s_screenshot_is_what_render_writes_with_the_printed_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    // The built-in scene on the GPU backend (lavapipe in CI): turn, tilt, dolly, a range, drag the
+    // first isosurface, then a screenshot.
+    let script = "wait\norbit 35 -15\ndolly 0.9\nrange 80 240\niso set 1 190\nwait\nmeasure";
+    let Some((view, render, stdout)) = view_then_render(dir.path(), &["--size", "96x80", "--backend", "gpu"], script) else { return };
+    assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
+    assert!(stdout.contains("--backend=gpu") && stdout.contains("--range=80:240") && stdout.contains("--iso=190:orange:1"), "{stdout}");
+    // The measurement against the f64 reference came back and is small (the table and early
+    // termination at 0.99 are the only differences).
+    let rmse: f64 = stdout.split("RMSE ").nth(1).and_then(|s| s.split(',').next()).and_then(|s| s.parse().ok()).expect("a measured RMSE");
+    assert!(rmse < 0.02, "RMSE {rmse} against the reference: {stdout}");
+}
+
+#[test]
+fn a_scripted_cpu_projection_of_real_data_is_what_render_writes() {
+    let Some(post) = common::shared_data("post.vtk") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let script = "orbit -60 20\npan 6 -4\nrange p2 p98\ntf cool-warm\nmethod project-centroid\ncontext outline\niso add 0.4\nwait";
+    let post = post.display().to_string();
+    let Some((view, render, _)) = view_then_render(dir.path(), &[&post, "--size", "88x72"], script) else { return };
+    assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
+}
+
+#[test]
+fn without_a_display_the_view_points_at_render_and_a_bad_script_names_its_line() {
+    let out = tetvr().arg("view").env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("needs a display") && stderr.contains("tetvr render") && stderr.lines().count() == 1, "{stderr}");
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("s.txt");
+    std::fs::write(&script, "orbit 10 0\nspin 3\n").unwrap();
+    let out = tetvr().arg("view").arg("--script").arg(&script).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("s.txt:2: unknown action 'spin'"), "{stderr}");
+}
