@@ -74,6 +74,17 @@ fn a_scripted_cpu_projection_of_real_data_is_what_render_writes() {
 }
 
 #[test]
+fn a_cell_field_made_a_point_field_gets_a_dragged_isosurface_as_render_draws_it() {
+    let Some(kiefer) = common::shared_data("kiefer/dataset.vtu") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let script = "orbit 20 5\ncell-to-point on\niso add 6\niso set 1 8\nrange p2 p98\nwait";
+    let kiefer = kiefer.display().to_string();
+    let Some((view, render, stdout)) = view_then_render(dir.path(), &[&kiefer, "--size", "80x80"], script) else { return };
+    assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
+    assert!(stdout.contains("--cell-to-point") && stdout.contains("--iso=8:orange:1"), "{stdout}");
+}
+
+#[test]
 fn without_a_display_the_view_points_at_render_and_a_bad_script_names_its_line() {
     let out = tetvr().arg("view").env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);

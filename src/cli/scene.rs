@@ -74,6 +74,11 @@ pub struct SceneArgs {
     /// their pictures (the same opacity then looks fainter: 0.5 per unit gives 0.39 through one unit).
     #[arg(long, default_value = "slab", value_parser = ["slab", "vtk"])]
     pub opacity_model: String,
+    /// Render a cell field as a point field, interpolated inside the tets (so it can have isosurfaces):
+    /// each point takes the volume-weighted mean of the cells around it (ParaView's Cell Data to Point
+    /// Data, which weights the cells equally).
+    #[arg(long)]
+    pub cell_to_point: bool,
     /// linear, or log: render log10 of a positive field (stress, energy, density), interpolated
     /// linearly in the log inside each tet; --range stays in the field's own units.
     #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
@@ -170,6 +175,10 @@ impl SceneArgs {
             Some(f) => f.clone(),
             None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: the mesh has no fields to render", input.label))?,
         };
+        if self.cell_to_point {
+            let on_points = input.mesh.cell_to_point(input.mesh.field(&field)?);
+            input.mesh.add_field(on_points)?;
+        }
         let log = self.scale == "log";
         if log {
             let logged = input.mesh.field(&field)?.log10()?;

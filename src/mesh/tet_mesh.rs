@@ -231,6 +231,29 @@ impl TetMesh {
         Ok(())
     }
 
+    /// A cell field as a point field of the same name (`--cell-to-point`): each point takes the mean of
+    /// the tets around it weighted by their volumes, so a hexahedron split into five or six tets counts
+    /// as the one cell it was (ParaView's Cell Data to Point Data weights the cells around a point
+    /// equally; on cells of equal volume the two agree). A point no tet uses takes 0. A point field
+    /// comes back as it is.
+    pub fn cell_to_point(&self, field: &Field) -> Field {
+        if field.association == Association::Point {
+            return field.clone();
+        }
+        let mut sums = vec![(0.0f64, 0.0f64); self.point_count()];
+        for (t, tet) in self.tets.iter().enumerate() {
+            let c = self.corners(t);
+            let volume = (c[1] - c[0]).dot((c[2] - c[0]).cross(c[3] - c[0])).abs() / 6.0;
+            let weighted = volume * field.values[t] as f64;
+            for &v in tet {
+                let s = &mut sums[v as usize];
+                (s.0, s.1) = (s.0 + weighted, s.1 + volume);
+            }
+        }
+        let values = sums.iter().map(|&(sum, volume)| if volume > 0.0 { (sum / volume) as f32 } else { 0.0 }).collect();
+        Field { name: field.name.clone(), association: Association::Point, components: field.components, values }
+    }
+
     /// Corner positions of tet `t` relative to the origin, in f64 for geometry that must not round.
     pub fn corners(&self, t: usize) -> [DVec3; 4] {
         self.tets[t].map(|v| glam::Vec3::from_array(self.positions[v as usize]).as_dvec3())
@@ -314,6 +337,22 @@ mod tests {
         let b = TetMesh::from_tets(&far, vec![[0, 1, 2, 3]], vec![]).unwrap();
         assert_eq!(a.positions(), b.positions());
         assert_eq!(b.origin(), a.origin() + DVec3::new(1e6, -1e6, 1e6));
+    }
+
+    #[test]
+    fn a_cell_field_on_points_is_the_volume_weighted_mean_of_the_tets_around_each_point() {
+        // Two tets sharing the face (1, 2, 3): the second twice the first's volume.
+        let points = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]];
+        let cells = Field { name: "s".into(), association: Association::Cell, components: 1, values: vec![3.0, 6.0] };
+        let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [1, 2, 3, 4]], vec![cells.clone()]).unwrap();
+        let c = mesh.corners(1);
+        let ratio = (c[1] - c[0]).dot((c[2] - c[0]).cross(c[3] - c[0])).abs();
+        assert!((ratio - 2.0).abs() < 1e-12, "the second tet has six-volume {ratio}");
+        let on_points = mesh.cell_to_point(mesh.field("s").unwrap());
+        assert_eq!(on_points.association, Association::Point);
+        // Point 0 and 4 see one tet each; points 1-3 both: (3 * 1 + 6 * 2) / 3 = 5.
+        assert_eq!(on_points.values, vec![3.0, 5.0, 5.0, 5.0, 6.0]);
+        assert_eq!(mesh.cell_to_point(&on_points).values, on_points.values);
     }
 
     #[test]

@@ -135,6 +135,9 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     if s.ortho {
         all.push("--ortho".into());
     }
+    if s.cell_to_point {
+        all.push("--cell-to-point".into());
+    }
     if args.no_legend {
         all.push("--no-legend".into());
     }
@@ -181,7 +184,7 @@ mod tests {
         round_trip(&["--range=-3.5:1e-9", "--method", "project", "--sort", "centroid", "--interpolation", "linear", "--backend", "gpu"]);
         round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend"]);
         round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--output", "x y.png", "--stats", "s.json", "--step", "2"]);
-        round_trip(&["--samples", "4", "--time", "0.5", "--field", "quality:radius_ratio", "--azimuth=-45", "--elevation", "80"]);
+        round_trip(&["--samples", "4", "--time", "0.5", "--field", "quality:radius_ratio", "--azimuth=-45", "--elevation", "80", "--cell-to-point"]);
     }
 
     #[test]

@@ -28,9 +28,9 @@ use std::path::PathBuf;
                         the f64 reference for this view, C print and copy the view's `render` command.\n\
                         While the view moves, frames render at a reduced resolution (aiming at 40 ms) and refine when it stops.\n\n\
                         Script actions (--script FILE, one per line): orbit DAZ DEL, pan DX DY, dolly F, reset, size WxH, \
-                        field NAME, tf NAME, range LO HI, scale linear|log, opacity A, iso add V | iso set N V | iso clear, \
+                        field NAME, tf NAME, range LO HI, scale linear|log, cell-to-point on|off, opacity A, iso add V | iso set N V | iso clear, \
                         context none|surface|outline, method raycast|project-mpvo|project-centroid|reference, backend cpu|gpu|auto, \
-                        quality 'METRIC<V' | quality off, wait, measure, screenshot, flags OUT.txt, quit.\n\n\
+                        quality 'METRIC<V' | quality off, wait, sleep MS, measure, screenshot, flags OUT.txt, quit.\n\n\
                         Examples:\n  tetvr view                                  the built-in scene\n  \
                         tetvr view ../shared/data/post.vtk --backend gpu --iso 0.3:orange\n  \
                         tetvr view mesh.vtu --field p --range p2:p98 -o shot.png")]

@@ -160,7 +160,7 @@ fn heading(ui: &mut egui::Ui, text: &str) {
 
 fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, status: &Status, commands: &mut Vec<Command>) {
     ui.label(status.label);
-    ui.small(format!("window drawn by {}", status.adapter));
+    frame_status(ui, status);
 
     heading(ui, "Method");
     let mut method = view.method();
@@ -240,9 +240,8 @@ fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, statu
         ui.add(egui::DragValue::new(&mut h).range(16..=4096));
     });
     view.edit(|a| a.scene.size = (w, h));
-
-    heading(ui, "Frame");
-    frame_status(ui, status);
+    ui.add_space(6.0);
+    ui.small(format!("window drawn by {}", status.adapter));
 }
 
 fn field_controls(ui: &mut egui::Ui, view: &mut View, status: &Status) {
@@ -308,8 +307,17 @@ fn iso_controls(ui: &mut egui::Ui, view: &mut View) {
     heading(ui, "Isosurfaces");
     let Some(field) = view.field().cloned() else { return };
     if !field.point {
-        ui.small(format!("{} is a cell field: isosurfaces need a point field", field.name));
-        return;
+        let mut on_points = view.args().scene.cell_to_point;
+        ui.checkbox(&mut on_points, "cell data to point data").on_hover_text("isosurfaces need a point field: each point takes the volume-weighted mean of the cells around it");
+        view.edit(|a| {
+            a.scene.cell_to_point = on_points;
+            if !on_points {
+                a.isos.clear();
+            }
+        });
+        if !on_points {
+            return;
+        }
     }
     // Under a log scale the field, and so each isovalue, is log10 of the values.
     let (lo, hi) = if view.args().scene.scale == "log" && field.range.0 > 0.0 { (field.range.0.log10(), field.range.1.log10()) } else { field.range };
@@ -317,8 +325,9 @@ fn iso_controls(ui: &mut egui::Ui, view: &mut View) {
     let mut remove = None;
     for (i, iso) in isos.iter_mut().enumerate() {
         ui.horizontal(|ui| {
-            ui.add(egui::Slider::new(&mut iso.value, lo..=hi).show_value(true));
-            if ui.small_button("✕").clicked() {
+            // Never clamped: a value given outside the field's range (by a flag or a script) stays as given.
+            ui.add(egui::Slider::new(&mut iso.value, lo..=hi).clamping(egui::SliderClamping::Never));
+            if ui.small_button("remove").clicked() {
                 remove = Some(i);
             }
         });

@@ -11,6 +11,7 @@
 //! tf cool-warm          the colour map
 //! range 0.1 0.9         the colour range, values or percentiles (p2 p98)
 //! scale log             linear or log
+//! cell-to-point on      a cell field as a point field (on or off), which can have isosurfaces
 //! opacity 0.4           the opacity at the top of the range
 //! iso add 0.5           an isosurface; `iso set 1 0.6` moves the first; `iso clear`
 //! context outline       none, surface or outline
@@ -18,6 +19,7 @@
 //! backend gpu           cpu, gpu or auto
 //! quality min_dihedral<5   quality mode with this test; `quality off` leaves it
 //! wait                  until the full-resolution frame of the view is shown
+//! sleep 50              let 50 ms pass, rendering (between orbits: a drag at the speed of the script)
 //! measure               the error against the f64 reference for the view (E)
 //! screenshot            write the view as `render` would, to --output (S)
 //! flags OUT.txt         write the view's `render` flags, one per line
@@ -43,6 +45,7 @@ pub enum Action {
     Tf(String),
     Range(String),
     Scale(String),
+    CellToPoint(bool),
     Opacity(f64),
     IsoAdd(f64),
     IsoSet(usize, f64),
@@ -52,6 +55,7 @@ pub enum Action {
     Backend(String),
     Quality(Option<Predicate>),
     Wait,
+    Sleep(f64),
     Measure,
     Screenshot,
     Flags(PathBuf),
@@ -63,6 +67,7 @@ pub enum Action {
 pub enum Effect {
     None,
     Wait,
+    Sleep(std::time::Duration),
     Measure,
     Screenshot,
     Flags(PathBuf),
@@ -108,6 +113,8 @@ fn parse_line(line: &str) -> Result<Action, String> {
         }
         "scale" if rest == "linear" || rest == "log" => Action::Scale(rest.into()),
         "scale" => return Err("scale is linear or log".into()),
+        "cell-to-point" if rest == "on" || rest == "off" => Action::CellToPoint(rest == "on"),
+        "cell-to-point" => return Err("cell-to-point is on or off".into()),
         "opacity" => numbers(1).and_then(|v| if (0.0..=1.0).contains(&v[0]) { Ok(Action::Opacity(v[0])) } else { Err("opacity is 0..1".into()) })?,
         "iso" => match rest.split_whitespace().collect::<Vec<_>>()[..] {
             ["add", v] => Action::IsoAdd(v.parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| format!("'{v}' is not a number"))?),
@@ -125,6 +132,7 @@ fn parse_line(line: &str) -> Result<Action, String> {
         "quality" if rest == "off" => Action::Quality(None),
         "quality" => Action::Quality(Some(parse_predicate(rest)?)),
         "wait" => Action::Wait,
+        "sleep" => numbers(1).and_then(|v| if (0.0..=600_000.0).contains(&v[0]) { Ok(Action::Sleep(v[0])) } else { Err("sleep takes 0 to 600000 ms".into()) })?,
         "measure" => Action::Measure,
         "screenshot" => Action::Screenshot,
         "flags" => Action::Flags(PathBuf::from(text()?)),
@@ -164,6 +172,7 @@ pub fn apply(view: &mut View, action: &Action) -> Effect {
         Action::Tf(t) => view.edit(|a| a.scene.tf = t),
         Action::Range(spec) => view.edit(|a| a.scene.range = parse_range(&spec).ok()),
         Action::Scale(s) => view.edit(|a| a.scene.scale = s),
+        Action::CellToPoint(on) => view.edit(|a| a.scene.cell_to_point = on),
         Action::Opacity(o) => view.edit(|a| a.scene.max_opacity = o),
         Action::IsoAdd(v) => view.edit(|a| a.isos.push(new_iso(v, a.isos.len()))),
         Action::IsoSet(i, v) => view.edit(|a| {
@@ -177,6 +186,7 @@ pub fn apply(view: &mut View, action: &Action) -> Effect {
         Action::Backend(b) => view.edit(|a| a.backend = b),
         Action::Quality(p) => view.set_quality(p),
         Action::Wait => return Effect::Wait,
+        Action::Sleep(ms) => return Effect::Sleep(std::time::Duration::from_secs_f64(ms / 1e3)),
         Action::Measure => return Effect::Measure,
         Action::Screenshot => return Effect::Screenshot,
         Action::Flags(p) => return Effect::Flags(p),
@@ -192,9 +202,9 @@ mod tests {
     #[test]
     fn a_script_reads_every_action_and_names_the_line_of_a_bad_one() {
         let text = "# a tour\norbit 30 -10\npan 5 0\ndolly 0.8\nrange p2 p98\nrange 0 1.5\niso add 0.5  # inside\niso set 1 0.6\n\
-                    method project-centroid\nbackend gpu\nquality min_dihedral<5\nquality off\ncontext none\nsize 64x48\nwait\nmeasure\nscreenshot\nflags f.txt\nquit\n";
+                    method project-centroid\nbackend gpu\nquality min_dihedral<5\nquality off\ncontext none\nsize 64x48\nwait\nsleep 25\nmeasure\nscreenshot\nflags f.txt\nquit\n";
         let actions = parse(text).unwrap();
-        assert_eq!(actions.len(), 18);
+        assert_eq!(actions.len(), 19);
         assert_eq!(actions[0], Action::Orbit(30.0, -10.0));
         assert_eq!(actions[3], Action::Range("p2:p98".into()));
         assert_eq!(actions[7], Action::Method(Method::ProjectCentroid));

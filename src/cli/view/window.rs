@@ -66,6 +66,8 @@ pub struct App {
     script: VecDeque<Action>,
     /// The script waits for this before its next action.
     waiting: Option<Effect>,
+    /// The script's `sleep` ends then.
+    sleep_until: Option<Instant>,
     /// The script's error, reported as the command's exit.
     pub error: Option<anyhow::Error>,
     /// (scale, ms) of every frame shown, for the summary on exit.
@@ -94,6 +96,7 @@ impl App {
             quality: QualityEdit::default(),
             script: script.into(),
             waiting: None,
+            sleep_until: None,
             error: None,
             frame_ms: Vec::new(),
         }
@@ -193,7 +196,11 @@ impl App {
                 self.waiting = None;
             }
         }
-        while self.waiting.is_none() {
+        if self.sleep_until.is_some_and(|t| Instant::now() < t) {
+            return false;
+        }
+        self.sleep_until = None;
+        while self.waiting.is_none() && self.sleep_until.is_none() {
             let Some(action) = self.script.pop_front() else { return false };
             if let Action::Quality(p) = &action {
                 self.quality.follow(p.as_ref());
@@ -221,6 +228,7 @@ impl App {
                     self.waiting = Some(Effect::Measure);
                 }
                 Effect::Wait => self.waiting = Some(Effect::Wait),
+                Effect::Sleep(d) => self.sleep_until = Some(Instant::now() + d),
             }
         }
         false
@@ -277,7 +285,7 @@ impl App {
         self.gfx = Some(gfx);
         self.ask();
         let repaint = output.viewport_output.get(&egui::ViewportId::ROOT).map(|v| v.repaint_delay).unwrap_or(Duration::MAX);
-        let busy = self.moving() || self.in_flight.is_some() || !self.script.is_empty() || self.waiting.is_some();
+        let busy = self.moving() || self.in_flight.is_some() || !self.script.is_empty() || self.waiting.is_some() || self.sleep_until.is_some();
         if repaint.is_zero() || busy {
             let wait = if repaint.is_zero() { Duration::ZERO } else { Duration::from_millis(16) };
             event_loop.set_control_flow(ControlFlow::WaitUntil(Instant::now() + wait));
@@ -332,7 +340,7 @@ fn paint(gfx: &mut Gfx, jobs: &[egui::ClippedPrimitive], pixels_per_point: f32) 
 /// Open the window and its surface on the adapter that can present to it.
 fn open(event_loop: &ActiveEventLoop, egui: &egui::Context, title: &str, size: (u32, u32)) -> anyhow::Result<Gfx> {
     // The image at its own size beside the panel, within a 1600 x 1000 screen.
-    let (w, h) = ((size.0 + panel::WIDTH as u32 + 24).min(1600), (size.1 + 120).min(1000));
+    let (w, h) = ((size.0 + panel::WIDTH as u32 + 24).min(1600), (size.1 + 130).clamp(820, 1000));
     let attributes = Window::default_attributes().with_title(title).with_inner_size(winit::dpi::LogicalSize::new(w, h));
     let window = Arc::new(event_loop.create_window(attributes).map_err(|e| anyhow::anyhow!("cannot open a window: {e}"))?);
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(event_loop.owned_display_handle())));
