@@ -349,7 +349,8 @@ fn frame_status(ui: &mut egui::Ui, status: &Status) {
         let s = &on.shown;
         let resolution = if s.scale == 1 { "full resolution".to_string() } else { format!("preview at 1/{}", s.scale) };
         ui.label(format!("{} × {}, {resolution}", s.width, s.height));
-        ui.label(format!("{:.1} ms per frame, {:.0} frames/s", s.ms, status.frames_per_s));
+        let rate = if status.frames_per_s > 1.0 { format!(", {:.0} frames/s", status.frames_per_s) } else { String::new() };
+        ui.label(format!("{:.1} ms per frame{rate}", s.ms));
         ui.small(&s.summary);
         if let Some(lost) = s.lost_rays {
             ui.label(format!("{lost} lost rays"));
