@@ -26,7 +26,10 @@ SIZE=${SIZE:-512x512}
 for mesh in $MESHES; do
     for backend in $BACKENDS; do
         echo "## $(basename "$mesh") on the $backend backend, $SIZE"
-        NODEVICE_SELECT=1 xvfb-run -a -s "-screen 0 1400x1000x24" $T view "$mesh" --size "$SIZE" --backend "$backend" --script "$WORK/drag.txt" 2>&1 \
-            | grep -E "frames shown|against the f64" | sed 's/; the view:.*//'
+        if out=$(NODEVICE_SELECT=1 xvfb-run -a -s "-screen 0 1400x1000x24" $T view "$mesh" --size "$SIZE" --backend "$backend" --script "$WORK/drag.txt" 2>&1); then
+            echo "$out" | grep -E "frames shown|against the f64" | sed 's/; the view:.*//'
+        else
+            echo "failed:"; echo "$out" | tail -3
+        fi
     done
 done

@@ -68,6 +68,8 @@ pub struct App {
     waiting: Option<Effect>,
     /// The script's `sleep` ends then.
     sleep_until: Option<Instant>,
+    /// When the window redraws next by itself (`next_wake`).
+    wake_at: Option<Instant>,
     /// The script's error, reported as the command's exit.
     pub error: Option<anyhow::Error>,
     /// (scale, ms) of every frame shown, for the summary on exit.
@@ -97,6 +99,7 @@ impl App {
             script: script.into(),
             waiting: None,
             sleep_until: None,
+            wake_at: None,
             error: None,
             frame_ms: Vec::new(),
         }
@@ -285,15 +288,25 @@ impl App {
         self.gfx = Some(gfx);
         self.ask();
         let repaint = output.viewport_output.get(&egui::ViewportId::ROOT).map(|v| v.repaint_delay).unwrap_or(Duration::MAX);
-        let busy = self.moving() || self.in_flight.is_some() || !self.script.is_empty() || self.waiting.is_some() || self.sleep_until.is_some();
-        if repaint.is_zero() || busy {
-            let wait = if repaint.is_zero() { Duration::ZERO } else { Duration::from_millis(16) };
-            event_loop.set_control_flow(ControlFlow::WaitUntil(Instant::now() + wait));
-        } else if repaint < Duration::from_secs(3600) {
-            event_loop.set_control_flow(ControlFlow::WaitUntil(Instant::now() + repaint));
-        } else {
-            event_loop.set_control_flow(ControlFlow::Wait);
-        }
+        self.wake_at = self.next_wake(repaint);
+        event_loop.set_control_flow(match self.wake_at {
+            Some(t) => ControlFlow::WaitUntil(t),
+            None => ControlFlow::Wait,
+        });
+    }
+
+    /// When the window must next redraw by itself: at once while the script has actions to run, when
+    /// a sleep ends, when a moving view settles (for its full-resolution frame), when egui asks, and
+    /// twice a second while a frame renders (its progress line). A frame that arrives wakes it too, so
+    /// it never redraws in a loop while waiting: on a software driver the window's redraws would take
+    /// the CPU from the render.
+    fn next_wake(&self, repaint: Duration) -> Option<Instant> {
+        let now = Instant::now();
+        let script_runs = !self.script.is_empty() && self.waiting.is_none() && self.sleep_until.is_none();
+        let settles = self.last_motion.filter(|_| self.moving()).map(|t| t + SETTLE);
+        let egui = (repaint < Duration::from_secs(3600)).then(|| now + repaint);
+        let progress = self.in_flight.map(|_| now + Duration::from_millis(500));
+        [script_runs.then_some(now), self.sleep_until, settles, egui, progress].into_iter().flatten().min()
     }
 }
 
@@ -412,18 +425,9 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, _: &ActiveEventLoop) {
-        let busy = self.moving() || !self.script.is_empty() || self.waiting.is_some() || self.in_flight.is_none() && self.needs_frame();
-        if let (true, Some(gfx)) = (busy, &self.gfx) {
+        if let (true, Some(gfx)) = (self.wake_at.is_some_and(|t| t <= Instant::now()), &self.gfx) {
             gfx.window.request_redraw();
         }
-    }
-}
-
-impl App {
-    /// The frame on screen is not the view's full-resolution frame.
-    fn needs_frame(&self) -> bool {
-        let revision = self.view.revision();
-        self.failed != Some(revision) && !self.on_screen.as_ref().is_some_and(|s| s.shown.revision == revision && s.shown.scale == 1) || self.wanted_measure || self.wanted_screenshot
     }
 }
 
@@ -439,7 +443,7 @@ pub fn run(mut app: App, event_loop: EventLoop<()>) -> anyhow::Result<()> {
     }
 }
 
-/// One line on the frames shown: how many at each scale and their median time in the render thread.
+/// One line on the frames shown: how many at each scale and their times in the render thread.
 fn frame_summary(frames: &[(u32, f64)]) -> Option<String> {
     let mut scales: Vec<u32> = frames.iter().map(|f| f.0).collect();
     scales.sort_unstable();
@@ -450,7 +454,7 @@ fn frame_summary(frames: &[(u32, f64)]) -> Option<String> {
             let mut ms: Vec<f64> = frames.iter().filter(|f| f.0 == s).map(|f| f.1).collect();
             ms.sort_by(f64::total_cmp);
             let what = if s == 1 { "at full resolution".to_string() } else { format!("previews at 1/{s}") };
-            format!("{} {what} (median {:.1} ms)", ms.len(), ms[ms.len() / 2])
+            format!("{} {what} (median {:.1} ms, fastest {:.1}, slowest {:.1})", ms.len(), ms[ms.len() / 2], ms[0], ms[ms.len() - 1])
         })
         .collect();
     (!parts.is_empty()).then(|| format!("frames shown: {}", parts.join(", ")))
