@@ -31,21 +31,21 @@ fn check(out: &Output, what: &str) {
     assert!(out.status.success(), "{what} failed ({}):\n{}\n{}", out.status, String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
 }
 
-/// Run `script` in the window on `scene` (view's arguments), then `tetvr render` with the flags the
-/// window wrote; both PNGs' bytes.
-fn view_then_render(dir: &Path, scene: &[&str], script: &str) -> Option<(Vec<u8>, Vec<u8>, String)> {
+/// Run `script` in the window on `scene` (view's arguments), then the command the window wrote for
+/// the view (`render` or `quality`, one word per line) to another file; both PNGs' bytes.
+fn view_then_batch(dir: &Path, scene: &[&str], script: &str) -> Option<(Vec<u8>, Vec<u8>, String)> {
     let mut view = xvfb()?;
-    let (shot, flags, script_file) = (dir.join("view.png"), dir.join("flags.txt"), dir.join("script.txt"));
-    std::fs::write(&script_file, format!("{script}\nscreenshot\nflags {}\nquit\n", flags.display())).unwrap();
+    let (shot, words, script_file) = (dir.join("view.png"), dir.join("command.txt"), dir.join("script.txt"));
+    std::fs::write(&script_file, format!("{script}\nscreenshot\nflags {}\nquit\n", words.display())).unwrap();
     let out = view.arg("view").args(scene).arg("--script").arg(&script_file).arg("-o").arg(&shot).output().unwrap();
     check(&out, "tetvr view");
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    let printed: Vec<String> = std::fs::read_to_string(&flags).unwrap().lines().map(str::to_string).collect();
-    let rendered: PathBuf = dir.join("render.png");
-    let printed: Vec<&String> = printed.iter().filter(|f| !f.starts_with("--output=")).collect();
-    let out = tetvr().arg("render").args(&printed).arg("-o").arg(&rendered).output().unwrap();
-    check(&out, "tetvr render with the printed flags");
-    Some((std::fs::read(&shot).unwrap(), std::fs::read(&rendered).unwrap(), stdout))
+    let words: Vec<String> = std::fs::read_to_string(&words).unwrap().lines().map(str::to_string).collect();
+    let batch: PathBuf = dir.join("batch.png");
+    let words: Vec<&String> = words.iter().filter(|f| !f.starts_with("--output=")).collect();
+    let out = tetvr().args(&words).arg("-o").arg(&batch).output().unwrap();
+    check(&out, &format!("tetvr {}", words.iter().map(|w| w.as_str()).collect::<Vec<_>>().join(" ")));
+    Some((std::fs::read(&shot).unwrap(), std::fs::read(&batch).unwrap(), stdout))
 }
 
 #[test]
@@ -54,7 +54,7 @@ fn a_scripted_gpu_view_s_screenshot_is_what_render_writes_with_the_printed_flags
     // The built-in scene on the GPU backend (lavapipe in CI): turn, tilt, dolly, a range, drag the
     // first isosurface, then a screenshot.
     let script = "wait\norbit 35 -15\ndolly 0.9\nrange 80 240\niso set 1 190\nwait\nmeasure";
-    let Some((view, render, stdout)) = view_then_render(dir.path(), &["--size", "96x80", "--backend", "gpu"], script) else { return };
+    let Some((view, render, stdout)) = view_then_batch(dir.path(), &["--size", "96x80", "--backend", "gpu"], script) else { return };
     assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
     assert!(stdout.contains("--backend=gpu") && stdout.contains("--range=80:240") && stdout.contains("--iso=190:orange:1"), "{stdout}");
     // The measurement against the f64 reference came back and is small (the table and early
@@ -69,7 +69,7 @@ fn a_scripted_cpu_projection_of_real_data_is_what_render_writes() {
     let dir = tempfile::tempdir().unwrap();
     let script = "orbit -60 20\npan 6 -4\nrange p2 p98\ntf cool-warm\nmethod project-centroid\ncontext outline\niso add 0.4\nwait";
     let post = post.display().to_string();
-    let Some((view, render, _)) = view_then_render(dir.path(), &[&post, "--size", "88x72"], script) else { return };
+    let Some((view, render, _)) = view_then_batch(dir.path(), &[&post, "--size", "88x72"], script) else { return };
     assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
 }
 
@@ -79,9 +79,20 @@ fn a_cell_field_made_a_point_field_gets_a_dragged_isosurface_as_render_draws_it(
     let dir = tempfile::tempdir().unwrap();
     let script = "orbit 20 5\ncell-to-point on\niso add 6\niso set 1 8\nrange p2 p98\nwait";
     let kiefer = kiefer.display().to_string();
-    let Some((view, render, stdout)) = view_then_render(dir.path(), &[&kiefer, "--size", "80x80"], script) else { return };
+    let Some((view, render, stdout)) = view_then_batch(dir.path(), &[&kiefer, "--size", "80x80"], script) else { return };
     assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
     assert!(stdout.contains("--cell-to-point") && stdout.contains("--iso=8:orange:1"), "{stdout}");
+}
+
+#[test]
+fn quality_mode_s_screenshot_is_what_quality_show_writes_from_the_same_camera() {
+    let Some(post) = common::shared_data("post.vtk") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let post = post.display().to_string();
+    let script = "quality min_dihedral<5\norbit 50 10\ndolly 0.8\nwait";
+    let Some((view, batch, stdout)) = view_then_batch(dir.path(), &[&post, "--size", "96x96"], script) else { return };
+    assert!(view == batch, "the screenshot differs from `tetvr quality --show` with the printed camera");
+    assert!(stdout.contains("tetvr quality") && stdout.contains("--show=min_dihedral<5") && stdout.contains("--position="), "{stdout}");
 }
 
 #[test]

@@ -126,14 +126,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     if !size_rows.is_empty() {
-        println!("\ntime against mesh size ({}x{})\n\n| tets | method | ms | RMSE |\n|---|---|---|---|", args.scene.size.0, args.scene.size.1);
+        println!("\ntime against mesh size ({}x{})\n\n| tets | method | ms | RMSE |\n|---|---|---|---|", args.scene.view.size.0, args.scene.view.size.1);
         for r in &size_rows {
             println!("| {} | {} | {:.1} | {:.2e} |", r.tets, r.method, r.ms, r.rmse);
         }
     }
     chart(&rows, &titles, &args.output, &format!("speed against accuracy ({}, commit {})", cx.provenance.date, cx.provenance.commit))?;
     if !size_rows.is_empty() {
-        size_chart(&size_rows, &sizes_path(&args.output), &format!("time against mesh size, {}x{} ({}, commit {})", args.scene.size.0, args.scene.size.1, cx.provenance.date, cx.provenance.commit))?;
+        size_chart(&size_rows, &sizes_path(&args.output), &format!("time against mesh size, {}x{} ({}, commit {})", args.scene.view.size.0, args.scene.view.size.1, cx.provenance.date, cx.provenance.commit))?;
     }
     let all: Vec<&Row> = rows.iter().chain(&size_rows).collect();
     if let Some(path) = &args.json {
@@ -301,7 +301,7 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
         // The same box at every size, so one unit (the diagonal / 20) holds for all.
         let unit = args.scene.opacity_unit.unwrap_or((b - a).length() / 20.0);
         let tf = super::scene::transfer_function(&args.scene.tf, (lo as f64, hi as f64), args.scene.max_opacity, unit)?;
-        let camera = tetvr::camera::Camera::framing(mesh.bounds(), args.scene.azimuth, args.scene.elevation, tetvr::camera::Projection::Perspective { fov_y_deg: args.scene.fov }, args.scene.size.0, args.scene.size.1);
+        let camera = tetvr::camera::Camera::framing(mesh.bounds(), args.scene.view.azimuth, args.scene.view.elevation, tetvr::camera::Projection::Perspective { fov_y_deg: args.scene.view.fov }, args.scene.view.size.0, args.scene.view.size.1);
         let caster = Raycaster::new(&mesh, "f")?;
         let quiet = |_: u64| {};
         let (reference, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);

@@ -1,7 +1,7 @@
-use super::scene::parse_size;
+use super::scene::CameraArgs;
 use super::{load_input, print_warnings};
 use std::path::{Path, PathBuf};
-use tetvr::camera::{Camera, Projection};
+use tetvr::camera::Camera;
 use tetvr::legend::Legend;
 use tetvr::mesh::quality::{metric, MeshQuality, METRICS};
 use tetvr::optics::transfer_function::linear_to_srgb;
@@ -33,9 +33,9 @@ pub struct Args {
     /// The --show picture (.png with a legend, or .exr).
     #[arg(short, long, default_value = "quality.png")]
     output: PathBuf,
-    /// The --show picture's size WIDTHxHEIGHT.
-    #[arg(long, default_value = "512x512", value_parser = parse_size)]
-    size: (u32, u32),
+    /// The --show picture's camera and size (as `render`'s).
+    #[command(flatten)]
+    view: CameraArgs,
 }
 
 /// A test a cell fails: metric, comparison, value.
@@ -81,7 +81,7 @@ pub fn parse_predicate(s: &str) -> Result<Predicate, String> {
 
 /// What --show found: the cells failing the test, the worst first.
 #[derive(serde::Serialize)]
-struct Shown {
+pub struct Shown {
     predicate: String,
     cells: usize,
     /// Every failing cell's index, ascending.
@@ -108,7 +108,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.histogram {
         quality.write_histogram(path, &format!("tet quality: {} ({} tets)", input.label, report.tets))?;
     }
-    let shown = args.show.as_ref().map(|p| show(&input.mesh, &quality, p, args.size, &args.output)).transpose()?;
+    let shown = args.show.as_ref().map(|p| show(&input.mesh, &quality, p, &args.view, &args.output)).transpose()?;
     if let Some(path) = &args.write_vtu {
         let mut fields = quality.fields();
         if let Some(s) = &shown {
@@ -217,13 +217,12 @@ impl ShownCells {
     }
 }
 
-/// Mark the cells failing `predicate` and draw them to `output` (see `ShownCells`), from the default
-/// framing.
-fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, size: (u32, u32), output: &Path) -> anyhow::Result<Shown> {
+/// Mark the cells failing `predicate` and draw them to `output` (see `ShownCells`) from `view`'s camera.
+pub fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, view: &CameraArgs, output: &Path) -> anyhow::Result<Shown> {
     let adjacency = tetvr::FaceAdjacency::build(mesh)?;
     let cells = ShownCells::new(mesh, quality, predicate, &adjacency)?;
     let caster = cells.caster(adjacency)?;
-    let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, size.0, size.1);
+    let camera = view.camera(mesh.bounds())?;
     let mut image = cells.render(&caster, &camera);
     let background = [1.0f32; 3];
     if let Some(legend) = cells.legend().filter(|_| output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))) {

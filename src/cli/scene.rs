@@ -31,6 +31,37 @@ pub struct SceneArgs {
     /// field's volume-weighted mean extinction; diagonal / 20 where the field is transparent everywhere].
     #[arg(long)]
     pub opacity_unit: Option<f64>,
+    #[command(flatten)]
+    pub view: CameraArgs,
+    /// The field range the transfer function spans, MIN:MAX in the field's units, either end a value or
+    /// a percentile of the field's values (p2:p98 leaves out the extreme 2% at each end; `tetvr info`
+    /// prints percentiles) [default: the field's min:max].
+    #[arg(long, value_name = "MIN:MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    pub range: Option<(RangeEnd, RangeEnd)>,
+    /// linear: decode colour maps from sRGB and blend in linear light (physically right: twice the
+    /// emission is twice the light); display: interpolate and blend the colour map's values as given,
+    /// as VTK and ParaView do, so a ParaView colour map gives ParaView's look.
+    #[arg(long, default_value = "linear", value_parser = ["linear", "display"])]
+    pub compositing: String,
+    /// slab: an opacity a means a slab --opacity-unit thick has opacity a (extinction -ln(1 - a) / unit);
+    /// vtk: extinction a / unit, as VTK's unstructured-grid mappers and ParaView take it, to reproduce
+    /// their pictures (the same opacity then looks fainter: 0.5 per unit gives 0.39 through one unit).
+    #[arg(long, default_value = "slab", value_parser = ["slab", "vtk"])]
+    pub opacity_model: String,
+    /// Render a cell field as a point field, interpolated inside the tets (so it can have isosurfaces):
+    /// each point takes the volume-weighted mean of the cells around it (ParaView's Cell Data to Point
+    /// Data, which weights the cells equally).
+    #[arg(long)]
+    pub cell_to_point: bool,
+    /// linear, or log: render log10 of a positive field (stress, energy, density), interpolated
+    /// linearly in the log inside each tet; --range stays in the field's own units.
+    #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
+    pub scale: String,
+}
+
+/// The camera and image size: shared by `render`, `compare`, `bench`, `view` and `quality --show`.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct CameraArgs {
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -59,30 +90,23 @@ pub struct SceneArgs {
     /// Orthographic instead of perspective projection.
     #[arg(long)]
     pub ortho: bool,
-    /// The field range the transfer function spans, MIN:MAX in the field's units, either end a value or
-    /// a percentile of the field's values (p2:p98 leaves out the extreme 2% at each end; `tetvr info`
-    /// prints percentiles) [default: the field's min:max].
-    #[arg(long, value_name = "MIN:MAX", value_parser = parse_range, allow_hyphen_values = true)]
-    pub range: Option<(RangeEnd, RangeEnd)>,
-    /// linear: decode colour maps from sRGB and blend in linear light (physically right: twice the
-    /// emission is twice the light); display: interpolate and blend the colour map's values as given,
-    /// as VTK and ParaView do, so a ParaView colour map gives ParaView's look.
-    #[arg(long, default_value = "linear", value_parser = ["linear", "display"])]
-    pub compositing: String,
-    /// slab: an opacity a means a slab --opacity-unit thick has opacity a (extinction -ln(1 - a) / unit);
-    /// vtk: extinction a / unit, as VTK's unstructured-grid mappers and ParaView take it, to reproduce
-    /// their pictures (the same opacity then looks fainter: 0.5 per unit gives 0.39 through one unit).
-    #[arg(long, default_value = "slab", value_parser = ["slab", "vtk"])]
-    pub opacity_model: String,
-    /// Render a cell field as a point field, interpolated inside the tets (so it can have isosurfaces):
-    /// each point takes the volume-weighted mean of the cells around it (ParaView's Cell Data to Point
-    /// Data, which weights the cells equally).
-    #[arg(long)]
-    pub cell_to_point: bool,
-    /// linear, or log: render log10 of a positive field (stress, energy, density), interpolated
-    /// linearly in the log inside each tet; --range stays in the field's own units.
-    #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
-    pub scale: String,
+}
+
+impl CameraArgs {
+    /// The camera these flags describe for a mesh with these bounds: framed from --azimuth and
+    /// --elevation, or VTK's look-at where --position, --focal-point or --view-up is given; zoomed.
+    pub fn camera(&self, bounds: (glam::DVec3, glam::DVec3)) -> anyhow::Result<Camera> {
+        let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
+        let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
+        let camera = match (self.position, self.focal_point, self.view_up) {
+            (None, None, None) => framed,
+            (position, focal, up) => {
+                let up = up.unwrap_or(framed.up);
+                Camera::look_at(position.unwrap_or(framed.eye), focal.unwrap_or(framed.target), up, framed.projection, self.size.0, self.size.1).map_err(|e| anyhow::anyhow!(e))?
+            }
+        };
+        Ok(camera.zoomed(self.zoom))
+    }
 }
 
 /// One end of `--range`: a value or a percentile of the field's values.
@@ -205,19 +229,9 @@ impl SceneArgs {
         Ok(Scene { input, field, range, log, opacity_unit, tf, camera, adjacency })
     }
 
-    /// The camera the flags describe for a mesh with these bounds: framed from --azimuth and
-    /// --elevation, or VTK's look-at where --position, --focal-point or --view-up is given; zoomed.
+    /// The camera the flags describe for a mesh with these bounds (`CameraArgs::camera`).
     pub fn camera(&self, bounds: (glam::DVec3, glam::DVec3)) -> anyhow::Result<Camera> {
-        let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
-        let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
-        let camera = match (self.position, self.focal_point, self.view_up) {
-            (None, None, None) => framed,
-            (position, focal, up) => {
-                let up = up.unwrap_or(framed.up);
-                Camera::look_at(position.unwrap_or(framed.eye), focal.unwrap_or(framed.target), up, framed.projection, self.size.0, self.size.1).map_err(|e| anyhow::anyhow!(e))?
-            }
-        };
-        Ok(camera.zoomed(self.zoom))
+        self.view.camera(bounds)
     }
 }
 

@@ -3,7 +3,7 @@
 //! the same value (floats in Rust's shortest round-trip form).
 
 use crate::cli::render;
-use crate::cli::scene::RangeEnd;
+use crate::cli::scene::{CameraArgs, RangeEnd};
 use clap::Parser;
 use tetvr::optics::context::ContextKind;
 use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
@@ -32,7 +32,6 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     let (s, ds) = (&args.scene, &d.scene);
     let mut out = Vec::new();
     let mut push = |name: &str, value: String| out.push(format!("--{name}={value}"));
-    let vec3 = |v: glam::DVec3| format!("{},{},{}", v.x, v.y, v.z);
     if let Some(t) = s.steps.time {
         push("time", t.to_string());
     }
@@ -50,26 +49,6 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     }
     if let Some(u) = s.opacity_unit {
         push("opacity-unit", u.to_string());
-    }
-    if s.size != ds.size {
-        push("size", format!("{}x{}", s.size.0, s.size.1));
-    }
-    if s.azimuth != ds.azimuth {
-        push("azimuth", s.azimuth.to_string());
-    }
-    if s.elevation != ds.elevation {
-        push("elevation", s.elevation.to_string());
-    }
-    if s.fov != ds.fov {
-        push("fov", s.fov.to_string());
-    }
-    for (name, v) in [("position", s.position), ("focal-point", s.focal_point), ("view-up", s.view_up)] {
-        if let Some(v) = v {
-            push(name, vec3(v));
-        }
-    }
-    if s.zoom != ds.zoom {
-        push("zoom", s.zoom.to_string());
     }
     if let Some((lo, hi)) = s.range {
         let end = |e: RangeEnd| match e {
@@ -129,11 +108,9 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     }
     let mut all: Vec<String> = s.file.iter().map(|f| f.display().to_string()).collect();
     all.extend(out);
+    all.extend(camera_flags(&s.view));
     if args.reference {
         all.push("--reference".into());
-    }
-    if s.ortho {
-        all.push("--ortho".into());
     }
     if s.cell_to_point {
         all.push("--cell-to-point".into());
@@ -144,14 +121,28 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     all
 }
 
-/// `tetvr render` with `args`'s flags, quoted for a POSIX shell.
-pub fn command_line(args: &render::Args) -> String {
-    let mut line = String::from("tetvr render");
-    for f in flags(args) {
-        line.push(' ');
-        line.push_str(&quote(&f));
+/// The camera and size flags of `view` that differ from the defaults (`render`'s, `quality`'s, `view`'s).
+pub fn camera_flags(view: &CameraArgs) -> Vec<String> {
+    let d = defaults().scene.view;
+    let mut out = Vec::new();
+    let mut push = |name: &str, value: String| out.push(format!("--{name}={value}"));
+    if view.size != d.size {
+        push("size", format!("{}x{}", view.size.0, view.size.1));
     }
-    line
+    for (name, value, default) in [("azimuth", view.azimuth, d.azimuth), ("elevation", view.elevation, d.elevation), ("fov", view.fov, d.fov), ("zoom", view.zoom, d.zoom)] {
+        if value != default {
+            push(name, value.to_string());
+        }
+    }
+    for (name, v) in [("position", view.position), ("focal-point", view.focal_point), ("view-up", view.view_up)] {
+        if let Some(v) = v {
+            push(name, format!("{},{},{}", v.x, v.y, v.z));
+        }
+    }
+    if view.ortho {
+        out.push("--ortho".into());
+    }
+    out
 }
 
 /// `word` as one POSIX shell word: as it is where that is safe, else in single quotes.

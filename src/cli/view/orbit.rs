@@ -71,9 +71,9 @@ impl Orbit {
 
     /// Write the orbit into `scene` as VTK's look-at camera flags.
     pub fn apply(&self, scene: &mut SceneArgs) {
-        scene.position = Some(self.eye());
-        scene.focal_point = Some(self.target);
-        scene.view_up = Some(self.up);
+        scene.view.position = Some(self.eye());
+        scene.view.focal_point = Some(self.target);
+        scene.view.view_up = Some(self.up);
     }
 }
 

@@ -132,7 +132,7 @@ fn picture(ui: &mut egui::Ui, view: &mut View, status: &Status, commands: &mut V
     if response.dragged_by(egui::PointerButton::Primary) && !shift {
         view.move_camera(|o| o.rotate(-delta.x as f64 * DEGREES_PER_POINT, delta.y as f64 * DEGREES_PER_POINT));
     } else if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) || response.dragged() && shift {
-        let height = view.args().scene.size.1;
+        let height = view.args().scene.view.size.1;
         if let Ok(camera) = view.args().scene.camera((glam::DVec3::ZERO, glam::DVec3::ONE)) {
             view.move_camera(|o| o.pan((delta.x * image_px) as f64, (delta.y * image_px) as f64, height, camera.projection));
         }
@@ -140,8 +140,8 @@ fn picture(ui: &mut egui::Ui, view: &mut View, status: &Status, commands: &mut V
     let scroll = if response.hovered() { ui.input(|i| i.smooth_scroll_delta.y) } else { 0.0 };
     if scroll != 0.0 {
         let factor = 0.998f64.powf(scroll as f64);
-        if view.args().scene.ortho {
-            view.edit(|a| a.scene.zoom /= factor);
+        if view.args().scene.view.ortho {
+            view.edit(|a| a.scene.view.zoom /= factor);
         } else {
             view.move_camera(|o| o.dolly(factor));
         }
@@ -232,14 +232,14 @@ fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, statu
             commands.push(Command::PrintFlags);
         }
     });
-    let (mut w, mut h) = view.args().scene.size;
+    let (mut w, mut h) = view.args().scene.view.size;
     ui.horizontal(|ui| {
         ui.label("size");
         ui.add(egui::DragValue::new(&mut w).range(16..=4096));
         ui.label("×");
         ui.add(egui::DragValue::new(&mut h).range(16..=4096));
     });
-    view.edit(|a| a.scene.size = (w, h));
+    view.edit(|a| a.scene.view.size = (w, h));
     ui.add_space(6.0);
     ui.small(format!("window drawn by {}", status.adapter));
 }

@@ -22,7 +22,7 @@
 //! sleep 50              let 50 ms pass, rendering (between orbits: a drag at the speed of the script)
 //! measure               the error against the f64 reference for the view (E)
 //! screenshot            write the view as `render` would, to --output (S)
-//! flags OUT.txt         write the view's `render` flags, one per line
+//! flags OUT.txt         write the command that gives the view (`render` and its flags), one word per line
 //! quit
 //! ```
 
@@ -152,7 +152,7 @@ pub fn new_iso(value: f64, existing: usize) -> IsoLayer {
 
 /// Do `action` to `view` as its control would; what is left for the window comes back.
 pub fn apply(view: &mut View, action: &Action) -> Effect {
-    let height = view.args().scene.size.1;
+    let height = view.args().scene.view.size.1;
     let projection = view.args().scene.camera((glam::DVec3::ZERO, glam::DVec3::ONE)).map(|c| c.projection).ok();
     match action.clone() {
         Action::Orbit(az, el) => view.move_camera(|o| o.rotate(az, el)),
@@ -163,7 +163,7 @@ pub fn apply(view: &mut View, action: &Action) -> Effect {
         }
         Action::Dolly(f) => view.move_camera(|o| o.dolly(f)),
         Action::Reset => view.reset_camera(),
-        Action::Size(w, h) => view.edit(|a| a.scene.size = (w, h)),
+        Action::Size(w, h) => view.edit(|a| a.scene.view.size = (w, h)),
         Action::Field(f) => view.edit(|a| {
             a.scene.field = Some(f);
             a.scene.range = None;

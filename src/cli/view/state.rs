@@ -154,17 +154,27 @@ impl View {
         args
     }
 
-    /// The same view from `tetvr render`, or in quality mode the `tetvr quality` command that draws
-    /// the same cells (from its default framing: `quality --show` has no camera flags).
-    pub fn command_line(&self) -> String {
+    /// The command that gives the same picture, as its words after `tetvr`: `render` and its flags,
+    /// or in quality mode `quality --show` with the camera flags.
+    pub fn command_words(&self) -> Vec<String> {
         let args = self.frame_args();
         match &self.quality {
-            None => super::flags::command_line(&args),
+            None => std::iter::once("render".to_string()).chain(super::flags::flags(&args)).collect(),
             Some(p) => {
-                let file = args.scene.file.as_ref().map(|f| format!(" {}", super::flags::quote(&f.display().to_string()))).unwrap_or_default();
-                format!("tetvr quality{file} --show {} --size {}x{}", super::flags::quote(&p.to_string().replace(' ', "")), args.scene.size.0, args.scene.size.1)
+                let mut words = vec!["quality".to_string()];
+                words.extend(args.scene.file.iter().map(|f| f.display().to_string()));
+                words.push(format!("--show={}", p.to_string().replace(' ', "")));
+                words.extend(super::flags::camera_flags(&args.scene.view));
+                // quality writes quality.png unless told: the screenshot's path, always.
+                words.push(format!("--output={}", args.output.display()));
+                words
             }
         }
+    }
+
+    /// `command_words` as one line for a POSIX shell.
+    pub fn command_line(&self) -> String {
+        self.command_words().iter().fold("tetvr".to_string(), |line, w| line + " " + &super::flags::quote(w))
     }
 }
 

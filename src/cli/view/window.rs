@@ -216,7 +216,7 @@ impl App {
                 }
                 Effect::Quit => return true,
                 Effect::Flags(path) => {
-                    let text: String = super::flags::flags(&self.view.frame_args()).iter().map(|f| format!("{f}\n")).collect();
+                    let text: String = self.view.command_words().iter().map(|w| format!("{w}\n")).collect();
                     if let Err(e) = std::fs::write(&path, text) {
                         self.error = Some(anyhow::anyhow!("{}: cannot write the flags: {e}", path.display()));
                         return true;
@@ -390,7 +390,7 @@ impl ApplicationHandler for App {
         }
         panel::install_fonts(&self.egui);
         let title = format!("tetvr view: {}", self.label);
-        match open(event_loop, &self.egui, &title, self.view.args().scene.size) {
+        match open(event_loop, &self.egui, &title, self.view.args().scene.view.size) {
             Ok(gfx) => {
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);

@@ -7,7 +7,7 @@
 //! newest is rendered.
 
 use crate::cli::backend::Backend;
-use crate::cli::quality::{Predicate, ShownCells};
+use crate::cli::quality::{self, Predicate, ShownCells};
 use crate::cli::render::{self, RenderFn};
 use crate::cli::scene::{Scene, SceneArgs};
 use crate::cli::Input;
@@ -99,7 +99,7 @@ fn renderer_key(args: &render::Args) -> render::Args {
 
 fn scene_key(scene: &SceneArgs) -> SceneArgs {
     let d = super::flags::defaults().scene;
-    SceneArgs { size: d.size, azimuth: d.azimuth, elevation: d.elevation, fov: d.fov, position: None, focal_point: None, view_up: None, zoom: d.zoom, ortho: d.ortho, ..scene.clone() }
+    SceneArgs { view: d.view, ..scene.clone() }
 }
 
 impl Worker {
@@ -200,7 +200,7 @@ impl Worker {
         let camera = args.scene.camera(bounds)?;
         let scale = request.scale.max(1);
         let mut small = args.scene.clone();
-        small.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
+        small.view.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
         let frame = render(&small.camera(bounds)?, &|_| {})?;
         let measured = if request.measure && scale == 1 { Some(measure(args, scene, &camera, &frame.image, adjacency)?) } else { None };
         let mut image = if scale == 1 { frame.image.clone() } else { frame.image.enlarged(camera.width, camera.height) };
@@ -227,7 +227,8 @@ impl Worker {
     fn quality(&mut self, request: Request, adjacency: FaceAdjacency) -> anyhow::Result<Next> {
         let predicate = request.quality.clone().expect("asked for quality mode");
         let mesh = &self.input.mesh;
-        let cells = ShownCells::new(mesh, &MeshQuality::compute(mesh), &predicate, &adjacency)?;
+        let quality = MeshQuality::compute(mesh);
+        let cells = ShownCells::new(mesh, &quality, &predicate, &adjacency)?;
         let caster = cells.caster(adjacency)?;
         let legend = cells.legend();
         let mut request = request;
@@ -238,15 +239,16 @@ impl Worker {
                 let camera = args.scene.camera(mesh.bounds())?;
                 let scale = request.scale.max(1);
                 let mut small = args.scene.clone();
-                small.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
+                small.view.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
                 let image = cells.render(&caster, &small.camera(mesh.bounds())?);
                 let mut image = if scale == 1 { image } else { image.enlarged(camera.width, camera.height) };
                 let background = [1.0f32; 3];
                 if let Some(l) = &legend {
                     l.draw(&mut image, &cells.tf, cells.unit, background);
                 }
+                // The screenshot is `tetvr quality --show`'s own picture from this camera.
                 let saved = if request.screenshot && scale == 1 {
-                    image.save(&args.output, background)?;
+                    quality::show(mesh, &quality, &predicate, &args.scene.view, &args.output)?;
                     Some(format!("wrote {}", args.output.display()))
                 } else {
                     None
