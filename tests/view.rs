@@ -27,6 +27,23 @@ fn xvfb() -> Option<Command> {
     Some(c)
 }
 
+/// Run `command` to its end, or kill it after two minutes and fail: a window that never quits must
+/// not hang the suite.
+fn run_bounded(command: &mut Command, what: &str) -> Output {
+    use std::process::Stdio;
+    let mut child = command.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!("{what} did not finish in 120 s:\n{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.wait_with_output().unwrap()
+}
+
 fn check(out: &Output, what: &str) {
     assert!(out.status.success(), "{what} failed ({}):\n{}\n{}", out.status, String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
 }
@@ -37,7 +54,7 @@ fn view_then_batch(dir: &Path, scene: &[&str], script: &str) -> Option<(Vec<u8>,
     let mut view = xvfb()?;
     let (shot, words, script_file) = (dir.join("view.png"), dir.join("command.txt"), dir.join("script.txt"));
     std::fs::write(&script_file, format!("{script}\nscreenshot\nflags {}\nquit\n", words.display())).unwrap();
-    let out = view.arg("view").args(scene).arg("--script").arg(&script_file).arg("-o").arg(&shot).output().unwrap();
+    let out = run_bounded(view.arg("view").args(scene).arg("--script").arg(&script_file).arg("-o").arg(&shot), "tetvr view");
     check(&out, "tetvr view");
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     let words: Vec<String> = std::fs::read_to_string(&words).unwrap().lines().map(str::to_string).collect();

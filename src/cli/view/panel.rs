@@ -9,7 +9,6 @@ use crate::cli::scene::RangeEnd;
 use std::sync::Arc;
 use tetvr::mesh::quality::METRICS;
 use tetvr::optics::context::ContextKind;
-use tetvr::optics::transfer_function::PRESETS;
 
 /// The control panel's width in points.
 pub const WIDTH: f32 = 290.0;
@@ -265,8 +264,8 @@ fn field_controls(ui: &mut egui::Ui, view: &mut View, status: &Status) {
     ui.horizontal(|ui| {
         ui.label("colours");
         egui::ComboBox::from_id_salt("tf").selected_text(&tf).show_ui(ui, |ui| {
-            for p in PRESETS {
-                ui.selectable_value(&mut tf, p.to_string(), p);
+            for map in &view.colour_maps {
+                ui.selectable_value(&mut tf, map.clone(), map.as_str());
             }
         });
     });

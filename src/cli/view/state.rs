@@ -6,6 +6,7 @@ use super::orbit::Orbit;
 use crate::cli::quality::Predicate;
 use crate::cli::render;
 use tetvr::camera::Camera;
+use tetvr::optics::transfer_function::PRESETS;
 
 /// The methods the window switches between.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,13 +68,19 @@ pub struct View {
     quality: Option<Predicate>,
     revision: u64,
     pub fields: Vec<FieldInfo>,
+    /// The colour maps offered: the presets and a ParaView map given with --tf.
+    pub colour_maps: Vec<String>,
 }
 
 impl View {
     /// The view of `args` (as given on the command line) whose camera is `camera`.
     pub fn new(args: render::Args, camera: &Camera, fields: Vec<FieldInfo>) -> View {
         let orbit = Orbit::of(camera);
-        View { args, orbit, home: orbit, quality: None, revision: 0, fields }
+        let mut colour_maps: Vec<String> = PRESETS.iter().map(|p| p.to_string()).collect();
+        if !colour_maps.contains(&args.scene.tf) {
+            colour_maps.push(args.scene.tf.clone());
+        }
+        View { args, orbit, home: orbit, quality: None, revision: 0, fields, colour_maps }
     }
 
     /// Bumped by every change: a frame shows the revision it was asked for.

@@ -193,11 +193,8 @@ impl App {
 
     /// Run the script's actions up to the next one that waits; true when it asks to quit.
     fn step_script(&mut self) -> bool {
-        if self.waiting == Some(Effect::Wait) {
-            let done = self.in_flight.is_none() && self.on_screen.as_ref().is_some_and(|s| s.shown.revision == self.view.revision() && s.shown.scale == 1);
-            if done && !self.moving() {
-                self.waiting = None;
-            }
+        if self.waiting == Some(Effect::Wait) && self.in_flight.is_none() && self.frame_is_final() && !self.moving() {
+            self.waiting = None;
         }
         if self.sleep_until.is_some_and(|t| Instant::now() < t) {
             return false;
@@ -302,11 +299,27 @@ impl App {
     /// the CPU from the render.
     fn next_wake(&self, repaint: Duration) -> Option<Instant> {
         let now = Instant::now();
-        let script_runs = !self.script.is_empty() && self.waiting.is_none() && self.sleep_until.is_none();
-        let settles = self.last_motion.filter(|_| self.moving()).map(|t| t + SETTLE);
+        // Due: the view's full-resolution frame (or a screenshot or measurement) is still to be asked
+        // for, when the view settles, or at once if it has. Taken from the time, not from `moving()`
+        // as `ask` saw it: the view may have settled between the two.
+        let settled = self.last_motion.map_or(now, |t| (t + SETTLE).max(now));
+        let full_frame_due = self.in_flight.is_none() && (!self.frame_is_final() || self.wanted_screenshot || self.wanted_measure);
+        // The script's next action: at once, or for a `wait` whose frame is there, once the view settles.
+        let wait_ready = self.waiting == Some(Effect::Wait) && self.in_flight.is_none() && self.frame_is_final();
+        let script = match (self.script.is_empty() || self.sleep_until.is_some(), self.waiting.is_none(), wait_ready) {
+            (false, true, _) => Some(now),
+            (false, false, true) => Some(settled),
+            _ => None,
+        };
         let egui = (repaint < Duration::from_secs(3600)).then(|| now + repaint);
         let progress = self.in_flight.map(|_| now + Duration::from_millis(500));
-        [script_runs.then_some(now), self.sleep_until, settles, egui, progress].into_iter().flatten().min()
+        [script, self.sleep_until, full_frame_due.then_some(settled), egui, progress].into_iter().flatten().min()
+    }
+
+    /// The frame on screen is the view's full-resolution frame, or the view failed to render.
+    fn frame_is_final(&self) -> bool {
+        let revision = self.view.revision();
+        self.failed == Some(revision) || self.on_screen.as_ref().is_some_and(|s| s.shown.revision == revision && s.shown.scale == 1)
     }
 }
 
@@ -431,13 +444,20 @@ impl ApplicationHandler for App {
     }
 }
 
-/// Run the window until it closes (or the script quits).
-pub fn run(mut app: App, event_loop: EventLoop<()>) -> anyhow::Result<()> {
-    event_loop.run_app(&mut app).map_err(|e| anyhow::anyhow!("the window's event loop failed: {e}"))?;
+/// Run the window until it closes (or the script quits), then end the render thread: the window's
+/// device and the renderer's are released in order, not torn down by the process's exit under a
+/// thread still using the driver (which crashed lavapipe at exit).
+pub fn run(mut app: App, event_loop: EventLoop<()>, renderer: std::thread::JoinHandle<()>) -> anyhow::Result<()> {
+    let ran = event_loop.run_app(&mut app).map_err(|e| anyhow::anyhow!("the window's event loop failed: {e}"));
     if let Some(line) = frame_summary(&app.frame_ms) {
         eprintln!("tetvr view: {line}");
     }
-    match app.error.take() {
+    let error = app.error.take();
+    // Dropping the app closes the request channel: the render thread finishes its frame and ends.
+    drop(app);
+    let _ = renderer.join();
+    ran?;
+    match error {
         Some(e) => Err(e),
         None => Ok(()),
     }

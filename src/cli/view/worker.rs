@@ -62,12 +62,13 @@ pub enum Reply {
 }
 
 /// Start the thread; `wake` is called after each reply (the window's event loop sleeps until then).
-pub fn spawn(input: Input, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>)> {
+/// It ends when the request sender is dropped, after the frame it is rendering.
+pub fn spawn(input: Input, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
     let (requests, inbox) = std::sync::mpsc::channel();
     let (outbox, replies) = std::sync::mpsc::channel();
     let worker = Worker { input, adjacency: None, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
-    std::thread::Builder::new().name("tetvr-render".into()).spawn(move || worker.serve())?;
-    Ok((requests, replies))
+    let thread = std::thread::Builder::new().name("tetvr-render".into()).spawn(move || worker.serve())?;
+    Ok((requests, replies, thread))
 }
 
 struct Worker {
