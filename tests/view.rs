@@ -54,7 +54,11 @@ fn view_then_batch(dir: &Path, scene: &[&str], script: &str) -> Option<(Vec<u8>,
     let mut view = xvfb()?;
     let (shot, words, script_file) = (dir.join("view.png"), dir.join("command.txt"), dir.join("script.txt"));
     std::fs::write(&script_file, format!("{script}\nscreenshot\nflags {}\nquit\n", words.display())).unwrap();
+    // One window at a time: parallel `xvfb-run -a` can race for the same display number.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let out = run_bounded(view.arg("view").args(scene).arg("--script").arg(&script_file).arg("-o").arg(&shot), "tetvr view");
+    drop(one);
     check(&out, "tetvr view");
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     let words: Vec<String> = std::fs::read_to_string(&words).unwrap().lines().map(str::to_string).collect();
