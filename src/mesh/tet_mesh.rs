@@ -241,11 +241,11 @@ impl TetMesh {
             return field.clone();
         }
         let mut sums = vec![(0.0f64, 0.0f64); self.point_count()];
-        for (t, tet) in self.tets.iter().enumerate() {
-            let c = self.corners(t);
-            let volume = (c[1] - c[0]).dot((c[2] - c[0]).cross(c[3] - c[0])).abs() / 6.0;
+        for (t, &tet) in self.tets.iter().enumerate() {
+            // Six times the volume: the factor cancels in the weighted mean.
+            let volume = six_volume(&self.positions, tet).abs();
             let weighted = volume * field.values[t] as f64;
-            for &v in tet {
+            for v in tet {
                 let s = &mut sums[v as usize];
                 (s.0, s.1) = (s.0 + weighted, s.1 + volume);
             }
@@ -345,8 +345,7 @@ mod tests {
         let points = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]];
         let cells = Field { name: "s".into(), association: Association::Cell, components: 1, values: vec![3.0, 6.0] };
         let mesh = TetMesh::from_tets(&points, vec![[0, 1, 2, 3], [1, 2, 3, 4]], vec![cells.clone()]).unwrap();
-        let c = mesh.corners(1);
-        let ratio = (c[1] - c[0]).dot((c[2] - c[0]).cross(c[3] - c[0])).abs();
+        let ratio = six_volume(mesh.positions(), mesh.tets()[1]).abs();
         assert!((ratio - 2.0).abs() < 1e-12, "the second tet has six-volume {ratio}");
         let on_points = mesh.cell_to_point(mesh.field("s").unwrap());
         assert_eq!(on_points.association, Association::Point);
