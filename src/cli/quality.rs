@@ -81,7 +81,7 @@ pub fn parse_predicate(s: &str) -> Result<Predicate, String> {
 
 /// What --show found: the cells failing the test, the worst first.
 #[derive(serde::Serialize)]
-pub struct Shown {
+struct Shown {
     predicate: String,
     cells: usize,
     /// Every failing cell's index, ascending.
@@ -155,6 +155,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The background of `--show`'s picture.
+pub const SHOWN_BACKGROUND: [f32; 3] = [1.0; 3];
+
 /// The cells failing a test, as a scene: the mesh with a `quality:shown` cell field (the metric on
 /// the failing cells, a value below the colour range elsewhere) and the transfer function that draws
 /// them opaque, coloured by the metric, inside a faint grey rest of the mesh.
@@ -211,6 +214,14 @@ impl ShownCells {
         caster.render(camera, Integrator::Exact(&self.tf), RaycastSettings::default(), &|_| {}).0
     }
 
+    /// Write `image` (their picture) to `output` as `--show` does: over white, with the legend in a PNG.
+    pub fn save(&self, mut image: tetvr::image::Image, output: &Path) -> anyhow::Result<()> {
+        if let Some(legend) = self.legend().filter(|_| output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))) {
+            legend.draw(&mut image, &self.tf, self.unit, SHOWN_BACKGROUND);
+        }
+        Ok(image.save(output, SHOWN_BACKGROUND)?)
+    }
+
     /// The legend naming the test and how many cells fail it (none when no cell does).
     pub fn legend(&self) -> Option<Legend> {
         (!self.indices.is_empty()).then(|| Legend::new(&format!("{} ({} cells)", self.predicate, self.indices.len()), self.range, false))
@@ -218,17 +229,12 @@ impl ShownCells {
 }
 
 /// Mark the cells failing `predicate` and draw them to `output` (see `ShownCells`) from `view`'s camera.
-pub fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, view: &CameraArgs, output: &Path) -> anyhow::Result<Shown> {
+fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, view: &CameraArgs, output: &Path) -> anyhow::Result<Shown> {
     let adjacency = tetvr::FaceAdjacency::build(mesh)?;
     let cells = ShownCells::new(mesh, quality, predicate, &adjacency)?;
     let caster = cells.caster(adjacency)?;
     let camera = view.camera(mesh.bounds())?;
-    let mut image = cells.render(&caster, &camera);
-    let background = [1.0f32; 3];
-    if let Some(legend) = cells.legend().filter(|_| output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))) {
-        legend.draw(&mut image, &cells.tf, cells.unit, background);
-    }
-    image.save(output, background)?;
+    cells.save(cells.render(&caster, &camera), output)?;
     let values = &cells.values;
     let mut worst = cells.indices.clone();
     worst.sort_by(|&a, &b| predicate.worse(values[a as usize], values[b as usize]));

@@ -8,6 +8,7 @@ use tetvr::image::Image;
 use tetvr::legend::Legend;
 use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::PreintegrationTable;
 use tetvr::camera::Camera;
 use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
 use tetvr::project::{Interpolation, ProjectSettings, ProjectStats, Projector, VisibilitySort};
@@ -253,7 +254,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         bar.inc(n);
     };
-    let (frame, table_ms) = with_renderer(&args, &scene, adjacency, &backend, |render, table_ms| Ok((timed(args.frames, &progress, |p| render(&camera, p))?, table_ms)))?;
+    let (table, table_ms) = table_for(&args, &scene)?;
+    let frame = with_renderer(&args, &scene, table.as_ref(), adjacency, &backend, |render| timed(args.frames, &progress, |p| render(&camera, p)))?;
     bar.finish_and_clear();
     save(&args, &scene, &camera, &backend, frame, table_ms)
 }
@@ -302,23 +304,27 @@ pub fn draw_legend(image: &mut Image, args: &Args, scene: &Scene) -> Option<Lege
 /// A function rendering one frame for a camera, reporting progress in rays or tets.
 pub type RenderFn<'r> = dyn Fn(&Camera, &(dyn Fn(u64) + Sync)) -> anyhow::Result<Frame> + 'r;
 
+/// The pre-integration table `args` renders `scene` with (none for `--reference` or `--samples`), and
+/// the milliseconds its build took. A caller rendering many frames keeps it while only the renderer
+/// changes: it depends on the scene and `--preint` alone.
+pub fn table_for(args: &Args, scene: &Scene) -> anyhow::Result<(Option<PreintegrationTable>, f64)> {
+    let start = Instant::now();
+    let table = (!args.reference && args.samples.is_none()).then(|| scene.table(args.preint)).transpose()?;
+    Ok((table, start.elapsed().as_secs_f64() * 1e3))
+}
+
 /// Build what `args` renders `scene` with on `backend` (the ray caster or projector with its layers,
-/// the mesh on the GPU, the pre-integration table) and hand `frames` a function rendering one frame
-/// per camera, with the table's build time in ms. `render` renders one (or `--frames`); `view`
-/// renders one per view change and rebuilds only when the scene changes.
-pub fn with_renderer<T>(args: &Args, scene: &Scene, adjacency: Option<tetvr::FaceAdjacency>, backend: &Backend, frames: impl FnOnce(&RenderFn, f64) -> anyhow::Result<T>) -> anyhow::Result<T> {
+/// the mesh on the GPU), with `table_for`'s table, and hand `frames` a function rendering one frame
+/// per camera. `render` renders one (or `--frames`); `view` renders one per view change and rebuilds
+/// only when the scene changes.
+pub fn with_renderer<T>(args: &Args, scene: &Scene, table: Option<&PreintegrationTable>, adjacency: Option<tetvr::FaceAdjacency>, backend: &Backend, frames: impl FnOnce(&RenderFn) -> anyhow::Result<T>) -> anyhow::Result<T> {
     let (mesh, field, tf) = (&scene.input.mesh, &scene.field, &scene.tf);
-    let table_start = Instant::now();
-    let table;
-    let (integrator, ert) = if args.reference {
-        (Integrator::Exact(tf), 1.0)
-    } else if let Some(n) = args.samples {
-        (Integrator::Samples { n, tf }, args.early_termination)
-    } else {
-        table = scene.table(args.preint)?;
-        (Integrator::Table(&table), args.early_termination)
+    let (integrator, ert) = match (args.reference, args.samples, table) {
+        (true, _, _) => (Integrator::Exact(tf), 1.0),
+        (false, Some(n), _) => (Integrator::Samples { n, tf }, args.early_termination),
+        (false, None, Some(table)) => (Integrator::Table(table), args.early_termination),
+        (false, None, None) => anyhow::bail!("pre-integration without its table: build it with render::table_for"),
     };
-    let table_ms = table_start.elapsed().as_secs_f64() * 1e3;
     let context = args.context();
     let mut isos = args.isosurfaces(scene.range);
     // In display space the colours stay as given, the background too (both were decoded from sRGB).
@@ -337,16 +343,13 @@ pub fn with_renderer<T>(args: &Args, scene: &Scene, adjacency: Option<tetvr::Fac
         match integrator {
             Integrator::Table(table) => {
                 let projection = backend.projection(&projector)?;
-                frames(&|camera, p| projection.render(camera, table, &args.gpu_table, settings, p).map(|(i, s, j)| frame(i, s, j)), table_ms)
+                frames(&|camera, p| projection.render(camera, table, &args.gpu_table, settings, p).map(|(i, s, j)| frame(i, s, j)))
             }
-            _ => frames(
-                &|camera, p| {
-                    let (image, stats) = projector.render(camera, integrator, settings, p);
-                    let json = serde_json::to_value(&stats)?;
-                    Ok(frame(image, stats, json))
-                },
-                table_ms,
-            ),
+            _ => frames(&|camera, p| {
+                let (image, stats) = projector.render(camera, integrator, settings, p);
+                let json = serde_json::to_value(&stats)?;
+                Ok(frame(image, stats, json))
+            }),
         }
     } else {
         let caster = Raycaster::with_adjacency(mesh, field, adjacency)?.with_isosurfaces(isos)?.with_context(context);
@@ -361,16 +364,13 @@ pub fn with_renderer<T>(args: &Args, scene: &Scene, adjacency: Option<tetvr::Fac
         match integrator {
             Integrator::Table(table) => {
                 let walk = backend.walk(&caster)?;
-                frames(&|camera, p| walk.render(camera, table, &args.gpu_table, settings, p).map(|(i, s, j)| frame(i, s, j)), table_ms)
+                frames(&|camera, p| walk.render(camera, table, &args.gpu_table, settings, p).map(|(i, s, j)| frame(i, s, j)))
             }
-            _ => frames(
-                &|camera, p| {
-                    let (image, stats) = caster.render(camera, integrator, settings, p);
-                    let json = serde_json::to_value(&stats)?;
-                    Ok(frame(image, stats, json))
-                },
-                table_ms,
-            ),
+            _ => frames(&|camera, p| {
+                let (image, stats) = caster.render(camera, integrator, settings, p);
+                let json = serde_json::to_value(&stats)?;
+                Ok(frame(image, stats, json))
+            }),
         }
     }
 }

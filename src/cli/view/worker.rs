@@ -13,7 +13,10 @@ use crate::cli::scene::{Scene, SceneArgs};
 use crate::cli::Input;
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
+use tetvr::camera::Camera;
 use tetvr::image::Image;
+use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::PreintegrationTable;
 use tetvr::mesh::quality::MeshQuality;
 use tetvr::FaceAdjacency;
 
@@ -61,12 +64,12 @@ pub enum Reply {
     Failed { revision: u64, message: String },
 }
 
-/// Start the thread; `wake` is called after each reply (the window's event loop sleeps until then).
-/// It ends when the request sender is dropped, after the frame it is rendering.
-pub fn spawn(input: Input, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
+/// Start the thread on `input` (and its face adjacency, where the caller has built it); `wake` is
+/// called after each reply (the window's event loop sleeps until then). It ends when the request sender is dropped, after the frame it is rendering.
+pub fn spawn(input: Input, adjacency: Option<FaceAdjacency>, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
     let (requests, inbox) = std::sync::mpsc::channel();
     let (outbox, replies) = std::sync::mpsc::channel();
-    let worker = Worker { input, adjacency: None, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
+    let worker = Worker { input, adjacency, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
     let thread = std::thread::Builder::new().name("tetvr-render".into()).spawn(move || worker.serve())?;
     Ok((requests, replies, thread))
 }
@@ -166,11 +169,22 @@ impl Worker {
     fn scene(&mut self, mut request: Request, adjacency: FaceAdjacency) -> anyhow::Result<Next> {
         let scene = request.args.scene.scene_of(self.input.clone(), Some(adjacency.clone()))?;
         let key = scene_key(&request.args.scene);
+        // The table depends on the scene and --preint alone: a renderer change keeps it.
+        let mut tables: Option<(TableSize, PreintegrationTable, f64)> = None;
         loop {
             let backend = self.backend(&request.args)?;
             let built = request.args.clone();
             let backend = &self.backends[backend].2;
-            let next = render::with_renderer(&built, &scene, Some(adjacency.clone()), backend, |render, table_ms| {
+            if tables.as_ref().is_none_or(|t| t.0 != built.preint) {
+                if let (Some(table), ms) = render::table_for(&built, &scene)? {
+                    tables = Some((built.preint, table, ms));
+                }
+            }
+            let (table, table_ms) = match &tables {
+                Some((_, table, ms)) => (Some(table), *ms),
+                None => (None, 0.0),
+            };
+            let next = render::with_renderer(&built, &scene, table, Some(adjacency.clone()), backend, |render| {
                 let mut request = request;
                 loop {
                     if let Err(e) = self.frame(render, &scene, backend, &request, table_ms, &adjacency) {
@@ -197,14 +211,11 @@ impl Worker {
     fn frame(&self, render: &RenderFn, scene: &Scene, backend: &Backend, request: &Request, table_ms: f64, adjacency: &FaceAdjacency) -> anyhow::Result<()> {
         let start = Instant::now();
         let args = &request.args;
-        let bounds = scene.input.mesh.bounds();
-        let camera = args.scene.camera(bounds)?;
         let scale = request.scale.max(1);
-        let mut small = args.scene.clone();
-        small.view.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
-        let frame = render(&small.camera(bounds)?, &|_| {})?;
+        let (camera, rendered) = frame_cameras(&args.scene, scene.input.mesh.bounds(), scale)?;
+        let frame = render(&rendered, &|_| {})?;
         let measured = if request.measure && scale == 1 { Some(measure(args, scene, &camera, &frame.image, adjacency)?) } else { None };
-        let mut image = if scale == 1 { frame.image.clone() } else { frame.image.enlarged(camera.width, camera.height) };
+        let mut image = frame.image.enlarged(camera.width, camera.height);
         if !args.no_legend {
             render::draw_legend(&mut image, args, scene);
         }
@@ -237,25 +248,22 @@ impl Worker {
             let result = (|| -> anyhow::Result<()> {
                 let start = Instant::now();
                 let args = &request.args;
-                let camera = args.scene.camera(mesh.bounds())?;
                 let scale = request.scale.max(1);
-                let mut small = args.scene.clone();
-                small.view.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
-                let image = cells.render(&caster, &small.camera(mesh.bounds())?);
-                let mut image = if scale == 1 { image } else { image.enlarged(camera.width, camera.height) };
-                let background = [1.0f32; 3];
+                let (camera, rendered) = frame_cameras(&args.scene, mesh.bounds(), scale)?;
+                let picture = cells.render(&caster, &rendered);
+                let mut image = picture.enlarged(camera.width, camera.height);
                 if let Some(l) = &legend {
-                    l.draw(&mut image, &cells.tf, cells.unit, background);
+                    l.draw(&mut image, &cells.tf, cells.unit, quality::SHOWN_BACKGROUND);
                 }
-                // The screenshot is `tetvr quality --show`'s own picture from this camera.
+                // The screenshot is written as `tetvr quality --show` writes its picture.
                 let saved = if request.screenshot && scale == 1 {
-                    quality::show(mesh, &quality, &predicate, &args.scene.view, &args.output)?;
+                    cells.save(picture, &args.output)?;
                     Some(format!("wrote {}", args.output.display()))
                 } else {
                     None
                 };
                 let summary = format!("{} of {} cells have {}", cells.indices.len(), mesh.tet_count(), predicate);
-                let rgba = rgba8(&image, background, true);
+                let rgba = rgba8(&image, quality::SHOWN_BACKGROUND, true);
                 let ms = start.elapsed().as_secs_f64() * 1e3;
                 let shown = Shown { revision: request.revision, scale, width: camera.width, height: camera.height, rgba, ms, summary, lost_rays: None, range: cells.range, measured: None, saved };
                 self.reply(Reply::Shown(Box::new(shown)));
@@ -273,12 +281,21 @@ impl Worker {
     }
 }
 
+/// The view's camera, and the one its frame renders with: the same at 1/`scale` of the size per axis
+/// (a preview, shown enlarged).
+fn frame_cameras(scene: &SceneArgs, bounds: (glam::DVec3, glam::DVec3), scale: u32) -> anyhow::Result<(Camera, Camera)> {
+    let camera = scene.camera(bounds)?;
+    let mut small = scene.view.clone();
+    small.size = (camera.width.div_ceil(scale), camera.height.div_ceil(scale));
+    Ok((camera, small.camera(bounds)?))
+}
+
 /// The frame against the f64 reference of the same view (the CPU's exact segment integrals).
-fn measure(args: &render::Args, scene: &Scene, camera: &tetvr::camera::Camera, image: &Image, adjacency: &FaceAdjacency) -> anyhow::Result<Measured> {
+fn measure(args: &render::Args, scene: &Scene, camera: &Camera, image: &Image, adjacency: &FaceAdjacency) -> anyhow::Result<Measured> {
     let start = Instant::now();
     let mut reference = args.clone();
     (reference.reference, reference.samples, reference.method, reference.backend) = (true, None, "raycast".into(), "cpu".into());
-    let truth = render::with_renderer(&reference, scene, Some(adjacency.clone()), &Backend::Cpu, |render, _| render(camera, &|_| {}))?;
+    let truth = render::with_renderer(&reference, scene, None, Some(adjacency.clone()), &Backend::Cpu, |render| render(camera, &|_| {}))?;
     let diff = image.diff(&truth.image)?;
     Ok(Measured { rmse: diff.rmse, max_abs: diff.max_abs, reference_ms: start.elapsed().as_secs_f64() * 1e3 })
 }
