@@ -90,7 +90,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
             state::FieldInfo { name: f.name.clone(), range: (lo as f64, hi as f64), point: f.association == tetvr::Association::Point }
         })
         .collect();
-    let view = state::View::new(render, &first.camera, fields);
+    let view = state::View::new(render, input.mesh.bounds(), &first.camera, fields);
     let label = input.label.clone();
     let event_loop = winit::event_loop::EventLoop::new().map_err(|e| anyhow::anyhow!("cannot open a window ({e}): use `tetvr render` to render to a file"))?;
     let proxy = event_loop.create_proxy();

@@ -131,19 +131,11 @@ fn picture(ui: &mut egui::Ui, view: &mut View, status: &Status, commands: &mut V
     if response.dragged_by(egui::PointerButton::Primary) && !shift {
         view.move_camera(|o| o.rotate(-delta.x as f64 * DEGREES_PER_POINT, delta.y as f64 * DEGREES_PER_POINT));
     } else if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) || response.dragged() && shift {
-        let height = view.args().scene.view.size.1;
-        if let Ok(camera) = view.args().scene.camera((glam::DVec3::ZERO, glam::DVec3::ONE)) {
-            view.move_camera(|o| o.pan((delta.x * image_px) as f64, (delta.y * image_px) as f64, height, camera.projection));
-        }
+        view.pan((delta.x * image_px) as f64, (delta.y * image_px) as f64);
     }
     let scroll = if response.hovered() { ui.input(|i| i.smooth_scroll_delta.y) } else { 0.0 };
     if scroll != 0.0 {
-        let factor = 0.998f64.powf(scroll as f64);
-        if view.args().scene.view.ortho {
-            view.edit(|a| a.scene.view.zoom /= factor);
-        } else {
-            view.move_camera(|o| o.dolly(factor));
-        }
+        view.dolly(0.998f64.powf(scroll as f64));
     }
     let moving = response.dragged() || scroll != 0.0;
     if moving {
@@ -193,9 +185,7 @@ fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, statu
             ui.radio_value(&mut context, c, text);
         }
     });
-    if context != view.args().context() {
-        view.edit(|a| a.context = Some(context));
-    }
+    view.set_context(context);
 
     heading(ui, "Quality");
     ui.checkbox(&mut quality.on, "show the cells failing");
@@ -254,11 +244,7 @@ fn field_controls(ui: &mut egui::Ui, view: &mut View, status: &Status) {
         }
     });
     if chosen != current {
-        view.edit(|a| {
-            a.scene.field = Some(chosen);
-            a.scene.range = None;
-            a.isos.clear();
-        });
+        view.set_field(chosen);
     }
     let mut tf = view.args().scene.tf.clone();
     ui.horizontal(|ui| {
@@ -308,12 +294,7 @@ fn iso_controls(ui: &mut egui::Ui, view: &mut View) {
     if !field.point {
         let mut on_points = view.args().scene.cell_to_point;
         ui.checkbox(&mut on_points, "cell data to point data").on_hover_text("isosurfaces need a point field: each point takes the volume-weighted mean of the cells around it");
-        view.edit(|a| {
-            a.scene.cell_to_point = on_points;
-            if !on_points {
-                a.isos.clear();
-            }
-        });
+        view.set_cell_to_point(on_points);
         if !on_points {
             return;
         }

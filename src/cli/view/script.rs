@@ -152,27 +152,17 @@ pub fn new_iso(value: f64, existing: usize) -> IsoLayer {
 
 /// Do `action` to `view` as its control would; what is left for the window comes back.
 pub fn apply(view: &mut View, action: &Action) -> Effect {
-    let height = view.args().scene.view.size.1;
-    let projection = view.args().scene.camera((glam::DVec3::ZERO, glam::DVec3::ONE)).map(|c| c.projection).ok();
     match action.clone() {
         Action::Orbit(az, el) => view.move_camera(|o| o.rotate(az, el)),
-        Action::Pan(dx, dy) => {
-            if let Some(p) = projection {
-                view.move_camera(|o| o.pan(dx, dy, height, p));
-            }
-        }
-        Action::Dolly(f) => view.move_camera(|o| o.dolly(f)),
+        Action::Pan(dx, dy) => view.pan(dx, dy),
+        Action::Dolly(f) => view.dolly(f),
         Action::Reset => view.reset_camera(),
         Action::Size(w, h) => view.edit(|a| a.scene.view.size = (w, h)),
-        Action::Field(f) => view.edit(|a| {
-            a.scene.field = Some(f);
-            a.scene.range = None;
-            a.isos.clear();
-        }),
+        Action::Field(f) => view.set_field(f),
         Action::Tf(t) => view.edit(|a| a.scene.tf = t),
         Action::Range(spec) => view.edit(|a| a.scene.range = parse_range(&spec).ok()),
         Action::Scale(s) => view.edit(|a| a.scene.scale = s),
-        Action::CellToPoint(on) => view.edit(|a| a.scene.cell_to_point = on),
+        Action::CellToPoint(on) => view.set_cell_to_point(on),
         Action::Opacity(o) => view.edit(|a| a.scene.max_opacity = o),
         Action::IsoAdd(v) => view.edit(|a| a.isos.push(new_iso(v, a.isos.len()))),
         Action::IsoSet(i, v) => view.edit(|a| {
@@ -181,7 +171,7 @@ pub fn apply(view: &mut View, action: &Action) -> Effect {
             }
         }),
         Action::IsoClear => view.edit(|a| a.isos.clear()),
-        Action::Context(c) => view.edit(|a| a.context = Some(c)),
+        Action::Context(c) => view.set_context(c),
         Action::Method(m) => view.set_method(m),
         Action::Backend(b) => view.edit(|a| a.backend = b),
         Action::Quality(p) => view.set_quality(p),

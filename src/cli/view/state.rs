@@ -5,7 +5,9 @@
 use super::orbit::Orbit;
 use crate::cli::quality::Predicate;
 use crate::cli::render;
+use glam::DVec3;
 use tetvr::camera::Camera;
+use tetvr::optics::context::ContextKind;
 use tetvr::optics::transfer_function::PRESETS;
 
 /// The methods the window switches between.
@@ -70,17 +72,20 @@ pub struct View {
     pub fields: Vec<FieldInfo>,
     /// The colour maps offered: the presets and a ParaView map given with --tf.
     pub colour_maps: Vec<String>,
+    /// The mesh's bounds, which the camera is framed by (an orthographic view's height among it).
+    bounds: (DVec3, DVec3),
 }
 
 impl View {
-    /// The view of `args` (as given on the command line) whose camera is `camera`.
-    pub fn new(args: render::Args, camera: &Camera, fields: Vec<FieldInfo>) -> View {
+    /// The view of `args` (as given on the command line) of a mesh within `bounds`, whose camera is
+    /// `camera`.
+    pub fn new(args: render::Args, bounds: (DVec3, DVec3), camera: &Camera, fields: Vec<FieldInfo>) -> View {
         let orbit = Orbit::of(camera);
         let mut colour_maps: Vec<String> = PRESETS.iter().map(|p| p.to_string()).collect();
         if !colour_maps.contains(&args.scene.tf) {
             colour_maps.push(args.scene.tf.clone());
         }
-        View { args, orbit, home: orbit, quality: None, revision: 0, fields, colour_maps }
+        View { args, orbit, home: orbit, quality: None, revision: 0, fields, colour_maps, bounds }
     }
 
     /// Bumped by every change: a frame shows the revision it was asked for.
@@ -111,6 +116,51 @@ impl View {
         change(&mut self.orbit);
         if self.orbit != before {
             self.revision += 1;
+        }
+    }
+
+    /// Pan by (`dx`, `dy`) pixels of the image (a right-drag, or the script's `pan`).
+    pub fn pan(&mut self, dx: f64, dy: f64) {
+        let height = self.args.scene.view.size.1;
+        if let Ok(camera) = self.args.scene.camera(self.bounds) {
+            self.move_camera(|o| o.pan(dx, dy, height, camera.projection));
+        }
+    }
+
+    /// Move the eye to `factor` of its distance (the wheel, or the script's `dolly`); an orthographic
+    /// view, which distance does not change, zooms by 1 / `factor` instead.
+    pub fn dolly(&mut self, factor: f64) {
+        if self.args.scene.view.ortho {
+            self.edit(|a| a.scene.view.zoom /= factor);
+        } else {
+            self.move_camera(|o| o.dolly(factor));
+        }
+    }
+
+    /// Show another field: its own full range, and none of the last field's isosurfaces.
+    pub fn set_field(&mut self, name: String) {
+        self.edit(|a| {
+            a.scene.field = Some(name);
+            a.scene.range = None;
+            a.isos.clear();
+        });
+    }
+
+    /// A cell field as a point field, or back (which drops its isosurfaces: a cell field has none).
+    pub fn set_cell_to_point(&mut self, on: bool) {
+        let cell_field = self.field().is_some_and(|f| !f.point);
+        self.edit(|a| {
+            a.scene.cell_to_point = on;
+            if !on && cell_field {
+                a.isos.clear();
+            }
+        });
+    }
+
+    /// What `--context` draws (a change to what is already drawn changes nothing).
+    pub fn set_context(&mut self, context: ContextKind) {
+        if context != self.args.context() {
+            self.edit(|a| a.context = Some(context));
         }
     }
 
@@ -188,12 +238,11 @@ impl View {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::DVec3;
     use tetvr::camera::Projection;
 
     fn view() -> View {
         let camera = Camera::look_at(DVec3::new(0.0, -5.0, 1.0), DVec3::ZERO, DVec3::Z, Projection::Perspective { fov_y_deg: 30.0 }, 32, 32).unwrap();
-        View::new(super::super::flags::defaults(), &camera, vec![FieldInfo { name: "p".into(), range: (0.0, 1.0), point: true }])
+        View::new(super::super::flags::defaults(), (DVec3::splat(-1.0), DVec3::ONE), &camera, vec![FieldInfo { name: "p".into(), range: (0.0, 1.0), point: true }])
     }
 
     #[test]
@@ -210,6 +259,37 @@ mod tests {
         assert_eq!((v.args().method.as_str(), v.args().sort.as_str()), ("project", "centroid"));
         v.reset_camera();
         assert_eq!(v.revision(), 4);
+    }
+
+    #[test]
+    fn panning_an_orthographic_view_moves_by_the_mesh_s_own_view_height_and_dollying_zooms_it() {
+        let bounds = (DVec3::splat(-50.0), DVec3::splat(50.0));
+        let mut args = super::super::flags::defaults();
+        args.scene.view.ortho = true;
+        let camera = args.scene.camera(bounds).unwrap();
+        let Projection::Orthographic { half_height } = camera.projection else { panic!("orthographic") };
+        let mut v = View::new(args, bounds, &camera, Vec::new());
+        let before = v.orbit.target;
+        v.pan(51.2, 0.0);
+        // 51.2 of 512 pixels: a tenth of the view's height, 2 x half_height.
+        assert!(((v.orbit.target - before).length() - 0.2 * half_height).abs() < 1e-9 * half_height, "{} vs {}", (v.orbit.target - before).length(), 0.2 * half_height);
+        let distance = v.orbit.distance;
+        v.dolly(0.5);
+        assert_eq!((v.orbit.distance, v.args().scene.view.zoom), (distance, 2.0));
+    }
+
+    #[test]
+    fn a_cell_field_back_from_points_drops_its_isosurfaces_and_an_unchanged_context_is_no_change() {
+        let camera = Camera::look_at(DVec3::new(0.0, -5.0, 1.0), DVec3::ZERO, DVec3::Z, Projection::Perspective { fov_y_deg: 30.0 }, 32, 32).unwrap();
+        let mut args = super::super::flags::defaults();
+        args.scene.file = Some("stress.vtu".into());
+        let mut v = View::new(args, (DVec3::splat(-1.0), DVec3::ONE), &camera, vec![FieldInfo { name: "s".into(), range: (0.0, 1.0), point: false }]);
+        v.set_context(ContextKind::None);
+        assert_eq!(v.revision(), 0);
+        v.set_cell_to_point(true);
+        v.edit(|a| a.isos.push(crate::cli::view::script::new_iso(0.5, 0)));
+        v.set_cell_to_point(false);
+        assert!(v.args().isos.is_empty() && !v.args().scene.cell_to_point);
     }
 
     #[test]

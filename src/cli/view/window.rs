@@ -57,8 +57,6 @@ pub struct App {
     dragging: bool,
     /// The last full-resolution frame's time in the render thread, ms (sets the preview's scale).
     full_ms: f64,
-    /// Frames shown in the last second, for the frame rate.
-    shown_at: VecDeque<Instant>,
     wanted_screenshot: bool,
     wanted_measure: bool,
     message: String,
@@ -72,8 +70,8 @@ pub struct App {
     wake_at: Option<Instant>,
     /// The script's error, reported as the command's exit.
     pub error: Option<anyhow::Error>,
-    /// (scale, ms) of every frame shown, for the summary on exit.
-    frame_ms: Vec<(u32, f64)>,
+    /// (when, scale, ms) of every frame shown: the frame rate, and the summary on exit.
+    shown: Vec<(Instant, u32, f64)>,
 }
 
 impl App {
@@ -91,7 +89,6 @@ impl App {
             last_motion: None,
             dragging: false,
             full_ms: 0.0,
-            shown_at: VecDeque::new(),
             wanted_screenshot: false,
             wanted_measure: false,
             message: String::new(),
@@ -101,7 +98,7 @@ impl App {
             sleep_until: None,
             wake_at: None,
             error: None,
-            frame_ms: Vec::new(),
+            shown: Vec::new(),
         }
     }
 
@@ -151,7 +148,7 @@ impl App {
                         println!("tetvr view: against the f64 reference: RMSE {:.3e}, max {:.3e} (reference {:.0} ms); the view: {}", m.rmse, m.max_abs, m.reference_ms, self.view.command_line());
                         self.settle(&Effect::Measure);
                     }
-                    self.frame_ms.push((shown.scale, shown.ms));
+                    self.shown.push((Instant::now(), shown.scale, shown.ms));
                     let image = egui::ColorImage::from_rgba_unmultiplied([shown.width as usize, shown.height as usize], &shown.rgba);
                     let options = egui::TextureOptions::LINEAR;
                     let texture = match self.on_screen.take() {
@@ -161,11 +158,6 @@ impl App {
                         }
                         None => self.egui.load_texture("frame", image, options),
                     };
-                    let now = Instant::now();
-                    self.shown_at.push_back(now);
-                    while self.shown_at.front().is_some_and(|t| now - *t > Duration::from_secs(1)) {
-                        self.shown_at.pop_front();
-                    }
                     self.on_screen = Some(OnScreen { shown: Shown { rgba: Vec::new(), ..*shown }, texture });
                     self.failed = None;
                 }
@@ -193,7 +185,7 @@ impl App {
 
     /// Run the script's actions up to the next one that waits; true when it asks to quit.
     fn step_script(&mut self) -> bool {
-        if self.waiting == Some(Effect::Wait) && self.in_flight.is_none() && self.frame_is_final() && !self.moving() {
+        if self.wait_ready() && !self.moving() {
             self.waiting = None;
         }
         if self.sleep_until.is_some_and(|t| Instant::now() < t) {
@@ -256,7 +248,7 @@ impl App {
         }
         let Some(mut gfx) = self.gfx.take() else { return };
         let input = gfx.egui_winit.take_egui_input(&gfx.window);
-        let fps = self.shown_at.len() as f64;
+        let fps = self.shown.iter().rev().take_while(|f| f.0.elapsed() <= Duration::from_secs(1)).count() as f64;
         let status = Status {
             label: &self.label,
             adapter: &gfx.adapter,
@@ -305,8 +297,7 @@ impl App {
         let settled = self.last_motion.map_or(now, |t| (t + SETTLE).max(now));
         let full_frame_due = self.in_flight.is_none() && (!self.frame_is_final() || self.wanted_screenshot || self.wanted_measure);
         // The script's next action: at once, or for a `wait` whose frame is there, once the view settles.
-        let wait_ready = self.waiting == Some(Effect::Wait) && self.in_flight.is_none() && self.frame_is_final();
-        let script = match (self.script.is_empty() || self.sleep_until.is_some(), self.waiting.is_none(), wait_ready) {
+        let script = match (self.script.is_empty() || self.sleep_until.is_some(), self.waiting.is_none(), self.wait_ready()) {
             (false, true, _) => Some(now),
             (false, false, true) => Some(settled),
             _ => None,
@@ -314,6 +305,11 @@ impl App {
         let egui = (repaint < Duration::from_secs(3600)).then(|| now + repaint);
         let progress = self.in_flight.map(|_| now + Duration::from_millis(500));
         [script, self.sleep_until, full_frame_due.then_some(settled), egui, progress].into_iter().flatten().min()
+    }
+
+    /// The script's `wait` has its frame (it ends once the view has also settled).
+    fn wait_ready(&self) -> bool {
+        self.waiting == Some(Effect::Wait) && self.in_flight.is_none() && self.frame_is_final()
     }
 
     /// The frame on screen is the view's full-resolution frame, or the view failed to render.
@@ -449,7 +445,7 @@ impl ApplicationHandler for App {
 /// thread still using the driver (which crashed lavapipe at exit).
 pub fn run(mut app: App, event_loop: EventLoop<()>, renderer: std::thread::JoinHandle<()>) -> anyhow::Result<()> {
     let ran = event_loop.run_app(&mut app).map_err(|e| anyhow::anyhow!("the window's event loop failed: {e}"));
-    if let Some(line) = frame_summary(&app.frame_ms) {
+    if let Some(line) = frame_summary(&app.shown) {
         eprintln!("tetvr view: {line}");
     }
     let error = app.error.take();
@@ -464,14 +460,14 @@ pub fn run(mut app: App, event_loop: EventLoop<()>, renderer: std::thread::JoinH
 }
 
 /// One line on the frames shown: how many at each scale and their times in the render thread.
-fn frame_summary(frames: &[(u32, f64)]) -> Option<String> {
-    let mut scales: Vec<u32> = frames.iter().map(|f| f.0).collect();
+fn frame_summary(frames: &[(Instant, u32, f64)]) -> Option<String> {
+    let mut scales: Vec<u32> = frames.iter().map(|f| f.1).collect();
     scales.sort_unstable();
     scales.dedup();
     let parts: Vec<String> = scales
         .iter()
         .map(|&s| {
-            let mut ms: Vec<f64> = frames.iter().filter(|f| f.0 == s).map(|f| f.1).collect();
+            let mut ms: Vec<f64> = frames.iter().filter(|f| f.1 == s).map(|f| f.2).collect();
             ms.sort_by(f64::total_cmp);
             let what = if s == 1 { "at full resolution".to_string() } else { format!("previews at 1/{s}") };
             format!("{} {what} (median {:.1} ms, fastest {:.1}, slowest {:.1})", ms.len(), ms[ms.len() / 2], ms[0], ms[ms.len() - 1])
