@@ -82,17 +82,21 @@ pub struct Args {
     pub stats: Option<PathBuf>,
 }
 
+/// `--context`'s values by name.
+const CONTEXTS: [(&str, ContextKind); 3] = [("none", ContextKind::None), ("surface", ContextKind::Surface), ("outline", ContextKind::Outline)];
+
 pub fn parse_context(s: &str) -> Result<ContextKind, String> {
-    match s {
-        "none" => Ok(ContextKind::None),
-        "surface" => Ok(ContextKind::Surface),
-        "outline" => Ok(ContextKind::Outline),
-        other => Err(format!("'{other}': use none, surface or outline")),
-    }
+    CONTEXTS.iter().find(|c| c.0 == s).map(|c| c.1).ok_or_else(|| format!("'{s}': use none, surface or outline"))
+}
+
+/// The `--context` value that `parse_context` reads back as `kind` (the window prints its view with it).
+#[cfg_attr(not(feature = "view"), allow(dead_code))]
+pub fn context_flag(kind: ContextKind) -> &'static str {
+    CONTEXTS.iter().find(|c| c.1 == kind).map(|c| c.0).expect("every kind has a name")
 }
 
 /// The colours `--iso` knows by name (sRGB).
-pub const ISO_COLOURS: [(&str, [f64; 3]); 7] = [
+const ISO_COLOURS: [(&str, [f64; 3]); 7] = [
     ("white", [1.0, 1.0, 1.0]),
     ("gray", [0.6, 0.6, 0.6]),
     ("red", [0.85, 0.15, 0.1]),
@@ -121,6 +125,15 @@ pub fn parse_iso(s: &str) -> Result<IsoLayer, String> {
         Some(o) => o.trim().parse().ok().filter(|a| (0.0..=1.0).contains(a)).ok_or_else(|| format!("'{o}': opacity must be in 0..1"))?,
     };
     Ok(IsoLayer { value, color: srgb.map(srgb_to_linear), opacity })
+}
+
+/// The `--iso` value that `parse_iso` reads back as `iso`: a named colour by its name (its sRGB values
+/// are not all multiples of 1/255), else #rrggbb. The window prints its view with it.
+#[cfg_attr(not(feature = "view"), allow(dead_code))]
+pub fn iso_flag(iso: &IsoLayer) -> String {
+    let named = ISO_COLOURS.iter().find(|c| c.1.map(srgb_to_linear) == iso.color).map(|c| c.0.to_string());
+    let colour = named.unwrap_or_else(|| iso.color.iter().fold("#".to_string(), |hex, &c| hex + &format!("{:02x}", (linear_to_srgb(c).clamp(0.0, 1.0) * 255.0).round() as u8)));
+    format!("{}:{colour}:{}", iso.value, iso.opacity)
 }
 
 #[derive(Serialize)]

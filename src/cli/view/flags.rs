@@ -5,8 +5,7 @@
 use crate::cli::render;
 use crate::cli::scene::{CameraArgs, RangeEnd};
 use clap::Parser;
-use tetvr::optics::context::ContextKind;
-use tetvr::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
+use tetvr::optics::transfer_function::linear_to_srgb;
 
 #[derive(Parser)]
 #[command(name = "render")]
@@ -26,7 +25,7 @@ pub fn parse<S: AsRef<str>>(flags: &[S]) -> Result<render::Args, clap::Error> {
     RenderCommand::try_parse_from(std::iter::once("render").chain(flags.iter().map(AsRef::as_ref))).map(|c| c.args)
 }
 
-/// The flags that give `args`, one argument each, in render's order of help.
+/// The flags that give `args` (those that differ from render's defaults), one argument each.
 pub fn flags(args: &render::Args) -> Vec<String> {
     let d = defaults();
     let (s, ds) = (&args.scene, &d.scene);
@@ -87,18 +86,10 @@ pub fn flags(args: &render::Args) -> Vec<String> {
         push("background", args.background.map(|c| linear_to_srgb(c as f64).to_string()).join(","));
     }
     for iso in &args.isos {
-        // A named colour by its name (its sRGB values are not all multiples of 1/255), else #rrggbb.
-        let named = render::ISO_COLOURS.iter().find(|c| c.1.map(srgb_to_linear) == iso.color).map(|c| c.0.to_string());
-        let colour = named.unwrap_or_else(|| iso.color.iter().fold("#".to_string(), |hex, &c| hex + &format!("{:02x}", (linear_to_srgb(c).clamp(0.0, 1.0) * 255.0).round() as u8)));
-        push("iso", format!("{}:{colour}:{}", iso.value, iso.opacity));
+        push("iso", render::iso_flag(iso));
     }
     if let Some(c) = args.context {
-        let name = match c {
-            ContextKind::None => "none",
-            ContextKind::Surface => "surface",
-            ContextKind::Outline => "outline",
-        };
-        push("context", name.to_string());
+        push("context", render::context_flag(c).to_string());
     }
     if args.output != d.output {
         push("output", args.output.display().to_string());
