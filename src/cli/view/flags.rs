@@ -14,9 +14,10 @@ struct RenderCommand {
     args: render::Args,
 }
 
-/// `tetvr render`'s options with no flags given.
+/// `tetvr render`'s options with no flags given (parsed once: every request's keys compare with them).
 pub fn defaults() -> render::Args {
-    RenderCommand::try_parse_from(["render"]).expect("render's defaults parse").args
+    static DEFAULTS: std::sync::OnceLock<render::Args> = std::sync::OnceLock::new();
+    DEFAULTS.get_or_init(|| RenderCommand::try_parse_from(["render"]).expect("render's defaults parse").args).clone()
 }
 
 /// Parse `flags` as `tetvr render` would.
