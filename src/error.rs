@@ -41,6 +41,10 @@ pub enum Error {
     /// A request that does not fit the mesh or the options (unknown field name, bad option value).
     #[error("{0}")]
     Usage(String),
+
+    /// The caller stopped a render (`Progress::cancelled`).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,7 +1,8 @@
 //! tetvr: volume rendering, cell projection and isosurfaces for unstructured tetrahedral meshes.
 //!
 //! Data flows one way: a file is read (`io`) into a `TetMesh`; structures a method needs
-//! (`FaceAdjacency`, quality fields) are built from it on demand.
+//! (`FaceAdjacency`, quality fields) are built from it on demand. [`render`] is the pipeline every
+//! front end takes: a scene, a renderer, frames.
 
 pub mod camera;
 pub mod error;
@@ -14,8 +15,10 @@ pub mod layout;
 pub mod legend;
 pub mod mesh;
 pub mod optics;
+pub mod progress;
 pub mod project;
 pub mod raycast;
+pub mod render;
 pub mod stability;
 
 pub use error::{Error, Result};

@@ -25,7 +25,7 @@ fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, s
     let table = table(mesh, field, &tf);
     let projector = Projector::new(mesh, field, sort).unwrap().with_conflict_count().unwrap();
     let (cpu, cs) = projector.render(camera, Integrator::Table(&table), settings, &|_| {});
-    let (image, gs) = GpuProjector::new(gpu, &projector).unwrap().render(camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+    let (image, gs) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
     let d = image.diff(&cpu).unwrap();
     let g = &gs.project;
     eprintln!("{what}: GPU vs CPU RMSE {:.2e}, max {:.2e} at {:?}; fragments GPU {} CPU {}", d.rmse, d.max_abs, d.max_at, g.fragments, cs.fragments);
@@ -64,7 +64,7 @@ fn shared_edges_tile_the_screen_on_the_gpu_with_the_analytic_opacity() {
         let top = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
         let projector = Projector::new(&mesh, "f", VisibilitySort::Mpvo).unwrap();
         let settings = ProjectSettings { early_termination: 1.0, ..Default::default() };
-        let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&top, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+        let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &top, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
         let alpha = 1.0 - 0.25f64;
         for (i, p) in image.pixels.iter().enumerate() {
             assert!((p[3] as f64 - alpha).abs() < 1e-5, "{split:?} pixel {i}: {} vs {alpha}", p[3]);

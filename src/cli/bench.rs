@@ -2,9 +2,11 @@
 //! the f64 reference; a table (stdout, JSON, CSV), a chart panel per scene with its Pareto front, and
 //! with `--scenes all` a chart of time against mesh size.
 
-use super::backend::Backend;
+use tetvr::render::Backend;
 use super::provenance::Provenance;
-use super::scene::{Scene, SceneArgs};
+use super::scene::SceneArgs;
+use tetvr::camera::Camera;
+use tetvr::render::Scene;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -40,7 +42,7 @@ pub struct Args {
     /// row always shows the default table with termination at 0.99, to show what that costs.
     #[arg(long, default_value_t = 1.0)]
     early_termination: f64,
-    #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES, help = "Also measure the pre-integrated ray caster on the GPU: gpu, or auto where a hardware adapter opens (cpu: CPU rows only)")]
+    #[arg(long, default_value = "cpu", value_parser = super::choices(tetvr::render::BackendChoice::NAMES), help = "Also measure the pre-integrated ray caster on the GPU: gpu, or auto where a hardware adapter opens (cpu: CPU rows only)")]
     backend: String,
     /// Timed runs per configuration (the fastest counts).
     #[arg(long, default_value_t = 3)]
@@ -95,7 +97,7 @@ struct Context<'a> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let backend = Backend::open(&args.backend, None)?;
+    let backend = super::open_backend(&args.backend, None)?;
     let adapter = match &backend {
         Backend::Cpu => "none (CPU)".to_string(),
         #[cfg(feature = "gpu")]
@@ -111,9 +113,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     let mut titles = Vec::new();
     for (name, scene) in &scenes {
-        let mesh = &scene.input.mesh;
-        titles.push((name.clone(), format!("{name}: {} tets, {}x{}", mesh.tet_count(), scene.camera.width, scene.camera.height)));
-        rows.extend(measure_scene(name, scene, &cx)?);
+        let camera = args.scene.camera(scene.mesh().bounds())?;
+        titles.push((name.clone(), format!("{name}: {} tets, {}x{}", scene.mesh().tet_count(), camera.width, camera.height)));
+        rows.extend(measure_scene(name, scene, &camera, &cx)?);
     }
     let size_rows = if args.scenes == "all" { measure_sizes(&args, &cx)? } else { Vec::new() };
     cx.bar.finish_and_clear();
@@ -157,7 +159,7 @@ fn scenes(args: &Args) -> anyhow::Result<Vec<(String, Scene)>> {
         return Ok(vec![(name, base)]);
     }
     // The same mesh and view under a transfer function of narrow spikes (loaded once, not again).
-    let spiked = Scene { tf: tetvr::stability::cases::spikes(base.range, base.opacity_unit * 8.0, 0.02), ..base.clone() };
+    let spiked = base.with_transfer_function(tetvr::stability::cases::spikes(base.range, base.opacity_unit * 8.0, 0.02));
     let mut out = vec![(name.clone(), base), (format!("{name}, opacity spikes 2% wide"), spiked)];
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
     for (file, field, label) in [("post.vtk", "Pressure", "post.vtk"), ("kiefer/dataset.vtu", "Equivalent (von-Mises) Stress (psi)", "kiefer")] {
@@ -213,8 +215,8 @@ fn measured(cx: &Context, runs: u32, scene: (&str, usize), method: String, famil
 
 /// Every configuration on one scene: sampling rates, table sizes (CPU, and the GPU's table kinds where
 /// one is asked for), the default table with early termination, and the projection variants.
-fn measure_scene(name: &str, scene: &Scene, cx: &Context) -> anyhow::Result<Vec<Row>> {
-    let (mesh, field, tf, camera, range) = (&scene.input.mesh, scene.field.as_str(), &scene.tf, &scene.camera, scene.range);
+fn measure_scene(name: &str, scene: &Scene, camera: &Camera, cx: &Context) -> anyhow::Result<Vec<Row>> {
+    let (mesh, field, tf, range) = (scene.mesh(), scene.field.as_str(), &scene.tf, scene.range);
     let id = (name, mesh.tet_count());
     let caster = Raycaster::new(mesh, field)?;
     let longest = mesh.longest_edge();
@@ -243,7 +245,7 @@ fn measure_scene(name: &str, scene: &Scene, cx: &Context) -> anyhow::Result<Vec<
     if !matches!(cx.backend, Backend::Cpu) {
         let walk = cx.backend.walk(&caster)?;
         let gpu_cast = |table: &PreintegrationTable, kind: &str| -> anyhow::Result<Frame> {
-            let (img, s, _) = walk.render(camera, table, kind, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet)?;
+            let (img, s, _) = walk.render(&caster, camera, table, kind, RaycastSettings { early_termination: ert, ..Default::default() }, &quiet)?;
             Ok((img, s.ms, Some((s.lost_rays, s.stuck_rays))))
         };
         for (s, l) in TABLES {
@@ -300,7 +302,7 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
         let (a, b) = mesh.bounds();
         // The same box at every size, so one unit (the diagonal / 20) holds for all.
         let unit = args.scene.opacity_unit.unwrap_or((b - a).length() / 20.0);
-        let tf = super::scene::transfer_function(&args.scene.tf, (lo as f64, hi as f64), args.scene.max_opacity, unit)?;
+        let tf = tetvr::render::scene::transfer_function(&args.scene.tf, (lo as f64, hi as f64), args.scene.max_opacity, unit)?;
         let camera = tetvr::camera::Camera::framing(mesh.bounds(), args.scene.view.azimuth, args.scene.view.elevation, tetvr::camera::Projection::Perspective { fov_y_deg: args.scene.view.fov }, args.scene.view.size.0, args.scene.view.size.1);
         let caster = Raycaster::new(&mesh, "f")?;
         let quiet = |_: u64| {};
@@ -322,7 +324,7 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
         if !matches!(cx.backend, Backend::Cpu) {
             let walk = cx.backend.walk(&caster)?;
             let gpu = || {
-                let (img, s, _) = walk.render(&camera, &table, "buffer", RaycastSettings { early_termination: cx.early_termination, ..Default::default() }, &quiet)?;
+                let (img, s, _) = walk.render(&caster, &camera, &table, "buffer", RaycastSettings { early_termination: cx.early_termination, ..Default::default() }, &quiet)?;
                 Ok((img, s.ms, Some((s.lost_rays, s.stuck_rays))))
             };
             gpu()?;

@@ -1,4 +1,4 @@
-use super::backend::Backend;
+use tetvr::render::Backend;
 use super::scene::{parse_rgb, parse_table, SceneArgs};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -27,9 +27,9 @@ pub struct Args {
     /// Comma-separated methods to render, in sheet order.
     #[arg(long, value_delimiter = ',', default_value = "raycast,project,project-centroid,reference", value_parser = METHODS)]
     methods: Vec<String>,
-    #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES, help = "Where `raycast` runs: cpu, gpu or auto (see `tetvr render --help`); `raycast-gpu` always runs on the GPU")]
+    #[arg(long, default_value = "cpu", value_parser = super::choices(tetvr::render::BackendChoice::NAMES), help = "Where `raycast` runs: cpu, gpu or auto (see `tetvr render --help`); `raycast-gpu` always runs on the GPU")]
     backend: String,
-    #[arg(long, default_value = "buffer", value_parser = super::backend::GPU_TABLES, help = super::backend::GPU_TABLE_HELP)]
+    #[arg(long, default_value = "buffer", value_parser = tetvr::render::options::GPU_TABLES, help = super::render::GPU_TABLE_HELP)]
     gpu_table: String,
     /// Pre-integration table size for the fast methods.
     #[arg(long, default_value = "128x128x64", value_parser = parse_table)]
@@ -67,14 +67,15 @@ struct Row {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = args.scene.load()?;
-    let (mesh, field, camera) = (&scene.input.mesh, scene.field.as_str(), &scene.camera);
-    let table = scene.table(args.preint)?;
+    let camera = &args.scene.camera(scene.mesh().bounds())?;
+    let (mesh, field) = (scene.mesh(), scene.field.as_str());
+    let (table, _) = scene.table(args.preint)?;
     let quiet = |_: u64| {};
     let caster = Raycaster::new(mesh, field)?;
     let reference_settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
     let (reference, reference_stats) = caster.render(camera, Integrator::Exact(&scene.tf), reference_settings, &quiet);
-    let backend = Backend::open(&args.backend, None)?;
-    let gpu = if args.methods.iter().any(|m| m.ends_with("-gpu")) { Some(Backend::open("gpu", None)?) } else { None };
+    let backend = super::open_backend(&args.backend, None)?;
+    let gpu = if args.methods.iter().any(|m| m.ends_with("-gpu")) { Some(super::open_backend("gpu", None)?) } else { None };
     let fast_settings = RaycastSettings { early_termination: args.early_termination, ..Default::default() };
     let mut panels: Vec<(String, Image)> = Vec::new();
     let mut rows = Vec::new();
@@ -83,7 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "reference" => (reference.clone(), reference_stats.ms, Some(reference_stats.lost_rays), None),
             "raycast" | "raycast-gpu" => {
                 let on = if method == "raycast" { &backend } else { gpu.as_ref().expect("opened above") };
-                let (image, s, _) = on.walk(&caster)?.render(camera, &table, &args.gpu_table, fast_settings, &quiet)?;
+                let (image, s, _) = on.walk(&caster)?.render(&caster, camera, &table, &args.gpu_table, fast_settings, &quiet)?;
                 (image, s.ms, Some(s.lost_rays), None)
             }
             projection => {

@@ -1,11 +1,9 @@
 use super::{load_input, print_warnings};
-use serde::Serialize;
 use std::path::PathBuf;
-use std::time::Instant;
 use tetvr::iso::export::write_surface;
-use tetvr::iso::interval_tree::tet_intervals;
-use tetvr::iso::{extract, IntervalTree, IsoSurface};
-use tetvr::{Association, FieldSelection};
+use tetvr::iso::IsoSurface;
+use tetvr::render::{isosurface, IsoOptions, IsoStats};
+use tetvr::FieldSelection;
 
 #[derive(clap::Args)]
 #[command(after_help = "Values equal to the isovalue count as inside (f >= iso); surfaces are closed wherever they \
@@ -36,7 +34,7 @@ pub struct Args {
     index: bool,
     /// Where extraction runs: cpu (rayon), gpu (the wgpu compute shaders, the CPU's surface: same
     /// vertices in the same order, same triangles), or auto (the GPU when a hardware adapter opens).
-    #[arg(long, default_value = "cpu", value_parser = super::backend::CHOICES)]
+    #[arg(long, default_value = "cpu", value_parser = super::choices(tetvr::render::BackendChoice::NAMES))]
     backend: String,
     /// Extract this many times and report the fastest (the first run on the GPU also compiles its
     /// shaders).
@@ -46,112 +44,25 @@ pub struct Args {
     json: bool,
 }
 
-/// Isovalues from which building the interval tree pays for itself: the build costs about 1.5, 3.6
-/// and 6.4 full scans at 98k, 976k and 5M tets, and each indexed query saves 10-90% of a scan, more
-/// the fewer cells the isovalue crosses.
-const INDEX_PAYS_FROM: usize = 8;
-
-#[derive(Serialize)]
-struct Stats {
-    backend: &'static str,
-    triangles: usize,
-    vertices: usize,
-    ms: f64,
-    /// Extracted from interval-tree candidates (else by a scan of every tet).
-    indexed: bool,
-    /// Interval-tree build (not part of ms: built once per mesh and field); 0 without the tree.
-    index_ms: f64,
-    /// Tets visited, summed over the isovalues: the candidates, or every tet per isovalue.
-    candidate_tets: usize,
-    closed: bool,
-    area: f64,
-    isovalues: Vec<f32>,
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut wanted = vec![args.field.clone()];
     wanted.extend(args.colour_by.clone());
     let input = load_input(args.file.as_deref(), &FieldSelection::Names(wanted), args.steps)?;
     let mesh = &input.mesh;
     print_warnings(mesh);
-    let field = mesh.field(&args.field)?;
-    if field.association == Association::Cell {
-        anyhow::bail!("field '{}' is a cell field: isosurfaces need a point field (one value per vertex)", field.name);
-    }
-    let colour = match &args.colour_by {
-        Some(name) => {
-            let f = mesh.field(name)?;
-            if f.association == Association::Cell {
-                anyhow::bail!("--colour-by field '{name}' is a cell field: give a point field");
-            }
-            Some(f.values.as_slice())
-        }
-        None => None,
-    };
-    let cpu_only = if args.index {
-        Some("--index (the interval tree)")
-    } else if args.values.len() > tetvr::layout::MAX_GPU_ISOVALUES {
-        Some("extracting more than 256 isovalues at once")
-    } else {
-        None
-    };
-    let backend = super::backend::Backend::open(&args.backend, cpu_only)?;
-    if let Some((surface, ms, gpu_stats)) = backend.iso(mesh, &field.values, &args.values, colour, args.repeat as usize)? {
-        let visited = mesh.tet_count() * args.values.len();
-        return report(&args, mesh, &surface, Stats::of(&surface, backend.name(), ms, false, 0.0, visited, &args.values), Some(gpu_stats));
-    }
-    let indexed = args.index || args.values.len() >= INDEX_PAYS_FROM;
-    let start = Instant::now();
-    let tree = indexed.then(|| IntervalTree::build(&tet_intervals(mesh, &field.values)));
-    let index_ms = if indexed { start.elapsed().as_secs_f64() * 1e3 } else { 0.0 };
-    let start = Instant::now();
-    let candidates: Option<Vec<Vec<u32>>> = tree.map(|tree| {
-        args.values
-            .iter()
-            .map(|&v| {
-                let mut c = Vec::new();
-                tree.query(v, &mut c);
-                c
-            })
-            .collect()
-    });
-    let mut surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
-    let mut ms = start.elapsed().as_secs_f64() * 1e3;
-    for _ in 1..args.repeat {
-        let start = Instant::now();
-        surface = extract(mesh, &field.values, &args.values, candidates.as_deref(), colour);
-        ms = ms.min(start.elapsed().as_secs_f64() * 1e3);
-    }
-    let visited = candidates.as_ref().map_or(mesh.tet_count() * args.values.len(), |c| c.iter().map(Vec::len).sum());
-    report(&args, mesh, &surface, Stats::of(&surface, backend.name(), ms, indexed, index_ms, visited, &args.values), None)
-}
-
-impl Stats {
-    fn of(surface: &IsoSurface, backend: &'static str, ms: f64, indexed: bool, index_ms: f64, candidate_tets: usize, isovalues: &[f32]) -> Stats {
-        Stats {
-            backend,
-            triangles: surface.triangles.len(),
-            vertices: surface.positions.len(),
-            ms,
-            indexed,
-            index_ms,
-            candidate_tets,
-            closed: surface.is_closed(),
-            area: surface.area(),
-            isovalues: isovalues.to_vec(),
-        }
-    }
+    let options = IsoOptions { index: args.index, repeat: args.repeat, colour_by: args.colour_by.clone() };
+    // A missing or cell field is refused before a GPU is opened for it.
+    options.fields(mesh, &args.field)?;
+    let backend = super::open_backend(&args.backend, options.cpu_only(args.values.len()))?;
+    let (surface, stats) = isosurface(mesh, &args.field, &args.values, &options, &backend)?;
+    report(&args, mesh, &surface, &stats)
 }
 
 /// Write the surface and say what was done (with the GPU's own statistics next to the shared ones).
-fn report(args: &Args, mesh: &tetvr::TetMesh, surface: &IsoSurface, stats: Stats, gpu: Option<serde_json::Value>) -> anyhow::Result<()> {
+fn report(args: &Args, mesh: &tetvr::TetMesh, surface: &IsoSurface, stats: &IsoStats) -> anyhow::Result<()> {
     write_surface(&args.output, surface, mesh.origin(), args.colour_by.as_deref())?;
     if args.json {
-        let mut json = serde_json::to_value(&stats)?;
-        if let (Some(serde_json::Value::Object(extra)), serde_json::Value::Object(out)) = (gpu, &mut json) {
-            out.extend(extra);
-        }
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        println!("{}", serde_json::to_string_pretty(stats)?);
     } else {
         let how = if stats.indexed {
             format!("interval tree built in {:.1} ms, {} candidate tets", stats.index_ms, stats.candidate_tets)

@@ -1,6 +1,5 @@
 //! Subcommands, one file each.
 
-mod backend;
 mod bench;
 mod compare;
 mod devices;
@@ -18,7 +17,7 @@ mod view;
 
 use clap::{Parser, Subcommand};
 use std::path::Path;
-use std::time::Instant;
+use tetvr::render::Input;
 use tetvr::{FieldSelection, TetMesh};
 
 #[derive(Parser)]
@@ -90,14 +89,6 @@ pub fn run() -> anyhow::Result<()> {
     }
 }
 
-/// The mesh a command works on: a file, or the built-in default scene when none is given.
-#[derive(Clone)]
-pub struct Input {
-    pub label: String,
-    pub mesh: TetMesh,
-    pub load_ms: f64,
-}
-
 /// `--time` / `--step`: which dataset of a `.pvd` time series a command reads.
 #[derive(clap::Args, Clone, Copy, Default, Debug, PartialEq)]
 pub struct StepArgs {
@@ -119,13 +110,25 @@ impl StepArgs {
     }
 }
 
+/// The mesh a command works on: a file (only the fields `fields` selects), or the built-in default
+/// scene when none is given.
 pub fn load_input(file: Option<&Path>, fields: &FieldSelection, step: StepArgs) -> anyhow::Result<Input> {
-    let start = Instant::now();
-    let (label, mesh) = match file {
-        Some(path) => (path.display().to_string(), tetvr::io::load_step(path, fields, step.time_step())?),
-        None => ("built-in default scene (wavelet field on a 5-tets-per-cube grid)".to_string(), tetvr::mesh::generate::default_scene()),
-    };
-    Ok(Input { label, mesh, load_ms: start.elapsed().as_secs_f64() * 1e3 })
+    Ok(Input::load_or_default(file, fields, step.time_step())?)
+}
+
+/// Open the backend `choice` names (`cpu_only`: why the request cannot run on the GPU, if it
+/// cannot), saying on stderr which was chosen where the choice was not plain.
+pub fn open_backend(choice: &str, cpu_only: Option<&str>) -> anyhow::Result<tetvr::render::Backend> {
+    let chosen = tetvr::render::Backend::choose(tetvr::render::BackendChoice::parse(choice)?, cpu_only)?;
+    if let Some(note) = chosen.note {
+        eprintln!("tetvr: {note}");
+    }
+    Ok(chosen.backend)
+}
+
+/// A clap parser accepting exactly these names (an option's `NAMES`).
+pub fn choices(names: &'static [&'static str]) -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(names.iter().copied())
 }
 
 /// Print the load report's warnings to stderr, one line each.

@@ -206,7 +206,7 @@ impl ShownCells {
     }
 
     /// The ray caster that draws them (on the CPU, with exact segment integrals).
-    pub fn caster(&self, adjacency: tetvr::FaceAdjacency) -> anyhow::Result<Raycaster<'_>> {
+    pub fn caster(&self, adjacency: std::sync::Arc<tetvr::FaceAdjacency>) -> anyhow::Result<Raycaster<'_>> {
         Ok(Raycaster::with_adjacency(&self.mesh, "quality:shown", Some(adjacency))?)
     }
 
@@ -230,7 +230,7 @@ impl ShownCells {
 
 /// Mark the cells failing `predicate` and draw them to `output` (see `ShownCells`) from `view`'s camera.
 fn show(mesh: &TetMesh, quality: &MeshQuality, predicate: &Predicate, view: &CameraArgs, output: &Path) -> anyhow::Result<Shown> {
-    let adjacency = tetvr::FaceAdjacency::build(mesh)?;
+    let adjacency = std::sync::Arc::new(tetvr::FaceAdjacency::build(mesh)?);
     let cells = ShownCells::new(mesh, quality, predicate, &adjacency)?;
     let caster = cells.caster(adjacency)?;
     let camera = view.camera(mesh.bounds())?;

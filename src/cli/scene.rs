@@ -1,13 +1,12 @@
-//! What `render`, `compare` and `bench` share: the mesh, the field, the transfer function and the camera.
+//! What `render`, `compare` and `bench` share: the flags of the mesh, the field, the transfer function
+//! and the camera, turned into the library's `SceneOptions` and `CameraSpec`.
 
-use super::{load_input, print_warnings, Input};
+use super::print_warnings;
 use std::path::PathBuf;
-use tetvr::camera::{Camera, Projection};
+use tetvr::camera::Camera;
+use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
-use tetvr::mesh::quality::{MeshQuality, METRICS};
-use tetvr::optics::opacity_unit::chord_unit;
-use tetvr::optics::{PreintegrationTable, TransferFunction};
-use tetvr::FieldSelection;
+use tetvr::render::{CameraSpec, Compositing, Input, OpacityModel, Scale, Scene, SceneOptions};
 
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct SceneArgs {
@@ -93,176 +92,68 @@ pub struct CameraArgs {
 }
 
 impl CameraArgs {
-    /// The camera these flags describe for a mesh with these bounds: framed from --azimuth and
-    /// --elevation, or VTK's look-at where --position, --focal-point or --view-up is given; zoomed.
+    /// The library's camera description of these flags.
+    pub fn spec(&self) -> CameraSpec {
+        CameraSpec {
+            size: self.size,
+            azimuth: self.azimuth,
+            elevation: self.elevation,
+            view_angle: self.fov,
+            position: self.position,
+            focal_point: self.focal_point,
+            view_up: self.view_up,
+            zoom: self.zoom,
+            ortho: self.ortho,
+        }
+    }
+
+    /// The camera these flags describe for a mesh with these bounds (`CameraSpec::camera`).
     pub fn camera(&self, bounds: (glam::DVec3, glam::DVec3)) -> anyhow::Result<Camera> {
-        let projection = if self.ortho { Projection::Orthographic { half_height: 1.0 } } else { Projection::Perspective { fov_y_deg: self.fov } };
-        let framed = Camera::framing(bounds, self.azimuth, self.elevation, projection, self.size.0, self.size.1);
-        let camera = match (self.position, self.focal_point, self.view_up) {
-            (None, None, None) => framed,
-            (position, focal, up) => {
-                let up = up.unwrap_or(framed.up);
-                Camera::look_at(position.unwrap_or(framed.eye), focal.unwrap_or(framed.target), up, framed.projection, self.size.0, self.size.1).map_err(|e| anyhow::anyhow!(e))?
-            }
-        };
-        Ok(camera.zoomed(self.zoom))
+        Ok(self.spec().camera(bounds)?)
     }
 }
 
-/// One end of `--range`: a value or a percentile of the field's values.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RangeEnd {
-    Value(f64),
-    Percentile(f64),
-}
+pub use tetvr::render::RangeEnd;
 
 pub fn parse_range(s: &str) -> Result<(RangeEnd, RangeEnd), String> {
-    let (a, b) = s.split_once(':').ok_or("expected MIN:MAX, e.g. 0:350 or p2:p98")?;
-    let end = |t: &str| -> Result<RangeEnd, String> {
-        let t = t.trim();
-        match t.strip_prefix('p') {
-            Some(p) => p.parse::<f64>().ok().filter(|p| (0.0..=100.0).contains(p)).map(RangeEnd::Percentile).ok_or_else(|| format!("'{t}': a percentile is p0 to p100")),
-            None => t.parse::<f64>().ok().filter(|v| v.is_finite()).map(RangeEnd::Value).ok_or_else(|| format!("'{t}' is not a number or a percentile (p2)")),
-        }
-    };
-    Ok((end(a)?, end(b)?))
-}
-
-/// `--range` against `field` (already on the render's scale; `log`: values are given in the field's
-/// units and taken to log10).
-fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &tetvr::Field, log: bool) -> anyhow::Result<(f64, f64)> {
-    let (lo, hi) = field.range();
-    let Some((a, b)) = range else { return Ok((lo as f64, hi as f64)) };
-    let at = |e: RangeEnd| -> anyhow::Result<f64> {
-        match e {
-            RangeEnd::Percentile(p) => Ok(field.percentile(p).unwrap_or(0.0) as f64),
-            RangeEnd::Value(v) if log && v <= 0.0 => anyhow::bail!("--range {v}: a log scale needs positive range ends"),
-            RangeEnd::Value(v) if log => Ok(v.log10()),
-            RangeEnd::Value(v) => Ok(v),
-        }
-    };
-    let (lo, hi) = (at(a)?, at(b)?);
-    if lo > hi {
-        anyhow::bail!("--range: the minimum ({lo}) is above the maximum ({hi}){}", if log { " (log10)" } else { "" });
-    }
-    Ok((lo, hi))
-}
-
-/// A loaded scene: the mesh, which field, its range, the transfer function and the camera.
-#[derive(Clone)]
-pub struct Scene {
-    pub input: Input,
-    pub field: String,
-    /// The transfer function's span, on the render's scale (log10 of the field when `log`).
-    pub range: (f64, f64),
-    /// The field is rendered as its log10 (`--scale log`).
-    pub log: bool,
-    /// The length a transfer-function opacity refers to (world units).
-    pub opacity_unit: f64,
-    pub tf: TransferFunction,
-    pub camera: Camera,
-    /// The face adjacency, where the default opacity unit needed it: renderers take it instead of
-    /// building their own.
-    pub adjacency: Option<tetvr::FaceAdjacency>,
+    RangeEnd::parse_range(s).map_err(|e| e.to_string())
 }
 
 impl SceneArgs {
-    /// Read the file (only the field asked for) and build the scene.
-    pub fn load(&self) -> anyhow::Result<Scene> {
-        // quality:<metric> is computed from the geometry, not read.
-        let selection = match (&self.field, self.quality_metric()) {
-            (Some(_), Some(_)) => FieldSelection::None,
-            (Some(f), None) => FieldSelection::Names(vec![f.clone()]),
-            (None, _) => FieldSelection::All,
-        };
-        let input = load_input(self.file.as_deref(), &selection, self.steps)?;
+    /// The library's scene options of these flags: the volume alone (`render` adds its isosurfaces
+    /// and context).
+    pub fn options(&self) -> SceneOptions {
+        SceneOptions {
+            field: self.field.clone(),
+            tf: self.tf.clone(),
+            max_opacity: self.max_opacity,
+            opacity_unit: self.opacity_unit,
+            range: self.range,
+            compositing: if self.compositing == "display" { Compositing::Display } else { Compositing::Linear },
+            opacity_model: if self.opacity_model == "vtk" { OpacityModel::Vtk } else { OpacityModel::Slab },
+            cell_to_point: self.cell_to_point,
+            scale: if self.scale == "log" { Scale::Log } else { Scale::Linear },
+            isosurfaces: Some(Vec::new()),
+            context: Some(ContextKind::None),
+        }
+    }
+
+    /// Read the file (only the fields `options` need), or make the default scene.
+    pub fn input(&self, options: &SceneOptions) -> anyhow::Result<Input> {
+        let input = Input::load_or_default(self.file.as_deref(), &options.fields_to_read(), self.steps.time_step())?;
         print_warnings(&input.mesh);
-        self.scene_of(input, None)
+        Ok(input)
     }
 
-    fn quality_metric(&self) -> Option<&str> {
-        self.field.as_deref().and_then(|f| f.strip_prefix("quality:"))
-    }
-
-    /// The scene of a loaded `input`: the field (computed for quality:*, log10 for --scale log), its
-    /// range, the opacity unit, the transfer function and the camera. `adjacency`: the mesh's face
-    /// adjacency where the caller has it (the default opacity unit needs it; else it is built).
-    pub fn scene_of(&self, mut input: Input, adjacency: Option<tetvr::FaceAdjacency>) -> anyhow::Result<Scene> {
-        if let Some(name) = self.quality_metric() {
-            let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {
-                let names: Vec<String> = METRICS.iter().map(|m| format!("quality:{}", m.0)).collect();
-                anyhow::anyhow!("--field quality:{name}: no such metric; the quality fields are {}", names.join(", "))
-            })?;
-            input.mesh.add_field(field)?;
-        }
-        let field = match &self.field {
-            Some(f) => f.clone(),
-            None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: the mesh has no fields to render", input.label))?,
-        };
-        if self.cell_to_point {
-            let on_points = input.mesh.cell_to_point(input.mesh.field(&field)?);
-            input.mesh.add_field(on_points)?;
-        }
-        let log = self.scale == "log";
-        if log {
-            let logged = input.mesh.field(&field)?.log10()?;
-            input.mesh.add_field(logged)?;
-        }
-        let mesh = &input.mesh;
-        let range = resolve_range(self.range, mesh.field(&field)?, log)?;
-        let (opacity_unit, adjacency) = match self.opacity_unit {
-            Some(unit) => (unit, adjacency),
-            None => {
-                let adjacency = match adjacency {
-                    Some(a) => a,
-                    None => tetvr::FaceAdjacency::build(mesh)?,
-                };
-                let bounds = mesh.bounds();
-                let per_unit_one = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, 1.0)?, 1.0);
-                let unit = chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0);
-                (unit, Some(adjacency))
-            }
-        };
-        let tf = self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, opacity_unit)?, opacity_unit);
-        let tf = if self.display_space() { tf.in_display_space() } else { tf };
-        let camera = self.camera(mesh.bounds())?;
-        Ok(Scene { input, field, range, log, opacity_unit, tf, camera, adjacency })
+    /// Read the file and build the scene of these flags (the volume alone).
+    pub fn load(&self) -> anyhow::Result<Scene> {
+        let options = self.options();
+        Ok(Scene::new(self.input(&options)?, &options)?)
     }
 
     /// The camera the flags describe for a mesh with these bounds (`CameraArgs::camera`).
     pub fn camera(&self, bounds: (glam::DVec3, glam::DVec3)) -> anyhow::Result<Camera> {
         self.view.camera(bounds)
-    }
-}
-
-impl SceneArgs {
-    /// `--compositing display`: colours interpolated, blended and written as given.
-    pub fn display_space(&self) -> bool {
-        self.compositing == "display"
-    }
-
-    /// `tf` (built with opacity unit `unit`) under `--opacity-model`.
-    fn opacity_model(&self, tf: TransferFunction, unit: f64) -> TransferFunction {
-        if self.opacity_model == "vtk" {
-            tf.in_vtk_opacity_model(unit)
-        } else {
-            tf
-        }
-    }
-}
-
-impl Scene {
-    pub fn table(&self, size: TableSize) -> tetvr::Result<PreintegrationTable> {
-        PreintegrationTable::build(&self.tf, self.range, self.input.mesh.longest_edge(), size)
-    }
-}
-
-/// `--tf`: a ParaView colormap file when it ends in .json, else a preset name.
-pub fn transfer_function(spec: &str, range: (f64, f64), max_opacity: f64, unit: f64) -> tetvr::Result<TransferFunction> {
-    if spec.ends_with(".json") {
-        TransferFunction::from_paraview_json(std::path::Path::new(spec), range, max_opacity, unit)
-    } else {
-        TransferFunction::preset(spec, range, max_opacity, unit)
     }
 }
 

@@ -15,7 +15,7 @@ pub struct Args {
     out: PathBuf,
     /// Where the GPU rows run: gpu (an error if no adapter opens), auto (any adapter that opens,
     /// software drivers included: these rows measure correctness, not speed), cpu (GPU rows skipped).
-    #[arg(long, default_value = "auto", value_parser = super::backend::CHOICES)]
+    #[arg(long, default_value = "auto", value_parser = super::choices(tetvr::render::BackendChoice::NAMES))]
     backend: String,
     /// Only the cases whose name contains this.
     #[arg(long, value_name = "NAME")]

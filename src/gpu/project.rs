@@ -46,9 +46,12 @@ pub struct GpuProjectStats {
     pub gpu_table: &'static str,
 }
 
+/// A projector's mesh and field on the GPU. It draws with the CPU `Projector` it was made from (the
+/// screen vertices and an MPVO order come from there), passed again to `render`.
 pub struct GpuProjector<'a> {
     gpu: &'a GpuContext,
-    projector: &'a Projector<'a>,
+    /// The tets uploaded: a projector of another mesh is refused by `render`.
+    tet_count: usize,
     vertices: wgpu::Buffer,
     tets: wgpu::Buffer,
     cell_values: wgpu::Buffer,
@@ -77,7 +80,7 @@ pub fn shader_source(table: TableKind) -> String {
 impl<'a> GpuProjector<'a> {
     /// Upload `projector`'s mesh and field. Isosurfaces and context layers are refused: the GPU
     /// projector does not draw them yet.
-    pub fn new(gpu: &'a GpuContext, projector: &'a Projector<'a>) -> Result<GpuProjector<'a>> {
+    pub fn new(gpu: &'a GpuContext, projector: &Projector) -> Result<GpuProjector<'a>> {
         if projector.has_layers() {
             return Err(Error::Usage("GPU projection draws no isosurfaces and no --context layers yet: use --backend cpu for those, or --method raycast".into()));
         }
@@ -95,7 +98,7 @@ impl<'a> GpuProjector<'a> {
         })?;
         let out = GpuProjector {
             gpu,
-            projector,
+            tet_count: mesh.tet_count(),
             splats,
             vertices: storage(gpu, "the vertices", &vertices)?,
             tets: storage(gpu, "the tets", mesh.tets())?,
@@ -106,20 +109,23 @@ impl<'a> GpuProjector<'a> {
         Ok(GpuProjector { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
     }
 
-    /// Render one frame: screen vertices (and an MPVO order) on the CPU; a centroid order, the tile
-    /// bins, classification and drawing on the GPU.
-    pub fn render(&self, camera: &Camera, table: &GpuTable, settings: ProjectSettings) -> Result<(Image, GpuProjectStats)> {
-        let (gpu, mesh) = (self.gpu, self.projector.mesh());
+    /// Render one frame with `projector`, the one this was made from: screen vertices (and an MPVO
+    /// order) on the CPU; a centroid order, the tile bins, classification and drawing on the GPU.
+    pub fn render(&self, projector: &Projector, camera: &Camera, table: &GpuTable, settings: ProjectSettings) -> Result<(Image, GpuProjectStats)> {
+        let (gpu, mesh) = (self.gpu, projector.mesh());
+        if mesh.tet_count() != self.tet_count {
+            return Err(Error::Usage(format!("GPU projection of {} tets given a projector of {}: render with the projector it was made from", self.tet_count, mesh.tet_count())));
+        }
         let begin = Instant::now();
-        let (view, screen_vertices, project_ms) = self.projector.screen_vertices(camera);
-        let cpu_order = (self.projector.sort() == VisibilitySort::Mpvo).then(|| self.projector.order(&view, &screen_vertices));
-        let clipped: Vec<ClippedPlacement> = self.projector.clipped_placements(&screen_vertices, &view).into_iter().map(|(t, p)| clipped_placement(t, p)).collect();
+        let (view, screen_vertices, project_ms) = projector.screen_vertices(camera);
+        let cpu_order = (projector.sort() == VisibilitySort::Mpvo).then(|| projector.order(&view, &screen_vertices));
+        let clipped: Vec<ClippedPlacement> = projector.clipped_placements(&screen_vertices, &view).into_iter().map(|(t, p)| clipped_placement(t, p)).collect();
         let prepare_ms = begin.elapsed().as_secs_f64() * 1e3;
 
         let n = mesh.tet_count() as u32;
         let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
         let tiles = tiles_x * tiles_y;
-        let frame = frame(camera, mesh.origin(), table, settings, tiles_x, self.projector.field().association);
+        let frame = frame(camera, mesh.origin(), table, settings, tiles_x, projector.field().association);
         let frame_buffer = uniform(gpu, "frame", &frame);
         let screen = storage(gpu, "the screen vertices", &screen_vertices)?;
         let clipped_buffer = storage(gpu, "the clipped tets' placements", &clipped)?;
@@ -168,7 +174,7 @@ impl<'a> GpuProjector<'a> {
             encoder.copy_buffer_to_buffer(&bin_counters, 0, &back, 0, 16);
             encoder.copy_buffer_to_buffer(&position_counts, n as u64 * 4, &back, 16, 4);
             // The centroid order back to the CPU only to count its conflicts (compare and the tests ask).
-            let order_back = (sorted.is_some() && self.projector.counts_conflicts()).then(|| readback(gpu, "the centroid order", n as u64 * 4));
+            let order_back = (sorted.is_some() && projector.counts_conflicts()).then(|| readback(gpu, "the centroid order", n as u64 * 4));
             if let Some(b) = &order_back {
                 encoder.copy_buffer_to_buffer(order_buffer, 0, b, 0, n as u64 * 4);
             }
@@ -266,16 +272,16 @@ impl<'a> GpuProjector<'a> {
             }
         };
         if let Some(gpu_order) = &gpu_order {
-            order.order_conflicts = self.projector.centroid_conflicts(&view, &screen_vertices, gpu_order);
+            order.order_conflicts = projector.centroid_conflicts(&view, &screen_vertices, gpu_order);
         }
-        let host = self.projector.memory_bytes() as u64 + graph_bytes as u64 + table.bytes() + (std::mem::size_of_val(screen_vertices.as_slice()) + std::mem::size_of_val(clipped.as_slice())) as u64;
+        let host = projector.memory_bytes() as u64 + graph_bytes as u64 + table.bytes() + (std::mem::size_of_val(screen_vertices.as_slice()) + std::mem::size_of_val(clipped.as_slice())) as u64;
         let gpu_ms = match (&pass_ms, draw_gpu_ms) {
             (Some(p), Some(draw)) => Some(p.iter().sum::<f64>() + draw),
             _ => None,
         };
         let project = ProjectStats {
             ms,
-            setup_ms: self.projector.setup_ms(),
+            setup_ms: projector.setup_ms(),
             project_ms,
             order,
             draw_ms: ms - prepare_ms,

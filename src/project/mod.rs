@@ -29,6 +29,7 @@ pub use raster::Interpolation;
 use raster::{ClippedTet, Shading, Tile};
 use rayon::prelude::*;
 use screen::{ScreenTransform, ScreenVertex};
+use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(Debug, Clone, Copy)]
@@ -84,7 +85,7 @@ pub struct Projector<'a> {
     feature_edges: Option<FeatureEdges>,
     sort: VisibilitySort,
     /// With the adjacency: whether the mesh is convex (then no gap constraints are needed).
-    adjacency: Option<(FaceAdjacency, bool)>,
+    adjacency: Option<(Arc<FaceAdjacency>, bool)>,
     setup_ms: f64,
 }
 
@@ -119,8 +120,8 @@ pub(crate) struct Prepared {
     pub project_ms: f64,
 }
 
-fn adjacency_and_convexity(mesh: &TetMesh) -> Result<(FaceAdjacency, bool)> {
-    let adjacency = FaceAdjacency::build(mesh)?;
+fn adjacency_and_convexity(mesh: &TetMesh) -> Result<(Arc<FaceAdjacency>, bool)> {
+    let adjacency = Arc::new(FaceAdjacency::build(mesh)?);
     let convex = crate::mesh::convexity::is_convex(mesh, &adjacency);
     Ok((adjacency, convex))
 }
@@ -133,7 +134,7 @@ impl<'a> Projector<'a> {
 
     /// The same, taking the mesh's face adjacency where the caller has already built it (kept for a
     /// centroid sort too, which then counts its order conflicts).
-    pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, sort: VisibilitySort, adjacency: Option<FaceAdjacency>) -> Result<Projector<'a>> {
+    pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, sort: VisibilitySort, adjacency: Option<Arc<FaceAdjacency>>) -> Result<Projector<'a>> {
         if mesh.tet_count() >= CLIPPED as usize {
             return Err(crate::Error::Usage(format!("{} tets: projection handles at most 2^31 - 1", mesh.tet_count())));
         }
@@ -205,8 +206,9 @@ impl<'a> Projector<'a> {
         }
     }
 
-    /// Render; `progress` is told how many pixels each finished tile holds.
-    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: ProjectSettings, progress: &(dyn Fn(u64) + Sync)) -> (Image, ProjectStats) {
+    /// Render; `progress` is told how many pixels each finished tile holds. Tiles started after
+    /// `progress` cancels stay empty (the caller then discards the picture).
+    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: ProjectSettings, progress: &dyn crate::progress::Progress) -> (Image, ProjectStats) {
         let start = Instant::now();
         let Prepared { view, screen, order, mut order_stats, graph_bytes, project_ms } = self.prepare(camera);
 
@@ -224,12 +226,15 @@ impl<'a> Projector<'a> {
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
                 let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO };
                 let mut counts = [0u64; 5];
+                if progress.cancelled() {
+                    return (index, pixels, counts);
+                }
                 for bins in &binned.chunks {
                     for &entry in &bins[index as usize] {
                         self.draw(entry, &screen, &view, &mut tile, &shading, context.as_ref(), index, tiles_x, &mut counts);
                     }
                 }
-                progress((width * height) as u64);
+                progress.advance((width * height) as u64);
                 (index, pixels, counts)
             })
             .collect();

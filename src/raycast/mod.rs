@@ -19,6 +19,7 @@ use crate::Result;
 use bvh::BoundaryBvh;
 use plucker::RayFrame;
 use rayon::prelude::*;
+use std::sync::Arc;
 use std::time::Instant;
 pub use traverse::{Integrator, IsoLayer};
 pub use traverse::Start;
@@ -57,7 +58,7 @@ pub struct RenderStats {
 pub struct Raycaster<'a> {
     mesh: &'a TetMesh,
     field: &'a crate::Field,
-    adjacency: FaceAdjacency,
+    adjacency: Arc<FaceAdjacency>,
     bvh: BoundaryBvh,
     convex: Option<ConvexBoundary>,
     isos: Vec<IsoLayer>,
@@ -89,12 +90,12 @@ impl<'a> Raycaster<'a> {
 
     /// The same, taking the mesh's face adjacency where the caller has already built it (`render`
     /// builds it for the default opacity unit).
-    pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, adjacency: Option<FaceAdjacency>) -> Result<Raycaster<'a>> {
+    pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, adjacency: Option<Arc<FaceAdjacency>>) -> Result<Raycaster<'a>> {
         let start = Instant::now();
         let field = mesh.field(field_name)?;
         let adjacency = match adjacency {
             Some(a) => a,
-            None => FaceAdjacency::build(mesh)?,
+            None => Arc::new(FaceAdjacency::build(mesh)?),
         };
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
@@ -153,8 +154,9 @@ impl<'a> Raycaster<'a> {
             + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
     }
 
-    /// Render; `progress` is told how many rays each finished tile cast.
-    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &(dyn Fn(u64) + Sync)) -> (Image, RenderStats) {
+    /// Render; `progress` is told how many rays each finished tile cast. Tiles started after
+    /// `progress` cancels stay empty (the caller then discards the picture).
+    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (Image, RenderStats) {
         let start = Instant::now();
         let origin = self.mesh.origin();
         let (lo, hi) = self.mesh.bounds();
@@ -178,6 +180,10 @@ impl<'a> Raycaster<'a> {
                 let (x1, y1) = ((x0 + TILE).min(camera.width), (y0 + TILE).min(camera.height));
                 let mut pixels = Vec::with_capacity((TILE * TILE) as usize);
                 let mut counts = [0u64; 4];
+                if progress.cancelled() {
+                    pixels.resize(((x1 - x0) * (y1 - y0)) as usize, [0.0; 4]);
+                    return (tile, pixels, counts);
+                }
                 let mut hint = NO_HINT;
                 for y in y0..y1 {
                     for x in x0..x1 {
@@ -191,7 +197,7 @@ impl<'a> Raycaster<'a> {
                         counts[3] += r.stuck as u64;
                     }
                 }
-                progress(counts[0]);
+                progress.advance(counts[0]);
                 (tile, pixels, counts)
             })
             .collect();

@@ -397,7 +397,7 @@ fn gpu_project(env: &Env, scene: &Scene, table: &PreintegrationTable) -> Option<
     let run = || {
         let projector = Projector::new(&scene.mesh, &scene.field, VisibilitySort::Mpvo)?;
         let settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 };
-        let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&scene.camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
+        let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&projector, &scene.camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
         Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.project.ms), lost: None, stuck: None, conflicts: s.project.order.order_conflicts, cycle_breaks: Some(s.project.order.cycle_breaks) })
     };
     Some(run())

@@ -87,10 +87,10 @@ pub fn flags(args: &render::Args) -> Vec<String> {
         push("background", args.background.map(|c| linear_to_srgb(c as f64).to_string()).join(","));
     }
     for iso in &args.isos {
-        push("iso", render::iso_flag(iso));
+        push("iso", tetvr::render::scene::iso_spec(iso));
     }
     if let Some(c) = args.context {
-        push("context", render::context_flag(c).to_string());
+        push("context", tetvr::render::scene::context_name(c).to_string());
     }
     if args.output != d.output {
         push("output", args.output.display().to_string());

@@ -74,9 +74,10 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     // Every field, so the window can switch between them.
     let input = super::load_input(render.scene.file.as_deref(), &FieldSelection::All, render.scene.steps)?;
     super::print_warnings(&input.mesh);
-    let first = render.scene.scene_of(input.clone(), None)?;
+    let first = tetvr::render::Scene::new(input.clone(), &render.scene_options())?;
     // The built-in scene's isosurfaces, written out so they can be dragged.
-    render.isos = render.isosurfaces(first.range);
+    render.isos = first.isosurfaces.clone();
+    let camera = render.scene.camera(input.mesh.bounds())?;
     let quality = tetvr::mesh::quality::MeshQuality::compute(&input.mesh);
     let metrics = tetvr::mesh::quality::METRICS.iter().filter_map(|m| quality.field(m.0));
     let fields = input
@@ -90,11 +91,11 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
             state::FieldInfo { name: f.name.clone(), range: (lo as f64, hi as f64), point: f.association == tetvr::Association::Point }
         })
         .collect();
-    let view = state::View::new(render, input.mesh.bounds(), &first.camera, fields);
+    let view = state::View::new(render, input.mesh.bounds(), &camera, fields);
     let label = input.label.clone();
     let event_loop = winit::event_loop::EventLoop::new().map_err(|e| anyhow::anyhow!("cannot open a window ({e}): use `tetvr render` to render to a file"))?;
     let proxy = event_loop.create_proxy();
-    let (requests, replies, renderer) = worker::spawn(input, first.adjacency, move || {
+    let (requests, replies, renderer) = worker::spawn(input, first.adjacency.clone(), move || {
         let _ = proxy.send_event(());
     })?;
     window::run(window::App::new(view, label, requests, replies, actions), event_loop, renderer)

@@ -1,4 +1,4 @@
-//! The render thread. Frames are made by `render`'s own pipeline (`render::with_renderer`, then the
+//! The render thread. Frames are made by the library's pipeline (`tetvr::render::Renderer`, then the
 //! legend and the 8-bit encoding a PNG gets), so a screenshot is the file `tetvr render` writes for the
 //! printed flags. Between frames it rebuilds only what a change needs: a camera or size change renders
 //! at once; a method, backend, isosurface or context change rebuilds the renderer (and re-uploads the
@@ -6,18 +6,17 @@
 //! once and the GPU device opened once. Requests that arrive while a frame renders are merged: only the
 //! newest is rendered.
 
-use crate::cli::backend::Backend;
 use crate::cli::quality::{self, Predicate, ShownCells};
-use crate::cli::render::{self, RenderFn};
-use crate::cli::scene::{Scene, SceneArgs};
-use crate::cli::Input;
+use crate::cli::render;
+use crate::cli::scene::SceneArgs;
 use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
 use std::time::Instant;
 use tetvr::camera::Camera;
 use tetvr::image::Image;
-use tetvr::optics::preintegration::TableSize;
-use tetvr::optics::PreintegrationTable;
 use tetvr::mesh::quality::MeshQuality;
+use tetvr::progress::Quiet;
+use tetvr::render::{Backend, Input, Integration, Method, Renderer, Scene};
 use tetvr::FaceAdjacency;
 
 pub struct Request {
@@ -66,7 +65,7 @@ pub enum Reply {
 
 /// Start the thread on `input` (and its face adjacency, where the caller has built it); `wake` is
 /// called after each reply (the window's event loop sleeps until then). It ends when the request sender is dropped, after the frame it is rendering.
-pub fn spawn(input: Input, adjacency: Option<FaceAdjacency>, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
+pub fn spawn(input: Input, adjacency: Option<Arc<FaceAdjacency>>, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
     let (requests, inbox) = std::sync::mpsc::channel();
     let (outbox, replies) = std::sync::mpsc::channel();
     let worker = Worker { input, adjacency, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
@@ -76,7 +75,7 @@ pub fn spawn(input: Input, adjacency: Option<FaceAdjacency>, wake: impl Fn() + S
 
 struct Worker {
     input: Input,
-    adjacency: Option<FaceAdjacency>,
+    adjacency: Option<Arc<FaceAdjacency>>,
     inbox: Receiver<Request>,
     outbox: Sender<Reply>,
     wake: Box<dyn Fn() + Send>,
@@ -87,7 +86,6 @@ struct Worker {
 /// What the next request needs rebuilt.
 enum Next {
     Scene(Request),
-    Renderer(Request),
     Closed,
 }
 
@@ -117,7 +115,7 @@ impl Worker {
                 Err(e) => Err(e),
             };
             request = match next {
-                Ok(Next::Scene(r) | Next::Renderer(r)) => r,
+                Ok(Next::Scene(r)) => r,
                 Ok(Next::Closed) => return,
                 Err(e) => {
                     self.reply(Reply::Failed { revision, message: format!("{e:#}") });
@@ -149,94 +147,76 @@ impl Worker {
         }
     }
 
-    fn adjacency(&mut self) -> anyhow::Result<FaceAdjacency> {
+    fn adjacency(&mut self) -> anyhow::Result<Arc<FaceAdjacency>> {
         if self.adjacency.is_none() {
-            self.adjacency = Some(FaceAdjacency::build(&self.input.mesh)?);
+            self.adjacency = Some(Arc::new(FaceAdjacency::build(&self.input.mesh)?));
         }
         Ok(self.adjacency.clone().expect("built above"))
     }
 
-    fn backend(&mut self, args: &render::Args) -> anyhow::Result<usize> {
-        let why = render::cpu_only(args);
+    fn backend(&mut self, args: &render::Args, scene: &Scene) -> anyhow::Result<usize> {
+        let why = args.options().cpu_only(scene.has_layers());
         if let Some(i) = self.backends.iter().position(|(c, w, _)| *c == args.backend && *w == why) {
             return Ok(i);
         }
-        self.backends.push((args.backend.clone(), why, Backend::open(&args.backend, why)?));
+        self.backends.push((args.backend.clone(), why, crate::cli::open_backend(&args.backend, why)?));
         Ok(self.backends.len() - 1)
     }
 
-    /// Build the scene `request` asks for and serve frames until a request needs another.
-    fn scene(&mut self, mut request: Request, adjacency: FaceAdjacency) -> anyhow::Result<Next> {
-        let scene = request.args.scene.scene_of(self.input.clone(), Some(adjacency.clone()))?;
+    /// Build the scene `request` asks for and serve frames until a request needs another. A
+    /// renderer change (method, backend, isosurfaces, context) keeps the scene and its tables.
+    fn scene(&mut self, mut request: Request, adjacency: Arc<FaceAdjacency>) -> anyhow::Result<Next> {
+        let base = Scene::with_adjacency(self.input.clone(), &request.args.scene.options(), Some(adjacency))?;
         let key = scene_key(&request.args.scene);
-        // The table depends on the scene and --preint alone: a renderer change keeps it.
-        let mut tables: Option<(TableSize, PreintegrationTable, f64)> = None;
-        loop {
-            let backend = self.backend(&request.args)?;
-            let built = request.args.clone();
-            let backend = &self.backends[backend].2;
-            if tables.as_ref().is_none_or(|t| t.0 != built.preint) {
-                if let (Some(table), ms) = render::table_for(&built, &scene)? {
-                    tables = Some((built.preint, table, ms));
+        'renderer: loop {
+            let scene = base.with_layers(request.args.scene_options().isosurfaces, request.args.context);
+            let backend = self.backend(&request.args, &scene)?;
+            let renderer = Renderer::new(&scene, &request.args.options(), &self.backends[backend].2)?;
+            loop {
+                if let Err(e) = self.frame(&renderer, &scene, &request) {
+                    self.reply(Reply::Failed { revision: request.revision, message: format!("{e:#}") });
                 }
-            }
-            let (table, table_ms) = match &tables {
-                Some((_, table, ms)) => (Some(table), *ms),
-                None => (None, 0.0),
-            };
-            let next = render::with_renderer(&built, &scene, table, Some(adjacency.clone()), backend, |render| {
-                let mut request = request;
-                loop {
-                    if let Err(e) = self.frame(render, &scene, backend, &request, table_ms, &adjacency) {
-                        self.reply(Reply::Failed { revision: request.revision, message: format!("{e:#}") });
-                    }
-                    let Some(next) = self.next() else { return Ok(Next::Closed) };
-                    if next.quality.is_some() || scene_key(&next.args.scene) != key {
-                        return Ok(Next::Scene(next));
-                    }
-                    if renderer_key(&next.args) != renderer_key(&request.args) {
-                        return Ok(Next::Renderer(next));
-                    }
-                    request = next;
+                let Some(next) = self.next() else { return Ok(Next::Closed) };
+                if next.quality.is_some() || scene_key(&next.args.scene) != key {
+                    return Ok(Next::Scene(next));
                 }
-            })?;
-            match next {
-                Next::Renderer(r) => request = r,
-                other => return Ok(other),
+                let rebuild = renderer_key(&next.args) != renderer_key(&request.args);
+                request = next;
+                if rebuild {
+                    continue 'renderer;
+                }
             }
         }
     }
 
     /// Render `request`'s view, measure and save it where asked, and send it to the window.
-    fn frame(&self, render: &RenderFn, scene: &Scene, backend: &Backend, request: &Request, table_ms: f64, adjacency: &FaceAdjacency) -> anyhow::Result<()> {
+    fn frame(&self, renderer: &Renderer, scene: &Scene, request: &Request) -> anyhow::Result<()> {
         let start = Instant::now();
         let args = &request.args;
         let scale = request.scale.max(1);
-        let (camera, rendered) = frame_cameras(&args.scene, scene.input.mesh.bounds(), scale)?;
-        let frame = render(&rendered, &|_| {})?;
-        let measured = if request.measure && scale == 1 { Some(measure(args, scene, &camera, &frame.image, adjacency)?) } else { None };
+        let (camera, rendered) = frame_cameras(&args.scene, scene.mesh().bounds(), scale)?;
+        let frame = renderer.render(&rendered, &Quiet)?;
+        let measured = if request.measure && scale == 1 { Some(measure(args, scene, &camera, &frame.image)?) } else { None };
         let mut image = frame.image.enlarged(camera.width, camera.height);
-        if !args.no_legend {
-            render::draw_legend(&mut image, args, scene);
-        }
+        frame.draw_legend(&mut image);
         let (summary, lost_rays) = (frame.summary.clone(), frame.lost_rays);
+        let (background, srgb) = frame.output_style();
         let saved = if request.screenshot && scale == 1 {
-            render::save(args, scene, &camera, backend, frame, table_ms)?;
+            render::save(args, frame)?;
             Some(format!("wrote {}", args.output.display()))
         } else {
             None
         };
-        let range = if scene.log { (10f64.powf(scene.range.0), 10f64.powf(scene.range.1)) } else { scene.range };
-        let rgba = rgba8(&image, args.background(), !args.scene.display_space());
+        let rgba = rgba8(&image, background, srgb);
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        let shown = Shown { revision: request.revision, scale, width: camera.width, height: camera.height, rgba, ms, summary, lost_rays, range, measured, saved };
+        let shown = Shown { revision: request.revision, scale, width: camera.width, height: camera.height, rgba, ms, summary, lost_rays, range: scene.range_in_field_units(), measured, saved };
         self.reply(Reply::Shown(Box::new(shown)));
         Ok(())
     }
 
     /// Quality mode: the cells failing the test, drawn as `tetvr quality --show` draws them, from the
     /// window's camera, until a request leaves the mode or changes the test.
-    fn quality(&mut self, request: Request, adjacency: FaceAdjacency) -> anyhow::Result<Next> {
+    fn quality(&mut self, request: Request, adjacency: Arc<FaceAdjacency>) -> anyhow::Result<Next> {
         let predicate = request.quality.clone().expect("asked for quality mode");
         let mesh = &self.input.mesh;
         let quality = MeshQuality::compute(mesh);
@@ -291,11 +271,11 @@ fn frame_cameras(scene: &SceneArgs, bounds: (glam::DVec3, glam::DVec3), scale: u
 }
 
 /// The frame against the f64 reference of the same view (the CPU's exact segment integrals).
-fn measure(args: &render::Args, scene: &Scene, camera: &Camera, image: &Image, adjacency: &FaceAdjacency) -> anyhow::Result<Measured> {
+fn measure(args: &render::Args, scene: &Scene, camera: &Camera, image: &Image) -> anyhow::Result<Measured> {
     let start = Instant::now();
-    let mut reference = args.clone();
-    (reference.reference, reference.samples, reference.method, reference.backend) = (true, None, "raycast".into(), "cpu".into());
-    let truth = render::with_renderer(&reference, scene, None, Some(adjacency.clone()), &Backend::Cpu, |render| render(camera, &|_| {}))?;
+    let mut reference = args.options();
+    (reference.integration, reference.method, reference.frames) = (Integration::Reference, Method::Raycast, 1);
+    let truth = Renderer::new(scene, &reference, &Backend::Cpu)?.render(camera, &Quiet)?;
     let diff = image.diff(&truth.image)?;
     Ok(Measured { rmse: diff.rmse, max_abs: diff.max_abs, reference_ms: start.elapsed().as_secs_f64() * 1e3 })
 }

@@ -1,0 +1,350 @@
+//! A renderer: what one scene and one set of options render with (the ray caster or the projector
+//! with its layers, the mesh on the GPU, the table), built once and asked for any number of cameras.
+//! Each frame comes with its statistics, the keys `tetvr render --stats` writes.
+
+use super::backend::{json, Backend, Projection, Walk};
+use super::options::{Integration, Method, RenderOptions};
+use super::scene::Scene;
+use crate::camera::{Camera, Projection as CameraProjection};
+use crate::image::Image;
+use crate::legend::Legend;
+use crate::optics::context::ContextKind;
+use crate::optics::transfer_function::linear_to_srgb;
+use crate::optics::{PreintegrationTable, TransferFunction};
+use crate::progress::Progress;
+use crate::project::{ProjectSettings, ProjectStats, Projector, VisibilitySort};
+use crate::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
+use crate::{Error, Result};
+use serde::Serialize;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The view in VTK's terms, to reproduce it there.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CameraStats {
+    pub position: [f64; 3],
+    pub focal_point: [f64; 3],
+    pub view_up: [f64; 3],
+    /// Vertical view angle in degrees (perspective).
+    pub view_angle: Option<f64>,
+    /// Half the view's height in world units (orthographic).
+    pub parallel_scale: Option<f64>,
+}
+
+impl CameraStats {
+    pub fn of(c: &Camera) -> CameraStats {
+        let (view_angle, parallel_scale) = match c.projection {
+            CameraProjection::Perspective { fov_y_deg } => (Some(fov_y_deg), None),
+            CameraProjection::Orthographic { half_height } => (None, Some(half_height)),
+        };
+        CameraStats { position: c.eye.to_array(), focal_point: c.target.to_array(), view_up: c.basis().2.to_array(), view_angle, parallel_scale }
+    }
+}
+
+/// A frame's statistics: what was rendered, how, and what the method measured (`render`: time, rays
+/// or fragments, lost rays, bytes per tet, and on the GPU its own timings).
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameStats {
+    pub file: String,
+    pub field: String,
+    pub method: &'static str,
+    pub backend: &'static str,
+    pub integrator: String,
+    /// The field range the transfer function spans (log10 of the field on a log scale).
+    pub range: (f64, f64),
+    pub scale: &'static str,
+    pub compositing: &'static str,
+    pub opacity_model: &'static str,
+    /// What the context drew: none, surface or outline.
+    pub context: ContextKind,
+    pub opacity_unit: f64,
+    pub camera: CameraStats,
+    /// The legend drawn into a PNG: the title and the tick labels, bottom to top (set by `Frame::save`).
+    pub legend: Option<Legend>,
+    pub width: u32,
+    pub height: u32,
+    pub tets: usize,
+    /// The method's own statistics (`RenderStats`, `ProjectStats`, or their GPU versions), with
+    /// `median_ms` and `frames` when several frames were timed.
+    #[serde(flatten)]
+    pub render: serde_json::Value,
+    pub table_ms: f64,
+    pub load_ms: f64,
+}
+
+/// How a frame is written: over which background, in which space, with which legend.
+#[derive(Debug, Clone)]
+struct Output {
+    /// As the compositing space has it.
+    background: [f32; 3],
+    srgb: bool,
+    /// The legend, with what it draws the colour bar from; None without one.
+    legend: Option<(Legend, TransferFunction, f64)>,
+}
+
+/// One rendered frame.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Linear premultiplied RGBA (display values with display compositing), without the legend.
+    pub image: Image,
+    /// One line on what the render did: time, speed, lost rays or the order's anomalies.
+    pub summary: String,
+    pub stats: FrameStats,
+    /// Milliseconds the frame took (the fastest of several frames).
+    pub ms: f64,
+    /// Rays whose walk lost its way (ray casting; 0 unless something is wrong).
+    pub lost_rays: Option<u64>,
+    output: Output,
+}
+
+impl Frame {
+    /// Write the frame as `tetvr render` does: a `.png` in 8-bit sRGB over the background, with the
+    /// legend (unless the options said none, or the image is too small for one); an `.exr` as
+    /// linear float RGBA. A PNG's legend is recorded in `stats.legend`.
+    pub fn save(&mut self, path: &Path) -> Result<()> {
+        let png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        let mut image = self.image.clone();
+        self.stats.legend = if png { self.draw_legend(&mut image) } else { None };
+        image.save_encoded(path, self.output.background, self.output.srgb)
+    }
+
+    /// Draw this frame's legend into `image` (the frame's picture, or an enlarged copy of it); the
+    /// legend drawn, or None without one or where the image is too small.
+    pub fn draw_legend(&self, image: &mut Image) -> Option<Legend> {
+        let (legend, tf, unit) = self.output.legend.as_ref()?;
+        legend.draw(image, tf, *unit, self.output.background).then(|| legend.clone())
+    }
+
+    /// The picture as 8-bit RGBA over the background (sRGB-encoded unless display compositing),
+    /// with the legend where `legend`: what a PNG holds.
+    pub fn rgba8(&self, legend: bool) -> Vec<u8> {
+        let mut image = self.image.clone();
+        if legend {
+            self.draw_legend(&mut image);
+        }
+        image.to_rgb8(self.output.background, self.output.srgb).into_iter().flat_map(|[r, g, b]| [r, g, b, 255]).collect()
+    }
+
+    /// The PNG `save` writes, as bytes (for a notebook's inline picture).
+    pub fn png(&self) -> Result<Vec<u8>> {
+        let mut image = self.image.clone();
+        self.draw_legend(&mut image);
+        let rgb = image.to_rgb8(self.output.background, self.output.srgb).into_iter().flatten().collect();
+        let out = ::image::RgbImage::from_raw(image.width, image.height, rgb).expect("pixel count matches");
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        out.write_to(&mut bytes, ::image::ImageFormat::Png).map_err(|e| Error::Usage(format!("cannot encode PNG: {e}")))?;
+        Ok(bytes.into_inner())
+    }
+
+    /// The background the frame composites over in 8-bit output, and whether that output is
+    /// sRGB-encoded.
+    pub fn output_style(&self) -> ([f32; 3], bool) {
+        (self.output.background, self.output.srgb)
+    }
+}
+
+/// What draws the frames: a ray caster or a projector, on the CPU or with its mesh on the GPU.
+enum Engine<'a> {
+    Raycast { caster: Raycaster<'a>, walk: Walk<'a>, settings: RaycastSettings },
+    Project { projector: Projector<'a>, projection: Projection<'a>, settings: ProjectSettings },
+}
+
+/// A scene ready to render with one set of options on one backend.
+///
+/// ```
+/// use tetvr::mesh::generate::{structured_grid, GridSplit};
+/// use tetvr::render::{Backend, Input, RenderOptions, Renderer, Scene, SceneOptions};
+/// let mesh = structured_grid([6, 6, 6], GridSplit::Five, |p| (p.x * p.y + p.z) as f32);
+/// let scene = Scene::new(Input::from_mesh(mesh, "grid"), &SceneOptions::default())?;
+/// let mut options = RenderOptions::default();
+/// options.camera.size = (32, 32);
+/// let backend = Backend::Cpu;
+/// let renderer = Renderer::new(&scene, &options, &backend)?;
+/// let frame = renderer.render(&renderer.camera()?, &tetvr::progress::Quiet)?;
+/// assert_eq!((frame.image.width, frame.image.height), (32, 32));
+/// assert_eq!(frame.lost_rays, Some(0));
+/// # Ok::<(), tetvr::Error>(())
+/// ```
+pub struct Renderer<'a> {
+    scene: &'a Scene,
+    options: RenderOptions,
+    backend: &'a Backend,
+    engine: Engine<'a>,
+    table: Option<(Arc<PreintegrationTable>, f64)>,
+}
+
+impl<'a> Renderer<'a> {
+    /// Build what `options` render `scene` with on `backend`: refused by name where the backend
+    /// cannot run them (`RenderOptions::cpu_only`) or a value is out of range.
+    pub fn new(scene: &'a Scene, options: &RenderOptions, backend: &'a Backend) -> Result<Renderer<'a>> {
+        options.check()?;
+        if let (Backend::Gpu(_), Some(why)) = (backend, options.cpu_only(scene.has_layers())) {
+            return Err(Error::Usage(format!("--backend gpu: {why} runs on the CPU only; use --backend cpu or auto")));
+        }
+        let (mesh, field) = (scene.mesh(), scene.field.as_str());
+        let table = match options.integration {
+            Integration::Table(size) => Some(scene.table(size)?),
+            _ => None,
+        };
+        let early_termination = if options.integration == Integration::Reference { 1.0 } else { options.early_termination };
+        let mut isos = scene.isosurfaces.clone();
+        // In display space the colours stay as given, the background too (both were decoded from sRGB).
+        if scene.display_space() {
+            for iso in &mut isos {
+                iso.color = iso.color.map(linear_to_srgb);
+            }
+        }
+        let engine = match options.method {
+            Method::Project => {
+                let projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_context(scene.context)?;
+                let projection = if table.is_some() { backend.projection(&projector)? } else { Projection::Cpu };
+                Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination } }
+            }
+            Method::Raycast => {
+                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_context(scene.context);
+                let walk = if table.is_some() { backend.walk(&caster)? } else { Walk::Cpu };
+                Engine::Raycast { caster, walk, settings: RaycastSettings { early_termination, ..Default::default() } }
+            }
+        };
+        Ok(Renderer { scene, options: options.clone(), backend, engine, table })
+    }
+
+    /// The camera the options describe for this scene's mesh.
+    pub fn camera(&self) -> Result<Camera> {
+        self.options.camera.camera(self.scene.mesh().bounds())
+    }
+
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// Render one frame for `camera`, or with `options.frames` above 1, that many after a warm-up,
+    /// keeping the fastest (its statistics add `median_ms` and `frames`). `Error::Cancelled` once
+    /// `progress` cancels.
+    pub fn render(&self, camera: &Camera, progress: &dyn Progress) -> Result<Frame> {
+        let frames = self.options.frames;
+        if frames == 1 {
+            return self.frame(camera, progress);
+        }
+        self.frame(camera, &Silent(progress))?;
+        let mut runs = Vec::new();
+        for _ in 0..frames {
+            runs.push(self.frame(camera, &Silent(progress))?);
+        }
+        let mut ms: Vec<f64> = runs.iter().map(|r| r.ms).collect();
+        ms.sort_by(f64::total_cmp);
+        let median = ms[ms.len() / 2];
+        let mut fastest = runs.into_iter().min_by(|a, b| a.ms.total_cmp(&b.ms)).expect("at least one frame");
+        fastest.stats.render["median_ms"] = median.into();
+        fastest.stats.render["frames"] = frames.into();
+        Ok(fastest)
+    }
+
+    /// One frame.
+    fn frame(&self, camera: &Camera, progress: &dyn Progress) -> Result<Frame> {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        let scene = self.scene;
+        let on = self.backend.name().to_uppercase();
+        let integrator = match (self.options.integration, &self.table) {
+            (Integration::Reference, _) => Integrator::Exact(&scene.tf),
+            (Integration::Samples(n), _) => Integrator::Samples { n, tf: &scene.tf },
+            (Integration::Table(_), Some((table, _))) => Integrator::Table(table),
+            (Integration::Table(_), None) => unreachable!("Renderer::new builds the table"),
+        };
+        let (image, summary, render, ms, lost_rays) = match &self.engine {
+            Engine::Raycast { caster, walk, settings } => {
+                let (image, stats, json) = match integrator {
+                    Integrator::Table(table) => walk.render(caster, camera, table, &self.options.gpu_table, *settings, progress)?,
+                    _ => {
+                        let (image, stats) = caster.render(camera, integrator, *settings, progress);
+                        let json = json(&stats);
+                        (image, stats, json)
+                    }
+                };
+                (image, raycast_summary(&stats, &on), json, stats.ms, Some(stats.lost_rays))
+            }
+            Engine::Project { projector, projection, settings } => {
+                let (image, stats, json) = match integrator {
+                    Integrator::Table(table) => projection.render(projector, camera, table, &self.options.gpu_table, *settings, progress)?,
+                    _ => {
+                        let (image, stats) = projector.render(camera, integrator, *settings, progress);
+                        let json = json(&stats);
+                        (image, stats, json)
+                    }
+                };
+                (image, format!("{} on the {on}", project_summary(&stats, self.options.sort)), json, stats.ms, None)
+            }
+        };
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        Ok(Frame { image, summary, stats: self.stats(camera, render), ms, lost_rays, output: self.output() })
+    }
+
+    fn stats(&self, camera: &Camera, render: serde_json::Value) -> FrameStats {
+        let (scene, options) = (self.scene, &self.options);
+        FrameStats {
+            file: scene.input.label.clone(),
+            field: scene.field.clone(),
+            method: options.method.name(),
+            backend: self.backend.name(),
+            integrator: options.integration.name(),
+            range: scene.range,
+            scale: scene.options.scale.name(),
+            compositing: scene.options.compositing.name(),
+            opacity_model: scene.options.opacity_model.name(),
+            context: scene.context,
+            opacity_unit: scene.opacity_unit,
+            camera: CameraStats::of(camera),
+            legend: None,
+            width: camera.width,
+            height: camera.height,
+            tets: scene.mesh().tet_count(),
+            render,
+            table_ms: self.table.as_ref().map_or(0.0, |t| t.1),
+            load_ms: scene.input.load_ms,
+        }
+    }
+
+    fn output(&self) -> Output {
+        let scene = self.scene;
+        let legend = self.options.legend.then(|| (scene.legend(), scene.tf.clone(), scene.opacity_unit));
+        Output { background: scene.background(self.options.background), srgb: !scene.display_space(), legend }
+    }
+}
+
+/// `progress`'s cancellation without its reports (timed frames after the first report nothing).
+struct Silent<'p>(&'p dyn Progress);
+
+impl Progress for Silent<'_> {
+    fn advance(&self, _: u64) {}
+    fn cancelled(&self) -> bool {
+        self.0.cancelled()
+    }
+}
+
+fn raycast_summary(stats: &RenderStats, on: &str) -> String {
+    format!("{:.1} ms on the {on} ({:.1} M tet steps/s), {} lost, {} stuck rays", stats.ms, stats.million_steps_per_s, stats.lost_rays, stats.stuck_rays)
+}
+
+/// One line on what a projection did: time, order, anomalies.
+pub fn project_summary(stats: &ProjectStats, sort: VisibilitySort) -> String {
+    let o = &stats.order;
+    let sort = if sort == VisibilitySort::Centroid { "centroid" } else { "mpvo" };
+    let mut line = format!("{:.1} ms ({:.2} M tets/s; {sort} sort {:.1} ms), {} fragments", stats.ms, stats.million_tets_per_s, o.sort_ms, stats.fragments);
+    if o.gap_constraints > 0 {
+        line += &format!(", {} gap constraints (non-convex)", o.gap_constraints);
+    }
+    if o.cycle_breaks > 0 {
+        line += &format!(", {} cells in visibility cycles, {} cycle breaks", o.cycle_cells, o.cycle_breaks);
+    }
+    if let Some(c) = o.order_conflicts.filter(|&c| c > 0) {
+        line += &format!(", {c} order conflicts");
+    }
+    if stats.clipped_tets > 0 {
+        line += &format!(", {} tets clipped at the near plane", stats.clipped_tets);
+    }
+    line
+}
