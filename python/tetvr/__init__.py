@@ -32,7 +32,9 @@ VTK_TETRA = 10
 
 
 def _warn(note: Optional[str]) -> None:
-    if note:
+    """A backend that fell back to the CPU says why, once per call site (``Image.note`` keeps
+    every choice's line)."""
+    if note and note.startswith("backend cpu"):
         import warnings
 
         warnings.warn(f"tetvr: {note}", RuntimeWarning, stacklevel=3)

@@ -123,13 +123,15 @@ impl Args {
         }
     }
 
-    /// What `--context` draws (outline for the built-in scene unless told).
+    /// What `--context` draws (outline for the built-in scene unless told): the window shows it.
+    #[cfg_attr(not(feature = "view"), allow(dead_code))]
     pub fn context(&self) -> ContextKind {
         self.context.unwrap_or(tetvr::render::scene::default_context(self.scene.file.is_none()))
     }
 
     /// What in these flags runs on the CPU only, if anything (the built-in scene draws isosurfaces
-    /// and the outline unless told otherwise).
+    /// and the outline unless told otherwise): the window shows the backend as the CPU then.
+    #[cfg_attr(not(feature = "view"), allow(dead_code))]
     pub fn cpu_only(&self) -> Option<&'static str> {
         let layers = !self.isos.is_empty() || self.scene.file.is_none() || self.context() != ContextKind::None;
         self.options().cpu_only(layers)

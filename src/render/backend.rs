@@ -41,6 +41,10 @@ impl Backend {
         Backend::choose(choice, cpu_only).map(|c| c.backend)
     }
 
+    pub fn is_gpu(&self) -> bool {
+        !matches!(self, Backend::Cpu)
+    }
+
     pub fn name(&self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
@@ -114,6 +118,10 @@ pub enum Projection<'a> {
     Cpu,
     #[cfg(feature = "gpu")]
     Gpu(&'a crate::gpu::GpuContext, Box<crate::gpu::GpuProjector<'a>>),
+    /// Holds the lifetime in a build without the `gpu` feature; never made.
+    #[cfg(not(feature = "gpu"))]
+    #[doc(hidden)]
+    NoGpu(std::convert::Infallible, std::marker::PhantomData<&'a ()>),
 }
 
 impl Projection<'_> {
@@ -133,6 +141,8 @@ impl Projection<'_> {
                 let json = json(&stats);
                 Ok((image, stats.project, json))
             }
+            #[cfg(not(feature = "gpu"))]
+            Projection::NoGpu(never, _) => match *never {},
         }
     }
 }
@@ -148,6 +158,10 @@ pub enum Walk<'a> {
     Cpu,
     #[cfg(feature = "gpu")]
     Gpu(&'a crate::gpu::GpuContext, Box<crate::gpu::GpuRaycaster<'a>>),
+    /// Holds the lifetime in a build without the `gpu` feature; never made.
+    #[cfg(not(feature = "gpu"))]
+    #[doc(hidden)]
+    NoGpu(std::convert::Infallible, std::marker::PhantomData<&'a ()>),
 }
 
 impl Walk<'_> {
@@ -167,6 +181,8 @@ impl Walk<'_> {
                 let json = json(&stats);
                 Ok((image, stats.render, json))
             }
+            #[cfg(not(feature = "gpu"))]
+            Walk::NoGpu(never, _) => match *never {},
         }
     }
 }

@@ -99,7 +99,7 @@ pub fn isosurface(mesh: &TetMesh, field: &str, isovalues: &[f32], options: &IsoO
         return Err(Error::Usage(format!("isovalue {v}: give finite values")));
     }
     let (values, colour) = options.fields(mesh, field)?;
-    if let (Backend::Gpu(_), Some(why)) = (backend, options.cpu_only(isovalues.len())) {
+    if let Some(why) = options.cpu_only(isovalues.len()).filter(|_| backend.is_gpu()) {
         return Err(Error::Usage(format!("--backend gpu: {why} runs on the CPU only; use --backend cpu or auto")));
     }
     let repeat = options.repeat.max(1) as usize;

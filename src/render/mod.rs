@@ -4,7 +4,7 @@
 //! An [`Input`] (a file, the built-in default scene, or a mesh made in code) and [`SceneOptions`]
 //! make a [`Scene`]; a [`Scene`], [`RenderOptions`] and an opened [`Backend`] make a [`Renderer`],
 //! which renders any number of cameras into [`Frame`]s (the image and its statistics, written as
-//! `tetvr render` writes them by [`Frame::save`]). [`isosurface`] extracts surfaces as `tetvr iso`
+//! `tetvr render` writes them by [`Frame::save`]). [`isosurface()`] extracts surfaces as `tetvr iso`
 //! does.
 //!
 //! ```
