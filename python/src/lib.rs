@@ -368,11 +368,12 @@ impl Mesh {
         let adjacency = if scene_options.opacity_unit.is_none() || options.method == Method::Raycast || options.sort == VisibilitySort::Mpvo { Some(self.adjacency().map_err(error)?) } else { None };
         let input = self.input.clone();
         interruptible(py, move |progress| {
+            let start = std::time::Instant::now();
             let scene = Scene::with_adjacency(input, &scene_options, adjacency)?;
             let (backend, note) = opened_backend(options.backend, options.cpu_only(scene.has_layers()))?;
             let renderer = Renderer::new(&scene, &options, backend)?;
             let frame = renderer.render(&renderer.camera()?, progress)?;
-            Ok((RenderedFrame { frame }, note))
+            Ok((RenderedFrame { frame, library_ms: start.elapsed().as_secs_f64() * 1e3 }, note))
         })
     }
 
@@ -405,6 +406,9 @@ fn glam_dvec3(p: &[f32; 3]) -> glam::DVec3 {
 #[pyclass(module = "tetvr._tetvr", name = "Frame", frozen)]
 struct RenderedFrame {
     frame: Frame,
+    /// Wall milliseconds in the library for this call: scene, renderer and render, without the
+    /// Python layer's conversions (what `benches/python.py` measures the overhead against).
+    library_ms: f64,
 }
 
 #[pymethods]
@@ -434,6 +438,11 @@ impl RenderedFrame {
     #[getter]
     fn summary(&self) -> &str {
         &self.frame.summary
+    }
+
+    #[getter]
+    fn library_ms(&self) -> f64 {
+        self.library_ms
     }
 
     /// Write as `tetvr render -o PATH` does: PNG with the legend, or EXR.

@@ -192,6 +192,12 @@ class Image:
         return self._frame.summary
 
     @property
+    def library_ms(self) -> float:
+        """Wall milliseconds the library took for this render (scene, renderer, frame), without
+        Python's part: the call's wall time less this is the Python layer's overhead."""
+        return self._frame.library_ms
+
+    @property
     def shape(self) -> Tuple[int, int, int]:
         return self.array.shape
 
