@@ -71,6 +71,14 @@ def test_the_gpu_gives_the_clis_gpu_picture(cli, tmp_path, post):
     assert tetvr.diff(image, cpu)["rmse"] < 1e-4
 
 
+def test_no_isosurfaces_on_the_default_scene_is_its_no_iso_picture():
+    # the CLI has no flag for "no isosurfaces"; the default scene at an isovalue outside its range is it
+    image = tetvr.default_scene().render(size=(64, 64), iso=[], context="none")
+    outside = tetvr.default_scene().render(size=(64, 64), iso=[1e9], context="none")
+    assert tetvr.diff(image, outside)["max_abs"] == 0.0
+    assert tetvr.diff(image, tetvr.default_scene().render(size=(64, 64), context="none"))["max_abs"] > 0.01
+
+
 def test_image_arrays_and_notebook_png(post):
     image = tetvr.load(post).render(size=(40, 30))
     assert image.array.shape == (30, 40, 4) and image.array.dtype == np.float32 and not image.array.flags.writeable

@@ -406,7 +406,7 @@ class Mesh:
         scale: str = "linear",
         opacity: float = 0.6,
         opacity_unit: Optional[float] = None,
-        iso: Iterable = (),
+        iso: Optional[Iterable] = None,
         context: Optional[str] = None,
         sort: str = "mpvo",
         interpolation: str = "perspective",
@@ -438,7 +438,8 @@ class Mesh:
         opacity: opacity at the top of the range. opacity_unit: the length that opacity refers to
             (default: from the mesh's mean chord).
         iso: isosurfaces drawn in the volume: values, ``"350:orange:0.5"`` strings or
-            ``(value, colour, opacity)`` tuples (colour a name, ``#rrggbb`` or an sRGB triple).
+            ``(value, colour, opacity)`` tuples (colour a name, ``#rrggbb`` or an sRGB triple);
+            default none (the default scene: its two), ``[]`` none at all.
         context: ``"none"``, ``"surface"`` or ``"outline"`` (the mesh's feature edges).
         sort: projection's visibility order, ``"mpvo"`` (exact) or ``"centroid"``.
         interpolation: projection's, ``"perspective"`` (exact) or ``"linear"``.
@@ -454,11 +455,13 @@ class Mesh:
         gpu_table: ``"buffer"``, ``"texture-f16"`` or ``"texture-f32"``.
         """
         camera = camera or Camera()
-        iso_specs = [_iso_spec(i) for i in ([iso] if isinstance(iso, (int, float, str, np.number)) else iso)]
+        if isinstance(iso, (int, float, str, np.number)):
+            iso = [iso]
+        iso_specs = None if iso is None else [_iso_spec(i) for i in iso]
         frame, note = self._core.render(
             field, method, backend, tuple(int(s) for s in size), camera.position, camera.focal_point, camera.view_up,
             camera.view_angle, float(azimuth), float(elevation), float(zoom), bool(ortho), str(tf), _range_spec(range), scale,
-            float(opacity), opacity_unit, iso_specs or None, context, sort, interpolation, compositing, opacity_model,
+            float(opacity), opacity_unit, iso_specs, context, sort, interpolation, compositing, opacity_model,
             bool(cell_to_point), tuple(int(p) for p in preint), samples, bool(reference), float(early_termination),
             tuple(float(c) for c in background), bool(legend), int(frames), gpu_table,
         )
