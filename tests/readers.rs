@@ -206,3 +206,20 @@ fn pentagonal_and_hexagonal_prisms_load_split_around_their_centroids() {
     assert_eq!(z.iter().filter(|&&v| v == 0.5 || v == 1.5).count(), 8);
     assert_eq!(FaceAdjacency::build(&mesh).unwrap().boundary_faces().len(), 86);
 }
+
+#[test]
+fn global_point_ids_past_f32s_exact_integers_are_refused_not_misread() {
+    // Ids of 2^24 and up would be decoded to f32 and collide: the merge says so instead of welding
+    // points that are not the same.
+    let dir = tempfile::tempdir().unwrap();
+    let source = fixture("real_world");
+    for name in ["ghost.pvtu", "ghost_1.vtu"] {
+        std::fs::copy(source.join(name), dir.path().join(name)).unwrap();
+    }
+    let piece = std::fs::read_to_string(source.join("ghost_0.vtu")).unwrap();
+    let shifted = piece.replace(r#"Name="GlobalPointIds" format="ascii">0 1 2"#, r#"Name="GlobalPointIds" format="ascii">16777217 1 2"#);
+    assert_ne!(shifted, piece, "the fixture's ids are where the test expects them");
+    std::fs::write(dir.path().join("ghost_0.vtu"), shifted).unwrap();
+    let e = tetvr::load(&dir.path().join("ghost.pvtu"), &FieldSelection::All).unwrap_err().to_string();
+    assert!(e.contains("global point id 16777216") && e.contains("remove the 'GlobalPointIds' array"), "{e}");
+}

@@ -8,6 +8,7 @@ mod generate;
 mod info;
 mod iso;
 mod mesh;
+mod partition;
 mod provenance;
 mod quality;
 mod render;
@@ -66,6 +67,8 @@ enum Command {
     Quality(quality::Args),
     /// Write a generated mesh (structured grid or CFD boundary layer) with an analytic field as .vtu.
     Generate(generate::Args),
+    /// Write a mesh as the pieces of a .pvtu (recursive coordinate bisection or random), with global point ids.
+    Partition(partition::Args),
     /// Mesh a closed surface (STL, OBJ, PLY, OFF) or scattered points (CSV) into tets with TetGen.
     Mesh(mesh::Args),
     /// List the GPU adapters wgpu sees and the one GPU backends would use, with its limits.
@@ -86,6 +89,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Generate(args) => generate::run(args),
         Command::Devices(args) => devices::run(args),
         Command::Mesh(args) => mesh::run(args),
+        Command::Partition(args) => partition::run(args),
     }
 }
 

@@ -18,7 +18,7 @@ use crate::mesh::{FieldSelection, RawMesh, TetMesh};
 use std::path::Path;
 
 pub use partitioned::TimeStep;
-pub use vtu_write::{write_vtu, VtuOptions};
+pub use vtu_write::{write_pvtu, write_vtu, VtuOptions};
 
 /// The formats tetvr reads, for `--help` and error messages.
 pub const FORMATS: &str = ".vtu (VTK XML), .pvtu and .pvtk (their pieces), .pvd (a time series), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";

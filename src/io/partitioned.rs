@@ -36,6 +36,9 @@ pub struct Step {
 
 const GHOST: &str = "vtkGhostType";
 
+/// Global point ids below this are exact in the f32 a field is decoded to.
+const EXACT_IDS: f32 = 16_777_216.0;
+
 fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
     e.try_get_attribute(key).ok().flatten().map(|a| String::from_utf8_lossy(&a.value).into_owned())
 }
@@ -184,6 +187,11 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
         let field = |name: &str| piece.fields.iter().find(|f| f.name == name);
         let ghost = field(GHOST).filter(|f| f.association == Association::Cell);
         let ids = global_ids.and_then(field).filter(|f| f.association == Association::Point);
+        // Fields are decoded to f32, exact for integers up to 2^24 only: larger ids would weld
+        // points that are not the same.
+        if let Some(big) = ids.and_then(|f| f.values.iter().find(|&&v| v >= EXACT_IDS)) {
+            return Err(Error::format(path, None, format!("piece {k}: global point id {big} is past {EXACT_IDS} (2^24), which tetvr cannot read exactly yet; remove the '{}' array from the .pvtu to weld the pieces by coordinates", global_ids.unwrap_or_default())));
+        }
         // Where each of this piece's points lands in the merged list.
         let base = out.points.len() as u64;
         let mut at = Vec::with_capacity(piece.points.len());

@@ -82,30 +82,139 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
+/// One named array of a piece: a field's values over the piece's points or cells.
+struct PieceField<'a> {
+    name: &'a str,
+    association: Association,
+    values: std::borrow::Cow<'a, [f32]>,
+}
+
+/// Write `mesh` (and `extra` cell fields, e.g. quality) as one `.vtu`.
 pub fn write_vtu(path: &Path, mesh: &TetMesh, extra: &[Field], opts: VtuOptions) -> Result<()> {
-    let mut app = Appended { opts, bytes: Vec::new() };
     let origin = mesh.origin();
-    let world: Vec<f64> = mesh
-        .positions()
-        .iter()
-        .flat_map(|p| (glam::Vec3::from_array(*p).as_dvec3() + origin).to_array())
-        .collect();
-    let points = app.push(&le(&world, |v: f64| v.to_le_bytes().to_vec()))?;
-    let conn: Vec<u64> = mesh.tets().iter().flatten().map(|&v| v as u64).collect();
-    let offs: Vec<u64> = (1..=mesh.tet_count() as u64).map(|i| 4 * i).collect();
+    let world: Vec<f64> = mesh.positions().iter().flat_map(|p| (glam::Vec3::from_array(*p).as_dvec3() + origin).to_array()).collect();
+    let fields: Vec<PieceField> = mesh.fields().iter().chain(extra).map(|f| PieceField { name: &f.name, association: f.association, values: f.values.as_slice().into() }).collect();
+    write_piece(path, &world, mesh.tets(), &fields, None, opts)
+}
+
+/// The name of the point array a partitioned file's pieces carry their global point ids in.
+pub const GLOBAL_IDS: &str = "GlobalPointIds";
+
+/// Write `mesh` split by `part_of` (each tet's part, 0..`parts`) as a `.pvtu`: one `.vtu` a part in
+/// the folder named after it (as ParaView lays them out), each with its tets, the points they use,
+/// every field, and the points' global ids (`GlobalPointIds`, named by the `.pvtu`, below 2^24
+/// points), so a reader welds the interfaces exactly. Returns the pieces' paths.
+pub fn write_pvtu(path: &Path, mesh: &TetMesh, part_of: &[u32], parts: u32, opts: VtuOptions) -> Result<Vec<std::path::PathBuf>> {
+    if part_of.len() != mesh.tet_count() || part_of.iter().any(|&p| p >= parts) {
+        return Err(Error::Usage(format!("a partition of {} tets into {parts} parts, given {} part numbers", mesh.tet_count(), part_of.len())));
+    }
+    let origin = mesh.origin();
+    // Readers decode fields to f32, exact for ids below 2^24; past that the pieces weld by their
+    // coordinates, which every piece writes bit for bit alike.
+    let with_ids = mesh.point_count() < 1 << 24;
+    let mut by_part: Vec<Vec<u32>> = vec![Vec::new(); parts as usize];
+    for (t, &p) in part_of.iter().enumerate() {
+        by_part[p as usize].push(t as u32);
+    }
+    let mut sources = Vec::new();
+    for (p, tets) in by_part.iter().enumerate() {
+        // The part's points in global order, and where each global point lands.
+        let mut local = vec![u32::MAX; mesh.point_count()];
+        let mut ids: Vec<u64> = tets.iter().flat_map(|&t| mesh.tets()[t as usize]).map(u64::from).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        for (i, &g) in ids.iter().enumerate() {
+            local[g as usize] = i as u32;
+        }
+        let world: Vec<f64> = ids.iter().flat_map(|&g| (glam::Vec3::from_array(mesh.positions()[g as usize]).as_dvec3() + origin).to_array()).collect();
+        let cells: Vec<[u32; 4]> = tets.iter().map(|&t| mesh.tets()[t as usize].map(|v| local[v as usize])).collect();
+        let fields: Vec<PieceField> = mesh
+            .fields()
+            .iter()
+            .map(|f| {
+                let values = match f.association {
+                    Association::Point => ids.iter().map(|&g| f.values[g as usize]).collect(),
+                    Association::Cell => tets.iter().map(|&t| f.values[t as usize]).collect(),
+                };
+                PieceField { name: &f.name, association: f.association, values: std::borrow::Cow::Owned(values) }
+            })
+            .collect();
+        sources.push(place_piece(path, p, &world, &cells, &fields, with_ids.then_some(ids.as_slice()), opts)?);
+    }
+    let names: Vec<(String, Association)> = mesh.fields().iter().map(|f| (f.name.clone(), f.association)).collect();
+    write_pvtu_index(path, &names, &sources, with_ids)?;
+    Ok(sources.iter().map(|s| path.with_file_name(s)).collect())
+}
+
+/// Piece `p` of a `.pvtu` made elsewhere (`mesh`, with the global id of each of its points): written
+/// to `out/out_<p>.vtu` beside `path`; returns that path relative to the `.pvtu`, for `write_pvtu_index`.
+pub fn write_pvtu_piece(path: &Path, p: usize, mesh: &TetMesh, global_ids: &[u64], opts: VtuOptions) -> Result<std::path::PathBuf> {
+    if global_ids.len() != mesh.point_count() {
+        return Err(Error::Usage(format!("{} global ids for {} points", global_ids.len(), mesh.point_count())));
+    }
+    let origin = mesh.origin();
+    let world: Vec<f64> = mesh.positions().iter().flat_map(|p| (glam::Vec3::from_array(*p).as_dvec3() + origin).to_array()).collect();
+    let fields: Vec<PieceField> = mesh.fields().iter().map(|f| PieceField { name: &f.name, association: f.association, values: f.values.as_slice().into() }).collect();
+    place_piece(path, p, &world, mesh.tets(), &fields, Some(global_ids), opts)
+}
+
+/// Write piece `p` of `path` where `piece_path` puts it (making its folder); its relative path.
+fn place_piece(path: &Path, p: usize, world: &[f64], tets: &[[u32; 4]], fields: &[PieceField], global_ids: Option<&[u64]>, opts: VtuOptions) -> Result<std::path::PathBuf> {
+    let source = piece_path(path, p);
+    let target = path.with_file_name(&source);
+    if let Some(dir) = target.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    write_piece(&target, world, tets, fields, global_ids, opts)?;
+    Ok(source)
+}
+
+/// Piece `p` of `path` (`out.pvtu`: `out/out_3.vtu`), relative to the `.pvtu`'s folder.
+fn piece_path(path: &Path, p: usize) -> std::path::PathBuf {
+    let stem = path.file_stem().map_or("piece".into(), |s| s.to_string_lossy().into_owned());
+    Path::new(&stem).join(format!("{stem}_{p}.vtu"))
+}
+
+/// The `.pvtu` that names the pieces, their arrays (`fields`: name and association) and (`with_ids`)
+/// the global ids.
+pub fn write_pvtu_index(path: &Path, fields: &[(String, Association)], sources: &[std::path::PathBuf], with_ids: bool) -> Result<()> {
+    let arrays = |association: Association| -> String {
+        fields.iter().filter(|f| f.1 == association).map(|f| format!("<PDataArray type=\"Float32\" Name=\"{}\"/>", escape(&f.0))).collect()
+    };
+    let mut xml = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PUnstructuredGrid GhostLevel=\"0\">\n");
+    xml += &match with_ids {
+        true => format!("    <PPointData GlobalIds=\"{GLOBAL_IDS}\">{}<PDataArray type=\"Int64\" Name=\"{GLOBAL_IDS}\"/></PPointData>\n", arrays(Association::Point)),
+        false => format!("    <PPointData>{}</PPointData>\n", arrays(Association::Point)),
+    };
+    xml += &format!("    <PCellData>{}</PCellData>\n", arrays(Association::Cell));
+    xml += "    <PPoints><PDataArray type=\"Float64\" NumberOfComponents=\"3\"/></PPoints>\n";
+    for s in sources {
+        xml += &format!("    <Piece Source=\"{}\"/>\n", escape(&s.to_string_lossy()));
+    }
+    xml += "  </PUnstructuredGrid>\n</VTKFile>\n";
+    std::fs::write(path, xml).map_err(|e| Error::io(path, e))
+}
+
+/// One `.vtu`: world points (x, y, z flat), tets, fields, and optionally global point ids.
+fn write_piece(path: &Path, world: &[f64], tets: &[[u32; 4]], fields: &[PieceField], global_ids: Option<&[u64]>, opts: VtuOptions) -> Result<()> {
+    let mut app = Appended { opts, bytes: Vec::new() };
+    let points = app.push(&le(world, |v: f64| v.to_le_bytes().to_vec()))?;
+    let conn: Vec<u64> = tets.iter().flatten().map(|&v| v as u64).collect();
+    let offs: Vec<u64> = (1..=tets.len() as u64).map(|i| 4 * i).collect();
     let int_bytes = |v: &[u64]| if opts.int64 { le(v, |x: u64| x.to_le_bytes().to_vec()) } else { le(v, |x: u64| (x as i32).to_le_bytes().to_vec()) };
     let connectivity = app.push(&int_bytes(&conn))?;
     let offsets = app.push(&int_bytes(&offs))?;
-    let types = app.push(&vec![crate::mesh::cell_type::VTK_TETRA; mesh.tet_count()])?;
+    let types = app.push(&vec![crate::mesh::cell_type::VTK_TETRA; tets.len()])?;
     let int_ty = if opts.int64 { "Int64" } else { "Int32" };
     let mut field_xml = [String::new(), String::new()];
-    for f in mesh.fields().iter().chain(extra) {
+    for f in fields {
         let offset = app.push(&le(&f.values, |v: f32| v.to_le_bytes().to_vec()))?;
         let slot = if f.association == Association::Point { 0 } else { 1 };
-        field_xml[slot] += &format!(
-            "        <DataArray type=\"Float32\" Name=\"{}\" format=\"appended\" offset=\"{offset}\"/>\n",
-            escape(&f.name)
-        );
+        field_xml[slot] += &format!("        <DataArray type=\"Float32\" Name=\"{}\" format=\"appended\" offset=\"{offset}\"/>\n", escape(f.name));
+    }
+    if let Some(ids) = global_ids {
+        let offset = app.push(&le(ids, |v: u64| v.to_le_bytes().to_vec()))?;
+        field_xml[0] += &format!("        <DataArray type=\"Int64\" Name=\"{GLOBAL_IDS}\" format=\"appended\" offset=\"{offset}\"/>\n");
     }
     let mut xml = String::new();
     xml += "<?xml version=\"1.0\"?>\n";
@@ -115,7 +224,7 @@ pub fn write_vtu(path: &Path, mesh: &TetMesh, extra: &[Field], opts: VtuOptions)
         if opts.compress { " compressor=\"vtkZLibDataCompressor\"" } else { "" }
     );
     xml += "  <UnstructuredGrid>\n";
-    xml += &format!("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", mesh.point_count(), mesh.tet_count());
+    xml += &format!("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", world.len() / 3, tets.len());
     xml += &format!("      <PointData>\n{}      </PointData>\n", field_xml[0]);
     xml += &format!("      <CellData>\n{}      </CellData>\n", field_xml[1]);
     xml += &format!("      <Points>\n        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{points}\"/>\n      </Points>\n");

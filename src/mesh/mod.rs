@@ -7,6 +7,7 @@ pub mod convexity;
 pub mod feature_edges;
 pub mod generate;
 pub mod locate;
+pub mod partition;
 pub mod quality;
 pub mod raw_mesh;
 pub mod split;

@@ -74,7 +74,7 @@ impl Backend {
                     }
                 }
                 let (surface, ms, stats) = best.expect("at least one extraction");
-                Ok(Some((surface, ms, json(&stats))))
+                Ok(Some((surface, ms, serde_json::to_value(&stats).expect("plain statistics serialise"))))
             }
         }
     }
@@ -91,7 +91,7 @@ impl Backend {
 
     /// Project `projector`'s mesh with `table` on this backend (read as `gpu_table` says on the GPU);
     /// the GPU's own statistics come as JSON next to the shared ones.
-    pub fn project(&self, projector: &Projector, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &dyn Progress) -> Result<(Image, ProjectStats, serde_json::Value)> {
+    pub fn project(&self, projector: &Projector, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &dyn Progress) -> Result<(Image, ProjectStats, MethodStats)> {
         self.projection(projector)?.render(projector, camera, table, gpu_table, settings, progress)
     }
 
@@ -107,9 +107,18 @@ impl Backend {
     }
 }
 
-/// Statistics as JSON (plain structs of numbers and strings: serialising them cannot fail).
-pub(crate) fn json(stats: &impl serde::Serialize) -> serde_json::Value {
-    serde_json::to_value(stats).expect("statistics serialise")
+/// What one method measured on one backend: a frame's own statistics, serialised flat beside the
+/// scene's (the keys `tetvr render --stats` writes).
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(untagged)]
+pub enum MethodStats {
+    Raycast(RenderStats),
+    Project(ProjectStats),
+    /// The CPU's ray-casting statistics and what only the GPU has (its timings, the upload).
+    #[cfg(feature = "gpu")]
+    GpuRaycast(crate::gpu::GpuRenderStats),
+    #[cfg(feature = "gpu")]
+    GpuProject(crate::gpu::GpuProjectStats),
 }
 
 /// A projector's mesh ready to project on one backend; each frame is drawn with the projector it
@@ -127,19 +136,17 @@ pub enum Projection<'a> {
 impl Projection<'_> {
     /// Project for `camera` with `table` (read as `gpu_table` says on the GPU); the GPU's own
     /// statistics come as JSON next to the shared ones.
-    pub fn render(&self, projector: &Projector, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &dyn Progress) -> Result<(Image, ProjectStats, serde_json::Value)> {
+    pub fn render(&self, projector: &Projector, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: ProjectSettings, progress: &dyn Progress) -> Result<(Image, ProjectStats, MethodStats)> {
         match self {
             Projection::Cpu => {
                 let _ = gpu_table;
                 let (image, stats) = projector.render(camera, Integrator::Table(table), settings, progress);
-                let json = json(&stats);
-                Ok((image, stats, json))
+                Ok((image, stats.clone(), MethodStats::Project(stats)))
             }
             #[cfg(feature = "gpu")]
             Projection::Gpu(gpu, on_gpu) => {
                 let (image, stats) = on_gpu.render(projector, camera, &crate::gpu::GpuTable::upload(gpu, table, table_kind(gpu_table)?)?, settings)?;
-                let json = json(&stats);
-                Ok((image, stats.project, json))
+                Ok((image, stats.project.clone(), MethodStats::GpuProject(stats)))
             }
             #[cfg(not(feature = "gpu"))]
             Projection::NoGpu(never, _) => match *never {},
@@ -167,19 +174,17 @@ pub enum Walk<'a> {
 impl Walk<'_> {
     /// Ray cast `camera` with `table` (read as `gpu_table` says on the GPU); the GPU's own statistics
     /// come as JSON next to the shared ones.
-    pub fn render(&self, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: RaycastSettings, progress: &dyn Progress) -> Result<(Image, RenderStats, serde_json::Value)> {
+    pub fn render(&self, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: RaycastSettings, progress: &dyn Progress) -> Result<(Image, RenderStats, MethodStats)> {
         match self {
             Walk::Cpu => {
                 let _ = gpu_table;
                 let (image, stats) = caster.render(camera, Integrator::Table(table), settings, progress);
-                let json = json(&stats);
-                Ok((image, stats, json))
+                Ok((image, stats.clone(), MethodStats::Raycast(stats)))
             }
             #[cfg(feature = "gpu")]
             Walk::Gpu(gpu, walk) => {
                 let (image, stats) = walk.render(camera, &crate::gpu::GpuTable::upload(gpu, table, table_kind(gpu_table)?)?, settings)?;
-                let json = json(&stats);
-                Ok((image, stats.render, json))
+                Ok((image, stats.render.clone(), MethodStats::GpuRaycast(stats)))
             }
             #[cfg(not(feature = "gpu"))]
             Walk::NoGpu(never, _) => match *never {},

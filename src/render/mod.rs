@@ -28,7 +28,7 @@ pub mod options;
 pub mod renderer;
 pub mod scene;
 
-pub use backend::{Backend, Chosen};
+pub use backend::{Backend, Chosen, MethodStats};
 pub use input::Input;
 pub use isosurface::{isosurface, IsoOptions, IsoStats};
 pub use options::{BackendChoice, CameraSpec, Compositing, Integration, Method, OpacityModel, RenderOptions, Scale};

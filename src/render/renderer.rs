@@ -2,7 +2,7 @@
 //! with its layers, the mesh on the GPU, the table), built once and asked for any number of cameras.
 //! Each frame comes with its statistics, the keys `tetvr render --stats` writes.
 
-use super::backend::{json, Backend, Projection, Walk};
+use super::backend::{Backend, MethodStats, Projection, Walk};
 use super::options::{Integration, Method, RenderOptions};
 use super::scene::Scene;
 use crate::camera::{Camera, Projection as CameraProjection};
@@ -64,10 +64,15 @@ pub struct FrameStats {
     pub width: u32,
     pub height: u32,
     pub tets: usize,
-    /// The method's own statistics (`RenderStats`, `ProjectStats`, or their GPU versions), with
-    /// `median_ms` and `frames` when several frames were timed.
+    /// The method's own statistics (`RenderStats`, `ProjectStats`, or their GPU versions).
     #[serde(flatten)]
-    pub render: serde_json::Value,
+    pub render: MethodStats,
+    /// With several frames timed (`RenderOptions::frames`): their median (`render`'s are the fastest's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub median_ms: Option<f64>,
+    /// How many frames were timed, where more than one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<u32>,
     pub table_ms: f64,
     pub load_ms: f64,
 }
@@ -235,8 +240,7 @@ impl<'a> Renderer<'a> {
         ms.sort_by(f64::total_cmp);
         let median = ms[ms.len() / 2];
         let mut fastest = runs.into_iter().min_by(|a, b| a.ms.total_cmp(&b.ms)).expect("at least one frame");
-        fastest.stats.render["median_ms"] = median.into();
-        fastest.stats.render["frames"] = frames.into();
+        (fastest.stats.median_ms, fastest.stats.frames) = (Some(median), Some(frames));
         Ok(fastest)
     }
 
@@ -255,26 +259,24 @@ impl<'a> Renderer<'a> {
         };
         let (image, summary, render, ms, lost_rays) = match &self.engine {
             Engine::Raycast { caster, walk, settings } => {
-                let (image, stats, json) = match integrator {
+                let (image, stats, all) = match integrator {
                     Integrator::Table(table) => walk.render(caster, camera, table, &self.options.gpu_table, *settings, progress)?,
                     _ => {
                         let (image, stats) = caster.render(camera, integrator, *settings, progress);
-                        let json = json(&stats);
-                        (image, stats, json)
+                        (image, stats.clone(), MethodStats::Raycast(stats))
                     }
                 };
-                (image, raycast_summary(&stats, &on), json, stats.ms, Some(stats.lost_rays))
+                (image, raycast_summary(&stats, &on), all, stats.ms, Some(stats.lost_rays))
             }
             Engine::Project { projector, projection, settings } => {
-                let (image, stats, json) = match integrator {
+                let (image, stats, all) = match integrator {
                     Integrator::Table(table) => projection.render(projector, camera, table, &self.options.gpu_table, *settings, progress)?,
                     _ => {
                         let (image, stats) = projector.render(camera, integrator, *settings, progress);
-                        let json = json(&stats);
-                        (image, stats, json)
+                        (image, stats.clone(), MethodStats::Project(stats))
                     }
                 };
-                (image, format!("{} on the {on}", project_summary(&stats, self.options.sort)), json, stats.ms, None)
+                (image, format!("{} on the {on}", project_summary(&stats, self.options.sort)), all, stats.ms, None)
             }
         };
         if progress.cancelled() {
@@ -283,7 +285,7 @@ impl<'a> Renderer<'a> {
         Ok(Frame { image, summary, stats: self.stats(camera, render), ms, lost_rays, output: self.output() })
     }
 
-    fn stats(&self, camera: &Camera, render: serde_json::Value) -> FrameStats {
+    fn stats(&self, camera: &Camera, render: MethodStats) -> FrameStats {
         let (scene, options) = (self.scene, &self.options);
         FrameStats {
             file: scene.input.label.clone(),
@@ -303,6 +305,8 @@ impl<'a> Renderer<'a> {
             height: camera.height,
             tets: scene.mesh().tet_count(),
             render,
+            median_ms: None,
+            frames: None,
             table_ms: self.table.as_ref().map_or(0.0, |t| t.1),
             load_ms: scene.input.load_ms,
         }

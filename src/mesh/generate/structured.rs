@@ -41,25 +41,35 @@ fn oriented<const N: usize>(template: [[usize; 4]; N]) -> [[usize; 4]; N] {
 /// A grid of `cells` cubes filling [-1, 1] along its longest axis (cubes stay cubes), with point field
 /// `"f"` = `field(world position)`. Tet count: `cells.x * cells.y * cells.z * split.tets_per_cube()`.
 pub fn structured_grid(cells: [u32; 3], split: GridSplit, field: impl Fn(DVec3) -> f32 + Sync) -> TetMesh {
+    grid_layers(cells, split, field, 0..cells[2]).0
+}
+
+/// The layers `layers` (cube indices along z) of that grid, and the global id of each of their points
+/// (its index in the whole grid): one piece of a partitioned grid, made without the rest, so a grid
+/// larger than one process's memory can be written piece by piece.
+pub fn grid_layers(cells: [u32; 3], split: GridSplit, field: impl Fn(DVec3) -> f32 + Sync, layers: std::ops::Range<u32>) -> (TetMesh, Vec<u64>) {
     let [nx, ny, nz] = cells;
     assert!(nx > 0 && ny > 0 && nz > 0, "a grid needs at least one cube per axis");
+    assert!(layers.start < layers.end && layers.end <= nz, "layers {layers:?} of {nz}");
     let h = 2.0 / nx.max(ny).max(nz) as f64;
     let (px, py) = (nx + 1, ny + 1);
     let half = DVec3::new(nx as f64, ny as f64, nz as f64) * h * 0.5;
-    let index = |i: u32, j: u32, k: u32| i + px * (j + py * k);
-    let points: Vec<[f64; 3]> = (0..px * py * (nz + 1))
+    let k0 = layers.start;
+    let index = |i: u32, j: u32, k: u32| i + px * (j + py * (k - k0));
+    let global = |v: u32| v as u64 + (px * py) as u64 * k0 as u64;
+    let points: Vec<[f64; 3]> = (0..px * py * (layers.len() as u32 + 1))
         .into_par_iter()
         .map(|v| {
-            let (i, j, k) = (v % px, (v / px) % py, v / (px * py));
+            let (i, j, k) = (v % px, (v / px) % py, k0 + v / (px * py));
             (DVec3::new(i as f64, j as f64, k as f64) * h - half).to_array()
         })
         .collect();
     let (six, even, odd) = (oriented(SIX), oriented(FIVE_EVEN), oriented(FIVE_ODD));
     let per = split.tets_per_cube();
-    let tets: Vec<[u32; 4]> = (0..nx * ny * nz)
+    let tets: Vec<[u32; 4]> = (0..nx * ny * layers.len() as u32)
         .into_par_iter()
         .flat_map_iter(|c| {
-            let (i, j, k) = (c % nx, (c / nx) % ny, c / (nx * ny));
+            let (i, j, k) = (c % nx, (c / nx) % ny, k0 + c / (nx * ny));
             let corner = move |n: usize| index(i + CORNER[n][0], j + CORNER[n][1], k + CORNER[n][2]);
             let template: &[[usize; 4]] = match split {
                 GridSplit::Six => &six,
@@ -70,8 +80,9 @@ pub fn structured_grid(cells: [u32; 3], split: GridSplit, field: impl Fn(DVec3) 
         })
         .collect();
     let values: Vec<f32> = points.par_iter().map(|p| field(DVec3::from_array(*p))).collect();
+    let ids = (0..points.len() as u32).map(global).collect();
     let f = Field { name: "f".into(), association: Association::Point, components: 1, values };
-    TetMesh::from_tets(&points, tets, vec![f]).expect("a generated grid is valid")
+    (TetMesh::from_tets(&points, tets, vec![f]).expect("a generated grid is valid"), ids)
 }
 
 /// VTK's wavelet source (vtkRTAnalyticSource, array "RTData") with its default parameters, its whole
