@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 pub use traverse::{Integrator, IsoLayer};
-pub use traverse::Start;
+pub use traverse::{Run, Start};
 use traverse::{Walker, NO_HINT};
 
 #[derive(Debug, Clone, Copy)]
@@ -154,13 +154,10 @@ impl<'a> Raycaster<'a> {
             + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
     }
 
-    /// Render; `progress` is told how many rays each finished tile cast. Tiles started after
-    /// `progress` cancels stay empty (the caller then discards the picture).
-    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (Image, RenderStats) {
-        let start = Instant::now();
-        let origin = self.mesh.origin();
+    /// What the walk of one frame reads.
+    fn walker(&self, camera: &Camera) -> Walker<'_> {
         let (lo, hi) = self.mesh.bounds();
-        let walker = Walker {
+        Walker {
             mesh: self.mesh,
             adjacency: &self.adjacency,
             bvh: &self.bvh,
@@ -170,7 +167,34 @@ impl<'a> Raycaster<'a> {
             convex: self.convex.as_ref(),
             isos: &self.isos,
             context: self.context_layer(camera),
+        }
+    }
+
+    /// A frame's statistics from its wall time and its totals (rays, tet steps, lost, stuck).
+    fn stats(&self, ms: f64, totals: [u64; 4], integrator: Integrator) -> RenderStats {
+        let table_bytes = match integrator {
+            Integrator::Table(t) => t.memory_bytes(),
+            _ => 0,
         };
+        RenderStats {
+            ms,
+            rays: totals[0],
+            tet_steps: totals[1],
+            lost_rays: totals[2],
+            stuck_rays: totals[3],
+            million_steps_per_s: totals[1] as f64 / (ms * 1e3),
+            bytes_per_tet: (self.memory_bytes() + table_bytes) as f64 / self.mesh.tet_count() as f64,
+            setup_ms: self.setup_ms,
+            convex: self.convex.is_some(),
+        }
+    }
+
+    /// Render; `progress` is told how many rays each finished tile cast. Tiles started after
+    /// `progress` cancels stay empty (the caller then discards the picture).
+    pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (Image, RenderStats) {
+        let start = Instant::now();
+        let origin = self.mesh.origin();
+        let walker = self.walker(camera);
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tx * ty)
@@ -210,22 +234,56 @@ impl<'a> Raycaster<'a> {
                 totals[k] += counts[k];
             }
         }
-        let ms = start.elapsed().as_secs_f64() * 1e3;
-        let table_bytes = match integrator {
-            Integrator::Table(t) => t.memory_bytes(),
-            _ => 0,
-        };
-        let stats = RenderStats {
-            ms,
-            rays: totals[0],
-            tet_steps: totals[1],
-            lost_rays: totals[2],
-            stuck_rays: totals[3],
-            million_steps_per_s: totals[1] as f64 / (ms * 1e3),
-            bytes_per_tet: (self.memory_bytes() + table_bytes) as f64 / self.mesh.tet_count() as f64,
-            setup_ms: self.setup_ms,
-            convex: self.convex.is_some(),
-        };
+        let stats = self.stats(start.elapsed().as_secs_f64() * 1e3, totals, integrator);
         (image, stats)
+    }
+
+    /// Ray cast `camera` without early termination, keeping each pixel's stretches inside the mesh
+    /// apart as runs (`render::deep`): what one piece of a partitioned mesh contributes, to be
+    /// composited with the other pieces' runs in depth order. Also the walk's statistics.
+    pub fn render_runs(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (crate::render::deep::DeepImage, RenderStats) {
+        let start = Instant::now();
+        let origin = self.mesh.origin();
+        let walker = self.walker(camera);
+        let eye_start = eye_start(self.mesh, camera);
+        let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
+        // Per tile: its pixels' run counts (row-major in the tile), their runs, and the walk's counts.
+        let tiles: Vec<(u32, Vec<u32>, Vec<Run>, [u64; 4])> = (0..tx * ty)
+            .into_par_iter()
+            .map(|tile| {
+                let (x0, y0) = ((tile % tx) * TILE, (tile / tx) * TILE);
+                let (x1, y1) = ((x0 + TILE).min(camera.width), (y0 + TILE).min(camera.height));
+                let (mut counts, mut runs, mut totals) = (Vec::with_capacity((TILE * TILE) as usize), Vec::new(), [0u64; 4]);
+                if progress.cancelled() {
+                    counts.resize(((x1 - x0) * (y1 - y0)) as usize, 0);
+                    return (tile, counts, runs, totals);
+                }
+                let mut hint = NO_HINT;
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let ray = camera.ray(x, y, origin);
+                        let frame = RayFrame::new(ray.origin, ray.direction);
+                        let before = runs.len();
+                        let r = walker.cast_runs(&frame, eye_start, integrator, settings.max_steps, &mut hint, &mut runs);
+                        counts.push((runs.len() - before) as u32);
+                        totals[0] += 1;
+                        totals[1] += r.steps as u64;
+                        totals[2] += r.lost as u64;
+                        totals[3] += r.stuck as u64;
+                    }
+                }
+                progress.advance(totals[0]);
+                (tile, counts, runs, totals)
+            })
+            .collect();
+        let deep = crate::render::deep::DeepImage::from_tiles(camera.width, camera.height, TILE, tiles.iter().map(|(tile, counts, runs, _)| ((tile % tx) * TILE, (tile / tx) * TILE, counts.as_slice(), runs.as_slice())));
+        let mut totals = [0u64; 4];
+        for (_, _, _, t) in &tiles {
+            for k in 0..4 {
+                totals[k] += t[k];
+            }
+        }
+        let stats = self.stats(start.elapsed().as_secs_f64() * 1e3, totals, integrator);
+        (deep, stats)
     }
 }

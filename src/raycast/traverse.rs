@@ -46,6 +46,34 @@ pub struct RayResult {
     pub stuck: bool,
 }
 
+/// One contiguous stretch of a ray inside the mesh: where it entered and left (depth along the ray)
+/// and what it integrated there, premultiplied RGBA. A deep image keeps these per pixel, so the
+/// stretches of a mesh's pieces, walked apart, composite into the whole mesh's pixel exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Run {
+    pub t_in: f64,
+    pub t_out: f64,
+    pub rgba: Rgba,
+}
+
+/// Collects a ray's runs while it walks.
+struct RunSink<'r> {
+    runs: &'r mut Vec<Run>,
+    /// Where the current stretch began (NaN between stretches), and the depth walked to.
+    t_in: f64,
+    t_last: f64,
+}
+
+impl RunSink<'_> {
+    /// Close the current stretch at `t_out` with what it gathered (nothing for a stretch not begun).
+    fn close(&mut self, rgba: &mut Rgba, t_out: f64) {
+        if !self.t_in.is_nan() {
+            self.runs.push(Run { t_in: self.t_in, t_out, rgba: std::mem::take(rgba) });
+        }
+        self.t_in = f64::NAN;
+    }
+}
+
 /// Where a ray starts: outside the mesh, or inside tet `tet` at its origin with these corner weights.
 #[derive(Debug, Clone, Copy)]
 pub enum Start {
@@ -163,8 +191,26 @@ impl Walker<'_> {
     /// cross(d, b), cross(d, c) with the entry face's corners; their signs pick the exit face (`DROP`),
     /// which keeps d in place of one corner. The exit face's three weights are two of the new products
     /// and the dropped corner's old one, so every edge product is computed once per ray.
-    #[allow(clippy::too_many_arguments)]
     pub fn cast(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, hint: &mut u32) -> RayResult {
+        self.walk(ray, start, integrator, max_alpha, max_steps, hint, None)
+    }
+
+    /// The same walk without early termination, keeping each stretch inside the mesh as a `Run` in
+    /// `runs` (front to back) instead of compositing them together; the result's colour is left
+    /// empty (the runs hold it).
+    pub fn cast_runs(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_steps: u32, hint: &mut u32, runs: &mut Vec<Run>) -> RayResult {
+        let mut sink = RunSink { runs, t_in: f64::NAN, t_last: 0.0 };
+        let mut r = self.walk(ray, start, integrator, f64::INFINITY, max_steps, hint, Some(&mut sink));
+        // A walk that stopped inside (stuck, or a layer that made it opaque) ends its stretch there.
+        let t_last = sink.t_last;
+        sink.close(&mut r.rgba, t_last);
+        r
+    }
+
+    /// Inlined into `cast` and `cast_runs` alike, so the plain walk carries no test of the sink.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn walk(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, hint: &mut u32, mut sink: Option<&mut RunSink>) -> RayResult {
         let mut r = RayResult::default();
         // (cell, entry depth, entry scalar)
         let mut state = match start {
@@ -175,6 +221,9 @@ impl Walker<'_> {
                     Association::Cell => self.values[tet as usize] as f64,
                     Association::Point => (0..4).map(|k| weights[k] * self.value_at(c.ids[k])).sum(),
                 };
+                if let Some(sink) = sink.as_deref_mut() {
+                    sink.t_in = 0.0;
+                }
                 Some((c, 0.0f64, s))
             }
             Start::Outside => None,
@@ -184,7 +233,8 @@ impl Walker<'_> {
         // Without isosurfaces, segments wait in a short queue and are looked up a few steps behind the
         // walk, so the table lookups (long dependent chains) overlap with the walk's own work. Compositing
         // still stops at the same segment: the picture is the same, the walk may run LAG - 1 steps on.
-        let queued = (self.isos.is_empty() || self.association == Association::Cell) && matches!(self.context, ContextLayer::None);
+        // A deep walk composites each segment at once, so every run ends where its last segment does.
+        let queued = (self.isos.is_empty() || self.association == Association::Cell) && matches!(self.context, ContextLayer::None) && sink.is_none();
         let mut queue = [(0.0f64, 0.0f64, 0.0f64); LAG];
         let mut waiting = 0;
         loop {
@@ -197,6 +247,9 @@ impl Walker<'_> {
                     }
                     Some(e) => {
                         last_entry = (e.t, e.tet_face);
+                        if let Some(sink) = sink.as_deref_mut() {
+                            (sink.t_in, sink.t_last) = (e.t, e.t);
+                        }
                         if self.context_layer(&mut r, e.ids, e.proj, e.t, max_alpha) {
                             return r;
                         }
@@ -245,6 +298,9 @@ impl Walker<'_> {
                     Association::Cell => self.values[cell.tet] as f64,
                     Association::Point => (w[0] * v[0] + w[1] * v[1] + w[2] * v[2]) * inv,
                 };
+                if let Some(sink) = sink.as_deref_mut() {
+                    sink.t_last = t_out;
+                }
                 if queued {
                     queue[waiting] = (s_in, s_out, t_out - t_in);
                     waiting += 1;
@@ -265,6 +321,9 @@ impl Walker<'_> {
                     let face = ([d, c[SUCC[m]].id, c[PRED[m]].id], [d_proj, c[SUCC[m]].proj, c[PRED[m]].proj]);
                     if self.context_layer(&mut r, face.0, face.1, t_out, max_alpha) {
                         return r;
+                    }
+                    if let Some(sink) = sink.as_deref_mut() {
+                        sink.close(&mut r.rgba, t_out);
                     }
                     if self.convex.is_some() {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);

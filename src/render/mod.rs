@@ -22,6 +22,7 @@
 //! ```
 
 pub mod backend;
+pub mod deep;
 pub mod input;
 pub mod isosurface;
 pub mod options;

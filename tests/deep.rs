@@ -1,0 +1,98 @@
+//! Deep compositing (`render::deep`): a mesh cut into pieces, each piece ray cast alone into runs per
+//! pixel, the runs of all pieces composited by depth, is the whole mesh's picture, for any partition:
+//! slabs, bisection, every tet to a random piece, a torus cut through its hole, the eye inside.
+
+mod common;
+
+use common::{field_tf, fixture, shared_data, table};
+use tetvr::camera::{Camera, Projection};
+use tetvr::mesh::partition::{partition, piece, PartitionMethod};
+use tetvr::progress::Quiet;
+use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
+use tetvr::render::deep::{composite, DeepImage};
+use tetvr::{FieldSelection, TetMesh};
+
+/// The bound stated for issue 26: the distributed picture is the single process's within RMSE 1e-6.
+const MAX_RMSE: f64 = 1e-6;
+
+/// Cut `mesh` by `method` into `parts`, walk each piece into runs, composite; compare with the whole
+/// mesh walked at once (the same table, no early termination). Returns the most runs a pixel had.
+fn assert_deep_is_whole(mesh: &TetMesh, field: &str, camera: &Camera, parts: u32, method: PartitionMethod, what: &str) -> usize {
+    let tf = field_tf(mesh, field);
+    let table = table(mesh, field, &tf);
+    let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    let (whole, whole_stats) = Raycaster::new(mesh, field).unwrap().render(camera, Integrator::Table(&table), settings, &Quiet);
+    let part_of = partition(mesh, parts, method).unwrap();
+    let mut deep: Vec<DeepImage> = Vec::new();
+    for p in 0..parts {
+        let (piece_mesh, _) = piece(mesh, &part_of, p).unwrap();
+        let (runs, stats) = Raycaster::new(&piece_mesh, field).unwrap().render_runs(camera, Integrator::Table(&table), settings, &Quiet);
+        assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{what}: piece {p}");
+        deep.push(runs);
+    }
+    let image = composite(&deep).unwrap();
+    let d = image.diff(&whole).unwrap();
+    let most = deep.iter().map(DeepImage::max_runs_per_pixel).sum::<usize>();
+    eprintln!("{what}: RMSE {:.2e}, max {:.2e}; up to {most} runs a pixel; {} KiB of runs", d.rmse, d.max_abs, deep.iter().map(DeepImage::bytes).sum::<usize>() / 1024);
+    assert!(d.rmse <= MAX_RMSE, "{what}: {d:?}");
+    assert_eq!(whole_stats.lost_rays, 0, "{what}");
+    assert!(whole.pixels.iter().any(|p| p[3] > 0.05), "{what}: the picture has something in it");
+    // Every piece is in the picture: without the last one it is another picture.
+    let missing = composite(&deep[..deep.len() - 1]).unwrap().diff(&whole).unwrap();
+    assert!(missing.max_abs > 1e-3, "{what}: the last piece changes nothing ({missing:?})");
+    most
+}
+
+fn load(path: &std::path::Path, field: &str) -> TetMesh {
+    tetvr::load(path, &FieldSelection::Names(vec![field.into()])).unwrap()
+}
+
+#[test]
+fn fixtures_cut_in_slabs_and_by_bisection_composite_into_the_whole() {
+    for (name, field) in [("sphere.vtu", "wave"), ("holed_block.vtu", "wave"), ("nested_shells.vtu", "radius"), ("slivers.vtu", "wave")] {
+        let mesh = load(&fixture(name), field);
+        let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 40, 40);
+        for parts in [2, 3, 5] {
+            assert_deep_is_whole(&mesh, field, &camera, parts, PartitionMethod::Rcb, &format!("{name} by bisection into {parts}"));
+        }
+        let ortho = Camera::framing(mesh.bounds(), 120.0, -15.0, Projection::Orthographic { half_height: 1.2 }, 40, 40);
+        assert_deep_is_whole(&mesh, field, &ortho, 2, PartitionMethod::Rcb, &format!("{name} orthographic"));
+    }
+}
+
+#[test]
+fn a_torus_cut_through_its_hole_composites_into_the_whole() {
+    let mesh = load(&fixture("torus.vtu"), "wave");
+    // Down the axis through the hole, and from the side: each half is a C, non-convex.
+    for (az, el) in [(0.0, 89.0), (90.0, 10.0)] {
+        let camera = Camera::framing(mesh.bounds(), az, el, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+        assert_deep_is_whole(&mesh, "wave", &camera, 2, PartitionMethod::Rcb, &format!("torus halves, azimuth {az}"));
+    }
+}
+
+#[test]
+fn every_tet_to_a_random_piece_composites_into_the_whole() {
+    let Some(post) = shared_data("post.vtk") else { return };
+    let mesh = load(&post, "Pressure");
+    let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 32, 32);
+    let most = assert_deep_is_whole(&mesh, "Pressure", &camera, 3, PartitionMethod::Random { seed: 11 }, "post.vtk at random into 3");
+    assert!(most > 20, "a random partition cuts each ray into many runs ({most})");
+}
+
+#[test]
+fn kiefers_cell_field_cut_by_bisection_composites_into_the_whole() {
+    let Some(path) = shared_data("kiefer/dataset.vtu") else { return };
+    let field = "Equivalent (von-Mises) Stress (psi)";
+    let mesh = load(&path, field);
+    let camera = Camera::framing(mesh.bounds(), 50.0, 25.0, Projection::Perspective { fov_y_deg: 30.0 }, 40, 32);
+    assert_deep_is_whole(&mesh, field, &camera, 3, PartitionMethod::Rcb, "kiefer by bisection into 3");
+}
+
+#[test]
+fn an_eye_inside_the_mesh_composites_into_the_whole() {
+    let mesh = tetvr::mesh::generate::structured_grid([8, 8, 8], tetvr::mesh::generate::GridSplit::Five, tetvr::mesh::generate::structured::wavelet);
+    let camera = Camera::look_at(glam::DVec3::new(0.1, -0.3, 0.05), glam::DVec3::new(0.2, 0.5, 0.1), glam::DVec3::Z, Projection::Perspective { fov_y_deg: 80.0 }, 32, 32).unwrap();
+    for method in [PartitionMethod::Rcb, PartitionMethod::Random { seed: 2 }] {
+        assert_deep_is_whole(&mesh, "f", &camera, 4, method, &format!("eye inside, {method:?}"));
+    }
+}
