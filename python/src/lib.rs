@@ -538,11 +538,14 @@ fn read_image<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArra
     PyArray1::from_vec(py, flat).reshape([image.height as usize, image.width as usize, 4])
 }
 
+/// A camera in VTK's terms: position, focal point, view up, view angle.
+type VtkCamera = ([f64; 3], [f64; 3], [f64; 3], f64);
+
 /// The camera `tetvr render --azimuth A --elevation E --view-angle V --size WxH` frames a mesh
 /// with these bounds by: (position, focal point, view up, view angle).
 #[pyfunction]
 #[pyo3(signature = (bounds, azimuth, elevation, view_angle, size, zoom))]
-fn framing(bounds: ([f64; 3], [f64; 3]), azimuth: f64, elevation: f64, view_angle: f64, size: (u32, u32), zoom: f64) -> PyResult<([f64; 3], [f64; 3], [f64; 3], f64)> {
+fn framing(bounds: ([f64; 3], [f64; 3]), azimuth: f64, elevation: f64, view_angle: f64, size: (u32, u32), zoom: f64) -> PyResult<VtkCamera> {
     let spec = CameraSpec { size, azimuth, elevation, view_angle, zoom, ..Default::default() };
     let camera = spec.camera((glam_vec(bounds.0), glam_vec(bounds.1))).map_err(error)?;
     let c = tetvr::render::CameraStats::of(&camera);

@@ -134,9 +134,9 @@ mod tests {
         // 8 x 1 x 1 cubes: two parts are the left and right halves.
         let mesh = structured_grid([8, 1, 1], GridSplit::Six, |p| p.x as f32);
         let part = partition(&mesh, 2, PartitionMethod::Rcb).unwrap();
-        for t in 0..mesh.tet_count() {
+        for (t, &p) in part.iter().enumerate() {
             let x = mesh.corners(t).iter().map(|c| c.x).sum::<f64>() / 4.0;
-            assert_eq!(part[t], (x > 0.0) as u32, "tet {t} at x {x}");
+            assert_eq!(p, (x > 0.0) as u32, "tet {t} at x {x}");
         }
         let a = partition(&mesh, 3, PartitionMethod::Random { seed: 1 }).unwrap();
         assert_eq!(a, partition(&mesh, 3, PartitionMethod::Random { seed: 1 }).unwrap());

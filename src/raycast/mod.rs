@@ -70,6 +70,9 @@ pub struct Raycaster<'a> {
 
 const TILE: u32 = 16;
 
+/// One tile of a deep render: its index, its pixels' run counts, their runs, the walk's totals.
+type DeepTile = (u32, Vec<u32>, Vec<Run>, [u64; 4]);
+
 /// Where every ray of `camera` starts: a perspective eye inside the mesh starts its rays in the tet that
 /// contains it (both backends); otherwise rays start outside and enter through the boundary.
 pub fn eye_start(mesh: &TetMesh, camera: &Camera) -> Start {
@@ -248,7 +251,7 @@ impl<'a> Raycaster<'a> {
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         // Per tile: its pixels' run counts (row-major in the tile), their runs, and the walk's counts.
-        let tiles: Vec<(u32, Vec<u32>, Vec<Run>, [u64; 4])> = (0..tx * ty)
+        let tiles: Vec<DeepTile> = (0..tx * ty)
             .into_par_iter()
             .map(|tile| {
                 let (x0, y0) = ((tile % tx) * TILE, (tile / tx) * TILE);

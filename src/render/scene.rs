@@ -106,6 +106,9 @@ impl SceneOptions {
     }
 }
 
+/// Pre-integration tables by size, with their build times.
+type Tables = Mutex<Vec<(TableSize, Arc<PreintegrationTable>, f64)>>;
+
 /// A scene ready to render.
 #[derive(Debug)]
 pub struct Scene {
@@ -127,7 +130,7 @@ pub struct Scene {
     /// renderers share it instead of building their own.
     pub adjacency: Option<Arc<FaceAdjacency>>,
     /// Pre-integration tables built so far, by size, with their build times.
-    tables: Arc<Mutex<Vec<(TableSize, Arc<PreintegrationTable>, f64)>>>,
+    tables: Arc<Tables>,
 }
 
 impl Scene {

@@ -85,7 +85,7 @@ struct Worker {
 
 /// What the next request needs rebuilt.
 enum Next {
-    Scene(Request),
+    Scene(Box<Request>),
     Closed,
 }
 
@@ -115,7 +115,7 @@ impl Worker {
                 Err(e) => Err(e),
             };
             request = match next {
-                Ok(Next::Scene(r)) => r,
+                Ok(Next::Scene(r)) => *r,
                 Ok(Next::Closed) => return,
                 Err(e) => {
                     self.reply(Reply::Failed { revision, message: format!("{e:#}") });
@@ -178,7 +178,7 @@ impl Worker {
                 }
                 let Some(next) = self.next() else { return Ok(Next::Closed) };
                 if next.quality.is_some() || scene_key(&next.args.scene) != key {
-                    return Ok(Next::Scene(next));
+                    return Ok(Next::Scene(Box::new(next)));
                 }
                 let rebuild = renderer_key(&next.args) != renderer_key(&request.args);
                 request = next;
@@ -254,7 +254,7 @@ impl Worker {
             }
             let Some(next) = self.next() else { return Ok(Next::Closed) };
             if next.quality.as_ref() != Some(&predicate) {
-                return Ok(Next::Scene(next));
+                return Ok(Next::Scene(Box::new(next)));
             }
             request = next;
         }
