@@ -8,7 +8,7 @@ use common::{field_tf, fixture, shared_data, table};
 use tetvr::camera::{Camera, Projection};
 use tetvr::mesh::partition::{partition, piece, PartitionMethod};
 use tetvr::progress::Quiet;
-use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
+use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
 use tetvr::render::deep::{composite, DeepImage};
 use tetvr::{FieldSelection, TetMesh};
 
@@ -18,15 +18,20 @@ const MAX_RMSE: f64 = 1e-6;
 /// Cut `mesh` by `method` into `parts`, walk each piece into runs, composite; compare with the whole
 /// mesh walked at once (the same table, no early termination). Returns the most runs a pixel had.
 fn assert_deep_is_whole(mesh: &TetMesh, field: &str, camera: &Camera, parts: u32, method: PartitionMethod, what: &str) -> usize {
+    assert_deep_is_whole_with(mesh, field, camera, parts, method, &[], what)
+}
+
+/// The same with isosurfaces drawn in the volume (each piece draws its own crossings).
+fn assert_deep_is_whole_with(mesh: &TetMesh, field: &str, camera: &Camera, parts: u32, method: PartitionMethod, isos: &[IsoLayer], what: &str) -> usize {
     let tf = field_tf(mesh, field);
     let table = table(mesh, field, &tf);
     let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
-    let (whole, whole_stats) = Raycaster::new(mesh, field).unwrap().render(camera, Integrator::Table(&table), settings, &Quiet);
+    let (whole, whole_stats) = caster(mesh, field, isos).render(camera, Integrator::Table(&table), settings, &Quiet);
     let part_of = partition(mesh, parts, method).unwrap();
     let mut deep: Vec<DeepImage> = Vec::new();
     for p in 0..parts {
         let (piece_mesh, _) = piece(mesh, &part_of, p).unwrap();
-        let (runs, stats) = Raycaster::new(&piece_mesh, field).unwrap().render_runs(camera, Integrator::Table(&table), settings, &Quiet);
+        let (runs, stats) = caster(&piece_mesh, field, isos).render_runs(camera, Integrator::Table(&table), settings, &Quiet);
         assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{what}: piece {p}");
         deep.push(runs);
     }
@@ -41,6 +46,10 @@ fn assert_deep_is_whole(mesh: &TetMesh, field: &str, camera: &Camera, parts: u32
     let missing = composite(&deep[..deep.len() - 1]).unwrap().diff(&whole).unwrap();
     assert!(missing.max_abs > 1e-3, "{what}: the last piece changes nothing ({missing:?})");
     most
+}
+
+fn caster<'m>(mesh: &'m TetMesh, field: &str, isos: &[IsoLayer]) -> Raycaster<'m> {
+    Raycaster::new(mesh, field).unwrap().with_isosurfaces(isos.to_vec()).unwrap()
 }
 
 fn load(path: &std::path::Path, field: &str) -> TetMesh {
@@ -94,5 +103,17 @@ fn an_eye_inside_the_mesh_composites_into_the_whole() {
     let camera = Camera::look_at(glam::DVec3::new(0.1, -0.3, 0.05), glam::DVec3::new(0.2, 0.5, 0.1), glam::DVec3::Z, Projection::Perspective { fov_y_deg: 80.0 }, 32, 32).unwrap();
     for method in [PartitionMethod::Rcb, PartitionMethod::Random { seed: 2 }] {
         assert_deep_is_whole(&mesh, "f", &camera, 4, method, &format!("eye inside, {method:?}"));
+    }
+}
+
+#[test]
+fn isosurfaces_inside_the_volume_composite_into_the_whole() {
+    let mesh = load(&fixture("torus.vtu"), "wave");
+    let (lo, hi) = mesh.field("wave").unwrap().range();
+    let at = |f: f32| (lo + f * (hi - lo)) as f64;
+    let isos = [IsoLayer { value: at(0.7), color: [0.9, 0.5, 0.1], opacity: 1.0 }, IsoLayer { value: at(0.35), color: [0.2, 0.3, 0.9], opacity: 0.4 }];
+    let camera = Camera::framing(mesh.bounds(), 20.0, 35.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
+    for (parts, method) in [(2, PartitionMethod::Rcb), (3, PartitionMethod::Random { seed: 4 })] {
+        assert_deep_is_whole_with(&mesh, "wave", &camera, parts, method, &isos, &format!("torus with two isosurfaces, {method:?} into {parts}"));
     }
 }
