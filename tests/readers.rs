@@ -207,19 +207,33 @@ fn pentagonal_and_hexagonal_prisms_load_split_around_their_centroids() {
     assert_eq!(FaceAdjacency::build(&mesh).unwrap().boundary_faces().len(), 86);
 }
 
-#[test]
-fn global_point_ids_past_f32s_exact_integers_are_refused_not_misread() {
-    // Ids of 2^24 and up would be decoded to f32 and collide: the merge says so instead of welding
-    // points that are not the same.
+/// `real_world/ghost.pvtu` with every global point id passed through `f`, in a temporary folder.
+fn ghost_pvtu_with_ids(f: impl Fn(u64) -> String) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let source = fixture("real_world");
-    for name in ["ghost.pvtu", "ghost_1.vtu"] {
-        std::fs::copy(source.join(name), dir.path().join(name)).unwrap();
+    std::fs::copy(source.join("ghost.pvtu"), dir.path().join("ghost.pvtu")).unwrap();
+    for name in ["ghost_0.vtu", "ghost_1.vtu"] {
+        let piece = std::fs::read_to_string(source.join(name)).unwrap();
+        let key = r#"Name="GlobalPointIds" format="ascii">"#;
+        let start = piece.find(key).expect("the fixture's ids are where the test expects them") + key.len();
+        let end = start + piece[start..].find('<').unwrap();
+        let ids: Vec<String> = piece[start..end].split_whitespace().map(|v| f(v.parse().unwrap())).collect();
+        std::fs::write(dir.path().join(name), format!("{}{}{}", &piece[..start], ids.join(" "), &piece[end..])).unwrap();
     }
-    let piece = std::fs::read_to_string(source.join("ghost_0.vtu")).unwrap();
-    let shifted = piece.replace(r#"Name="GlobalPointIds" format="ascii">0 1 2"#, r#"Name="GlobalPointIds" format="ascii">16777217 1 2"#);
-    assert_ne!(shifted, piece, "the fixture's ids are where the test expects them");
-    std::fs::write(dir.path().join("ghost_0.vtu"), shifted).unwrap();
+    dir
+}
+
+#[test]
+fn global_point_ids_past_f32s_exact_integers_weld_exactly() {
+    // From 2^24 on, f32 holds only every other integer: ids read as f32 would weld neighbours.
+    let whole = load("real_world/whole.vtu");
+    let boundary = |m: &TetMesh| FaceAdjacency::build(m).unwrap().boundary_faces().len();
+    for shift in [1u64 << 24, 1 << 40] {
+        let dir = ghost_pvtu_with_ids(|id| (id + shift).to_string());
+        let merged = tetvr::load(&dir.path().join("ghost.pvtu"), &FieldSelection::All).unwrap();
+        assert_eq!((merged.tet_count(), merged.point_count(), boundary(&merged)), (whole.tet_count(), whole.point_count(), boundary(&whole)), "ids from {shift}");
+    }
+    let dir = ghost_pvtu_with_ids(|id| if id == 3 { "3.5".into() } else { id.to_string() });
     let e = tetvr::load(&dir.path().join("ghost.pvtu"), &FieldSelection::All).unwrap_err().to_string();
-    assert!(e.contains("global point id 16777216") && e.contains("remove the 'GlobalPointIds' array"), "{e}");
+    assert!(e.contains("global point id 3.5 is not a whole number"), "{e}");
 }

@@ -85,10 +85,6 @@ fn partitioned_grid(output: &Path, cells: [u32; 3], split: GridSplit, parts: u32
     if parts > cells[2] {
         anyhow::bail!("--parts {parts}: the grid has {} cube layers along z, at most one piece each", cells[2]);
     }
-    let points = cells.iter().map(|&c| c as u64 + 1).product::<u64>();
-    if points >= 1 << 24 {
-        anyhow::bail!("--parts: {points} points; the pieces weld by global point ids, which tetvr reads exactly below 2^24 (16,777,216) points for now: use fewer --cells");
-    }
     let mut sources = Vec::new();
     let (mut tets, mut fields) = (0, Vec::new());
     // Each piece is made, written and dropped before the next: memory is one piece's.
@@ -99,7 +95,7 @@ fn partitioned_grid(output: &Path, cells: [u32; 3], split: GridSplit, parts: u32
         tets += piece.tet_count();
         fields = piece.fields().iter().map(|f| (f.name.clone(), f.association)).collect();
     }
-    tetvr::io::vtu_write::write_pvtu_index(output, &fields, &sources, true)?;
+    tetvr::io::vtu_write::write_pvtu_index(output, &fields, &sources)?;
     println!("{}: {parts} pieces, {tets} tets", output.display());
     Ok(())
 }

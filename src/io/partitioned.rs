@@ -36,8 +36,8 @@ pub struct Step {
 
 const GHOST: &str = "vtkGhostType";
 
-/// Global point ids below this are exact in the f32 a field is decoded to.
-const EXACT_IDS: f32 = 16_777_216.0;
+/// Global point ids are read as f64: whole numbers below this are exact.
+const MAX_ID: f64 = 9_007_199_254_740_992.0;
 
 fn attr(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
     e.try_get_attribute(key).ok().flatten().map(|a| String::from_utf8_lossy(&a.value).into_owned())
@@ -153,12 +153,13 @@ pub fn read_pvd(path: &Path, selection: &FieldSelection, step: TimeStep) -> Resu
 /// Read each file (with the ghost marks and global ids the merge needs) and merge them. Only the
 /// extensions `allowed` may be pieces (so a collection cannot name itself).
 fn merge_files(path: &Path, files: &[PathBuf], allowed: &[&str], selection: &FieldSelection, global_ids: Option<&str>) -> Result<RawMesh> {
-    let extra: Vec<String> = [Some(GHOST), global_ids].into_iter().flatten().map(String::from).collect();
-    let piece_selection = match selection {
-        FieldSelection::All => FieldSelection::All,
-        FieldSelection::None => FieldSelection::Names(extra.clone()),
-        FieldSelection::Names(n) => FieldSelection::Names(n.iter().cloned().chain(extra.iter().cloned()).collect()),
+    // The ghost marks as a field, the global ids kept exactly (f32 holds integers only below 2^24).
+    let fields = match selection {
+        FieldSelection::None => FieldSelection::Names(vec![GHOST.into()]),
+        FieldSelection::Names(n) => FieldSelection::Names(n.iter().cloned().chain([GHOST.to_string()]).collect()),
+        other => other.clone(),
     };
+    let piece_selection = FieldSelection::WithExact { fields: Box::new(fields), exact: global_ids.into_iter().map(String::from).collect() };
     let mut pieces = Vec::with_capacity(files.len());
     for f in files {
         let ext = f.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -186,11 +187,9 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
     for (k, piece) in pieces.into_iter().enumerate() {
         let field = |name: &str| piece.fields.iter().find(|f| f.name == name);
         let ghost = field(GHOST).filter(|f| f.association == Association::Cell);
-        let ids = global_ids.and_then(field).filter(|f| f.association == Association::Point);
-        // Fields are decoded to f32, exact for integers up to 2^24 only: larger ids would weld
-        // points that are not the same.
-        if let Some(big) = ids.and_then(|f| f.values.iter().find(|&&v| v >= EXACT_IDS)) {
-            return Err(Error::format(path, None, format!("piece {k}: global point id {big} is past {EXACT_IDS} (2^24), which tetvr cannot read exactly yet; remove the '{}' array from the .pvtu to weld the pieces by coordinates", global_ids.unwrap_or_default())));
+        let ids = global_ids.and_then(|name| piece.exact.iter().find(|e| e.0 == name && e.1 == Association::Point)).map(|e| e.2.as_slice());
+        if let Some(bad) = ids.and_then(|ids| ids.iter().find(|v| !(v.fract() == 0.0 && (0.0..MAX_ID).contains(*v)))) {
+            return Err(Error::format(path, None, format!("piece {k}: global point id {bad} is not a whole number from 0 to 2^53: the '{}' array must hold point ids", global_ids.unwrap_or_default())));
         }
         // Where each of this piece's points lands in the merged list.
         let base = out.points.len() as u64;
@@ -198,7 +197,7 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
         for (i, p) in piece.points.iter().enumerate() {
             let new = base + i as u64;
             let first = match ids {
-                Some(f) => *first_of_id.entry(f.values[i] as u64).or_insert(new),
+                Some(ids) => *first_of_id.entry(ids[i] as u64).or_insert(new),
                 None => *first_of.entry(p.map(f64::to_bits)).or_insert(new),
             };
             welded += (first != new) as usize;

@@ -4,7 +4,7 @@
 use super::cursor::{clip, Cursor};
 use super::scalar::Scalar;
 use crate::error::Result;
-use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
+use crate::mesh::raw_mesh::{Association, FieldSelection, RawMesh};
 use std::path::Path;
 
 /// Dataset-level FIELD arrays up to this many values are kept as metadata (time values, globals).
@@ -161,7 +161,7 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
                     // No LOOKUP_TABLE line (allowed by VTK 5.1 writers): the token was the first value.
                     let mut values = vec![next.parse::<f64>().map_err(|_| r.c.error(format!("SCALARS {name}: expected a number, found '{}'", clip(next))))?];
                     values.extend(r.numbers(n * components - 1, ty, &name)?);
-                    raw.offer_field(selection, &name, assoc, || Ok((components, tuples_to_scalar(values.into_iter(), components))))?;
+                    raw.offer_values(selection, &name, assoc, || Ok((components, values)))?;
                 }
             }
             kw @ ("VECTORS" | "NORMALS" | "TENSORS") => {
@@ -248,7 +248,7 @@ fn read_field(
 ) -> Result<()> {
     if selection.wants(name) {
         let values = r.numbers(n * components, ty, name)?;
-        raw.offer_field(selection, name, assoc, || Ok((components, tuples_to_scalar(values.into_iter(), components))))
+        raw.offer_values(selection, name, assoc, || Ok((components, values)))
     } else {
         r.skip_numbers(n * components, ty, name)?;
         raw.available_fields.push((name.to_string(), assoc));

@@ -401,17 +401,16 @@ fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &Field
 
     for (section, assoc, n) in [(Section::PointData, Association::Point, piece.points), (Section::CellData, Association::Cell, piece.cells)] {
         for a in piece.arrays.iter().filter(|a| a.section == section) {
-            let decode = || -> Result<(usize, Vec<f32>)> {
-                let v = file.values(a, Some(n * a.components))?;
-                Ok((a.components, tuples_to_scalar(v.into_iter(), a.components)))
-            };
+            let decode = || -> Result<(usize, Vec<f64>)> { Ok((a.components, file.values(a, Some(n * a.components))?)) };
             if file.pieces.len() == 1 || !raw.available_fields.iter().any(|(name, s)| name == &a.name && *s == assoc) {
-                raw.offer_field(selection, &a.name, assoc, decode)?;
+                raw.offer_values(selection, &a.name, assoc, decode)?;
             } else if selection.wants(&a.name) {
                 // Later pieces extend the field the first piece started.
-                let (_, values) = decode()?;
-                if let Some(f) = raw.fields.iter_mut().find(|f| f.name == a.name && f.association == assoc) {
-                    f.values.extend(values);
+                let (components, values) = decode()?;
+                if let Some(e) = raw.exact.iter_mut().find(|e| e.0 == a.name && e.1 == assoc) {
+                    e.2.extend(values);
+                } else if let Some(f) = raw.fields.iter_mut().find(|f| f.name == a.name && f.association == assoc) {
+                    f.values.extend(tuples_to_scalar(values.into_iter(), components));
                 }
             }
         }

@@ -102,16 +102,13 @@ pub const GLOBAL_IDS: &str = "GlobalPointIds";
 
 /// Write `mesh` split by `part_of` (each tet's part, 0..`parts`) as a `.pvtu`: one `.vtu` a part in
 /// the folder named after it (as ParaView lays them out), each with its tets, the points they use,
-/// every field, and the points' global ids (`GlobalPointIds`, named by the `.pvtu`, below 2^24
-/// points), so a reader welds the interfaces exactly. Returns the pieces' paths.
+/// every field, and the points' global ids (`GlobalPointIds`, named by the `.pvtu`), so a reader welds
+/// the interfaces exactly. Returns the pieces' paths.
 pub fn write_pvtu(path: &Path, mesh: &TetMesh, part_of: &[u32], parts: u32, opts: VtuOptions) -> Result<Vec<std::path::PathBuf>> {
     if part_of.len() != mesh.tet_count() || part_of.iter().any(|&p| p >= parts) {
         return Err(Error::Usage(format!("a partition of {} tets into {parts} parts, given {} part numbers", mesh.tet_count(), part_of.len())));
     }
     let origin = mesh.origin();
-    // Readers decode fields to f32, exact for ids below 2^24; past that the pieces weld by their
-    // coordinates, which every piece writes bit for bit alike.
-    let with_ids = mesh.point_count() < 1 << 24;
     let mut by_part: Vec<Vec<u32>> = vec![Vec::new(); parts as usize];
     for (t, &p) in part_of.iter().enumerate() {
         by_part[p as usize].push(t as u32);
@@ -139,10 +136,10 @@ pub fn write_pvtu(path: &Path, mesh: &TetMesh, part_of: &[u32], parts: u32, opts
                 PieceField { name: &f.name, association: f.association, values: std::borrow::Cow::Owned(values) }
             })
             .collect();
-        sources.push(place_piece(path, p, &world, &cells, &fields, with_ids.then_some(ids.as_slice()), opts)?);
+        sources.push(place_piece(path, p, &world, &cells, &fields, Some(&ids), opts)?);
     }
     let names: Vec<(String, Association)> = mesh.fields().iter().map(|f| (f.name.clone(), f.association)).collect();
-    write_pvtu_index(path, &names, &sources, with_ids)?;
+    write_pvtu_index(path, &names, &sources)?;
     Ok(sources.iter().map(|s| path.with_file_name(s)).collect())
 }
 
@@ -175,17 +172,13 @@ fn piece_path(path: &Path, p: usize) -> std::path::PathBuf {
     Path::new(&stem).join(format!("{stem}_{p}.vtu"))
 }
 
-/// The `.pvtu` that names the pieces, their arrays (`fields`: name and association) and (`with_ids`)
-/// the global ids.
-pub fn write_pvtu_index(path: &Path, fields: &[(String, Association)], sources: &[std::path::PathBuf], with_ids: bool) -> Result<()> {
+/// The `.pvtu` that names the pieces, their arrays (`fields`: name and association) and the global ids.
+pub fn write_pvtu_index(path: &Path, fields: &[(String, Association)], sources: &[std::path::PathBuf]) -> Result<()> {
     let arrays = |association: Association| -> String {
         fields.iter().filter(|f| f.1 == association).map(|f| format!("<PDataArray type=\"Float32\" Name=\"{}\"/>", escape(&f.0))).collect()
     };
     let mut xml = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PUnstructuredGrid GhostLevel=\"0\">\n");
-    xml += &match with_ids {
-        true => format!("    <PPointData GlobalIds=\"{GLOBAL_IDS}\">{}<PDataArray type=\"Int64\" Name=\"{GLOBAL_IDS}\"/></PPointData>\n", arrays(Association::Point)),
-        false => format!("    <PPointData>{}</PPointData>\n", arrays(Association::Point)),
-    };
+    xml += &format!("    <PPointData GlobalIds=\"{GLOBAL_IDS}\">{}<PDataArray type=\"Int64\" Name=\"{GLOBAL_IDS}\"/></PPointData>\n", arrays(Association::Point));
     xml += &format!("    <PCellData>{}</PCellData>\n", arrays(Association::Cell));
     xml += "    <PPoints><PDataArray type=\"Float64\" NumberOfComponents=\"3\"/></PPoints>\n";
     for s in sources {

@@ -28,6 +28,9 @@ pub enum FieldSelection {
     All,
     None,
     Names(Vec<String>),
+    /// `fields`, and the one-component arrays `exact` kept as the file's numbers (`RawMesh::exact`)
+    /// instead of f32 fields: global point ids, which f32 holds exactly only below 2^24.
+    WithExact { fields: Box<FieldSelection>, exact: Vec<String> },
 }
 
 impl FieldSelection {
@@ -36,7 +39,13 @@ impl FieldSelection {
             FieldSelection::All => true,
             FieldSelection::None => false,
             FieldSelection::Names(names) => names.iter().any(|n| n == name),
+            FieldSelection::WithExact { fields, exact } => exact.iter().any(|n| n == name) || fields.wants(name),
         }
+    }
+
+    /// `name` is to be kept exactly (`WithExact`).
+    pub fn wants_exact(&self, name: &str) -> bool {
+        matches!(self, FieldSelection::WithExact { exact, .. } if exact.iter().any(|n| n == name))
     }
 }
 
@@ -68,6 +77,8 @@ pub struct RawMesh {
     pub metadata: Vec<(String, Vec<f64>)>,
     /// Copies of points shared by the pieces of a partitioned file, welded into one.
     pub welded_points: usize,
+    /// Arrays asked for exactly (`FieldSelection::WithExact`), as the file's numbers, by name.
+    pub exact: Vec<(String, Association, Vec<f64>)>,
 }
 
 impl RawMesh {
@@ -102,6 +113,23 @@ impl RawMesh {
             self.fields.push(RawField { name: name.to_string(), association, components, values });
         }
         Ok(())
+    }
+}
+
+impl RawMesh {
+    /// `offer_field` for a reader that decodes to f64 tuples: an array asked for exactly (one
+    /// component) is kept as it is in `exact`, any other as an f32 field.
+    pub fn offer_values(&mut self, selection: &FieldSelection, name: &str, association: Association, decode: impl FnOnce() -> crate::Result<(usize, Vec<f64>)>) -> crate::Result<()> {
+        if selection.wants_exact(name) {
+            let (components, values) = decode()?;
+            if components == 1 {
+                self.available_fields.push((name.to_string(), association));
+                self.exact.push((name.to_string(), association, values));
+                return Ok(());
+            }
+            return self.offer_field(selection, name, association, || Ok((components, tuples_to_scalar(values.into_iter(), components))));
+        }
+        self.offer_field(selection, name, association, || decode().map(|(c, v)| (c, tuples_to_scalar(v.into_iter(), c))))
     }
 }
 
