@@ -9,7 +9,7 @@ use tetvr::camera::{Camera, Projection};
 use tetvr::mesh::partition::{partition, piece, PartitionMethod};
 use tetvr::progress::Quiet;
 use tetvr::raycast::{Integrator, IsoLayer, RaycastSettings, Raycaster};
-use tetvr::render::deep::{composite, DeepImage};
+use tetvr::render::deep::{composite, DeepImage, TileOwners};
 use tetvr::{FieldSelection, TetMesh};
 
 /// The bound stated for issue 26: the distributed picture is the single process's within RMSE 1e-6.
@@ -115,5 +115,40 @@ fn isosurfaces_inside_the_volume_composite_into_the_whole() {
     let camera = Camera::framing(mesh.bounds(), 20.0, 35.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
     for (parts, method) in [(2, PartitionMethod::Rcb), (3, PartitionMethod::Random { seed: 4 })] {
         assert_deep_is_whole_with(&mesh, "wave", &camera, parts, method, &isos, &format!("torus with two isosurfaces, {method:?} into {parts}"));
+    }
+}
+
+/// Each piece's runs sent to the tiles' owners (as MPI's all-to-all would carry them), composited
+/// there and gathered: the same picture as compositing everything in one place, bit for bit.
+#[test]
+fn runs_sent_to_interleaved_tile_owners_composite_into_the_same_picture() {
+    let mesh = load(&fixture("holed_block.vtu"), "wave");
+    let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 45, 37);
+    let tf = field_tf(&mesh, "wave");
+    let table = table(&mesh, "wave", &tf);
+    let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    for (ranks, tile) in [(3u32, 16u32), (2, 7), (4, 64)] {
+        let part_of = partition(&mesh, ranks, PartitionMethod::Random { seed: ranks as u64 }).unwrap();
+        let deep: Vec<DeepImage> = (0..ranks)
+            .map(|p| {
+                let (piece_mesh, _) = piece(&mesh, &part_of, p).unwrap();
+                caster(&piece_mesh, "wave", &[]).render_runs(&camera, Integrator::Table(&table), settings, &Quiet).0
+            })
+            .collect();
+        let owners = TileOwners::new(camera.width, camera.height, tile, ranks).unwrap();
+        // messages[sender][owner]
+        let messages: Vec<Vec<Vec<u8>>> = deep.iter().map(|d| (0..ranks).map(|o| owners.encode_for(d, o).unwrap()).collect()).collect();
+        let owned: Vec<Vec<[f32; 4]>> = (0..ranks).map(|o| owners.composite_owned(o, &messages.iter().map(|m| m[o as usize].clone()).collect::<Vec<_>>()).unwrap()).collect();
+        let image = owners.assemble(&owned).unwrap();
+        assert_eq!(image, composite(&deep).unwrap(), "{ranks} ranks, tiles of {tile}");
+        // A short or padded message names its sender.
+        let mut bad: Vec<Vec<u8>> = messages.iter().map(|m| m[0].clone()).collect();
+        let short = bad[1].len() - 3;
+        bad[1].truncate(short);
+        let e = owners.composite_owned(0, &bad).unwrap_err().to_string();
+        assert!(e.contains("rank 1's runs for rank 0"), "{e}");
+        bad[1] = messages[1][0].iter().copied().chain([0u8; 5]).collect();
+        let e = owners.composite_owned(0, &bad).unwrap_err().to_string();
+        assert!(e.contains("rank 1 sent rank 0 5 bytes past"), "{e}");
     }
 }
