@@ -1,14 +1,9 @@
 //! The commands, end to end: info, quality, generate, render (both methods), compare, diff, bench.
 
 mod common;
-use common::{fixture, shared_data};
+use common::{fixture, shared_data, tetvr};
 use serde_json::Value;
 use std::process::Command;
-
-fn tetvr(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
 
 fn json(args: &[&str]) -> Value {
     let (code, out, err) = tetvr(args);

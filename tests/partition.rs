@@ -4,19 +4,13 @@
 
 mod common;
 
-use common::shared_data;
+use common::{shared_data, tetvr};
 use std::path::Path;
-use std::process::Command;
 use tetvr::mesh::generate::{structured, structured_grid, GridSplit};
 use tetvr::mesh::partition::{partition, PartitionMethod};
 use tetvr::progress::Quiet;
 use tetvr::render::{Backend, CameraSpec, Input, Integration, RenderOptions, Renderer, Scene, SceneOptions};
 use tetvr::{FaceAdjacency, FieldSelection, TetMesh};
-
-fn tetvr(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
 
 fn boundary_faces(mesh: &TetMesh) -> usize {
     FaceAdjacency::build(mesh).unwrap().boundary_faces().len()

@@ -14,6 +14,12 @@ pub fn gpu() -> Option<&'static tetvr::gpu::GpuContext> {
     GPU.get_or_init(tetvr::gpu::GpuContext::for_tests).as_ref()
 }
 
+/// Run the `tetvr` binary: (exit code, stdout, stderr).
+pub fn tetvr(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
 pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
 }
