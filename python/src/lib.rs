@@ -109,11 +109,25 @@ struct Mesh {
     input: Input,
     /// Built by the first render that needs it, kept for the next.
     adjacency: OnceLock<Arc<FaceAdjacency>>,
+    /// The last scene rendered, with its options: a render with the same scene options (another
+    /// camera, method or backend) reuses it and its pre-integration tables.
+    scene: std::sync::Mutex<Option<(SceneOptions, Arc<Scene>)>>,
 }
 
 impl Mesh {
     fn of(input: Input) -> Mesh {
-        Mesh { input, adjacency: OnceLock::new() }
+        Mesh { input, adjacency: OnceLock::new(), scene: std::sync::Mutex::new(None) }
+    }
+
+    /// The scene `options` describe, the last one again where the options are the same.
+    fn scene(&self, options: &SceneOptions, adjacency: Option<Arc<FaceAdjacency>>) -> tetvr::Result<Arc<Scene>> {
+        let last = self.scene.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).clone();
+        if let Some((_, scene)) = last.filter(|(o, _)| o == options) {
+            return Ok(scene);
+        }
+        let scene = Arc::new(Scene::with_adjacency(self.input.clone(), options, adjacency)?);
+        *self.scene.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some((options.clone(), scene.clone()));
+        Ok(scene)
     }
 
     fn adjacency(&self) -> tetvr::Result<Arc<FaceAdjacency>> {
@@ -366,10 +380,9 @@ impl Mesh {
             legend,
         };
         let adjacency = if scene_options.opacity_unit.is_none() || options.method == Method::Raycast || options.sort == VisibilitySort::Mpvo { Some(self.adjacency().map_err(error)?) } else { None };
-        let input = self.input.clone();
         interruptible(py, move |progress| {
             let start = std::time::Instant::now();
-            let scene = Scene::with_adjacency(input, &scene_options, adjacency)?;
+            let scene = self.scene(&scene_options, adjacency)?;
             let (backend, note) = opened_backend(options.backend, options.cpu_only(scene.has_layers()))?;
             let renderer = Renderer::new(&scene, &options, backend)?;
             let frame = renderer.render(&renderer.camera()?, progress)?;

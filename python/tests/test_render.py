@@ -79,6 +79,16 @@ def test_no_isosurfaces_on_the_default_scene_is_its_no_iso_picture():
     assert tetvr.diff(image, tetvr.default_scene().render(size=(64, 64), context="none"))["max_abs"] > 0.01
 
 
+def test_renders_of_one_scene_share_its_table_and_other_scenes_do_not(post):
+    mesh = tetvr.load(post)
+    first = mesh.render(size=(24, 24), azimuth=10)
+    again = mesh.render(size=(24, 24), azimuth=80, method="project")  # the same scene, another view
+    assert again.stats["table_ms"] == first.stats["table_ms"]
+    other = mesh.render(size=(24, 24), tf="cool-warm")
+    assert tetvr.diff(other, first)["max_abs"] > 0.01
+    assert tetvr.diff(mesh.render(size=(24, 24), azimuth=10), first)["max_abs"] == 0.0
+
+
 def test_image_arrays_and_notebook_png(post):
     image = tetvr.load(post).render(size=(40, 30))
     assert image.array.shape == (30, 40, 4) and image.array.dtype == np.float32 and not image.array.flags.writeable
