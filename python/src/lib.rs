@@ -85,21 +85,39 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&dyn Progress) -> te
 }
 
 /// The backend `choice` names, opened once per process: a GPU device and its compiled shaders are
-/// kept for every later render. Returns it with the line saying which was chosen, where not plain.
+/// kept for every later render, and so is `auto`'s choice of the CPU where only a software driver
+/// opens. Returns it with the line saying which was chosen, where not plain.
 fn opened_backend(choice: BackendChoice, cpu_only: Option<&str>) -> tetvr::Result<(&'static Backend, Option<String>)> {
     static CPU: Backend = Backend::Cpu;
     static GPU: OnceLock<(Backend, Option<String>)> = OnceLock::new();
-    match (choice, cpu_only, GPU.get()) {
-        (BackendChoice::Cpu, _, _) => Ok((&CPU, None)),
-        (_, Some(_), _) | (_, None, None) => {
-            let chosen = Backend::choose(choice, cpu_only)?;
-            if cpu_only.is_some() || matches!(chosen.backend, Backend::Cpu) && choice == BackendChoice::Auto {
-                return Ok((&CPU, chosen.note));
+    static AUTO_ON_CPU: OnceLock<Option<String>> = OnceLock::new();
+    let hardware = |b: &Backend| matches!(b, Backend::Gpu(g) if !g.is_software());
+    match (choice, cpu_only) {
+        (BackendChoice::Cpu, _) => Ok((&CPU, None)),
+        // A GPU is refused for what runs on the CPU only; `auto` says why it runs there.
+        (_, Some(_)) => Backend::choose(choice, cpu_only).map(|c| (&CPU, c.note)),
+        (BackendChoice::Auto, None) => {
+            if let Some(note) = AUTO_ON_CPU.get() {
+                return Ok((&CPU, note.clone()));
             }
-            let (backend, note) = GPU.get_or_init(|| (chosen.backend, chosen.note));
-            Ok((backend, note.clone()))
+            if let Some((gpu, note)) = GPU.get().filter(|(b, _)| hardware(b)) {
+                return Ok((gpu, note.clone()));
+            }
+            let chosen = Backend::choose(choice, None)?;
+            if !chosen.backend.is_gpu() {
+                return Ok((&CPU, AUTO_ON_CPU.get_or_init(|| chosen.note).clone()));
+            }
+            let (gpu, note) = GPU.get_or_init(|| (chosen.backend, chosen.note));
+            Ok((gpu, note.clone()))
         }
-        (_, None, Some((backend, note))) => Ok((backend, note.clone())),
+        (BackendChoice::Gpu, None) => {
+            if let Some((gpu, note)) = GPU.get() {
+                return Ok((gpu, note.clone()));
+            }
+            let chosen = Backend::choose(choice, None)?;
+            let (gpu, note) = GPU.get_or_init(|| (chosen.backend, chosen.note));
+            Ok((gpu, note.clone()))
+        }
     }
 }
 

@@ -89,6 +89,21 @@ def test_renders_of_one_scene_share_its_table_and_other_scenes_do_not(post):
     assert tetvr.diff(mesh.render(size=(24, 24), azimuth=10), first)["max_abs"] == 0.0
 
 
+def test_auto_picks_a_backend_once_and_says_why_it_is_the_cpu(post):
+    import warnings
+
+    gpu_or_skip()
+    mesh = tetvr.load(post)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        first, again = (mesh.render(size=(16, 16), backend="auto") for _ in range(2))
+    assert (again.stats["backend"], again.note) == (first.stats["backend"], first.note)
+    if first.stats["backend"] == "cpu":  # a software driver (lavapipe): the CPU is faster, and it says so
+        assert "software driver" in first.note and any("backend cpu" in str(w.message) for w in caught)
+    else:
+        assert first.stats["backend"] == "gpu" and not caught
+
+
 def test_image_arrays_and_notebook_png(post):
     image = tetvr.load(post).render(size=(40, 30))
     assert image.array.shape == (30, 40, 4) and image.array.dtype == np.float32 and not image.array.flags.writeable

@@ -195,7 +195,7 @@ impl Walk<'_> {
 #[cfg(feature = "gpu")]
 fn open_gpu(auto: bool) -> Result<Chosen> {
     match crate::gpu::GpuContext::new() {
-        Ok(gpu) if auto && gpu.info.device_type == wgpu::DeviceType::Cpu => {
+        Ok(gpu) if auto && gpu.is_software() => {
             let note = format!("backend cpu ({} is a software driver, slower than the CPU backend)", gpu.info.name);
             Ok(Chosen { backend: Backend::Cpu, note: Some(note) })
         }
