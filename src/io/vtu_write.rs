@@ -86,14 +86,20 @@ fn escape(s: &str) -> String {
 struct PieceField<'a> {
     name: &'a str,
     association: Association,
-    values: std::borrow::Cow<'a, [f32]>,
+    values: &'a [f32],
+}
+
+impl PieceField<'_> {
+    fn of(f: &Field) -> PieceField<'_> {
+        PieceField { name: &f.name, association: f.association, values: &f.values }
+    }
 }
 
 /// Write `mesh` (and `extra` cell fields, e.g. quality) as one `.vtu`.
 pub fn write_vtu(path: &Path, mesh: &TetMesh, extra: &[Field], opts: VtuOptions) -> Result<()> {
     let origin = mesh.origin();
     let world: Vec<f64> = mesh.positions().iter().flat_map(|p| (glam::Vec3::from_array(*p).as_dvec3() + origin).to_array()).collect();
-    let fields: Vec<PieceField> = mesh.fields().iter().chain(extra).map(|f| PieceField { name: &f.name, association: f.association, values: f.values.as_slice().into() }).collect();
+    let fields: Vec<PieceField> = mesh.fields().iter().chain(extra).map(|f| PieceField::of(f)).collect();
     write_piece(path, &world, mesh.tets(), &fields, None, opts)
 }
 
@@ -108,35 +114,16 @@ pub fn write_pvtu(path: &Path, mesh: &TetMesh, part_of: &[u32], parts: u32, opts
     if part_of.len() != mesh.tet_count() || part_of.iter().any(|&p| p >= parts) {
         return Err(Error::Usage(format!("a partition of {} tets into {parts} parts, given {} part numbers", mesh.tet_count(), part_of.len())));
     }
-    let origin = mesh.origin();
     let mut by_part: Vec<Vec<u32>> = vec![Vec::new(); parts as usize];
     for (t, &p) in part_of.iter().enumerate() {
         by_part[p as usize].push(t as u32);
     }
     let mut sources = Vec::new();
     for (p, tets) in by_part.iter().enumerate() {
-        // The part's points in global order, and where each global point lands.
-        let mut local = vec![u32::MAX; mesh.point_count()];
-        let mut ids: Vec<u64> = tets.iter().flat_map(|&t| mesh.tets()[t as usize]).map(u64::from).collect();
-        ids.sort_unstable();
-        ids.dedup();
-        for (i, &g) in ids.iter().enumerate() {
-            local[g as usize] = i as u32;
-        }
-        let world: Vec<f64> = ids.iter().flat_map(|&g| (glam::Vec3::from_array(mesh.positions()[g as usize]).as_dvec3() + origin).to_array()).collect();
-        let cells: Vec<[u32; 4]> = tets.iter().map(|&t| mesh.tets()[t as usize].map(|v| local[v as usize])).collect();
-        let fields: Vec<PieceField> = mesh
-            .fields()
-            .iter()
-            .map(|f| {
-                let values = match f.association {
-                    Association::Point => ids.iter().map(|&g| f.values[g as usize]).collect(),
-                    Association::Cell => tets.iter().map(|&t| f.values[t as usize]).collect(),
-                };
-                PieceField { name: &f.name, association: f.association, values: std::borrow::Cow::Owned(values) }
-            })
-            .collect();
-        sources.push(place_piece(path, p, &world, &cells, &fields, Some(&ids), opts)?);
+        let part = crate::mesh::partition::subset(mesh, tets);
+        let world: Vec<f64> = part.points.iter().flatten().copied().collect();
+        let fields: Vec<PieceField> = part.fields.iter().map(|f| PieceField::of(f)).collect();
+        sources.push(place_piece(path, p, &world, &part.tets, &fields, Some(&part.ids), opts)?);
     }
     let names: Vec<(String, Association)> = mesh.fields().iter().map(|f| (f.name.clone(), f.association)).collect();
     write_pvtu_index(path, &names, &sources)?;
@@ -151,7 +138,7 @@ pub fn write_pvtu_piece(path: &Path, p: usize, mesh: &TetMesh, global_ids: &[u64
     }
     let origin = mesh.origin();
     let world: Vec<f64> = mesh.positions().iter().flat_map(|p| (glam::Vec3::from_array(*p).as_dvec3() + origin).to_array()).collect();
-    let fields: Vec<PieceField> = mesh.fields().iter().map(|f| PieceField { name: &f.name, association: f.association, values: f.values.as_slice().into() }).collect();
+    let fields: Vec<PieceField> = mesh.fields().iter().map(|f| PieceField::of(f)).collect();
     place_piece(path, p, &world, mesh.tets(), &fields, Some(global_ids), opts)
 }
 
@@ -201,7 +188,7 @@ fn write_piece(path: &Path, world: &[f64], tets: &[[u32; 4]], fields: &[PieceFie
     let int_ty = if opts.int64 { "Int64" } else { "Int32" };
     let mut field_xml = [String::new(), String::new()];
     for f in fields {
-        let offset = app.push(&le(&f.values, |v: f32| v.to_le_bytes().to_vec()))?;
+        let offset = app.push(&le(f.values, |v: f32| v.to_le_bytes().to_vec()))?;
         let slot = if f.association == Association::Point { 0 } else { 1 };
         field_xml[slot] += &format!("        <DataArray type=\"Float32\" Name=\"{}\" format=\"appended\" offset=\"{offset}\"/>\n", escape(f.name));
     }

@@ -71,14 +71,18 @@ fn splitmix64(state: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Part `p` of `mesh` as a mesh of its own (its tets, the points they use, every field), with each
-/// point's index in `mesh` (its global id).
-pub fn piece(mesh: &TetMesh, part_of: &[u32], p: u32) -> Result<(TetMesh, Vec<u64>)> {
-    let tets: Vec<usize> = (0..mesh.tet_count()).filter(|&t| part_of[t] == p).collect();
-    if tets.is_empty() {
-        return Err(Error::Usage(format!("part {p} has no tets")));
-    }
-    let mut ids: Vec<u64> = tets.iter().flat_map(|&t| mesh.tets()[t]).map(u64::from).collect();
+/// Some of a mesh's tets with what they use: the points in global order (world coordinates) with
+/// their global ids, the tets renumbered onto them, and every field restricted to them.
+pub struct Subset {
+    pub ids: Vec<u64>,
+    pub points: Vec<[f64; 3]>,
+    pub tets: Vec<[u32; 4]>,
+    pub fields: Vec<crate::Field>,
+}
+
+/// The tets `tets` (indices into `mesh`) and what they use.
+pub fn subset(mesh: &TetMesh, tets: &[u32]) -> Subset {
+    let mut ids: Vec<u64> = tets.iter().flat_map(|&t| mesh.tets()[t as usize]).map(u64::from).collect();
     ids.sort_unstable();
     ids.dedup();
     let mut local = vec![u32::MAX; mesh.point_count()];
@@ -86,20 +90,31 @@ pub fn piece(mesh: &TetMesh, part_of: &[u32], p: u32) -> Result<(TetMesh, Vec<u6
         local[g as usize] = i as u32;
     }
     let origin = mesh.origin();
-    let points: Vec<[f64; 3]> = ids.iter().map(|&g| (glam::Vec3::from_array(mesh.positions()[g as usize]).as_dvec3() + origin).to_array()).collect();
-    let cells = tets.iter().map(|&t| mesh.tets()[t].map(|v| local[v as usize])).collect();
+    let points = ids.iter().map(|&g| (glam::Vec3::from_array(mesh.positions()[g as usize]).as_dvec3() + origin).to_array()).collect();
+    let cells = tets.iter().map(|&t| mesh.tets()[t as usize].map(|v| local[v as usize])).collect();
     let fields = mesh
         .fields()
         .iter()
         .map(|f| {
             let values = match f.association {
                 crate::Association::Point => ids.iter().map(|&g| f.values[g as usize]).collect(),
-                crate::Association::Cell => tets.iter().map(|&t| f.values[t]).collect(),
+                crate::Association::Cell => tets.iter().map(|&t| f.values[t as usize]).collect(),
             };
             crate::Field { name: f.name.clone(), association: f.association, components: f.components, values }
         })
         .collect();
-    Ok((TetMesh::from_tets(&points, cells, fields)?, ids))
+    Subset { ids, points, tets: cells, fields }
+}
+
+/// Part `p` of `mesh` as a mesh of its own (its tets, the points they use, every field), with each
+/// point's index in `mesh` (its global id).
+pub fn piece(mesh: &TetMesh, part_of: &[u32], p: u32) -> Result<(TetMesh, Vec<u64>)> {
+    let tets: Vec<u32> = (0..mesh.tet_count() as u32).filter(|&t| part_of[t as usize] == p).collect();
+    if tets.is_empty() {
+        return Err(Error::Usage(format!("part {p} has no tets")));
+    }
+    let part = subset(mesh, &tets);
+    Ok((TetMesh::from_tets(&part.points, part.tets, part.fields)?, part.ids))
 }
 
 /// Tets in each part.
