@@ -42,6 +42,10 @@ pub enum Error {
     #[error("{0}")]
     Usage(String),
 
+    /// One rank of a distributed run failed; every rank ends with this (`distributed`).
+    #[error("rank {rank}: {message}")]
+    Rank { rank: u32, message: String },
+
     /// The caller stopped a render (`Progress::cancelled`).
     #[error("cancelled")]
     Cancelled,

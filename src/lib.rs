@@ -5,6 +5,7 @@
 //! front end takes: a scene, a renderer, frames.
 
 pub mod camera;
+pub mod distributed;
 pub mod error;
 #[cfg(feature = "gpu")]
 pub mod gpu;

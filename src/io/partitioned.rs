@@ -71,24 +71,113 @@ fn elements(path: &Path, data: &[u8], tag: &[u8], keys: &[&str]) -> Result<(Stri
 
 /// A `.pvtu`: its pieces, read and merged.
 pub fn read_pvtu(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawMesh> {
-    let (ty, pieces) = elements(path, data, b"Piece", &["Source"])?;
-    if ty != "PUnstructuredGrid" {
-        return Err(Error::format(path, None, format!("VTKFile type '{ty}': a .pvtu holds a PUnstructuredGrid")));
-    }
-    let (_, point_data) = elements(path, data, b"PPointData", &["GlobalIds"])?;
-    let global_ids = point_data.into_iter().find_map(|a| a[0].clone());
-    let files = piece_files(path, pieces, "Source")?;
-    merge_files(path, &files, &["vtu"], selection, global_ids.as_deref())
+    PieceIndex::pvtu(path, data)?.read(0..usize::MAX, selection)
 }
 
 /// A `.pvtk` (vtkPDataSetWriter's index of legacy pieces): its pieces, read and merged.
 pub fn read_pvtk(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawMesh> {
-    let (ty, pieces) = elements(path, data, b"Piece", &["fileName"])?;
-    if ty != "vtkUnstructuredGrid" {
-        return Err(Error::format(path, None, format!("dataType '{ty}': tetvr reads a .pvtk of vtkUnstructuredGrid pieces")));
+    PieceIndex::pvtk(path, data)?.read(0..usize::MAX, selection)
+}
+
+/// The pieces of a partitioned dataset (a `.pvtu`, a `.pvtk`, a `.pvd` step), listed without
+/// reading them: what a distributed run deals out to its ranks, each reading only its own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PieceIndex {
+    pub path: PathBuf,
+    pub files: Vec<PathBuf>,
+    /// The point array of global ids the index names (`<PPointData GlobalIds=...>`).
+    pub global_ids: Option<String>,
+    /// The extensions a piece may have.
+    allowed: &'static [&'static str],
+    /// A `.pvd` step's time.
+    time: Option<f64>,
+}
+
+impl PieceIndex {
+    /// The pieces of `path` where it is a partitioned dataset (`.pvtu`, `.pvtk`, `.pvd`: the step
+    /// `step` picks); None for a single-file mesh.
+    pub fn of(path: &Path, step: TimeStep) -> Result<Option<PieceIndex>> {
+        match path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase().as_str() {
+            "pvtu" => Ok(Some(PieceIndex::pvtu(path, &read_bytes(path)?)?)),
+            "pvtk" => Ok(Some(PieceIndex::pvtk(path, &read_bytes(path)?)?)),
+            "pvd" => PieceIndex::pvd(path, step).map(Some),
+            _ => Ok(None),
+        }
     }
-    let files = piece_files(path, pieces, "fileName")?;
-    merge_files(path, &files, &["vtk"], selection, None)
+
+    fn pvtu(path: &Path, data: &[u8]) -> Result<PieceIndex> {
+        let (ty, pieces) = elements(path, data, b"Piece", &["Source"])?;
+        if ty != "PUnstructuredGrid" {
+            return Err(Error::format(path, None, format!("VTKFile type '{ty}': a .pvtu holds a PUnstructuredGrid")));
+        }
+        let (_, point_data) = elements(path, data, b"PPointData", &["GlobalIds"])?;
+        let global_ids = point_data.into_iter().find_map(|a| a[0].clone());
+        Ok(PieceIndex { path: path.into(), files: piece_files(path, pieces, "Source")?, global_ids, allowed: &["vtu"], time: None })
+    }
+
+    fn pvtk(path: &Path, data: &[u8]) -> Result<PieceIndex> {
+        let (ty, pieces) = elements(path, data, b"Piece", &["fileName"])?;
+        if ty != "vtkUnstructuredGrid" {
+            return Err(Error::format(path, None, format!("dataType '{ty}': tetvr reads a .pvtk of vtkUnstructuredGrid pieces")));
+        }
+        Ok(PieceIndex { path: path.into(), files: piece_files(path, pieces, "fileName")?, global_ids: None, allowed: &["vtk"], time: None })
+    }
+
+    fn pvd(path: &Path, step: TimeStep) -> Result<PieceIndex> {
+        let steps = collection_steps(path)?;
+        let chosen = match step {
+            TimeStep::First => &steps[0],
+            TimeStep::Index(n) => steps.get(n).ok_or_else(|| Error::Usage(format!("{}: --step {n}, but the series has {} steps (0 to {})", path.display(), steps.len(), steps.len() - 1)))?,
+            TimeStep::Time(t) => steps.iter().min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs())).expect("not empty"),
+        };
+        Ok(PieceIndex { path: path.into(), files: chosen.files.clone(), global_ids: None, allowed: &["vtu", "pvtu"], time: Some(chosen.time) })
+    }
+
+    /// Each piece's weight for dealing them out: its cell count where its header gives one (a
+    /// `.vtu`'s `<Piece NumberOfCells>`), else its size in bytes; and whether all are cell counts.
+    pub fn weights(&self) -> Result<(Vec<u64>, bool)> {
+        let mut all_cells = true;
+        let weights = self
+            .files
+            .iter()
+            .map(|f| match header_cells(f)? {
+                Some(cells) => Ok(cells),
+                None => {
+                    all_cells = false;
+                    Ok(std::fs::metadata(f).map_err(|e| Error::Io { path: f.clone(), error: e })?.len())
+                }
+            })
+            .collect::<Result<Vec<u64>>>()?;
+        Ok((weights, all_cells))
+    }
+
+    /// The pieces `which` (clipped to those there are) read and merged, with the global point ids
+    /// (where the index names them) kept exactly in `exact`, one per point of the merged soup.
+    pub fn read(&self, which: std::ops::Range<usize>, selection: &FieldSelection) -> Result<RawMesh> {
+        let files = &self.files[which.start.min(self.files.len())..which.end.min(self.files.len())];
+        if files.is_empty() {
+            return Err(Error::Usage(format!("{}: no pieces in {which:?} of its {}", self.path.display(), self.files.len())));
+        }
+        let mut raw = merge_files(&self.path, files, self.allowed, selection, self.global_ids.as_deref())?;
+        if let Some(time) = self.time {
+            raw.metadata.push(("TimeValue".into(), vec![time]));
+        }
+        Ok(raw)
+    }
+}
+
+/// The cell count a `.vtu` piece's header gives (`<Piece NumberOfCells="...">` in its first 64 KiB).
+fn header_cells(path: &Path) -> Result<Option<u64>> {
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("vtu")) {
+        return Ok(None);
+    }
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path).and_then(|f| f.take(64 << 10).read_to_end(&mut head)).map_err(|e| Error::Io { path: path.into(), error: e })?;
+    const KEY: &[u8] = b"NumberOfCells=\"";
+    let Some(at) = head.windows(KEY.len()).position(|w| w == KEY) else { return Ok(None) };
+    let digits: Vec<u8> = head[at + KEY.len()..].iter().copied().take_while(u8::is_ascii_digit).collect();
+    Ok(std::str::from_utf8(&digits).ok().and_then(|d| d.parse().ok()))
 }
 
 /// The files `<Piece>` elements name in their attribute `key` (read by `elements`), beside `path`.
@@ -139,15 +228,7 @@ pub fn collection_steps(path: &Path) -> Result<Vec<Step>> {
 
 /// A `.pvd`: the step `step` picks, its parts read and merged.
 pub fn read_pvd(path: &Path, selection: &FieldSelection, step: TimeStep) -> Result<RawMesh> {
-    let steps = collection_steps(path)?;
-    let chosen = match step {
-        TimeStep::First => &steps[0],
-        TimeStep::Index(n) => steps.get(n).ok_or_else(|| Error::Usage(format!("{}: --step {n}, but the series has {} steps (0 to {})", path.display(), steps.len(), steps.len() - 1)))?,
-        TimeStep::Time(t) => steps.iter().min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs())).expect("not empty"),
-    };
-    let mut raw = merge_files(path, &chosen.files, &["vtu", "pvtu"], selection, None)?;
-    raw.metadata.push(("TimeValue".into(), vec![chosen.time]));
-    Ok(raw)
+    PieceIndex::pvd(path, step)?.read(0..usize::MAX, selection)
 }
 
 /// Read each file (with the ghost marks and global ids the merge needs) and merge them. Only the
@@ -184,6 +265,7 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
     let mut first_of: HashMap<[u64; 3], u64> = HashMap::new();
     let mut first_of_id: HashMap<u64, u64> = HashMap::new();
     let mut welded = 0usize;
+    let mut merged_ids: Vec<f64> = Vec::new();
     for (k, piece) in pieces.into_iter().enumerate() {
         let field = |name: &str| piece.fields.iter().find(|f| f.name == name);
         let ghost = field(GHOST).filter(|f| f.association == Association::Cell);
@@ -204,6 +286,7 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
             at.push(first);
         }
         out.points.extend_from_slice(&piece.points);
+        merged_ids.extend(ids.unwrap_or_default());
         let kept: Vec<usize> = (0..piece.cell_count()).filter(|&c| ghost.is_none_or(|g| g.values[c] == 0.0)).collect();
         for &c in &kept {
             out.push_cell(piece.cell_types[c], piece.cell(c).iter().map(|&v| at.get(v as usize).copied().unwrap_or(u64::MAX)));
@@ -223,5 +306,8 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
         out.fields.push(crate::mesh::raw_mesh::RawField { name, association, components, values });
     }
     out.welded_points = welded;
+    if let Some(name) = global_ids.filter(|_| merged_ids.len() == out.points.len()) {
+        out.exact.push((name.to_string(), Association::Point, merged_ids));
+    }
     Ok(out)
 }

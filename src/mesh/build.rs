@@ -10,6 +10,12 @@ use crate::{Error, Result};
 /// Validate and convert. Errors name the cell or point index; repairs (reorientation, skipped surface
 /// cells, corner-only quadratic cells, dropped unused points) are counted in the report.
 pub fn build(raw: RawMesh) -> Result<TetMesh> {
+    Ok(build_with_origins(raw)?.0)
+}
+
+/// The same, with each mesh point's index in `raw.points` (at or past `raw.points.len()`: a centroid
+/// `build` added to split a prism), so arrays of the file's points can follow the mesh's.
+pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
     check_points(&raw.points)?;
     let mut report = BuildReport {
         points_in_file: raw.points.len(),
@@ -60,7 +66,7 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
         sum.map(|x| x / c.len() as f64)
     }));
     report.prism_centroids_added = centroids.len();
-    let (points, tets) = drop_unused_points(&points, tets, &mut fields, &mut report);
+    let (points, tets, kept) = drop_unused_points(&points, tets, &mut fields, &mut report);
     if report.higher_order_cells > 0 {
         report.warnings.push(format!(
             "{} quadratic or higher-order cells were reduced to their corner nodes",
@@ -73,7 +79,7 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
             report.collapsed_tets_dropped
         ));
     }
-    TetMesh::assemble(&points, tets, fields, report)
+    Ok((TetMesh::assemble(&points, tets, fields, report)?, kept))
 }
 
 /// Split every volume cell into tets; `tet_cell[t]` is the input cell tet `t` came from (when asked).
@@ -166,7 +172,7 @@ fn drop_unused_points(
     mut tets: Vec<[u32; 4]>,
     fields: &mut [Field],
     report: &mut BuildReport,
-) -> (Vec<[f64; 3]>, Vec<[u32; 4]>) {
+) -> (Vec<[f64; 3]>, Vec<[u32; 4]>, Vec<usize>) {
     let mut new_index = vec![u32::MAX; points.len()];
     for t in &tets {
         for &v in t {
@@ -182,7 +188,7 @@ fn drop_unused_points(
     }
     report.unused_points_dropped = points.len() - kept.len();
     if kept.len() == points.len() {
-        return (points.to_vec(), tets);
+        return (points.to_vec(), tets, kept);
     }
     for t in &mut tets {
         *t = t.map(|v| new_index[v as usize]);
@@ -190,7 +196,7 @@ fn drop_unused_points(
     for f in fields.iter_mut().filter(|f| f.association == Association::Point) {
         f.values = kept.iter().map(|&i| f.values[i]).collect();
     }
-    (kept.iter().map(|&i| points[i]).collect(), tets)
+    (kept.iter().map(|&i| points[i]).collect(), tets, kept)
 }
 
 #[cfg(test)]

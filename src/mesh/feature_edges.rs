@@ -35,14 +35,16 @@ impl FeatureEdges {
         }
         sides.sort_unstable_by_key(|s| s.0);
         let cos_limit = angle_deg.to_radians().cos();
-        let keys = sides
-            .chunk_by(|x, y| x.0 == y.0)
-            .filter(|faces| match faces {
-                [(_, n1), (_, n2)] => n1.dot(*n2) < cos_limit,
-                _ => true,
-            })
-            .map(|faces| faces[0].0)
-            .collect();
+        let keys = sides.chunk_by(|x, y| x.0 == y.0).filter(|faces| is_feature(faces.iter().map(|f| f.1), cos_limit)).map(|faces| faces[0].0).collect();
+        FeatureEdges { keys }
+    }
+
+    /// These edges (vertex pairs in either order), found elsewhere: a distributed mesh's edges are
+    /// decided where the faces of every rank meet (`distributed::interfaces`).
+    pub fn from_edges(edges: impl IntoIterator<Item = (u32, u32)>) -> FeatureEdges {
+        let mut keys: Vec<u64> = edges.into_iter().map(|(a, b)| key(a, b)).collect();
+        keys.sort_unstable();
+        keys.dedup();
         FeatureEdges { keys }
     }
 
@@ -74,6 +76,15 @@ impl FeatureEdges {
 
     pub fn memory_bytes(&self) -> usize {
         self.keys.len() * 8
+    }
+}
+
+/// Whether an edge whose boundary faces have these unit normals is a feature edge: two faces turning
+/// by more than the angle whose cosine is `cos_limit`, or any other number of faces (non-manifold).
+pub fn is_feature(mut normals: impl Iterator<Item = DVec3>, cos_limit: f64) -> bool {
+    match (normals.next(), normals.next(), normals.next()) {
+        (Some(n1), Some(n2), None) => n1.dot(n2) < cos_limit,
+        _ => true,
     }
 }
 

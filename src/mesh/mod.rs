@@ -8,6 +8,7 @@ pub mod feature_edges;
 pub mod generate;
 pub mod locate;
 pub mod partition;
+pub mod piece_boundary;
 pub mod quality;
 pub mod raw_mesh;
 pub mod split;

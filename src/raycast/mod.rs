@@ -13,6 +13,7 @@ use crate::image::Image;
 use crate::mesh::convexity::ConvexBoundary;
 use crate::mesh::locate::PointLocator;
 use crate::mesh::feature_edges::FEATURE_ANGLE_DEG;
+use crate::mesh::piece_boundary::PieceBoundary;
 use crate::mesh::{FaceAdjacency, FeatureEdges, TetMesh};
 use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
 use crate::Result;
@@ -65,6 +66,8 @@ pub struct Raycaster<'a> {
     context: ContextKind,
     /// Built for `ContextKind::Outline` only.
     feature_edges: Option<FeatureEdges>,
+    /// Where the mesh is one rank's piece of a larger one: which of its boundary faces are interfaces.
+    piece: Option<Arc<PieceBoundary>>,
     setup_ms: f64,
 }
 
@@ -102,7 +105,7 @@ impl<'a> Raycaster<'a> {
         };
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: ContextKind::None, feature_edges: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: ContextKind::None, feature_edges: None, piece: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
@@ -112,11 +115,20 @@ impl<'a> Raycaster<'a> {
         Ok(self)
     }
 
+    /// The mesh is one piece of a distributed mesh with this boundary: context layers are drawn on
+    /// the whole mesh's boundary only, an outline draws the whole mesh's feature edges. Before
+    /// `with_context`.
+    pub fn with_piece(mut self, piece: Option<Arc<PieceBoundary>>) -> Self {
+        self.piece = piece;
+        self
+    }
+
     /// Draw the mesh's boundary as context where rays cross it (`--context`, `optics::context`); an
-    /// outline builds the feature edges.
+    /// outline builds the feature edges (a piece's come with it).
     pub fn with_context(mut self, kind: ContextKind) -> Self {
         let start = Instant::now();
-        self.feature_edges = (kind == ContextKind::Outline).then(|| FeatureEdges::build(self.mesh, &self.adjacency, FEATURE_ANGLE_DEG));
+        let given = self.piece.as_ref().and_then(|p| p.feature_edges.clone());
+        self.feature_edges = (kind == ContextKind::Outline).then(|| given.unwrap_or_else(|| FeatureEdges::build(self.mesh, &self.adjacency, FEATURE_ANGLE_DEG)));
         self.context = kind;
         self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
         self
@@ -155,6 +167,7 @@ impl<'a> Raycaster<'a> {
             + self.bvh.memory_bytes()
             + self.convex.as_ref().map_or(0, ConvexBoundary::memory_bytes)
             + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
+            + self.piece.as_ref().map_or(0, |p| p.memory_bytes())
     }
 
     /// What the walk of one frame reads.
@@ -170,6 +183,7 @@ impl<'a> Raycaster<'a> {
             convex: self.convex.as_ref(),
             isos: &self.isos,
             context: self.context_layer(camera),
+            piece: self.piece.as_deref(),
         }
     }
 

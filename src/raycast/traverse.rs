@@ -6,6 +6,7 @@ use super::bvh::{entry_near, BoundaryBvh, Entry};
 use super::plucker::{Projected, RayFrame};
 use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::convexity::ConvexBoundary;
+use crate::mesh::piece_boundary::PieceBoundary;
 use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::context::{face_cos, ContextLayer};
@@ -33,6 +34,8 @@ pub struct Walker<'a> {
     pub isos: &'a [IsoLayer],
     /// The layer drawn where a ray crosses the boundary (`optics::context`).
     pub context: ContextLayer<'a>,
+    /// A distributed mesh's piece: its interface faces get no context layer.
+    pub piece: Option<&'a PieceBoundary>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -176,6 +179,9 @@ impl Walker<'_> {
     /// Composite the context layer where the ray crosses the boundary face with vertices `ids` (their
     /// projections `face`) at distance `t`; true once opaque enough to stop.
     fn context_layer(&self, r: &mut RayResult, ids: [u32; 3], face: [Projected; 3], t: f64, max_alpha: f64) -> bool {
+        if self.piece.is_some_and(|p| p.is_interface(ids)) {
+            return false;
+        }
         let p = face.map(|q| [q.x, q.y, q.z]);
         let Some(layer) = self.context.at_crossing(ids, face.map(|q| [q.x, q.y]), t, || face_cos(p[0], p[1], p[2])) else {
             return false;

@@ -3,6 +3,7 @@
 //! Each frame comes with its statistics, the keys `tetvr render --stats` writes.
 
 use super::backend::{Backend, MethodStats, Projection, Walk};
+use super::deep::DeepImage;
 use super::options::{Integration, Method, RenderOptions};
 use super::scene::Scene;
 use crate::camera::{Camera, Projection as CameraProjection};
@@ -75,6 +76,9 @@ pub struct FrameStats {
     pub frames: Option<u32>,
     pub table_ms: f64,
     pub load_ms: f64,
+    /// A distributed frame's ranks: what each read, walked, sent and composited.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ranks: Option<Vec<crate::distributed::RankStats>>,
 }
 
 /// How a frame is written: over which background, in which space, with which legend.
@@ -186,6 +190,14 @@ impl<'a> Renderer<'a> {
         if let Some(why) = options.cpu_only(scene.has_layers()).filter(|_| backend.is_gpu()) {
             return Err(Error::Usage(format!("--backend gpu: {why} runs on the CPU only; use --backend cpu or auto")));
         }
+        if scene.piece.is_some() {
+            if options.method == Method::Project {
+                return Err(Error::Usage("--method project: a distributed render ray casts (projection does not keep its fragments as runs yet); use --method raycast".into()));
+            }
+            if backend.is_gpu() {
+                return Err(Error::Usage("--backend gpu: a distributed render walks on the CPU (the GPU walk does not keep runs yet); use --backend cpu or auto".into()));
+            }
+        }
         let (mesh, field) = (scene.mesh(), scene.field.as_str());
         let table = match options.integration {
             Integration::Table(size) => Some(scene.table(size)?),
@@ -206,7 +218,7 @@ impl<'a> Renderer<'a> {
                 Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination } }
             }
             Method::Raycast => {
-                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_context(scene.context);
+                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_piece(scene.piece.clone()).with_context(scene.context);
                 let walk = if table.is_some() { backend.walk(&caster)? } else { Walk::Cpu };
                 Engine::Raycast { caster, walk, settings: RaycastSettings { early_termination, ..Default::default() } }
             }
@@ -249,14 +261,8 @@ impl<'a> Renderer<'a> {
         if progress.cancelled() {
             return Err(Error::Cancelled);
         }
-        let scene = self.scene;
         let on = self.backend.name().to_uppercase();
-        let integrator = match (self.options.integration, &self.table) {
-            (Integration::Reference, _) => Integrator::Exact(&scene.tf),
-            (Integration::Samples(n), _) => Integrator::Samples { n, tf: &scene.tf },
-            (Integration::Table(_), Some((table, _))) => Integrator::Table(table),
-            (Integration::Table(_), None) => unreachable!("Renderer::new builds the table"),
-        };
+        let integrator = self.integrator();
         let (image, summary, render, ms, lost_rays) = match &self.engine {
             Engine::Raycast { caster, walk, settings } => {
                 let (image, stats, all) = match integrator {
@@ -285,6 +291,39 @@ impl<'a> Renderer<'a> {
         Ok(Frame { image, summary, stats: self.stats(camera, render), ms, lost_rays, output: self.output() })
     }
 
+    fn integrator(&self) -> Integrator<'_> {
+        let tf = &self.scene.tf;
+        match (self.options.integration, &self.table) {
+            (Integration::Reference, _) => Integrator::Exact(tf),
+            (Integration::Samples(n), _) => Integrator::Samples { n, tf },
+            (Integration::Table(_), Some((table, _))) => Integrator::Table(table),
+            (Integration::Table(_), None) => unreachable!("Renderer::new builds the table"),
+        }
+    }
+
+    /// One frame as runs per pixel, each stretch of a ray inside the mesh kept apart (`render::deep`):
+    /// a distributed render's share. Ray casting on the CPU, without early termination.
+    pub fn render_runs(&self, camera: &Camera, progress: &dyn Progress) -> Result<(DeepImage, RenderStats)> {
+        let Engine::Raycast { caster, settings, .. } = &self.engine else {
+            return Err(Error::Usage("runs per pixel come from ray casting: use --method raycast".into()));
+        };
+        let (deep, stats) = caster.render_runs(camera, self.integrator(), *settings, progress);
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        Ok((deep, stats))
+    }
+
+    /// The frame of a picture of this scene made elsewhere (a distributed render's composited
+    /// tiles), with the walk's statistics `stats` over `tets` tets, in `ms` milliseconds.
+    pub fn frame_of(&self, camera: &Camera, image: Image, stats: RenderStats, tets: usize, ms: f64) -> Frame {
+        let summary = raycast_summary(&RenderStats { ms, ..stats.clone() }, "CPU");
+        let lost_rays = Some(stats.lost_rays);
+        let mut frame_stats = self.stats(camera, MethodStats::Raycast(RenderStats { ms, ..stats }));
+        frame_stats.tets = tets;
+        Frame { image, summary, stats: frame_stats, ms, lost_rays, output: self.output() }
+    }
+
     fn stats(&self, camera: &Camera, render: MethodStats) -> FrameStats {
         let (scene, options) = (self.scene, &self.options);
         FrameStats {
@@ -309,6 +348,7 @@ impl<'a> Renderer<'a> {
             frames: None,
             table_ms: self.table.as_ref().map_or(0.0, |t| t.1),
             load_ms: scene.input.load_ms,
+            ranks: None,
         }
     }
 

@@ -5,6 +5,7 @@
 use super::input::Input;
 use super::options::{Compositing, OpacityModel, Scale};
 use crate::legend::Legend;
+use crate::mesh::piece_boundary::PieceBoundary;
 use crate::mesh::quality::{MeshQuality, METRICS};
 use crate::optics::context::ContextKind;
 use crate::optics::opacity_unit::chord_unit;
@@ -97,6 +98,20 @@ impl SceneOptions {
         }
     }
 
+    /// The opacity unit given, checked; None for the default (from the mesh).
+    pub fn given_opacity_unit(&self) -> Result<Option<f64>> {
+        match self.opacity_unit {
+            Some(unit) if !(unit > 0.0 && unit.is_finite()) => Err(Error::Usage(format!("opacity unit {unit}: give a positive length"))),
+            unit => Ok(unit),
+        }
+    }
+
+    /// The transfer function over `range` with opacity unit 1, under the opacity model: what the
+    /// default opacity unit is computed from (`optics::opacity_unit`).
+    pub fn transfer_function_per_unit_one(&self, range: (f64, f64)) -> Result<TransferFunction> {
+        Ok(self.opacity_model(transfer_function(&self.tf, range, self.max_opacity, 1.0)?, 1.0))
+    }
+
     /// `tf` (built with opacity unit `unit`) under the opacity model.
     fn opacity_model(&self, tf: TransferFunction, unit: f64) -> TransferFunction {
         match self.opacity_model {
@@ -129,8 +144,23 @@ pub struct Scene {
     /// The face adjacency, where the default opacity unit needed it or the caller gave it:
     /// renderers share it instead of building their own.
     pub adjacency: Option<Arc<FaceAdjacency>>,
+    /// The longest edge of the mesh: the pre-integration table's longest length.
+    pub longest_edge: f64,
+    /// Where the mesh is one rank's piece of a distributed mesh: its interfaces and feature edges.
+    pub piece: Option<Arc<PieceBoundary>>,
     /// Pre-integration tables built so far, by size, with their build times.
     tables: Arc<Tables>,
+}
+
+/// What a scene's mesh and options resolve to before any picture: `Scene::new` finds these on its
+/// mesh, a distributed scene over every rank's piece (`distributed::scene`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    pub field: String,
+    pub log: bool,
+    pub range: (f64, f64),
+    pub opacity_unit: f64,
+    pub longest_edge: f64,
 }
 
 impl Scene {
@@ -151,32 +181,10 @@ impl Scene {
     /// The same, with the mesh's face adjacency where the caller has built it (the default opacity
     /// unit needs it; else it is built here).
     pub fn with_adjacency(mut input: Input, options: &SceneOptions, adjacency: Option<Arc<FaceAdjacency>>) -> Result<Scene> {
-        if let Some(name) = options.quality_metric() {
-            let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {
-                let names: Vec<String> = METRICS.iter().map(|m| format!("quality:{}", m.0)).collect();
-                Error::Usage(format!("--field quality:{name}: no such metric; the quality fields are {}", names.join(", ")))
-            })?;
-            Arc::make_mut(&mut input.mesh).add_field(field)?;
-        }
-        let field = match &options.field {
-            Some(f) => f.clone(),
-            None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| Error::Usage(format!("{}: the mesh has no fields to render", input.label)))?,
-        };
-        if options.cell_to_point {
-            let on_points = input.mesh.cell_to_point(input.mesh.field(&field)?);
-            Arc::make_mut(&mut input.mesh).add_field(on_points)?;
-        }
-        let log = options.scale == Scale::Log;
-        if log {
-            let logged = input.mesh.field(&field)?.log10()?;
-            Arc::make_mut(&mut input.mesh).add_field(logged)?;
-        }
+        let (field, log) = derive_fields(&mut input, options)?;
         let mesh = &input.mesh;
         let range = resolve_range(options.range, mesh.field(&field)?, log)?;
-        if let Some(unit) = options.opacity_unit.filter(|u| !(*u > 0.0 && u.is_finite())) {
-            return Err(Error::Usage(format!("opacity unit {unit}: give a positive length")));
-        }
-        let (opacity_unit, adjacency) = match options.opacity_unit {
+        let (opacity_unit, adjacency) = match options.given_opacity_unit()? {
             Some(unit) => (unit, adjacency),
             None => {
                 let adjacency = match adjacency {
@@ -184,15 +192,22 @@ impl Scene {
                     None => Arc::new(FaceAdjacency::build(mesh)?),
                 };
                 let bounds = mesh.bounds();
-                let per_unit_one = options.opacity_model(transfer_function(&options.tf, range, options.max_opacity, 1.0)?, 1.0);
-                let unit = chord_unit(mesh, &adjacency, mesh.field(&field)?, &per_unit_one).unwrap_or((bounds.1 - bounds.0).length() / 20.0);
+                let unit = chord_unit(mesh, &adjacency, mesh.field(&field)?, &options.transfer_function_per_unit_one(range)?).unwrap_or((bounds.1 - bounds.0).length() / 20.0);
                 (unit, Some(adjacency))
             }
         };
+        let longest_edge = mesh.longest_edge();
+        Scene::from_resolved(input, options, Resolved { field, log, range, opacity_unit, longest_edge }, adjacency, None)
+    }
+
+    /// The scene from what its mesh and options resolve to (`Resolved`): what a distributed scene
+    /// builds on each rank from values found over all ranks, with its piece's boundary.
+    pub fn from_resolved(input: Input, options: &SceneOptions, resolved: Resolved, adjacency: Option<Arc<FaceAdjacency>>, piece: Option<Arc<PieceBoundary>>) -> Result<Scene> {
+        let Resolved { field, log, range, opacity_unit, longest_edge } = resolved;
         let tf = options.opacity_model(transfer_function(&options.tf, range, options.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if options.compositing == Compositing::Display { tf.in_display_space() } else { tf };
         let (isosurfaces, context) = layers(&input, range, options);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, tables: Arc::default() })
+        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, piece, tables: Arc::default() })
     }
 
     /// The same scene with the isosurfaces and context `isosurfaces` and `context` ask for (None:
@@ -200,7 +215,18 @@ impl Scene {
     pub fn with_layers(&self, isosurfaces: Option<Vec<IsoLayer>>, context: Option<ContextKind>) -> Scene {
         let options = SceneOptions { isosurfaces, context, ..self.options.clone() };
         let (isosurfaces, context) = layers(&self.input, self.range, &options);
-        Scene { input: self.input.clone(), field: self.field.clone(), tf: self.tf.clone(), isosurfaces, context, options, adjacency: self.adjacency.clone(), tables: self.tables.clone(), ..*self }
+        Scene {
+            input: self.input.clone(),
+            field: self.field.clone(),
+            tf: self.tf.clone(),
+            isosurfaces,
+            context,
+            options,
+            adjacency: self.adjacency.clone(),
+            piece: self.piece.clone(),
+            tables: self.tables.clone(),
+            ..*self
+        }
     }
 
     /// The same scene under another transfer function (its tables are built anew).
@@ -212,6 +238,7 @@ impl Scene {
             isosurfaces: self.isosurfaces.clone(),
             options: self.options.clone(),
             adjacency: self.adjacency.clone(),
+            piece: self.piece.clone(),
             tables: Arc::default(),
             ..*self
         }
@@ -239,7 +266,7 @@ impl Scene {
             return Ok((table.clone(), *ms));
         }
         let start = Instant::now();
-        let table = Arc::new(PreintegrationTable::build(&self.tf, self.range, self.mesh().longest_edge(), size)?);
+        let table = Arc::new(PreintegrationTable::build(&self.tf, self.range, self.longest_edge, size)?);
         let ms = start.elapsed().as_secs_f64() * 1e3;
         tables.push((size, table.clone(), ms));
         Ok((table, ms))
@@ -262,6 +289,32 @@ impl Scene {
     }
 }
 
+/// Add the fields `options` derive to `input`'s mesh (a quality metric, the field on points, its
+/// log10); the name of the field rendered and whether it is on a log scale.
+pub fn derive_fields(input: &mut Input, options: &SceneOptions) -> Result<(String, bool)> {
+    if let Some(name) = options.quality_metric() {
+        let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {
+            let names: Vec<String> = METRICS.iter().map(|m| format!("quality:{}", m.0)).collect();
+            Error::Usage(format!("--field quality:{name}: no such metric; the quality fields are {}", names.join(", ")))
+        })?;
+        Arc::make_mut(&mut input.mesh).add_field(field)?;
+    }
+    let field = match &options.field {
+        Some(f) => f.clone(),
+        None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| Error::Usage(format!("{}: the mesh has no fields to render", input.label)))?,
+    };
+    if options.cell_to_point {
+        let on_points = input.mesh.cell_to_point(input.mesh.field(&field)?);
+        Arc::make_mut(&mut input.mesh).add_field(on_points)?;
+    }
+    let log = options.scale == Scale::Log;
+    if log {
+        let logged = input.mesh.field(&field)?.log10()?;
+        Arc::make_mut(&mut input.mesh).add_field(logged)?;
+    }
+    Ok((field, log))
+}
+
 /// The isosurfaces and context `options` ask for on `input` (its default scene has two isosurfaces
 /// at 66% and 42% of `range` and the outline; other meshes none).
 fn layers(input: &Input, range: (f64, f64), options: &SceneOptions) -> (Vec<IsoLayer>, ContextKind) {
@@ -280,12 +333,18 @@ pub fn default_context(default_scene: bool) -> ContextKind {
 
 /// The range `range` asks for on `field` (already on the render's scale; `log`: values are given in
 /// the field's units and taken to log10).
-fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &Field, log: bool) -> Result<(f64, f64)> {
+pub fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &Field, log: bool) -> Result<(f64, f64)> {
     let (lo, hi) = field.range();
-    let Some((a, b)) = range else { return Ok((lo as f64, hi as f64)) };
-    let at = |e: RangeEnd| -> Result<f64> {
+    resolve_range_with(range, (lo as f64, hi as f64), log, |p| Ok(field.percentile(p).unwrap_or(0.0) as f64))
+}
+
+/// The same for a field whose min and max are `min_max` and whose percentiles `percentile` finds
+/// (a distributed field's, over every rank).
+pub fn resolve_range_with(range: Option<(RangeEnd, RangeEnd)>, min_max: (f64, f64), log: bool, mut percentile: impl FnMut(f64) -> Result<f64>) -> Result<(f64, f64)> {
+    let Some((a, b)) = range else { return Ok(min_max) };
+    let mut at = |e: RangeEnd| -> Result<f64> {
         match e {
-            RangeEnd::Percentile(p) => Ok(field.percentile(p).unwrap_or(0.0) as f64),
+            RangeEnd::Percentile(p) => percentile(p),
             RangeEnd::Value(v) if log && v <= 0.0 => Err(Error::Usage(format!("--range {v}: a log scale needs positive range ends"))),
             RangeEnd::Value(v) if log => Ok(v.log10()),
             RangeEnd::Value(v) => Ok(v),

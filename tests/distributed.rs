@@ -1,0 +1,177 @@
+//! Distributed rendering on ranks that are threads (`LocalComm`): every step a `mpiexec` run takes
+//! (pieces, interfaces, the scene resolved over all ranks, runs, the all-to-all, compositing, the
+//! gather), checked against the single process's render of the whole mesh. `tests/mpi.rs` runs the
+//! same through MPI.
+
+mod common;
+
+use common::{fixture, shared_data};
+use tetvr::distributed::{self, LocalComm, LocalPiece};
+use tetvr::io::partitioned::TimeStep;
+use tetvr::mesh::partition::{partition, PartitionMethod};
+use tetvr::optics::context::ContextKind;
+use tetvr::progress::Quiet;
+use tetvr::render::scene::RangeEnd;
+use tetvr::render::{Backend, Frame, Input, RenderOptions, Renderer, Scene, SceneOptions};
+use tetvr::{FieldSelection, TetMesh};
+
+/// The bound stated for issue 26.
+const MAX_RMSE: f64 = 1e-6;
+
+fn options(size: u32) -> RenderOptions {
+    let mut o = RenderOptions::default();
+    o.camera.size = (size, size);
+    o.camera.azimuth = 30.0;
+    o.camera.elevation = 20.0;
+    // The distributed walk integrates every ray to its end; so does the single process it is held to.
+    o.early_termination = 1.0;
+    o
+}
+
+fn single(mesh: &TetMesh, scene_options: &SceneOptions, options: &RenderOptions) -> Frame {
+    let scene = Scene::new(Input::from_mesh(mesh.clone(), "whole"), scene_options).unwrap();
+    let renderer = Renderer::new(&scene, options, &Backend::Cpu).unwrap();
+    renderer.render(&renderer.camera().unwrap(), &Quiet).unwrap()
+}
+
+/// Rank 0's frame of a render on `ranks` threads, each rank's piece made by `piece`.
+fn distributed_frame(ranks: u32, scene_options: &SceneOptions, options: &RenderOptions, piece: impl Fn(&LocalComm) -> LocalPiece + Sync) -> Frame {
+    let mut frames = LocalComm::run(ranks, |c| {
+        let ds = distributed::scene(c, piece(c), scene_options).unwrap();
+        let camera = ds.camera(options).unwrap();
+        distributed::render(c, &ds, options, &camera, &Quiet).unwrap()
+    });
+    assert!(frames[1..].iter().all(Option::is_none), "only rank 0 has the frame");
+    frames.swap_remove(0).expect("rank 0's frame")
+}
+
+/// The distributed frame of `mesh` cut by `method` is the single process's; returns the most runs
+/// any rank's pixel had.
+fn assert_same(mesh: &TetMesh, ranks: u32, method: PartitionMethod, scene_options: &SceneOptions, options: &RenderOptions, what: &str) -> usize {
+    let part_of = partition(mesh, ranks, method).unwrap();
+    let frame = distributed_frame(ranks, scene_options, options, |c| LocalPiece::of_mesh(mesh, "whole", &part_of, tetvr::distributed::Comm::rank(c)).unwrap());
+    let whole = single(mesh, scene_options, options);
+    compare(&frame, &whole, what)
+}
+
+fn compare(frame: &Frame, whole: &Frame, what: &str) -> usize {
+    let d = frame.image.diff(&whole.image).unwrap();
+    let ranks = frame.stats.ranks.as_ref().expect("per-rank stats");
+    let most = ranks.iter().map(|r| r.max_runs_per_pixel).max().unwrap();
+    eprintln!("{what}: RMSE {:.2e}, max {:.2e}; up to {most} runs a pixel", d.rmse, d.max_abs);
+    assert!(d.rmse <= MAX_RMSE, "{what}: {d:?}");
+    assert!(ranks.iter().all(|r| r.lost_rays == 0 && r.stuck_rays == 0), "{what}: {ranks:?}");
+    assert_eq!(frame.lost_rays, Some(0), "{what}");
+    assert_eq!(frame.stats.tets, whole.stats.tets, "{what}");
+    assert_eq!(frame.stats.range, whole.stats.range, "{what}: the range is the whole field's");
+    let unit = (frame.stats.opacity_unit / whole.stats.opacity_unit - 1.0).abs();
+    // Pieces hold their points relative to their own origins, in f32: volumes and areas differ in the last bits.
+    assert!(unit < 1e-7, "{what}: opacity unit {} against {}", frame.stats.opacity_unit, whole.stats.opacity_unit);
+    assert!(whole.image.pixels.iter().any(|p| p[3] > 0.05), "{what}: the picture has something in it");
+    most
+}
+
+fn load(path: &std::path::Path, field: &str) -> TetMesh {
+    tetvr::load(path, &FieldSelection::Names(vec![field.into()])).unwrap()
+}
+
+fn field(name: &str) -> SceneOptions {
+    SceneOptions { field: Some(name.into()), ..SceneOptions::default() }
+}
+
+#[test]
+fn fixtures_cut_by_bisection_render_as_the_whole() {
+    for (name, f) in [("sphere.vtu", "wave"), ("holed_block.vtu", "wave"), ("nested_shells.vtu", "radius")] {
+        let mesh = load(&fixture(name), f);
+        for ranks in [2, 3] {
+            assert_same(&mesh, ranks, PartitionMethod::Rcb, &field(f), &options(40), &format!("{name} into {ranks}"));
+        }
+    }
+}
+
+/// The outline and the surface are the whole mesh's boundary: no lines or grey faces where the
+/// pieces meet, and feature edges whose faces lie on two ranks turn as in the whole.
+#[test]
+fn context_layers_are_drawn_on_the_meshs_boundary_only() {
+    let mesh = load(&fixture("torus.vtu"), "wave");
+    for context in [ContextKind::Outline, ContextKind::Surface] {
+        let scene = SceneOptions { context: Some(context), ..field("wave") };
+        for (ranks, method) in [(2, PartitionMethod::Rcb), (3, PartitionMethod::Random { seed: 5 })] {
+            assert_same(&mesh, ranks, method, &scene, &options(48), &format!("torus, {context:?}, {method:?} into {ranks}"));
+        }
+    }
+}
+
+#[test]
+fn isosurfaces_and_percentile_ranges_render_as_the_whole() {
+    let mesh = load(&fixture("sphere.vtu"), "wave");
+    let (lo, hi) = mesh.field("wave").unwrap().range();
+    let at = |f: f32| (lo + f * (hi - lo)) as f64;
+    let isos = vec![tetvr::render::scene::parse_iso(&format!("{}:orange", at(0.7))).unwrap(), tetvr::render::scene::parse_iso(&format!("{}:#3366ff:0.4", at(0.35))).unwrap()];
+    let scene = SceneOptions { isosurfaces: Some(isos), range: Some((RangeEnd::Percentile(5.0), RangeEnd::Percentile(95.0))), ..field("wave") };
+    assert_same(&mesh, 3, PartitionMethod::Random { seed: 9 }, &scene, &options(40), "sphere with isosurfaces, p5:p95, at random into 3");
+}
+
+#[test]
+fn post_at_random_and_kiefer_by_bisection_render_as_the_whole() {
+    if let Some(post) = shared_data("post.vtk") {
+        let mesh = load(&post, "Pressure");
+        let most = assert_same(&mesh, 3, PartitionMethod::Random { seed: 11 }, &field("Pressure"), &options(32), "post.vtk at random into 3");
+        assert!(most > 20, "a random partition cuts each ray into many runs ({most})");
+    }
+    if let Some(kiefer) = shared_data("kiefer/dataset.vtu") {
+        let f = "Equivalent (von-Mises) Stress (psi)";
+        let mesh = load(&kiefer, f);
+        let scene = SceneOptions { range: Some((RangeEnd::Percentile(2.0), RangeEnd::Percentile(98.0))), context: Some(ContextKind::Outline), ..field(f) };
+        assert_same(&mesh, 2, PartitionMethod::Rcb, &scene, &options(40), "kiefer by bisection into 2, p2:p98, outline");
+    }
+}
+
+/// A `.pvtu` read piece by piece, each rank only its own: with global point ids, and with the ids
+/// removed from the index (interface points then meet by their exact coordinates).
+#[test]
+fn a_pvtu_read_by_pieces_renders_as_the_whole() {
+    let mesh = load(&fixture("holed_block.vtu"), "wave");
+    let dir = tempfile::tempdir().unwrap();
+    let index = dir.path().join("block.pvtu");
+    let part_of = partition(&mesh, 5, PartitionMethod::Rcb).unwrap();
+    tetvr::io::write_pvtu(&index, &mesh, &part_of, 5, Default::default()).unwrap();
+    let text = std::fs::read_to_string(&index).unwrap();
+    assert!(text.contains("GlobalIds="), "the index names its ids");
+    let without = dir.path().join("block-no-ids.pvtu");
+    std::fs::write(&without, text.replace("GlobalIds=", "Unused=")).unwrap();
+    let scene = SceneOptions { context: Some(ContextKind::Outline), ..field("wave") };
+    let whole = {
+        let scene_whole = Scene::new(Input::load(&index, &FieldSelection::All, TimeStep::First).unwrap(), &scene).unwrap();
+        let renderer = Renderer::new(&scene_whole, &options(40), &Backend::Cpu).unwrap();
+        renderer.render(&renderer.camera().unwrap(), &Quiet).unwrap()
+    };
+    for path in [&index, &without] {
+        for ranks in [2, 3] {
+            let frame = distributed_frame(ranks, &scene, &options(40), |c| LocalPiece::read(c, path, &FieldSelection::Names(vec!["wave".into()]), TimeStep::First).unwrap());
+            let read = &frame.stats.ranks.as_ref().unwrap()[0].read;
+            assert!(read.starts_with("pieces 0-"), "{read}");
+            compare(&frame, &whole, &format!("{} on {ranks} ranks", path.display()));
+        }
+    }
+}
+
+#[test]
+fn a_failure_on_one_rank_ends_every_rank_with_its_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let index = dir.path().join("block.pvtu");
+    let mesh = load(&fixture("holed_block.vtu"), "wave");
+    let part_of = partition(&mesh, 3, PartitionMethod::Rcb).unwrap();
+    let pieces = tetvr::io::write_pvtu(&index, &mesh, &part_of, 3, Default::default()).unwrap();
+    std::fs::write(&pieces[2], b"<VTKFile type=\"UnstructuredGrid\"><Unfinished").unwrap();
+    let out = LocalComm::run(3, |c| {
+        let piece = LocalPiece::read(c, &index, &FieldSelection::All, TimeStep::First);
+        tetvr::distributed::CommExt::agree(c, piece).map(|_| ()).unwrap_err().to_string()
+    });
+    for message in out {
+        assert!(message.starts_with("rank 2: ") && message.contains("block_2.vtu"), "{message}");
+    }
+    // More ranks than pieces: said before anything is read.
+    let out = LocalComm::run(4, |c| LocalPiece::read(c, &index, &FieldSelection::All, TimeStep::First).map(|_| ()).unwrap_err().to_string());
+    assert!(out[0].contains("3 pieces for 4 ranks"), "{}", out[0]);
+}
