@@ -4,6 +4,8 @@ mod bench;
 mod compare;
 mod devices;
 mod diff;
+#[cfg(feature = "mpi")]
+mod distributed;
 mod generate;
 mod info;
 mod iso;

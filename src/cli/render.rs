@@ -150,6 +150,10 @@ pub fn open_backend(options: &RenderOptions, scene: &Scene) -> anyhow::Result<Ba
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(world) = tetvr::distributed::mpi::world() {
+        return super::distributed::render(&args, world);
+    }
     let scene = args.load()?;
     let options = args.options();
     let backend = open_backend(&options, &scene)?;

@@ -8,7 +8,7 @@ use std::sync::{Arc, Barrier, Mutex};
 
 /// A group of ranks that exchange bytes. Every call is collective: all ranks make it, in the same
 /// order.
-pub trait Comm: Sync {
+pub trait Comm {
     fn rank(&self) -> u32;
     fn size(&self) -> u32;
     /// Send `to[r]` to rank r (one message per rank, this one included); the messages every rank
@@ -58,6 +58,8 @@ pub trait CommExt: Comm {
             None => outcome,
             Some(rank) => match outcome {
                 Err(e @ Error::Rank { .. }) => Err(e),
+                // The same failure everywhere (an option no rank can render) is nobody's in particular.
+                Err(e) if all.iter().all(|m| *m == all[rank]) => Err(e),
                 _ => Err(Error::Rank { rank: rank as u32, message: String::from_utf8_lossy(&all[rank]).into_owned() }),
             },
         }

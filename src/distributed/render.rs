@@ -10,7 +10,7 @@ use crate::image::Image;
 use crate::progress::Progress;
 use crate::raycast::RenderStats;
 use crate::render::deep::TileOwners;
-use crate::render::{Backend, Frame, RenderOptions, Renderer};
+use crate::render::{Backend, BackendChoice, Frame, RenderOptions, Renderer};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -51,13 +51,17 @@ pub struct RankStats {
 /// Render `camera`'s frame of the distributed scene (collective): on rank 0 the frame, with every
 /// rank's statistics in `stats.ranks`; None on the other ranks.
 pub fn render(comm: &dyn Comm, ds: &DistributedScene, options: &RenderOptions, camera: &Camera, progress: &dyn Progress) -> Result<Option<Frame>> {
+    if options.backend == BackendChoice::Gpu {
+        return Err(Error::Usage("--backend gpu: a distributed render walks on the CPU (the GPU walk does not keep runs yet); use --backend cpu or auto".into()));
+    }
     let backend = Backend::Cpu;
     let renderer = comm.agree(Renderer::new(&ds.scene, options, &backend))?;
     let start = Instant::now();
-    let (deep, walk) = comm.agree(renderer.render_runs(camera, progress))?;
+    let walked = renderer.render_runs(camera, progress);
     let render_ms = ms(start);
+    // Agreeing on the outcome is where a rank waits for the slowest walk.
     let t = Instant::now();
-    comm.all_gather(&[])?;
+    let (deep, walk) = comm.agree(walked)?;
     let wait_ms = ms(t);
     let owners = TileOwners::new(camera.width, camera.height, COMPOSITE_TILE, comm.size())?;
     let messages: Vec<Vec<u8>> = (0..comm.size()).map(|owner| owners.encode_for(&deep, owner)).collect::<Result<_>>()?;
