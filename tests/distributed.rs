@@ -175,3 +175,48 @@ fn a_failure_on_one_rank_ends_every_rank_with_its_message() {
     let out = LocalComm::run(4, |c| LocalPiece::read(c, &index, &FieldSelection::All, TimeStep::First).map(|_| ()).unwrap_err().to_string());
     assert!(out[0].contains("3 pieces for 4 ranks"), "{}", out[0]);
 }
+
+/// Each rank's piece of the isosurface welded on rank 0 by global keys: the single process's
+/// surface (the same triangles, by their corners' positions; closed where it is closed).
+#[test]
+fn isosurface_pieces_weld_into_the_single_process_surface() {
+    let mesh = load(&fixture("torus.vtu"), "wave");
+    let (lo, hi) = mesh.field("wave").unwrap().range();
+    let isovalues = [lo + 0.3 * (hi - lo), lo + 0.7 * (hi - lo)];
+    let options = tetvr::render::IsoOptions::default();
+    let (whole, stats) = tetvr::render::isosurface(&mesh, "wave", &isovalues, &options, &Backend::Cpu).unwrap();
+    // A triangle by its corners' indices, rotated to start at the least (orientation kept).
+    let canonical = |t: [u32; 3]| {
+        let m = (0..3).min_by_key(|&k| t[k]).unwrap();
+        [t[m], t[(m + 1) % 3], t[(m + 2) % 3]]
+    };
+    let mut whole_triangles: Vec<[u32; 3]> = whole.triangles.iter().map(|&t| canonical(t)).collect();
+    whole_triangles.sort_unstable();
+    for (ranks, method) in [(2, PartitionMethod::Rcb), (3, PartitionMethod::Random { seed: 3 })] {
+        let part_of = partition(&mesh, ranks, method).unwrap();
+        let origin = mesh.origin();
+        let mut out = LocalComm::run(ranks, |c| {
+            let piece = LocalPiece::of_mesh(&mesh, "torus", &part_of, tetvr::distributed::Comm::rank(c)).unwrap();
+            tetvr::distributed::isosurface::isosurface(c, &piece, "wave", &isovalues, &options, origin).unwrap()
+        });
+        let (welded, report) = out.swap_remove(0).expect("rank 0 has the surface");
+        let what = format!("{method:?} into {ranks}");
+        assert_eq!(report.rank_triangles.iter().sum::<usize>(), whole.triangles.len(), "{what}");
+        assert_eq!((welded.triangles.len(), welded.positions.len()), (whole.triangles.len(), whole.positions.len()), "{what}");
+        assert_eq!(welded.is_closed(), stats.closed, "{what}: closed where the whole is");
+        assert!((welded.area() / whole.area() - 1.0).abs() < 1e-6, "{what}");
+        // Each welded vertex is one of the whole's (the nearest, within rounding); through that map
+        // the triangles are the whole's, oriented alike.
+        let at = |s: &tetvr::iso::IsoSurface, i: usize| glam::Vec3::from_array(s.positions[i]);
+        let same: Vec<usize> = (0..welded.positions.len())
+            .map(|i| (0..whole.positions.len()).min_by(|&a, &b| (at(&whole, a) - at(&welded, i)).length().total_cmp(&(at(&whole, b) - at(&welded, i)).length())).unwrap())
+            .collect();
+        let gap = (0..welded.positions.len()).map(|i| (at(&whole, same[i]) - at(&welded, i)).length()).fold(0.0f32, f32::max);
+        assert!(gap < 1e-5, "{what}: a welded vertex {gap} from the whole's");
+        let mut mapped: Vec<[u32; 3]> = welded.triangles.iter().map(|t| canonical(t.map(|c| same[c as usize] as u32))).collect();
+        mapped.sort_unstable();
+        assert!(mapped == whole_triangles, "{what}: the same triangles");
+        let normal_gap = (0..welded.positions.len()).map(|i| (glam::Vec3::from_array(welded.normals[i]) - glam::Vec3::from_array(whole.normals[same[i]])).length()).fold(0.0f32, f32::max);
+        assert!(normal_gap < 1e-4, "{what}: normals summed over every rank's tets ({normal_gap})");
+    }
+}

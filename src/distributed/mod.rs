@@ -10,6 +10,7 @@
 
 pub mod comm;
 pub mod interfaces;
+pub mod isosurface;
 #[cfg(feature = "mpi")]
 pub mod mpi;
 pub mod piece;

@@ -17,8 +17,17 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// A surface vertex's identity within one isovalue: `a << 32 | b` for the crossing on edge a < b,
 /// `v << 32 | AT_VERTEX` for a crossing exactly at mesh vertex v. Corners are bucketed by `a`.
-type Key = u64;
-const AT_VERTEX: u64 = u32::MAX as u64;
+pub type Key = u64;
+pub const AT_VERTEX: u64 = u32::MAX as u64;
+
+/// Per vertex of an extracted surface, what a distributed extraction welds pieces by: its key
+/// (`Key`, within its isovalue) and the sum of its tets' volume-weighted gradients (its normal
+/// before normalising: a vertex on an interface sums the tets of every piece).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VertexKeys {
+    pub keys: Vec<Key>,
+    pub gradient_sums: Vec<[f32; 3]>,
+}
 
 /// One emitted triangle: its corners' keys (oriented along the gradient) and its tet's gradient times
 /// the tet's volume (summed per vertex for the normals).
@@ -171,16 +180,24 @@ pub fn extract(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Op
     let work = candidates.map_or(mesh.tet_count(), |c| c.iter().map(Vec::len).sum());
     if work < SMALL_QUERY {
         if let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).use_current_thread().build() {
-            return pool.install(|| extract_with_pool(mesh, values, isovalues, candidates, colour));
+            return pool.install(|| extract_with_pool(mesh, values, isovalues, candidates, colour, None));
         }
     }
-    extract_with_pool(mesh, values, isovalues, candidates, colour)
+    extract_with_pool(mesh, values, isovalues, candidates, colour, None)
+}
+
+
+/// `extract` over every tet, with each vertex's key and gradient sum.
+pub fn extract_keyed(mesh: &TetMesh, values: &[f32], isovalues: &[f32], colour: Option<&[f32]>) -> (IsoSurface, VertexKeys) {
+    let mut keyed = VertexKeys::default();
+    let surface = extract_with_pool(mesh, values, isovalues, None, colour, Some(&mut keyed));
+    (surface, keyed)
 }
 
 /// Candidate tets below which extraction stays on the calling thread.
 const SMALL_QUERY: usize = 20_000;
 
-fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Option<&[Vec<u32>]>, colour: Option<&[f32]>) -> IsoSurface {
+fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Option<&[Vec<u32>]>, colour: Option<&[f32]>, mut keyed: Option<&mut VertexKeys>) -> IsoSurface {
     let mut out = IsoSurface { colour_values: colour.map(|_| Vec::new()), ..Default::default() };
     for (k, &iso) in isovalues.iter().enumerate() {
         // Chunks of tets scan in parallel into their own buffers (no allocation per tet). A candidate
@@ -195,7 +212,7 @@ fn extract_with_pool(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidat
                 .map(|c| scan(mesh, values, iso, c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(mesh.tet_count()), SCAN_CHUNK / 4))
                 .collect(),
         };
-        append_surface(mesh, values, iso, k as u32, &parts, colour, &mut out);
+        append_surface(mesh, values, iso, k as u32, &parts, colour, &mut out, keyed.as_deref_mut());
     }
     out
 }
@@ -246,7 +263,8 @@ type CornerId = u64;
 /// vertices, normals and triangles to `out`. After one sort of the corner occurrences, runs of equal
 /// keys are the vertices; the runs are cut into groups numbered and filled in parallel, straight into
 /// `out`, and each run's corners sum their tets' gradients for the vertex normal.
-fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec<Triangle>], colour: Option<&[f32]>, out: &mut IsoSurface) {
+#[allow(clippy::too_many_arguments)]
+fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec<Triangle>], colour: Option<&[f32]>, out: &mut IsoSurface, keyed: Option<&mut VertexKeys>) {
     let first_triangle = piece_starts(parts.iter().map(Vec::len));
     let triangles = *first_triangle.last().unwrap();
     if triangles == 0 {
@@ -283,6 +301,14 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec
         Some(c) => &mut c[base..],
         None => &mut [],
     };
+    let (key_bounds, keys, sums): (Vec<usize>, &mut [Key], &mut [[f32; 3]]) = match keyed {
+        Some(k) => {
+            k.keys.resize(base + vertices, 0);
+            k.gradient_sums.resize(base + vertices, [0.0; 3]);
+            (first_vertex.clone(), &mut k.keys[base..], &mut k.gradient_sums[base..])
+        }
+        None => (vec![0; first_vertex.len()], &mut [], &mut []),
+    };
     let corner: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
     let pos = |v: u64| Vec3::from_array(mesh.positions()[v as usize]).as_dvec3();
     groups
@@ -290,8 +316,10 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec
         .zip(split_mut(&mut out.positions[base..], &first_vertex))
         .zip(split_mut(&mut out.normals[base..], &first_vertex))
         .zip(split_mut(colours, &colour_bounds))
+        .zip(split_mut(keys, &key_bounds))
+        .zip(split_mut(sums, &key_bounds))
         .zip(first_vertex.par_iter())
-        .for_each(|((((group, positions), normals), colours), &first)| {
+        .for_each(|((((((group, positions), normals), colours), keys), sums), &first)| {
             for (v, run) in group.chunk_by(|x, y| x.0 == y.0).enumerate() {
                 let (a, b) = (run[0].0 >> 32, run[0].0 & AT_VERTEX);
                 let (p, c) = if b == AT_VERTEX {
@@ -311,6 +339,9 @@ fn append_surface(mesh: &TetMesh, values: &[f32], iso: f32, k: u32, parts: &[Vec
                     corner[3 * first_triangle[part] + local].store((base + first + v) as u32, Relaxed);
                 }
                 normals[v] = sum.normalize_or_zero().to_array();
+                if let (Some(key), Some(slot)) = (keys.get_mut(v), sums.get_mut(v)) {
+                    (*key, *slot) = (run[0].0, sum.to_array());
+                }
             }
         });
     let corner: Vec<u32> = corner.into_iter().map(AtomicU32::into_inner).collect();

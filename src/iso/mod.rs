@@ -5,4 +5,4 @@ pub mod interval_tree;
 pub mod marching_tets;
 
 pub use interval_tree::IntervalTree;
-pub use marching_tets::{extract, IsoSurface};
+pub use marching_tets::{extract, extract_keyed, IsoSurface, VertexKeys};
