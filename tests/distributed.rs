@@ -150,7 +150,7 @@ fn a_pvtu_read_by_pieces_renders_as_the_whole() {
         for ranks in [2, 3] {
             let frame = distributed_frame(ranks, &scene, &options(40), |c| LocalPiece::read(c, path, &FieldSelection::Names(vec!["wave".into()]), TimeStep::First).unwrap());
             let read = &frame.stats.ranks.as_ref().unwrap()[0].read;
-            assert!(read.starts_with("pieces 0-"), "{read}");
+            assert!(read.starts_with("pieces 0-") || read.starts_with("piece 0 of"), "{read}");
             compare(&frame, &whole, &format!("{} on {ranks} ranks", path.display()));
         }
     }

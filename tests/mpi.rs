@@ -166,3 +166,47 @@ fn a_rank_killed_mid_frame_ends_the_job() {
     assert!(!status.success());
     assert!(!out.exists(), "no picture from a job that lost a rank");
 }
+
+/// `iso` and `info` under MPI say what the single process says of the same mesh: the welded
+/// surface's triangles, vertices and area; the whole mesh's points, tets, boundary and percentiles.
+#[test]
+fn iso_and_info_on_ranks_are_the_single_processs() {
+    let Some(post) = shared_data("post.vtk") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let index = dir.path().join("post.pvtu");
+    let (code, _, err) = tetvr(&["partition", post.to_str().unwrap(), "--parts", "3", "--method", "random", "-o", index.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let file = index.to_str().unwrap();
+    // The summary after the output's name, "N triangles, M vertices, area A, closed|open in ...", as
+    // (triangles, vertices, area to 6 significant digits, closed or open).
+    let surface = |line: &str| {
+        let w: Vec<String> = line.split_once(": ").unwrap().1.split(" in ").next().unwrap().split([' ', ',']).filter(|s| !s.is_empty()).map(String::from).collect();
+        (w[0].clone(), w[2].clone(), format!("{:.5e}", w[5].parse::<f64>().unwrap()), w[6].clone())
+    };
+    let single = dir.path().join("single.ply");
+    let (code, out, err) = tetvr(&["iso", file, "--field", "Pressure", "--value", "0.9", "--value", "1.2", "-o", single.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    for n in [2, 3] {
+        let welded = dir.path().join(format!("n{n}.ply"));
+        let run = mpiexec(n, &["iso", file, "--field", "Pressure", "--value", "0.9", "--value", "1.2", "-o", welded.to_str().unwrap()]);
+        assert!(run.status.success(), "{}", text(&run.stderr));
+        assert_eq!(surface(&text(&run.stdout)), surface(&out), "iso on {n} ranks");
+        assert_eq!(std::fs::metadata(&welded).unwrap().len(), std::fs::metadata(&single).unwrap().len(), "the same PLY size");
+    }
+    let run = mpiexec(2, &["iso", file, "--field", "Pressure", "--value", "0.9", "--pieces", "-o", dir.path().join("p.ply").to_str().unwrap()]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    assert!(dir.path().join("p_0.ply").exists() && dir.path().join("p_1.ply").exists(), "one piece per rank");
+
+    let json = |out: &[u8]| -> serde_json::Value { serde_json::from_slice(out).unwrap() };
+    let (code, out, err) = tetvr(&["info", file, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let whole = json(out.as_bytes());
+    let run = mpiexec(3, &["info", file, "--json"]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let ranks = json(&run.stdout);
+    for key in ["points", "tets", "boundary_faces", "bounds_min", "bounds_max", "fields"] {
+        assert_eq!(ranks[key], whole[key], "info's {key}");
+    }
+    assert_eq!(ranks["ranks"].as_array().unwrap().len(), 3);
+    assert!(ranks["interface_faces"].as_u64().unwrap() > 0);
+}

@@ -11,7 +11,7 @@ use tetvr::render::BackendChoice;
 /// Run `command` on every rank, then end the job as one: where any rank failed, rank 0 prints the
 /// failure and every rank exits 2 once it has (a rank that exits first can make `mpiexec` end the
 /// others before rank 0's line is out).
-fn as_one_job(comm: MpiComm, command: impl FnOnce(&MpiComm) -> anyhow::Result<()>) -> anyhow::Result<()> {
+pub fn as_one_job(comm: MpiComm, command: impl FnOnce(&MpiComm) -> anyhow::Result<()>) -> anyhow::Result<()> {
     let outcome = command(&comm).map_err(|e| match e.downcast::<tetvr::Error>() {
         Ok(e) => e,
         Err(e) => tetvr::Error::Usage(format!("{e:#}")),

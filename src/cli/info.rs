@@ -59,6 +59,10 @@ struct Info {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(world) = tetvr::distributed::mpi::world() {
+        return distributed::run(&args, world);
+    }
     let input = load_input(args.file.as_deref(), &FieldSelection::All, args.steps)?;
     let mesh = &input.mesh;
     print_warnings(mesh);
@@ -161,4 +165,151 @@ fn print_table(i: &Info) {
         println!("{}{k}: t = {} ({})", if k == 0 { "time steps      " } else { "                " }, step.time, files.join(", "));
     }
     println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
+}
+
+/// `info` over the ranks of an MPI job: the whole mesh's counts and fields (each shared point
+/// counted once, interfaces no boundary), and what each rank read and holds.
+#[cfg(feature = "mpi")]
+mod distributed {
+    use super::{Args, FieldInfo, Percentiles};
+    use serde::{Deserialize, Serialize};
+    use tetvr::distributed::interfaces::{counted_points, piece_boundary};
+    use tetvr::distributed::mpi::MpiComm;
+    use tetvr::distributed::scene::percentile;
+    use tetvr::distributed::{Comm, CommExt, LocalPiece};
+    use tetvr::{Association, FaceAdjacency, FieldSelection};
+
+    #[derive(Serialize)]
+    struct Info {
+        file: String,
+        ranks: Vec<RankInfo>,
+        points: usize,
+        tets: usize,
+        boundary_faces: usize,
+        interface_faces: usize,
+        bounds_min: [f64; 3],
+        bounds_max: [f64; 3],
+        fields: Vec<FieldInfo>,
+        degenerate: usize,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    struct RankInfo {
+        rank: u32,
+        read: String,
+        tets: usize,
+        points: usize,
+        interface_faces: usize,
+        bytes_per_tet: f64,
+        load_ms: f64,
+        peak_memory_bytes: Option<u64>,
+    }
+
+    pub fn run(args: &Args, comm: MpiComm) -> anyhow::Result<()> {
+        super::super::distributed::as_one_job(comm, |comm| {
+            let piece = comm.agree(LocalPiece::read_or_default(comm, args.file.as_deref(), &FieldSelection::All, args.steps.time_step()))?;
+            let mesh = &piece.mesh;
+            let adjacency = comm.agree(FaceAdjacency::build(mesh))?;
+            let boundary = piece_boundary(comm, mesh, &piece.keys, &adjacency, false)?;
+            let counted = counted_points(comm, mesh, &piece.keys, &adjacency)?;
+            let sum = |v: usize| -> tetvr::Result<usize> { Ok(comm.sum(&[v as f64])?[0] as usize) };
+            let (lo, hi) = mesh.bounds();
+            let mut fields = Vec::new();
+            for f in mesh.fields() {
+                let (min, max) = f.range();
+                let counts = (f.association == Association::Point).then_some(counted.as_slice());
+                let p: Vec<f32> = [2.0, 25.0, 50.0, 75.0, 98.0].iter().map(|&p| percentile(comm, f, counts, p).map(|v| v as f32)).collect::<tetvr::Result<_>>()?;
+                fields.push(FieldInfo {
+                    name: f.name.clone(),
+                    association: f.association,
+                    components: f.components,
+                    min: comm.min(&[min as f64])?[0] as f32,
+                    max: comm.max(&[max as f64])?[0] as f32,
+                    percentiles: Percentiles { p2: p[0], p25: p[1], p50: p[2], p75: p[3], p98: p[4] },
+                });
+            }
+            let mine = RankInfo {
+                rank: comm.rank(),
+                read: piece.read.clone(),
+                tets: mesh.tet_count(),
+                points: mesh.point_count(),
+                interface_faces: boundary.interface_count(),
+                bytes_per_tet: (mesh.memory_bytes() + adjacency.memory_bytes()) as f64 / mesh.tet_count() as f64,
+                load_ms: piece.read_ms,
+                peak_memory_bytes: tetvr::distributed::render::peak_memory_bytes(),
+            };
+            let info = (
+                sum(counted.iter().filter(|&&c| c).count())?,
+                sum(mesh.tet_count())?,
+                sum(boundary.outer_faces.len())?,
+                sum(boundary.interface_count())? / 2,
+                comm.min(&lo.to_array())?,
+                comm.max(&hi.to_array())?,
+                sum(mesh.degenerate_tets().len())?,
+            );
+            let Some(ranks) = comm.gather(&serde_json::to_vec(&mine)?)? else { return Ok(()) };
+            let ranks = ranks.iter().map(|r| serde_json::from_slice(r)).collect::<Result<Vec<RankInfo>, _>>()?;
+            let (points, tets, boundary_faces, interface_faces, lo, hi, degenerate) = info;
+            let info = Info {
+                file: piece.label.clone(),
+                ranks,
+                points,
+                tets,
+                boundary_faces,
+                interface_faces,
+                bounds_min: [lo[0], lo[1], lo[2]],
+                bounds_max: [hi[0], hi[1], hi[2]],
+                fields,
+                degenerate,
+            };
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&info)?);
+            } else {
+                print_table(&info);
+            }
+            Ok(())
+        })
+    }
+
+    fn print_table(i: &Info) {
+        println!("file            {}", i.file);
+        println!("points          {} (each point on several ranks counted once)", i.points);
+        println!("tets            {}", i.tets);
+        println!("boundary faces  {} ({} interface faces between ranks, not boundary)", i.boundary_faces, i.interface_faces);
+        println!(
+            "bounds          x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
+            i.bounds_min[0], i.bounds_max[0], i.bounds_min[1], i.bounds_max[1], i.bounds_min[2], i.bounds_max[2]
+        );
+        println!("degenerate      {} (|volume| <= 1e-12 x each piece's bounding-box volume; kept, flagged)", i.degenerate);
+        for (k, f) in i.fields.iter().enumerate() {
+            let q = &f.percentiles;
+            println!(
+                "{}{} ({})  [{}, {}]  p2 {} p25 {} p50 {} p75 {} p98 {}",
+                if k == 0 { "fields          " } else { "                " },
+                f.name,
+                f.association,
+                f.min,
+                f.max,
+                q.p2,
+                q.p25,
+                q.p50,
+                q.p75,
+                q.p98
+            );
+        }
+        for r in &i.ranks {
+            let peak = r.peak_memory_bytes.map_or(String::new(), |b| format!(", peak {:.1} MB", b as f64 / 1e6));
+            println!(
+                "{}{}: {}; {} tets, {} points, {} interface faces, {:.1} bytes/tet, load {:.1} ms{peak}",
+                if r.rank == 0 { "ranks           " } else { "                " },
+                r.rank,
+                r.read,
+                r.tets,
+                r.points,
+                r.interface_faces,
+                r.bytes_per_tet,
+                r.load_ms
+            );
+        }
+    }
 }

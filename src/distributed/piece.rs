@@ -92,7 +92,8 @@ impl LocalPiece {
             .collect();
         let weight: u64 = weights[mine.clone()].iter().sum();
         let what = if cells { format!("{weight} cells") } else { format!("{:.1} MB", weight as f64 / 1e6) };
-        let read = format!("pieces {}-{} of {} ({what})", mine.start, mine.end - 1, weights.len());
+        let which = if mine.len() == 1 { format!("piece {}", mine.start) } else { format!("pieces {}-{}", mine.start, mine.end - 1) };
+        let read = format!("{which} of {} ({what})", weights.len());
         Ok(LocalPiece { label: path.display().to_string(), default_scene: false, mesh, keys, read, read_whole: false, read_ms: ms(start) })
     }
 }

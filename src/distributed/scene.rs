@@ -80,7 +80,7 @@ pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Resu
 /// The `p`-th percentile (nearest rank) of the field over every rank, each value counted once (a
 /// point's by the rank `counted` says; every cell), found by bisecting on the values' order: 32
 /// rounds of one sum each, exact.
-fn percentile(comm: &dyn Comm, field: &Field, counted: Option<&[bool]>, p: f64) -> Result<f64> {
+pub fn percentile(comm: &dyn Comm, field: &Field, counted: Option<&[bool]>, p: f64) -> Result<f64> {
     let mine = || field.values.iter().enumerate().filter(|(i, _)| counted.is_none_or(|c| c[*i])).map(|(_, v)| order_key(*v));
     let n = comm.sum(&[mine().count() as f64])?[0] as u64;
     if n == 0 {

@@ -138,7 +138,9 @@ pub fn isosurface(mesh: &TetMesh, field: &str, isovalues: &[f32], options: &IsoO
 }
 
 impl IsoStats {
-    fn of(surface: &IsoSurface, backend: &'static str, ms: f64, (indexed, index_ms): (bool, f64), candidate_tets: usize, isovalues: &[f32], gpu: Option<serde_json::Value>) -> IsoStats {
+    /// The statistics of `surface`, extracted in `ms` on `backend`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn of(surface: &IsoSurface, backend: &'static str, ms: f64, (indexed, index_ms): (bool, f64), candidate_tets: usize, isovalues: &[f32], gpu: Option<serde_json::Value>) -> IsoStats {
         IsoStats {
             backend,
             triangles: surface.triangles.len(),
