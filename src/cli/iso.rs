@@ -91,7 +91,7 @@ fn distributed(args: &Args, comm: tetvr::distributed::mpi::MpiComm) -> anyhow::R
         let options = IsoOptions { index: false, repeat: 1, ..args.options() };
         let tets = comm.sum(&[piece.mesh.tet_count() as f64])?[0] as usize;
         if args.pieces {
-            let (surface, _, _) = comm.agree(isosurface::piece_surface(&piece, &args.field, &args.values, &options))?;
+            let surface = comm.agree(isosurface::piece_surface(&piece, &args.field, &args.values, &options))?.surface;
             let stem = args.output.file_stem().and_then(|s| s.to_str()).unwrap_or("iso");
             let ext = args.output.extension().and_then(|s| s.to_str()).unwrap_or("ply");
             let path = args.output.with_file_name(format!("{stem}_{}.{ext}", comm.rank()));

@@ -45,16 +45,24 @@ pub struct DistributedIso {
     pub weld_ms: f64,
 }
 
+/// One rank's piece of a surface, with what welding needs of each vertex.
+pub struct PieceSurface {
+    pub surface: IsoSurface,
+    /// The global keys of the vertex's edge's ends (see `WireVertex::key`).
+    pub keys: Vec<[u64; 6]>,
+    pub gradient_sums: Vec<[f32; 3]>,
+}
+
 /// This rank's piece of the isosurfaces of point field `field` at `isovalues`, with each vertex's
 /// global key and gradient sum.
-pub fn piece_surface(piece: &LocalPiece, field: &str, isovalues: &[f32], options: &IsoOptions) -> Result<(IsoSurface, Vec<[u64; 6]>, Vec<[f32; 3]>)> {
+pub fn piece_surface(piece: &LocalPiece, field: &str, isovalues: &[f32], options: &IsoOptions) -> Result<PieceSurface> {
     if let Some(v) = isovalues.iter().find(|v| !v.is_finite()) {
         return Err(Error::Usage(format!("isovalue {v}: give finite values")));
     }
     let (values, colour) = options.fields(&piece.mesh, field)?;
     let (surface, keyed) = extract_keyed(&piece.mesh, values, isovalues, colour);
     let keys = keyed.keys.iter().map(|&k| global_key(&piece.keys, k)).collect();
-    Ok((surface, keys, keyed.gradient_sums))
+    Ok(PieceSurface { surface, keys, gradient_sums: keyed.gradient_sums })
 }
 
 /// A local vertex key in the global keys of its edge's ends (sorted), or of its mesh vertex.
@@ -69,7 +77,7 @@ fn global_key(keys: &[PointKey], k: Key) -> [u64; 6] {
 /// The whole surface on rank 0 (positions relative to `origin`), None elsewhere (collective).
 pub fn isosurface(comm: &dyn Comm, piece: &LocalPiece, field: &str, isovalues: &[f32], options: &IsoOptions, origin: DVec3) -> Result<Option<(IsoSurface, DistributedIso)>> {
     let start = Instant::now();
-    let (surface, keys, sums) = comm.agree(piece_surface(piece, field, isovalues, options))?;
+    let PieceSurface { surface, keys, gradient_sums: sums } = comm.agree(piece_surface(piece, field, isovalues, options))?;
     let ms = start.elapsed().as_secs_f64() * 1e3;
     let piece_origin = piece.mesh.origin();
     let mut surface_of_vertex = vec![0u32; surface.positions.len()];
