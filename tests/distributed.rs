@@ -220,3 +220,56 @@ fn isosurface_pieces_weld_into_the_single_process_surface() {
         assert!(normal_gap < 1e-4, "{what}: normals summed over every rank's tets ({normal_gap})");
     }
 }
+
+/// Two hexahedra in two pieces whose files list the shared face's corners in different orders: both
+/// ranks cut the face along the same diagonal (the pieces' points are numbered in a global order
+/// before splitting), so the face is an interface on both and the picture is the single process's.
+#[test]
+fn hexes_split_on_two_ranks_conform_across_the_interface() {
+    let dir = tempfile::tempdir().unwrap();
+    let piece = |name: &str, points: &[[f64; 3]], cell: [usize; 8]| {
+        let xyz: Vec<String> = points.iter().map(|p| format!("{} {} {}", p[0], p[1], p[2])).collect();
+        let f: Vec<String> = points.iter().map(|p| format!("{}", p[0] + 0.3 * p[1] * p[2])).collect();
+        let conn: Vec<String> = cell.iter().map(|c| c.to_string()).collect();
+        std::fs::write(
+            dir.path().join(name),
+            format!(
+                r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian"><UnstructuredGrid><Piece NumberOfPoints="8" NumberOfCells="1">
+<PointData><DataArray type="Float32" Name="f" format="ascii">{}</DataArray></PointData>
+<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">{}</DataArray></Points>
+<Cells><DataArray type="Int64" Name="connectivity" format="ascii">{}</DataArray><DataArray type="Int64" Name="offsets" format="ascii">8</DataArray><DataArray type="UInt8" Name="types" format="ascii">12</DataArray></Cells>
+</Piece></UnstructuredGrid></VTKFile>"#,
+                f.join(" "),
+                xyz.join(" "),
+                conn.join(" ")
+            ),
+        )
+        .unwrap();
+    };
+    // Hex A lists (1,0,0) first among the shared corners, hex B lists (1,1,0) first.
+    piece("a.vtu", &[[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.], [0., 0., 1.], [1., 0., 1.], [1., 1., 1.], [0., 1., 1.]], [0, 1, 2, 3, 4, 5, 6, 7]);
+    piece("b.vtu", &[[1., 1., 0.], [2., 0., 0.], [2., 1., 0.], [1., 0., 0.], [1., 0., 1.], [2., 0., 1.], [2., 1., 1.], [1., 1., 1.]], [3, 1, 2, 0, 4, 5, 6, 7]);
+    let index = dir.path().join("hexes.pvtu");
+    std::fs::write(
+        &index,
+        r#"<VTKFile type="PUnstructuredGrid" version="1.0"><PUnstructuredGrid GhostLevel="0"><PPointData><PDataArray type="Float32" Name="f"/></PPointData>
+<PPoints><PDataArray type="Float64" NumberOfComponents="3"/></PPoints><Piece Source="a.vtu"/><Piece Source="b.vtu"/></PUnstructuredGrid></VTKFile>"#,
+    )
+    .unwrap();
+    let all = FieldSelection::All;
+    let counts = LocalComm::run(2, |c| {
+        let piece = LocalPiece::read(c, &index, &all, TimeStep::First).unwrap();
+        let adjacency = tetvr::FaceAdjacency::build(&piece.mesh).unwrap();
+        let boundary = tetvr::distributed::interfaces::piece_boundary(c, &piece.mesh, &piece.keys, &adjacency, false).unwrap();
+        (boundary.interface_count(), boundary.outer_faces.len())
+    });
+    assert_eq!(counts, vec![(2, 10), (2, 10)], "the shared quad is two interface triangles on each rank");
+    let scene = SceneOptions { context: Some(ContextKind::Surface), ..field("f") };
+    let whole = {
+        let s = Scene::new(Input::load(&index, &all, TimeStep::First).unwrap(), &scene).unwrap();
+        let r = Renderer::new(&s, &options(32), &Backend::Cpu).unwrap();
+        r.render(&r.camera().unwrap(), &Quiet).unwrap()
+    };
+    let frame = distributed_frame(2, &scene, &options(32), |c| LocalPiece::read(c, &index, &all, TimeStep::First).unwrap());
+    compare(&frame, &whole, "two hexes on two ranks");
+}

@@ -306,8 +306,48 @@ fn merge(path: &Path, pieces: Vec<RawMesh>, global_ids: Option<&str>, keep: &dyn
         out.fields.push(crate::mesh::raw_mesh::RawField { name, association, components, values });
     }
     out.welded_points = welded;
-    if let Some(name) = global_ids.filter(|_| merged_ids.len() == out.points.len()) {
-        out.exact.push((name.to_string(), Association::Point, merged_ids));
+    let mut ids = (merged_ids.len() == out.points.len()).then_some(merged_ids);
+    if out.cell_types.iter().any(|&t| t != crate::mesh::cell_type::VTK_TETRA) {
+        in_global_order(&mut out, ids.as_deref_mut());
+    }
+    if let (Some(name), Some(ids)) = (global_ids, ids) {
+        out.exact.push((name.to_string(), Association::Point, ids));
     }
     Ok(out)
+}
+
+/// Renumber the soup's points in an order every subset of the pieces agrees on: by global id, else
+/// by exact coordinates. Splitting a hex or wedge cuts each quad face through its smallest point
+/// index, so a face two pieces share is cut the same way by any rank that reads either piece (and by
+/// one process reading all), and the tets conform across the interface.
+fn in_global_order(out: &mut RawMesh, ids: Option<&mut [f64]>) {
+    let mut order: Vec<u32> = (0..out.points.len() as u32).collect();
+    match &ids {
+        Some(ids) => order.sort_by(|&a, &b| ids[a as usize].total_cmp(&ids[b as usize]).then(a.cmp(&b))),
+        None => {
+            let key = |i: u32| out.points[i as usize];
+            order.sort_by(|&a, &b| {
+                let (p, q) = (key(a), key(b));
+                p[0].total_cmp(&q[0]).then(p[1].total_cmp(&q[1])).then(p[2].total_cmp(&q[2])).then(a.cmp(&b))
+            });
+        }
+    }
+    let mut new_index = vec![0u64; order.len()];
+    for (new, &old) in order.iter().enumerate() {
+        new_index[old as usize] = new as u64;
+    }
+    out.points = order.iter().map(|&i| out.points[i as usize]).collect();
+    if let Some(ids) = ids {
+        let sorted: Vec<f64> = order.iter().map(|&i| ids[i as usize]).collect();
+        ids.copy_from_slice(&sorted);
+    }
+    for c in &mut out.connectivity {
+        // An index past the points is the builder's to refuse, by name.
+        if let Some(&n) = new_index.get(*c as usize) {
+            *c = n;
+        }
+    }
+    for f in out.fields.iter_mut().filter(|f| f.association == Association::Point) {
+        f.values = order.iter().map(|&i| f.values[i as usize]).collect();
+    }
 }
