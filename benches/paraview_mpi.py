@@ -13,7 +13,7 @@ import sys
 import time
 
 from paraview import servermanager
-from paraview.simple import GetColorTransferFunction, GetOpacityTransferFunction, Render, SaveScreenshot, Show, XMLPartitionedUnstructuredGridReader, CreateView
+from paraview.simple import ColorBy, CreateView, GetColorTransferFunction, GetOpacityTransferFunction, Render, SaveScreenshot, Show, XMLPartitionedUnstructuredGridReader
 
 MAX_OPACITY = 0.6
 
@@ -31,7 +31,7 @@ view.UseColorPaletteForBackground = 0
 view.Background = [0.0, 0.0, 0.0]
 display = Show(reader, view)
 display.SetRepresentationType("Volume")
-display.ColorBy(("POINTS", field))
+ColorBy(display, ("POINTS", field))
 display.SelectMapper = mapper
 display.ScalarOpacityUnitDistance = unit
 lut = GetColorTransferFunction(field)

@@ -122,20 +122,39 @@ fn print_table(i: &Info) {
         i.tets, r.cells_in_file, r.cells_split, r.higher_order_cells, r.lower_dimensional_skipped
     );
     println!("boundary faces  {}", i.boundary_faces);
-    println!(
-        "bounds          x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
-        i.bounds_min[0], i.bounds_max[0], i.bounds_min[1], i.bounds_max[1], i.bounds_min[2], i.bounds_max[2]
-    );
+    print_bounds(i.bounds_min, i.bounds_max);
     println!("inverted        {} reoriented on load", i.inverted_fixed);
     println!("degenerate      {} (|volume| <= 1e-12 x bounding-box volume; kept, flagged)", i.degenerate);
     println!(
         "memory          {:.1} bytes/tet ({:.1} mesh + {:.1} face adjacency)",
         i.bytes_per_tet, i.mesh_bytes_per_tet, i.adjacency_bytes_per_tet
     );
-    if i.fields.is_empty() {
+    print_fields(&i.fields);
+    for (k, m) in r.metadata.iter().enumerate() {
+        let shown: Vec<String> = m.values.iter().take(8).map(|v| v.to_string()).collect();
+        let more = if m.values.len() > 8 { format!(" ... ({} values)", m.values.len()) } else { String::new() };
+        println!("{}{} = {}{more}", if k == 0 { "metadata        " } else { "                " }, m.name, shown.join(", "));
+    }
+    if r.points_welded > 0 {
+        println!("pieces          merged: {} interface points welded", r.points_welded);
+    }
+    for (k, step) in i.time_steps.iter().enumerate() {
+        let files: Vec<String> = step.files.iter().map(|f| f.display().to_string()).collect();
+        println!("{}{k}: t = {} ({})", if k == 0 { "time steps      " } else { "                " }, step.time, files.join(", "));
+    }
+    println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
+}
+
+fn print_bounds(lo: [f64; 3], hi: [f64; 3]) {
+    println!("bounds          x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]", lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
+}
+
+/// Each field with its association, range and percentiles, a line each.
+fn print_fields(fields: &[FieldInfo]) {
+    if fields.is_empty() {
         println!("fields          none");
     }
-    for (k, f) in i.fields.iter().enumerate() {
+    for (k, f) in fields.iter().enumerate() {
         let comps = if f.components > 1 { format!(", magnitude of {} components", f.components) } else { String::new() };
         let q = &f.percentiles;
         println!(
@@ -152,19 +171,6 @@ fn print_table(i: &Info) {
             q.p98
         );
     }
-    for (k, m) in r.metadata.iter().enumerate() {
-        let shown: Vec<String> = m.values.iter().take(8).map(|v| v.to_string()).collect();
-        let more = if m.values.len() > 8 { format!(" ... ({} values)", m.values.len()) } else { String::new() };
-        println!("{}{} = {}{more}", if k == 0 { "metadata        " } else { "                " }, m.name, shown.join(", "));
-    }
-    if r.points_welded > 0 {
-        println!("pieces          merged: {} interface points welded", r.points_welded);
-    }
-    for (k, step) in i.time_steps.iter().enumerate() {
-        let files: Vec<String> = step.files.iter().map(|f| f.display().to_string()).collect();
-        println!("{}{k}: t = {} ({})", if k == 0 { "time steps      " } else { "                " }, step.time, files.join(", "));
-    }
-    println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
 }
 
 /// `info` over the ranks of an MPI job: the whole mesh's counts and fields (each shared point
@@ -276,27 +282,9 @@ mod distributed {
         println!("points          {} (each point on several ranks counted once)", i.points);
         println!("tets            {}", i.tets);
         println!("boundary faces  {} ({} interface faces between ranks, not boundary)", i.boundary_faces, i.interface_faces);
-        println!(
-            "bounds          x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
-            i.bounds_min[0], i.bounds_max[0], i.bounds_min[1], i.bounds_max[1], i.bounds_min[2], i.bounds_max[2]
-        );
+        super::print_bounds(i.bounds_min, i.bounds_max);
         println!("degenerate      {} (|volume| <= 1e-12 x each piece's bounding-box volume; kept, flagged)", i.degenerate);
-        for (k, f) in i.fields.iter().enumerate() {
-            let q = &f.percentiles;
-            println!(
-                "{}{} ({})  [{}, {}]  p2 {} p25 {} p50 {} p75 {} p98 {}",
-                if k == 0 { "fields          " } else { "                " },
-                f.name,
-                f.association,
-                f.min,
-                f.max,
-                q.p2,
-                q.p25,
-                q.p50,
-                q.p75,
-                q.p98
-            );
-        }
+        super::print_fields(&i.fields);
         for r in &i.ranks {
             let peak = r.peak_memory_bytes.map_or(String::new(), |b| format!(", peak {:.1} MB", b as f64 / 1e6));
             println!(
