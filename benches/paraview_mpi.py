@@ -13,7 +13,7 @@ import sys
 import time
 
 from paraview import servermanager
-from paraview.simple import ColorBy, CreateView, GetColorTransferFunction, GetOpacityTransferFunction, Render, SaveScreenshot, Show, XMLPartitionedUnstructuredGridReader
+from paraview.simple import ColorBy, CreateView, GetColorTransferFunction, GetOpacityTransferFunction, Render, SaveScreenshot, Show, XMLPartitionedUnstructuredGridReader, XMLUnstructuredGridReader
 
 MAX_OPACITY = 0.6
 
@@ -22,7 +22,7 @@ lo, hi, unit = float(lo), float(hi), float(unit)
 width, height = (int(v) for v in size.split("x"))
 cam = json.load(open(camera))["camera"]
 
-reader = XMLPartitionedUnstructuredGridReader(FileName=[mesh])
+reader = (XMLPartitionedUnstructuredGridReader if mesh.endswith(".pvtu") else XMLUnstructuredGridReader)(FileName=[mesh])
 reader.PointArrayStatus = [field]
 view = CreateView("RenderView")
 view.ViewSize = [width, height]
