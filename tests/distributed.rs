@@ -124,6 +124,9 @@ fn post_at_random_and_kiefer_by_bisection_render_as_the_whole() {
         let mesh = load(&kiefer, f);
         let scene = SceneOptions { range: Some((RangeEnd::Percentile(2.0), RangeEnd::Percentile(98.0))), context: Some(ContextKind::Outline), ..field(f) };
         assert_same(&mesh, 2, PartitionMethod::Rcb, &scene, &options(40), "kiefer by bisection into 2, p2:p98, outline");
+        // On points: a point on an interface takes the cells of every rank around it.
+        let scene = SceneOptions { cell_to_point: true, ..field(f) };
+        assert_same(&mesh, 3, PartitionMethod::Random { seed: 7 }, &scene, &options(40), "kiefer's cells to points, at random into 3");
     }
 }
 

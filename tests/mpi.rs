@@ -107,7 +107,7 @@ fn partitioned_files_read_by_pieces_are_the_whole() {
         let text = std::fs::read_to_string(&out).unwrap();
         let without = dir.path().join("kiefer-no-ids.pvtu");
         std::fs::write(&without, text.replace("GlobalIds=", "Unused=")).unwrap();
-        assert_same(Some(&without), &["--field", field], &[2], "kiefer without global ids");
+        assert_same(Some(&without), &["--field", field, "--cell-to-point"], &[2], "kiefer without global ids, cells to points");
     }
 }
 
@@ -131,7 +131,7 @@ fn a_corrupt_piece_ends_every_rank_with_one_line_naming_it() {
 
 #[test]
 fn what_a_distributed_render_cannot_do_is_refused_by_name() {
-    for (args, says) in [(&["render", "--method", "project"][..], "--method project"), (&["render", "--backend", "gpu"][..], "--backend gpu"), (&["render", "--cell-to-point"][..], "--cell-to-point")] {
+    for (args, says) in [(&["render", "--method", "project"][..], "--method project"), (&["render", "--backend", "gpu"][..], "--backend gpu")] {
         let out = mpiexec(2, args);
         let err = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");

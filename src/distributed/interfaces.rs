@@ -77,13 +77,20 @@ fn feature_edges(comm: &dyn Comm, mesh: &TetMesh, keys: &[PointKey], outer_faces
     Ok(FeatureEdges::from_edges(edges.into_iter().zip(feature).filter(|e| e.1 == 1).map(|e| e.0)))
 }
 
+/// The piece's points on its boundary (interfaces included), ascending: every point another rank
+/// may share.
+pub fn boundary_points(mesh: &TetMesh, adjacency: &FaceAdjacency) -> Vec<u32> {
+    let mut on_boundary: Vec<u32> = adjacency.boundary_faces().iter().flat_map(|&tf| face_vertices(mesh, tf)).collect();
+    on_boundary.sort_unstable();
+    on_boundary.dedup();
+    on_boundary
+}
+
 /// Which of the piece's points this rank counts (collective): a point on several pieces is counted
 /// by the lowest rank that has it. Every shared point lies on the boundary of each piece holding it,
 /// so only the boundary's points are offered.
 pub fn counted_points(comm: &dyn Comm, mesh: &TetMesh, keys: &[PointKey], adjacency: &FaceAdjacency) -> Result<Vec<bool>> {
-    let mut on_boundary: Vec<u32> = adjacency.boundary_faces().iter().flat_map(|&tf| face_vertices(mesh, tf)).collect();
-    on_boundary.sort_unstable();
-    on_boundary.dedup();
+    let on_boundary = boundary_points(mesh, adjacency);
     let offers: Vec<(PointKey, u32)> = on_boundary.iter().map(|&v| (keys[v as usize], comm.rank())).collect();
     let lowest = rendezvous(comm, &offers, |_, o| vec![o.iter().map(|x| x.1).min().expect("offered"); o.len()])?;
     let mut counted = vec![true; mesh.point_count()];

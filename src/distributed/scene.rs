@@ -7,14 +7,15 @@
 //! - the bounds the camera frames, and the tet count the statistics give.
 
 use super::comm::{Comm, CommExt};
-use super::interfaces::{counted_points, piece_boundary};
-use super::piece::LocalPiece;
+use super::interfaces::{boundary_points, counted_points, piece_boundary};
+use super::piece::{LocalPiece, PointKey};
+use super::rendezvous::rendezvous;
 use crate::mesh::Association;
 use crate::optics::context::ContextKind;
 use crate::optics::opacity_unit::ChordSums;
-use crate::render::scene::{default_context, derive_fields, resolve_range_with, Resolved};
+use crate::render::scene::{default_context, derive_fields_with, resolve_range_with, Resolved};
 use crate::render::{Input, Scene, SceneOptions};
-use crate::{Error, FaceAdjacency, Field, Result};
+use crate::{FaceAdjacency, Field, Result, TetMesh};
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -40,13 +41,12 @@ impl DistributedScene {
 
 /// The scene `options` describe on this rank's piece (collective).
 pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Result<DistributedScene> {
-    if options.cell_to_point {
-        return Err(Error::Usage("--cell-to-point is not distributed yet (the cells around an interface point are on several ranks): convert the field before partitioning, or render on one process".into()));
-    }
     let LocalPiece { label, default_scene, mesh, keys, read, read_whole, read_ms } = piece;
     let mut input = Input { label, mesh: Arc::new(mesh), load_ms: read_ms, default_scene };
-    let (field, log) = comm.agree(derive_fields(&mut input, options))?;
     let adjacency = Arc::new(comm.agree(FaceAdjacency::build(&input.mesh))?);
+    // Collective when called (cell to point), so agreed on after.
+    let derived = derive_fields_with(&mut input, options, &|mesh, cells| cell_to_point(comm, mesh, &keys, &adjacency, cells));
+    let (field, log) = comm.agree(derived)?;
     let mesh = &input.mesh;
     let context = options.context.unwrap_or(default_context(default_scene));
     let boundary = piece_boundary(comm, mesh, &keys, &adjacency, context == ContextKind::Outline)?;
@@ -75,6 +75,23 @@ pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Resu
     let resolved = Resolved { field, log, range, opacity_unit, longest_edge };
     let scene = comm.agree(Scene::from_resolved(input, options, resolved, Some(adjacency), Some(Arc::new(boundary))))?;
     Ok(DistributedScene { scene, bounds, tets, read, read_whole })
+}
+
+/// A cell field's point version over every rank (collective): each point's sums of its tets'
+/// volumes and volume-weighted values, added over the ranks that share it (they all hold it on
+/// their boundary), divided.
+fn cell_to_point(comm: &dyn Comm, mesh: &TetMesh, keys: &[PointKey], adjacency: &FaceAdjacency, cells: &Field) -> Result<Field> {
+    let mut sums = mesh.cell_sums_at_points(cells);
+    let shared = boundary_points(mesh, adjacency);
+    let offers: Vec<(PointKey, [f64; 2])> = shared.iter().map(|&v| (keys[v as usize], [sums[v as usize].0, sums[v as usize].1])).collect();
+    let totals = rendezvous(comm, &offers, |_, o| {
+        let total = o.iter().fold([0.0; 2], |a, x| [a[0] + x.1[0], a[1] + x.1[1]]);
+        vec![total; o.len()]
+    })?;
+    for (&v, t) in shared.iter().zip(totals) {
+        sums[v as usize] = (t[0], t[1]);
+    }
+    Ok(Field::from_point_sums(cells, &sums))
 }
 
 /// The `p`-th percentile (nearest rank) of the field over every rank, each value counted once (a

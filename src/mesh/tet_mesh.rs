@@ -35,6 +35,12 @@ impl Field {
         }
     }
 
+    /// The point field of cell field `cell` from each point's (weighted sum, volume) (`TetMesh::cell_sums_at_points`).
+    pub fn from_point_sums(cell: &Field, sums: &[(f64, f64)]) -> Field {
+        let values = sums.iter().map(|&(sum, volume)| if volume > 0.0 { (sum / volume) as f32 } else { 0.0 }).collect();
+        Field { name: cell.name.clone(), association: Association::Point, components: cell.components, values }
+    }
+
     /// The `p`-th percentile (0..=100) of the values, by nearest rank; None for an empty field.
     pub fn percentile(&self, p: f64) -> Option<f32> {
         self.percentiles(&[p]).map(|v| v[0])
@@ -240,9 +246,15 @@ impl TetMesh {
         if field.association == Association::Point {
             return field.clone();
         }
+        Field::from_point_sums(field, &self.cell_sums_at_points(field))
+    }
+
+    /// For each point, the sums `cell_to_point` divides: of its tets' volumes times their values,
+    /// and of their volumes (six times, which cancels). A distributed mesh adds them over the ranks
+    /// sharing the point first.
+    pub fn cell_sums_at_points(&self, field: &Field) -> Vec<(f64, f64)> {
         let mut sums = vec![(0.0f64, 0.0f64); self.point_count()];
         for (t, &tet) in self.tets.iter().enumerate() {
-            // Six times the volume: the factor cancels in the weighted mean.
             let volume = six_volume(&self.positions, tet).abs();
             let weighted = volume * field.values[t] as f64;
             for v in tet {
@@ -250,8 +262,7 @@ impl TetMesh {
                 (s.0, s.1) = (s.0 + weighted, s.1 + volume);
             }
         }
-        let values = sums.iter().map(|&(sum, volume)| if volume > 0.0 { (sum / volume) as f32 } else { 0.0 }).collect();
-        Field { name: field.name.clone(), association: Association::Point, components: field.components, values }
+        sums
     }
 
     /// Corner positions of tet `t` relative to the origin, in f64 for geometry that must not round.

@@ -292,6 +292,12 @@ impl Scene {
 /// Add the fields `options` derive to `input`'s mesh (a quality metric, the field on points, its
 /// log10); the name of the field rendered and whether it is on a log scale.
 pub fn derive_fields(input: &mut Input, options: &SceneOptions) -> Result<(String, bool)> {
+    derive_fields_with(input, options, &|mesh, field| Ok(mesh.cell_to_point(field)))
+}
+
+/// The same, with `to_points` making a cell field's point version (a distributed mesh's adds each
+/// shared point's sums over the ranks).
+pub fn derive_fields_with(input: &mut Input, options: &SceneOptions, to_points: &dyn Fn(&TetMesh, &Field) -> Result<Field>) -> Result<(String, bool)> {
     if let Some(name) = options.quality_metric() {
         let field = MeshQuality::compute(&input.mesh).field(name).ok_or_else(|| {
             let names: Vec<String> = METRICS.iter().map(|m| format!("quality:{}", m.0)).collect();
@@ -304,7 +310,7 @@ pub fn derive_fields(input: &mut Input, options: &SceneOptions) -> Result<(Strin
         None => input.mesh.fields().first().map(|f| f.name.clone()).ok_or_else(|| Error::Usage(format!("{}: the mesh has no fields to render", input.label)))?,
     };
     if options.cell_to_point {
-        let on_points = input.mesh.cell_to_point(input.mesh.field(&field)?);
+        let on_points = to_points(&input.mesh, input.mesh.field(&field)?)?;
         Arc::make_mut(&mut input.mesh).add_field(on_points)?;
     }
     let log = options.scale == Scale::Log;
