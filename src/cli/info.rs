@@ -105,10 +105,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             _ => Vec::new(),
         },
     };
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&info)?);
+    show(args.json, &info, print_table)
+}
+
+/// `info` as JSON, or as the table `table` prints.
+fn show<T: Serialize>(json: bool, info: &T, table: impl Fn(&T)) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(info)?);
     } else {
-        print_table(&info);
+        table(info);
     }
     Ok(())
 }
@@ -268,12 +273,7 @@ mod distributed {
                 fields,
                 degenerate,
             };
-            if args.json {
-                println!("{}", serde_json::to_string_pretty(&info)?);
-            } else {
-                print_table(&info);
-            }
-            Ok(())
+            super::show(args.json, &info, print_table)
         })
     }
 
