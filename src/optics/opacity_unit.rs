@@ -85,3 +85,30 @@ impl ChordSums {
 pub fn chord_unit(mesh: &TetMesh, adjacency: &FaceAdjacency, field: &Field, tf_per_unit_one: &TransferFunction) -> Option<f64> {
     ChordSums::of(mesh, adjacency.boundary_faces(), field, tf_per_unit_one).unit()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::generate::{structured_grid, GridSplit};
+
+    #[test]
+    fn the_mean_chord_of_a_box_is_four_volumes_over_its_area() {
+        // 2 x 1 x 0.5: V = 1, S = 2 (2 + 1 + 0.5) = 7.
+        let mesh = structured_grid([8, 4, 2], GridSplit::Six, |_| 0.0);
+        let adjacency = FaceAdjacency::build(&mesh).unwrap();
+        assert!((mean_chord(&mesh, &adjacency) - 4.0 / 7.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_mean_chord_through_a_constant_field_reaches_the_target_opacity() {
+        let mesh = structured_grid([8, 4, 2], GridSplit::Five, |_| 1.0);
+        let adjacency = FaceAdjacency::build(&mesh).unwrap();
+        let tf = TransferFunction::new(&[(0.0, [1.0; 3])], &[(0.0, 0.2)], 1.0).unwrap();
+        let unit = chord_unit(&mesh, &adjacency, mesh.field("f").unwrap(), &tf).unwrap();
+        let tau = -(0.8f64).ln() / unit;
+        let reached = 1.0 - (-tau * 4.0 / 7.0).exp();
+        assert!((reached - TARGET_OPACITY).abs() < 1e-9, "{reached}");
+        let clear = TransferFunction::new(&[(0.0, [1.0; 3])], &[(0.0, 0.0)], 1.0).unwrap();
+        assert_eq!(chord_unit(&mesh, &adjacency, mesh.field("f").unwrap(), &clear), None);
+    }
+}
