@@ -68,6 +68,14 @@ pub trait CommExt: Comm {
 
 impl<C: Comm + ?Sized> CommExt for C {}
 
+/// An all-to-all's messages, one per rank, or an error saying how many there are.
+pub(super) fn one_message_per_rank(comm: &dyn Comm, to: &[Vec<u8>]) -> Result<()> {
+    if to.len() != comm.size() as usize {
+        return Err(Error::Usage(format!("rank {} sent {} messages to {} ranks", comm.rank(), to.len(), comm.size())));
+    }
+    Ok(())
+}
+
 /// One process's own communicator: rank 0 of 1.
 pub struct Single;
 
@@ -129,9 +137,7 @@ impl Comm for LocalComm {
     }
 
     fn all_to_all(&self, to: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>> {
-        if to.len() != self.size() as usize {
-            return Err(Error::Usage(format!("rank {} sent {} messages to {} ranks", self.rank, to.len(), self.size())));
-        }
+        one_message_per_rank(self, &to)?;
         {
             let mut slots = self.shared.slots.lock().unwrap_or_else(|p| p.into_inner());
             for (dest, message) in to.into_iter().enumerate() {

@@ -3,7 +3,7 @@
 //! exchange of the true lengths.
 
 use super::comm::Comm;
-use crate::{Error, Result};
+use crate::Result;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::environment::Universe;
 use mpi::topology::SimpleCommunicator;
@@ -116,10 +116,8 @@ impl Comm for MpiComm {
     }
 
     fn all_to_all(&self, to: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>> {
+        super::comm::one_message_per_rank(self, &to)?;
         let n = self.size as usize;
-        if to.len() != n {
-            return Err(Error::Usage(format!("rank {} sent {} messages to {n} ranks", self.rank, to.len())));
-        }
         let lengths: Vec<u64> = to.iter().map(|m| m.len() as u64).collect();
         let mut incoming = vec![0u64; n];
         self.world.all_to_all_into(&lengths[..], &mut incoming[..]);

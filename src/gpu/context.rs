@@ -61,12 +61,12 @@ impl GpuContext {
         }
     }
 
-    /// One line naming the adapter, its driver and backend.
     /// A software driver (lavapipe, SwiftShader): correct, but slower than the CPU backend.
     pub fn is_software(&self) -> bool {
         self.info.device_type == wgpu::DeviceType::Cpu
     }
 
+    /// One line naming the adapter, its driver and backend.
     pub fn describe(&self) -> String {
         describe(&self.info)
     }

@@ -186,7 +186,6 @@ pub fn extract(mesh: &TetMesh, values: &[f32], isovalues: &[f32], candidates: Op
     extract_with_pool(mesh, values, isovalues, candidates, colour, None)
 }
 
-
 /// `extract` over every tet, with each vertex's key and gradient sum.
 pub fn extract_keyed(mesh: &TetMesh, values: &[f32], isovalues: &[f32], colour: Option<&[f32]>) -> (IsoSurface, VertexKeys) {
     let mut keyed = VertexKeys::default();

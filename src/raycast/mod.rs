@@ -127,8 +127,8 @@ impl<'a> Raycaster<'a> {
     /// outline builds the feature edges (a piece's come with it).
     pub fn with_context(mut self, kind: ContextKind) -> Self {
         let start = Instant::now();
-        let given = self.piece.as_ref().and_then(|p| p.feature_edges.clone());
-        self.feature_edges = (kind == ContextKind::Outline).then(|| given.unwrap_or_else(|| FeatureEdges::build(self.mesh, &self.adjacency, FEATURE_ANGLE_DEG)));
+        let given = self.piece.as_ref().is_some_and(|p| p.feature_edges.is_some());
+        self.feature_edges = (kind == ContextKind::Outline && !given).then(|| FeatureEdges::build(self.mesh, &self.adjacency, FEATURE_ANGLE_DEG));
         self.context = kind;
         self.setup_ms += start.elapsed().as_secs_f64() * 1e3;
         self
@@ -140,11 +140,12 @@ impl<'a> Raycaster<'a> {
 
     /// The feature edges an outline draws (present with `ContextKind::Outline`).
     pub fn feature_edges(&self) -> Option<&FeatureEdges> {
-        self.feature_edges.as_ref()
+        let piece = || self.piece.as_ref()?.feature_edges.as_ref();
+        (self.context == ContextKind::Outline).then(|| self.feature_edges.as_ref().or_else(piece)).flatten()
     }
 
     fn context_layer(&self, camera: &Camera) -> ContextLayer<'_> {
-        match (self.context, &self.feature_edges) {
+        match (self.context, self.feature_edges()) {
             (ContextKind::Surface, _) => ContextLayer::Surface,
             (ContextKind::Outline, Some(edges)) => ContextLayer::Outline { edges, footprint: PixelFootprint::of(camera) },
             _ => ContextLayer::None,

@@ -339,7 +339,7 @@ pub fn default_context(default_scene: bool) -> ContextKind {
 
 /// The range `range` asks for on `field` (already on the render's scale; `log`: values are given in
 /// the field's units and taken to log10).
-pub fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &Field, log: bool) -> Result<(f64, f64)> {
+fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &Field, log: bool) -> Result<(f64, f64)> {
     let (lo, hi) = field.range();
     resolve_range_with(range, (lo as f64, hi as f64), log, |p| Ok(field.percentile(p).unwrap_or(0.0) as f64))
 }
