@@ -5,9 +5,16 @@
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(tetgen_linked)");
+    println!("cargo::rustc-check-cfg=cfg(netcdf_linked)");
+    println!("cargo:rerun-if-env-changed=TETVR_REQUIRE_NETCDF");
+    println!("cargo::rustc-check-cfg=cfg(cgns_linked)");
+    println!("cargo::rustc-check-cfg=cfg(cgns_size_64)");
+    println!("cargo:rerun-if-env-changed=TETVR_REQUIRE_CGNS");
     println!("cargo:rerun-if-env-changed=TETVR_REQUIRE_TETGEN");
     println!("cargo:rerun-if-env-changed=TETGEN_INCLUDE_DIR");
     commit();
+    netcdf();
+    cgns();
     #[cfg(feature = "tetgen")]
     tetgen();
 }
@@ -24,6 +31,39 @@ fn commit() {
             println!("cargo:rerun-if-changed={dir}/{head}");
         }
     }
+}
+
+/// Links Debian's libnetcdf (`libnetcdf-dev`) for netCDF-4/HDF5 Exodus files when its header is
+/// there; netCDF-3 files are read in Rust either way. CI sets TETVR_REQUIRE_NETCDF=1.
+fn netcdf() {
+    let header = ["/usr/include/netcdf.h", "/usr/local/include/netcdf.h"].into_iter().find(|h| std::path::Path::new(h).exists());
+    if header.is_none() {
+        let msg = "libnetcdf not found (netcdf.h): netCDF-4/HDF5 Exodus files will be refused; install libnetcdf-dev (Debian) and rebuild to read them";
+        if std::env::var_os("TETVR_REQUIRE_NETCDF").is_some() {
+            panic!("{msg}");
+        }
+        println!("cargo:warning={msg}");
+        return;
+    }
+    println!("cargo:rustc-cfg=netcdf_linked");
+}
+
+/// Links Debian's CGNS library (`libcgns-dev`, ADF and HDF5 files) when its header is there, noting
+/// whether it was built with 64-bit sizes (`cgsize_t`). CI sets TETVR_REQUIRE_CGNS=1.
+fn cgns() {
+    let Some(dir) = ["/usr/include", "/usr/local/include"].into_iter().find(|d| std::path::Path::new(d).join("cgnslib.h").exists()) else {
+        let msg = "the CGNS library was not found (cgnslib.h): .cgns files will be refused; install libcgns-dev (Debian) and rebuild to read them";
+        if std::env::var_os("TETVR_REQUIRE_CGNS").is_some() {
+            panic!("{msg}");
+        }
+        println!("cargo:warning={msg}");
+        return;
+    };
+    let types = std::fs::read_to_string(std::path::Path::new(dir).join("cgnstypes.h")).unwrap_or_default();
+    if types.lines().any(|l| l.split_whitespace().collect::<Vec<_>>() == ["#define", "CG_BUILD_64BIT", "1"]) {
+        println!("cargo:rustc-cfg=cgns_size_64");
+    }
+    println!("cargo:rustc-cfg=cgns_linked");
 }
 
 #[cfg(feature = "tetgen")]

@@ -10,7 +10,7 @@ fn main() -> tetvr::Result<()> {
     let path: PathBuf = std::env::args().nth(1).map_or_else(|| PathBuf::from("../shared/data/post.vtk"), PathBuf::from);
     let options = SceneOptions { tf: "cool-warm".into(), ..Default::default() };
     // Only the fields the scene needs are decoded.
-    let input = Input::load(&path, &options.fields_to_read(), Default::default())?;
+    let input = Input::load(&path, &options.fields_to_read(), tetvr::io::ReadOptions::default())?;
     let scene = Scene::new(input, &options)?;
     let render = RenderOptions::default();
     let renderer = Renderer::new(&scene, &render, &Backend::Cpu)?;

@@ -20,8 +20,11 @@ fi
 run() {
     local t=$1
     mkdir -p "corpus-work/$t" "artifacts/$t"
+    # The CGNS library keeps allocations past cg_close (its own, not ours): leaks are not findings there.
+    local leaks=1
+    [ "$t" = cgns ] && leaks=0
     cargo +nightly fuzz run -O "$t" "corpus-work/$t" "corpus/$t" -- \
-        -max_total_time="$SECONDS_EACH" -max_len=16384 -timeout=10 -rss_limit_mb=4096 -print_final_stats=1 \
+        -max_total_time="$SECONDS_EACH" -max_len=16384 -timeout=10 -rss_limit_mb=4096 -print_final_stats=1 -detect_leaks=$leaks \
         > "logs/$t.log" 2>&1
     echo "$t finished (exit $?)" >&2
 }

@@ -1,5 +1,5 @@
 """Write the fuzz targets' seed corpora (fuzz/corpus/<target>/seed-*): a cube of five tets with a point
-field and a cell field in every layout each reader handles, each file a few hundred bytes so that the
+field and a cell field in every layout each reader handles (Exodus: the fixtures of fixtures/exodus.py), each file a few hundred bytes so that the
 fuzzer's mutations reach every branch quickly. Plain Python 3, no packages:
 
     python3 fuzz/seeds.py
@@ -140,6 +140,26 @@ def main():
     write("pvtu", "two-pieces.pvtu", '<?xml version="1.0"?>\n<VTKFile type="PUnstructuredGrid" version="1.0">\n<PUnstructuredGrid GhostLevel="0">\n'
           '<PPointData><PDataArray type="Float64" Name="f"/><PDataArray type="Int64" Name="GlobalIds"/></PPointData>\n'
           '<PPoints><PDataArray type="Float64" NumberOfComponents="3"/></PPoints>\n<Piece Source="a_0.vtu"/>\n<Piece Source="a_1.vtu"/>\n</PUnstructuredGrid>\n</VTKFile>\n')
+    # Exodus: the netCDF-3 fixtures fixtures/exodus.py writes with ncgen (several blocks, steps, both layouts).
+    exodus = os.path.join(ROOT, "..", "fixtures", "exodus")
+    for name, seed in [("blocks.classic.exo", "blocks-classic"), ("blocks.64bit.exo", "blocks-64bit"), ("blocks.cdf5.exo", "blocks-cdf5"), ("old_layout.exo", "old-layout")]:
+        with open(os.path.join(exodus, name), "rb") as f:
+            write("exodus", seed, f.read())
+    # OpenFOAM: a case's points, faces, owner, neighbour, boundary and a field, joined by the separator
+    # tetvr::io::openfoam::FILE_SEPARATOR (fixtures/openfoam.py's polyhedral case, ASCII and binary).
+    for case, seed in [("poly", "poly-ascii"), ("poly-binary", "poly-binary")]:
+        base = os.path.join(ROOT, "..", "fixtures", "openfoam", case)
+        files = [os.path.join(base, "constant", "polyMesh", n) for n in ("points", "faces", "owner", "neighbour", "boundary")] + [os.path.join(base, "0", "p")]
+        write("openfoam", seed, b"\0\x01\x02\x03\0".join(open(f, "rb").read() for f in files))
+    # EnSight: the .case, its geometry and its variable files (step 0) of fixtures/ensight.py, so joined.
+    for form in ("ascii", "binary"):
+        base = os.path.join(ROOT, "..", "fixtures", "ensight", form)
+        files = ["fixture.case", "fixture.geo", "temperature.0000", "velocity.0000", "pressure.0000"]
+        write("ensight", form, b"\0\x01\x02\x03\0".join(open(os.path.join(base, f), "rb").read() for f in files))
+    # CGNS: the ADF and HDF5 files fixtures/cgns/write_fixtures.c writes with the CGNS library.
+    for flavour in ("adf", "hdf5"):
+        with open(os.path.join(ROOT, "..", "fixtures", "cgns", f"zones.{flavour}.cgns"), "rb") as f:
+            write("cgns", flavour, f.read())
     surfaces()
     write("points_csv", "samples.csv", "x,y,z,p\n" + "".join("%g, %g, %g, %g\n" % (p + (F[i],)) for i, p in enumerate(P)))
     write("colormap_json", "preset.json", json.dumps([{"Name": "cube", "ColorSpace": "RGB", "RGBPoints": [0, 0, 0, 1, 0.5, 1, 1, 1, 1, 1, 0, 0], "Points": [0, 0, 0.5, 0, 1, 1, 0.5, 0]}]))

@@ -14,7 +14,7 @@ fn json(args: &[&str]) -> Value {
 #[test]
 fn info_json_has_the_documented_keys() {
     let v = json(&["info", fixture("sphere.vtu").to_str().unwrap(), "--json"]);
-    for key in ["points", "tets", "boundary_faces", "fields", "inverted_fixed", "degenerate", "bytes_per_tet"] {
+    for key in ["points", "tets", "boundary_faces", "volume", "fields", "inverted_fixed", "degenerate", "bytes_per_tet"] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     let fields = v["fields"].as_array().unwrap();
@@ -475,4 +475,28 @@ fn projection_on_the_gpu_reports_the_adapter_and_the_cpu_projectors_stats_keys()
     }
     let d: Value = serde_json::from_str(&tetvr(&["diff", gpu_exr.to_str().unwrap(), cpu_exr.to_str().unwrap(), "--json"]).1).unwrap();
     assert!(d["rmse"].as_f64().unwrap() < 1e-4 && d["max_abs"].as_f64().unwrap() < 2.0 / 255.0, "{d}");
+}
+
+#[test]
+fn the_native_formats_take_the_commands_and_their_options() {
+    // info: the steps of an Exodus file and an OpenFOAM case, the volume of the polyhedral split.
+    let exo = fixture("exodus/blocks.classic.exo");
+    let info = json(&["info", exo.to_str().unwrap(), "--json", "--step", "2", "--no-displacements"]);
+    assert_eq!(info["time_steps"].as_array().unwrap().len(), 3);
+    assert_eq!(info["bounds_min"][0].as_f64().unwrap(), 0.0, "--no-displacements leaves x at 0");
+    let foam = fixture("openfoam/poly/poly.foam");
+    let info = json(&["info", foam.to_str().unwrap(), "--json", "--cell-data"]);
+    assert!((info["volume"].as_f64().unwrap() - 16.0).abs() < 1e-12);
+    assert_eq!(info["fields"][0]["association"], "cell");
+    // iso and quality on an EnSight case and a CGNS file.
+    let out = std::env::temp_dir().join(format!("tetvr-native-{}.stl", std::process::id()));
+    let case = fixture("ensight/ascii/fixture.case");
+    let (code, _, err) = tetvr(&["iso", case.to_str().unwrap(), "--field", "temperature", "--value", "6", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::metadata(&out).unwrap().len() > 84);
+    std::fs::remove_file(&out).unwrap();
+    let cgns = fixture("cgns/zones.hdf5.cgns");
+    let (code, text, err) = tetvr(&["quality", cgns.to_str().unwrap(), "--solution", "Nodes"]);
+    assert_eq!(code, if cfg!(cgns_linked) { 0 } else { 2 }, "{err}");
+    assert!(!cfg!(cgns_linked) || text.contains("tets"), "{text}");
 }

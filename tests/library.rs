@@ -12,7 +12,7 @@ use tetvr::render::{Backend, CameraSpec, Input, Integration, Method, RenderOptio
 use tetvr::{Error, FieldSelection};
 
 fn sphere() -> Scene {
-    let input = Input::load(&fixture("sphere.vtu"), &FieldSelection::Names(vec!["wave".into()]), Default::default()).unwrap();
+    let input = Input::load(&fixture("sphere.vtu"), &FieldSelection::Names(vec!["wave".into()]), tetvr::io::ReadOptions::default()).unwrap();
     Scene::new(input, &SceneOptions { field: Some("wave".into()), ..Default::default() }).unwrap()
 }
 

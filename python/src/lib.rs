@@ -157,10 +157,11 @@ impl Mesh {
     }
 }
 
-/// `tetvr.load`: any format the CLI reads.
+/// `tetvr.load`: any format the CLI reads, with the CLI's reading options.
 #[pyfunction]
-#[pyo3(signature = (path, fields=None, time=None, step=None))]
-fn load(py: Python<'_>, path: PathBuf, fields: Option<Vec<String>>, time: Option<f64>, step: Option<usize>) -> PyResult<Mesh> {
+#[pyo3(signature = (path, fields=None, time=None, step=None, displacement_scale=1.0, cell_data=false, base=None, solution=None))]
+#[allow(clippy::too_many_arguments)]
+fn load(py: Python<'_>, path: PathBuf, fields: Option<Vec<String>>, time: Option<f64>, step: Option<usize>, displacement_scale: f64, cell_data: bool, base: Option<String>, solution: Option<String>) -> PyResult<Mesh> {
     let selection = fields.map_or(FieldSelection::All, FieldSelection::Names);
     let step = match (time, step) {
         (Some(_), Some(_)) => return Err(usage("give time or step, not both")),
@@ -168,7 +169,11 @@ fn load(py: Python<'_>, path: PathBuf, fields: Option<Vec<String>>, time: Option
         (None, Some(n)) => tetvr::io::TimeStep::Index(n),
         (None, None) => tetvr::io::TimeStep::First,
     };
-    let input = py.detach(|| Input::load(&path, &selection, step)).map_err(error)?;
+    if !displacement_scale.is_finite() {
+        return Err(usage(format!("displacement_scale {displacement_scale} is not a finite number")));
+    }
+    let options = tetvr::io::ReadOptions { step, displacement_scale, foam_cell_data: cell_data, base, solution };
+    let input = py.detach(|| Input::load(&path, &selection, options)).map_err(error)?;
     Ok(Mesh::of(input))
 }
 

@@ -495,10 +495,16 @@ class Mesh:
         return f"<tetvr.Mesh {self._core.label}: {self.n_points} points, {self.n_tets} tets, fields {list(self.fields)}>"
 
 
-def load(path: Union[str, os.PathLike], fields: Optional[Sequence[str]] = None, time: Optional[float] = None, step: Optional[int] = None) -> Mesh:
-    """Read any format the CLI reads (.vtu, .pvtu, .pvd, .vtk, .msh, .node/.ele, ...). ``fields``:
-    only these (decoding is the slow part of a big file); ``time`` / ``step``: a ``.pvd`` series' step."""
-    return Mesh._wrap(_tetvr.load(os.fspath(path), None if fields is None else list(fields), time, step))
+def load(path: Union[str, os.PathLike], fields: Optional[Sequence[str]] = None, time: Optional[float] = None, step: Optional[int] = None,
+         displacement_scale: float = 1.0, cell_data: bool = False, base: Optional[str] = None, solution: Optional[str] = None) -> Mesh:
+    """Read any format the CLI reads (.vtu, .pvtu, .pvd, .vtk, .msh, .node/.ele, Exodus II, an OpenFOAM
+    case directory, .case EnSight Gold, .cgns). ``fields``: only these (decoding is the slow part of a big
+    file); ``time`` / ``step``: a time series' step (.pvd, Exodus, OpenFOAM, EnSight). Exodus:
+    ``displacement_scale`` times the displacements is added to the coordinates (0 leaves them). OpenFOAM:
+    ``cell_data`` keeps cell values instead of interpolating them to the points. CGNS: ``base`` and
+    ``solution`` by name."""
+    return Mesh._wrap(_tetvr.load(os.fspath(path), None if fields is None else list(fields), time, step,
+                                  displacement_scale, cell_data, base, solution))
 
 
 def default_scene() -> Mesh:

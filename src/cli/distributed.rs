@@ -30,7 +30,7 @@ pub fn as_one_job(comm: MpiComm, command: impl FnOnce(&MpiComm) -> anyhow::Resul
 
 /// This rank's piece of the file the arguments name (or of the default scene).
 fn piece(comm: &MpiComm, scene: &super::scene::SceneArgs, fields: &tetvr::FieldSelection) -> anyhow::Result<LocalPiece> {
-    Ok(comm.agree(LocalPiece::read_or_default(comm, scene.file.as_deref(), fields, scene.steps.time_step()))?)
+    Ok(comm.agree(LocalPiece::read_or_default(comm, scene.file.as_deref(), fields, scene.steps.read_options()))?)
 }
 
 pub fn render(args: &render::Args, comm: MpiComm) -> anyhow::Result<()> {

@@ -43,6 +43,8 @@ struct Info {
     bounds_min: [f64; 3],
     bounds_max: [f64; 3],
     origin: [f64; 3],
+    /// The tets' total volume (in f64 from the file's coordinates): a split conserves the cells'.
+    volume: f64,
     fields: Vec<FieldInfo>,
     inverted_fixed: usize,
     degenerate: usize,
@@ -53,7 +55,7 @@ struct Info {
     load: tetvr::mesh::BuildReport,
     load_ms: f64,
     adjacency_ms: f64,
-    /// A .pvd series: every step's time and files (the one read is `--time`/`--step`'s, else the first).
+    /// A time series (.pvd, Exodus): every step's time (and a .pvd's files) (the one read is `--time`/`--step`'s, else the first).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     time_steps: Vec<tetvr::io::partitioned::Step>,
 }
@@ -63,7 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(world) = tetvr::distributed::mpi::world() {
         return distributed::run(&args, world);
     }
-    let input = load_input(args.file.as_deref(), &FieldSelection::All, args.steps)?;
+    let input = load_input(args.file.as_deref(), &FieldSelection::All, &args.steps)?;
     let mesh = &input.mesh;
     print_warnings(mesh);
     let start = Instant::now();
@@ -82,6 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bounds_min: lo.to_array(),
         bounds_max: hi.to_array(),
         origin: mesh.origin().to_array(),
+        volume: mesh.report().volume,
         fields: mesh
             .fields()
             .iter()
@@ -101,8 +104,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         load_ms: input.load_ms,
         adjacency_ms,
         time_steps: match &args.file {
-            Some(f) if f.extension().is_some_and(|e| e.eq_ignore_ascii_case("pvd")) => tetvr::io::partitioned::collection_steps(f)?,
-            _ => Vec::new(),
+            Some(f) => tetvr::io::time_steps(f)?,
+            None => Vec::new(),
         },
     };
     show(args.json, &info, print_table)
@@ -128,6 +131,7 @@ fn print_table(i: &Info) {
     );
     println!("boundary faces  {}", i.boundary_faces);
     print_bounds(i.bounds_min, i.bounds_max);
+    println!("volume          {}", i.volume);
     println!("inverted        {} reoriented on load", i.inverted_fixed);
     println!("degenerate      {} (|volume| <= 1e-12 x bounding-box volume; kept, flagged)", i.degenerate);
     println!(
@@ -145,7 +149,8 @@ fn print_table(i: &Info) {
     }
     for (k, step) in i.time_steps.iter().enumerate() {
         let files: Vec<String> = step.files.iter().map(|f| f.display().to_string()).collect();
-        println!("{}{k}: t = {} ({})", if k == 0 { "time steps      " } else { "                " }, step.time, files.join(", "));
+        let files = if files.is_empty() { String::new() } else { format!(" ({})", files.join(", ")) };
+        println!("{}{k}: t = {}{files}", if k == 0 { "time steps      " } else { "                " }, step.time);
     }
     println!("time            load {:.1} ms, adjacency {:.1} ms", i.load_ms, i.adjacency_ms);
 }
@@ -218,7 +223,7 @@ mod distributed {
 
     pub fn run(args: &Args, comm: MpiComm) -> anyhow::Result<()> {
         super::super::distributed::as_one_job(comm, |comm| {
-            let piece = comm.agree(LocalPiece::read_or_default(comm, args.file.as_deref(), &FieldSelection::All, args.steps.time_step()))?;
+            let piece = comm.agree(LocalPiece::read_or_default(comm, args.file.as_deref(), &FieldSelection::All, args.steps.read_options()))?;
             let mesh = &piece.mesh;
             let adjacency = comm.agree(FaceAdjacency::build(mesh))?;
             let boundary = piece_boundary(comm, mesh, &piece.keys, &adjacency, false)?;

@@ -67,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.pieces {
         anyhow::bail!("--pieces writes one file per MPI rank: run under mpiexec (a build with --features mpi)");
     }
-    let input = load_input(args.file.as_deref(), &args.wanted(), args.steps)?;
+    let input = load_input(args.file.as_deref(), &args.wanted(), &args.steps)?;
     let mesh = &input.mesh;
     print_warnings(mesh);
     let options = args.options();
@@ -87,7 +87,7 @@ fn distributed(args: &Args, comm: tetvr::distributed::mpi::MpiComm) -> anyhow::R
         if args.backend == "gpu" {
             anyhow::bail!("--backend gpu: a distributed extraction runs on the CPU; use --backend cpu or auto");
         }
-        let piece = comm.agree(LocalPiece::read_or_default(comm, args.file.as_deref(), &args.wanted(), args.steps.time_step()))?;
+        let piece = comm.agree(LocalPiece::read_or_default(comm, args.file.as_deref(), &args.wanted(), args.steps.read_options()))?;
         let options = IsoOptions { index: false, repeat: 1, ..args.options() };
         let tets = comm.sum(&[piece.mesh.tet_count() as f64])?[0] as usize;
         if args.pieces {

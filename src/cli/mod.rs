@@ -95,31 +95,50 @@ pub fn run() -> anyhow::Result<()> {
     }
 }
 
-/// `--time` / `--step`: which dataset of a `.pvd` time series a command reads.
-#[derive(clap::Args, Clone, Copy, Default, Debug, PartialEq)]
+/// `--time` / `--step` (which dataset of a time series a command reads) and the formats' own choices.
+#[derive(clap::Args, Clone, Default, Debug, PartialEq)]
 pub struct StepArgs {
-    /// For a .pvd series: the step whose time is nearest T (`tetvr info` lists the steps).
+    /// For a time series (.pvd, Exodus, OpenFOAM, EnSight): the step whose time is nearest T (`tetvr info` lists the steps).
     #[arg(long, value_name = "T", conflicts_with = "step", allow_hyphen_values = true)]
     pub time: Option<f64>,
-    /// For a .pvd series: the N-th step (0-based, in time order) [default: the first].
+    /// For a time series (.pvd, Exodus, OpenFOAM, EnSight): the N-th step (0-based) [default: the first].
     #[arg(long, value_name = "N")]
     pub step: Option<usize>,
+    /// Exodus: leave the coordinates as they are (by default, as in ParaView, the nodal vector whose name
+    /// starts with DIS is added to them).
+    #[arg(long, conflicts_with = "displacement_scale")]
+    pub no_displacements: bool,
+    /// Exodus: scale the displacements by F before adding them to the coordinates [default: 1].
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    pub displacement_scale: Option<f64>,
+    /// OpenFOAM: keep the fields as cell values (by default, as in ParaView, they are interpolated to the
+    /// points, boundary points taking their patch's values).
+    #[arg(long)]
+    pub cell_data: bool,
+    /// CGNS: the base to read, by name [default: the first] (`tetvr info` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub base: Option<String>,
+    /// CGNS: read only this flow solution, by name [default: all] (`tetvr info` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub solution: Option<String>,
 }
 
 impl StepArgs {
-    pub fn time_step(&self) -> tetvr::io::TimeStep {
-        match (self.time, self.step) {
+    pub fn read_options(&self) -> tetvr::io::ReadOptions {
+        let step = match (self.time, self.step) {
             (Some(t), _) => tetvr::io::TimeStep::Time(t),
             (None, Some(n)) => tetvr::io::TimeStep::Index(n),
             (None, None) => tetvr::io::TimeStep::First,
-        }
+        };
+        let displacement_scale = if self.no_displacements { 0.0 } else { self.displacement_scale.unwrap_or(1.0) };
+        tetvr::io::ReadOptions { step, displacement_scale, foam_cell_data: self.cell_data, base: self.base.clone(), solution: self.solution.clone() }
     }
 }
 
 /// The mesh a command works on: a file (only the fields `fields` selects), or the built-in default
 /// scene when none is given.
-pub fn load_input(file: Option<&Path>, fields: &FieldSelection, step: StepArgs) -> anyhow::Result<Input> {
-    Ok(Input::load_or_default(file, fields, step.time_step())?)
+pub fn load_input(file: Option<&Path>, fields: &FieldSelection, step: &StepArgs) -> anyhow::Result<Input> {
+    Ok(Input::load_or_default(file, fields, step.read_options())?)
 }
 
 /// Open the backend `choice` names (`cpu_only`: why the request cannot run on the GPU, if it

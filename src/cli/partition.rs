@@ -35,7 +35,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("pvtu")) {
         anyhow::bail!("{}: the pieces are written as a .pvtu: name the output OUT.pvtu", args.output.display());
     }
-    let input = load_input(args.file.as_deref(), &FieldSelection::All, args.steps)?;
+    let input = load_input(args.file.as_deref(), &FieldSelection::All, &args.steps)?;
     print_warnings(&input.mesh);
     let method = if args.method == "random" { PartitionMethod::Random { seed: args.seed } } else { PartitionMethod::Rcb };
     let part = partition(&input.mesh, args.parts, method)?;

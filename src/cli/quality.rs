@@ -101,7 +101,7 @@ struct WorstCell {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Quality needs geometry only; fields are decoded only if the mesh is written back out.
     let fields = if args.write_vtu.is_some() { FieldSelection::All } else { FieldSelection::None };
-    let input = load_input(args.file.as_deref(), &fields, args.steps)?;
+    let input = load_input(args.file.as_deref(), &fields, &args.steps)?;
     print_warnings(&input.mesh);
     let quality = MeshQuality::compute(&input.mesh);
     let report = quality.report(&input.mesh);

@@ -140,7 +140,7 @@ impl SceneArgs {
 
     /// Read the file (only the fields `options` need), or make the default scene.
     pub fn input(&self, options: &SceneOptions) -> anyhow::Result<Input> {
-        let input = Input::load_or_default(self.file.as_deref(), &options.fields_to_read(), self.steps.time_step())?;
+        let input = Input::load_or_default(self.file.as_deref(), &options.fields_to_read(), self.steps.read_options())?;
         print_warnings(&input.mesh);
         Ok(input)
     }

@@ -7,7 +7,8 @@
 //! whole mesh's point index), else its exact coordinates, as the serial `.pvtu` merge welds.
 
 use super::comm::Comm;
-use crate::io::partitioned::{PieceIndex, TimeStep};
+use crate::io::partitioned::PieceIndex;
+use crate::io::ReadOptions;
 use crate::mesh::build::build_with_origins;
 use crate::mesh::partition::{partition, piece, PartitionMethod};
 use crate::{Error, FieldSelection, Result, TetMesh};
@@ -45,7 +46,7 @@ impl LocalPiece {
     }
 
     /// This rank's part of `path`, or of the built-in default scene where there is none.
-    pub fn read_or_default(comm: &dyn Comm, path: Option<&Path>, fields: &FieldSelection, step: TimeStep) -> Result<LocalPiece> {
+    pub fn read_or_default(comm: &dyn Comm, path: Option<&Path>, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<LocalPiece> {
         let Some(path) = path else {
             let whole = crate::render::Input::default_scene();
             let part_of = partition(&whole.mesh, comm.size(), PartitionMethod::Rcb)?;
@@ -54,15 +55,16 @@ impl LocalPiece {
             piece.read = format!("the default scene, part {} of {} by bisection", comm.rank(), comm.size());
             return Ok(piece);
         };
-        LocalPiece::read(comm, path, fields, step)
+        LocalPiece::read(comm, path, fields, options)
     }
 
     /// This rank's share of `path` (see the module's comment), with the fields `fields`.
-    pub fn read(comm: &dyn Comm, path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<LocalPiece> {
+    pub fn read(comm: &dyn Comm, path: &Path, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<LocalPiece> {
+        let options = options.into();
         let start = Instant::now();
         let (rank, ranks) = (comm.rank(), comm.size());
-        let Some(index) = PieceIndex::of(path, step)? else {
-            let whole = crate::io::load_step(path, fields, step)?;
+        let Some(index) = PieceIndex::of(path, options.step)? else {
+            let whole = crate::io::load_step(path, fields, options)?;
             let part_of = partition(&whole, ranks, PartitionMethod::Rcb)?;
             let mut piece = LocalPiece::of_mesh(&whole, &path.display().to_string(), &part_of, rank)?;
             piece.read = format!("the whole file ({} tets), part {rank} of {ranks} by bisection", whole.tet_count());

@@ -1,8 +1,15 @@
 //! Readers (by file extension) and the `.vtu` writer.
 
+pub mod cgns;
+pub mod components;
 mod cursor;
+pub mod ensight;
+pub mod exodus;
 pub mod gmsh;
 pub mod inputs;
+mod isolated;
+pub mod netcdf;
+pub mod openfoam;
 pub mod partitioned;
 pub mod points_csv;
 mod scalar;
@@ -21,22 +28,62 @@ pub use partitioned::TimeStep;
 pub use vtu_write::{write_pvtu, write_vtu, VtuOptions};
 
 /// The formats tetvr reads, for `--help` and error messages.
-pub const FORMATS: &str = ".vtu (VTK XML), .pvtu and .pvtk (their pieces), .pvd (a time series), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen)";
+pub const FORMATS: &str = ".vtu (VTK XML), .pvtu and .pvtk (their pieces), .pvd (a time series), .vtk (legacy VTK), .msh (Gmsh 4.1), .node/.ele (TetGen), .e .exo .ex2 .exii .g .gen (Exodus II), an OpenFOAM case (its directory, .foam file or controlDict), .case (EnSight Gold), .cgns (CGNS)";
 
 fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
-/// Read a file into the cell soup, decoding only the fields `fields` asks for (a `.pvd` series: its first
+/// How a file is read beyond which fields: the time step, and choices one format makes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadOptions {
+    /// Which step of a time series (`.pvd`, Exodus).
+    pub step: TimeStep,
+    /// Exodus: the nodal displacements are added to the coordinates times this (ParaView's default,
+    /// 1); 0 leaves the coordinates as they are.
+    pub displacement_scale: f64,
+    /// OpenFOAM: keep the fields as cell values instead of interpolating them to the points (ParaView's
+    /// default, and tetvr's).
+    pub foam_cell_data: bool,
+    /// CGNS: the base to read, by name (the first where None).
+    pub base: Option<String>,
+    /// CGNS: the only flow solution to read, by name (every one where None).
+    pub solution: Option<String>,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions { step: TimeStep::First, displacement_scale: 1.0, foam_cell_data: false, base: None, solution: None }
+    }
+}
+
+impl From<TimeStep> for ReadOptions {
+    fn from(step: TimeStep) -> Self {
+        ReadOptions { step, ..Default::default() }
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+}
+
+/// Read a file into the cell soup, decoding only the fields `fields` asks for (a time series: its first
 /// step).
 pub fn read_raw(path: &Path, fields: &FieldSelection) -> Result<RawMesh> {
     read_step(path, fields, TimeStep::First)
 }
 
-/// `read_raw`, with the time step of a `.pvd` series.
-pub fn read_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<RawMesh> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+/// `read_raw`, with the time step of a series and the format's options.
+pub fn read_step(path: &Path, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<RawMesh> {
+    let options = options.into();
+    let (ext, step) = (extension(path), options.step);
+    if openfoam::is_case(path) {
+        return openfoam::read(path, fields, options);
+    }
     match ext.as_str() {
+        e if exodus::EXTENSIONS.contains(&e) => exodus::read(path, fields, options),
+        "case" => ensight::read(path, fields, options),
+        "cgns" => cgns::read(path, fields, options),
         "vtu" | "vtk" | "msh" => parse(path, &read_bytes(path)?, fields),
         "pvtu" => partitioned::read_pvtu(path, &read_bytes(path)?, fields),
         "pvtk" => partitioned::read_pvtk(path, &read_bytes(path)?, fields),
@@ -84,8 +131,23 @@ pub fn load(path: &Path, fields: &FieldSelection) -> Result<TetMesh> {
     load_step(path, fields, TimeStep::First)
 }
 
-/// `load`, with the time step of a `.pvd` series.
-pub fn load_step(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<TetMesh> {
-    let raw = read_step(path, fields, step)?;
+/// `load`, with the time step of a series and the format's options.
+pub fn load_step(path: &Path, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<TetMesh> {
+    let raw = read_step(path, fields, options)?;
     build_checked(path, raw, fields)
+}
+
+/// A file's time steps, in order: a `.pvd` collection's (with each step's files), an OpenFOAM case's
+/// (with each step's directory) or an Exodus file's;
+/// empty for a file with one dataset.
+pub fn time_steps(path: &Path) -> Result<Vec<partitioned::Step>> {
+    if openfoam::is_case(path) {
+        return openfoam::steps(path);
+    }
+    match extension(path).as_str() {
+        "pvd" => partitioned::collection_steps(path),
+        "case" => ensight::steps(path),
+        e if exodus::EXTENSIONS.contains(&e) => Ok(exodus::steps(path)?.into_iter().map(|time| partitioned::Step { time, files: Vec::new() }).collect()),
+        _ => Ok(Vec::new()),
+    }
 }

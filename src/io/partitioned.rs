@@ -27,10 +27,31 @@ pub enum TimeStep {
     Index(usize),
 }
 
-/// One time step of a collection: its time and the files of its parts.
+impl TimeStep {
+    /// The error for a step past the `count` a file has.
+    pub fn past_the_end(self, path: &Path, count: usize) -> Error {
+        let what = match self {
+            TimeStep::Index(n) => format!("--step {n}"),
+            _ => "a time step".into(),
+        };
+        Error::Usage(format!("{}: {what}, but the file has {count} steps (0 to {})", path.display(), count.saturating_sub(1)))
+    }
+
+    /// The index this picks among `times` (in the file's order); None past the end or with no times.
+    pub fn pick(self, times: &[f64]) -> Option<usize> {
+        match self {
+            TimeStep::First => (!times.is_empty()).then_some(0),
+            TimeStep::Index(n) => (n < times.len()).then_some(n),
+            TimeStep::Time(t) => (0..times.len()).min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs())),
+        }
+    }
+}
+
+/// One time step of a series: its time and, for a collection, the files of its parts.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Step {
     pub time: f64,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub files: Vec<PathBuf>,
 }
 
@@ -125,11 +146,8 @@ impl PieceIndex {
 
     fn pvd(path: &Path, step: TimeStep) -> Result<PieceIndex> {
         let steps = collection_steps(path)?;
-        let chosen = match step {
-            TimeStep::First => &steps[0],
-            TimeStep::Index(n) => steps.get(n).ok_or_else(|| Error::Usage(format!("{}: --step {n}, but the series has {} steps (0 to {})", path.display(), steps.len(), steps.len() - 1)))?,
-            TimeStep::Time(t) => steps.iter().min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs())).expect("not empty"),
-        };
+        let times: Vec<f64> = steps.iter().map(|s| s.time).collect();
+        let chosen = &steps[step.pick(&times).ok_or_else(|| step.past_the_end(path, times.len()))?];
         Ok(PieceIndex { path: path.into(), files: chosen.files.clone(), global_ids: None, allowed: &["vtu", "pvtu"], time: Some(chosen.time) })
     }
 

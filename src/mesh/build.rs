@@ -3,6 +3,7 @@
 use super::cell_type::{classify, CellClass, NodeCount};
 use super::raw_mesh::{Association, RawMesh};
 use super::cell_type::Shape;
+use super::polyhedron;
 use super::split::{split_cell, split_prism};
 use super::tet_mesh::{check_points, BuildReport, Field, TetMesh};
 use crate::{Error, Result};
@@ -54,23 +55,27 @@ pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
             )));
         }
         let values = match f.association {
-            // A prism's centroid takes the mean of its corners' values.
-            Association::Point => f.values.iter().copied().chain(centroids.iter().map(|c| c.iter().map(|&v| f.values[v as usize]).sum::<f32>() / c.len() as f32)).collect(),
+            // A point added inside a prism or polyhedron takes the mean of its corners' values.
+            Association::Point => f.values.iter().copied().chain(centroids.iter().map(|c| c.corners.iter().map(|&v| f.values[v as usize]).sum::<f32>() / c.corners.len() as f32)).collect(),
             Association::Cell => tet_cell.iter().map(|&c| f.values[c as usize]).collect(),
         };
         fields.push(Field { name: f.name.clone(), association: f.association, components: f.components, values });
     }
     let mut points = raw.points.clone();
-    points.extend(centroids.iter().map(|c| {
-        let sum = c.iter().fold([0.0; 3], |a, &v| std::array::from_fn(|k| a[k] + raw.points[v as usize][k]));
-        sum.map(|x| x / c.len() as f64)
-    }));
+    points.extend(centroids.iter().map(|c| c.position));
     report.prism_centroids_added = centroids.len();
+    report.volume = total_volume(&points, &tets);
     let (points, tets, kept) = drop_unused_points(&points, tets, &mut fields, &mut report);
     if report.higher_order_cells > 0 {
         report.warnings.push(format!(
             "{} quadratic or higher-order cells were reduced to their corner nodes",
             report.higher_order_cells
+        ));
+    }
+    if report.polyhedra_overlapping > 0 {
+        report.warnings.push(format!(
+            "{} of {} polyhedral cells are not star-shaped from any point tried: their tets overlap, adding volume",
+            report.polyhedra_overlapping, report.polyhedra_split
         ));
     }
     if report.collapsed_tets_dropped > 0 {
@@ -82,18 +87,24 @@ pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
     Ok((TetMesh::assemble(&points, tets, fields, report)?, kept))
 }
 
+/// A point `build` adds inside a cell to split it: where, and the corners whose mean value it takes.
+struct AddedPoint {
+    corners: Vec<u32>,
+    position: [f64; 3],
+}
+
 /// Split every volume cell into tets; `tet_cell[t]` is the input cell tet `t` came from (when asked).
-/// Pentagonal and hexagonal prisms are split around a new point at their centroid: the last return
-/// value lists their corners, in the order the new points are numbered after the file's.
+/// Pentagonal and hexagonal prisms and polyhedra are split around a new point: the last return value
+/// lists them, in the order the new points are numbered after the file's.
 #[allow(clippy::type_complexity)]
-fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) -> Result<(Vec<[u32; 4]>, Vec<u32>, Vec<Vec<u32>>)> {
+fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) -> Result<(Vec<[u32; 4]>, Vec<u32>, Vec<AddedPoint>)> {
     let n_points = raw.points.len();
     if n_points > u32::MAX as usize {
         return Err(Error::mesh(format!("{n_points} points is more than tetvr's limit of {}", u32::MAX)));
     }
     let mut tets = Vec::with_capacity(raw.cell_count());
     let mut tet_cell = Vec::new();
-    let mut centroids: Vec<Vec<u32>> = Vec::new();
+    let mut centroids: Vec<AddedPoint> = Vec::new();
     let mut corners = [0u32; 12];
     for i in 0..raw.cell_count() {
         let code = raw.cell_types[i];
@@ -107,6 +118,16 @@ fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) 
             }
             Some(CellClass::LowerDimensional) => {
                 report.lower_dimensional_skipped += 1;
+                continue;
+            }
+            Some(CellClass::Polyhedron) => {
+                let before = tets.len();
+                split_polyhedron(raw, i, n_points + centroids.len(), report, &mut tets, &mut centroids)?;
+                report.cells_split += (tets.len() - before > 1) as usize;
+                drop_collapsed(&mut tets, before, report);
+                if wants_cell_map {
+                    tet_cell.resize(tets.len(), i as u32);
+                }
                 continue;
             }
             Some(CellClass::Volume { shape, nodes, higher_order }) => (shape, nodes, higher_order),
@@ -143,27 +164,74 @@ fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) 
                 return Err(Error::mesh(format!("cell {i}: {centroid} points with the prisms' centroids is more than tetvr's limit of {}", u32::MAX)));
             }
             split_prism(&corners[..k], centroid as u32, &mut tets);
-            centroids.push(corners[..k].to_vec());
+            let sum = corners[..k].iter().fold([0.0; 3], |a, &v| std::array::from_fn(|d| a[d] + raw.points[v as usize][d]));
+            centroids.push(AddedPoint { corners: corners[..k].to_vec(), position: sum.map(|x| x / k as f64) });
         } else {
             split_cell(shape, &corners[..k], &mut tets);
         }
-        // A repeated vertex (a hex collapsed into a wedge, say) leaves tets with no volume and no faces.
-        let mut kept = before;
-        for j in before..tets.len() {
-            let t = tets[j];
-            if t[0] == t[1] || t[0] == t[2] || t[0] == t[3] || t[1] == t[2] || t[1] == t[3] || t[2] == t[3] {
-                report.collapsed_tets_dropped += 1;
-            } else {
-                tets[kept] = t;
-                kept += 1;
-            }
-        }
-        tets.truncate(kept);
+        drop_collapsed(&mut tets, before, report);
         if wants_cell_map {
             tet_cell.resize(tets.len(), i as u32);
         }
     }
     Ok((tets, tet_cell, centroids))
+}
+
+/// Drop the tets from `from` on that repeat a vertex: a collapsed cell (a hex collapsed into a wedge, a
+/// polyhedron face listing a point twice) leaves such tets, with no volume and no faces.
+fn drop_collapsed(tets: &mut Vec<[u32; 4]>, from: usize, report: &mut BuildReport) {
+    let mut kept = from;
+    for j in from..tets.len() {
+        let t = tets[j];
+        if t[0] == t[1] || t[0] == t[2] || t[0] == t[3] || t[1] == t[2] || t[1] == t[3] || t[2] == t[3] {
+            report.collapsed_tets_dropped += 1;
+        } else {
+            tets[kept] = t;
+            kept += 1;
+        }
+    }
+    tets.truncate(kept);
+}
+
+/// Split polyhedral cell `i` (its connectivity a face stream): as the standard cell its faces make, or
+/// around a point added as number `added` (see `polyhedron`).
+fn split_polyhedron(raw: &RawMesh, i: usize, added: usize, report: &mut BuildReport, tets: &mut Vec<[u32; 4]>, centroids: &mut Vec<AddedPoint>) -> Result<()> {
+    let faces = polyhedron::faces(raw.cell(i)).map_err(|e| Error::mesh(format!("cell {i}: {e}")))?;
+    let corners = polyhedron::corners(&faces);
+    let n_points = raw.points.len();
+    if let Some(&v) = corners.iter().find(|&&v| v as usize >= n_points) {
+        return Err(Error::mesh(format!("cell {i}: point index {v} out of range (the file has {n_points} points)")));
+    }
+    if let Some(cell) = polyhedron::recognise(&raw.points, &faces, &corners) {
+        let cell = polyhedron::oriented(cell, &raw.points);
+        split_cell(cell.shape, cell.corners(), tets);
+        return Ok(());
+    }
+    if added > u32::MAX as usize {
+        return Err(Error::mesh(format!("cell {i}: {added} points with the points added inside cells is more than tetvr's limit of {}", u32::MAX)));
+    }
+    report.polyhedra_split += 1;
+    let position = match polyhedron::split(&raw.points, &faces, &corners, added as u32, tets) {
+        polyhedron::Cut::FromCorner => return Ok(()),
+        polyhedron::Cut::AroundPoint(p) => p,
+        polyhedron::Cut::Overlapping(p) => {
+            report.polyhedra_overlapping += 1;
+            p
+        }
+    };
+    centroids.push(AddedPoint { corners: corners.iter().map(|&v| v as u32).collect(), position: position.to_array() });
+    Ok(())
+}
+
+/// The sum of the tets' unsigned volumes, in f64, in tet order (the same sum every run).
+fn total_volume(points: &[[f64; 3]], tets: &[[u32; 4]]) -> f64 {
+    tets.iter()
+        .map(|t| {
+            let p = |i: usize| glam::DVec3::from_array(points[t[i] as usize]);
+            let a = p(0);
+            (p(1) - a).cross(p(2) - a).dot(p(3) - a).abs() / 6.0
+        })
+        .sum()
 }
 
 /// Keep only the points some tet uses, renumbering tets and point fields.
@@ -239,6 +307,23 @@ mod tests {
         let mut used: Vec<f32> = mesh.tets()[0].iter().map(|&v| ids[v as usize]).collect();
         used.sort_by(f32::total_cmp);
         assert_eq!(used, vec![1.0, 3.0, 4.0, 7.0]);
+    }
+
+    #[test]
+    fn a_polyhedron_face_listing_a_point_twice_leaves_no_collapsed_tet() {
+        // A unit cube as a face stream whose top face names corner 7 twice.
+        let faces: [&[u64]; 6] = [&[0, 3, 2, 1], &[4, 5, 6, 7, 7], &[0, 1, 5, 4], &[1, 2, 6, 5], &[2, 3, 7, 6], &[3, 0, 4, 7]];
+        let mut stream = vec![faces.len() as u64];
+        for f in faces {
+            stream.push(f.len() as u64);
+            stream.extend(f);
+        }
+        let mut raw = RawMesh { points: cube_points(), ..Default::default() };
+        raw.push_cell(polyhedron::POLYHEDRON, stream);
+        let mesh = build(raw).unwrap();
+        assert!(mesh.tets().iter().all(|t| (0..4).all(|a| (a + 1..4).all(|b| t[a] != t[b]))), "{:?}", mesh.tets());
+        assert!((mesh.report().volume - 1.0).abs() < 1e-12, "volume {}", mesh.report().volume);
+        assert_eq!(mesh.report().collapsed_tets_dropped, 1);
     }
 
     #[test]

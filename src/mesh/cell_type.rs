@@ -39,6 +39,8 @@ pub enum NodeCount {
 pub enum CellClass {
     /// A volume cell. `higher_order` cells keep only their corner nodes (the first `shape.corners()`).
     Volume { shape: Shape, nodes: NodeCount, higher_order: bool },
+    /// A polyhedron given by its faces (`polyhedron::POLYHEDRON`, a face stream as its connectivity).
+    Polyhedron,
     /// Points, lines and surfaces: skipped, counted in the load report.
     LowerDimensional,
     /// A volume cell tetvr does not split (polyhedra, convex point sets).
@@ -80,6 +82,7 @@ pub fn classify(code: u8) -> Option<CellClass> {
         16 => vol(Shape::HexagonalPrism, Exactly(12), false),
         41 => Unsupported("convex point set"),
         42 => Unsupported("polyhedron"),
+        super::polyhedron::POLYHEDRON => Polyhedron,
         _ => return None,
     })
 }

@@ -9,6 +9,7 @@ pub mod generate;
 pub mod locate;
 pub mod partition;
 pub mod piece_boundary;
+pub mod polyhedron;
 pub mod quality;
 pub mod raw_mesh;
 pub mod split;

@@ -133,6 +133,25 @@ impl RawMesh {
     }
 }
 
+/// Several parts' points merged into one soup (EnSight parts, CGNS zones): a point equal, bit for bit,
+/// to an earlier one is welded to it. Every copy stays in `points` (so each part's fields keep their
+/// length); connectivity uses the first copy, and `build` drops the unused ones.
+#[derive(Debug, Default)]
+pub struct PointWelder {
+    first_of: std::collections::HashMap<[u64; 3], u64>,
+}
+
+impl PointWelder {
+    /// Push `p` into `raw`; the index its cells should use (the first copy's).
+    pub fn push(&mut self, raw: &mut RawMesh, p: [f64; 3]) -> u64 {
+        let next = raw.points.len() as u64;
+        raw.points.push(p);
+        let first = *self.first_of.entry(p.map(f64::to_bits)).or_insert(next);
+        raw.welded_points += (first != next) as usize;
+        first
+    }
+}
+
 /// Collapse tuples of `components` values into one scalar each: the value itself, or the Euclidean norm.
 pub fn tuples_to_scalar(values: impl Iterator<Item = f64>, components: usize) -> Vec<f32> {
     if components <= 1 {

@@ -58,10 +58,12 @@ fn reference(shape: Shape) -> &'static RefCell {
 }
 
 /// Bit `q` set: quad `q` is cut along its second diagonal (corners 1-3) rather than its first (0-2).
+/// A repeated global index (a collapsed cell) is ordered by corner number, one order for every quad,
+/// so the pattern is one a permutation of distinct indices gives and the table has it.
 fn diagonal_pattern<T: Ord + Copy>(cell: &RefCell, ids: &[T]) -> usize {
     let mut pattern = 0;
     for (q, quad) in cell.quads.iter().enumerate() {
-        let smallest = (0..4).min_by_key(|&k| (ids[quad[k] as usize], k)).unwrap();
+        let smallest = (0..4).min_by_key(|&k| (ids[quad[k] as usize], quad[k])).unwrap();
         if smallest % 2 == 1 {
             pattern |= 1 << q;
         }
@@ -331,6 +333,20 @@ pub fn split_prism(corners: &[u32], centroid: u32, out: &mut Vec<[u32; 4]>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn collapsed_cells_with_repeated_indices_have_a_split() {
+        // Every assignment of four index values to the corners (repeats: collapsed cells, as a fuzzed
+        // Exodus file had) picks a pattern the table holds.
+        for (shape, corners) in [(Shape::Hex, 8u32), (Shape::Wedge, 6), (Shape::Pyramid, 5)] {
+            for code in 0..4u32.pow(corners) {
+                let ids: Vec<u32> = (0..corners).map(|k| (code / 4u32.pow(k)) % 4).collect();
+                let mut out = Vec::new();
+                split_cell(shape, &ids, &mut out);
+                assert!(!out.is_empty(), "{shape:?} {ids:?}");
+            }
+        }
+    }
 
     #[test]
     fn every_reachable_pattern_has_a_split_with_the_cells_volume() {

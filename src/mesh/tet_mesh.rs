@@ -89,8 +89,16 @@ pub struct BuildReport {
     pub inverted_fixed: usize,
     /// Points the pieces of a partitioned file (.pvtu, .pvd parts) shared, welded into one.
     pub points_welded: usize,
-    /// Pentagonal and hexagonal prisms split around a point added at each one's centroid.
+    /// Pentagonal and hexagonal prisms and polyhedra split around a point added inside each.
     pub prism_centroids_added: usize,
+    /// Polyhedral cells (OpenFOAM's, say) that are no tet, hex, wedge or pyramid, split into tets.
+    pub polyhedra_split: usize,
+    /// Polyhedra no interior point or corner sees every face of: their tets overlap, so the mesh's
+    /// volume exceeds theirs (counted, and warned of).
+    pub polyhedra_overlapping: usize,
+    /// The tets' total volume, summed in f64 from the file's coordinates (before the f32 positions):
+    /// what a split must conserve.
+    pub volume: f64,
     pub warnings: Vec<String>,
     /// The file's dataset-level values (VTK field data such as TimeValue), by name.
     pub metadata: Vec<Metadata>,

@@ -1,6 +1,6 @@
 //! A mesh to render and where it came from: a file, the built-in default scene, or a mesh made in code.
 
-use crate::io::TimeStep;
+use crate::io::ReadOptions;
 use crate::{FieldSelection, Result, TetMesh};
 use std::path::Path;
 use std::sync::Arc;
@@ -22,11 +22,11 @@ pub struct Input {
 pub const DEFAULT_SCENE_LABEL: &str = "built-in default scene (wavelet field on a 5-tets-per-cube grid)";
 
 impl Input {
-    /// Read `path` (any format `tetvr::io` reads), only the fields `fields` selects, at `step` of a
-    /// time series.
-    pub fn load(path: &Path, fields: &FieldSelection, step: TimeStep) -> Result<Input> {
+    /// Read `path` (any format `tetvr::io` reads), only the fields `fields` selects, at the step of a
+    /// time series `options` picks (a `TimeStep` will do).
+    pub fn load(path: &Path, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<Input> {
         let start = Instant::now();
-        let mesh = crate::io::load_step(path, fields, step)?;
+        let mesh = crate::io::load_step(path, fields, options)?;
         Ok(Input { label: path.display().to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false })
     }
 
@@ -43,9 +43,9 @@ impl Input {
     }
 
     /// `path`, or the default scene where there is none.
-    pub fn load_or_default(path: Option<&Path>, fields: &FieldSelection, step: TimeStep) -> Result<Input> {
+    pub fn load_or_default(path: Option<&Path>, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<Input> {
         match path {
-            Some(path) => Input::load(path, fields, step),
+            Some(path) => Input::load(path, fields, options),
             None => Ok(Input::default_scene()),
         }
     }

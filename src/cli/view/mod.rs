@@ -72,7 +72,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     }
     let mut render = args.render;
     // Every field, so the window can switch between them.
-    let input = super::load_input(render.scene.file.as_deref(), &FieldSelection::All, render.scene.steps)?;
+    let input = super::load_input(render.scene.file.as_deref(), &FieldSelection::All, &render.scene.steps)?;
     super::print_warnings(&input.mesh);
     let first = tetvr::render::Scene::new(input.clone(), &render.scene_options())?;
     // The built-in scene's isosurfaces, written out so they can be dragged.

@@ -1,0 +1,603 @@
+//! OpenFOAM case directories: `constant/polyMesh` (points, faces, owner, neighbour, boundary), the
+//! `volScalarField` and `volVectorField` files of each time directory, and decomposed cases
+//! (`processor*/`), read as pieces and welded. A case is named by its directory, its `.foam` /
+//! `.OpenFOAM` marker file or its `system/controlDict`.
+//!
+//! Cells are assembled from their faces (an owner's face points out of it, a neighbour's is reversed):
+//! tets, hexahedra, prisms and pyramids are recognised and split as in any other format, every other
+//! cell is a polyhedron split by `mesh::polyhedron`.
+//!
+//! Fields are cell values. As ParaView's reader does by default, they are interpolated to the points:
+//! an interior point takes the inverse-distance-weighted mean of the cells around it (distance from the
+//! cell's centre, its corners' mean); a boundary point takes the plain mean of the boundary faces around
+//! it, each face its patch's `value` where the `boundaryField` gives one (fixedValue, calculated, ...)
+//! and its cell's value where not (zeroGradient, symmetry), so walls show their boundary condition.
+//! Empty and processor patches count as no boundary. (ParaView 5.11 gives the same point values on
+//! `fixtures/openfoam`.) `ReadOptions::foam_cell_data` keeps the cell values instead.
+
+pub mod foam_file;
+
+use super::partitioned::Step;
+use super::ReadOptions;
+use crate::error::{Error, Result};
+use crate::mesh::cell_type::{VTK_HEXAHEDRON, VTK_PYRAMID, VTK_TETRA, VTK_WEDGE};
+use crate::mesh::cell_type::Shape;
+use crate::mesh::polyhedron::{self, POLYHEDRON};
+use crate::mesh::{Association, FieldSelection, RawMesh};
+use foam_file::{find, Element, Parser};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Whether `path` names an OpenFOAM case: a directory with `constant/` or `system/`, a `.foam` or
+/// `.OpenFOAM` file, or a `controlDict`.
+pub fn is_case(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    path.is_dir() && (path.join("constant").is_dir() || path.join("system").is_dir()) || ext == "foam" || ext == "openfoam" || path.file_name().is_some_and(|n| n == "controlDict")
+}
+
+/// The case directory `path` names.
+fn case_dir(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        return path.to_path_buf();
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if path.file_name().is_some_and(|n| n == "controlDict") {
+        parent.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf()
+    } else {
+        parent.to_path_buf()
+    }
+}
+
+/// The `.gz` twin of a case file (`writeCompression on`).
+fn gz(path: &Path) -> PathBuf {
+    PathBuf::from(format!("{}.gz", path.display()))
+}
+
+/// Whether the case has this file, plain or gzipped.
+fn has(path: &Path) -> bool {
+    path.exists() || gz(path).exists()
+}
+
+/// A file of the case, or its `.gz` twin, decompressed.
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    if path.is_file() {
+        return std::fs::read(path).map_err(|e| Error::io(path, e));
+    }
+    let gz = gz(path);
+    if gz.is_file() {
+        use std::io::Read;
+        let mut out = Vec::new();
+        flate2::read::GzDecoder::new(std::fs::File::open(&gz).map_err(|e| Error::io(&gz, e))?).read_to_end(&mut out).map_err(|e| Error::format(&gz, None, format!("gzip: {e}")))?;
+        return Ok(out);
+    }
+    Err(Error::format(path, None, "no such file (nor a .gz of it) in the case"))
+}
+
+/// The first 4 KiB of a case file (its header, for its class), without reading or inflating the rest.
+fn read_head(path: &Path) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    let io = |e| Error::io(path, e);
+    if path.is_file() {
+        std::fs::File::open(path).map_err(io)?.take(4096).read_to_end(&mut out).map_err(io)?;
+    } else {
+        let gz = gz(path);
+        let file = std::fs::File::open(&gz).map_err(|e| Error::io(&gz, e))?;
+        // A truncated stream is fine here: only the header is wanted.
+        let _ = flate2::read::GzDecoder::new(file).take(4096).read_to_end(&mut out);
+    }
+    Ok(out)
+}
+
+/// The processor directories of a decomposed case, in processor order (empty for a reconstructed one).
+fn processors(case: &Path) -> Vec<PathBuf> {
+    let mut out: Vec<(u64, PathBuf)> = std::fs::read_dir(case)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| Some((e.file_name().to_str()?.strip_prefix("processor")?.parse::<u64>().ok()?, e.path())))
+        .collect();
+    out.sort();
+    out.into_iter().map(|(_, p)| p).collect()
+}
+
+/// The (sub)cases whose meshes make the case: itself, or its processors where it has no reconstructed
+/// mesh (as ParaView's "Reconstructed case" default prefers the reconstructed one).
+fn parts(case: &Path) -> Result<Vec<PathBuf>> {
+    let has_mesh = |d: &Path| has(&d.join("constant/polyMesh/owner"));
+    if has_mesh(case) {
+        return Ok(vec![case.to_path_buf()]);
+    }
+    let procs = processors(case);
+    if !procs.is_empty() {
+        return Ok(procs);
+    }
+    Err(Error::format(case, None, "not an OpenFOAM case with a mesh: no constant/polyMesh/owner and no processor*/ directories"))
+}
+
+/// The time directories of a (sub)case, by time.
+fn times(dir: &Path) -> Vec<(f64, PathBuf)> {
+    let mut out: Vec<(f64, PathBuf)> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| Some((e.file_name().to_str()?.parse::<f64>().ok().filter(|t| t.is_finite())?, e.path())))
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+/// A case's time steps (the first part's time directories), each with its directory.
+pub fn steps(path: &Path) -> Result<Vec<Step>> {
+    let case = case_dir(path);
+    let parts = parts(&case)?;
+    Ok(times(&parts[0]).into_iter().map(|(time, dir)| Step { time, files: vec![dir] }).collect())
+}
+
+/// One patch of `constant/polyMesh/boundary`.
+#[derive(Debug, Clone)]
+struct Patch {
+    name: String,
+    /// Processor and empty patches hold no boundary values.
+    valueless: bool,
+    start: usize,
+    count: usize,
+}
+
+/// One (sub)case's mesh.
+struct PolyMesh {
+    points: Vec<[f64; 3]>,
+    /// Face `f`'s points: `face_points[face_offsets[f]..face_offsets[f + 1]]`.
+    face_offsets: Vec<usize>,
+    face_points: Vec<u32>,
+    owner: Vec<u64>,
+    neighbour: Vec<u64>,
+    patches: Vec<Patch>,
+    cells: usize,
+    /// `pointProcAddressing`: each point's number in the whole case (a decomposed case's processor).
+    global_ids: Option<Vec<u64>>,
+}
+
+fn labels(path: &Path, data: &[u8]) -> Result<Vec<u64>> {
+    Parser::new(path, data)?.labels()
+}
+
+/// The mesh files' bytes: points, faces, owner, neighbour, boundary (None where absent).
+struct MeshFiles {
+    points: (PathBuf, Vec<u8>),
+    faces: (PathBuf, Vec<u8>),
+    owner: (PathBuf, Vec<u8>),
+    neighbour: (PathBuf, Vec<u8>),
+    boundary: Option<(PathBuf, Vec<u8>)>,
+}
+
+impl MeshFiles {
+    /// The mesh of `part` at time directory `time` (a moving mesh's own polyMesh there, else
+    /// constant's).
+    fn read(part: &Path, time: Option<&Path>) -> Result<MeshFiles> {
+        let constant = part.join("constant/polyMesh");
+        let moved = time.map(|t| t.join("polyMesh")).filter(|d| has(&d.join("points")));
+        let file = |name: &str| -> Result<(PathBuf, Vec<u8>)> {
+            let in_time = moved.as_ref().map(|d| d.join(name)).filter(|p| has(p));
+            let path = in_time.unwrap_or_else(|| constant.join(name));
+            Ok((path.clone(), read_file(&path)?))
+        };
+        Ok(MeshFiles { points: file("points")?, faces: file("faces")?, owner: file("owner")?, neighbour: file("neighbour")?, boundary: file("boundary").ok() })
+    }
+}
+
+impl PolyMesh {
+    fn parse(files: &MeshFiles) -> Result<PolyMesh> {
+        let (pp, pd) = &files.points;
+        let points = Parser::new(pp, pd)?.list(Element::Scalars(3))?;
+        if points.width != 3 || points.offsets.is_some() {
+            return Err(Error::format(pp, None, "points are not a list of (x y z)"));
+        }
+        let points: Vec<[f64; 3]> = points.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let (fp, fd) = &files.faces;
+        let mut parser = Parser::new(fp, fd)?;
+        let (offsets, point_labels): (Vec<usize>, Vec<u64>) = if parser.header.class == "faceCompactList" {
+            let offsets = parser.labels()?;
+            let values = parser.labels()?;
+            let ok = offsets.first() == Some(&0) && offsets.last() == Some(&(values.len() as u64)) && offsets.windows(2).all(|w| w[0] <= w[1]);
+            if !ok && !offsets.is_empty() {
+                return Err(Error::format(fp, None, "the faceCompactList offsets do not start at 0, rise and end at the label count"));
+            }
+            (if offsets.is_empty() { vec![0] } else { offsets.into_iter().map(|o| o as usize).collect() }, values)
+        } else {
+            let f = parser.list(Element::Label)?;
+            let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 { v as u64 } else { u64::MAX }).collect();
+            (f.offsets.unwrap_or_else(|| vec![0]), point_labels)
+        };
+        if let Some(k) = offsets.windows(2).position(|w| w[1] - w[0] < 3) {
+            return Err(Error::format(fp, None, format!("face {k} has {} points; a face needs 3 or more", offsets[k + 1] - offsets[k])));
+        }
+        if let Some(bad) = point_labels.iter().find(|&&v| v as usize >= points.len()) {
+            let shown = if *bad == u64::MAX { "not a whole number >= 0".to_string() } else { bad.to_string() };
+            return Err(Error::format(fp, None, format!("point label {shown} is out of range (the mesh has {} points)", points.len())));
+        }
+        // Labels of a mesh tetvr holds fit u32 (its point limit): the check above bounds them by the points.
+        let face_points: Vec<u32> = point_labels.into_iter().map(|v| v as u32).collect();
+        let (op, od) = &files.owner;
+        let owner = labels(op, od)?;
+        let (np, nd) = &files.neighbour;
+        let neighbour = labels(np, nd)?;
+        let n_faces = offsets.len() - 1;
+        if owner.len() != n_faces || neighbour.len() > n_faces {
+            return Err(Error::format(op, None, format!("{} owners and {} neighbours for {n_faces} faces: every face needs an owner, internal ones a neighbour", owner.len(), neighbour.len())));
+        }
+        let cells = owner.iter().chain(&neighbour).map(|&c| c as usize + 1).max().unwrap_or(0);
+        if cells > n_faces {
+            return Err(Error::format(op, None, format!("cell label {} with only {n_faces} faces", cells - 1)));
+        }
+        let patches = match &files.boundary {
+            Some((bp, bd)) => patches(bp, bd, n_faces)?,
+            None => Vec::new(),
+        };
+        if points.len() > u32::MAX as usize {
+            return Err(Error::format(pp, None, format!("{} points is more than tetvr's limit of {}", points.len(), u32::MAX)));
+        }
+        Ok(PolyMesh { points, face_offsets: offsets, face_points, owner, neighbour, patches, cells, global_ids: None })
+    }
+
+    fn face(&self, f: usize) -> &[u32] {
+        &self.face_points[self.face_offsets[f]..self.face_offsets[f + 1]]
+    }
+
+    /// Each cell's faces: (face, whether the cell owns it), in face order.
+    fn cell_faces(&self) -> (Vec<usize>, Vec<(u32, bool)>) {
+        let mut count = vec![0usize; self.cells + 1];
+        for &c in self.owner.iter().chain(&self.neighbour) {
+            count[c as usize + 1] += 1;
+        }
+        for i in 0..self.cells {
+            count[i + 1] += count[i];
+        }
+        let mut at = count.clone();
+        let mut out = vec![(0u32, false); count[self.cells]];
+        for (f, &c) in self.owner.iter().enumerate() {
+            out[at[c as usize]] = (f as u32, true);
+            at[c as usize] += 1;
+        }
+        for (f, &c) in self.neighbour.iter().enumerate() {
+            out[at[c as usize]] = (f as u32, false);
+            at[c as usize] += 1;
+        }
+        (count, out)
+    }
+}
+
+fn patches(path: &Path, data: &[u8], n_faces: usize) -> Result<Vec<Patch>> {
+    let mut p = Parser::new(path, data)?;
+    // polyBoundaryMesh: N ( name { type ...; nFaces n; startFace s; } ... ), parsed as entries inside.
+    let t = p.entries_in_list()?;
+    let mut out = Vec::new();
+    for (name, v) in t {
+        let Some(d) = &v.dict else { continue };
+        let num = |k: &str| find(d, k).and_then(|v| v.numbers.first().copied()).filter(|n| *n >= 0.0 && n.fract() == 0.0).map(|n| n as usize);
+        let (Some(start), Some(count)) = (num("startFace"), num("nFaces")) else {
+            return Err(p.error(format!("patch '{name}' lacks startFace or nFaces")));
+        };
+        if start.checked_add(count).is_none_or(|e| e > n_faces) {
+            return Err(p.error(format!("patch '{name}' (faces {start}..{}) is past the mesh's {n_faces} faces", start.saturating_add(count))));
+        }
+        let kind = find(d, "type").and_then(|v| v.word(0)).unwrap_or("");
+        out.push(Patch { name, valueless: kind.starts_with("processor") || kind == "empty", start, count });
+    }
+    Ok(out)
+}
+
+/// The VTK cell a recognised shape is.
+fn vtk_code(shape: Shape) -> u8 {
+    match shape {
+        Shape::Tet => VTK_TETRA,
+        Shape::Hex => VTK_HEXAHEDRON,
+        Shape::Wedge => VTK_WEDGE,
+        _ => VTK_PYRAMID,
+    }
+}
+
+/// A case's time directory for each part, and the step's time.
+fn step_dirs(path: &Path, parts: &[PathBuf], options: &ReadOptions) -> Result<Option<(f64, Vec<PathBuf>)>> {
+    let all = times(&parts[0]);
+    if all.is_empty() {
+        return match options.step {
+            super::TimeStep::First => Ok(None),
+            _ => Err(Error::Usage(format!("{}: the case has no time directories, so --time and --step do not apply", path.display()))),
+        };
+    }
+    let t: Vec<f64> = all.iter().map(|s| s.0).collect();
+    let k = options.step.pick(&t).ok_or_else(|| options.step.past_the_end(path, t.len()))?;
+    let name = all[k].1.file_name().expect("a directory").to_os_string();
+    Ok(Some((all[k].0, parts.iter().map(|p| p.join(&name)).collect())))
+}
+
+pub fn read(path: &Path, selection: &FieldSelection, options: ReadOptions) -> Result<RawMesh> {
+    let case = case_dir(path);
+    let parts = parts(&case)?;
+    let step = step_dirs(path, &parts, &options)?;
+    let mut meshes = Vec::with_capacity(parts.len());
+    for (k, part) in parts.iter().enumerate() {
+        let time = step.as_ref().map(|s| s.1[k].as_path());
+        let mut mesh = PolyMesh::parse(&MeshFiles::read(part, time)?)?;
+        if parts.len() > 1 {
+            let addressing = part.join("constant/polyMesh/pointProcAddressing");
+            if let Ok(data) = read_file(&addressing) {
+                let ids = labels(&addressing, &data)?;
+                if ids.len() != mesh.points.len() {
+                    return Err(Error::format(&addressing, None, format!("{} point numbers for {} points", ids.len(), mesh.points.len())));
+                }
+                mesh.global_ids = Some(ids);
+            }
+        }
+        meshes.push(mesh);
+    }
+    let fields = match &step {
+        Some((_, dirs)) => FieldFiles::list(dirs)?,
+        None => FieldFiles::default(),
+    };
+    let mut raw = assemble(&meshes)?;
+    raw.fields_from(&meshes, &fields, selection, options.foam_cell_data)?;
+    if let Some((time, _)) = step {
+        raw.raw.metadata.push(("TimeValue".into(), vec![time]));
+    }
+    if parts.len() > 1 {
+        raw.raw.warnings.push(format!("decomposed case: {} processors read as pieces and welded ({} shared points)", parts.len(), raw.raw.welded_points));
+    }
+    Ok(raw.raw)
+}
+
+/// A case from bytes, for the fuzz targets: `points`, `faces`, `owner`, `neighbour`, `boundary` and a
+/// `volScalarField` or `volVectorField`, joined by `inputs::FILE_SEPARATOR` (missing ones empty), read
+/// with the field kept per cell.
+pub fn parse(data: &[u8]) -> Result<RawMesh> {
+    let mut parts = super::inputs::split_files(data).into_iter();
+    let mut next = |name: &str| (PathBuf::from(format!("input/{name}")), parts.next().unwrap_or_default().to_vec());
+    let files = MeshFiles { points: next("points"), faces: next("faces"), owner: next("owner"), neighbour: next("neighbour"), boundary: Some(next("boundary")) };
+    let (field_path, field) = next("0/f");
+    let mesh = PolyMesh::parse(&files)?;
+    let mut assembled = assemble(std::slice::from_ref(&mesh))?;
+    if !field.is_empty() {
+        let width = match Parser::new(&field_path, &field)?.header.class.as_str() {
+            "volVectorField" => 3,
+            _ => 1,
+        };
+        let values = field_values(&field_path, &field, &mesh, width)?;
+        let scalar = crate::mesh::raw_mesh::tuples_to_scalar(values.cells.into_iter(), width);
+        assembled.raw.fields.push(crate::mesh::raw_mesh::RawField { name: "f".into(), association: Association::Cell, components: width, values: scalar });
+    }
+    Ok(assembled.raw)
+}
+
+/// The whole case as one cell soup, with what the fields need to follow it.
+struct Assembled {
+    raw: RawMesh,
+    /// Each part's points' numbers in `raw.points`.
+    point_at: Vec<Vec<u64>>,
+}
+
+fn assemble(meshes: &[PolyMesh]) -> Result<Assembled> {
+    let mut raw = RawMesh::default();
+    let mut by_id: HashMap<u64, u64> = HashMap::new();
+    let mut by_position: HashMap<[u64; 3], u64> = HashMap::new();
+    let mut point_at = Vec::with_capacity(meshes.len());
+    let mut total = 0usize;
+    for m in meshes {
+        let mut at = Vec::with_capacity(m.points.len());
+        for (i, p) in m.points.iter().enumerate() {
+            let next = raw.points.len() as u64;
+            let slot = match (&m.global_ids, meshes.len()) {
+                (_, 1) => next,
+                (Some(ids), _) => *by_id.entry(ids[i]).or_insert(next),
+                (None, _) => *by_position.entry(p.map(f64::to_bits)).or_insert(next),
+            };
+            if slot == next {
+                raw.points.push(*p);
+            }
+            at.push(slot);
+        }
+        total += m.points.len();
+        point_at.push(at);
+    }
+    raw.welded_points = total - raw.points.len();
+    for (m, at) in meshes.iter().zip(&point_at) {
+        let (offsets, faces) = m.cell_faces();
+        // Cells are recognised in parallel, a block at a time (bounded extra memory), and appended in order.
+        const BLOCK: usize = 1 << 16;
+        for start in (0..m.cells).step_by(BLOCK) {
+            use rayon::prelude::*;
+            let cells: Vec<Cell> = (start..(start + BLOCK).min(m.cells))
+                .into_par_iter()
+                .map_init(Vec::new, |stream, c| {
+                    stream.clear();
+                    stream.push((offsets[c + 1] - offsets[c]) as u64);
+                    for &(f, owned) in &faces[offsets[c]..offsets[c + 1]] {
+                        let face = m.face(f as usize);
+                        stream.push(face.len() as u64);
+                        let global = |v: &u32| at[*v as usize];
+                        if owned {
+                            stream.extend(face.iter().map(global));
+                        } else {
+                            stream.extend(face.iter().rev().map(global));
+                        }
+                    }
+                    cell(&raw.points, stream)
+                })
+                .collect();
+            for c in cells {
+                match c {
+                    Cell::Standard(s) => raw.push_cell(vtk_code(s.shape), s.corners().iter().map(|&v| v as u64)),
+                    Cell::Polyhedron(stream) => raw.push_cell(POLYHEDRON, stream),
+                }
+            }
+        }
+    }
+    Ok(Assembled { raw, point_at })
+}
+
+/// One cell from its outward faces: the standard cell they make, else a polyhedron (its face stream;
+/// a malformed one, of fewer than four faces say, is reported by `build`, naming the cell).
+enum Cell {
+    Standard(polyhedron::Standard),
+    Polyhedron(Vec<u64>),
+}
+
+fn cell(points: &[[f64; 3]], stream: &[u64]) -> Cell {
+    match polyhedron::recognise_stream(points, stream) {
+        Some(c) => Cell::Standard(polyhedron::oriented(c, points)),
+        None => Cell::Polyhedron(stream.to_vec()),
+    }
+}
+
+/// The field files of a time step: (name, components) and each part's file.
+#[derive(Default)]
+struct FieldFiles {
+    fields: Vec<(String, usize)>,
+    dirs: Vec<PathBuf>,
+}
+
+impl FieldFiles {
+    fn list(dirs: &[PathBuf]) -> Result<FieldFiles> {
+        let mut fields = Vec::new();
+        let mut names: Vec<PathBuf> = std::fs::read_dir(&dirs[0]).map_err(|e| Error::io(&dirs[0], e))?.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect();
+        names.sort();
+        for file in names {
+            let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("").trim_end_matches(".gz").to_string();
+            let Ok(data) = read_head(&dirs[0].join(&name)) else { continue };
+            let Ok(p) = Parser::new(&file, &data) else { continue };
+            let components = match p.header.class.as_str() {
+                "volScalarField" => 1,
+                "volVectorField" => 3,
+                _ => continue,
+            };
+            fields.push((name, components));
+        }
+        Ok(FieldFiles { fields, dirs: dirs.to_vec() })
+    }
+}
+
+/// A field's values on one part: its cells' and its patches' (patch name -> one tuple per face).
+struct PartValues {
+    cells: Vec<f64>,
+    patches: Vec<(String, Vec<f64>)>,
+}
+
+fn field_values(path: &Path, data: &[u8], mesh: &PolyMesh, width: usize) -> Result<PartValues> {
+    let (cells, patches) = (mesh.cells, &mesh.patches);
+    let mut p = Parser::new(path, data)?;
+    let entries = p.entries()?;
+    let tuples = |v: &foam_file::Value, n: usize, what: &str| -> Result<Vec<f64>> {
+        let uniform = v.word(0) == Some("uniform");
+        let given: Vec<f64> = match &v.list {
+            Some(l) => l.values.clone(),
+            None => v.numbers.clone(),
+        };
+        if uniform {
+            if given.len() != width {
+                return Err(Error::format(path, None, format!("{what}: a uniform value of {} numbers; this field has {width} components", given.len())));
+            }
+            return Ok(given.iter().copied().cycle().take(n * width).collect());
+        }
+        if given.len() != n * width {
+            return Err(Error::format(path, None, format!("{what}: {} numbers for {n} values of {width} components", given.len())));
+        }
+        Ok(given)
+    };
+    let internal = find(&entries, "internalField").ok_or_else(|| Error::format(path, None, "no internalField"))?;
+    let cells = tuples(internal, cells, "internalField")?;
+    let mut out = Vec::new();
+    if let Some(bf) = find(&entries, "boundaryField").and_then(|v| v.dict.as_ref()) {
+        for patch in patches.iter().filter(|p| !p.valueless) {
+            let value = find(bf, &patch.name).and_then(|v| v.dict.as_ref()).and_then(|d| find(d, "value"));
+            let faces = match value {
+                Some(v) => tuples(v, patch.count, &format!("patch '{}'", patch.name))?,
+                // No value (zeroGradient and the like): each face takes its cell's.
+                None => (patch.start..patch.start + patch.count).flat_map(|f| cells[mesh.owner[f] as usize * width..][..width].to_vec()).collect(),
+            };
+            out.push((patch.name.clone(), faces));
+        }
+    }
+    Ok(PartValues { cells, patches: out })
+}
+
+impl Assembled {
+    fn fields_from(&mut self, meshes: &[PolyMesh], files: &FieldFiles, selection: &FieldSelection, cell_data: bool) -> Result<()> {
+        for (name, width) in &files.fields {
+            let association = if cell_data { Association::Cell } else { Association::Point };
+            let wants = selection.wants(name);
+            self.raw.available_fields.push((name.clone(), association));
+            if !wants {
+                continue;
+            }
+            let mut parts = Vec::with_capacity(meshes.len());
+            for (m, dir) in meshes.iter().zip(&files.dirs) {
+                let path = dir.join(name);
+                parts.push(field_values(&path, &read_file(&path)?, m, *width)?);
+            }
+            let values = if cell_data { parts.iter().flat_map(|p| p.cells.iter().copied()).collect() } else { self.to_points(meshes, &parts, *width) };
+            let scalar = crate::mesh::raw_mesh::tuples_to_scalar(values.into_iter(), *width);
+            self.raw.fields.push(crate::mesh::raw_mesh::RawField { name: name.clone(), association, components: *width, values: scalar });
+        }
+        Ok(())
+    }
+
+    /// Cell values to points (see the module's comment): inverse-distance weights from the cell
+    /// centres, then the boundary patches' face values where given.
+    fn to_points(&self, meshes: &[PolyMesh], parts: &[PartValues], width: usize) -> Vec<f64> {
+        let n = self.raw.points.len();
+        let (mut sum, mut weight) = (vec![0.0; n * width], vec![0.0; n]);
+        let point = |i: u64| glam::DVec3::from_array(self.raw.points[i as usize]);
+        let mut cell = 0;
+        for values in parts {
+            for v in values.cells.chunks_exact(width) {
+                let corners = self.corners(cell);
+                let centre = corners.iter().map(|&c| point(c)).sum::<glam::DVec3>() / corners.len() as f64;
+                for &c in &corners {
+                    let w = 1.0 / (point(c) - centre).length().max(f64::MIN_POSITIVE);
+                    weight[c as usize] += w;
+                    for k in 0..width {
+                        sum[c as usize * width + k] += w * v[k];
+                    }
+                }
+                cell += 1;
+            }
+        }
+        let (mut bsum, mut bcount) = (vec![0.0; n * width], vec![0u32; n]);
+        for ((m, values), at) in meshes.iter().zip(parts).zip(&self.point_at) {
+            for (name, face_values) in &values.patches {
+                let patch = m.patches.iter().find(|p| &p.name == name).expect("read from this part's patches");
+                for (f, v) in (patch.start..patch.start + patch.count).zip(face_values.chunks_exact(width)) {
+                    for &p in m.face(f) {
+                        let g = at[p as usize] as usize;
+                        bcount[g] += 1;
+                        for k in 0..width {
+                            bsum[g * width + k] += v[k];
+                        }
+                    }
+                }
+            }
+        }
+        (0..n * width)
+            .map(|i| {
+                let p = i / width;
+                if bcount[p] > 0 {
+                    bsum[i] / bcount[p] as f64
+                } else if weight[p] > 0.0 {
+                    sum[i] / weight[p]
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    fn corners(&self, cell: usize) -> Vec<u64> {
+        let nodes = self.raw.cell(cell);
+        if self.raw.cell_types[cell] == POLYHEDRON {
+            polyhedron::faces(nodes).map(|f| polyhedron::corners(&f)).unwrap_or_default()
+        } else {
+            nodes.to_vec()
+        }
+    }
+}

@@ -1,0 +1,451 @@
+//! Polyhedral cells (OpenFOAM's cells, and the face-listed polyhedra of other native formats): each
+//! given as its faces, every face a cycle of global point indices.
+//!
+//! A polyhedron whose faces make a tet, hexahedron, wedge or pyramid is recognised and split as that
+//! cell (`split::split_cell`). Any other is cut around one interior point: every face is fanned from its
+//! smallest global index (for a quad, the diagonal `split_cell` cuts, so neighbours of any shape agree
+//! on every shared face) and each triangle joined to the point. The point is the corners' mean where
+//! every such tet has positive volume, else the cell's volume centroid, else (no point added) a corner
+//! that sees every face it is not on; where none does, the mean is kept and the cell is counted as
+//! overlapping. The first cases hold for star-shaped cells, so the tets exactly fill the cell: an
+//! L-shaped cell gets its own volume, not its convex hull's.
+
+use super::cell_type::Shape;
+use glam::DVec3;
+
+/// The face stream of a polyhedron in a `RawMesh`: `[faces, n0, ids of face 0..., n1, ...]`. Not a VTK
+/// code (VTK's 42 keeps faces apart from the connectivity): the native-format readers make it.
+pub const POLYHEDRON: u8 = 242;
+
+/// The faces of a face stream, or what is wrong with it.
+pub fn faces(stream: &[u64]) -> Result<Vec<&[u64]>, String> {
+    let (&count, mut rest) = stream.split_first().ok_or("an empty face stream")?;
+    if count < 4 || count > rest.len() as u64 {
+        return Err(format!("a polyhedron with {count} faces in a face stream of {} numbers", stream.len()));
+    }
+    let mut out = Vec::with_capacity(count as usize);
+    for f in 0..count {
+        let (&n, tail) = rest.split_first().ok_or_else(|| format!("face {f} is missing"))?;
+        if n < 3 || n > tail.len() as u64 {
+            return Err(format!("face {f} has {n} points ({} numbers left in the stream)", tail.len()));
+        }
+        out.push(&tail[..n as usize]);
+        rest = &tail[n as usize..];
+    }
+    if !rest.is_empty() {
+        return Err(format!("{} numbers follow the last face", rest.len()));
+    }
+    Ok(out)
+}
+
+/// The polyhedron's distinct corners, in first-seen order (a linear scan for the few corners of most
+/// cells, a set past that).
+pub fn corners(faces: &[&[u64]]) -> Vec<u64> {
+    let all = faces.iter().flat_map(|f| f.iter()).copied();
+    if faces.iter().map(|f| f.len()).sum::<usize>() <= 64 {
+        let mut seen: Vec<u64> = Vec::with_capacity(12);
+        for v in all {
+            if !seen.contains(&v) {
+                seen.push(v);
+            }
+        }
+        return seen;
+    }
+    let mut seen = std::collections::HashSet::new();
+    all.filter(|&v| seen.insert(v)).collect()
+}
+
+/// Corners tried as the apex of a split: each costs a pass over the faces, so a cell of thousands of
+/// corners (no cell a mesher writes) tries none.
+const MAX_CORNERS_TRIED: usize = 64;
+
+/// A tet, hexahedron, wedge or pyramid found in a polyhedron's faces: its corners in VTK order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Standard {
+    pub shape: Shape,
+    corners: [u32; 8],
+}
+
+impl Standard {
+    pub fn corners(&self) -> &[u32] {
+        &self.corners[..self.shape.corners()]
+    }
+}
+
+/// `recognise` on a face stream, without allocating: the path every cell of an OpenFOAM mesh takes.
+pub fn recognise_stream(points: &[[f64; 3]], stream: &[u64]) -> Option<Standard> {
+    let (&count, mut rest) = stream.split_first()?;
+    if !(4..=6).contains(&count) {
+        return None;
+    }
+    let mut faces: [&[u64]; 6] = [&[]; 6];
+    for face in faces.iter_mut().take(count as usize) {
+        let (&n, tail) = rest.split_first()?;
+        if !(3..=4).contains(&n) || n as usize > tail.len() {
+            return None;
+        }
+        *face = &tail[..n as usize];
+        rest = &tail[n as usize..];
+    }
+    if !rest.is_empty() {
+        return None;
+    }
+    let faces = &faces[..count as usize];
+    let mut corners = [0u64; 8];
+    let mut n = 0;
+    for &v in faces.iter().flat_map(|f| f.iter()) {
+        if !corners[..n].contains(&v) {
+            if n == 8 {
+                return None;
+            }
+            corners[n] = v;
+            n += 1;
+        }
+    }
+    recognise(points, faces, &corners[..n])
+}
+
+/// The standard cell these faces make, with its corners in VTK order, if they make one. A quad whose
+/// cut through its smallest index is flat (three corners in a line: a hanging point) makes the cell a
+/// polyhedron, so it and its neighbour both triangulate that face by `triangles`'s rule.
+pub fn recognise(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64]) -> Option<Standard> {
+    let tris = faces.iter().filter(|f| f.len() == 3).count();
+    let quads = faces.iter().filter(|f| f.len() == 4).count();
+    if tris + quads != faces.len() || corners.iter().any(|&v| v as usize >= points.len()) {
+        return None;
+    }
+    let (shape, base_len) = match (tris, quads, corners.len()) {
+        (4, 0, 4) => (Shape::Tet, 3),
+        (0, 6, 8) => (Shape::Hex, 4),
+        (2, 3, 6) => (Shape::Wedge, 3),
+        (4, 1, 5) => (Shape::Pyramid, 4),
+        _ => return None,
+    };
+    if faces.iter().filter(|f| f.len() == 4).any(|f| fan_is_flat(points, f)) {
+        return None;
+    }
+    let base: &[u64] = faces.iter().find(|f| f.len() == base_len)?;
+    let mut out = [0u64; 8];
+    out[..base_len].copy_from_slice(base);
+    match shape {
+        Shape::Tet | Shape::Pyramid => out[base_len] = *corners.iter().find(|c| !base.contains(c))?,
+        _ => {
+            // Each base corner's opposite: the far end of its one edge that leaves the base.
+            for (k, &v) in base.iter().enumerate() {
+                let across = faces.iter().flat_map(|f| (0..f.len()).flat_map(move |i| [(f[i], f[(i + 1) % f.len()]), (f[(i + 1) % f.len()], f[i])])).find(|&(a, b)| a == v && !base.contains(&b))?;
+                out[base_len + k] = across.1;
+            }
+        }
+    }
+    let out = &out[..shape.corners()];
+    let distinct = corners.len() == out.len() && out.iter().all(|v| corners.contains(v));
+    if !distinct || out.iter().any(|&v| v > u32::MAX as u64) {
+        return None;
+    }
+    let mut c = [0u32; 8];
+    for (slot, &v) in c.iter_mut().zip(out) {
+        *slot = v as u32;
+    }
+    Some(Standard { shape, corners: c })
+}
+
+/// `recognise`'s corners ordered as VTK's reference cell is, so `split_cell`'s tets have positive
+/// volume (the base's cycle reversed, with its opposite corners, if not): the base's first corner, its
+/// two neighbours along the base and the corner above it make a positive tet in the reference cell.
+pub fn oriented(cell: Standard, points: &[[f64; 3]]) -> Standard {
+    let c = cell.corners;
+    let frame = match cell.shape {
+        Shape::Tet | Shape::Wedge => [c[0], c[1], c[2], c[3]],
+        _ => [c[0], c[1], c[3], c[4]],
+    };
+    if six_volume(points, frame) >= 0.0 {
+        return cell;
+    }
+    let n = match cell.shape {
+        Shape::Tet | Shape::Wedge => 3,
+        _ => 4,
+    };
+    // Reverse the base's cycle after its first corner, and the opposite corners with it.
+    let mut out = c;
+    for k in 1..n {
+        out[k] = c[n - k];
+    }
+    if matches!(cell.shape, Shape::Hex | Shape::Wedge) {
+        for k in 1..n {
+            out[n + k] = c[n + n - k];
+        }
+    }
+    Standard { shape: cell.shape, corners: out }
+}
+
+fn point(points: &[[f64; 3]], i: u32) -> DVec3 {
+    DVec3::from_array(points[i as usize])
+}
+
+fn six_volume(points: &[[f64; 3]], t: [u32; 4]) -> f64 {
+    let a = point(points, t[0]);
+    (point(points, t[1]) - a).cross(point(points, t[2]) - a).dot(point(points, t[3]) - a)
+}
+
+/// Every face triangulated by a rule that depends only on the face (so the two cells sharing it agree):
+/// fanned from its smallest global index, which for a quad is the diagonal `split_cell` cuts; where the
+/// fan has a flat triangle (a face with a hanging point, from refinement, has collinear corners), the
+/// face is ear-clipped instead, walked from its smallest index towards its smaller neighbour, so no
+/// tet of the cell is flat.
+pub fn triangles(points: &[[f64; 3]], faces: &[&[u64]]) -> Vec<[u32; 3]> {
+    let mut out = Vec::new();
+    for f in faces {
+        let n = f.len();
+        let k = (0..n).min_by_key(|&i| f[i]).expect("a face has points");
+        let fan: Vec<[u32; 3]> = (1..n - 1).map(|i| [f[k], f[(k + i) % n], f[(k + i + 1) % n]].map(|v| v as u32)).collect();
+        if n == 3 || n > MAX_EAR_CLIPPED || !fan_is_flat(points, f) {
+            out.extend(fan);
+            continue;
+        }
+        // The canonical walk: from the smallest index, towards its smaller neighbour.
+        let forward = f[(k + 1) % n] < f[(k + n - 1) % n];
+        let cycle: Vec<u64> = (0..n).map(|i| if forward { f[(k + i) % n] } else { f[(k + n - i) % n] }).collect();
+        match ear_clip(points, &cycle) {
+            Some(tris) => out.extend(tris.into_iter().map(|t| if forward { t } else { [t[0], t[2], t[1]] })),
+            None => out.extend(fan),
+        }
+    }
+    out
+}
+
+/// Whether a face's fan from its smallest index has a flat triangle.
+fn fan_is_flat(points: &[[f64; 3]], f: &[u64]) -> bool {
+    let n = f.len();
+    let k = (0..n).min_by_key(|&i| f[i]).expect("a face has points");
+    (1..n - 1).any(|i| flat(points, [f[k], f[(k + i) % n], f[(k + i + 1) % n]].map(|v| v as u32)))
+}
+
+/// Faces of more corners than this are fanned whatever their shape (ear clipping is quadratic).
+const MAX_EAR_CLIPPED: usize = 64;
+
+fn flat(points: &[[f64; 3]], t: [u32; 3]) -> bool {
+    let (a, b, c) = (point(points, t[0]), point(points, t[1]), point(points, t[2]));
+    let area2 = (b - a).cross(c - a).length();
+    let scale = (b - a).length_squared().max((c - a).length_squared()).max((c - b).length_squared());
+    area2 <= 1e-12 * scale
+}
+
+/// Ear clipping of a planar polygon (`cycle`, in order), tips tried in the cycle's order from its second
+/// corner: an ear is a corner turning the polygon's way, not flat, with no other corner in or on it.
+fn ear_clip(points: &[[f64; 3]], cycle: &[u64]) -> Option<Vec<[u32; 3]>> {
+    let p = |v: u64| point(points, v as u32);
+    // Newell's normal: the polygon's orientation, whatever its shape.
+    let normal = (0..cycle.len()).fold(DVec3::ZERO, |acc, i| {
+        let (a, b) = (p(cycle[i]), p(cycle[(i + 1) % cycle.len()]));
+        acc + DVec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y))
+    });
+    let mut left: Vec<u64> = cycle.to_vec();
+    let mut out = Vec::with_capacity(cycle.len() - 2);
+    while left.len() > 3 {
+        let n = left.len();
+        let ear = (1..=n).map(|i| i % n).find(|&i| {
+            let (a, b, c) = (left[(i + n - 1) % n], left[i], left[(i + 1) % n]);
+            let turn = (p(b) - p(a)).cross(p(c) - p(b)).dot(normal);
+            if turn <= 0.0 || flat(points, [a as u32, b as u32, c as u32]) {
+                return false;
+            }
+            !left.iter().any(|&v| v != a && v != b && v != c && inside(p(v), p(a), p(b), p(c), normal))
+        })?;
+        out.push([left[(ear + n - 1) % n], left[ear], left[(ear + 1) % n]].map(|v| v as u32));
+        left.remove(ear);
+    }
+    if flat(points, [left[0] as u32, left[1] as u32, left[2] as u32]) {
+        return None;
+    }
+    out.push([left[0], left[1], left[2]].map(|v| v as u32));
+    Some(out)
+}
+
+/// Whether `v` lies in or on the triangle (a, b, c), seen along `normal`: "on" within rounding, so a
+/// hanging point a hair off an edge still counts as on it.
+fn inside(v: DVec3, a: DVec3, b: DVec3, c: DVec3, normal: DVec3) -> bool {
+    let side = |p: DVec3, q: DVec3| {
+        let s = (q - p).cross(v - p).dot(normal);
+        s >= -1e-9 * (q - p).length() * (v - p).length() * normal.length()
+    };
+    side(a, b) && side(b, c) && side(c, a)
+}
+
+/// How a polyhedron was cut.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cut {
+    /// Around a new point at this position.
+    AroundPoint(DVec3),
+    /// From one of its corners (no point added).
+    FromCorner,
+    /// Around its corners' mean, with overlapping tets: no candidate point sees every face.
+    Overlapping(DVec3),
+}
+
+/// Split a polyhedron (not one `recognise` knows) into tets appended to `out`, positively oriented;
+/// `added` is the index the new point gets where one is added.
+pub fn split(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64], added: u32, out: &mut Vec<[u32; 4]>) -> Cut {
+    let tris = triangles(points, faces);
+    let mean = corners.iter().map(|&v| point(points, v as u32)).sum::<DVec3>() / corners.len() as f64;
+    // Signed six-volumes from a point: their sum is six times the cell's volume whatever the point.
+    let from = |p: DVec3| -> Vec<f64> {
+        tris.iter()
+            .map(|t| {
+                let a = point(points, t[0]);
+                (point(points, t[1]) - a).cross(point(points, t[2]) - a).dot(p - a)
+            })
+            .collect()
+    };
+    let at_mean = from(mean);
+    let total: f64 = at_mean.iter().sum();
+    // Faces may be given outward or inward; the sign of the total says which.
+    let sign = if total < 0.0 { -1.0 } else { 1.0 };
+    let tiny = 1e-12 * total.abs();
+    let centroid = tris.iter().zip(&at_mean).map(|(t, &v)| v * (point(points, t[0]) + point(points, t[1]) + point(points, t[2]) + mean) / 4.0).sum::<DVec3>() / total;
+    let push = |apex: u32, skip: Option<u32>, out: &mut Vec<[u32; 4]>| {
+        for t in tris.iter().filter(|t| skip.is_none_or(|v| !t.contains(&v))) {
+            out.push(if sign > 0.0 { [t[0], t[1], t[2], apex] } else { [t[0], t[2], t[1], apex] });
+        }
+    };
+    // The candidates: the corners' mean, the volume centroid, then each corner (its own faces left
+    // out). A first pass wants every tet of positive volume; a second allows flat ones (a corner in
+    // the plane of a face it is not on), which still fill the cell exactly.
+    let corner_count = if corners.len() <= MAX_CORNERS_TRIED { corners.len() } else { 0 };
+    let volumes = |k: usize| -> (Vec<f64>, Option<u32>) {
+        match k {
+            0 => (at_mean.clone(), None),
+            1 => (if total != 0.0 { from(centroid) } else { vec![-1.0] }, None),
+            _ => {
+                let c = corners[k - 2] as u32;
+                let p = point(points, c);
+                let v = tris.iter().filter(|t| !t.contains(&c)).map(|t| {
+                    let a = point(points, t[0]);
+                    (point(points, t[1]) - a).cross(point(points, t[2]) - a).dot(p - a)
+                });
+                (v.collect(), Some(c))
+            }
+        }
+    };
+    for floor in [tiny, -tiny] {
+        for k in 0..2 + corner_count {
+            let (v, corner) = volumes(k);
+            if !v.iter().all(|&x| sign * x > floor || (floor < 0.0 && sign * x >= floor)) {
+                continue;
+            }
+            return match corner {
+                Some(c) => {
+                    push(c, Some(c), out);
+                    Cut::FromCorner
+                }
+                None => {
+                    push(added, None, out);
+                    Cut::AroundPoint(if k == 0 { mean } else { centroid })
+                }
+            };
+        }
+    }
+    push(added, None, out);
+    Cut::Overlapping(mean)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An L-shaped prism: three unit squares (0..2 x 0..1 and 0..1 x 1..2) extruded by 1, as one cell
+    /// with outward faces (the caps are L-shaped octagons).
+    fn l_prism() -> (Vec<[f64; 3]>, Vec<Vec<u64>>) {
+        let ring = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0], [0.0, 1.0]];
+        let mut points: Vec<[f64; 3]> = ring.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        points.extend(ring.iter().map(|p| [p[0], p[1], 1.0]));
+        let n = ring.len() as u64;
+        let mut faces = vec![(0..n).rev().collect::<Vec<_>>(), (n..2 * n).collect()];
+        for i in 0..n {
+            let j = (i + 1) % n;
+            faces.push(vec![i, j, j + n, i + n]);
+        }
+        (points, faces)
+    }
+
+    fn volume(points: &[[f64; 3]], tets: &[[u32; 4]]) -> f64 {
+        tets.iter().map(|&t| six_volume(points, t) / 6.0).sum()
+    }
+
+    #[test]
+    fn an_l_shaped_cell_gets_its_own_volume_not_its_hulls() {
+        let (mut points, faces) = l_prism();
+        let faces: Vec<&[u64]> = faces.iter().map(|f| f.as_slice()).collect();
+        let corners = corners(&faces);
+        assert!(recognise(&points, &faces, &corners).is_none());
+        let mut tets = Vec::new();
+        let cut = split(&points, &faces, &corners, points.len() as u32, &mut tets);
+        if let Cut::AroundPoint(p) = cut {
+            points.push(p.to_array());
+        }
+        assert!(!matches!(cut, Cut::Overlapping(_)), "{cut:?}");
+        assert!(tets.iter().all(|&t| six_volume(&points, t) >= 0.0), "no tet negative");
+        assert!((volume(&points, &tets) - 3.0).abs() < 1e-12, "volume {}", volume(&points, &tets));
+    }
+
+    #[test]
+    fn reversed_faces_give_the_same_positive_split() {
+        let (mut points, faces) = l_prism();
+        let reversed: Vec<Vec<u64>> = faces.iter().map(|f| f.iter().rev().copied().collect()).collect();
+        let faces: Vec<&[u64]> = reversed.iter().map(|f| f.as_slice()).collect();
+        let corners = corners(&faces);
+        let mut tets = Vec::new();
+        if let Cut::AroundPoint(p) = split(&points, &faces, &corners, points.len() as u32, &mut tets) {
+            points.push(p.to_array());
+        }
+        assert!(tets.iter().all(|&t| six_volume(&points, t) >= 0.0));
+        assert!((volume(&points, &tets) - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_hexahedron_given_as_faces_is_recognised_and_oriented() {
+        let points: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64]).collect();
+        // Outward faces of the unit cube, corners numbered by bits (x, y, z).
+        let faces: Vec<Vec<u64>> = vec![vec![0, 2, 3, 1], vec![4, 5, 7, 6], vec![0, 1, 5, 4], vec![2, 6, 7, 3], vec![0, 4, 6, 2], vec![1, 3, 7, 5]];
+        let faces: Vec<&[u64]> = faces.iter().map(|f| f.as_slice()).collect();
+        let cell = recognise(&points, &faces, &corners(&faces)).expect("a hex");
+        assert_eq!(cell.shape, Shape::Hex);
+        let cell = oriented(cell, &points);
+        let mut tets = Vec::new();
+        crate::mesh::split::split_cell(cell.shape, cell.corners(), &mut tets);
+        assert!(tets.iter().all(|&t| six_volume(&points, t) > 0.0));
+        assert!((volume(&points, &tets) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_face_with_a_hanging_point_is_ear_clipped_the_same_from_both_sides() {
+        // A rectangle with a point on its bottom edge, a hair off the line as real coordinates are.
+        let mut points = vec![[0.0; 3]; 5];
+        points[0] = [0.5833333333333331, 0.0833333333333333, 0.0];
+        points[1] = [0.5833333333333331, 0.24999999999999997, 0.0];
+        points[2] = [0.7499999999999999, 0.24999999999999997, 0.0];
+        points[3] = [0.7499999999999999, 0.08333333333333331, 0.0];
+        points[4] = [0.6666666666666665, 0.0833333333333333, 0.0];
+        let face = [0u64, 1, 2, 3, 4];
+        let reversed: Vec<u64> = face.iter().rev().copied().collect();
+        let (a, b) = (triangles(&points, &[&face]), triangles(&points, &[&reversed]));
+        assert!(a.iter().all(|&t| !flat(&points, t)), "{a:?}");
+        let unordered = |t: &[[u32; 3]]| {
+            let mut v: Vec<[u32; 3]> = t.iter().map(|t| {
+                let mut s = *t;
+                s.sort();
+                s
+            }).collect();
+            v.sort();
+            v
+        };
+        assert_eq!(unordered(&a), unordered(&b), "both cells cut the face the same way");
+    }
+
+    #[test]
+    fn malformed_face_streams_say_what_is_wrong() {
+        assert!(faces(&[]).unwrap_err().contains("empty"));
+        assert!(faces(&[4, 3, 0, 1]).unwrap_err().contains("face"));
+        assert!(faces(&[4, 3, 0, 1, 2, 3, 0, 1, 3, 3, 1, 2, 3, 3, 0, 2, 3, 9]).unwrap_err().contains("follow"));
+        assert_eq!(faces(&[4, 3, 0, 1, 2, 3, 0, 1, 3, 3, 1, 2, 3, 3, 0, 2, 3]).unwrap().len(), 4);
+    }
+}
