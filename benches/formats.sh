@@ -9,7 +9,8 @@
 #   OpenFOAM (binary): blockMesh, and postProcess -func writeCellCentres for a cell field Cx
 #     (interpolated to the points on reading, as ParaView does).
 # Each is read by `cargo bench --bench read` (read, validate, build the tets; one field decoded) in its
-# own process: the best of 3 load times and the process's peak resident memory against the mesh built.
+# own process: the best of 3 load times and the process's peak resident memory (and a reader child's,
+# CGNS's) against the mesh built.
 # Needs: libnetcdf-dev libcgns-dev openfoam paraview xvfb. Prints a Markdown table.
 #
 #   benches/formats.sh            N=171 in /tmp/tetvr-formats
@@ -43,8 +44,8 @@ fi
 [ -n "${ONLY_WRITE:-}" ] && exit 0
 cargo bench --bench read --no-run 2> /dev/null
 READ=$(ls -t target/release/deps/read-* | grep -v '\.d$' | head -1)
-echo "| format | file | size (MB) | cells | tets | load (s) | vs .vtu | peak RSS (MB) | mesh (MB) | peak / mesh |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
+echo "| format | file | size (MB) | cells | tets | load (s) | vs .vtu | peak RSS (MB) | reader child peak (MB) | mesh (MB) | peak / mesh |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 base=""
 row() {
     local name=$1 file=$2 field=$3
@@ -59,8 +60,9 @@ if os.path.basename(file).endswith(".case"):
     folder = os.path.dirname(file)
     size = sum(os.path.getsize(os.path.join(folder, f)) for f in os.listdir(folder))
 ratio = "1.00" if not base else "%.2f" % (r["load_ms"] / float(base))
-print("| %s | %s | %.0f | %d | %d | %.2f | %s | %.0f | %.0f | %.2f |" % (name, os.path.basename(file), size / 1e6, r["cells"], r["tets"], r["load_ms"] / 1e3, ratio,
-      r["peak_rss_bytes"] / 1e6, r["mesh_bytes"] / 1e6, r["peak_rss_bytes"] / r["mesh_bytes"]))
+child = r.get("child_peak_rss_bytes", 0)
+print("| %s | %s | %.0f | %d | %d | %.2f | %s | %.0f | %s | %.0f | %.2f |" % (name, os.path.basename(file), size / 1e6, r["cells"], r["tets"], r["load_ms"] / 1e3, ratio,
+      r["peak_rss_bytes"] / 1e6, "%.0f" % (child / 1e6) if child else "-", r["mesh_bytes"] / 1e6, r["peak_rss_bytes"] / r["mesh_bytes"]))
 EOF
 }
 base=$("$READ" "$DIR/big.vtu" p 3 | python3 -c 'import json,sys; print(json.load(sys.stdin)["load_ms"])')

@@ -1,5 +1,6 @@
 //! Reading one file as `tetvr` does (read, validate, build the tet mesh), one field decoded: the load
-//! time (best of REPEATS) and the process's peak resident memory against the mesh built. One JSON line;
+//! time (best of REPEATS) and the process's peak resident memory (and its children's: a reader run in
+//! a child process) against the mesh built. One JSON line;
 //! `benches/formats.sh` runs it on the same mesh in every format.
 //!
 //!     cargo bench --bench read -- FILE FIELD [REPEATS]
@@ -11,6 +12,15 @@ use tetvr::FieldSelection;
 fn peak_rss() -> u64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     status.lines().find_map(|l| l.strip_prefix("VmHWM:")).and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok()).map_or(0, |kb| kb * 1024)
+}
+
+/// The largest peak resident set of any child this process waited for (CGNS reads in a forked child).
+fn child_peak_rss() -> u64 {
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage) } != 0 {
+        return 0;
+    }
+    usage.ru_maxrss as u64 * 1024
 }
 
 fn main() {
@@ -35,13 +45,14 @@ fn main() {
     }
     let m = mesh.expect("at least one repeat");
     println!(
-        "{{\"file\": {:?}, \"cells\": {}, \"tets\": {}, \"points\": {}, \"load_ms\": {:.1}, \"peak_rss_bytes\": {}, \"mesh_bytes\": {}}}",
+        "{{\"file\": {:?}, \"cells\": {}, \"tets\": {}, \"points\": {}, \"load_ms\": {:.1}, \"peak_rss_bytes\": {}, \"child_peak_rss_bytes\": {}, \"mesh_bytes\": {}}}",
         file,
         m.report().cells_in_file,
         m.tet_count(),
         m.point_count(),
         best,
         peak_rss(),
+        child_peak_rss(),
         m.memory_bytes()
     );
 }

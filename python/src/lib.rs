@@ -14,7 +14,7 @@ use std::time::Duration;
 use tetvr::image::Image;
 use tetvr::iso::IsoSurface;
 use tetvr::mesh::build::build;
-use tetvr::mesh::raw_mesh::{tuples_to_scalar, RawField, RawMesh};
+use tetvr::mesh::raw_mesh::{point_index, tuples_to_scalar, RawField, RawMesh};
 use tetvr::mesh::quality::{MeshQuality, METRICS};
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::transfer_function::srgb_to_linear;
@@ -229,7 +229,7 @@ impl Mesh {
             points: flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
             cell_types: types.to_vec(),
             cell_offsets: offsets.iter().map(|&o| o as usize).collect(),
-            connectivity: connectivity.iter().map(|&v| v as u64).collect(),
+            connectivity: connectivity.iter().map(|&v| point_index(v as u64)).collect(),
             ..Default::default()
         };
         for (association, data) in [(Association::Point, point_data), (Association::Cell, cell_data)] {

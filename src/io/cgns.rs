@@ -244,7 +244,7 @@ mod linked {
         };
         let (x, y, zs) = (coord("CoordinateX")?, coord("CoordinateY")?, coord("CoordinateZ")?);
         let first_point = raw.points.len();
-        let at: Vec<u64> = (0..points).map(|i| welder.push(raw, [x[i], y[i], zs[i]])).collect();
+        let at = welder.push_part(raw, (0..points).map(|i| [x[i], y[i], zs[i]]));
         let mut zone = Zone { name, number: z, first_point, points, cells: Vec::new(), structured: None };
         if structured {
             let dims = [size[0] as usize, size[1] as usize, size[2] as usize];
@@ -273,7 +273,7 @@ mod linked {
         offsets: Vec<CgSize>,
     }
 
-    fn sections(f: &File, b: c_int, zone: &mut Zone, at: &[u64], raw: &mut RawMesh) -> Result<()> {
+    fn sections(f: &File, b: c_int, zone: &mut Zone, at: &[u32], raw: &mut RawMesh) -> Result<()> {
         let z = zone.number;
         let mut n = 0;
         f.check(unsafe { cg_nsections(f.id, b, z, &mut n) }, "counting sections")?;
@@ -298,7 +298,7 @@ mod linked {
         // Cells run in element-number order, as cell-centred data does.
         all.sort_by_key(|s| s.start);
         let zone_name = zone.name.clone();
-        let node = |v: CgSize| -> Result<u64> { (v >= 1 && (v as usize) <= at.len()).then(|| at[v as usize - 1]).ok_or_else(|| Error::format(f.path, None, format!("zone '{zone_name}': node {v} is not one of its {} nodes", at.len()))) };
+        let node = |v: CgSize| -> Result<u32> { (v >= 1 && (v as usize) <= at.len()).then(|| at[v as usize - 1]).ok_or_else(|| Error::format(f.path, None, format!("zone '{zone_name}': node {v} is not one of its {} nodes", at.len()))) };
         let faces: HashMap<i64, Vec<CgSize>> = all
             .iter()
             .filter(|s| s.ty == NGON)
@@ -311,10 +311,10 @@ mod linked {
                 NFACE => {
                     for e in 0..s.offsets.len().saturating_sub(1) {
                         let cell = s.data.get(s.offsets[e] as usize..s.offsets[e + 1] as usize).unwrap_or_default();
-                        let mut stream = vec![cell.len() as u64];
+                        let mut stream = vec![cell.len() as u32];
                         for &face in cell {
                             let nodes = faces.get(&(face.abs() as i64)).ok_or_else(|| Error::format(f.path, None, format!("zone '{}': NFACE_n names face {face}, which no NGON_n section holds", zone.name)))?;
-                            stream.push(nodes.len() as u64);
+                            stream.push(nodes.len() as u32);
                             // A negative face number: the face points the other way for this cell.
                             let ordered: Vec<CgSize> = if face < 0 { nodes.iter().rev().copied().collect() } else { nodes.clone() };
                             for v in ordered {
@@ -349,15 +349,19 @@ mod linked {
     }
 
     /// One element of a fixed type; true where it is skipped (not a volume).
-    fn push(f: &File, zone: &mut Zone, raw: &mut RawMesh, ty: c_int, nodes: &[CgSize], node: &dyn Fn(CgSize) -> Result<u64>) -> Result<bool> {
+    fn push(f: &File, zone: &mut Zone, raw: &mut RawMesh, ty: c_int, nodes: &[CgSize], node: &dyn Fn(CgSize) -> Result<u32>) -> Result<bool> {
         match cell_of(ty) {
             Some(Ok((code, n))) => {
                 if nodes.len() < n {
                     return Err(Error::format(f.path, None, format!("zone '{}': an element of type {ty} has {} nodes, not {n}", zone.name, nodes.len())));
                 }
-                let c: Vec<u64> = nodes[..n].iter().map(|&v| node(v)).collect::<Result<_>>()?;
+                // At most 27 nodes (HEXA_27): no allocation per element.
+                let mut c = [0u32; 27];
+                for (slot, &v) in c.iter_mut().zip(&nodes[..n]) {
+                    *slot = node(v)?;
+                }
                 zone.cells.push(raw.cell_count());
-                raw.push_cell(code, c);
+                raw.push_cell(code, c[..n].iter().copied());
                 Ok(false)
             }
             Some(Err(_)) => Ok(true),

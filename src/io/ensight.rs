@@ -368,8 +368,49 @@ impl Reader<'_> {
         Ok(n as usize)
     }
 
+    /// `n` integers, each to `sink` as it is decoded (the largest arrays are never held as the file's).
+    fn each_int(&mut self, n: usize, mut sink: impl FnMut(&Self, i64) -> Result<()>) -> Result<()> {
+        let Some(little) = self.little else {
+            for _ in 0..n {
+                let v = self.int()?;
+                sink(self, v)?;
+            }
+            return Ok(());
+        };
+        let end = n.checked_mul(4).and_then(|b| b.checked_add(self.pos)).filter(|&e| e <= self.data.len()).ok_or_else(|| self.error(format!("the file ends inside {n} integers")))?;
+        let bytes = &self.data[self.pos..end];
+        for c in bytes.chunks_exact(4) {
+            sink(self, if little { i32::from_le_bytes(c.try_into().unwrap()) } else { i32::from_be_bytes(c.try_into().unwrap()) } as i64)?;
+        }
+        self.pos = end;
+        Ok(())
+    }
+
+    /// `n` floats, each to `sink`.
+    fn each_float(&mut self, n: usize, mut sink: impl FnMut(f64)) -> Result<()> {
+        let Some(little) = self.little else {
+            for _ in 0..n {
+                let t = self.ascii_token()?;
+                sink(t.parse::<f64>().map_err(|_| self.error(format!("'{t}' is not a number")))?);
+            }
+            return Ok(());
+        };
+        let end = n.checked_mul(4).and_then(|b| b.checked_add(self.pos)).filter(|&e| e <= self.data.len()).ok_or_else(|| self.error(format!("the file ends inside {n} values")))?;
+        for c in self.data[self.pos..end].chunks_exact(4) {
+            sink(if little { f32::from_le_bytes(c.try_into().unwrap()) } else { f32::from_be_bytes(c.try_into().unwrap()) } as f64);
+        }
+        self.pos = end;
+        Ok(())
+    }
+
     fn ints(&mut self, n: usize) -> Result<Vec<i64>> {
-        (0..n).map(|_| self.int()).collect()
+        let Some(little) = self.little else {
+            return (0..n).map(|_| self.int()).collect();
+        };
+        let end = n.checked_mul(4).and_then(|b| b.checked_add(self.pos)).filter(|&e| e <= self.data.len()).ok_or_else(|| self.error(format!("the file ends inside {n} integers")))?;
+        let bytes = &self.data[self.pos..end];
+        self.pos = end;
+        Ok(bytes.chunks_exact(4).map(|c| if little { i32::from_le_bytes(c.try_into().unwrap()) } else { i32::from_be_bytes(c.try_into().unwrap()) } as i64).collect())
     }
 
     fn floats(&mut self, n: usize) -> Result<Vec<f64>> {
@@ -481,24 +522,44 @@ impl Geometry {
             }
             let n = r.count(12, "the node count")?;
             if node_ids {
-                r.ints(n)?;
+                r.each_int(n, |_, _| Ok(()))?;
             }
-            let (x, y, z) = (r.floats(n)?, r.floats(n)?, r.floats(n)?);
+            // x, then y, then z, each straight into the soup's points.
+            let start = raw.points.len();
+            raw.points.reserve(n);
+            r.each_float(n, |x| raw.points.push([x, 0.0, 0.0]))?;
+            for axis in 1..3 {
+                let mut i = start;
+                r.each_float(n, |v| {
+                    raw.points[i][axis] = v;
+                    i += 1;
+                })?;
+            }
             // Each part's points, welded to an earlier part's where the coordinates are equal.
-            let at: Vec<u64> = (0..n).map(|i| welder.push(&mut raw, [x[i], y[i], z[i]])).collect();
+            let at = welder.weld_part(&mut raw, start);
             let mut blocks = Vec::new();
             while let Some(kind) = r.in_part(&mut kw)? {
                 let count = r.count(4, &format!("part {number}: the {kind} element count"))?;
                 if element_ids {
-                    r.ints(count)?;
+                    r.each_int(count, |_, _| Ok(()))?;
                 }
-                let local = |r: &Reader, v: i64| -> Result<u64> { (v >= 1 && (v as usize) <= n).then(|| at[v as usize - 1]).ok_or_else(|| r.error(format!("part {number}: {kind} node {v} is not one of its {n} nodes"))) };
+                let not_a_node = |r: &Reader, v: i64| r.error(format!("part {number}: {kind} node {v} is not one of its {n} nodes"));
+                let local = |r: &Reader, v: i64| -> Result<u32> { (v >= 1 && (v as usize) <= n).then(|| at[v as usize - 1]).ok_or_else(|| not_a_node(r, v)) };
                 if let Some((code, nodes)) = cell_of(&kind) {
-                    let ids = r.ints(count.checked_mul(nodes).ok_or_else(|| r.error("too many nodes"))?)?;
-                    for cell in ids.chunks_exact(nodes) {
-                        let c: Vec<u64> = cell.iter().map(|&v| local(&r, v)).collect::<Result<_>>()?;
-                        raw.push_cell(code, c);
-                    }
+                    let total = count.checked_mul(nodes).ok_or_else(|| r.error("too many nodes"))?;
+                    raw.connectivity.reserve(total);
+                    raw.cell_offsets.reserve(count + 1);
+                    let mut cell = [0u32; 27];
+                    let mut k = 0;
+                    r.each_int(total, |r, v| {
+                        cell[k] = local(r, v)?;
+                        k += 1;
+                        if k == nodes {
+                            raw.push_cell(code, cell[..nodes].iter().copied());
+                            k = 0;
+                        }
+                        Ok(())
+                    })?;
                 } else if kind.trim_start_matches("g_") == "nfaced" {
                     let faces = r.ints(count)?;
                     let total: usize = faces.iter().map(|&f| f.max(0) as usize).sum();
@@ -508,10 +569,10 @@ impl Geometry {
                     let sizes = r.ints(total)?;
                     let mut k = 0;
                     for &f in &faces {
-                        let mut stream = vec![f.max(0) as u64];
+                        let mut stream = vec![f.max(0) as u32];
                         for &s in &sizes[k..k + f.max(0) as usize] {
                             let s = usize::try_from(s).ok().filter(|&s| s <= data.len()).ok_or_else(|| r.error(format!("part {number}: a face of {s} nodes")))?;
-                            stream.push(s as u64);
+                            stream.push(s as u32);
                             for v in r.ints(s)? {
                                 stream.push(local(&r, v)?);
                             }
@@ -526,11 +587,11 @@ impl Geometry {
                         return Err(r.error(format!("part {number}: nsided elements claim {total} nodes")));
                     }
                     r.ints(total)?;
-                    (0..count).for_each(|_| raw.push_cell(0, []));
+                    (0..count).for_each(|_| raw.push_cell(0, [0u32; 0]));
                     *skipped.entry(kind.clone()).or_default() += count;
                 } else if let Some(nodes) = skipped_nodes(&kind) {
                     r.ints(count * nodes)?;
-                    (0..count).for_each(|_| raw.push_cell(0, []));
+                    (0..count).for_each(|_| raw.push_cell(0, [0u32; 0]));
                     *skipped.entry(kind.clone()).or_default() += count;
                 } else {
                     return Err(r.error(format!("part {number}: unknown element type '{kind}'")));

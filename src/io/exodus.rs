@@ -159,7 +159,7 @@ fn read_file(path: &Path, nc: &NcFile, selection: &FieldSelection, options: Read
             }
             Err(kind) => {
                 // Kept as empty cells so the element variables' values stay aligned; `build` skips them.
-                (0..b.elements).for_each(|_| raw.push_cell(0, []));
+                (0..b.elements).for_each(|_| raw.push_cell(0, [0u32; 0]));
                 raw.warnings.push(format!("{} ({}, {} elements) skipped: {kind} elements are not volumes", b.name, if b.elem_type.is_empty() { "no elem_type" } else { &b.elem_type }, b.elements));
             }
         }

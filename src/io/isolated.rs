@@ -1,7 +1,7 @@
 //! A C library's reader run in a child process, so a file that makes it abort or crash (libcgns asserts
 //! on a malformed ADF header, fuzzing found) is one error naming the file rather than the end of tetvr.
-//! The child reads, writes the cell soup (or its error) down a pipe in a plain binary layout, and
-//! exits; the parent decodes it, or reports how the child died.
+//! The child reads, writes the cell soup (or its error) down a pipe as its arrays' bytes, and exits;
+//! the parent reads it as it comes, or reports how the child died.
 
 use crate::error::{Error, Result};
 use crate::mesh::raw_mesh::RawField;
@@ -36,191 +36,190 @@ pub fn in_child(path: &Path, library: &str, read: impl FnOnce() -> Result<RawMes
                 }
             }
             let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read)).unwrap_or_else(|_| Err(Error::format(path, None, format!("reading it with the {library} library panicked"))));
-            let bytes = encode(&result);
-            let mut out = unsafe { std::fs::File::from_raw_fd(writer) };
-            let status = if out.write_all(&bytes).is_ok() { 0 } else { 1 };
-            drop(out);
+            let status = match encode(&result, unsafe { std::fs::File::from_raw_fd(writer) }) {
+                Ok(()) => 0,
+                Err(_) => 1,
+            };
             unsafe { libc::_exit(status) }
         }
         child => {
             unsafe { libc::close(writer) };
-            let mut bytes = Vec::new();
-            let read_ok = unsafe { std::fs::File::from_raw_fd(reader) }.read_to_end(&mut bytes).is_ok();
+            let mut pipe = std::io::BufReader::with_capacity(1 << 20, unsafe { std::fs::File::from_raw_fd(reader) });
+            let decoded = decode(&mut pipe);
+            drop(pipe);
             let mut status = 0;
             unsafe { libc::waitpid(child, &mut status, 0) };
             if libc::WIFSIGNALED(status) {
                 let signal = libc::WTERMSIG(status);
                 return Err(Error::format(path, None, format!("the {library} library crashed reading this file (signal {signal}{}): it is malformed or not one the library can read", if signal == libc::SIGABRT { ", an assertion" } else { "" })));
             }
-            if !read_ok || !libc::WIFEXITED(status) || libc::WEXITSTATUS(status) != 0 {
+            if !libc::WIFEXITED(status) || libc::WEXITSTATUS(status) != 0 {
                 return Err(Error::format(path, None, format!("the process reading it with the {library} library failed")));
             }
-            decode(path, &bytes)
+            match decoded {
+                Ok(Ok(raw)) => Ok(raw),
+                Ok(Err(Sent::Usage(m))) => Err(Error::Usage(m)),
+                Ok(Err(Sent::Format(m))) => Err(Error::format(path, None, m)),
+                Err(_) => Err(Error::format(path, None, "the process reading it sent back a broken result")),
+            }
         }
     }
 }
 
-struct Writer(Vec<u8>);
+/// The soup goes down the pipe as its arrays' own bytes (parent and child are one program, so one
+/// byte order and layout), each after its length: no per-value encoding, no copy of the whole result.
+struct Writer<W: Write>(W);
 
-impl Writer {
-    fn u64(&mut self, v: u64) {
-        self.0.extend(v.to_le_bytes());
+impl<W: Write> Writer<W> {
+    fn u8(&mut self, v: u8) -> std::io::Result<()> {
+        self.0.write_all(&[v])
     }
-    fn bytes(&mut self, b: &[u8]) {
-        self.u64(b.len() as u64);
-        self.0.extend(b);
+    fn len(&mut self, n: usize) -> std::io::Result<()> {
+        self.0.write_all(&(n as u64).to_ne_bytes())
     }
-    fn str(&mut self, s: &str) {
-        self.bytes(s.as_bytes());
+    fn slice<T: bytemuck::Pod>(&mut self, v: &[T]) -> std::io::Result<()> {
+        self.len(v.len())?;
+        self.0.write_all(bytemuck::cast_slice(v))
     }
-    fn f64s(&mut self, v: impl ExactSizeIterator<Item = f64>) {
-        self.u64(v.len() as u64);
-        v.for_each(|x| self.0.extend(x.to_le_bytes()));
+    fn str(&mut self, s: &str) -> std::io::Result<()> {
+        self.slice(s.as_bytes())
     }
-    fn u64s(&mut self, v: impl ExactSizeIterator<Item = u64>) {
-        self.u64(v.len() as u64);
-        v.for_each(|x| self.u64(x));
+    fn association(&mut self, a: Association) -> std::io::Result<()> {
+        self.u8(match a {
+            Association::Point => 0,
+            Association::Cell => 1,
+        })
     }
 }
 
-fn association_code(a: Association) -> u8 {
-    match a {
-        Association::Point => 0,
-        Association::Cell => 1,
-    }
-}
-
-fn encode(result: &Result<RawMesh>) -> Vec<u8> {
-    let mut w = Writer(Vec::new());
+fn encode(result: &Result<RawMesh>, out: impl Write) -> std::io::Result<()> {
+    let mut w = Writer(std::io::BufWriter::with_capacity(1 << 20, out));
     let raw = match result {
         Err(Error::Usage(m)) => {
-            w.0.push(1);
-            w.str(m);
-            return w.0;
+            w.u8(1)?;
+            w.str(m)?;
+            return w.0.flush();
         }
         Err(Error::Format { message, .. }) | Err(Error::Mesh { message, .. }) => {
-            w.0.push(2);
-            w.str(message);
-            return w.0;
+            w.u8(2)?;
+            w.str(message)?;
+            return w.0.flush();
         }
         Err(e) => {
-            w.0.push(2);
-            w.str(&e.to_string());
-            return w.0;
+            w.u8(2)?;
+            w.str(&e.to_string())?;
+            return w.0.flush();
         }
         Ok(raw) => raw,
     };
-    w.0.push(0);
-    w.f64s(raw.points.iter().flatten().copied().collect::<Vec<_>>().into_iter());
-    w.bytes(&raw.cell_types);
-    w.u64s(raw.cell_offsets.iter().map(|&o| o as u64));
-    w.u64s(raw.connectivity.iter().copied());
-    w.u64(raw.fields.len() as u64);
+    w.u8(0)?;
+    w.slice(&raw.points)?;
+    w.slice(&raw.cell_types)?;
+    w.slice(&raw.cell_offsets)?;
+    w.slice(&raw.connectivity)?;
+    w.len(raw.fields.len())?;
     for f in &raw.fields {
-        w.str(&f.name);
-        w.0.push(association_code(f.association));
-        w.u64(f.components as u64);
-        w.f64s(f.values.iter().map(|&v| v as f64));
+        w.str(&f.name)?;
+        w.association(f.association)?;
+        w.len(f.components)?;
+        w.slice(&f.values)?;
     }
-    w.u64(raw.available_fields.len() as u64);
+    w.len(raw.available_fields.len())?;
     for (n, a) in &raw.available_fields {
-        w.str(n);
-        w.0.push(association_code(*a));
+        w.str(n)?;
+        w.association(*a)?;
     }
-    w.u64(raw.warnings.len() as u64);
-    raw.warnings.iter().for_each(|s| w.str(s));
-    w.u64(raw.metadata.len() as u64);
+    w.len(raw.warnings.len())?;
+    for s in &raw.warnings {
+        w.str(s)?;
+    }
+    w.len(raw.metadata.len())?;
     for (n, v) in &raw.metadata {
-        w.str(n);
-        w.f64s(v.iter().copied());
+        w.str(n)?;
+        w.slice(v)?;
     }
-    w.u64(raw.welded_points as u64);
-    w.u64(raw.exact.len() as u64);
+    w.len(raw.welded_points)?;
+    w.len(raw.exact.len())?;
     for (n, a, v) in &raw.exact {
-        w.str(n);
-        w.0.push(association_code(*a));
-        w.f64s(v.iter().copied());
+        w.str(n)?;
+        w.association(*a)?;
+        w.slice(v)?;
     }
-    w.0
+    w.0.flush()
 }
 
-struct Reader<'a> {
-    data: &'a [u8],
-    pos: usize,
+/// An error the child sent instead of a soup.
+enum Sent {
+    Usage(String),
+    Format(String),
 }
 
-impl Reader<'_> {
-    fn take(&mut self, n: usize) -> Option<&[u8]> {
-        let end = self.pos.checked_add(n).filter(|&e| e <= self.data.len())?;
-        let s = &self.data[self.pos..end];
-        self.pos = end;
-        Some(s)
+struct Reader<R: Read>(R);
+
+impl<R: Read> Reader<R> {
+    fn u8(&mut self) -> std::io::Result<u8> {
+        let mut b = [0u8];
+        self.0.read_exact(&mut b)?;
+        Ok(b[0])
     }
-    fn u8(&mut self) -> Option<u8> {
-        self.take(1).map(|b| b[0])
+    fn len(&mut self) -> std::io::Result<usize> {
+        let mut b = [0u8; 8];
+        self.0.read_exact(&mut b)?;
+        Ok(u64::from_ne_bytes(b) as usize)
     }
-    fn u64(&mut self) -> Option<u64> {
-        self.take(8).map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+    /// An array, grown a chunk at a time: a stream cut short (the child died writing) costs no more
+    /// memory than what it sent.
+    fn vec<T: bytemuck::Pod>(&mut self) -> std::io::Result<Vec<T>> {
+        const CHUNK: usize = 1 << 20;
+        let n = self.len()?;
+        let mut out: Vec<T> = Vec::new();
+        while out.len() < n {
+            let take = (n - out.len()).min(CHUNK);
+            let from = out.len();
+            out.resize(from + take, T::zeroed());
+            self.0.read_exact(bytemuck::cast_slice_mut(&mut out[from..]))?;
+        }
+        Ok(out)
     }
-    fn len(&mut self, size: usize) -> Option<usize> {
-        let n = self.u64()? as usize;
-        (n <= (self.data.len() - self.pos) / size.max(1)).then_some(n)
+    fn str(&mut self) -> std::io::Result<String> {
+        self.vec::<u8>().map(|b| String::from_utf8_lossy(&b).into_owned())
     }
-    fn bytes(&mut self) -> Option<Vec<u8>> {
-        let n = self.len(1)?;
-        self.take(n).map(<[u8]>::to_vec)
-    }
-    fn str(&mut self) -> Option<String> {
-        self.bytes().map(|b| String::from_utf8_lossy(&b).into_owned())
-    }
-    fn f64s(&mut self) -> Option<Vec<f64>> {
-        let n = self.len(8)?;
-        Some(self.take(n * 8)?.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect())
-    }
-    fn u64s(&mut self) -> Option<Vec<u64>> {
-        let n = self.len(8)?;
-        Some(self.take(n * 8)?.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect())
-    }
-    fn association(&mut self) -> Option<Association> {
-        Some(if self.u8()? == 0 { Association::Point } else { Association::Cell })
+    fn association(&mut self) -> std::io::Result<Association> {
+        Ok(if self.u8()? == 0 { Association::Point } else { Association::Cell })
     }
 }
 
-fn decode(path: &Path, data: &[u8]) -> Result<RawMesh> {
-    let broken = || Error::format(path, None, "the process reading it sent back a broken result");
-    let mut r = Reader { data, pos: 0 };
-    match r.u8().ok_or_else(broken)? {
-        1 => return Err(Error::Usage(r.str().ok_or_else(broken)?)),
-        2 => return Err(Error::format(path, None, r.str().ok_or_else(broken)?)),
+fn decode(pipe: impl Read) -> std::io::Result<std::result::Result<RawMesh, Sent>> {
+    let mut r = Reader(pipe);
+    match r.u8()? {
+        1 => return Ok(Err(Sent::Usage(r.str()?))),
+        2 => return Ok(Err(Sent::Format(r.str()?))),
         _ => {}
     }
-    let mut raw = || -> Option<RawMesh> {
-        let points = r.f64s()?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        let cell_types = r.bytes()?;
-        let cell_offsets = r.u64s()?.into_iter().map(|o| o as usize).collect();
-        let connectivity = r.u64s()?;
-        let mut fields = Vec::new();
-        for _ in 0..r.len(1)? {
-            let (name, association, components) = (r.str()?, r.association()?, r.u64()? as usize);
-            fields.push(RawField { name, association, components, values: r.f64s()?.into_iter().map(|v| v as f32).collect() });
-        }
-        let mut available_fields = Vec::new();
-        for _ in 0..r.len(1)? {
-            available_fields.push((r.str()?, r.association()?));
-        }
-        let warnings = (0..r.len(1)?).map(|_| r.str()).collect::<Option<_>>()?;
-        let mut metadata = Vec::new();
-        for _ in 0..r.len(1)? {
-            metadata.push((r.str()?, r.f64s()?));
-        }
-        let welded_points = r.u64()? as usize;
-        let mut exact = Vec::new();
-        for _ in 0..r.len(1)? {
-            exact.push((r.str()?, r.association()?, r.f64s()?));
-        }
-        Some(RawMesh { points, cell_types, cell_offsets, connectivity, fields, available_fields, warnings, metadata, welded_points, exact })
-    };
-    raw().ok_or_else(broken)
+    let points = r.vec()?;
+    let cell_types = r.vec()?;
+    let cell_offsets = r.vec()?;
+    let connectivity = r.vec()?;
+    let mut fields = Vec::new();
+    for _ in 0..r.len()? {
+        let (name, association, components) = (r.str()?, r.association()?, r.len()?);
+        fields.push(RawField { name, association, components, values: r.vec()? });
+    }
+    let mut available_fields = Vec::new();
+    for _ in 0..r.len()? {
+        available_fields.push((r.str()?, r.association()?));
+    }
+    let warnings = (0..r.len()?).map(|_| r.str()).collect::<std::io::Result<_>>()?;
+    let mut metadata = Vec::new();
+    for _ in 0..r.len()? {
+        metadata.push((r.str()?, r.vec()?));
+    }
+    let welded_points = r.len()?;
+    let mut exact = Vec::new();
+    for _ in 0..r.len()? {
+        exact.push((r.str()?, r.association()?, r.vec()?));
+    }
+    Ok(Ok(RawMesh { points, cell_types, cell_offsets, connectivity, fields, available_fields, warnings, metadata, welded_points, exact }))
 }
 
 #[cfg(test)]

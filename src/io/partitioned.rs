@@ -350,9 +350,9 @@ fn in_global_order(out: &mut RawMesh, ids: Option<&mut [f64]>) {
             });
         }
     }
-    let mut new_index = vec![0u64; order.len()];
+    let mut new_index = vec![0u32; order.len()];
     for (new, &old) in order.iter().enumerate() {
-        new_index[old as usize] = new as u64;
+        new_index[old as usize] = new as u32;
     }
     out.points = order.iter().map(|&i| out.points[i as usize]).collect();
     if let Some(ids) = ids {

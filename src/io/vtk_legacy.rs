@@ -4,7 +4,7 @@
 use super::cursor::{clip, Cursor};
 use super::scalar::Scalar;
 use crate::error::Result;
-use crate::mesh::raw_mesh::{Association, FieldSelection, RawMesh};
+use crate::mesh::raw_mesh::{point_index, Association, FieldSelection, RawMesh};
 use std::path::Path;
 
 /// Dataset-level FIELD arrays up to this many values are kept as metadata (time values, globals).
@@ -94,6 +94,15 @@ impl<'a> Reader<'a> {
             .collect()
     }
 
+    /// Point indices for the connectivity: as `indices`, each stored as u32 (see `RawMesh`).
+    fn point_indices(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<u32>> {
+        let values = self.numbers(n, ty, what)?;
+        values
+            .into_iter()
+            .map(|v| if v >= 0.0 && v.fract() == 0.0 { Ok(point_index(v as u64)) } else { Err(self.c.error(format!("{what}: invalid index {v}"))) })
+            .collect()
+    }
+
     fn count(&mut self, what: &str) -> Result<usize> {
         self.c.parse::<usize>(what)
     }
@@ -120,7 +129,7 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
     }
     let mut r = Reader { c, binary };
     let mut raw = RawMesh::default();
-    let mut cells: Option<(Vec<usize>, Vec<u64>)> = None;
+    let mut cells: Option<(Vec<usize>, Vec<u32>)> = None;
     let mut association: Option<(Association, usize)> = None;
     while let Some(keyword) = r.c.try_token() {
         match keyword.to_ascii_uppercase().as_str() {
@@ -256,7 +265,7 @@ fn read_field(
     }
 }
 
-fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u64>)> {
+fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u32>)> {
     let a = r.count("the cell count")?;
     let b = r.count("the cell list size")?;
     if version >= 5.0 {
@@ -266,7 +275,7 @@ fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u64>)> {
         let offsets = r.indices(a, ty, "OFFSETS")?;
         r.c.expect("CONNECTIVITY")?;
         let ty = r.scalar_type()?;
-        let connectivity = r.indices(b, ty, "CONNECTIVITY")?;
+        let connectivity = r.point_indices(b, ty, "CONNECTIVITY")?;
         let offsets: Vec<usize> = offsets.into_iter().map(|o| o as usize).collect();
         if offsets.first() != Some(&0) || offsets.windows(2).any(|w| w[0] > w[1]) || offsets.last() != Some(&b) {
             return Err(r.c.error("OFFSETS must start at 0, never decrease and end at the CONNECTIVITY size"));
@@ -274,7 +283,7 @@ fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u64>)> {
         return Ok((offsets, connectivity));
     }
     // CELLS <cells> <size>: each cell is its node count followed by its nodes.
-    let list = r.indices(b, if r.binary { Scalar::I32 } else { Scalar::F64 }, "CELLS")?;
+    let list = r.point_indices(b, if r.binary { Scalar::I32 } else { Scalar::F64 }, "CELLS")?;
     // Each cell holds at least its count: no more than `b` cells fit in the list just read.
     let mut offsets = Vec::with_capacity(a.min(b) + 1);
     let mut connectivity = Vec::with_capacity(b.saturating_sub(a));

@@ -6,7 +6,7 @@
 //! Arrays are first described, then decoded on demand, so unrequested fields are never decompressed.
 
 use crate::error::{Error, Location, Result};
-use crate::mesh::raw_mesh::{tuples_to_scalar, Association, FieldSelection, RawMesh};
+use crate::mesh::raw_mesh::{point_index, tuples_to_scalar, Association, FieldSelection, RawMesh, OUT_OF_RANGE};
 use super::scalar::Scalar as Ty;
 use base64::Engine;
 use quick_xml::events::{BytesStart, Event};
@@ -251,31 +251,49 @@ impl File<'_> {
 
     /// Decode an array to f64 values, checking it holds exactly `expected` values when given.
     fn values(&self, a: &ArrayDesc, expected: Option<usize>) -> Result<Vec<f64>> {
-        let values = match a.payload {
+        self.values_as(a, expected, |v| v)
+    }
+
+    /// The connectivity, straight to u32 (`RawMesh`'s), without an f64 copy of the largest array.
+    fn point_indices(&self, a: &ArrayDesc) -> Result<Vec<u32>> {
+        self.values_as(a, None, |v| if v < 0.0 { OUT_OF_RANGE } else { point_index(v as u64) })
+    }
+
+    /// `values`, each value converted as it is decoded.
+    fn values_as<T>(&self, a: &ArrayDesc, expected: Option<usize>, convert: impl Fn(f64) -> T) -> Result<Vec<T>> {
+        let mut out = Vec::with_capacity(expected.unwrap_or(0));
+        self.each_value(a, |v| out.push(convert(v)))?;
+        if let Some(n) = expected {
+            if out.len() != n {
+                return Err(self.err(a, format!("has {} values, expected {n}", out.len())));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Every value of an array, in order, to `sink`: a compressed array a zlib block at a time, so
+    /// no array is ever held whole as its file type next to what it becomes.
+    fn each_value(&self, a: &ArrayDesc, mut sink: impl FnMut(f64)) -> Result<()> {
+        match a.payload {
             Payload::Ascii(text) => {
                 let text = std::str::from_utf8(text).map_err(|_| self.err(a, "ascii data is not text"))?;
-                text.split_ascii_whitespace()
-                    .map(|t| t.parse::<f64>().map_err(|_| self.err(a, format!("'{}' is not a number", super::cursor::clip(t)))))
-                    .collect::<Result<Vec<f64>>>()?
+                for t in text.split_ascii_whitespace() {
+                    sink(t.parse::<f64>().map_err(|_| self.err(a, format!("'{}' is not a number", super::cursor::clip(t))))?);
+                }
+                Ok(())
             }
-            Payload::Base64(text) => self.decode_bytes(a, &decode_base64(text).map_err(|m| self.err(a, m))?)?,
+            Payload::Base64(text) => self.decode_bytes(a, &decode_base64(text).map_err(|m| self.err(a, m))?, sink),
             Payload::Appended(offset) => {
                 let (body, is_base64) = self.appended.ok_or_else(|| self.err(a, "format is appended but the file has no <AppendedData>"))?;
                 let start = body.get(offset..).ok_or_else(|| self.err(a, format!("offset {offset} is past the appended data ({} bytes)", body.len())))?;
                 if is_base64 {
                     let end = self.next_offset(offset).map(|n| n - offset).unwrap_or(start.len()).min(start.len());
-                    self.decode_bytes(a, &decode_base64(&start[..end]).map_err(|m| self.err(a, m))?)?
+                    self.decode_bytes(a, &decode_base64(&start[..end]).map_err(|m| self.err(a, m))?, sink)
                 } else {
-                    self.decode_bytes(a, start)?
+                    self.decode_bytes(a, start, sink)
                 }
             }
-        };
-        if let Some(n) = expected {
-            if values.len() != n {
-                return Err(self.err(a, format!("has {} values, expected {n}", values.len())));
-            }
         }
-        Ok(values)
     }
 
     fn next_offset(&self, offset: usize) -> Option<usize> {
@@ -296,50 +314,68 @@ impl File<'_> {
         Ok(self.header.decode(b, self.big_endian) as usize)
     }
 
-    /// Header + (possibly compressed) data to values.
-    fn decode_bytes(&self, a: &ArrayDesc, bytes: &[u8]) -> Result<Vec<f64>> {
+    /// Header + (possibly compressed) data to values, each to `sink`.
+    fn decode_bytes(&self, a: &ArrayDesc, bytes: &[u8], mut sink: impl FnMut(f64)) -> Result<()> {
         let hs = self.header.size();
-        let raw: std::borrow::Cow<[u8]> = if self.compressed {
-            let blocks = self.header_value(bytes, 0, a)?;
-            let block_size = self.header_value(bytes, 1, a)?;
-            let last_size = self.header_value(bytes, 2, a)?;
-            if blocks > bytes.len() / hs {
-                return Err(self.err(a, format!("its header claims {blocks} zlib blocks, more than its {} bytes can describe", bytes.len())));
-            }
-            let mut offset = hs * (3 + blocks);
-            // Nothing is allocated on the header's word: deflate expands at most ZLIB_MAX_RATIO to 1.
-            let claimed_compressed = (0..blocks).try_fold(0usize, |sum, b| self.header_value(bytes, 3 + b, a).map(|c| sum.saturating_add(c)))?;
-            let compressed = claimed_compressed.min(bytes.len().saturating_sub(offset));
-            let claimed = blocks.saturating_sub(1).saturating_mul(block_size).saturating_add(last_size);
-            if claimed > compressed.saturating_mul(super::inputs::ZLIB_MAX_RATIO).saturating_add(1024) {
-                return Err(self.err(a, format!("its header claims {claimed} bytes from {compressed} compressed bytes, more than zlib can inflate (1032 to 1)")));
-            }
-            let mut out = Vec::with_capacity(claimed);
-            for b in 0..blocks {
-                let csize = self.header_value(bytes, 3 + b, a)?;
-                let chunk = bytes.get(offset..offset.saturating_add(csize)).ok_or_else(|| self.err(a, format!("compressed block {b} runs past the data")))?;
-                let expect = if b + 1 == blocks && last_size != 0 { last_size } else { block_size };
-                let before = out.len();
-                // One byte more than the header says, to notice a block that inflates further.
-                flate2::read::ZlibDecoder::new(chunk)
-                    .take(expect as u64 + 1)
-                    .read_to_end(&mut out)
-                    .map_err(|e| self.err(a, format!("zlib block {b}: {e}")))?;
-                if out.len() - before != expect {
-                    return Err(self.err(a, format!("zlib block {b} inflates to {} bytes, its header says {expect}", out.len() - before)));
-                }
-                offset += csize;
-            }
-            out.into()
-        } else {
-            let n = self.header_value(bytes, 0, a)?;
-            bytes.get(hs..hs + n).ok_or_else(|| self.err(a, format!("header says {n} bytes but fewer follow")))?.into()
-        };
         let s = a.ty.size();
-        if !raw.len().is_multiple_of(s) {
-            return Err(self.err(a, format!("{} bytes is not a whole number of {:?} values", raw.len(), a.ty)));
+        if !self.compressed {
+            let n = self.header_value(bytes, 0, a)?;
+            let data = bytes.get(hs..hs.saturating_add(n)).ok_or_else(|| self.err(a, format!("header says {n} bytes but fewer follow")))?;
+            if !data.len().is_multiple_of(s) {
+                return Err(self.err(a, format!("{} bytes is not a whole number of {:?} values", data.len(), a.ty)));
+            }
+            data.chunks_exact(s).for_each(|b| sink(a.ty.decode(b, self.big_endian)));
+            return Ok(());
         }
-        Ok(raw.chunks_exact(s).map(|b| a.ty.decode(b, self.big_endian)).collect())
+        let blocks = self.header_value(bytes, 0, a)?;
+        let block_size = self.header_value(bytes, 1, a)?;
+        let last_size = self.header_value(bytes, 2, a)?;
+        if blocks > bytes.len() / hs {
+            return Err(self.err(a, format!("its header claims {blocks} zlib blocks, more than its {} bytes can describe", bytes.len())));
+        }
+        let mut offset = hs * (3 + blocks);
+        // Nothing is allocated on the header's word: deflate expands at most ZLIB_MAX_RATIO to 1.
+        let claimed_compressed = (0..blocks).try_fold(0usize, |sum, b| self.header_value(bytes, 3 + b, a).map(|c| sum.saturating_add(c)))?;
+        let compressed = claimed_compressed.min(bytes.len().saturating_sub(offset));
+        let claimed = blocks.saturating_sub(1).saturating_mul(block_size).saturating_add(last_size);
+        if claimed > compressed.saturating_mul(super::inputs::ZLIB_MAX_RATIO).saturating_add(1024) {
+            return Err(self.err(a, format!("its header claims {claimed} bytes from {compressed} compressed bytes, more than zlib can inflate (1032 to 1)")));
+        }
+        // One block inflated at a time; a value cut by a block's end waits in `carry` for the next.
+        let mut block = Vec::new();
+        let mut carry = Vec::with_capacity(s);
+        for b in 0..blocks {
+            let csize = self.header_value(bytes, 3 + b, a)?;
+            let chunk = bytes.get(offset..offset.saturating_add(csize)).ok_or_else(|| self.err(a, format!("compressed block {b} runs past the data")))?;
+            let expect = if b + 1 == blocks && last_size != 0 { last_size } else { block_size };
+            block.clear();
+            // One byte more than the header says, to notice a block that inflates further.
+            flate2::read::ZlibDecoder::new(chunk)
+                .take(expect as u64 + 1)
+                .read_to_end(&mut block)
+                .map_err(|e| self.err(a, format!("zlib block {b}: {e}")))?;
+            if block.len() != expect {
+                return Err(self.err(a, format!("zlib block {b} inflates to {} bytes, its header says {expect}", block.len())));
+            }
+            let mut rest = &block[..];
+            if !carry.is_empty() {
+                let fill = (s - carry.len()).min(rest.len());
+                carry.extend_from_slice(&rest[..fill]);
+                rest = &rest[fill..];
+                if carry.len() == s {
+                    sink(a.ty.decode(&carry, self.big_endian));
+                    carry.clear();
+                }
+            }
+            let whole = rest.len() / s * s;
+            rest[..whole].chunks_exact(s).for_each(|v| sink(a.ty.decode(v, self.big_endian)));
+            carry.extend_from_slice(&rest[whole..]);
+            offset += csize;
+        }
+        if !carry.is_empty() {
+            return Err(self.err(a, format!("{claimed} bytes is not a whole number of {:?} values", a.ty)));
+        }
+        Ok(())
     }
 }
 
@@ -369,18 +405,31 @@ fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &Field
         piece.arrays.iter().find(|a| a.section == section && name.is_none_or(|n| a.name == n))
     };
     let missing = |what: &str| Error::format(file.path, None, format!("a <Piece> has no {what} array"));
-    let first_point = raw.points.len() as u64;
+    let first_point = raw.points.len() as u32;
     let pts = find_array(Section::Points, None).ok_or_else(|| missing("Points"))?;
     if pts.components != 3 {
         return Err(file.err(pts, format!("points need 3 components, the file gives {}", pts.components)));
     }
-    let xyz = file.values(pts, Some(3 * piece.points))?;
-    raw.points.extend(xyz.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
+    // Straight into the soup's points, three values at a time.
+    raw.points.reserve(piece.points);
+    let (mut xyz, mut k, mut count) = ([0.0; 3], 0, 0usize);
+    file.each_value(pts, |v| {
+        count += 1;
+        xyz[k] = v;
+        k += 1;
+        if k == 3 {
+            raw.points.push(xyz);
+            k = 0;
+        }
+    })?;
+    if count != 3 * piece.points {
+        return Err(file.err(pts, format!("has {count} values, expected {}", 3 * piece.points)));
+    }
 
     let conn_desc = find_array(Section::Cells, Some("connectivity")).ok_or_else(|| missing("connectivity"))?;
     let off_desc = find_array(Section::Cells, Some("offsets")).ok_or_else(|| missing("offsets"))?;
     let types_desc = find_array(Section::Cells, Some("types")).ok_or_else(|| missing("types"))?;
-    let conn = file.values(conn_desc, None)?;
+    let conn = file.point_indices(conn_desc)?;
     let offsets = file.values(off_desc, Some(piece.cells))?;
     let types = file.values(types_desc, Some(piece.cells))?;
     if raw.cell_offsets.is_empty() {
@@ -397,7 +446,11 @@ fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &Field
         raw.cell_types.push(u8::try_from(t as i64).map_err(|_| file.err(types_desc, format!("cell {i}: type {t} is not a VTK cell type")))?);
         raw.cell_offsets.push(base + o);
     }
-    raw.connectivity.extend(conn.iter().map(|&v| if v < 0.0 { u64::MAX } else { v as u64 + first_point }));
+    if raw.connectivity.is_empty() && first_point == 0 {
+        raw.connectivity = conn;
+    } else {
+        raw.connectivity.extend(conn.iter().map(|&v| v.checked_add(first_point).unwrap_or(OUT_OF_RANGE)));
+    }
 
     for (section, assoc, n) in [(Section::PointData, Association::Point, piece.points), (Section::CellData, Association::Cell, piece.cells)] {
         for a in piece.arrays.iter().filter(|a| a.section == section) {

@@ -1,7 +1,7 @@
 //! `RawMesh` (any reader's cell soup) to `TetMesh`: the one place input is validated and repaired.
 
 use super::cell_type::{classify, CellClass, NodeCount};
-use super::raw_mesh::{Association, RawMesh};
+use super::raw_mesh::{Association, RawMesh, OUT_OF_RANGE};
 use super::cell_type::Shape;
 use super::polyhedron;
 use super::split::{split_cell, split_prism};
@@ -27,11 +27,16 @@ pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
         ..Default::default()
     };
     let wants_cell_map = raw.fields.iter().any(|f| f.association == Association::Cell);
-    let (tets, tet_cell, centroids) = cells_to_tets(&raw, &mut report, wants_cell_map)?;
+    let (mut tets, tet_cell, centroids) = cells_to_tets(&raw, &mut report, wants_cell_map)?;
+    tets.shrink_to_fit();
+    // The cells are tets now: free them before the mesh is assembled, so the peak holds one of the two.
+    let RawMesh { points, fields: raw_fields, cell_types, cell_offsets, connectivity, .. } = raw;
+    drop((cell_types, cell_offsets, connectivity));
+    let cells = report.cells_in_file;
     if tets.is_empty() {
         return Err(Error::mesh(format!(
             "no volume cells (tets, hexes, wedges, pyramids) among the {} cells{}",
-            raw.cell_count(),
+            cells,
             if report.lower_dimensional_skipped > 0 {
                 format!("; {} are points, lines or surfaces", report.lower_dimensional_skipped)
             } else {
@@ -39,11 +44,11 @@ pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
             }
         )));
     }
-    let mut fields = Vec::with_capacity(raw.fields.len());
-    for f in &raw.fields {
+    let mut fields = Vec::with_capacity(raw_fields.len());
+    for f in raw_fields {
         let expected = match f.association {
-            Association::Point => raw.points.len(),
-            Association::Cell => raw.cell_count(),
+            Association::Point => points.len(),
+            Association::Cell => cells,
         };
         if f.values.len() != expected {
             return Err(Error::mesh(format!(
@@ -59,13 +64,14 @@ pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
             Association::Point => f.values.iter().copied().chain(centroids.iter().map(|c| c.corners.iter().map(|&v| f.values[v as usize]).sum::<f32>() / c.corners.len() as f32)).collect(),
             Association::Cell => tet_cell.iter().map(|&c| f.values[c as usize]).collect(),
         };
-        fields.push(Field { name: f.name.clone(), association: f.association, components: f.components, values });
+        fields.push(Field { name: f.name, association: f.association, components: f.components, values });
     }
-    let mut points = raw.points.clone();
+    drop(tet_cell);
+    let mut points = points;
     points.extend(centroids.iter().map(|c| c.position));
     report.prism_centroids_added = centroids.len();
     report.volume = total_volume(&points, &tets);
-    let (points, tets, kept) = drop_unused_points(&points, tets, &mut fields, &mut report);
+    let (points, tets, kept) = drop_unused_points(points, tets, &mut fields, &mut report);
     if report.higher_order_cells > 0 {
         report.warnings.push(format!(
             "{} quadratic or higher-order cells were reduced to their corner nodes",
@@ -102,7 +108,7 @@ fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) 
     if n_points > u32::MAX as usize {
         return Err(Error::mesh(format!("{n_points} points is more than tetvr's limit of {}", u32::MAX)));
     }
-    let mut tets = Vec::with_capacity(raw.cell_count());
+    let mut tets = Vec::with_capacity(tet_estimate(raw));
     let mut tet_cell = Vec::new();
     let mut centroids: Vec<AddedPoint> = Vec::new();
     let mut corners = [0u32; 12];
@@ -149,11 +155,9 @@ fn cells_to_tets(raw: &RawMesh, report: &mut BuildReport, wants_cell_map: bool) 
         let k = shape.corners();
         for (slot, &v) in corners.iter_mut().zip(&nodes[..k]) {
             if v as usize >= n_points {
-                return Err(Error::mesh(format!(
-                    "cell {i}: point index {v} out of range (the file has {n_points} points)"
-                )));
+                return Err(out_of_range(i, v, n_points));
             }
-            *slot = v as u32;
+            *slot = v;
         }
         report.higher_order_cells += higher_order as usize;
         report.cells_split += (k > 4) as usize;
@@ -200,7 +204,7 @@ fn split_polyhedron(raw: &RawMesh, i: usize, added: usize, report: &mut BuildRep
     let corners = polyhedron::corners(&faces);
     let n_points = raw.points.len();
     if let Some(&v) = corners.iter().find(|&&v| v as usize >= n_points) {
-        return Err(Error::mesh(format!("cell {i}: point index {v} out of range (the file has {n_points} points)")));
+        return Err(out_of_range(i, v, n_points));
     }
     if let Some(cell) = polyhedron::recognise(&raw.points, &faces, &corners) {
         let cell = polyhedron::oriented(cell, &raw.points);
@@ -219,8 +223,35 @@ fn split_polyhedron(raw: &RawMesh, i: usize, added: usize, report: &mut BuildRep
             p
         }
     };
-    centroids.push(AddedPoint { corners: corners.iter().map(|&v| v as u32).collect(), position: position.to_array() });
+    centroids.push(AddedPoint { corners, position: position.to_array() });
     Ok(())
+}
+
+/// Cell `i` names point `v`, which the file does not have.
+fn out_of_range(i: usize, v: u32, n_points: usize) -> Error {
+    if v == OUT_OF_RANGE {
+        return Error::mesh(format!("cell {i}: a point index is negative or past {} (the file has {n_points} points)", OUT_OF_RANGE - 1));
+    }
+    Error::mesh(format!("cell {i}: point index {v} out of range (the file has {n_points} points)"))
+}
+
+/// The tets the cells will make, at most (a hexahedron's 6, a wedge's 3 ...; a polyhedron's by its
+/// face corners): `cells_to_tets` reserves them once, so the largest array of a load never grows by
+/// copying.
+fn tet_estimate(raw: &RawMesh) -> usize {
+    (0..raw.cell_count())
+        .map(|i| match classify(raw.cell_types[i]) {
+            Some(CellClass::Volume { shape, .. }) => match shape.corners() {
+                4 => 1,
+                5 => 2,
+                6 => 3,
+                8 => 6,
+                k => 2 * k,
+            },
+            Some(CellClass::Polyhedron) => raw.cell(i).len(),
+            _ => 0,
+        })
+        .sum()
 }
 
 /// The sum of the tets' unsigned volumes, in f64, in tet order (the same sum every run).
@@ -236,7 +267,7 @@ fn total_volume(points: &[[f64; 3]], tets: &[[u32; 4]]) -> f64 {
 
 /// Keep only the points some tet uses, renumbering tets and point fields.
 fn drop_unused_points(
-    points: &[[f64; 3]],
+    points: Vec<[f64; 3]>,
     mut tets: Vec<[u32; 4]>,
     fields: &mut [Field],
     report: &mut BuildReport,
@@ -256,7 +287,7 @@ fn drop_unused_points(
     }
     report.unused_points_dropped = points.len() - kept.len();
     if kept.len() == points.len() {
-        return (points.to_vec(), tets, kept);
+        return (points, tets, kept);
     }
     for t in &mut tets {
         *t = t.map(|v| new_index[v as usize]);
@@ -328,8 +359,9 @@ mod tests {
 
     #[test]
     fn malformed_cells_are_errors_naming_the_cell() {
-        let cases: [(u8, Vec<u64>, &str); 4] = [
+        let cases: [(u8, Vec<u64>, &str); 5] = [
             (VTK_TETRA, vec![0, 1, 2, 99], "cell 0: point index 99"),
+            (VTK_TETRA, vec![0, 1, 2, 1 << 40], "cell 0: a point index is negative or past 4294967294"),
             (VTK_TETRA, vec![0, 1, 2], "cell 0: VTK type 10 needs 4 nodes"),
             (200, vec![0, 1, 2, 3], "cell 0: unknown VTK cell type 200"),
             (42, vec![0, 1, 2, 3], "polyhedron"),

@@ -18,15 +18,15 @@ use glam::DVec3;
 pub const POLYHEDRON: u8 = 242;
 
 /// The faces of a face stream, or what is wrong with it.
-pub fn faces(stream: &[u64]) -> Result<Vec<&[u64]>, String> {
+pub fn faces(stream: &[u32]) -> Result<Vec<&[u32]>, String> {
     let (&count, mut rest) = stream.split_first().ok_or("an empty face stream")?;
-    if count < 4 || count > rest.len() as u64 {
+    if count < 4 || count as usize > rest.len() {
         return Err(format!("a polyhedron with {count} faces in a face stream of {} numbers", stream.len()));
     }
     let mut out = Vec::with_capacity(count as usize);
     for f in 0..count {
         let (&n, tail) = rest.split_first().ok_or_else(|| format!("face {f} is missing"))?;
-        if n < 3 || n > tail.len() as u64 {
+        if n < 3 || n as usize > tail.len() {
             return Err(format!("face {f} has {n} points ({} numbers left in the stream)", tail.len()));
         }
         out.push(&tail[..n as usize]);
@@ -40,10 +40,10 @@ pub fn faces(stream: &[u64]) -> Result<Vec<&[u64]>, String> {
 
 /// The polyhedron's distinct corners, in first-seen order (a linear scan for the few corners of most
 /// cells, a set past that).
-pub fn corners(faces: &[&[u64]]) -> Vec<u64> {
+pub fn corners(faces: &[&[u32]]) -> Vec<u32> {
     let all = faces.iter().flat_map(|f| f.iter()).copied();
     if faces.iter().map(|f| f.len()).sum::<usize>() <= 64 {
-        let mut seen: Vec<u64> = Vec::with_capacity(12);
+        let mut seen: Vec<u32> = Vec::with_capacity(12);
         for v in all {
             if !seen.contains(&v) {
                 seen.push(v);
@@ -73,12 +73,12 @@ impl Standard {
 }
 
 /// `recognise` on a face stream, without allocating: the path every cell of an OpenFOAM mesh takes.
-pub fn recognise_stream(points: &[[f64; 3]], stream: &[u64]) -> Option<Standard> {
+pub fn recognise_stream(points: &[[f64; 3]], stream: &[u32]) -> Option<Standard> {
     let (&count, mut rest) = stream.split_first()?;
     if !(4..=6).contains(&count) {
         return None;
     }
-    let mut faces: [&[u64]; 6] = [&[]; 6];
+    let mut faces: [&[u32]; 6] = [&[]; 6];
     for face in faces.iter_mut().take(count as usize) {
         let (&n, tail) = rest.split_first()?;
         if !(3..=4).contains(&n) || n as usize > tail.len() {
@@ -91,7 +91,7 @@ pub fn recognise_stream(points: &[[f64; 3]], stream: &[u64]) -> Option<Standard>
         return None;
     }
     let faces = &faces[..count as usize];
-    let mut corners = [0u64; 8];
+    let mut corners = [0u32; 8];
     let mut n = 0;
     for &v in faces.iter().flat_map(|f| f.iter()) {
         if !corners[..n].contains(&v) {
@@ -108,7 +108,7 @@ pub fn recognise_stream(points: &[[f64; 3]], stream: &[u64]) -> Option<Standard>
 /// The standard cell these faces make, with its corners in VTK order, if they make one. A quad whose
 /// cut through its smallest index is flat (three corners in a line: a hanging point) makes the cell a
 /// polyhedron, so it and its neighbour both triangulate that face by `triangles`'s rule.
-pub fn recognise(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64]) -> Option<Standard> {
+pub fn recognise(points: &[[f64; 3]], faces: &[&[u32]], corners: &[u32]) -> Option<Standard> {
     let tris = faces.iter().filter(|f| f.len() == 3).count();
     let quads = faces.iter().filter(|f| f.len() == 4).count();
     if tris + quads != faces.len() || corners.iter().any(|&v| v as usize >= points.len()) {
@@ -124,8 +124,8 @@ pub fn recognise(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64]) -> Opti
     if faces.iter().filter(|f| f.len() == 4).any(|f| fan_is_flat(points, f)) {
         return None;
     }
-    let base: &[u64] = faces.iter().find(|f| f.len() == base_len)?;
-    let mut out = [0u64; 8];
+    let base: &[u32] = faces.iter().find(|f| f.len() == base_len)?;
+    let mut out = [0u32; 8];
     out[..base_len].copy_from_slice(base);
     match shape {
         Shape::Tet | Shape::Pyramid => out[base_len] = *corners.iter().find(|c| !base.contains(c))?,
@@ -139,13 +139,11 @@ pub fn recognise(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64]) -> Opti
     }
     let out = &out[..shape.corners()];
     let distinct = corners.len() == out.len() && out.iter().all(|v| corners.contains(v));
-    if !distinct || out.iter().any(|&v| v > u32::MAX as u64) {
+    if !distinct {
         return None;
     }
     let mut c = [0u32; 8];
-    for (slot, &v) in c.iter_mut().zip(out) {
-        *slot = v as u32;
-    }
+    c[..out.len()].copy_from_slice(out);
     Some(Standard { shape, corners: c })
 }
 
@@ -192,19 +190,19 @@ fn six_volume(points: &[[f64; 3]], t: [u32; 4]) -> f64 {
 /// fan has a flat triangle (a face with a hanging point, from refinement, has collinear corners), the
 /// face is ear-clipped instead, walked from its smallest index towards its smaller neighbour, so no
 /// tet of the cell is flat.
-pub fn triangles(points: &[[f64; 3]], faces: &[&[u64]]) -> Vec<[u32; 3]> {
+pub fn triangles(points: &[[f64; 3]], faces: &[&[u32]]) -> Vec<[u32; 3]> {
     let mut out = Vec::new();
     for f in faces {
         let n = f.len();
         let k = (0..n).min_by_key(|&i| f[i]).expect("a face has points");
-        let fan: Vec<[u32; 3]> = (1..n - 1).map(|i| [f[k], f[(k + i) % n], f[(k + i + 1) % n]].map(|v| v as u32)).collect();
+        let fan: Vec<[u32; 3]> = (1..n - 1).map(|i| [f[k], f[(k + i) % n], f[(k + i + 1) % n]]).collect();
         if n == 3 || n > MAX_EAR_CLIPPED || !fan_is_flat(points, f) {
             out.extend(fan);
             continue;
         }
         // The canonical walk: from the smallest index, towards its smaller neighbour.
         let forward = f[(k + 1) % n] < f[(k + n - 1) % n];
-        let cycle: Vec<u64> = (0..n).map(|i| if forward { f[(k + i) % n] } else { f[(k + n - i) % n] }).collect();
+        let cycle: Vec<u32> = (0..n).map(|i| if forward { f[(k + i) % n] } else { f[(k + n - i) % n] }).collect();
         match ear_clip(points, &cycle) {
             Some(tris) => out.extend(tris.into_iter().map(|t| if forward { t } else { [t[0], t[2], t[1]] })),
             None => out.extend(fan),
@@ -214,10 +212,10 @@ pub fn triangles(points: &[[f64; 3]], faces: &[&[u64]]) -> Vec<[u32; 3]> {
 }
 
 /// Whether a face's fan from its smallest index has a flat triangle.
-fn fan_is_flat(points: &[[f64; 3]], f: &[u64]) -> bool {
+fn fan_is_flat(points: &[[f64; 3]], f: &[u32]) -> bool {
     let n = f.len();
     let k = (0..n).min_by_key(|&i| f[i]).expect("a face has points");
-    (1..n - 1).any(|i| flat(points, [f[k], f[(k + i) % n], f[(k + i + 1) % n]].map(|v| v as u32)))
+    (1..n - 1).any(|i| flat(points, [f[k], f[(k + i) % n], f[(k + i + 1) % n]]))
 }
 
 /// Faces of more corners than this are fanned whatever their shape (ear clipping is quadratic).
@@ -232,32 +230,32 @@ fn flat(points: &[[f64; 3]], t: [u32; 3]) -> bool {
 
 /// Ear clipping of a planar polygon (`cycle`, in order), tips tried in the cycle's order from its second
 /// corner: an ear is a corner turning the polygon's way, not flat, with no other corner in or on it.
-fn ear_clip(points: &[[f64; 3]], cycle: &[u64]) -> Option<Vec<[u32; 3]>> {
-    let p = |v: u64| point(points, v as u32);
+fn ear_clip(points: &[[f64; 3]], cycle: &[u32]) -> Option<Vec<[u32; 3]>> {
+    let p = |v: u32| point(points, v);
     // Newell's normal: the polygon's orientation, whatever its shape.
     let normal = (0..cycle.len()).fold(DVec3::ZERO, |acc, i| {
         let (a, b) = (p(cycle[i]), p(cycle[(i + 1) % cycle.len()]));
         acc + DVec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y))
     });
-    let mut left: Vec<u64> = cycle.to_vec();
+    let mut left: Vec<u32> = cycle.to_vec();
     let mut out = Vec::with_capacity(cycle.len() - 2);
     while left.len() > 3 {
         let n = left.len();
         let ear = (1..=n).map(|i| i % n).find(|&i| {
             let (a, b, c) = (left[(i + n - 1) % n], left[i], left[(i + 1) % n]);
             let turn = (p(b) - p(a)).cross(p(c) - p(b)).dot(normal);
-            if turn <= 0.0 || flat(points, [a as u32, b as u32, c as u32]) {
+            if turn <= 0.0 || flat(points, [a, b, c]) {
                 return false;
             }
             !left.iter().any(|&v| v != a && v != b && v != c && inside(p(v), p(a), p(b), p(c), normal))
         })?;
-        out.push([left[(ear + n - 1) % n], left[ear], left[(ear + 1) % n]].map(|v| v as u32));
+        out.push([left[(ear + n - 1) % n], left[ear], left[(ear + 1) % n]]);
         left.remove(ear);
     }
-    if flat(points, [left[0] as u32, left[1] as u32, left[2] as u32]) {
+    if flat(points, [left[0], left[1], left[2]]) {
         return None;
     }
-    out.push([left[0], left[1], left[2]].map(|v| v as u32));
+    out.push([left[0], left[1], left[2]]);
     Some(out)
 }
 
@@ -284,9 +282,9 @@ pub enum Cut {
 
 /// Split a polyhedron (not one `recognise` knows) into tets appended to `out`, positively oriented;
 /// `added` is the index the new point gets where one is added.
-pub fn split(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64], added: u32, out: &mut Vec<[u32; 4]>) -> Cut {
+pub fn split(points: &[[f64; 3]], faces: &[&[u32]], corners: &[u32], added: u32, out: &mut Vec<[u32; 4]>) -> Cut {
     let tris = triangles(points, faces);
-    let mean = corners.iter().map(|&v| point(points, v as u32)).sum::<DVec3>() / corners.len() as f64;
+    let mean = corners.iter().map(|&v| point(points, v)).sum::<DVec3>() / corners.len() as f64;
     // Signed six-volumes from a point: their sum is six times the cell's volume whatever the point.
     let from = |p: DVec3| -> Vec<f64> {
         tris.iter()
@@ -316,7 +314,7 @@ pub fn split(points: &[[f64; 3]], faces: &[&[u64]], corners: &[u64], added: u32,
             0 => (at_mean.clone(), None),
             1 => (if total != 0.0 { from(centroid) } else { vec![-1.0] }, None),
             _ => {
-                let c = corners[k - 2] as u32;
+                let c = corners[k - 2];
                 let p = point(points, c);
                 let v = tris.iter().filter(|t| !t.contains(&c)).map(|t| {
                     let a = point(points, t[0]);
@@ -354,11 +352,11 @@ mod tests {
 
     /// An L-shaped prism: three unit squares (0..2 x 0..1 and 0..1 x 1..2) extruded by 1, as one cell
     /// with outward faces (the caps are L-shaped octagons).
-    fn l_prism() -> (Vec<[f64; 3]>, Vec<Vec<u64>>) {
+    fn l_prism() -> (Vec<[f64; 3]>, Vec<Vec<u32>>) {
         let ring = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0], [0.0, 1.0]];
         let mut points: Vec<[f64; 3]> = ring.iter().map(|p| [p[0], p[1], 0.0]).collect();
         points.extend(ring.iter().map(|p| [p[0], p[1], 1.0]));
-        let n = ring.len() as u64;
+        let n = ring.len() as u32;
         let mut faces = vec![(0..n).rev().collect::<Vec<_>>(), (n..2 * n).collect()];
         for i in 0..n {
             let j = (i + 1) % n;
@@ -374,7 +372,7 @@ mod tests {
     #[test]
     fn an_l_shaped_cell_gets_its_own_volume_not_its_hulls() {
         let (mut points, faces) = l_prism();
-        let faces: Vec<&[u64]> = faces.iter().map(|f| f.as_slice()).collect();
+        let faces: Vec<&[u32]> = faces.iter().map(|f| f.as_slice()).collect();
         let corners = corners(&faces);
         assert!(recognise(&points, &faces, &corners).is_none());
         let mut tets = Vec::new();
@@ -390,8 +388,8 @@ mod tests {
     #[test]
     fn reversed_faces_give_the_same_positive_split() {
         let (mut points, faces) = l_prism();
-        let reversed: Vec<Vec<u64>> = faces.iter().map(|f| f.iter().rev().copied().collect()).collect();
-        let faces: Vec<&[u64]> = reversed.iter().map(|f| f.as_slice()).collect();
+        let reversed: Vec<Vec<u32>> = faces.iter().map(|f| f.iter().rev().copied().collect()).collect();
+        let faces: Vec<&[u32]> = reversed.iter().map(|f| f.as_slice()).collect();
         let corners = corners(&faces);
         let mut tets = Vec::new();
         if let Cut::AroundPoint(p) = split(&points, &faces, &corners, points.len() as u32, &mut tets) {
@@ -405,8 +403,8 @@ mod tests {
     fn a_hexahedron_given_as_faces_is_recognised_and_oriented() {
         let points: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64]).collect();
         // Outward faces of the unit cube, corners numbered by bits (x, y, z).
-        let faces: Vec<Vec<u64>> = vec![vec![0, 2, 3, 1], vec![4, 5, 7, 6], vec![0, 1, 5, 4], vec![2, 6, 7, 3], vec![0, 4, 6, 2], vec![1, 3, 7, 5]];
-        let faces: Vec<&[u64]> = faces.iter().map(|f| f.as_slice()).collect();
+        let faces: Vec<Vec<u32>> = vec![vec![0, 2, 3, 1], vec![4, 5, 7, 6], vec![0, 1, 5, 4], vec![2, 6, 7, 3], vec![0, 4, 6, 2], vec![1, 3, 7, 5]];
+        let faces: Vec<&[u32]> = faces.iter().map(|f| f.as_slice()).collect();
         let cell = recognise(&points, &faces, &corners(&faces)).expect("a hex");
         assert_eq!(cell.shape, Shape::Hex);
         let cell = oriented(cell, &points);
@@ -425,8 +423,8 @@ mod tests {
         points[2] = [0.7499999999999999, 0.24999999999999997, 0.0];
         points[3] = [0.7499999999999999, 0.08333333333333331, 0.0];
         points[4] = [0.6666666666666665, 0.0833333333333333, 0.0];
-        let face = [0u64, 1, 2, 3, 4];
-        let reversed: Vec<u64> = face.iter().rev().copied().collect();
+        let face = [0u32, 1, 2, 3, 4];
+        let reversed: Vec<u32> = face.iter().rev().copied().collect();
         let (a, b) = (triangles(&points, &[&face]), triangles(&points, &[&reversed]));
         assert!(a.iter().all(|&t| !flat(&points, t)), "{a:?}");
         let unordered = |t: &[[u32; 3]]| {

@@ -3,6 +3,14 @@
 //! Readers only decode; every check on the mesh itself (indices, NaN, cell types, orientation) happens
 //! once, in `build`, so all formats get the same validation and the same error messages.
 
+/// A connectivity entry that does not fit u32 (a negative index, or one past tetvr's limit on points).
+pub const OUT_OF_RANGE: u32 = u32::MAX;
+
+/// A file's point index as a connectivity entry: itself, or [`OUT_OF_RANGE`].
+pub fn point_index(v: u64) -> u32 {
+    u32::try_from(v).unwrap_or(OUT_OF_RANGE)
+}
+
 /// Whether a field has one value per point or one per cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -66,7 +74,10 @@ pub struct RawMesh {
     pub cell_types: Vec<u8>,
     /// `cell_offsets[i]..cell_offsets[i + 1]` indexes `connectivity` for cell `i`; length is cells + 1.
     pub cell_offsets: Vec<usize>,
-    pub connectivity: Vec<u64>,
+    /// Point indices (and a polyhedron's face counts) as u32, tetvr's limit on points: half the memory
+    /// of the u64 a file may hold. An index that does not fit (negative, or past u32) is stored as
+    /// [`OUT_OF_RANGE`], which `build` refuses by name.
+    pub connectivity: Vec<u32>,
     pub fields: Vec<RawField>,
     /// Every field the file holds, decoded or not, so a request for a missing one can list the choices.
     pub available_fields: Vec<(String, Association)>,
@@ -86,16 +97,17 @@ impl RawMesh {
         self.cell_types.len()
     }
 
-    pub fn push_cell(&mut self, vtk_type: u8, nodes: impl IntoIterator<Item = u64>) {
+    /// Append a cell; a node that does not fit u32 (a negative or huge index) becomes [`OUT_OF_RANGE`].
+    pub fn push_cell<I: TryInto<u32>>(&mut self, vtk_type: u8, nodes: impl IntoIterator<Item = I>) {
         if self.cell_offsets.is_empty() {
             self.cell_offsets.push(0);
         }
         self.cell_types.push(vtk_type);
-        self.connectivity.extend(nodes);
+        self.connectivity.extend(nodes.into_iter().map(|v| v.try_into().unwrap_or(OUT_OF_RANGE)));
         self.cell_offsets.push(self.connectivity.len());
     }
 
-    pub fn cell(&self, i: usize) -> &[u64] {
+    pub fn cell(&self, i: usize) -> &[u32] {
         &self.connectivity[self.cell_offsets[i]..self.cell_offsets[i + 1]]
     }
 
@@ -134,21 +146,42 @@ impl RawMesh {
 }
 
 /// Several parts' points merged into one soup (EnSight parts, CGNS zones): a point equal, bit for bit,
-/// to an earlier one is welded to it. Every copy stays in `points` (so each part's fields keep their
-/// length); connectivity uses the first copy, and `build` drops the unused ones.
+/// to one of an earlier part is welded to it. Every copy stays in `points` (so each part's fields keep
+/// their length); connectivity uses the first copy, and `build` drops the unused ones. A part is
+/// indexed only when a later one comes, so a file of one part hashes nothing.
 #[derive(Debug, Default)]
 pub struct PointWelder {
-    first_of: std::collections::HashMap<[u64; 3], u64>,
+    first_of: std::collections::HashMap<[u64; 3], u32>,
+    /// The last part's points in `raw.points`, not yet in `first_of`.
+    unindexed: std::ops::Range<usize>,
 }
 
 impl PointWelder {
-    /// Push `p` into `raw`; the index its cells should use (the first copy's).
-    pub fn push(&mut self, raw: &mut RawMesh, p: [f64; 3]) -> u64 {
-        let next = raw.points.len() as u64;
-        raw.points.push(p);
-        let first = *self.first_of.entry(p.map(f64::to_bits)).or_insert(next);
-        raw.welded_points += (first != next) as usize;
-        first
+    /// Push one part's points into `raw`; the index each point's cells should use (an earlier part's
+    /// copy, or its own).
+    pub fn push_part(&mut self, raw: &mut RawMesh, points: impl Iterator<Item = [f64; 3]>) -> Vec<u32> {
+        let start = raw.points.len();
+        raw.points.extend(points);
+        self.weld_part(raw, start)
+    }
+
+    /// `push_part` for a part whose points are already `raw.points[start..]`.
+    pub fn weld_part(&mut self, raw: &mut RawMesh, start: usize) -> Vec<u32> {
+        for i in self.unindexed.clone() {
+            self.first_of.entry(raw.points[i].map(f64::to_bits)).or_insert(point_index(i as u64));
+        }
+        let at: Vec<u32> = (start..raw.points.len())
+            .map(|i| {
+                let own = point_index(i as u64);
+                if self.first_of.is_empty() {
+                    return own;
+                }
+                self.first_of.get(&raw.points[i].map(f64::to_bits)).copied().unwrap_or(own)
+            })
+            .collect();
+        raw.welded_points += at.iter().zip(start..).filter(|&(&first, own)| first as usize != own).count();
+        self.unindexed = start..raw.points.len();
+        at
     }
 }
 
@@ -167,4 +200,31 @@ pub fn tuples_to_scalar(values: impl Iterator<Item = f64>, components: usize) ->
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parts_weld_to_earlier_parts_points_only() {
+        let mut raw = RawMesh::default();
+        let mut welder = PointWelder::default();
+        let first = welder.push_part(&mut raw, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]].into_iter());
+        assert_eq!(first, vec![0, 1, 2], "a part's own copies stay apart");
+        let second = welder.push_part(&mut raw, [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 0.0]].into_iter());
+        assert_eq!(second, vec![1, 4, 0]);
+        let third = welder.push_part(&mut raw, [[2.0, 0.0, 0.0], [-0.0, 0.0, 0.0]].into_iter());
+        assert_eq!(third, vec![4, 7], "-0 is not +0 bit for bit");
+        assert_eq!((raw.points.len(), raw.welded_points), (8, 3));
+    }
+
+    #[test]
+    fn an_index_past_u32_is_kept_as_out_of_range() {
+        let mut raw = RawMesh::default();
+        raw.push_cell(10, [0u64, 1, 2, 1 << 33]);
+        raw.push_cell(10, [0i64, 1, 2, -1]);
+        assert_eq!(raw.cell(0), &[0, 1, 2, OUT_OF_RANGE]);
+        assert_eq!(raw.cell(1), &[0, 1, 2, OUT_OF_RANGE]);
+    }
 }

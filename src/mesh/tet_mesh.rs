@@ -155,19 +155,21 @@ impl TetMesh {
             points.par_iter().map(|p| (DVec3::from_array(*p) - origin).as_vec3().to_array()).collect();
         let extent = hi - lo;
         let degenerate_volume = 1e-12 * extent.x * extent.y * extent.z;
-        let flags: Vec<(bool, bool)> = tets
+        // No per-tet array of flags: at 30M tets it would be the largest temporary of a load.
+        let inverted = std::sync::atomic::AtomicUsize::new(0);
+        let degenerate: Vec<u32> = tets
             .par_iter_mut()
-            .map(|t| {
+            .enumerate()
+            .filter_map(|(i, t)| {
                 let v = six_volume(&positions, *t);
                 if v < 0.0 {
                     t.swap(2, 3);
+                    inverted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 }
-                (v < 0.0, v.abs() / 6.0 <= degenerate_volume)
+                (v.abs() / 6.0 <= degenerate_volume).then_some(i as u32)
             })
             .collect();
-        report.inverted_fixed = flags.iter().filter(|f| f.0).count();
-        let degenerate: Vec<u32> =
-            flags.iter().enumerate().filter(|(_, f)| f.1).map(|(i, _)| i as u32).collect();
+        report.inverted_fixed = inverted.into_inner();
         let mut mesh = TetMesh { origin, positions, tets, fields: Vec::new(), degenerate, report };
         for f in fields {
             mesh.add_field(f)?;

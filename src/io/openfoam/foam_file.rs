@@ -66,6 +66,9 @@ pub enum Element {
     Scalars(usize),
 }
 
+/// The largest label tetvr takes: one below u32's largest, which `RawMesh` keeps for "out of range".
+pub const MAX_LABEL: u32 = u32::MAX - 1;
+
 pub struct Parser<'a> {
     path: &'a Path,
     data: &'a [u8],
@@ -292,9 +295,9 @@ impl<'a> Parser<'a> {
     }
 
     /// A list of labels (a mesh file's body, or the next list in it) as integers: a binary one decoded
-    /// straight from its bytes. Negative labels and labels past 2^53 are refused.
-    pub fn labels(&mut self) -> Result<Vec<u64>> {
-        const MAX: i64 = 1 << 53;
+    /// straight from its bytes. Labels count points, faces and cells, all of which tetvr numbers in
+    /// u32: negative labels and labels past `MAX_LABEL` are refused.
+    pub fn labels(&mut self) -> Result<Vec<u32>> {
         let n = match self.peek() {
             Some(b'(') => None,
             _ => {
@@ -307,24 +310,28 @@ impl<'a> Parser<'a> {
                 Some(n) => self.sized_list(n, Element::Label)?,
                 None => self.bare_list(Element::Label)?,
             };
-            return list.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v < MAX as f64 { Ok(v as u64) } else { Err(self.error(format!("label {v} is not a whole number from 0 to 2^53"))) }).collect();
+            return list.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v <= MAX_LABEL as f64 { Ok(v as u32) } else { Err(self.refused_label(v)) }).collect();
         };
         if self.peek() == Some(b'{') {
-            return self.sized_list(n, Element::Label)?.values.iter().map(|&v| if v >= 0.0 && v < MAX as f64 { Ok(v as u64) } else { Err(self.error(format!("label {v} is out of range"))) }).collect();
+            return self.sized_list(n, Element::Label)?.values.iter().map(|&v| if v >= 0.0 && v <= MAX_LABEL as f64 { Ok(v as u32) } else { Err(self.refused_label(v)) }).collect();
         }
         self.expect(b'(')?;
         let size = self.header.label_bytes;
         let bytes = n.checked_mul(size).filter(|&b| b <= self.data.len() - self.pos).ok_or_else(|| self.error(format!("a binary list of {n} labels runs past the end of the file")))?;
         let raw = &self.data[self.pos..self.pos + bytes];
-        let out: Vec<u64> = raw
+        let out: Vec<u32> = raw
             .chunks_exact(size)
             .map(|c| if size == 4 { i32::from_le_bytes(c.try_into().unwrap()) as i64 } else { i64::from_le_bytes(c.try_into().unwrap()) })
-            .map(|v| if (0..MAX).contains(&v) { Ok(v as u64) } else { Err(v) })
+            .map(|v| u32::try_from(v).ok().filter(|&v| v <= MAX_LABEL).ok_or(v))
             .collect::<std::result::Result<_, i64>>()
-            .map_err(|v| self.error(format!("label {v} is not a whole number from 0 to 2^53")))?;
+            .map_err(|v| self.refused_label(v as f64))?;
         self.pos += bytes;
         self.expect(b')')?;
         Ok(out)
+    }
+
+    fn refused_label(&self, v: f64) -> Error {
+        self.error(format!("label {v} is not a whole number from 0 to {MAX_LABEL} (tetvr's limit)"))
     }
 
     /// The body of a mesh file: one list of `element`s.

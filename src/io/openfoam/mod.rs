@@ -24,6 +24,7 @@ use crate::mesh::cell_type::{VTK_HEXAHEDRON, VTK_PYRAMID, VTK_TETRA, VTK_WEDGE};
 use crate::mesh::cell_type::Shape;
 use crate::mesh::polyhedron::{self, POLYHEDRON};
 use crate::mesh::{Association, FieldSelection, RawMesh};
+use crate::mesh::raw_mesh::point_index;
 use foam_file::{find, Element, Parser};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -148,105 +149,164 @@ struct Patch {
 /// One (sub)case's mesh.
 struct PolyMesh {
     points: Vec<[f64; 3]>,
-    /// Face `f`'s points: `face_points[face_offsets[f]..face_offsets[f + 1]]`.
-    face_offsets: Vec<usize>,
+    /// Face `f`'s points: `face_points[face_offsets[f]..face_offsets[f + 1]]`. Every label in u32
+    /// (`foam_file::MAX_LABEL`): a 5M-cell mesh's faces and owners are its largest arrays.
+    face_offsets: Vec<u32>,
     face_points: Vec<u32>,
-    owner: Vec<u64>,
-    neighbour: Vec<u64>,
+    owner: Vec<u32>,
+    neighbour: Vec<u32>,
     patches: Vec<Patch>,
     cells: usize,
     /// `pointProcAddressing`: each point's number in the whole case (a decomposed case's processor).
-    global_ids: Option<Vec<u64>>,
+    global_ids: Option<Vec<u32>>,
+    /// Once the cells are assembled only the patches' faces and owners are needed (by the fields):
+    /// `face_offsets` and `owner` then start at these faces (see `keep_patch_faces`).
+    faces_from: usize,
+    owners_from: usize,
 }
 
-fn labels(path: &Path, data: &[u8]) -> Result<Vec<u64>> {
+fn labels(path: &Path, data: &[u8]) -> Result<Vec<u32>> {
     Parser::new(path, data)?.labels()
 }
 
-/// The mesh files' bytes: points, faces, owner, neighbour, boundary (None where absent).
+/// The mesh files: points, faces, owner, neighbour, boundary (None where absent). A case's are read
+/// one at a time as `PolyMesh::parse` comes to them, each freed once parsed; the fuzz targets give
+/// their bytes.
 struct MeshFiles {
-    points: (PathBuf, Vec<u8>),
-    faces: (PathBuf, Vec<u8>),
-    owner: (PathBuf, Vec<u8>),
-    neighbour: (PathBuf, Vec<u8>),
-    boundary: Option<(PathBuf, Vec<u8>)>,
+    points: MeshFile,
+    faces: MeshFile,
+    owner: MeshFile,
+    neighbour: MeshFile,
+    boundary: Option<MeshFile>,
+}
+
+struct MeshFile {
+    path: PathBuf,
+    bytes: Option<Vec<u8>>,
+}
+
+impl MeshFile {
+    fn load(self) -> Result<(PathBuf, Vec<u8>)> {
+        let bytes = match self.bytes {
+            Some(b) => b,
+            None => read_file(&self.path)?,
+        };
+        Ok((self.path, bytes))
+    }
 }
 
 impl MeshFiles {
     /// The mesh of `part` at time directory `time` (a moving mesh's own polyMesh there, else
     /// constant's).
-    fn read(part: &Path, time: Option<&Path>) -> Result<MeshFiles> {
+    fn of(part: &Path, time: Option<&Path>) -> MeshFiles {
         let constant = part.join("constant/polyMesh");
         let moved = time.map(|t| t.join("polyMesh")).filter(|d| has(&d.join("points")));
-        let file = |name: &str| -> Result<(PathBuf, Vec<u8>)> {
+        let file = |name: &str| {
             let in_time = moved.as_ref().map(|d| d.join(name)).filter(|p| has(p));
-            let path = in_time.unwrap_or_else(|| constant.join(name));
-            Ok((path.clone(), read_file(&path)?))
+            MeshFile { path: in_time.unwrap_or_else(|| constant.join(name)), bytes: None }
         };
-        Ok(MeshFiles { points: file("points")?, faces: file("faces")?, owner: file("owner")?, neighbour: file("neighbour")?, boundary: file("boundary").ok() })
+        let boundary = Some(file("boundary")).filter(|f| has(&f.path));
+        MeshFiles { points: file("points"), faces: file("faces"), owner: file("owner"), neighbour: file("neighbour"), boundary }
     }
 }
 
 impl PolyMesh {
-    fn parse(files: &MeshFiles) -> Result<PolyMesh> {
-        let (pp, pd) = &files.points;
-        let points = Parser::new(pp, pd)?.list(Element::Scalars(3))?;
+    /// The mesh from its files, each file's bytes freed once parsed.
+    fn parse(files: MeshFiles) -> Result<PolyMesh> {
+        let MeshFiles { points, faces, owner, neighbour, boundary } = files;
+        let (pp, pd) = points.load()?;
+        let points = Parser::new(&pp, &pd)?.list(Element::Scalars(3))?;
+        drop(pd);
         if points.width != 3 || points.offsets.is_some() {
-            return Err(Error::format(pp, None, "points are not a list of (x y z)"));
+            return Err(Error::format(&pp, None, "points are not a list of (x y z)"));
         }
         let points: Vec<[f64; 3]> = points.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        let (fp, fd) = &files.faces;
-        let mut parser = Parser::new(fp, fd)?;
-        let (offsets, point_labels): (Vec<usize>, Vec<u64>) = if parser.header.class == "faceCompactList" {
+        let (fp, fd) = faces.load()?;
+        let mut parser = Parser::new(&fp, &fd)?;
+        let not_a_label = u32::MAX;
+        let (offsets, face_points): (Vec<u32>, Vec<u32>) = if parser.header.class == "faceCompactList" {
             let offsets = parser.labels()?;
             let values = parser.labels()?;
-            let ok = offsets.first() == Some(&0) && offsets.last() == Some(&(values.len() as u64)) && offsets.windows(2).all(|w| w[0] <= w[1]);
+            let ok = offsets.first() == Some(&0) && offsets.last().map(|&o| o as usize) == Some(values.len()) && offsets.windows(2).all(|w| w[0] <= w[1]);
             if !ok && !offsets.is_empty() {
-                return Err(Error::format(fp, None, "the faceCompactList offsets do not start at 0, rise and end at the label count"));
+                return Err(Error::format(&fp, None, "the faceCompactList offsets do not start at 0, rise and end at the label count"));
             }
-            (if offsets.is_empty() { vec![0] } else { offsets.into_iter().map(|o| o as usize).collect() }, values)
+            (if offsets.is_empty() { vec![0] } else { offsets }, values)
         } else {
             let f = parser.list(Element::Label)?;
-            let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 { v as u64 } else { u64::MAX }).collect();
-            (f.offsets.unwrap_or_else(|| vec![0]), point_labels)
+            let offsets = f.offsets.unwrap_or_else(|| vec![0]);
+            if f.values.len() > foam_file::MAX_LABEL as usize {
+                return Err(Error::format(&fp, None, format!("{} face points is more than tetvr's limit of {}", f.values.len(), foam_file::MAX_LABEL)));
+            }
+            let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v < not_a_label as f64 { v as u32 } else { not_a_label }).collect();
+            (offsets.into_iter().map(|o| o as u32).collect(), point_labels)
         };
+        drop(parser);
+        drop(fd);
         if let Some(k) = offsets.windows(2).position(|w| w[1] - w[0] < 3) {
-            return Err(Error::format(fp, None, format!("face {k} has {} points; a face needs 3 or more", offsets[k + 1] - offsets[k])));
+            return Err(Error::format(&fp, None, format!("face {k} has {} points; a face needs 3 or more", offsets[k + 1] - offsets[k])));
         }
-        if let Some(bad) = point_labels.iter().find(|&&v| v as usize >= points.len()) {
-            let shown = if *bad == u64::MAX { "not a whole number >= 0".to_string() } else { bad.to_string() };
-            return Err(Error::format(fp, None, format!("point label {shown} is out of range (the mesh has {} points)", points.len())));
+        if let Some(&bad) = face_points.iter().find(|&&v| v as usize >= points.len()) {
+            let shown = if bad == not_a_label { "not a whole number from 0 to 4294967294".to_string() } else { bad.to_string() };
+            return Err(Error::format(&fp, None, format!("point label {shown} is out of range (the mesh has {} points)", points.len())));
         }
-        // Labels of a mesh tetvr holds fit u32 (its point limit): the check above bounds them by the points.
-        let face_points: Vec<u32> = point_labels.into_iter().map(|v| v as u32).collect();
-        let (op, od) = &files.owner;
-        let owner = labels(op, od)?;
-        let (np, nd) = &files.neighbour;
-        let neighbour = labels(np, nd)?;
+        let (op, od) = owner.load()?;
+        let owner = labels(&op, &od)?;
+        drop(od);
+        let (np, nd) = neighbour.load()?;
+        let neighbour = labels(&np, &nd)?;
+        drop(nd);
         let n_faces = offsets.len() - 1;
+        if n_faces >= OWNED as usize {
+            return Err(Error::format(&fp, None, format!("{n_faces} faces is more than tetvr's limit of {}", OWNED - 1)));
+        }
         if owner.len() != n_faces || neighbour.len() > n_faces {
-            return Err(Error::format(op, None, format!("{} owners and {} neighbours for {n_faces} faces: every face needs an owner, internal ones a neighbour", owner.len(), neighbour.len())));
+            return Err(Error::format(&op, None, format!("{} owners and {} neighbours for {n_faces} faces: every face needs an owner, internal ones a neighbour", owner.len(), neighbour.len())));
         }
         let cells = owner.iter().chain(&neighbour).map(|&c| c as usize + 1).max().unwrap_or(0);
         if cells > n_faces {
-            return Err(Error::format(op, None, format!("cell label {} with only {n_faces} faces", cells - 1)));
+            return Err(Error::format(&op, None, format!("cell label {} with only {n_faces} faces", cells - 1)));
         }
-        let patches = match &files.boundary {
-            Some((bp, bd)) => patches(bp, bd, n_faces)?,
+        let patches = match boundary.map(MeshFile::load).transpose()? {
+            Some((bp, bd)) => patches(&bp, &bd, n_faces)?,
             None => Vec::new(),
         };
-        if points.len() > u32::MAX as usize {
-            return Err(Error::format(pp, None, format!("{} points is more than tetvr's limit of {}", points.len(), u32::MAX)));
+        if points.len() > foam_file::MAX_LABEL as usize {
+            return Err(Error::format(&pp, None, format!("{} points is more than tetvr's limit of {}", points.len(), foam_file::MAX_LABEL)));
         }
-        Ok(PolyMesh { points, face_offsets: offsets, face_points, owner, neighbour, patches, cells, global_ids: None })
+        Ok(PolyMesh { points, face_offsets: offsets, face_points, owner, neighbour, patches, cells, global_ids: None, faces_from: 0, owners_from: 0 })
     }
 
     fn face(&self, f: usize) -> &[u32] {
-        &self.face_points[self.face_offsets[f]..self.face_offsets[f + 1]]
+        let f = f - self.faces_from;
+        &self.face_points[self.face_offsets[f] as usize..self.face_offsets[f + 1] as usize]
     }
 
-    /// Each cell's faces: (face, whether the cell owns it), in face order.
-    fn cell_faces(&self) -> (Vec<usize>, Vec<(u32, bool)>) {
+    fn owner_of(&self, face: usize) -> u32 {
+        self.owner[face - self.owners_from]
+    }
+
+    /// Free the interior faces' owners and neighbours, once `cell_faces` holds them: the fields need
+    /// only the patches' faces, which follow the interior ones.
+    fn drop_interior_owners(&mut self) {
+        let first = self.patches.iter().map(|p| p.start).min().unwrap_or(self.owner.len());
+        self.owner = self.owner[first..].to_vec();
+        self.owners_from = first;
+        self.neighbour = Vec::new();
+    }
+
+    /// Free the interior faces' points too, once the cells are assembled.
+    fn keep_patch_faces(&mut self) {
+        let first = self.owners_from;
+        let base = self.face_offsets[first];
+        self.face_offsets = self.face_offsets[first..].iter().map(|&o| o - base).collect();
+        self.face_points = self.face_points[base as usize..].to_vec();
+        self.faces_from = first;
+    }
+
+    /// Each cell's faces, in face order: `faces[offsets[c]..offsets[c + 1]]`, each a face number with
+    /// `OWNED` set where the cell owns it (one u32 an entry: these are a load's largest array).
+    fn cell_faces(&self) -> (Vec<usize>, Vec<u32>) {
         let mut count = vec![0usize; self.cells + 1];
         for &c in self.owner.iter().chain(&self.neighbour) {
             count[c as usize + 1] += 1;
@@ -255,18 +315,21 @@ impl PolyMesh {
             count[i + 1] += count[i];
         }
         let mut at = count.clone();
-        let mut out = vec![(0u32, false); count[self.cells]];
+        let mut out = vec![0u32; count[self.cells]];
         for (f, &c) in self.owner.iter().enumerate() {
-            out[at[c as usize]] = (f as u32, true);
+            out[at[c as usize]] = f as u32 | OWNED;
             at[c as usize] += 1;
         }
         for (f, &c) in self.neighbour.iter().enumerate() {
-            out[at[c as usize]] = (f as u32, false);
+            out[at[c as usize]] = f as u32;
             at[c as usize] += 1;
         }
         (count, out)
     }
 }
+
+/// The bit of a `cell_faces` entry that says the cell owns the face; face numbers lie below it.
+const OWNED: u32 = 1 << 31;
 
 fn patches(path: &Path, data: &[u8], n_faces: usize) -> Result<Vec<Patch>> {
     let mut p = Parser::new(path, data)?;
@@ -320,7 +383,7 @@ pub fn read(path: &Path, selection: &FieldSelection, options: ReadOptions) -> Re
     let mut meshes = Vec::with_capacity(parts.len());
     for (k, part) in parts.iter().enumerate() {
         let time = step.as_ref().map(|s| s.1[k].as_path());
-        let mut mesh = PolyMesh::parse(&MeshFiles::read(part, time)?)?;
+        let mut mesh = PolyMesh::parse(MeshFiles::of(part, time))?;
         if parts.len() > 1 {
             let addressing = part.join("constant/polyMesh/pointProcAddressing");
             if let Ok(data) = read_file(&addressing) {
@@ -337,7 +400,7 @@ pub fn read(path: &Path, selection: &FieldSelection, options: ReadOptions) -> Re
         Some((_, dirs)) => FieldFiles::list(dirs)?,
         None => FieldFiles::default(),
     };
-    let mut raw = assemble(&meshes)?;
+    let mut raw = assemble(&mut meshes)?;
     raw.fields_from(&meshes, &fields, selection, options.foam_cell_data)?;
     if let Some((time, _)) = step {
         raw.raw.metadata.push(("TimeValue".into(), vec![time]));
@@ -353,11 +416,11 @@ pub fn read(path: &Path, selection: &FieldSelection, options: ReadOptions) -> Re
 /// with the field kept per cell.
 pub fn parse(data: &[u8]) -> Result<RawMesh> {
     let mut parts = super::inputs::split_files(data).into_iter();
-    let mut next = |name: &str| (PathBuf::from(format!("input/{name}")), parts.next().unwrap_or_default().to_vec());
+    let mut next = |name: &str| MeshFile { path: PathBuf::from(format!("input/{name}")), bytes: Some(parts.next().unwrap_or_default().to_vec()) };
     let files = MeshFiles { points: next("points"), faces: next("faces"), owner: next("owner"), neighbour: next("neighbour"), boundary: Some(next("boundary")) };
-    let (field_path, field) = next("0/f");
-    let mesh = PolyMesh::parse(&files)?;
-    let mut assembled = assemble(std::slice::from_ref(&mesh))?;
+    let (field_path, field) = next("0/f").load()?;
+    let mut mesh = PolyMesh::parse(files)?;
+    let mut assembled = assemble(std::slice::from_mut(&mut mesh))?;
     if !field.is_empty() {
         let width = match Parser::new(&field_path, &field)?.header.class.as_str() {
             "volVectorField" => 3,
@@ -374,76 +437,90 @@ pub fn parse(data: &[u8]) -> Result<RawMesh> {
 struct Assembled {
     raw: RawMesh,
     /// Each part's points' numbers in `raw.points`.
-    point_at: Vec<Vec<u64>>,
+    point_at: Vec<Vec<u32>>,
 }
 
-fn assemble(meshes: &[PolyMesh]) -> Result<Assembled> {
+/// The parts' cells as one soup. Their points move into it (a single part's without a copy).
+fn assemble(meshes: &mut [PolyMesh]) -> Result<Assembled> {
     let mut raw = RawMesh::default();
-    let mut by_id: HashMap<u64, u64> = HashMap::new();
-    let mut by_position: HashMap<[u64; 3], u64> = HashMap::new();
+    let mut by_id: HashMap<u32, u32> = HashMap::new();
+    let mut by_position: HashMap<[u64; 3], u32> = HashMap::new();
     let mut point_at = Vec::with_capacity(meshes.len());
     let mut total = 0usize;
-    for m in meshes {
-        let mut at = Vec::with_capacity(m.points.len());
-        for (i, p) in m.points.iter().enumerate() {
-            let next = raw.points.len() as u64;
-            let slot = match (&m.global_ids, meshes.len()) {
-                (_, 1) => next,
-                (Some(ids), _) => *by_id.entry(ids[i]).or_insert(next),
-                (None, _) => *by_position.entry(p.map(f64::to_bits)).or_insert(next),
+    let parts = meshes.len();
+    for m in meshes.iter_mut() {
+        let points = std::mem::take(&mut m.points);
+        total += points.len();
+        if parts == 1 {
+            point_at.push((0..points.len() as u32).collect());
+            raw.points = points;
+            continue;
+        }
+        let mut at = Vec::with_capacity(points.len());
+        for (i, p) in points.iter().enumerate() {
+            let next = point_index(raw.points.len() as u64);
+            let slot = match &m.global_ids {
+                Some(ids) => *by_id.entry(ids[i]).or_insert(next),
+                None => *by_position.entry(p.map(f64::to_bits)).or_insert(next),
             };
             if slot == next {
                 raw.points.push(*p);
             }
             at.push(slot);
         }
-        total += m.points.len();
         point_at.push(at);
     }
     raw.welded_points = total - raw.points.len();
-    for (m, at) in meshes.iter().zip(&point_at) {
+    for (m, at) in meshes.iter_mut().zip(&point_at) {
         let (offsets, faces) = m.cell_faces();
-        // Cells are recognised in parallel, a block at a time (bounded extra memory), and appended in order.
-        const BLOCK: usize = 1 << 16;
-        for start in (0..m.cells).step_by(BLOCK) {
-            use rayon::prelude::*;
-            let cells: Vec<Cell> = (start..(start + BLOCK).min(m.cells))
-                .into_par_iter()
-                .map_init(Vec::new, |stream, c| {
-                    stream.clear();
-                    stream.push((offsets[c + 1] - offsets[c]) as u64);
-                    for &(f, owned) in &faces[offsets[c]..offsets[c + 1]] {
-                        let face = m.face(f as usize);
-                        stream.push(face.len() as u64);
-                        let global = |v: &u32| at[*v as usize];
-                        if owned {
-                            stream.extend(face.iter().map(global));
-                        } else {
-                            stream.extend(face.iter().rev().map(global));
-                        }
+        m.drop_interior_owners();
+        assemble_cells(m, at, &offsets, &faces, &mut raw);
+        m.keep_patch_faces();
+    }
+    Ok(Assembled { raw, point_at })
+}
+
+/// One part's cells into the soup.
+fn assemble_cells(m: &PolyMesh, at: &[u32], offsets: &[usize], faces: &[u32], raw: &mut RawMesh) {
+    use rayon::prelude::*;
+    // Cells are recognised in parallel, a block at a time (bounded extra memory), and appended in order.
+    const BLOCK: usize = 1 << 16;
+    for start in (0..m.cells).step_by(BLOCK) {
+        let cells: Vec<Cell> = (start..(start + BLOCK).min(m.cells))
+            .into_par_iter()
+            .map_init(Vec::new, |stream, c| {
+                stream.clear();
+                stream.push((offsets[c + 1] - offsets[c]) as u32);
+                for &entry in &faces[offsets[c]..offsets[c + 1]] {
+                    let (face, owned) = (m.face((entry & !OWNED) as usize), entry & OWNED != 0);
+                    stream.push(face.len() as u32);
+                    let global = |v: &u32| at[*v as usize];
+                    if owned {
+                        stream.extend(face.iter().map(global));
+                    } else {
+                        stream.extend(face.iter().rev().map(global));
                     }
-                    cell(&raw.points, stream)
-                })
-                .collect();
-            for c in cells {
-                match c {
-                    Cell::Standard(s) => raw.push_cell(vtk_code(s.shape), s.corners().iter().map(|&v| v as u64)),
-                    Cell::Polyhedron(stream) => raw.push_cell(POLYHEDRON, stream),
                 }
+                cell(&raw.points, stream)
+            })
+            .collect();
+        for c in cells {
+            match c {
+                Cell::Standard(s) => raw.push_cell(vtk_code(s.shape), s.corners().iter().copied()),
+                Cell::Polyhedron(stream) => raw.push_cell(POLYHEDRON, stream),
             }
         }
     }
-    Ok(Assembled { raw, point_at })
 }
 
 /// One cell from its outward faces: the standard cell they make, else a polyhedron (its face stream;
 /// a malformed one, of fewer than four faces say, is reported by `build`, naming the cell).
 enum Cell {
     Standard(polyhedron::Standard),
-    Polyhedron(Vec<u64>),
+    Polyhedron(Vec<u32>),
 }
 
-fn cell(points: &[[f64; 3]], stream: &[u64]) -> Cell {
+fn cell(points: &[[f64; 3]], stream: &[u32]) -> Cell {
     match polyhedron::recognise_stream(points, stream) {
         Some(c) => Cell::Standard(polyhedron::oriented(c, points)),
         None => Cell::Polyhedron(stream.to_vec()),
@@ -513,7 +590,7 @@ fn field_values(path: &Path, data: &[u8], mesh: &PolyMesh, width: usize) -> Resu
             let faces = match value {
                 Some(v) => tuples(v, patch.count, &format!("patch '{}'", patch.name))?,
                 // No value (zeroGradient and the like): each face takes its cell's.
-                None => (patch.start..patch.start + patch.count).flat_map(|f| cells[mesh.owner[f] as usize * width..][..width].to_vec()).collect(),
+                None => (patch.start..patch.start + patch.count).flat_map(|f| cells[mesh.owner_of(f) as usize * width..][..width].to_vec()).collect(),
             };
             out.push((patch.name.clone(), faces));
         }
@@ -547,7 +624,7 @@ impl Assembled {
     fn to_points(&self, meshes: &[PolyMesh], parts: &[PartValues], width: usize) -> Vec<f64> {
         let n = self.raw.points.len();
         let (mut sum, mut weight) = (vec![0.0; n * width], vec![0.0; n]);
-        let point = |i: u64| glam::DVec3::from_array(self.raw.points[i as usize]);
+        let point = |i: u32| glam::DVec3::from_array(self.raw.points[i as usize]);
         let mut cell = 0;
         for values in parts {
             for v in values.cells.chunks_exact(width) {
@@ -578,21 +655,20 @@ impl Assembled {
                 }
             }
         }
-        (0..n * width)
-            .map(|i| {
-                let p = i / width;
-                if bcount[p] > 0 {
-                    bsum[i] / bcount[p] as f64
-                } else if weight[p] > 0.0 {
-                    sum[i] / weight[p]
-                } else {
-                    0.0
-                }
-            })
-            .collect()
+        for (i, s) in sum.iter_mut().enumerate() {
+            let p = i / width;
+            *s = if bcount[p] > 0 {
+                bsum[i] / bcount[p] as f64
+            } else if weight[p] > 0.0 {
+                *s / weight[p]
+            } else {
+                0.0
+            };
+        }
+        sum
     }
 
-    fn corners(&self, cell: usize) -> Vec<u64> {
+    fn corners(&self, cell: usize) -> Vec<u32> {
         let nodes = self.raw.cell(cell);
         if self.raw.cell_types[cell] == POLYHEDRON {
             polyhedron::faces(nodes).map(|f| polyhedron::corners(&f)).unwrap_or_default()
