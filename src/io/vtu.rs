@@ -470,3 +470,53 @@ fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &Field
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    /// A zlib array in blocks of `block` bytes (VTK's layout: UInt32 header of block count, block size,
+    /// last block's size, then each block's compressed size), base64 as an inline `binary` array.
+    fn zlib_base64(bytes: &[u8], block: usize) -> String {
+        let chunks: Vec<&[u8]> = bytes.chunks(block).collect();
+        let compressed: Vec<Vec<u8>> = chunks
+            .iter()
+            .map(|c| {
+                let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+                z.write_all(c).unwrap();
+                z.finish().unwrap()
+            })
+            .collect();
+        let last = if bytes.len() % block == 0 { block } else { bytes.len() % block };
+        let mut header: Vec<u32> = vec![chunks.len() as u32, block as u32, last as u32];
+        header.extend(compressed.iter().map(|c| c.len() as u32));
+        let mut out: Vec<u8> = header.iter().flat_map(|v| v.to_le_bytes()).collect();
+        out.extend(compressed.concat());
+        base64::engine::general_purpose::STANDARD.encode(out)
+    }
+
+    #[test]
+    fn values_cut_by_a_zlib_blocks_end_decode_whole() {
+        let points: Vec<f32> = vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let conn: Vec<i64> = vec![0, 1, 2, 3];
+        let p: Vec<u8> = points.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let c: Vec<u8> = conn.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let xml = format!(
+            r#"<VTKFile type="UnstructuredGrid" byte_order="LittleEndian" compressor="vtkZLibDataCompressor"><UnstructuredGrid><Piece NumberOfPoints="4" NumberOfCells="1">
+<Points><DataArray type="Float32" NumberOfComponents="3" format="binary">{}</DataArray></Points>
+<Cells><DataArray type="Int64" Name="connectivity" format="binary">{}</DataArray>
+<DataArray type="Int64" Name="offsets" format="ascii">4</DataArray><DataArray type="UInt8" Name="types" format="ascii">10</DataArray></Cells>
+</Piece></UnstructuredGrid></VTKFile>"#,
+            zlib_base64(&p, 7),
+            zlib_base64(&c, 5)
+        );
+        let raw = read(Path::new("t.vtu"), xml.as_bytes(), &FieldSelection::All).unwrap();
+        assert_eq!(raw.points, vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        assert_eq!(raw.connectivity, vec![0, 1, 2, 3]);
+        // The same bytes one short: the last value is cut, and the array is refused by name.
+        let short = xml.replace(&zlib_base64(&c, 5), &zlib_base64(&c[..31], 5));
+        let e = read(Path::new("t.vtu"), short.as_bytes(), &FieldSelection::All).unwrap_err().to_string();
+        assert!(e.contains("connectivity") && e.contains("not a whole number of"), "{e}");
+    }
+}
