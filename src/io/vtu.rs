@@ -261,7 +261,8 @@ impl File<'_> {
 
     /// `values`, each value converted as it is decoded.
     fn values_as<T>(&self, a: &ArrayDesc, expected: Option<usize>, convert: impl Fn(f64) -> T) -> Result<Vec<T>> {
-        let mut out = Vec::with_capacity(expected.unwrap_or(0));
+        // No capacity from `expected`: it is the file's word, and the data may hold far less.
+        let mut out = Vec::new();
         self.each_value(a, |v| out.push(convert(v)))?;
         if let Some(n) = expected {
             if out.len() != n {
@@ -411,7 +412,6 @@ fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &Field
         return Err(file.err(pts, format!("points need 3 components, the file gives {}", pts.components)));
     }
     // Straight into the soup's points, three values at a time.
-    raw.points.reserve(piece.points);
     let (mut xyz, mut k, mut count) = ([0.0; 3], 0, 0usize);
     file.each_value(pts, |v| {
         count += 1;
@@ -518,5 +518,9 @@ mod tests {
         let short = xml.replace(&zlib_base64(&c, 5), &zlib_base64(&c[..31], 5));
         let e = read(Path::new("t.vtu"), short.as_bytes(), &FieldSelection::All).unwrap_err().to_string();
         assert!(e.contains("connectivity") && e.contains("not a whole number of"), "{e}");
+        // A piece claiming far more points than its data holds is refused, with nothing reserved for them.
+        let claims = xml.replace("NumberOfPoints=\"4\"", "NumberOfPoints=\"999999999999999\"");
+        let e = read(Path::new("t.vtu"), claims.as_bytes(), &FieldSelection::All).unwrap_err().to_string();
+        assert!(e.contains("has 12 values, expected 2999999999999997"), "{e}");
     }
 }
