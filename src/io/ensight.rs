@@ -404,29 +404,18 @@ impl Reader<'_> {
     }
 
     fn ints(&mut self, n: usize) -> Result<Vec<i64>> {
-        let Some(little) = self.little else {
-            return (0..n).map(|_| self.int()).collect();
-        };
-        let end = n.checked_mul(4).and_then(|b| b.checked_add(self.pos)).filter(|&e| e <= self.data.len()).ok_or_else(|| self.error(format!("the file ends inside {n} integers")))?;
-        let bytes = &self.data[self.pos..end];
-        self.pos = end;
-        Ok(bytes.chunks_exact(4).map(|c| if little { i32::from_le_bytes(c.try_into().unwrap()) } else { i32::from_be_bytes(c.try_into().unwrap()) } as i64).collect())
+        let mut out = Vec::new();
+        self.each_int(n, |_, v| {
+            out.push(v);
+            Ok(())
+        })?;
+        Ok(out)
     }
 
     fn floats(&mut self, n: usize) -> Result<Vec<f64>> {
-        match self.little {
-            Some(little) => {
-                let bytes = self.data.get(self.pos..self.pos + n * 4).ok_or_else(|| self.error(format!("the file ends inside {n} values")))?;
-                self.pos += n * 4;
-                Ok(bytes.chunks_exact(4).map(|c| if little { f32::from_le_bytes(c.try_into().unwrap()) } else { f32::from_be_bytes(c.try_into().unwrap()) } as f64).collect())
-            }
-            None => (0..n)
-                .map(|_| {
-                    let t = self.ascii_token()?;
-                    t.parse::<f64>().map_err(|_| self.error(format!("'{t}' is not a number")))
-                })
-                .collect(),
-        }
+        let mut out = Vec::new();
+        self.each_float(n, |v| out.push(v))?;
+        Ok(out)
     }
 }
 

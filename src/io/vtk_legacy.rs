@@ -87,19 +87,19 @@ impl<'a> Reader<'a> {
     }
 
     fn indices(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<u64>> {
-        let values = self.numbers(n, ty, what)?;
-        values
-            .into_iter()
-            .map(|v| if v >= 0.0 && v.fract() == 0.0 { Ok(v as u64) } else { Err(self.c.error(format!("{what}: invalid index {v}"))) })
-            .collect()
+        self.indices_as(n, ty, what, |v| v)
     }
 
     /// Point indices for the connectivity: as `indices`, each stored as u32 (see `RawMesh`).
     fn point_indices(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<u32>> {
+        self.indices_as(n, ty, what, point_index)
+    }
+
+    fn indices_as<T>(&mut self, n: usize, ty: Scalar, what: &str, convert: impl Fn(u64) -> T) -> Result<Vec<T>> {
         let values = self.numbers(n, ty, what)?;
         values
             .into_iter()
-            .map(|v| if v >= 0.0 && v.fract() == 0.0 { Ok(point_index(v as u64)) } else { Err(self.c.error(format!("{what}: invalid index {v}"))) })
+            .map(|v| if v >= 0.0 && v.fract() == 0.0 { Ok(convert(v as u64)) } else { Err(self.c.error(format!("{what}: invalid index {v}"))) })
             .collect()
     }
 

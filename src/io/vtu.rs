@@ -488,7 +488,7 @@ mod tests {
                 z.finish().unwrap()
             })
             .collect();
-        let last = if bytes.len() % block == 0 { block } else { bytes.len() % block };
+        let last = if bytes.len().is_multiple_of(block) { block } else { bytes.len() % block };
         let mut header: Vec<u32> = vec![chunks.len() as u32, block as u32, last as u32];
         header.extend(compressed.iter().map(|c| c.len() as u32));
         let mut out: Vec<u8> = header.iter().flat_map(|v| v.to_le_bytes()).collect();
