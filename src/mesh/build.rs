@@ -206,7 +206,7 @@ fn split_polyhedron(raw: &RawMesh, i: usize, added: usize, report: &mut BuildRep
     if let Some(&v) = corners.iter().find(|&&v| v as usize >= n_points) {
         return Err(out_of_range(i, v, n_points));
     }
-    if let Some(cell) = polyhedron::recognise(&raw.points, &faces, &corners) {
+    if let Some(cell) = polyhedron::recognise(&raw.points, &faces) {
         let cell = polyhedron::oriented(cell, &raw.points);
         split_cell(cell.shape, cell.corners(), tets);
         return Ok(());

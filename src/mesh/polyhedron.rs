@@ -73,7 +73,9 @@ impl Standard {
 }
 
 /// `recognise` on a face stream, without allocating: the path every cell of an OpenFOAM mesh takes.
-pub fn recognise_stream(points: &[[f64; 3]], stream: &[u32]) -> Option<Standard> {
+/// `flat_fan(k)` says whether face `k`'s fan is flat (`fan_is_flat`), which the reader works out once
+/// a face, not once for each of its two cells.
+pub fn recognise_stream(points: &[[f64; 3]], stream: &[u32], flat_fan: impl Fn(usize) -> bool) -> Option<Standard> {
     let (&count, mut rest) = stream.split_first()?;
     if !(4..=6).contains(&count) {
         return None;
@@ -81,7 +83,7 @@ pub fn recognise_stream(points: &[[f64; 3]], stream: &[u32]) -> Option<Standard>
     let mut faces: [&[u32]; 6] = [&[]; 6];
     for face in faces.iter_mut().take(count as usize) {
         let (&n, tail) = rest.split_first()?;
-        if !(3..=4).contains(&n) || n as usize > tail.len() {
+        if n as usize > tail.len() {
             return None;
         }
         *face = &tail[..n as usize];
@@ -90,60 +92,83 @@ pub fn recognise_stream(points: &[[f64; 3]], stream: &[u32]) -> Option<Standard>
     if !rest.is_empty() {
         return None;
     }
-    let faces = &faces[..count as usize];
-    let mut corners = [0u32; 8];
-    let mut n = 0;
-    for &v in faces.iter().flat_map(|f| f.iter()) {
-        if !corners[..n].contains(&v) {
-            if n == 8 {
-                return None;
-            }
-            corners[n] = v;
-            n += 1;
-        }
-    }
-    recognise(points, faces, &corners[..n])
+    recognise_with(points, &faces[..count as usize], flat_fan)
 }
 
 /// The standard cell these faces make, with its corners in VTK order, if they make one. A quad whose
 /// cut through its smallest index is flat (three corners in a line: a hanging point) makes the cell a
 /// polyhedron, so it and its neighbour both triangulate that face by `triangles`'s rule.
-pub fn recognise(points: &[[f64; 3]], faces: &[&[u32]], corners: &[u32]) -> Option<Standard> {
-    let tris = faces.iter().filter(|f| f.len() == 3).count();
-    let quads = faces.iter().filter(|f| f.len() == 4).count();
-    if tris + quads != faces.len() || corners.iter().any(|&v| v as usize >= points.len()) {
+pub fn recognise(points: &[[f64; 3]], faces: &[&[u32]]) -> Option<Standard> {
+    recognise_with(points, faces, |k| fan_is_flat(points, faces[k]))
+}
+
+/// `recognise`, working on each corner's number among the cell's (at most 8) corners, so the
+/// topology is a few bit masks: every cell of a native mesh comes here.
+fn recognise_with(points: &[[f64; 3]], faces: &[&[u32]], flat_fan: impl Fn(usize) -> bool) -> Option<Standard> {
+    if !(4..=6).contains(&faces.len()) || faces.iter().any(|f| !(3..=4).contains(&f.len())) {
         return None;
     }
-    let (shape, base_len) = match (tris, quads, corners.len()) {
+    // The distinct corners in first-seen order, and each face as their numbers.
+    let (mut corners, mut n) = ([0u32; 8], 0);
+    let mut local = [[0u8; 4]; 6];
+    for (f, face) in faces.iter().enumerate() {
+        for (i, &v) in face.iter().enumerate() {
+            let k = match corners[..n].iter().position(|&c| c == v) {
+                Some(k) => k,
+                None if n < 8 => {
+                    corners[n] = v;
+                    n += 1;
+                    n - 1
+                }
+                None => return None,
+            };
+            local[f][i] = k as u8;
+        }
+    }
+    if corners[..n].iter().any(|&v| v as usize >= points.len()) {
+        return None;
+    }
+    let tris = faces.iter().filter(|f| f.len() == 3).count();
+    let (shape, base_len) = match (tris, faces.len() - tris, n) {
         (4, 0, 4) => (Shape::Tet, 3),
         (0, 6, 8) => (Shape::Hex, 4),
         (2, 3, 6) => (Shape::Wedge, 3),
         (4, 1, 5) => (Shape::Pyramid, 4),
         _ => return None,
     };
-    if faces.iter().filter(|f| f.len() == 4).any(|f| fan_is_flat(points, f)) {
+    if (0..faces.len()).any(|k| faces[k].len() == 4 && flat_fan(k)) {
         return None;
     }
-    let base: &[u32] = faces.iter().find(|f| f.len() == base_len)?;
-    let mut out = [0u32; 8];
-    out[..base_len].copy_from_slice(base);
+    let b = faces.iter().position(|f| f.len() == base_len)?;
+    let base = &local[b][..base_len];
+    let in_base = |c: u8| base.contains(&c);
+    // The corners' numbers in VTK order: the base, then the apex or each base corner's opposite.
+    let mut order = [u8::MAX; 8];
+    order[..base_len].copy_from_slice(base);
     match shape {
-        Shape::Tet | Shape::Pyramid => out[base_len] = *corners.iter().find(|c| !base.contains(c))?,
+        Shape::Tet | Shape::Pyramid => order[base_len] = (0..n as u8).find(|&c| !in_base(c))?,
         _ => {
             // Each base corner's opposite: the far end of its one edge that leaves the base.
-            for (k, &v) in base.iter().enumerate() {
-                let across = faces.iter().flat_map(|f| (0..f.len()).flat_map(move |i| [(f[i], f[(i + 1) % f.len()]), (f[(i + 1) % f.len()], f[i])])).find(|&(a, b)| a == v && !base.contains(&b))?;
-                out[base_len + k] = across.1;
+            for (f, face) in faces.iter().enumerate() {
+                let (m, face) = (face.len(), &local[f]);
+                for i in 0..m {
+                    let Some(k) = base.iter().position(|&c| c == face[i]) else { continue };
+                    if order[base_len + k] == u8::MAX {
+                        order[base_len + k] = [face[(i + 1) % m], face[(i + m - 1) % m]].into_iter().find(|&c| !in_base(c)).unwrap_or(u8::MAX);
+                    }
+                }
             }
         }
     }
-    let out = &out[..shape.corners()];
-    let distinct = corners.len() == out.len() && out.iter().all(|v| corners.contains(v));
-    if !distinct {
+    let order = &order[..shape.corners()];
+    let covered = order.iter().filter(|&&c| c != u8::MAX).fold(0u32, |mask, &c| mask | 1 << c);
+    if order.len() != n || covered.count_ones() as usize != n {
         return None;
     }
     let mut c = [0u32; 8];
-    c[..out.len()].copy_from_slice(out);
+    for (k, &l) in order.iter().enumerate() {
+        c[k] = corners[l as usize];
+    }
     Some(Standard { shape, corners: c })
 }
 
@@ -212,7 +237,7 @@ pub fn triangles(points: &[[f64; 3]], faces: &[&[u32]]) -> Vec<[u32; 3]> {
 }
 
 /// Whether a face's fan from its smallest index has a flat triangle.
-fn fan_is_flat(points: &[[f64; 3]], f: &[u32]) -> bool {
+pub fn fan_is_flat(points: &[[f64; 3]], f: &[u32]) -> bool {
     let n = f.len();
     let k = (0..n).min_by_key(|&i| f[i]).expect("a face has points");
     (1..n - 1).any(|i| flat(points, [f[k], f[(k + i) % n], f[(k + i + 1) % n]]))
@@ -374,7 +399,7 @@ mod tests {
         let (mut points, faces) = l_prism();
         let faces: Vec<&[u32]> = faces.iter().map(|f| f.as_slice()).collect();
         let corners = corners(&faces);
-        assert!(recognise(&points, &faces, &corners).is_none());
+        assert!(recognise(&points, &faces).is_none());
         let mut tets = Vec::new();
         let cut = split(&points, &faces, &corners, points.len() as u32, &mut tets);
         if let Cut::AroundPoint(p) = cut {
@@ -399,13 +424,99 @@ mod tests {
         assert!((volume(&points, &tets) - 3.0).abs() < 1e-12);
     }
 
+    /// Each standard cell as points and outward faces.
+    fn standard_cells() -> Vec<(Shape, Vec<[f64; 3]>, Vec<Vec<u32>>, f64)> {
+        let cube: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64]).collect();
+        vec![
+            (Shape::Tet, vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], vec![vec![0, 2, 1], vec![0, 1, 3], vec![1, 2, 3], vec![0, 3, 2]], 1.0 / 6.0),
+            (Shape::Hex, cube, vec![vec![0, 2, 3, 1], vec![4, 5, 7, 6], vec![0, 1, 5, 4], vec![2, 6, 7, 3], vec![0, 4, 6, 2], vec![1, 3, 7, 5]], 1.0),
+            (
+                Shape::Wedge,
+                vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0]],
+                vec![vec![0, 2, 1], vec![3, 4, 5], vec![0, 1, 4, 3], vec![1, 2, 5, 4], vec![2, 0, 3, 5]],
+                0.5,
+            ),
+            (
+                Shape::Pyramid,
+                vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.5, 0.5, 1.0]],
+                vec![vec![0, 3, 2, 1], vec![0, 1, 4], vec![1, 2, 4], vec![2, 3, 4], vec![3, 0, 4]],
+                1.0 / 3.0,
+            ),
+        ]
+    }
+
+    #[test]
+    fn standard_cells_are_recognised_whatever_their_faces_order_rotation_orientation_and_numbers() {
+        let mut state = 12345u64;
+        let mut next = |n: usize| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as usize % n
+        };
+        for (shape, points, faces, cell_volume) in standard_cells() {
+            for trial in 0..200 {
+                // Global numbers: the corners shuffled among 20 points, the rest far away.
+                let mut numbers: Vec<u32> = (0..20).collect();
+                for i in (1..numbers.len()).rev() {
+                    numbers.swap(i, next(i + 1));
+                }
+                let mut global = vec![[9.0, 9.0, 9.0]; 20];
+                for (k, p) in points.iter().enumerate() {
+                    global[numbers[k] as usize] = *p;
+                }
+                let mut shuffled: Vec<Vec<u32>> = faces
+                    .iter()
+                    .map(|f| {
+                        let r = next(f.len());
+                        let mut g: Vec<u32> = (0..f.len()).map(|i| numbers[f[(i + r) % f.len()] as usize]).collect();
+                        if trial % 2 == 1 {
+                            g.reverse();
+                        }
+                        g
+                    })
+                    .collect();
+                for i in (1..shuffled.len()).rev() {
+                    shuffled.swap(i, next(i + 1));
+                }
+                let faces: Vec<&[u32]> = shuffled.iter().map(|f| f.as_slice()).collect();
+                let mut stream = vec![faces.len() as u32];
+                for f in &faces {
+                    stream.push(f.len() as u32);
+                    stream.extend_from_slice(f);
+                }
+                let cell = recognise(&global, &faces).unwrap_or_else(|| panic!("{shape:?}, trial {trial}: not recognised"));
+                assert_eq!(recognise_stream(&global, &stream, |k| fan_is_flat(&global, faces[k])), Some(cell));
+                assert_eq!(cell.shape, shape);
+                let cell = oriented(cell, &global);
+                let mut tets = Vec::new();
+                crate::mesh::split::split_cell(cell.shape, cell.corners(), &mut tets);
+                assert!(tets.iter().all(|&t| six_volume(&global, t) > 0.0), "{shape:?}, trial {trial}");
+                assert!((volume(&global, &tets) - cell_volume).abs() < 1e-12, "{shape:?}, trial {trial}");
+            }
+        }
+    }
+
+    #[test]
+    fn faces_that_do_not_close_a_standard_cell_are_not_recognised() {
+        let (_, points, faces, _) = standard_cells().swap_remove(1);
+        let mut repeated = faces.clone();
+        repeated[0] = vec![0, 2, 2, 1];
+        let mut ninth = faces.clone();
+        ninth[1] = vec![4, 5, 7, 8];
+        let mut points9 = points.clone();
+        points9.push([0.5, 0.5, 2.0]);
+        for (what, faces) in [("repeated", repeated), ("ninth corner", ninth)] {
+            let faces: Vec<&[u32]> = faces.iter().map(|f| f.as_slice()).collect();
+            assert_eq!(recognise(&points9, &faces), None, "{what}");
+        }
+    }
+
     #[test]
     fn a_hexahedron_given_as_faces_is_recognised_and_oriented() {
         let points: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64]).collect();
         // Outward faces of the unit cube, corners numbered by bits (x, y, z).
         let faces: Vec<Vec<u32>> = vec![vec![0, 2, 3, 1], vec![4, 5, 7, 6], vec![0, 1, 5, 4], vec![2, 6, 7, 3], vec![0, 4, 6, 2], vec![1, 3, 7, 5]];
         let faces: Vec<&[u32]> = faces.iter().map(|f| f.as_slice()).collect();
-        let cell = recognise(&points, &faces, &corners(&faces)).expect("a hex");
+        let cell = recognise(&points, &faces).expect("a hex");
         assert_eq!(cell.shape, Shape::Hex);
         let cell = oriented(cell, &points);
         let mut tets = Vec::new();

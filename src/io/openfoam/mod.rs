@@ -437,7 +437,20 @@ pub fn parse(data: &[u8]) -> Result<RawMesh> {
 struct Assembled {
     raw: RawMesh,
     /// Each part's points' numbers in `raw.points`.
-    point_at: Vec<Vec<u32>>,
+    point_at: Vec<PointNumbers>,
+}
+
+/// A part's points' numbers in the soup: none kept for a single part, whose points keep theirs.
+struct PointNumbers(Vec<u32>);
+
+impl PointNumbers {
+    fn of(&self, v: u32) -> u32 {
+        if self.0.is_empty() {
+            v
+        } else {
+            self.0[v as usize]
+        }
+    }
 }
 
 /// The parts' cells as one soup. Their points move into it (a single part's without a copy).
@@ -452,7 +465,7 @@ fn assemble(meshes: &mut [PolyMesh]) -> Result<Assembled> {
         let points = std::mem::take(&mut m.points);
         total += points.len();
         if parts == 1 {
-            point_at.push((0..points.len() as u32).collect());
+            point_at.push(PointNumbers(Vec::new()));
             raw.points = points;
             continue;
         }
@@ -468,7 +481,7 @@ fn assemble(meshes: &mut [PolyMesh]) -> Result<Assembled> {
             }
             at.push(slot);
         }
-        point_at.push(at);
+        point_at.push(PointNumbers(at));
     }
     raw.welded_points = total - raw.points.len();
     for (m, at) in meshes.iter_mut().zip(&point_at) {
@@ -481,27 +494,33 @@ fn assemble(meshes: &mut [PolyMesh]) -> Result<Assembled> {
 }
 
 /// One part's cells into the soup.
-fn assemble_cells(m: &PolyMesh, at: &[u32], offsets: &[usize], faces: &[u32], raw: &mut RawMesh) {
+fn assemble_cells(m: &PolyMesh, at: &PointNumbers, offsets: &[usize], faces: &[u32], raw: &mut RawMesh) {
     use rayon::prelude::*;
     // Cells are recognised in parallel, a block at a time (bounded extra memory), and appended in order.
     const BLOCK: usize = 1 << 16;
+    let flat = flat_quads(m, at, &raw.points);
+    let is_flat = |face: u32| flat[face as usize / 64] >> (face % 64) & 1 != 0;
     for start in (0..m.cells).step_by(BLOCK) {
         let cells: Vec<Cell> = (start..(start + BLOCK).min(m.cells))
             .into_par_iter()
             .map_init(Vec::new, |stream, c| {
                 stream.clear();
                 stream.push((offsets[c + 1] - offsets[c]) as u32);
-                for &entry in &faces[offsets[c]..offsets[c + 1]] {
+                let cell_faces = &faces[offsets[c]..offsets[c + 1]];
+                for &entry in cell_faces {
                     let (face, owned) = (m.face((entry & !OWNED) as usize), entry & OWNED != 0);
                     stream.push(face.len() as u32);
-                    let global = |v: &u32| at[*v as usize];
+                    let global = |v: &u32| at.of(*v);
                     if owned {
                         stream.extend(face.iter().map(global));
                     } else {
                         stream.extend(face.iter().rev().map(global));
                     }
                 }
-                cell(&raw.points, stream)
+                match polyhedron::recognise_stream(&raw.points, stream, |k| is_flat(cell_faces[k] & !OWNED)) {
+                    Some(c) => Cell::Standard(polyhedron::oriented(c, &raw.points)),
+                    None => Cell::Polyhedron(stream.to_vec()),
+                }
             })
             .collect();
         for c in cells {
@@ -520,11 +539,24 @@ enum Cell {
     Polyhedron(Vec<u32>),
 }
 
-fn cell(points: &[[f64; 3]], stream: &[u32]) -> Cell {
-    match polyhedron::recognise_stream(points, stream) {
-        Some(c) => Cell::Standard(polyhedron::oriented(c, points)),
-        None => Cell::Polyhedron(stream.to_vec()),
-    }
+/// One bit a face: whether it is a quad whose fan is flat (`polyhedron::fan_is_flat`, in the global
+/// numbering both its cells see), worked out once a face rather than once for each of its cells.
+fn flat_quads(m: &PolyMesh, at: &PointNumbers, points: &[[f64; 3]]) -> Vec<u64> {
+    use rayon::prelude::*;
+    let faces = m.face_offsets.len() - 1;
+    (0..faces.div_ceil(64))
+        .into_par_iter()
+        .map(|word| {
+            let mut bits = 0u64;
+            for f in word * 64..(word * 64 + 64).min(faces) {
+                let face = m.face(f);
+                if face.len() == 4 && polyhedron::fan_is_flat(points, &[0, 1, 2, 3].map(|k| at.of(face[k]))) {
+                    bits |= 1 << (f % 64);
+                }
+            }
+            bits
+        })
+        .collect()
 }
 
 /// The field files of a time step: (name, components) and each part's file.
@@ -625,12 +657,12 @@ impl Assembled {
         let n = self.raw.points.len();
         let (mut sum, mut weight) = (vec![0.0; n * width], vec![0.0; n]);
         let point = |i: u32| glam::DVec3::from_array(self.raw.points[i as usize]);
-        let mut cell = 0;
+        let (mut cell, mut buffer) = (0, Vec::new());
         for values in parts {
             for v in values.cells.chunks_exact(width) {
-                let corners = self.corners(cell);
+                let corners = self.corners(cell, &mut buffer);
                 let centre = corners.iter().map(|&c| point(c)).sum::<glam::DVec3>() / corners.len() as f64;
-                for &c in &corners {
+                for &c in corners {
                     let w = 1.0 / (point(c) - centre).length().max(f64::MIN_POSITIVE);
                     weight[c as usize] += w;
                     for k in 0..width {
@@ -646,7 +678,7 @@ impl Assembled {
                 let patch = m.patches.iter().find(|p| &p.name == name).expect("read from this part's patches");
                 for (f, v) in (patch.start..patch.start + patch.count).zip(face_values.chunks_exact(width)) {
                     for &p in m.face(f) {
-                        let g = at[p as usize] as usize;
+                        let g = at.of(p) as usize;
                         bcount[g] += 1;
                         for k in 0..width {
                             bsum[g * width + k] += v[k];
@@ -668,12 +700,13 @@ impl Assembled {
         sum
     }
 
-    fn corners(&self, cell: usize) -> Vec<u32> {
+    /// A cell's corners: its nodes, or a polyhedron's distinct corners (put in `buffer`).
+    fn corners<'a>(&'a self, cell: usize, buffer: &'a mut Vec<u32>) -> &'a [u32] {
         let nodes = self.raw.cell(cell);
-        if self.raw.cell_types[cell] == POLYHEDRON {
-            polyhedron::faces(nodes).map(|f| polyhedron::corners(&f)).unwrap_or_default()
-        } else {
-            nodes.to_vec()
+        if self.raw.cell_types[cell] != POLYHEDRON {
+            return nodes;
         }
+        *buffer = polyhedron::faces(nodes).map(|f| polyhedron::corners(&f)).unwrap_or_default();
+        buffer
     }
 }
