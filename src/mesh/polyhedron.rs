@@ -424,8 +424,10 @@ mod tests {
         assert!((volume(&points, &tets) - 3.0).abs() < 1e-12);
     }
 
-    /// Each standard cell as points and outward faces.
-    fn standard_cells() -> Vec<(Shape, Vec<[f64; 3]>, Vec<Vec<u32>>, f64)> {
+    /// A standard cell: its shape, points, outward faces and volume.
+    type StandardCell = (Shape, Vec<[f64; 3]>, Vec<Vec<u32>>, f64);
+
+    fn standard_cells() -> Vec<StandardCell> {
         let cube: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64]).collect();
         vec![
             (Shape::Tet, vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], vec![vec![0, 2, 1], vec![0, 1, 3], vec![1, 2, 3], vec![0, 3, 2]], 1.0 / 6.0),

@@ -193,6 +193,25 @@ impl MeshFile {
         };
         Ok((self.path, bytes))
     }
+
+    /// The file's list of labels, its bytes freed once parsed.
+    fn labels(self) -> Result<(PathBuf, Vec<u32>)> {
+        let (path, bytes) = self.load()?;
+        let labels = labels(&path, &bytes)?;
+        Ok((path, labels))
+    }
+}
+
+/// The points file's (x y z) list, its bytes freed once parsed.
+fn parse_points(file: MeshFile) -> Result<(PathBuf, Vec<[f64; 3]>)> {
+    let (path, bytes) = file.load()?;
+    let points = Parser::new(&path, &bytes)?.list(Element::Scalars(3))?;
+    drop(bytes);
+    if points.width != 3 || points.offsets.is_some() {
+        return Err(Error::format(&path, None, "points are not a list of (x y z)"));
+    }
+    let points = points.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    Ok((path, points))
 }
 
 impl MeshFiles {
@@ -214,13 +233,11 @@ impl PolyMesh {
     /// The mesh from its files, each file's bytes freed once parsed.
     fn parse(files: MeshFiles) -> Result<PolyMesh> {
         let MeshFiles { points, faces, owner, neighbour, boundary } = files;
-        let (pp, pd) = points.load()?;
-        let points = Parser::new(&pp, &pd)?.list(Element::Scalars(3))?;
-        drop(pd);
-        if points.width != 3 || points.offsets.is_some() {
-            return Err(Error::format(&pp, None, "points are not a list of (x y z)"));
-        }
-        let points: Vec<[f64; 3]> = points.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        // The points beside the owners and neighbours (each parse is one thread's work), then the
+        // faces, the largest file, alone: so the peak holds no more than the faces' bytes and labels
+        // with the rest.
+        let (points, cells) = rayon::join(|| parse_points(points), || Ok::<_, Error>((owner.labels()?, neighbour.labels()?)));
+        let ((pp, points), ((op, owner), (_, neighbour))) = (points?, cells?);
         let (fp, fd) = faces.load()?;
         let mut parser = Parser::new(&fp, &fd)?;
         let not_a_label = u32::MAX;
@@ -250,12 +267,6 @@ impl PolyMesh {
             let shown = if bad == not_a_label { "not a whole number from 0 to 4294967294".to_string() } else { bad.to_string() };
             return Err(Error::format(&fp, None, format!("point label {shown} is out of range (the mesh has {} points)", points.len())));
         }
-        let (op, od) = owner.load()?;
-        let owner = labels(&op, &od)?;
-        drop(od);
-        let (np, nd) = neighbour.load()?;
-        let neighbour = labels(&np, &nd)?;
-        drop(nd);
         let n_faces = offsets.len() - 1;
         if n_faces >= OWNED as usize {
             return Err(Error::format(&fp, None, format!("{n_faces} faces is more than tetvr's limit of {}", OWNED - 1)));
