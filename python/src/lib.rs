@@ -228,7 +228,7 @@ impl Mesh {
         let mut raw = RawMesh {
             points: flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
             cell_types: types.to_vec(),
-            cell_offsets: offsets.iter().map(|&o| o as usize).collect(),
+            cell_offsets: offsets.iter().map(|&o| tetvr::mesh::raw_mesh::offset(o as usize)).collect(),
             connectivity: connectivity.iter().map(|&v| point_index(v as u64)).collect(),
             ..Default::default()
         };

@@ -4,7 +4,7 @@
 use super::cursor::{clip, Cursor};
 use super::scalar::Scalar;
 use crate::error::Result;
-use crate::mesh::raw_mesh::{point_index, Association, FieldSelection, RawMesh};
+use crate::mesh::raw_mesh::{offset, point_index, Association, FieldSelection, RawMesh};
 use std::path::Path;
 
 /// Dataset-level FIELD arrays up to this many values are kept as metadata (time values, globals).
@@ -129,7 +129,7 @@ pub fn read(path: &Path, data: &[u8], selection: &FieldSelection) -> Result<RawM
     }
     let mut r = Reader { c, binary };
     let mut raw = RawMesh::default();
-    let mut cells: Option<(Vec<usize>, Vec<u32>)> = None;
+    let mut cells: Option<(Vec<u32>, Vec<u32>)> = None;
     let mut association: Option<(Association, usize)> = None;
     while let Some(keyword) = r.c.try_token() {
         match keyword.to_ascii_uppercase().as_str() {
@@ -265,7 +265,7 @@ fn read_field(
     }
 }
 
-fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u32>)> {
+fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<u32>, Vec<u32>)> {
     let a = r.count("the cell count")?;
     let b = r.count("the cell list size")?;
     if version >= 5.0 {
@@ -276,11 +276,10 @@ fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u32>)> {
         r.c.expect("CONNECTIVITY")?;
         let ty = r.scalar_type()?;
         let connectivity = r.point_indices(b, ty, "CONNECTIVITY")?;
-        let offsets: Vec<usize> = offsets.into_iter().map(|o| o as usize).collect();
-        if offsets.first() != Some(&0) || offsets.windows(2).any(|w| w[0] > w[1]) || offsets.last() != Some(&b) {
+        if offsets.first() != Some(&0) || offsets.windows(2).any(|w| w[0] > w[1]) || offsets.last().map(|&o| o as usize) != Some(b) {
             return Err(r.c.error("OFFSETS must start at 0, never decrease and end at the CONNECTIVITY size"));
         }
-        return Ok((offsets, connectivity));
+        return Ok((offsets.into_iter().map(|o| offset(o as usize)).collect(), connectivity));
     }
     // CELLS <cells> <size>: each cell is its node count followed by its nodes.
     let list = r.point_indices(b, if r.binary { Scalar::I32 } else { Scalar::F64 }, "CELLS")?;
@@ -293,7 +292,7 @@ fn read_cells(r: &mut Reader, version: f64) -> Result<(Vec<usize>, Vec<u32>)> {
         let n = *list.get(i).ok_or_else(|| r.c.error(format!("CELLS: the list ends at cell {cell} of {a}")))? as usize;
         let nodes = list.get(i + 1..i + 1 + n).ok_or_else(|| r.c.error(format!("CELLS: cell {cell} runs past the list size {b}")))?;
         connectivity.extend_from_slice(nodes);
-        offsets.push(connectivity.len());
+        offsets.push(offset(connectivity.len()));
         i += 1 + n;
     }
     if i != b {

@@ -444,7 +444,7 @@ fn append_piece(file: &File, piece: &Piece, raw: &mut RawMesh, selection: &Field
         }
         prev = o;
         raw.cell_types.push(u8::try_from(t as i64).map_err(|_| file.err(types_desc, format!("cell {i}: type {t} is not a VTK cell type")))?);
-        raw.cell_offsets.push(base + o);
+        raw.cell_offsets.push(crate::mesh::raw_mesh::offset(base + o));
     }
     if raw.connectivity.is_empty() && first_point == 0 {
         raw.connectivity = conn;

@@ -18,6 +18,14 @@ pub fn build(raw: RawMesh) -> Result<TetMesh> {
 /// `build` added to split a prism), so arrays of the file's points can follow the mesh's.
 pub fn build_with_origins(raw: RawMesh) -> Result<(TetMesh, Vec<usize>)> {
     check_points(&raw.points)?;
+    // The offsets stop at u32::MAX past that many node references (`raw_mesh::offset`).
+    if raw.cell_offsets.last() == Some(&u32::MAX) {
+        return Err(Error::mesh(format!(
+            "{} cell node references is more than tetvr's limit of {} on one machine: write the mesh in pieces (a .pvtu) and render it under mpiexec",
+            raw.connectivity.len(),
+            u32::MAX - 1
+        )));
+    }
     let mut report = BuildReport {
         points_in_file: raw.points.len(),
         cells_in_file: raw.cell_count(),
@@ -310,6 +318,18 @@ mod tests {
             p.push([x as f64, y as f64, z as f64]);
         }
         p
+    }
+
+    #[test]
+    fn offsets_stop_at_u32_max_and_such_a_mesh_is_refused_by_name() {
+        use crate::mesh::raw_mesh::offset;
+        assert_eq!((offset(7), offset(u32::MAX as usize - 1), offset(u32::MAX as usize), offset(usize::MAX)), (7, u32::MAX - 1, u32::MAX, u32::MAX));
+        // What a reader leaves past the limit (without its 16 GB of connectivity): the last offset stopped.
+        let mut raw = RawMesh { points: cube_points(), ..Default::default() };
+        raw.push_cell(VTK_TETRA, 0..4);
+        *raw.cell_offsets.last_mut().unwrap() = u32::MAX;
+        let message = build(raw).unwrap_err().to_string();
+        assert!(message.contains("more than tetvr's limit of 4294967294") && message.contains("pieces"), "{message}");
     }
 
     #[test]

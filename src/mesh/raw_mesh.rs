@@ -73,7 +73,9 @@ pub struct RawMesh {
     pub points: Vec<[f64; 3]>,
     pub cell_types: Vec<u8>,
     /// `cell_offsets[i]..cell_offsets[i + 1]` indexes `connectivity` for cell `i`; length is cells + 1.
-    pub cell_offsets: Vec<usize>,
+    /// u32, 4 bytes a cell: past `u32::MAX` node references (some 500M hexahedra, more than one machine
+    /// holds) the offsets stop there ([`offset`]) and `build` refuses the mesh by name.
+    pub cell_offsets: Vec<u32>,
     /// Point indices (and a polyhedron's face counts) as u32, tetvr's limit on points: half the memory
     /// of the u64 a file may hold. An index that does not fit (negative, or past u32) is stored as
     /// [`OUT_OF_RANGE`], which `build` refuses by name.
@@ -92,6 +94,11 @@ pub struct RawMesh {
     pub exact: Vec<(String, Association, Vec<f64>)>,
 }
 
+/// A connectivity length as a cell offset, stopping at `u32::MAX` (see `RawMesh::cell_offsets`).
+pub fn offset(len: usize) -> u32 {
+    u32::try_from(len).unwrap_or(u32::MAX)
+}
+
 impl RawMesh {
     pub fn cell_count(&self) -> usize {
         self.cell_types.len()
@@ -104,11 +111,11 @@ impl RawMesh {
         }
         self.cell_types.push(vtk_type);
         self.connectivity.extend(nodes.into_iter().map(|v| v.try_into().unwrap_or(OUT_OF_RANGE)));
-        self.cell_offsets.push(self.connectivity.len());
+        self.cell_offsets.push(offset(self.connectivity.len()));
     }
 
     pub fn cell(&self, i: usize) -> &[u32] {
-        &self.connectivity[self.cell_offsets[i]..self.cell_offsets[i + 1]]
+        &self.connectivity[self.cell_offsets[i] as usize..self.cell_offsets[i + 1] as usize]
     }
 
     /// Record a field the file holds and decode it only if `selection` wants it.
