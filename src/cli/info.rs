@@ -5,7 +5,9 @@ use tetvr::{Association, FaceAdjacency, FieldSelection};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Mesh file (.vtu, .pvtu, .pvtk, .pvd, .vtk, .msh, .node/.ele). Without one, the built-in default scene.
+    /// Mesh file: .vtu .pvtu .pvtk .pvd .vtk .msh .node/.ele, Exodus (.e .exo .ex2 ...), an OpenFOAM
+    /// case (its directory or .foam file), .cgns or an EnSight .case. Without one, the built-in
+    /// default scene.
     file: Option<std::path::PathBuf>,
     #[command(flatten)]
     steps: super::StepArgs,
