@@ -316,9 +316,10 @@ impl PolyMesh {
     }
 
     /// Each cell's faces, in face order: `faces[offsets[c]..offsets[c + 1]]`, each a face number with
-    /// `OWNED` set where the cell owns it (one u32 an entry: these are a load's largest array).
-    fn cell_faces(&self) -> (Vec<usize>, Vec<u32>) {
-        let mut count = vec![0usize; self.cells + 1];
+    /// `OWNED` set where the cell owns it (one u32 an entry: these are a load's largest array). The
+    /// offsets fit u32 too: there are fewer than `OWNED` faces, each in at most two cells.
+    fn cell_faces(&self) -> (Vec<u32>, Vec<u32>) {
+        let mut count = vec![0u32; self.cells + 1];
         for &c in self.owner.iter().chain(&self.neighbour) {
             count[c as usize + 1] += 1;
         }
@@ -326,13 +327,13 @@ impl PolyMesh {
             count[i + 1] += count[i];
         }
         let mut at = count.clone();
-        let mut out = vec![0u32; count[self.cells]];
+        let mut out = vec![0u32; count[self.cells] as usize];
         for (f, &c) in self.owner.iter().enumerate() {
-            out[at[c as usize]] = f as u32 | OWNED;
+            out[at[c as usize] as usize] = f as u32 | OWNED;
             at[c as usize] += 1;
         }
         for (f, &c) in self.neighbour.iter().enumerate() {
-            out[at[c as usize]] = f as u32;
+            out[at[c as usize] as usize] = f as u32;
             at[c as usize] += 1;
         }
         (count, out)
@@ -505,7 +506,7 @@ fn assemble(meshes: &mut [PolyMesh]) -> Result<Assembled> {
 }
 
 /// One part's cells into the soup.
-fn assemble_cells(m: &PolyMesh, at: &PointNumbers, offsets: &[usize], faces: &[u32], raw: &mut RawMesh) {
+fn assemble_cells(m: &PolyMesh, at: &PointNumbers, offsets: &[u32], faces: &[u32], raw: &mut RawMesh) {
     use rayon::prelude::*;
     // Cells are recognised in parallel, a block at a time (bounded extra memory), and appended in order.
     const BLOCK: usize = 1 << 16;
@@ -516,8 +517,8 @@ fn assemble_cells(m: &PolyMesh, at: &PointNumbers, offsets: &[usize], faces: &[u
             .into_par_iter()
             .map_init(Vec::new, |stream, c| {
                 stream.clear();
-                stream.push((offsets[c + 1] - offsets[c]) as u32);
-                let cell_faces = &faces[offsets[c]..offsets[c + 1]];
+                stream.push(offsets[c + 1] - offsets[c]);
+                let cell_faces = &faces[offsets[c] as usize..offsets[c + 1] as usize];
                 for &entry in cell_faces {
                     let (face, owned) = (m.face((entry & !OWNED) as usize), entry & OWNED != 0);
                     stream.push(face.len() as u32);
