@@ -134,7 +134,21 @@ pub fn load(path: &Path, fields: &FieldSelection) -> Result<TetMesh> {
 /// `load`, with the time step of a series and the format's options.
 pub fn load_step(path: &Path, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<TetMesh> {
     let raw = read_step(path, fields, options)?;
+    release_freed_memory();
     build_checked(path, raw, fields)
+}
+
+/// Hands the reader's freed temporaries back to the system before the build allocates the mesh.
+/// glibc keeps freed blocks under its (self-raising) mmap threshold in its heaps, where they count
+/// in the process's memory: without this an OpenFOAM case's second load in one process (a time
+/// step, a Python loop) peaked 5% higher than its first, and an Exodus netCDF-4 file's first load
+/// (HDF5's freed buffers) 2% higher.
+fn release_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free memory to the system; it touches no live allocation.
+    unsafe {
+        libc::malloc_trim(0);
+    }
 }
 
 /// A file's time steps, in order: a `.pvd` collection's (with each step's files), an OpenFOAM case's

@@ -210,8 +210,37 @@ fn parse_points(file: MeshFile) -> Result<(PathBuf, Vec<[f64; 3]>)> {
     if points.width != 3 || points.offsets.is_some() {
         return Err(Error::format(&path, None, "points are not a list of (x y z)"));
     }
-    let points = points.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    // The (x y z) triples in place, without a second copy of the largest array but one.
+    let mut values = points.values;
+    values.shrink_to_fit();
+    let points = bytemuck::allocation::try_cast_vec(values).unwrap_or_else(|(_, values)| values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect());
     Ok((path, points))
+}
+
+/// The faces file: each face's offset into its point labels, and the labels (u32::MAX where a label
+/// is not a whole number in u32's range, so the range check names it); its bytes freed once parsed.
+fn parse_faces(file: MeshFile) -> Result<(PathBuf, Vec<u32>, Vec<u32>)> {
+    let (path, bytes) = file.load()?;
+    let mut parser = Parser::new(&path, &bytes)?;
+    if parser.header.class == "faceCompactList" {
+        let offsets = parser.labels()?;
+        let values = parser.labels()?;
+        let ok = offsets.first() == Some(&0) && offsets.last().map(|&o| o as usize) == Some(values.len()) && offsets.windows(2).all(|w| w[0] <= w[1]);
+        if !ok && !offsets.is_empty() {
+            return Err(Error::format(&path, None, "the faceCompactList offsets do not start at 0, rise and end at the label count"));
+        }
+        return Ok((path, if offsets.is_empty() { vec![0] } else { offsets }, values));
+    }
+    let f = parser.list(Element::Label)?;
+    drop(parser);
+    drop(bytes);
+    let offsets = f.offsets.unwrap_or_else(|| vec![0]);
+    if f.values.len() > foam_file::MAX_LABEL as usize {
+        return Err(Error::format(&path, None, format!("{} face points is more than tetvr's limit of {}", f.values.len(), foam_file::MAX_LABEL)));
+    }
+    let not_a_label = u32::MAX;
+    let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v < not_a_label as f64 { v as u32 } else { not_a_label }).collect();
+    Ok((path, offsets.into_iter().map(|o| o as u32).collect(), point_labels))
 }
 
 impl MeshFiles {
@@ -233,33 +262,14 @@ impl PolyMesh {
     /// The mesh from its files, each file's bytes freed once parsed.
     fn parse(files: MeshFiles) -> Result<PolyMesh> {
         let MeshFiles { points, faces, owner, neighbour, boundary } = files;
-        // The points beside the owners and neighbours (each parse is one thread's work), then the
-        // faces, the largest file, alone: so the peak holds no more than the faces' bytes and labels
-        // with the rest.
+        // The faces, the largest file, alone first; then the points beside the owners and
+        // neighbours (each parse is one thread's work). So the peak holds the faces' bytes and
+        // labels, or the faces' labels with the other files being parsed, never both. (The faces
+        // beside the owners peak 4% higher, for 3% of the time.)
+        let (fp, offsets, face_points) = parse_faces(faces)?;
         let (points, cells) = rayon::join(|| parse_points(points), || Ok::<_, Error>((owner.labels()?, neighbour.labels()?)));
         let ((pp, points), ((op, owner), (_, neighbour))) = (points?, cells?);
-        let (fp, fd) = faces.load()?;
-        let mut parser = Parser::new(&fp, &fd)?;
         let not_a_label = u32::MAX;
-        let (offsets, face_points): (Vec<u32>, Vec<u32>) = if parser.header.class == "faceCompactList" {
-            let offsets = parser.labels()?;
-            let values = parser.labels()?;
-            let ok = offsets.first() == Some(&0) && offsets.last().map(|&o| o as usize) == Some(values.len()) && offsets.windows(2).all(|w| w[0] <= w[1]);
-            if !ok && !offsets.is_empty() {
-                return Err(Error::format(&fp, None, "the faceCompactList offsets do not start at 0, rise and end at the label count"));
-            }
-            (if offsets.is_empty() { vec![0] } else { offsets }, values)
-        } else {
-            let f = parser.list(Element::Label)?;
-            let offsets = f.offsets.unwrap_or_else(|| vec![0]);
-            if f.values.len() > foam_file::MAX_LABEL as usize {
-                return Err(Error::format(&fp, None, format!("{} face points is more than tetvr's limit of {}", f.values.len(), foam_file::MAX_LABEL)));
-            }
-            let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v < not_a_label as f64 { v as u32 } else { not_a_label }).collect();
-            (offsets.into_iter().map(|o| o as u32).collect(), point_labels)
-        };
-        drop(parser);
-        drop(fd);
         if let Some(k) = offsets.windows(2).position(|w| w[1] - w[0] < 3) {
             return Err(Error::format(&fp, None, format!("face {k} has {} points; a face needs 3 or more", offsets[k + 1] - offsets[k])));
         }
@@ -319,24 +329,27 @@ impl PolyMesh {
     /// `OWNED` set where the cell owns it (one u32 an entry: these are a load's largest array). The
     /// offsets fit u32 too: there are fewer than `OWNED` faces, each in at most two cells.
     fn cell_faces(&self) -> (Vec<u32>, Vec<u32>) {
-        let mut count = vec![0u32; self.cells + 1];
+        // Each cell's end offset, then the entries placed back to front (the neighbours' last face
+        // first, then the owners'), each cell's offset counting down to its start: the faces come
+        // out in face order with a single array of offsets.
+        let mut at = vec![0u32; self.cells + 1];
         for &c in self.owner.iter().chain(&self.neighbour) {
-            count[c as usize + 1] += 1;
-        }
-        for i in 0..self.cells {
-            count[i + 1] += count[i];
-        }
-        let mut at = count.clone();
-        let mut out = vec![0u32; count[self.cells] as usize];
-        for (f, &c) in self.owner.iter().enumerate() {
-            out[at[c as usize] as usize] = f as u32 | OWNED;
             at[c as usize] += 1;
         }
-        for (f, &c) in self.neighbour.iter().enumerate() {
-            out[at[c as usize] as usize] = f as u32;
-            at[c as usize] += 1;
+        let mut end = 0;
+        for a in &mut at[..self.cells] {
+            end += *a;
+            *a = end;
         }
-        (count, out)
+        at[self.cells] = end;
+        let mut out = vec![0u32; at[self.cells] as usize];
+        let owned = self.owner.iter().enumerate().map(|(f, &c)| (f as u32 | OWNED, c));
+        let neighbours = self.neighbour.iter().enumerate().map(|(f, &c)| (f as u32, c));
+        for (entry, c) in owned.chain(neighbours).rev() {
+            at[c as usize] -= 1;
+            out[at[c as usize] as usize] = entry;
+        }
+        (at, out)
     }
 }
 
@@ -496,6 +509,12 @@ fn assemble(meshes: &mut [PolyMesh]) -> Result<Assembled> {
         point_at.push(PointNumbers(at));
     }
     raw.welded_points = total - raw.points.len();
+    // Room for every cell up front (a hexahedron's 8 corners each; polyhedra grow it): grown by
+    // doubling, each array leaves its smaller predecessors freed in the heap.
+    let cells: usize = meshes.iter().map(|m| m.cells).sum();
+    raw.cell_types.reserve_exact(cells);
+    raw.cell_offsets.reserve_exact(cells + 1);
+    raw.connectivity.reserve(cells * 8);
     for (m, at) in meshes.iter_mut().zip(&point_at) {
         let (offsets, faces) = m.cell_faces();
         m.drop_interior_owners();
@@ -607,12 +626,14 @@ struct PartValues {
 fn field_values(path: &Path, data: &[u8], mesh: &PolyMesh, width: usize) -> Result<PartValues> {
     let (cells, patches) = (mesh.cells, &mesh.patches);
     let mut p = Parser::new(path, data)?;
-    let entries = p.entries()?;
-    let tuples = |v: &foam_file::Value, n: usize, what: &str| -> Result<Vec<f64>> {
+    let mut entries = p.entries()?;
+    // Each value is taken out of its entry (not copied: the internal field is a load's third
+    // largest array); a patch is looked up once.
+    let tuples = |v: &mut foam_file::Value, n: usize, what: &str| -> Result<Vec<f64>> {
         let uniform = v.word(0) == Some("uniform");
-        let given: Vec<f64> = match &v.list {
-            Some(l) => l.values.clone(),
-            None => v.numbers.clone(),
+        let given: Vec<f64> = match v.list.take() {
+            Some(l) => l.values,
+            None => std::mem::take(&mut v.numbers),
         };
         if uniform {
             if given.len() != width {
@@ -625,12 +646,12 @@ fn field_values(path: &Path, data: &[u8], mesh: &PolyMesh, width: usize) -> Resu
         }
         Ok(given)
     };
-    let internal = find(&entries, "internalField").ok_or_else(|| Error::format(path, None, "no internalField"))?;
+    let internal = find_mut(&mut entries, "internalField").ok_or_else(|| Error::format(path, None, "no internalField"))?;
     let cells = tuples(internal, cells, "internalField")?;
     let mut out = Vec::new();
-    if let Some(bf) = find(&entries, "boundaryField").and_then(|v| v.dict.as_ref()) {
+    if let Some(bf) = find_mut(&mut entries, "boundaryField").and_then(|v| v.dict.as_mut()) {
         for patch in patches.iter().filter(|p| !p.valueless) {
-            let value = find(bf, &patch.name).and_then(|v| v.dict.as_ref()).and_then(|d| find(d, "value"));
+            let value = find_mut(bf, &patch.name).and_then(|v| v.dict.as_mut()).and_then(|d| find_mut(d, "value"));
             let faces = match value {
                 Some(v) => tuples(v, patch.count, &format!("patch '{}'", patch.name))?,
                 // No value (zeroGradient and the like): each face takes its cell's.
@@ -640,6 +661,10 @@ fn field_values(path: &Path, data: &[u8], mesh: &PolyMesh, width: usize) -> Resu
         }
     }
     Ok(PartValues { cells, patches: out })
+}
+
+fn find_mut<'a>(entries: &'a mut [(String, foam_file::Value)], key: &str) -> Option<&'a mut foam_file::Value> {
+    entries.iter_mut().find(|(k, _)| k == key).map(|(_, v)| v)
 }
 
 impl Assembled {
