@@ -40,11 +40,13 @@ pub struct TableHeader {
     pub max_length: f32,
     pub n_scalar: u32,
     pub n_length: u32,
-    /// (n_scalar - 1) / (s_max - s_min) and (n_length - 1) / max_length, computed once by the CPU so
-    /// both backends index the table with the same bits (GPU division is not correctly rounded).
-    pub scalar_scale: f32,
+    /// The scalar axis's grid cells per scalar unit (`optics::scalar_axis`) and (n_length - 1) /
+    /// max_length, computed once by the CPU so both backends index the table with the same bits
+    /// (GPU division is not correctly rounded).
+    pub grid_scale: f32,
     pub length_scale: f32,
-    pub _pad: u32,
+    /// The scalar axis's grid cells.
+    pub n_grid: u32,
 }
 
 #[repr(C)]

@@ -14,9 +14,9 @@ struct TableHeader {
     max_length: f32,
     n_scalar: u32,
     n_length: u32,
-    scalar_scale: f32,
+    grid_scale: f32,
     length_scale: f32,
-    _pad: u32,
+    n_grid: u32,
 }
 
 struct WalkVertex {

@@ -1,19 +1,25 @@
 // The table as a storage buffer laid out as the CPU's `data` ((front * n + back) * n_length + length),
-// interpolated with PreintegrationTable::lookup_in_range's arithmetic in the same order.
+// interpolated with PreintegrationTable::lookup_in_range's arithmetic in the same order, followed by
+// the scalar axis's words, four to an element (one storage buffer: the walk is at WebGPU's eight).
 
 @group(0) @binding(7) var<storage, read> table: array<vec4<f32>>;
+
+fn axis_word(h: TableHeader, i: u32) -> f32 {
+    let base = h.n_scalar * h.n_scalar * h.n_length;
+    return table[base + i / 4u][i % 4u];
+}
 
 fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
     let ns = h.n_scalar;
     let nl = h.n_length;
-    let x = table_coordinate((s_front - h.s_min) * h.scalar_scale, f32(ns - 1u));
-    let y = table_coordinate((s_back - h.s_min) * h.scalar_scale, f32(ns - 1u));
+    let x = scalar_coordinate(h, s_front);
+    let y = scalar_coordinate(h, s_back);
     let z = table_coordinate(length * h.length_scale, f32(nl - 1u));
-    let i = min(u32(x), ns - 2u);
-    let j = min(u32(y), ns - 2u);
+    let i = u32(x.x);
+    let j = u32(y.x);
     let l = min(u32(z), nl - 2u);
-    let fi = x - f32(i);
-    let fj = y - f32(j);
+    let fi = x.y;
+    let fj = y.y;
     let fl = z - f32(l);
     let next_front = ns * nl;
     let base = i * next_front + j * nl + l;

@@ -5,10 +5,18 @@
 
 @group(0) @binding(7) var table_texture: texture_3d<f32>;
 @group(0) @binding(10) var table_sampler: sampler;
+// The scalar axis (ScalarAxis::device_words).
+@group(0) @binding(13) var<storage, read> table_axis: array<f32>;
+
+fn axis_word(h: TableHeader, i: u32) -> f32 {
+    return table_axis[i];
+}
 
 fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
-    let x = table_coordinate((s_front - h.s_min) * h.scalar_scale, f32(h.n_scalar - 1u));
-    let y = table_coordinate((s_back - h.s_min) * h.scalar_scale, f32(h.n_scalar - 1u));
+    let front = scalar_coordinate(h, s_front);
+    let back = scalar_coordinate(h, s_back);
+    let x = front.x + front.y;
+    let y = back.x + back.y;
     let z = table_coordinate(length * h.length_scale, f32(h.n_length - 1u));
     // Texel i's centre is at (i + 0.5) / n.
     let n = vec3<f32>(f32(h.n_length), f32(h.n_scalar), f32(h.n_scalar));

@@ -49,7 +49,8 @@ pub struct Args {
     /// (`ms`, `gpu_ms`) and the median (`median_ms`).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub frames: u32,
-    /// Pre-integration table size SCALARxSCALARxLENGTH (lengths spaced uniformly up to the longest edge).
+    /// Pre-integration table size SCALARxSCALARxLENGTH: scalar nodes fitted to the transfer function
+    /// (one on each control point, more if it has more), lengths spaced uniformly up to the longest edge.
     #[arg(long, default_value = "128x128x64", value_parser = parse_table, conflicts_with_all = ["samples", "reference"])]
     pub preint: TableSize,
     /// Post-classification sampling with N samples per tet segment instead of pre-integration.

@@ -70,6 +70,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/layout.wgsl"),
         include_str!("../../shaders/common/dispatch.wgsl"),
         include_str!("../../shaders/common/preintegration.wgsl"),
+        include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/project_classify.wgsl"),
         include_str!("../../shaders/project.wgsl"),

@@ -27,6 +27,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/layout.wgsl"),
         include_str!("../../shaders/common/plucker.wgsl"),
         include_str!("../../shaders/common/preintegration.wgsl"),
+        include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/common/context.wgsl"),
@@ -226,7 +227,7 @@ mod tests {
         layouter.update(module.to_ctx()).unwrap();
         let layouts = [
             rust_layout!(BvhNode, min, first_or_right, max, count),
-            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, scalar_scale, length_scale),
+            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, grid_scale, length_scale, n_grid),
             rust_layout!(WalkVertex, position, value),
             rust_layout!(WalkCell, xor_ids, next),
             rust_layout!(BoundaryFace, ids, tet),

@@ -48,14 +48,24 @@ pub struct GpuTable {
 
 pub(crate) enum TableBinding {
     Buffer(wgpu::Buffer),
-    Texture(wgpu::TextureView, wgpu::Sampler),
+    /// The texture, its sampler and the scalar axis (`ScalarAxis::device_words`).
+    Texture(wgpu::TextureView, wgpu::Sampler, wgpu::Buffer),
 }
 
 impl GpuTable {
     pub fn upload(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<GpuTable> {
         let binding = match kind {
-            TableKind::Buffer => TableBinding::Buffer(storage(gpu, "the pre-integration table", &table.data)?),
-            TableKind::TextureF16 | TableKind::TextureF32 => scoped(gpu, "uploading the pre-integration table", || texture(gpu, table, kind))??,
+            TableKind::Buffer => {
+                // The entries, then the scalar axis's words four to an element (table_buffer.wgsl).
+                let words = table.axis.device_words();
+                let axis = words.chunks(4).map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)));
+                let contents: Vec<[f32; 4]> = table.data.iter().copied().chain(axis).collect();
+                TableBinding::Buffer(storage(gpu, "the pre-integration table", &contents)?)
+            }
+            TableKind::TextureF16 | TableKind::TextureF32 => {
+                let (view, sampler) = scoped(gpu, "uploading the pre-integration table", || texture(gpu, table, kind))??;
+                TableBinding::Texture(view, sampler, storage(gpu, "the pre-integration table's scalar axis", &table.axis.device_words())?)
+            }
         };
         Ok(GpuTable { header: table.header, kind, binding })
     }
@@ -64,14 +74,16 @@ impl GpuTable {
         self.kind
     }
 
-    /// The bind-group entries of the table: binding 7, and the sampler at 10 for a texture (what
+    /// The bind-group entries of the table: binding 7 (the buffer holds the scalar axis too), and
+    /// for a texture its sampler at 10 and the scalar axis at 13 (what
     /// `shaders/common/table_buffer.wgsl` and `table_texture.wgsl` declare).
     pub(crate) fn bind_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
         match &self.binding {
             TableBinding::Buffer(b) => vec![wgpu::BindGroupEntry { binding: 7, resource: b.as_entire_binding() }],
-            TableBinding::Texture(view, sampler) => vec![
+            TableBinding::Texture(view, sampler, axis) => vec![
                 wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) },
                 wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(sampler) },
+                wgpu::BindGroupEntry { binding: 13, resource: axis.as_entire_binding() },
             ],
         }
     }
@@ -79,10 +91,10 @@ impl GpuTable {
     pub(crate) fn bytes(&self) -> u64 {
         match &self.binding {
             TableBinding::Buffer(b) => b.size(),
-            TableBinding::Texture(v, _) => {
+            TableBinding::Texture(v, _, axis) => {
                 let t = v.texture();
                 let texel = if self.kind == TableKind::TextureF16 { 8 } else { 16 };
-                (t.width() * t.height() * t.depth_or_array_layers()) as u64 * texel
+                (t.width() * t.height() * t.depth_or_array_layers()) as u64 * texel + axis.size()
             }
         }
     }
@@ -92,7 +104,7 @@ impl GpuTable {
 const F16_MAX_DEPTH: f32 = 65000.0;
 
 /// The table as a filtered 3D texture: x the length, y s_back, z s_front, as `data` is laid out.
-fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<TableBinding> {
+fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<(wgpu::TextureView, wgpu::Sampler)> {
     let (ns, nl) = (table.header.n_scalar, table.header.n_length);
     let f32_texture = kind == TableKind::TextureF32;
     if f32_texture && !gpu.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) {
@@ -134,5 +146,5 @@ fn texture(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Re
         min_filter: wgpu::FilterMode::Linear,
         ..Default::default()
     });
-    Ok(TableBinding::Texture(texture.create_view(&Default::default()), sampler))
+    Ok((texture.create_view(&Default::default()), sampler))
 }

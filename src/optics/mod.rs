@@ -6,6 +6,7 @@ pub mod integrator;
 pub mod iso_layer;
 pub mod opacity_unit;
 pub mod preintegration;
+pub mod scalar_axis;
 pub mod segment;
 pub mod transfer_function;
 

@@ -1,11 +1,13 @@
 //! `PreintegrationTable`: segment colour and opacity for every (s_front, s_back, length), so a renderer
 //! pays one trilinear lookup per tet instead of integrating the transfer function.
 //!
-//! Default size 128 x 128 x 64 (16 MiB of f32 RGBA): 128 scalar samples resolve transfer-function
-//! features down to 1/128 of the range (a colour map rarely has more control points), and lengths are
-//! spaced uniformly from 0 to `max_length`, the mesh's longest edge (no chord of a tet is longer), so
-//! every in-tet segment is inside the table and 64 steps keep the length interpolation error well below
-//! the scalar one. Longer segments (a user-set smaller range) are split into equal pieces and composited.
+//! Default size 128 x 128 x 64 (16 MiB of f32 RGBA). The 128 scalar nodes are fitted to the transfer
+//! function (`scalar_axis`): one on each of its control points, the rest where the entries bend
+//! most, so a step or a spike far narrower than 1/128 of the range is resolved (a uniform table
+//! smeared such a feature over one entry: errors up to 0.64). Lengths are spaced uniformly from 0 to
+//! `max_length`, the mesh's longest edge (no chord of a tet is longer), so every in-tet segment is
+//! inside the table and 64 steps keep the length interpolation error well below the scalar one.
+//! Longer segments (a user-set smaller range) are split into equal pieces and composited.
 //!
 //! Entries are the exact segment integral of `segment.rs` (diagonal s_front == s_back included: no
 //! 1/(s_back - s_front) singularity), stored as optical depth and chromaticity (colour / opacity)
@@ -19,7 +21,8 @@
 //! with pieces fine enough for `max_length`; each length step then multiplies every node's
 //! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
 
-use super::segment::{control_pieces, GAUSS8, INVISIBLE_DEPTH};
+use super::scalar_axis::ScalarAxis;
+use super::segment::{control_pieces, mean_colour, GAUSS8, INVISIBLE_DEPTH};
 use super::transfer_function::TransferFunction;
 use crate::{Error, Result};
 use glam::Vec4;
@@ -45,10 +48,12 @@ pub struct PreintegrationTable {
     /// (chromaticity r, g, b, optical depth), index `(front * n_scalar + back) * n_length + length_step`;
     /// `decode` turns an interpolated entry into premultiplied RGBA.
     pub data: Vec<[f32; 4]>,
-    /// Shape constants of the lookup, computed once: the largest index coordinate per axis as f32
-    /// (n - 1), the last cell's first entry (n - 2), and the step between front and back entries.
-    last: [f32; 2],
-    last_cell: [usize; 2],
+    /// The scalar nodes of both scalar axes and the map to them.
+    pub axis: ScalarAxis,
+    /// Shape constants of the lookup, computed once: the largest length coordinate as f32 (n - 1),
+    /// the last length cell's first entry (n - 2), and the step between front and back entries.
+    last_length: f32,
+    last_length_cell: usize,
     front_stride: usize,
 }
 
@@ -61,47 +66,59 @@ struct Node {
 }
 
 impl PreintegrationTable {
+    /// The table fitted to `tf` (`ScalarAxis::fitted`): `size.scalar` scalar nodes or more, one at
+    /// each of its control points.
     pub fn build(tf: &TransferFunction, range: (f64, f64), max_length: f64, size: TableSize) -> Result<PreintegrationTable> {
+        Self::check(range, max_length, size)?;
+        Self::build_on(tf, ScalarAxis::fitted(tf, range, max_length, size.scalar), max_length, size.length)
+    }
+
+    /// The table on evenly spaced scalar nodes, blind to the transfer function's control points (the
+    /// table before fitting, kept to compare against).
+    pub fn build_uniform(tf: &TransferFunction, range: (f64, f64), max_length: f64, size: TableSize) -> Result<PreintegrationTable> {
+        Self::check(range, max_length, size)?;
+        Self::build_on(tf, ScalarAxis::uniform(range, size.scalar), max_length, size.length)
+    }
+
+    fn check(range: (f64, f64), max_length: f64, size: TableSize) -> Result<()> {
         if size.scalar < 2 || size.length < 2 {
             return Err(Error::Usage(format!("table size {}x{}x{}: each axis needs at least 2 entries", size.scalar, size.scalar, size.length)));
         }
         if !(max_length > 0.0 && max_length.is_finite() && range.0.is_finite() && range.1.is_finite() && range.1 >= range.0) {
             return Err(Error::Usage(format!("table ranges must be finite: scalar {range:?}, length {max_length}")));
         }
-        let (ns, nl) = (size.scalar, size.length);
-        let s_at = |i: usize| range.0 + (range.1 - range.0) * i as f64 / (ns - 1) as f64;
+        Ok(())
+    }
+
+    fn build_on(tf: &TransferFunction, axis: ScalarAxis, max_length: f64, nl: usize) -> Result<PreintegrationTable> {
+        let ns = axis.len();
         let dl = max_length / (nl - 1) as f64;
         let mut data = vec![[0f32; 4]; ns * ns * nl];
         data.par_chunks_mut(nl).enumerate().for_each_init(
             || (Vec::new(), Vec::new()),
             |(cuts, nodes), (pair, row)| {
-                let (s0, s1) = (s_at(pair / ns), s_at(pair % ns));
+                let (s0, s1) = (axis.node(pair / ns), axis.node(pair % ns));
                 let total_depth = pair_nodes(tf, s0, s1, max_length, dl, cuts, nodes);
-                fill_row(nodes, total_depth, dl, row);
+                let clear = if total_depth > 0.0 { [0.0; 3] } else { mean_colour(tf, s0, s1) };
+                fill_row(nodes, total_depth, clear, dl, row);
             },
         );
-        let (s_min, s_max, max_length) = (range.0 as f32, range.1 as f32, max_length as f32);
+        let max_length = max_length as f32;
         let header = TableHeader {
-            s_min,
-            s_max,
+            s_min: axis.nodes[0],
+            s_max: axis.nodes[ns - 1],
             max_length,
             n_scalar: ns as u32,
             n_length: nl as u32,
-            scalar_scale: (ns - 1) as f32 / (s_max - s_min).max(f32::MIN_POSITIVE),
+            grid_scale: axis.grid_scale,
             length_scale: (nl - 1) as f32 / max_length,
-            _pad: 0,
+            n_grid: axis.grid_cells() as u32,
         };
-        Ok(PreintegrationTable {
-            header,
-            data,
-            last: [(ns - 1) as f32, (nl - 1) as f32],
-            last_cell: [ns - 2, nl - 2],
-            front_stride: ns * nl,
-        })
+        Ok(PreintegrationTable { header, data, axis, last_length: (nl - 1) as f32, last_length_cell: nl - 2, front_stride: ns * nl })
     }
 
     pub fn memory_bytes(&self) -> usize {
-        std::mem::size_of_val(self.data.as_slice())
+        std::mem::size_of_val(self.data.as_slice()) + self.axis.memory_bytes()
     }
 
     /// Trilinear lookup of the entry of a segment no longer than `max_length` (not yet decoded). Written for the per-fragment loop:
@@ -110,16 +127,14 @@ impl PreintegrationTable {
     /// check for all eight entries.
     #[inline(always)]
     fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
-        let (nl, s_min) = (self.header.n_length as usize, self.header.s_min);
+        let nl = self.header.n_length as usize;
+        let ((i, fi), (j, fj)) = (self.axis.coordinate(s_front), self.axis.coordinate(s_back));
         // Clamped to [0, n - 1] (NaN too, through max: it returns the other operand).
-        let x = ((s_front - s_min) * self.header.scalar_scale).max(0.0).min(self.last[0]);
-        let y = ((s_back - s_min) * self.header.scalar_scale).max(0.0).min(self.last[0]);
-        let z = (length * self.header.length_scale).max(0.0).min(self.last[1]);
-        // SAFETY: x, y and z are finite and in [0, n - 1] (clamped above), so they fit a u32; truncation
-        // is floor for non-negative values.
-        let (i, j, l) = unsafe { (x.to_int_unchecked::<u32>() as usize, y.to_int_unchecked::<u32>() as usize, z.to_int_unchecked::<u32>() as usize) };
-        let (i, j, l) = (i.min(self.last_cell[0]), j.min(self.last_cell[0]), l.min(self.last_cell[1]));
-        let (fi, fj, fl) = (x - i as f32, y - j as f32, z - l as f32);
+        let z = (length * self.header.length_scale).max(0.0).min(self.last_length);
+        // SAFETY: z is finite and in [0, n - 1] (clamped above), so it fits a u32; truncation is
+        // floor for non-negative values.
+        let l = (unsafe { z.to_int_unchecked::<u32>() } as usize).min(self.last_length_cell);
+        let fl = z - l as f32;
         // The two length neighbours are adjacent in memory (one (front, back) pair's row); glam's Vec4 is
         // one SSE/NEON register, so each pair blends in two instructions.
         let base = i * self.front_stride + j * nl + l;
@@ -254,12 +269,13 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64,
 
 /// Entries for lengths 0, dl, 2 dl, ...: C(L) = L sum w c tau exp(-L d), alpha(L) = 1 - exp(-L D). Nodes
 /// are in increasing depth: at each length only those not yet past `INVISIBLE_DEPTH` are summed.
-fn fill_row(nodes: &[Node], total_depth: f64, dl: f64, row: &mut [[f32; 4]]) {
+/// `clear` is the chromaticity of a segment with no extinction (`segment::mean_colour`).
+fn fill_row(nodes: &[Node], total_depth: f64, clear: [f64; 3], dl: f64, row: &mut [[f32; 4]]) {
     let steps: Vec<f64> = nodes.iter().map(|n| (-dl * n.depth).exp()).collect();
     let mut transmit: Vec<f64> = vec![1.0; nodes.len()];
     // The extinction-weighted mean colour: the zero-length limit of colour / opacity, and the
     // chromaticity of a segment whose opacity rounds to zero.
-    let mean: [f64; 3] = std::array::from_fn(|k| if total_depth > 0.0 { nodes.iter().map(|n| n.weighted[k]).sum::<f64>() / total_depth } else { 0.0 });
+    let mean: [f64; 3] = std::array::from_fn(|k| if total_depth > 0.0 { nodes.iter().map(|n| n.weighted[k]).sum::<f64>() / total_depth } else { clear[k] });
     let mut live = nodes.len();
     for (l, entry) in row.iter_mut().enumerate() {
         let length = l as f64 * dl;
@@ -303,7 +319,7 @@ mod tests {
         let t = tf();
         let table = PreintegrationTable::build(&t, (0.0, 1.0), 0.5, TableSize { scalar: 17, length: 9 }).unwrap();
         for (i, j, l) in [(0, 16, 8), (16, 0, 3), (5, 5, 8), (3, 11, 1), (8, 8, 0)] {
-            let (s0, s1, len) = (i as f64 / 16.0, j as f64 / 16.0, l as f64 * 0.5 / 8.0);
+            let (s0, s1, len) = (table.axis.node(i), table.axis.node(j), l as f64 * 0.5 / 8.0);
             let got = table.lookup(s0 as f32, s1 as f32, len as f32);
             assert!(max_err(got, exact(&t, s0, s1, len)) < 2e-6, "({i},{j},{l}): {got:?}");
         }
@@ -327,6 +343,50 @@ mod tests {
         // A segment starting where the field is clear shows the colour where opacity begins (blue).
         let got = table.lookup(0.0, 1.0, 1.0);
         assert!(got[3] > 0.999 && got[2] > 0.5 && got[0] < 0.1, "{got:?}");
+    }
+
+    /// The largest channel error of `table` over segments that cross, start or end near the
+    /// features at `near` (and a spread over the whole range), at lengths up to `max_length`.
+    fn worst_near(t: &TransferFunction, table: &PreintegrationTable, near: &[f64], max_length: f64) -> f64 {
+        let mut scalars: Vec<f64> = (0..40).map(|k| (k as f64 * 0.618).fract()).collect();
+        for &c in near {
+            scalars.extend((-20..=20).map(|k| c + k as f64 * 1.7e-4));
+        }
+        let mut worst = 0.0f64;
+        for (i, &a) in scalars.iter().enumerate() {
+            for &b in scalars.iter().skip(i % 7).step_by(7) {
+                for l in [0.37, 1.0] {
+                    let got = table.lookup(a as f32, b as f32, (l * max_length) as f32);
+                    worst = worst.max(max_err(got, exact(t, a, b, l * max_length)));
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn the_fitted_table_resolves_a_step_and_narrow_spikes_that_a_uniform_one_smears() {
+        let colour = [(0.0, [0.2, 0.3, 0.9]), (0.5, [0.9, 0.9, 0.2]), (1.0, [0.9, 0.2, 0.1])];
+        // Opacity 0 to 1 over 0.1% of the range; three spikes 0.5% wide.
+        let step = TransferFunction::new(&colour, &[(0.0, 0.0), (0.5, 0.0), (0.501, 1.0), (1.0, 1.0)], 0.1).unwrap();
+        let mut spiky = vec![(0.0, 0.0)];
+        for c in [0.3, 0.5, 0.7] {
+            spiky.extend([(c - 0.0025, 0.0), (c, 0.8), (c + 0.0025, 0.0)]);
+        }
+        spiky.push((1.0, 0.0));
+        let spikes = TransferFunction::new(&colour, &spiky, 0.02).unwrap();
+        // The worst single segments, not a picture's pixels: the spikes' are those that cross a
+        // spike's foot from just outside to just inside it, where the entries have a corner (the
+        // depth is (s_back - foot)^2 / (s_back - s_front) times a constant). Measured: step 6.5e-3
+        // fitted against 1.0 uniform, spikes 0.15 against 1.0.
+        for (name, t, near, bound) in [("step", &step, vec![0.5], 0.03), ("spikes", &spikes, vec![0.3, 0.5, 0.7], 0.2)] {
+            let size = TableSize::default();
+            let fitted = PreintegrationTable::build(t, (0.0, 1.0), 0.3, size).unwrap();
+            let uniform = PreintegrationTable::build_uniform(t, (0.0, 1.0), 0.3, size).unwrap();
+            let (f, u) = (worst_near(t, &fitted, &near, 0.3), worst_near(t, &uniform, &near, 0.3));
+            assert!(f < bound && f < u / 5.0, "{name}: fitted {f:.2e}, uniform {u:.2e}");
+            assert_eq!(fitted.header.n_scalar, 128, "{name}");
+        }
     }
 
     #[test]

@@ -11,17 +11,16 @@ use crate::{Association, Field, FieldSelection, TetMesh};
 use glam::DVec3;
 use Method::*;
 
-/// The pre-integration table's error on smooth transfer functions (its 128 x 128 x 64 entries,
-/// trilinear in optical depth and chromaticity).
+/// The pre-integration table's error (its 128 x 128 x 64 entries fitted to the transfer function,
+/// trilinear in optical depth and chromaticity), a step in the transfer function included.
 const TABLE: Bound = Bound::Within { rmse: 1e-3, max: 1e-2 };
-/// The table on transfer-function features five or more entries wide.
+/// The table on narrow opacity spikes, each a peak between two control points on a smooth field:
+/// the table's nodes sit on them, but their corners bend the entries more than a ramp does.
 const FEATURES: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
 /// The f64 reference of a mesh moved or scaled against the reference in place: rounding only.
 const SAME: Bound = Bound::Within { rmse: 1e-4, max: 2e-3 };
 /// The f64 reference against an analytic answer.
 const EXACT: Bound = Bound::Within { rmse: 1e-6, max: 1e-5 };
-const NARROW: &str = "a transfer-function feature narrower than two table entries (1/64 of the range at the default 128) aliases: --preint 1024x1024x64 resolves it";
-const STEP: &str = "a discontinuous transfer function is smeared over one table entry: segments whose scalars sit within 1/128 of the range of the step are wrong, up to 0.15; a finer table narrows the band";
 const CYCLE: &str = "no order exists: MPVO finds the cycle and breaks it at one relation, so one crossing composites out of order";
 const CENTROID: &str = "a centroid sort is no visibility order on a non-convex mesh or one with long cells: cells composite out of order";
 
@@ -62,15 +61,15 @@ pub fn all() -> Vec<Case> {
         Case { name: "tf-spikes", what: "three opacity spikes 4% of the range wide (five table entries) on a smooth field: sampling misses them, the table must not", rows: sampled(FEATURES), setup: |_| wavelet_scene(spikes_4_percent) },
         Case {
             name: "tf-spikes-narrow",
-            what: "the spikes 0.5% of the range wide, narrower than one entry of the default table",
+            what: "the spikes 0.5% of the range wide, narrower than one entry of a uniform 128-node table (the fitted table puts nodes on them; a uniform one of 1024 nodes is the comparison)",
             rows: {
-                let mut rows = sampled(Bound::KnownLimit(NARROW));
+                let mut rows = sampled(FEATURES);
                 rows.push((RaycastTable(1024), FEATURES));
                 rows
             },
             setup: |_| wavelet_scene(spikes_half_percent),
         },
-        Case { name: "tf-step", what: "opacity stepping from 0 to 1 at mid-range", rows: sampled(Bound::KnownLimit(STEP)), setup: |_| wavelet_scene(step) },
+        Case { name: "tf-step", what: "opacity stepping from 0 to 1 at mid-range, over 0.1% of the range", rows: sampled(TABLE), setup: |_| wavelet_scene(step) },
         Case { name: "opacity-deep", what: "opacity unit 1e-6 of the mesh size: optical depths of millions (the table build must stay bounded)", rows: walk(TABLE), setup: |_| depth_scene(1e-6) },
         Case { name: "opacity-thin", what: "opacity unit 1e6 of the mesh size: optical depths near zero", rows: walk(TABLE), setup: |_| depth_scene(1e6) },
         Case { name: "long-segments", what: "a table whose lengths reach 1/8 of the longest edge: longer segments are looked up in pieces", rows: walk(TABLE), setup: |_| long_segment_scene() },

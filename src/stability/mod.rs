@@ -37,7 +37,7 @@ pub enum Method {
     ProjectGpu,
     /// The CPU walk with post-classification sampling, N samples per segment.
     Samples(u32),
-    /// The CPU walk with an N x N x 64 table (the default is 128).
+    /// The CPU walk with a uniform (not fitted) N x N x 64 table, to compare the fitted one against.
     RaycastTable(usize),
     /// Marching tetrahedra on the CPU.
     Iso,
@@ -57,7 +57,7 @@ impl Method {
             Method::ProjectCentroid => "project-centroid".into(),
             Method::ProjectGpu => "project-gpu".into(),
             Method::Samples(n) => format!("samples-{n}"),
-            Method::RaycastTable(n) => format!("raycast-table{n}"),
+            Method::RaycastTable(n) => format!("raycast-uniform{n}"),
             Method::Iso => "iso".into(),
             Method::IsoGpu => "iso-gpu".into(),
             Method::Load => "load".into(),
@@ -336,7 +336,7 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
             Method::Reference => Ok(Drawn { image: reference.image.clone(), ..reference }),
             Method::Raycast => Ok(raycast(Integrator::Table(&table))),
             Method::Samples(n) => Ok(raycast(Integrator::Samples { n, tf: &scene.tf })),
-            Method::RaycastTable(n) => PreintegrationTable::build(&scene.tf, (lo as f64, hi as f64), length, TableSize { scalar: n, length: 64 }).map(|t| raycast(Integrator::Table(&t))),
+            Method::RaycastTable(n) => PreintegrationTable::build_uniform(&scene.tf, (lo as f64, hi as f64), length, TableSize { scalar: n, length: 64 }).map(|t| raycast(Integrator::Table(&t))),
             Method::Project | Method::ProjectCentroid => {
                 let sort = if method == Method::Project { VisibilitySort::Mpvo } else { VisibilitySort::Centroid };
                 Projector::new(&scene.mesh, &scene.field, sort).and_then(|p| p.with_conflict_count()).map(|p| {
