@@ -390,6 +390,38 @@ mod tests {
     }
 
     #[test]
+    fn a_paraview_colour_map_of_30_points_gets_a_node_on_each_and_the_fit_knows_its_error() {
+        // 30 RGB points over [-1, 1] whose colour zigzags (a kink at each), the opacity a ramp, as
+        // ParaView writes a preset. Its integrals bend far more than a two-colour ramp's: at 128
+        // nodes the worst segment misses by 7.8e-3 (the ramp's by 1.2e-5), at 512 by 3.4e-4; the
+        // fit's estimate follows (8.2e-3, 5.4e-4), which is what lets a tolerance choose the size.
+        let rgb: Vec<String> = (0..30).map(|k| {
+            let x = -1.0 + 2.0 * k as f64 / 29.0;
+            let c = |p: f64| 0.5 + 0.45 * ((k as f64 * p).sin());
+            format!("{x},{},{},{}", c(1.3), c(2.1), c(0.7))
+        }).collect();
+        let json = format!(r#"[{{"Name":"zigzag","RGBPoints":[{}],"Points":[-1,0,0.5,0, 1,0.8,0.5,0]}}]"#, rgb.join(","));
+        let path = std::path::Path::new("zigzag.json");
+        let zigzag = TransferFunction::from_paraview_json_bytes(path, json.as_bytes(), (0.0, 1.0), 1.0, 0.2).unwrap();
+        let probes: Vec<(f64, f64, f64)> = (0..400).map(|k| {
+            let x = k as f64;
+            ((x * 0.618).fract(), (x * 0.414 + 0.3).fract(), 0.5 * (x * 0.732).fract())
+        }).collect();
+        let mut last = f64::INFINITY;
+        for scalar in [128, 512] {
+            let table = PreintegrationTable::build(&zigzag, (0.0, 1.0), 0.5, TableSize { scalar, length: 64 }).unwrap();
+            for &b in zigzag.breaks() {
+                assert!(table.axis.nodes.contains(&(b as f32)), "control point {b} is not a node");
+            }
+            let worst = probes.iter().map(|&(a, b, l)| max_err(table.lookup(a as f32, b as f32, l as f32), exact(&zigzag, a, b, l))).fold(0.0, f64::max);
+            let estimate = table.axis.estimated_miss;
+            assert!(worst < 2.0 * estimate && estimate < 4.0 * worst, "{scalar} nodes: worst {worst:.2e}, estimated {estimate:.2e}");
+            assert!(worst < last / 8.0, "{scalar} nodes: {worst:.2e} after {last:.2e}");
+            last = worst;
+        }
+    }
+
+    #[test]
     fn off_grid_error_shrinks_with_resolution_and_long_segments_split() {
         let t = tf();
         let probes: Vec<(f64, f64, f64)> = (0..200).map(|k| {

@@ -75,10 +75,33 @@ pub struct FrameStats {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frames: Option<u32>,
     pub table_ms: f64,
+    /// The pre-integration table used, where one was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table: Option<TableStats>,
     pub load_ms: f64,
     /// A distributed frame's ranks: what each read, walked, sent and composited.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ranks: Option<Vec<crate::distributed::RankStats>>,
+}
+
+/// The pre-integration table's shape and what it costs: its scalar nodes are fitted to the transfer
+/// function (`optics::scalar_axis`), so the shape may have more scalar nodes than asked for (one
+/// on every control point).
+#[derive(Debug, Clone, Serialize)]
+pub struct TableStats {
+    /// Scalar nodes (both scalar axes), length steps.
+    pub shape: [u32; 3],
+    pub bytes: usize,
+    /// The scalar axes' worst midpoint miss left by the fit: the estimated largest error of one
+    /// segment's RGBA from the scalar interpolation.
+    pub estimated_miss: f64,
+}
+
+impl TableStats {
+    fn of(table: &PreintegrationTable) -> TableStats {
+        let h = &table.header;
+        TableStats { shape: [h.n_scalar, h.n_scalar, h.n_length], bytes: table.memory_bytes(), estimated_miss: table.axis.estimated_miss }
+    }
 }
 
 /// How a frame is written: over which background, in which space, with which legend.
@@ -347,6 +370,7 @@ impl<'a> Renderer<'a> {
             median_ms: None,
             frames: None,
             table_ms: self.table.as_ref().map_or(0.0, |t| t.1),
+            table: self.table.as_ref().map(|t| TableStats::of(&t.0)),
             load_ms: scene.input.load_ms,
             ranks: None,
         }
