@@ -15,7 +15,7 @@
 //! multiply by the interval's stored inverse width. Both backends do that arithmetic on the same
 //! f32 values, so they index the table with the same bits.
 
-use super::segment::{control_pieces, integrate_segment_with, mean_colour};
+use super::segment::{integrate_segment_with, mean_colour, mean_extinction};
 use super::transfer_function::TransferFunction;
 
 /// Grid cells per table node: enough that a walk rarely takes a step.
@@ -191,8 +191,9 @@ pub fn refine(tf: &TransferFunction, nodes: Vec<f64>, fixed: &[f64], max_length:
     };
     let miss = |a: &Probed, m: &Probed, b: &Probed| -> f64 { (0..m.exact.len()).map(|k| miss_between(m.exact[k], a.stored[k], b.stored[k])).fold(0.0, f64::max) };
     let mut probed: Vec<Probed> = nodes.par_iter().map(|&s| probe(s)).collect();
-    // (miss, interval start, end, the midpoint's probes' index), worst first; f64 ordered through
-    // its bits (all are >= 0). Node k's probes are probed[k]; a midpoint's are pushed after them.
+    // (miss, interval start, end, and the probes' indices of the start, the midpoint and the end),
+    // worst first; f64 ordered through its bits (all are >= 0). Node k's probes are probed[k]; a
+    // midpoint's are pushed after them.
     let mids: Vec<Probed> = nodes.par_windows(2).map(|w| probe(0.5 * (w[0] + w[1]))).collect();
     let mut heap = BinaryHeap::new();
     let first = nodes.len();
@@ -202,16 +203,17 @@ pub fn refine(tf: &TransferFunction, nodes: Vec<f64>, fixed: &[f64], max_length:
         probed.push(m);
     }
     let mut out = nodes;
-    let mut worst = 0.0;
+    // The misses of intervals too narrow to halve in f64: they stay in the estimate.
+    let mut unsplit = 0.0f64;
     while let Some(&(e, ..)) = heap.peek() {
-        worst = f64::from_bits(e);
-        if out.len() >= n || worst <= target {
+        if out.len() >= n || f64::from_bits(e) <= target {
             break;
         }
-        let (_, a, b, ia, im, ib) = heap.pop().expect("peeked");
+        let (e, a, b, ia, im, ib) = heap.pop().expect("peeked");
         let (a, b) = (f64::from_bits(a), f64::from_bits(b));
         let m = 0.5 * (a + b);
         if !(m > a && m < b) {
+            unsplit = unsplit.max(f64::from_bits(e));
             continue;
         }
         out.push(m);
@@ -224,9 +226,7 @@ pub fn refine(tf: &TransferFunction, nodes: Vec<f64>, fixed: &[f64], max_length:
         heap.push((el.to_bits(), a.to_bits(), m.to_bits(), ia, il, im));
         heap.push((er.to_bits(), m.to_bits(), b.to_bits(), im, ir, ib));
     }
-    if heap.is_empty() {
-        worst = 0.0;
-    }
+    let worst = heap.peek().map_or(0.0, |top| f64::from_bits(top.0)).max(unsplit);
     out.sort_by(f64::total_cmp);
     (out, worst)
 }
@@ -235,10 +235,7 @@ pub fn refine(tf: &TransferFunction, nodes: Vec<f64>, fixed: &[f64], max_length:
 /// / opacity; `segment::mean_colour` where there is no extinction) and optical depth.
 fn entry(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -> ([f64; 4], [f64; 4]) {
     let rgba = integrate_segment_with(tf, s0, s1, length, PROBE_PIECE_DEPTH);
-    let mut cuts = Vec::new();
-    control_pieces(tf, s0, s1, &mut cuts);
-    let s_at = |u: f64| s0 + (s1 - s0) * u;
-    let depth: f64 = cuts.windows(2).map(|w| 0.5 * (tf.extinction(s_at(w[0])) + tf.extinction(s_at(w[1]))) * (w[1] - w[0])).sum::<f64>() * length;
+    let depth = mean_extinction(tf, s0, s1) * length;
     if depth == 0.0 {
         let [r, g, b] = mean_colour(tf, s0, s1);
         return (rgba, [r, g, b, 0.0]);
@@ -263,15 +260,11 @@ fn spread(fixed: &[f64], n: usize) -> Vec<f64> {
     let total = fixed[intervals] - fixed[0];
     let share: Vec<f64> = fixed.windows(2).map(|w| if total > 0.0 { extra as f64 * (w[1] - w[0]) / total } else { 0.0 }).collect();
     let mut count: Vec<usize> = share.iter().map(|s| s.floor() as usize).collect();
-    let mut left = extra - count.iter().sum::<usize>().min(extra);
+    let left = extra - count.iter().sum::<usize>().min(extra);
     let mut order: Vec<usize> = (0..intervals).collect();
     order.sort_by(|&a, &b| (share[b] - share[b].floor()).total_cmp(&(share[a] - share[a].floor())));
-    for &k in order.iter().cycle().take(intervals * 2) {
-        if left == 0 {
-            break;
-        }
+    for &k in order.iter().cycle().take(left) {
         count[k] += 1;
-        left -= 1;
     }
     let mut out = Vec::with_capacity(n.max(fixed.len()));
     for (k, w) in fixed.windows(2).enumerate() {

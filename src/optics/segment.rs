@@ -61,22 +61,33 @@ pub fn control_pieces(tf: &TransferFunction, s0: f64, s1: f64, out: &mut Vec<f64
     out.push(1.0);
 }
 
-/// The colour's mean along s0 -> s1 (exact: it is linear between control points). It stands for
-/// the chromaticity of a segment with no extinction at all, whose colour / opacity has no limit of
-/// its own: it is what the nearby segments' chromaticity tends to as their opacity fades (an
-/// opacity ramp rising from zero), so a table interpolating towards it keeps their colour.
-pub fn mean_colour(tf: &TransferFunction, s0: f64, s1: f64) -> [f64; 3] {
+/// The mean of `f` (linear between control points, as colour and extinction are) along s0 -> s1:
+/// the trapezoid rule on each control piece, exact.
+fn piecewise_linear_mean<const N: usize>(tf: &TransferFunction, s0: f64, s1: f64, f: impl Fn(f64) -> [f64; N]) -> [f64; N] {
     let mut cuts = Vec::with_capacity(8);
     control_pieces(tf, s0, s1, &mut cuts);
     let s_at = |u: f64| s0 + (s1 - s0) * u;
-    let mut sum = [0.0; 3];
+    let mut sum = [0.0; N];
     for w in cuts.windows(2) {
-        let (ca, cb) = (tf.color(s_at(w[0])), tf.color(s_at(w[1])));
-        for k in 0..3 {
-            sum[k] += 0.5 * (ca[k] + cb[k]) * (w[1] - w[0]);
+        let (a, b) = (f(s_at(w[0])), f(s_at(w[1])));
+        for k in 0..N {
+            sum[k] += 0.5 * (a[k] + b[k]) * (w[1] - w[0]);
         }
     }
     sum
+}
+
+/// The colour's mean along s0 -> s1. It stands for the chromaticity of a segment with no
+/// extinction at all, whose colour / opacity has no limit of its own: it is what the nearby
+/// segments' chromaticity tends to as their opacity fades (an opacity ramp rising from zero), so a
+/// table interpolating towards it keeps their colour.
+pub fn mean_colour(tf: &TransferFunction, s0: f64, s1: f64) -> [f64; 3] {
+    piecewise_linear_mean(tf, s0, s1, |s| tf.color(s))
+}
+
+/// The extinction's mean along s0 -> s1: a segment's optical depth per unit length.
+pub fn mean_extinction(tf: &TransferFunction, s0: f64, s1: f64) -> f64 {
+    piecewise_linear_mean(tf, s0, s1, |s| [tf.extinction(s)])[0]
 }
 
 /// alpha and premultiplied colour of one segment, to f64 round-off.

@@ -217,8 +217,12 @@ fn parse_points(file: MeshFile) -> Result<(PathBuf, Vec<[f64; 3]>)> {
     Ok((path, points))
 }
 
-/// The faces file: each face's offset into its point labels, and the labels (u32::MAX where a label
-/// is not a whole number in u32's range, so the range check names it); its bytes freed once parsed.
+/// A faces-file label that is not a whole number below it: past every point, so the range check in
+/// `PolyMesh::parse` names it.
+const NOT_A_LABEL: u32 = u32::MAX;
+
+/// The faces file: each face's offset into its point labels, and the labels (`NOT_A_LABEL` where a
+/// label is not a whole number in u32's range); its bytes freed once parsed.
 fn parse_faces(file: MeshFile) -> Result<(PathBuf, Vec<u32>, Vec<u32>)> {
     let (path, bytes) = file.load()?;
     let mut parser = Parser::new(&path, &bytes)?;
@@ -238,8 +242,7 @@ fn parse_faces(file: MeshFile) -> Result<(PathBuf, Vec<u32>, Vec<u32>)> {
     if f.values.len() > foam_file::MAX_LABEL as usize {
         return Err(Error::format(&path, None, format!("{} face points is more than tetvr's limit of {}", f.values.len(), foam_file::MAX_LABEL)));
     }
-    let not_a_label = u32::MAX;
-    let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v < not_a_label as f64 { v as u32 } else { not_a_label }).collect();
+    let point_labels = f.values.iter().map(|&v| if v >= 0.0 && v.fract() == 0.0 && v < NOT_A_LABEL as f64 { v as u32 } else { NOT_A_LABEL }).collect();
     Ok((path, offsets.into_iter().map(|o| o as u32).collect(), point_labels))
 }
 
@@ -269,12 +272,11 @@ impl PolyMesh {
         let (fp, offsets, face_points) = parse_faces(faces)?;
         let (points, cells) = rayon::join(|| parse_points(points), || Ok::<_, Error>((owner.labels()?, neighbour.labels()?)));
         let ((pp, points), ((op, owner), (_, neighbour))) = (points?, cells?);
-        let not_a_label = u32::MAX;
         if let Some(k) = offsets.windows(2).position(|w| w[1] - w[0] < 3) {
             return Err(Error::format(&fp, None, format!("face {k} has {} points; a face needs 3 or more", offsets[k + 1] - offsets[k])));
         }
         if let Some(&bad) = face_points.iter().find(|&&v| v as usize >= points.len()) {
-            let shown = if bad == not_a_label { "not a whole number from 0 to 4294967294".to_string() } else { bad.to_string() };
+            let shown = if bad == NOT_A_LABEL { "not a whole number from 0 to 4294967294".to_string() } else { bad.to_string() };
             return Err(Error::format(&fp, None, format!("point label {shown} is out of range (the mesh has {} points)", points.len())));
         }
         let n_faces = offsets.len() - 1;
