@@ -31,7 +31,7 @@ pub struct BvhNode {
     pub count: u32,
 }
 
-/// The pre-integration table's shape and ranges (`optics::preintegration`), 32 bytes.
+/// The pre-integration table's shape and ranges (`optics::preintegration`), 48 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct TableHeader {
@@ -47,6 +47,12 @@ pub struct TableHeader {
     pub length_scale: f32,
     /// The scalar axis's grid cells.
     pub n_grid: u32,
+    /// The length axis's spacing: 0 for uniform, else k with entries evenly spaced in ln(1 + k L)
+    /// (`LengthAxis::ByDepth`); `length_scale` is then (n_length - 1) / ln(1 + k max_length).
+    pub length_warp: f32,
+    /// 1 / max_length: an entry's depth is that of the whole range, scaled by the segment's length.
+    pub depth_scale: f32,
+    pub _pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -191,13 +197,13 @@ impl WalkCounters {
 const _: () = {
     use std::mem::size_of;
     assert!(size_of::<BvhNode>() == 32);
-    assert!(size_of::<TableHeader>() == 32);
+    assert!(size_of::<TableHeader>() == 48);
     assert!(size_of::<WalkVertex>() == 16);
     assert!(size_of::<WalkCell>() == 20);
     assert!(size_of::<BoundaryFace>() == 16);
     assert!(size_of::<WalkCamera>() == 112);
     assert!(size_of::<IsoLayerLayout>() == 32);
-    assert!(size_of::<WalkParams>() == 64 + 32 * crate::optics::MAX_ISO_LAYERS);
+    assert!(size_of::<WalkParams>() == 80 + 32 * crate::optics::MAX_ISO_LAYERS);
     assert!(size_of::<WalkCounters>() == 16);
 };
 
@@ -357,7 +363,7 @@ pub struct IsoVertex {
 }
 
 const _: () = {
-    assert!(size_of::<ProjectFrame>() == 112);
+    assert!(size_of::<ProjectFrame>() == 128);
     assert!(size_of::<GatherParams>() == 16);
     assert!(size_of::<IsoParams>() == 32 + 4 * MAX_GPU_ISOVALUES);
     assert!(size_of::<IsoVertex>() == 32);

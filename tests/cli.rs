@@ -176,9 +176,13 @@ fn bench_measures_every_configuration_against_the_reference_for_the_view_asked()
     assert!(out.contains("24x20"), "{out}");
     let rows: Vec<Value> = serde_json::from_str(&std::fs::read_to_string(&table).unwrap()).unwrap();
     let rmse = |method: &str| rows.iter().find(|r| r["method"] == method).unwrap_or_else(|| panic!("no row {method}"))["rmse"].as_f64().unwrap();
-    // 5 sampling rates, 5 table sizes, the default table with early termination, 3 projection variants.
-    assert_eq!(rows.len(), 14);
+    // 5 sampling rates, 5 table sizes, the default (the tolerance's table and early termination) and
+    // the one before it, 3 projection variants.
+    assert_eq!(rows.len(), 15);
     assert!(rows.iter().all(|r| r["lost_rays"].as_u64().unwrap_or(0) == 0));
+    let default = rows.iter().find(|r| r["family"] == "default").expect("a default row");
+    assert!(default["method"].as_str().unwrap().starts_with("default: tolerance 3.92e-3"), "{default}");
+    assert!(default["max_abs"].as_f64().unwrap() <= 1.0 / 255.0, "{default}");
     assert!(rmse("pre-integrated 256x256x128") < rmse("sampling, 1 per segment"));
     assert!(rmse("projection, MPVO") < 1e-3);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));

@@ -24,7 +24,7 @@ fn options(size: u32) -> RenderOptions {
     o.camera.azimuth = 30.0;
     o.camera.elevation = 20.0;
     // The distributed walk integrates every ray to its end; so does the single process it is held to.
-    o.early_termination = 1.0;
+    o.early_termination = Some(1.0);
     o
 }
 

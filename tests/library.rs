@@ -7,6 +7,7 @@ mod common;
 use common::fixture;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
+use tetvr::optics::tolerance::DEFAULT_TOLERANCE;
 use tetvr::progress::{Progress, Quiet};
 use tetvr::render::{Backend, CameraSpec, Input, Integration, Method, RenderOptions, Renderer, Scene, SceneOptions};
 use tetvr::{Error, FieldSelection};
@@ -40,14 +41,14 @@ fn one_renderer_renders_any_camera_as_a_fresh_one_does() {
 #[test]
 fn a_scene_builds_each_table_once_and_its_layered_copies_share_it() {
     let scene = sphere();
-    let (a, _) = scene.table(Default::default()).unwrap();
-    let (b, _) = scene.table(Default::default()).unwrap();
+    let (a, _) = scene.table(None, DEFAULT_TOLERANCE).unwrap();
+    let (b, _) = scene.table(None, DEFAULT_TOLERANCE).unwrap();
     assert!(Arc::ptr_eq(&a, &b));
     let layered = scene.with_layers(Some(vec![tetvr::render::scene::parse_iso("0.1:red").unwrap()]), None);
     assert_eq!(layered.isosurfaces.len(), 1);
-    assert!(Arc::ptr_eq(&a, &layered.table(Default::default()).unwrap().0));
+    assert!(Arc::ptr_eq(&a, &layered.table(None, DEFAULT_TOLERANCE).unwrap().0));
     let retinted = scene.with_transfer_function(tetvr::optics::TransferFunction::preset("grayscale", scene.range, 0.5, scene.opacity_unit).unwrap());
-    assert!(!Arc::ptr_eq(&a, &retinted.table(Default::default()).unwrap().0), "another transfer function, another table");
+    assert!(!Arc::ptr_eq(&a, &retinted.table(None, DEFAULT_TOLERANCE).unwrap().0), "another transfer function, another table");
 }
 
 /// Cancels after `after` units of progress.
@@ -85,7 +86,7 @@ fn a_cancelled_render_stops_early_and_says_so() {
 fn absurd_options_are_refused_by_name() {
     let scene = sphere();
     let cases: [(RenderOptions, &str); 5] = [
-        (RenderOptions { early_termination: 2.0, ..small(Method::Raycast) }, "early termination"),
+        (RenderOptions { early_termination: Some(2.0), ..small(Method::Raycast) }, "early termination"),
         (RenderOptions { frames: 0, ..small(Method::Raycast) }, "frames"),
         (RenderOptions { gpu_table: "texture-f64".into(), ..small(Method::Raycast) }, "--gpu-table"),
         (RenderOptions { integration: Integration::Samples(0), ..small(Method::Raycast) }, "samples"),

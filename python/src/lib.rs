@@ -318,7 +318,7 @@ impl Mesh {
 
     /// Render with `tetvr render`'s options (the Python layer documents them); returns the frame
     /// and the line saying which backend was chosen, where the choice was not plain.
-    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, preint, samples, reference, early_termination, background, legend, frames, gpu_table))]
+    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, frames, gpu_table))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -347,10 +347,11 @@ impl Mesh {
         compositing: &str,
         opacity_model: &str,
         cell_to_point: bool,
-        preint: (usize, usize, usize),
+        tolerance: f64,
+        preint: Option<(usize, usize, usize)>,
         samples: Option<u32>,
         reference: bool,
-        early_termination: f64,
+        early_termination: Option<f64>,
         background: [f64; 3],
         legend: bool,
         frames: u32,
@@ -369,7 +370,7 @@ impl Mesh {
             isosurfaces: iso.map(|specs| specs.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()).transpose().map_err(error)?,
             context: context.map(|c| parse_context(&c)).transpose().map_err(error)?,
         };
-        if preint.0 != preint.1 {
+        if preint.is_some_and(|p| p.0 != p.1) {
             return Err(usage("preint: the two scalar axes must have the same size"));
         }
         if !background.iter().all(|c| (0.0..=1.0).contains(c)) {
@@ -379,7 +380,7 @@ impl Mesh {
             (true, Some(_)) => return Err(usage("give reference=True or samples, not both")),
             (true, None) => Integration::Reference,
             (false, Some(n)) => Integration::Samples(n),
-            (false, None) => Integration::Table(TableSize { scalar: preint.0, length: preint.2 }),
+            (false, None) => Integration::Table(preint.map(|p| TableSize { scalar: p.0, length: p.2 })),
         };
         let options = RenderOptions {
             method: Method::parse(method).map_err(|e| usage(format!("method {e}")))?,
@@ -396,6 +397,7 @@ impl Mesh {
             backend: BackendChoice::parse(backend).map_err(|e| usage(format!("backend {e}")))?,
             gpu_table,
             integration,
+            tolerance,
             early_termination,
             frames,
             camera: CameraSpec { size, azimuth, elevation, view_angle, position: position.map(glam_vec), focal_point: focal_point.map(glam_vec), view_up: view_up.map(glam_vec), zoom, ortho },

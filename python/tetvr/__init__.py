@@ -413,10 +413,11 @@ class Mesh:
         compositing: str = "linear",
         opacity_model: str = "slab",
         cell_to_point: bool = False,
-        preint: Tuple[int, int, int] = (128, 128, 64),
+        tolerance: float = 1.0 / 255.0,
+        preint: Optional[Tuple[int, int, int]] = None,
         samples: Optional[int] = None,
         reference: bool = False,
-        early_termination: float = 0.99,
+        early_termination: Optional[float] = None,
         background: Tuple[float, float, float] = (1.0, 1.0, 1.0),
         legend: bool = True,
         frames: int = 1,
@@ -446,10 +447,14 @@ class Mesh:
         compositing: ``"linear"`` (linear light) or ``"display"`` (ParaView's colour blending).
         opacity_model: ``"slab"`` or ``"vtk"`` (extinction = opacity / unit, as VTK).
         cell_to_point: render a cell field as a point field (volume-weighted mean around each point).
-        preint: the pre-integration table size (scalar, scalar, length).
+        tolerance: the largest error per channel of the linear premultiplied RGBA against the f64
+            reference; it sets where rays stop and the table's size (``stats["accuracy"]`` says
+            what was kept). Default one 8-bit level.
+        preint: a fixed pre-integration table size (scalar, scalar, length) instead of the
+            tolerance's (which is then not guaranteed).
         samples: post-classification with this many samples per segment instead of the table.
         reference: the f64 ground truth (exact segments, no early termination).
-        early_termination: stop a ray at this opacity.
+        early_termination: stop a ray at this opacity instead of the tolerance's.
         background: sRGB triple in 0..1 behind the volume in 8-bit output.
         legend: draw the colour legend into PNG output. frames: time this many frames, keep the fastest.
         gpu_table: ``"buffer"``, ``"texture-f16"`` or ``"texture-f32"``.
@@ -462,7 +467,8 @@ class Mesh:
             field, method, backend, tuple(int(s) for s in size), camera.position, camera.focal_point, camera.view_up,
             camera.view_angle, float(azimuth), float(elevation), float(zoom), bool(ortho), str(tf), _range_spec(range), scale,
             float(opacity), opacity_unit, iso_specs, context, sort, interpolation, compositing, opacity_model,
-            bool(cell_to_point), tuple(int(p) for p in preint), samples, bool(reference), float(early_termination),
+            bool(cell_to_point), float(tolerance), None if preint is None else tuple(int(p) for p in preint), samples, bool(reference),
+            None if early_termination is None else float(early_termination),
             tuple(float(c) for c in background), bool(legend), int(frames), gpu_table,
         )
         _warn(note)

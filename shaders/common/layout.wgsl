@@ -17,6 +17,10 @@ struct TableHeader {
     grid_scale: f32,
     length_scale: f32,
     n_grid: u32,
+    length_warp: f32,
+    depth_scale: f32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 struct WalkVertex {

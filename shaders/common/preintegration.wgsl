@@ -2,7 +2,8 @@
 // and opacity from the (s_front, s_back, length) table. `lookup_in_range` comes from one of
 // table_buffer.wgsl (the CPU's arithmetic on the CPU's f32 entries, the default) or
 // table_texture.wgsl (the sampler's trilinear filter on a 3D texture); either gives an entry
-// (chromaticity, optical depth) that `decode` turns into premultiplied RGBA.
+// (chromaticity, the optical depth over the table's whole length range) that `decode` turns into
+// premultiplied RGBA for the segment's length.
 
 // preintegration::opacity_of_depth: 1 - exp(-d), four Taylor terms below 1/16.
 fn opacity_of_depth(d: f32) -> f32 {
@@ -12,9 +13,16 @@ fn opacity_of_depth(d: f32) -> f32 {
     return 1.0 - exp(-d);
 }
 
-fn decode(entry: vec4<f32>) -> vec4<f32> {
-    let alpha = opacity_of_depth(entry.w);
+// preintegration::decode: the depth scales with the segment's length.
+fn decode(h: TableHeader, entry: vec4<f32>, length: f32) -> vec4<f32> {
+    let alpha = opacity_of_depth(entry.w * (length * h.depth_scale));
     return vec4<f32>(entry.xyz * alpha, alpha);
+}
+
+// PreintegrationTable::length_coordinate: uniform in the length, or in ln(1 + k length).
+fn length_coordinate(h: TableHeader, length: f32) -> f32 {
+    let u = select(length, log(1.0 + h.length_warp * length), h.length_warp > 0.0);
+    return table_coordinate(u * h.length_scale, f32(h.n_length - 1u));
 }
 
 // Clamped to [0, last]; NaN goes to 0, as the CPU's max(0.0) sends it.
@@ -29,7 +37,7 @@ fn lookup(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
         return vec4<f32>(0.0);
     }
     if (length <= h.max_length) {
-        return decode(lookup_in_range(h, s_front, s_back, length));
+        return decode(h, lookup_in_range(h, s_front, s_back, length), length);
     }
     return lookup_split(h, s_front, s_back, length);
 }
@@ -45,7 +53,7 @@ fn lookup_split(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<
     for (var k = 0u; k < u32(n); k++) {
         let a = f32(k) / n;
         let b = f32(k + 1u) / n;
-        let seg = decode(lookup_in_range(h, s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece));
+        let seg = decode(h, lookup_in_range(h, s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece), piece);
         acc += (1.0 - acc.w) * seg;
     }
     return acc;

@@ -14,7 +14,7 @@ fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> ve
     let nl = h.n_length;
     let x = scalar_coordinate(h, s_front);
     let y = scalar_coordinate(h, s_back);
-    let z = table_coordinate(length * h.length_scale, f32(nl - 1u));
+    let z = length_coordinate(h, length);
     let i = u32(x.x);
     let j = u32(y.x);
     let l = min(u32(z), nl - 2u);

@@ -17,7 +17,7 @@ fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> ve
     let back = scalar_coordinate(h, s_back);
     let x = front.x + front.y;
     let y = back.x + back.y;
-    let z = table_coordinate(length * h.length_scale, f32(h.n_length - 1u));
+    let z = length_coordinate(h, length);
     // Texel i's centre is at (i + 0.5) / n.
     let n = vec3<f32>(f32(h.n_length), f32(h.n_scalar), f32(h.n_scalar));
     return textureSampleLevel(table_texture, table_sampler, (vec3<f32>(z, y, x) + 0.5) / n, 0.0);

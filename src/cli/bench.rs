@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tetvr::image::Image;
 use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::tolerance::ErrorBudget;
 use tetvr::optics::PreintegrationTable;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{Integrator, RaycastSettings, Raycaster};
@@ -38,10 +39,14 @@ pub struct Args {
     /// Grid sizes (cubes per axis, 5 tets each) of the size chart: 27, 58, 100 give 98k, 976k, 5M tets.
     #[arg(long, value_delimiter = ',', default_value = "27,58,100")]
     sizes: Vec<u32>,
-    /// Early ray termination for the measured runs; 1.0 (off) isolates the integration error. A final
-    /// row always shows the default table with termination at 0.99, to show what that costs.
+    /// Early ray termination for the measured runs; 1.0 (off) isolates the integration error. Two
+    /// rows always show the defaults with their early termination: the render's default (the table and
+    /// threshold --tolerance asks for) and the fixed 128x128x64 table at 0.99 it replaced.
     #[arg(long, default_value_t = 1.0)]
     early_termination: f64,
+    /// The tolerance of the default row (see `tetvr render --help`).
+    #[arg(long, value_name = "E", default_value = "1/255", value_parser = super::scene::parse_tolerance)]
+    tolerance: f64,
     #[arg(long, default_value = "cpu", value_parser = super::choices(tetvr::render::BackendChoice::NAMES), help = "Also measure the pre-integrated ray caster on the GPU: gpu, or auto where a hardware adapter opens (cpu: CPU rows only)")]
     backend: String,
     /// Timed runs per configuration (the fastest counts).
@@ -93,6 +98,7 @@ struct Context<'a> {
     provenance: Provenance,
     runs: u32,
     early_termination: f64,
+    tolerance: f64,
     bar: ProgressBar,
 }
 
@@ -105,11 +111,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let scenes = scenes(&args)?;
     let gpu_configs = if matches!(backend, Backend::Cpu) { 0 } else { TABLES.len() * GPU_TABLES.len() + 1 };
-    let per_scene = (SAMPLES.len() + TABLES.len() + 1 + 3 + gpu_configs) as u64 * args.runs.max(1) as u64;
+    let per_scene = (SAMPLES.len() + TABLES.len() + 2 + 3 + gpu_configs) as u64 * args.runs.max(1) as u64;
     let sizes = if args.scenes == "all" { args.sizes.len() as u64 * 3 } else { 0 };
     let bar = ProgressBar::with_draw_target(Some(per_scene * scenes.len() as u64 + sizes), ProgressDrawTarget::stderr());
     bar.set_style(ProgressStyle::with_template("{spinner} bench [{bar:40}] {pos}/{len} {msg} {eta}").expect("static template"));
-    let cx = Context { backend: &backend, adapter, provenance: Provenance::now(), runs: args.runs.max(1), early_termination: args.early_termination, bar };
+    let cx = Context { backend: &backend, adapter, provenance: Provenance::now(), runs: args.runs.max(1), early_termination: args.early_termination, tolerance: args.tolerance, bar };
     let mut rows = Vec::new();
     let mut titles = Vec::new();
     for (name, scene) in &scenes {
@@ -261,8 +267,16 @@ fn measure_scene(name: &str, scene: &Scene, camera: &Camera, cx: &Context) -> an
             }
         }
     }
-    let (table, setup) = build((128, 64))?;
-    rows.push(measured(cx, cx.runs, id, "pre-integrated 128x128x64, early termination 0.99".into(), "default", setup, &reference, &|| cast(Integrator::Table(&table), 0.99))?);
+    // The default: the table and threshold the tolerance asks for; then the fixed table it replaced.
+    let budget = ErrorBudget::of(cx.tolerance)?;
+    let start = Instant::now();
+    let table = PreintegrationTable::build_within(tf, range, longest, budget.scalar_miss, budget.length_miss)?;
+    let setup = start.elapsed().as_secs_f64() * 1e3;
+    let h = &table.header;
+    let label = format!("default: tolerance {:.2e} ({}x{}x{} table, early termination {:.4})", cx.tolerance, h.n_scalar, h.n_scalar, h.n_length, budget.early_termination);
+    rows.push(measured(cx, cx.runs, id, label, "default", setup, &reference, &|| cast(Integrator::Table(&table), budget.early_termination))?);
+    let (fixed, fixed_setup) = build((128, 64))?;
+    rows.push(measured(cx, cx.runs, id, "before: 128x128x64, early termination 0.99".into(), "default before the tolerance", fixed_setup, &reference, &|| cast(Integrator::Table(&fixed), 0.99))?);
     // GPU projection (MPVO, the table in a buffer) where a GPU was asked for, after a warm-up frame.
     if !matches!(cx.backend, Backend::Cpu) {
         let projector = Projector::new(mesh, field, VisibilitySort::Mpvo)?;
@@ -272,7 +286,7 @@ fn measure_scene(name: &str, scene: &Scene, camera: &Camera, cx: &Context) -> an
             Ok((img, s.ms, None))
         };
         project()?;
-        rows.push(measured(cx, cx.runs, id, "GPU projection, MPVO".into(), "GPU cell projection (128x128x64 table)", setup, &reference, &project)?);
+        rows.push(measured(cx, cx.runs, id, "GPU projection, MPVO".into(), "GPU cell projection (the default table)", setup, &reference, &project)?);
     }
     // Cell projection with the same table: exact (MPVO) and the two classic approximations.
     for (method, sort, interpolation) in [
@@ -286,7 +300,7 @@ fn measure_scene(name: &str, scene: &Scene, camera: &Camera, cx: &Context) -> an
             let (img, s) = projector.render(camera, Integrator::Table(&table), settings, &quiet);
             Ok((img, s.ms, None))
         };
-        rows.push(measured(cx, cx.runs, id, method.into(), "cell projection (128x128x64 table)", setup, &reference, &project)?);
+        rows.push(measured(cx, cx.runs, id, method.into(), "cell projection (the default table)", setup, &reference, &project)?);
     }
     Ok(rows)
 }
@@ -307,7 +321,8 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
         let caster = Raycaster::new(&mesh, "f")?;
         let quiet = |_: u64| {};
         let (reference, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
-        let table = PreintegrationTable::build(&tf, (lo as f64, hi as f64), mesh.longest_edge(), TableSize::default())?;
+        let budget = ErrorBudget::of(cx.tolerance)?;
+        let table = PreintegrationTable::build_within(&tf, (lo as f64, hi as f64), mesh.longest_edge(), budget.scalar_miss, budget.length_miss)?;
         let id = ("sizes", mesh.tet_count());
         let cast = |integrator: Integrator| {
             let (img, s) = caster.render(&camera, integrator, RaycastSettings { early_termination: cx.early_termination, ..Default::default() }, &quiet);
@@ -320,7 +335,7 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
             let (img, s) = projector.render(&camera, Integrator::Table(&table), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: cx.early_termination }, &quiet);
             Ok((img, s.ms, None))
         };
-        rows.push(measured(cx, 1, id, "projection, MPVO (CPU)".into(), "cell projection (128x128x64 table)", 0.0, &reference, &project)?);
+        rows.push(measured(cx, 1, id, "projection, MPVO (CPU)".into(), "cell projection (the default table)", 0.0, &reference, &project)?);
         if !matches!(cx.backend, Backend::Cpu) {
             let walk = cx.backend.walk(&caster)?;
             let gpu = || {
@@ -335,15 +350,16 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
 }
 
 /// The series of the charts: family, colour.
-const FAMILIES: [(&str, plotters::style::RGBColor); 8] = [
+const FAMILIES: [(&str, plotters::style::RGBColor); 9] = [
     ("post-classification sampling", plotters::style::RGBColor(214, 39, 40)),
     ("pre-integration table", plotters::style::RGBColor(31, 119, 180)),
     ("GPU, table in a buffer", plotters::style::RGBColor(148, 103, 189)),
     ("GPU, table in an f16 texture", plotters::style::RGBColor(23, 190, 207)),
     ("GPU, table in an f32 texture", plotters::style::RGBColor(188, 189, 34)),
     ("default", plotters::style::RGBColor(0, 0, 0)),
-    ("cell projection (128x128x64 table)", plotters::style::RGBColor(44, 160, 44)),
-    ("GPU cell projection (128x128x64 table)", plotters::style::RGBColor(140, 86, 75)),
+    ("default before the tolerance", plotters::style::RGBColor(127, 127, 127)),
+    ("cell projection (the default table)", plotters::style::RGBColor(44, 160, 44)),
+    ("GPU cell projection (the default table)", plotters::style::RGBColor(140, 86, 75)),
 ];
 
 /// Tick labels a reader can read: milliseconds as plain numbers, errors as powers of ten.

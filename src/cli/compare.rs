@@ -4,6 +4,7 @@ use serde::Serialize;
 use std::path::PathBuf;
 use tetvr::image::{draw_text, Image};
 use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::tolerance::ErrorBudget;
 use tetvr::optics::Integrator;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use tetvr::raycast::{RaycastSettings, Raycaster};
@@ -31,12 +32,16 @@ pub struct Args {
     backend: String,
     #[arg(long, default_value = "buffer", value_parser = tetvr::render::options::GPU_TABLES, help = super::render::GPU_TABLE_HELP)]
     gpu_table: String,
-    /// Pre-integration table size for the fast methods.
-    #[arg(long, default_value = "128x128x64", value_parser = parse_table)]
-    preint: TableSize,
-    /// Early termination for the fast methods (the reference never stops early).
-    #[arg(long, default_value_t = 0.99)]
-    early_termination: f64,
+    /// The error per channel the fast methods are built to keep (see `tetvr render --help`).
+    #[arg(long, value_name = "E", default_value = "1/255", value_parser = super::scene::parse_tolerance)]
+    tolerance: f64,
+    /// A fixed pre-integration table size for the fast methods instead of the tolerance's.
+    #[arg(long, value_parser = parse_table)]
+    preint: Option<TableSize>,
+    /// Early termination for the fast methods instead of the tolerance's (the reference never
+    /// stops early).
+    #[arg(long, value_name = "OPACITY")]
+    early_termination: Option<f64>,
     /// The error shown as white in the heat maps [default: the largest error of any method].
     #[arg(long, value_name = "ERROR")]
     error_scale: Option<f64>,
@@ -69,14 +74,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = args.scene.load()?;
     let camera = &args.scene.camera(scene.mesh().bounds())?;
     let (mesh, field) = (scene.mesh(), scene.field.as_str());
-    let (table, _) = scene.table(args.preint)?;
+    let (table, _) = scene.table(args.preint, args.tolerance)?;
+    let early_termination = args.early_termination.unwrap_or(ErrorBudget::of(args.tolerance)?.early_termination);
     let quiet = |_: u64| {};
     let caster = Raycaster::new(mesh, field)?;
     let reference_settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
     let (reference, reference_stats) = caster.render(camera, Integrator::Exact(&scene.tf), reference_settings, &quiet);
     let backend = super::open_backend(&args.backend, None)?;
     let gpu = if args.methods.iter().any(|m| m.ends_with("-gpu")) { Some(super::open_backend("gpu", None)?) } else { None };
-    let fast_settings = RaycastSettings { early_termination: args.early_termination, ..Default::default() };
+    let fast_settings = RaycastSettings { early_termination, ..Default::default() };
     let mut panels: Vec<(String, Image)> = Vec::new();
     let mut rows = Vec::new();
     for method in &args.methods {
@@ -92,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 let interpolation = if projection == "project-linear" { Interpolation::Linear } else { Interpolation::Perspective };
                 let projector = Projector::new(mesh, field, sort)?.with_conflict_count()?;
                 let on = if projection.ends_with("-gpu") { gpu.as_ref().expect("opened above") } else { &Backend::Cpu };
-                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination: args.early_termination }, &quiet)?;
+                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination }, &quiet)?;
                 (image, s.ms, None, s.order.order_conflicts)
             }
         };

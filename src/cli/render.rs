@@ -49,19 +49,26 @@ pub struct Args {
     /// (`ms`, `gpu_ms`) and the median (`median_ms`).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub frames: u32,
-    /// Pre-integration table size SCALARxSCALARxLENGTH: scalar nodes fitted to the transfer function
-    /// (one on each control point, more if it has more), lengths spaced uniformly up to the longest edge.
-    #[arg(long, default_value = "128x128x64", value_parser = parse_table, conflicts_with_all = ["samples", "reference"])]
-    pub preint: TableSize,
+    /// The largest error per channel of the linear premultiplied RGBA against the f64 reference, as a
+    /// number or 1/N: it sets where rays stop and how fine the pre-integration table is (the stats'
+    /// `accuracy` says what was kept). The default is one 8-bit display level.
+    #[arg(long, value_name = "E", default_value = "1/255", value_parser = super::scene::parse_tolerance)]
+    pub tolerance: f64,
+    /// A fixed pre-integration table size SCALARxSCALARxLENGTH instead of the one the tolerance needs
+    /// (which is then not guaranteed): scalar nodes fitted to the transfer function (one on each
+    /// control point, more if it has more), lengths spaced uniformly up to the longest edge.
+    #[arg(long, value_parser = parse_table, conflicts_with_all = ["samples", "reference"])]
+    pub preint: Option<TableSize>,
     /// Post-classification sampling with N samples per tet segment instead of pre-integration.
     #[arg(long, value_name = "N", conflicts_with = "reference", value_parser = clap::value_parser!(u32).range(1..))]
     pub samples: Option<u32>,
     /// The f64 ground truth: exact segment integrals, no early ray termination.
     #[arg(long)]
     pub reference: bool,
-    /// Stop a ray at this opacity (costs at most 1 - value of each pixel's colour).
-    #[arg(long, default_value_t = 0.99)]
-    pub early_termination: f64,
+    /// Stop a ray at this opacity instead of where the tolerance says (1 - 3/4 of it); costs at most
+    /// 1 - value of each pixel's colour, and the tolerance is then not guaranteed.
+    #[arg(long, value_name = "OPACITY")]
+    pub early_termination: Option<f64>,
     /// Background behind the volume in PNG output, as R,G,B in 0..1 (sRGB).
     #[arg(long, default_value = "1,1,1", value_parser = parse_rgb)]
     pub background: [f32; 3],
@@ -116,6 +123,7 @@ impl Args {
             backend: BackendChoice::parse(&self.backend).expect("clap checked the name"),
             gpu_table: self.gpu_table.clone(),
             integration,
+            tolerance: self.tolerance,
             early_termination: self.early_termination,
             frames: self.frames,
             camera: self.scene.view.spec(),

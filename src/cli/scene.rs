@@ -178,6 +178,16 @@ fn parse_zoom(s: &str) -> Result<f64, String> {
     s.parse::<f64>().ok().filter(|z| *z > 0.0 && z.is_finite()).ok_or_else(|| format!("'{s}': the zoom is a positive factor"))
 }
 
+/// A tolerance as a number (0.001, 1e-4) or a fraction 1/N (1/255).
+pub fn parse_tolerance(s: &str) -> Result<f64, String> {
+    let value = match s.split_once('/') {
+        Some((a, b)) => a.trim().parse::<f64>().ok().zip(b.trim().parse::<f64>().ok()).map(|(a, b)| a / b),
+        None => s.trim().parse::<f64>().ok(),
+    };
+    let value = value.ok_or_else(|| format!("'{s}': give a number (0.001, 1e-4) or a fraction (1/255)"))?;
+    tetvr::optics::tolerance::ErrorBudget::of(value).map(|b| b.tolerance).map_err(|e| e.to_string())
+}
+
 pub fn parse_table(s: &str) -> Result<TableSize, String> {
     let n: Vec<usize> = s.split('x').map(|v| v.parse().map_err(|_| format!("bad number '{v}'"))).collect::<Result<_, _>>()?;
     match n[..] {

@@ -227,7 +227,7 @@ mod tests {
         layouter.update(module.to_ctx()).unwrap();
         let layouts = [
             rust_layout!(BvhNode, min, first_or_right, max, count),
-            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, grid_scale, length_scale, n_grid),
+            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, grid_scale, length_scale, n_grid, length_warp, depth_scale),
             rust_layout!(WalkVertex, position, value),
             rust_layout!(WalkCell, xor_ids, next),
             rust_layout!(BoundaryFace, ids, tet),

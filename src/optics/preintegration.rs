@@ -1,25 +1,29 @@
 //! `PreintegrationTable`: segment colour and opacity for every (s_front, s_back, length), so a renderer
 //! pays one trilinear lookup per tet instead of integrating the transfer function.
 //!
-//! Default size 128 x 128 x 64 (16 MiB of f32 RGBA). The 128 scalar nodes are fitted to the transfer
-//! function (`scalar_axis`): one on each of its control points, the rest where the entries bend
-//! most, so a step or a spike far narrower than 1/128 of the range is resolved (a uniform table
-//! smeared such a feature over one entry: errors up to 0.64). Lengths are spaced uniformly from 0 to
-//! `max_length`, the mesh's longest edge (no chord of a tet is longer), so every in-tet segment is
-//! inside the table and 64 steps keep the length interpolation error well below the scalar one.
-//! Longer segments (a user-set smaller range) are split into equal pieces and composited.
+//! Its size follows the tolerance (`optics::tolerance`, `build_within`): the scalar nodes are fitted
+//! to the transfer function (`scalar_axis`), one on each of its control points and the rest where
+//! the entries bend most, so a step or a spike far narrower than the range's 1/128 is resolved (a
+//! uniform table smeared such a feature over one entry: errors up to 0.64), and a smooth ramp needs
+//! a few dozen. Lengths run from 0 to `max_length`, the mesh's longest edge (no chord of a tet is
+//! longer), so every in-tet segment is inside the table; they are spaced uniformly or, where the
+//! longest segments are optically deep and the common ones thin (a mesh whose longest edge is 1,000
+//! times its median), evenly in ln(1 + k L) (`LengthAxis`), in as few entries as the tolerance
+//! allows (`length_steps`). Longer segments (a user-set smaller range) are split into equal pieces
+//! and composited. A fixed size (`build`, `--preint`) keeps a uniform length axis.
 //!
 //! Entries are the exact segment integral of `segment.rs` (diagonal s_front == s_back included: no
-//! 1/(s_back - s_front) singularity), stored as optical depth and chromaticity (colour / opacity)
-//! rather than premultiplied RGBA, and decoded after interpolation (`decode`). For one (s_front, s_back)
-//! pair the depth is exactly linear in the length (the scalar runs from s_front to s_back whatever the
-//! length), so the length axis interpolates opacity without error at any extinction; opacity itself
-//! saturates within one length step once the depth per step is large (--opacity-unit 1e-6 of the mesh
-//! put errors of 0.7 into the picture that way), and the chromaticity, a weighted mean of the colour
-//! map, stays within the map's range and varies slowly. Built fast by reusing work along the length axis: for one
-//! (s_front, s_back) pair the Gauss nodes and their optical depth per unit length are computed once,
-//! with pieces fine enough for `max_length`; each length step then multiplies every node's
-//! transmittance by a constant factor, so the whole length row costs one multiply-add per node and step.
+//! 1/(s_back - s_front) singularity), stored as chromaticity (colour / opacity) and the optical depth
+//! over the whole length range rather than premultiplied RGBA, and decoded after interpolation for the
+//! segment's length (`decode`). For one (s_front, s_back) pair the depth is exactly linear in the length
+//! (the scalar runs from s_front to s_back whatever the length), so its depth over the range scaled by
+//! the length is exact at any length and any spacing; opacity itself saturates within one length step
+//! once the depth per step is large (--opacity-unit 1e-6 of the mesh put errors of 0.7 into the picture
+//! that way), and the chromaticity, a weighted mean of the colour map, stays within the map's range
+//! and varies slowly. Built fast by reusing work along the length axis: for one (s_front, s_back) pair
+//! the Gauss nodes and their optical depth per unit length are computed once, with pieces fine enough
+//! for `max_length`; each length step then multiplies every node's transmittance by a factor, so the
+//! whole length row costs one multiply-add per node and step.
 
 use super::scalar_axis::ScalarAxis;
 use super::segment::{control_pieces, mean_colour, GAUSS8, INVISIBLE_DEPTH};
@@ -50,6 +54,9 @@ pub struct PreintegrationTable {
     pub data: Vec<[f32; 4]>,
     /// The scalar nodes of both scalar axes and the map to them.
     pub axis: ScalarAxis,
+    /// The length axis's worst midpoint miss (`length_steps`), where its steps were chosen for a
+    /// tolerance; None for a fixed size.
+    pub length_miss: Option<f64>,
     /// Shape constants of the lookup, computed once: the largest length coordinate as f32 (n - 1),
     /// the last length cell's first entry (n - 2), and the step between front and back entries.
     last_length: f32,
@@ -70,14 +77,28 @@ impl PreintegrationTable {
     /// each of its control points.
     pub fn build(tf: &TransferFunction, range: (f64, f64), max_length: f64, size: TableSize) -> Result<PreintegrationTable> {
         Self::check(range, max_length, size)?;
-        Self::build_on(tf, ScalarAxis::fitted(tf, range, max_length, size.scalar), max_length, size.length)
+        Self::build_on(tf, ScalarAxis::fitted(tf, range, max_length, size.scalar), LengthAxis::Uniform, max_length, size.length)
     }
 
     /// The table on evenly spaced scalar nodes, blind to the transfer function's control points (the
     /// table before fitting, kept to compare against).
     pub fn build_uniform(tf: &TransferFunction, range: (f64, f64), max_length: f64, size: TableSize) -> Result<PreintegrationTable> {
         Self::check(range, max_length, size)?;
-        Self::build_on(tf, ScalarAxis::uniform(range, size.scalar), max_length, size.length)
+        Self::build_on(tf, ScalarAxis::uniform(range, size.scalar), LengthAxis::Uniform, max_length, size.length)
+    }
+
+    /// The smallest table fitted to `tf` whose scalar axes miss one segment by at most
+    /// `scalar_target` (`ScalarAxis::within`) and whose length axis by at most `length_target`
+    /// (`length_steps`), within `MAX_FITTED_NODES` and `MAX_FITTED_BYTES`; the misses it estimates
+    /// are in `axis.estimated_miss` and `length_miss` (above the targets where a cap came first).
+    pub fn build_within(tf: &TransferFunction, range: (f64, f64), max_length: f64, scalar_target: f64, length_target: f64) -> Result<PreintegrationTable> {
+        Self::check(range, max_length, TableSize { scalar: 2, length: 2 })?;
+        let axis = ScalarAxis::within(tf, range, max_length, scalar_target, MAX_FITTED_NODES);
+        let per_step = std::mem::size_of::<[f32; 4]>() * axis.len() * axis.len();
+        let (steps, spacing, miss) = length_steps(tf, &axis, max_length, length_target, MAX_FITTED_BYTES / per_step);
+        let mut table = Self::build_on(tf, axis, spacing, max_length, steps)?;
+        table.length_miss = Some(miss);
+        Ok(table)
     }
 
     fn check(range: (f64, f64), max_length: f64, size: TableSize) -> Result<()> {
@@ -90,31 +111,46 @@ impl PreintegrationTable {
         Ok(())
     }
 
-    fn build_on(tf: &TransferFunction, axis: ScalarAxis, max_length: f64, nl: usize) -> Result<PreintegrationTable> {
+    fn build_on(tf: &TransferFunction, axis: ScalarAxis, spacing: LengthAxis, max_length: f64, nl: usize) -> Result<PreintegrationTable> {
         let ns = axis.len();
-        let dl = max_length / (nl - 1) as f64;
+        let lengths = spacing.lengths(max_length, nl);
         let mut data = vec![[0f32; 4]; ns * ns * nl];
         data.par_chunks_mut(nl).enumerate().for_each_init(
             || (Vec::new(), Vec::new()),
             |(cuts, nodes), (pair, row)| {
                 let (s0, s1) = (axis.node(pair / ns), axis.node(pair % ns));
-                let total_depth = pair_nodes(tf, s0, s1, max_length, dl, cuts, nodes);
+                let total_depth = pair_nodes(tf, s0, s1, max_length, lengths[1], cuts, nodes);
                 let clear = if total_depth > 0.0 { [0.0; 3] } else { mean_colour(tf, s0, s1) };
-                fill_row(nodes, total_depth, clear, dl, row);
+                fill_row(nodes, total_depth, clear, &lengths, row);
             },
         );
-        let max_length = max_length as f32;
+        let (length_warp, length_scale) = match spacing {
+            LengthAxis::Uniform => (0.0, (nl - 1) as f32 / max_length as f32),
+            LengthAxis::ByDepth { warp } => (warp as f32, ((nl - 1) as f64 / (warp * max_length).ln_1p()) as f32),
+        };
         let header = TableHeader {
             s_min: axis.nodes[0],
             s_max: axis.nodes[ns - 1],
-            max_length,
+            max_length: max_length as f32,
             n_scalar: ns as u32,
             n_length: nl as u32,
             grid_scale: axis.grid_scale,
-            length_scale: (nl - 1) as f32 / max_length,
+            length_scale,
             n_grid: axis.grid_cells() as u32,
+            length_warp,
+            depth_scale: 1.0 / max_length as f32,
+            _pad: [0; 2],
         };
-        Ok(PreintegrationTable { header, data, axis, last_length: (nl - 1) as f32, last_length_cell: nl - 2, front_stride: ns * nl })
+        Ok(PreintegrationTable { header, data, axis, length_miss: None, last_length: (nl - 1) as f32, last_length_cell: nl - 2, front_stride: ns * nl })
+    }
+
+    /// The length axis's coordinate of a segment length (not clamped): uniform, or uniform in
+    /// ln(1 + k length). `shaders/common/preintegration.wgsl` is the twin.
+    #[inline(always)]
+    fn length_coordinate(&self, length: f32) -> f32 {
+        let h = &self.header;
+        let u = if h.length_warp > 0.0 { (1.0 + h.length_warp * length).ln() } else { length };
+        u * h.length_scale
     }
 
     pub fn memory_bytes(&self) -> usize {
@@ -130,7 +166,7 @@ impl PreintegrationTable {
         let nl = self.header.n_length as usize;
         let ((i, fi), (j, fj)) = (self.axis.coordinate(s_front), self.axis.coordinate(s_back));
         // Clamped to [0, n - 1] (NaN too, through max: it returns the other operand).
-        let z = (length * self.header.length_scale).max(0.0).min(self.last_length);
+        let z = self.length_coordinate(length).max(0.0).min(self.last_length);
         // SAFETY: z is finite and in [0, n - 1] (clamped above), so it fits a u32; truncation is
         // floor for non-negative values.
         let l = (unsafe { z.to_int_unchecked::<u32>() } as usize).min(self.last_length_cell);
@@ -159,7 +195,7 @@ impl PreintegrationTable {
         }
         let max = self.header.max_length;
         if length <= max {
-            return decode(self.lookup_in_range(s_front, s_back, length));
+            return decode(self.lookup_in_range(s_front, s_back, length), length * self.header.depth_scale);
         }
         self.lookup_split(s_front, s_back, length)
     }
@@ -172,7 +208,7 @@ impl PreintegrationTable {
         let mut acc = [0f32; 4];
         for k in 0..n as usize {
             let (a, b) = (k as f32 / n, (k + 1) as f32 / n);
-            let seg = decode(self.lookup_in_range(s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece));
+            let seg = decode(self.lookup_in_range(s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece), piece * self.header.depth_scale);
             let t = 1.0 - acc[3];
             for c in 0..4 {
                 acc[c] += t * seg[c];
@@ -182,11 +218,101 @@ impl PreintegrationTable {
     }
 }
 
-/// Premultiplied RGBA of an entry (chromaticity, optical depth): opacity 1 - exp(-depth), by its Taylor
-/// series where the exponential would round it away. `shaders/common/preintegration.wgsl` decodes alike.
+/// The most scalar nodes a tolerance may ask for, and the most bytes its table may take: 512 nodes
+/// is a spike of 0.2% of the range resolved ten times over, and 128 MiB the largest storage buffer
+/// WebGPU promises to bind. A tolerance that needs more gets this much and its estimated miss says
+/// what is left.
+pub const MAX_FITTED_NODES: usize = 512;
+pub const MAX_FITTED_BYTES: usize = 128 << 20;
+
+/// The length steps `length_steps` chooses from: 8 to 128 steps (9 to 129 entries), each a
+/// subsampling of one fine row of `FINE_STEPS`.
+const FINE_STEPS: usize = 128;
+const COARSEST_STEPS: usize = 8;
+
+/// Scalar nodes sampled (evenly by index, so crowded where the fit put nodes) on each axis for the
+/// length estimate: their pairs' rows are integrated at every fine step.
+const LENGTH_PROBE_NODES: usize = 32;
+
+/// The fewest length entries (9, 17, 33, 65 or 129, at most `max_entries`) and their spacing whose
+/// interpolation between two entries misses the exact entry at the midpoint by at most `target`,
+/// over the rows of pairs of sampled scalar nodes; and the worst midpoint miss there. Uniform
+/// spacing wins a tie (its lookup needs no logarithm); the spacing by depth is tried where the
+/// transfer function has any extinction. Depth is exact at any spacing (an entry stores the whole
+/// range's, `fill_row`), so what is measured is the chromaticity's bend: from the
+/// extinction-weighted mean colour of a thin segment to the front's colour of an opaque one.
+pub fn length_steps(tf: &TransferFunction, axis: &ScalarAxis, max_length: f64, target: f64, max_entries: usize) -> (usize, LengthAxis, f64) {
+    let n = axis.len();
+    let picks: Vec<usize> = (0..LENGTH_PROBE_NODES.min(n)).map(|k| k * (n - 1) / (LENGTH_PROBE_NODES.min(n) - 1).max(1)).collect();
+    let pairs: Vec<(usize, usize)> = picks.iter().flat_map(|&i| picks.iter().map(move |&j| (i, j))).collect();
+    let mut candidates: Vec<usize> = std::iter::successors(Some(COARSEST_STEPS), |&s| (s < FINE_STEPS).then_some(s * 2)).collect();
+    candidates.retain(|&s| s < max_entries.max(COARSEST_STEPS + 1));
+    let mut spacings = vec![LengthAxis::Uniform];
+    let warp = tf.max_extinction();
+    if warp > 0.0 && warp.is_finite() {
+        spacings.push(LengthAxis::ByDepth { warp });
+    }
+    // For each spacing, the worst midpoint miss at each candidate over the pairs.
+    let worst: Vec<Vec<f64>> = spacings
+        .iter()
+        .map(|spacing| {
+            let lengths = spacing.lengths(max_length, FINE_STEPS + 1);
+            let misses: Vec<Vec<f64>> = pairs
+                .par_iter()
+                .map_init(
+                    || (Vec::new(), Vec::new(), vec![[0f32; 4]; FINE_STEPS + 1]),
+                    |(cuts, nodes, fine), &(i, j)| {
+                        let (s0, s1) = (axis.node(i), axis.node(j));
+                        let total_depth = pair_nodes(tf, s0, s1, max_length, lengths[1], cuts, nodes);
+                        let clear = if total_depth > 0.0 { [0.0; 3] } else { mean_colour(tf, s0, s1) };
+                        fill_row(nodes, total_depth, clear, &lengths, fine);
+                        candidates.iter().map(|&steps| row_miss(fine, &lengths, FINE_STEPS / steps)).collect()
+                    },
+                )
+                .collect();
+            (0..candidates.len()).map(|c| misses.iter().map(|m| m[c]).fold(0.0, f64::max)).collect()
+        })
+        .collect();
+    for (c, &steps) in candidates.iter().enumerate() {
+        if let Some(k) = (0..spacings.len()).find(|&k| worst[k][c] <= target) {
+            return (steps + 1, spacings[k], worst[k][c]);
+        }
+    }
+    let last = candidates.len() - 1;
+    let k = (0..spacings.len()).min_by(|&a, &b| worst[a][last].total_cmp(&worst[b][last])).expect("one spacing at least");
+    (candidates[last] + 1, spacings[k], worst[k][last])
+}
+
+/// The worst midpoint miss of a row at `lengths` subsampled every `stride` entries, as `build_on`
+/// would store it (its first entry takes the chromaticity of its second, `fill_row`).
+fn row_miss(fine: &[[f32; 4]], lengths: &[f64], stride: usize) -> f64 {
+    let max_length = lengths[lengths.len() - 1];
+    let decoded = |e: [f64; 4], length: f64| {
+        let alpha = -(-e[3] * length / max_length).exp_m1();
+        [e[0] * alpha, e[1] * alpha, e[2] * alpha, alpha]
+    };
+    let widen = |e: [f32; 4]| e.map(|v| v as f64);
+    let mut worst = 0.0f64;
+    for a in (0..fine.len() - stride).step_by(stride) {
+        let mut ea = widen(fine[a]);
+        if a == 0 {
+            ea[..3].copy_from_slice(&widen(fine[stride])[..3]);
+        }
+        let eb = widen(fine[a + stride]);
+        let m = a + stride / 2;
+        let mean = decoded(std::array::from_fn(|k| 0.5 * (ea[k] + eb[k])), lengths[m]);
+        let exact = decoded(widen(fine[m]), lengths[m]);
+        worst = worst.max((0..4).map(|k| (mean[k] - exact[k]).abs()).fold(0.0, f64::max));
+    }
+    worst
+}
+
+/// Premultiplied RGBA of an entry (chromaticity, the optical depth over the whole length range) for a
+/// segment `fraction` of that range long: opacity 1 - exp(-depth x fraction), by its Taylor series
+/// where the exponential would round it away. `shaders/common/preintegration.wgsl` decodes alike.
 #[inline(always)]
-pub fn decode(entry: [f32; 4]) -> [f32; 4] {
-    let alpha = opacity_of_depth(entry[3]);
+pub fn decode(entry: [f32; 4], fraction: f32) -> [f32; 4] {
+    let alpha = opacity_of_depth(entry[3] * fraction);
     [entry[0] * alpha, entry[1] * alpha, entry[2] * alpha, alpha]
 }
 
@@ -267,32 +393,46 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64,
     depth
 }
 
-/// Entries for lengths 0, dl, 2 dl, ...: C(L) = L sum w c tau exp(-L d), alpha(L) = 1 - exp(-L D). Nodes
-/// are in increasing depth: at each length only those not yet past `INVISIBLE_DEPTH` are summed.
-/// `clear` is the chromaticity of a segment with no extinction (`segment::mean_colour`).
-fn fill_row(nodes: &[Node], total_depth: f64, clear: [f64; 3], dl: f64, row: &mut [[f32; 4]]) {
-    let steps: Vec<f64> = nodes.iter().map(|n| (-dl * n.depth).exp()).collect();
+/// Entries at `lengths` (increasing, from 0): C(L) = L sum w c tau exp(-L d), alpha(L) = 1 - exp(-L D),
+/// stored as chromaticity C / alpha and the depth over the whole range, D x `lengths`' last. Nodes are
+/// in increasing depth: at each length only those not yet past `INVISIBLE_DEPTH` are summed. Each
+/// node's transmittance steps from one length to the next by one factor, computed once for every
+/// step of the same size (all of them on a uniform axis). `clear` is the chromaticity of a segment
+/// with no extinction (`segment::mean_colour`).
+fn fill_row(nodes: &[Node], total_depth: f64, clear: [f64; 3], lengths: &[f64], row: &mut [[f32; 4]]) {
+    let mut steps: Vec<f64> = Vec::with_capacity(nodes.len());
+    let mut step_of = f64::NAN;
     let mut transmit: Vec<f64> = vec![1.0; nodes.len()];
     // The extinction-weighted mean colour: the zero-length limit of colour / opacity, and the
     // chromaticity of a segment whose opacity rounds to zero.
     let mean: [f64; 3] = std::array::from_fn(|k| if total_depth > 0.0 { nodes.iter().map(|n| n.weighted[k]).sum::<f64>() / total_depth } else { clear[k] });
+    let full_depth = (total_depth * lengths[lengths.len() - 1]) as f32;
     let mut live = nodes.len();
     for (l, entry) in row.iter_mut().enumerate() {
-        let length = l as f64 * dl;
+        let length = lengths[l];
         while live > 0 && nodes[live - 1].depth * length > INVISIBLE_DEPTH {
             live -= 1;
         }
         let mut rgb = [0.0f64; 3];
-        for ((n, t), step) in nodes[..live].iter().zip(transmit.iter_mut()).zip(&steps) {
+        for (n, t) in nodes[..live].iter().zip(&transmit) {
             for (acc, w) in rgb.iter_mut().zip(n.weighted) {
                 *acc += w * *t;
             }
-            *t *= step;
         }
-        let depth = total_depth * length;
-        let alpha = -(-depth).exp_m1();
+        if let Some(&next) = lengths.get(l + 1) {
+            let step = next - length;
+            if (step - step_of).abs() > 1e-12 * step || step_of.is_nan() {
+                steps.clear();
+                steps.extend(nodes.iter().map(|n| (-step * n.depth).exp()));
+                step_of = step;
+            }
+            for (t, s) in transmit[..live].iter_mut().zip(&steps) {
+                *t *= s;
+            }
+        }
+        let alpha = -(-total_depth * length).exp_m1();
         let chroma = if alpha > 1e-12 { rgb.map(|c| c * length / alpha) } else { mean };
-        *entry = [chroma[0] as f32, chroma[1] as f32, chroma[2] as f32, depth as f32];
+        *entry = [chroma[0] as f32, chroma[1] as f32, chroma[2] as f32, full_depth];
     }
     // A zero-length segment has no colour to show, so the first column's chromaticity serves only the
     // segments shorter than one step: give it the first step's. Where a step is optically deep the
@@ -302,6 +442,34 @@ fn fill_row(nodes: &[Node], total_depth: f64, clear: [f64; 3], dl: f64, row: &mu
     if row.len() > 1 {
         let first = row[1];
         row[0][..3].copy_from_slice(&first[..3]);
+    }
+}
+
+/// How the length axis's entries are spaced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LengthAxis {
+    /// 0, dl, 2 dl, ... up to the longest length.
+    Uniform,
+    /// Evenly in ln(1 + warp L), warp the transfer function's largest extinction: uniform in L
+    /// while a segment is optically thin, then ever longer steps as the depth grows. Where the
+    /// longest segments are hundreds of optical depths long and the common ones a fraction of one,
+    /// the chromaticity turns from the mean colour to the front's within the first uniform step.
+    ByDepth { warp: f64 },
+}
+
+impl LengthAxis {
+    /// The `n` entries' lengths, from 0 to `max_length`.
+    pub fn lengths(self, max_length: f64, n: usize) -> Vec<f64> {
+        let last = (n - 1) as f64;
+        match self {
+            LengthAxis::Uniform => (0..n).map(|l| l as f64 * max_length / last).collect(),
+            LengthAxis::ByDepth { warp } => {
+                let span = (warp * max_length).ln_1p();
+                let mut out: Vec<f64> = (0..n).map(|l| (l as f64 / last * span).exp_m1() / warp).collect();
+                out[n - 1] = max_length;
+                out
+            }
+        }
     }
 }
 

@@ -42,12 +42,20 @@ impl ScalarAxis {
     /// of the rest spread by width, the others placed where the table would miss most
     /// (`refine`).
     pub fn fitted(tf: &TransferFunction, range: (f64, f64), max_length: f64, n: usize) -> ScalarAxis {
-        let (lo, hi) = range;
-        let mut fixed: Vec<f64> = vec![lo];
-        fixed.extend(tf.breaks().iter().copied().filter(|&b| b > lo && b < hi));
-        fixed.push(hi);
+        let fixed = fixed_nodes(tf, range);
         let base = spread(&fixed, fixed.len() + n.saturating_sub(fixed.len()) / 4);
         let (nodes, miss) = refine(tf, base, &fixed, max_length, n, 0.0);
+        ScalarAxis { estimated_miss: miss, ..ScalarAxis::from_nodes(nodes, range) }
+    }
+
+    /// The fewest nodes (at most `max_nodes`) fitted to `tf` over `range` whose every interval's
+    /// midpoint misses by no more than `target` (`refine`): a node at every control point, a few
+    /// spread by width, the rest where the misses are. `estimated_miss` says what was left where
+    /// `max_nodes` ran out first.
+    pub fn within(tf: &TransferFunction, range: (f64, f64), max_length: f64, target: f64, max_nodes: usize) -> ScalarAxis {
+        let fixed = fixed_nodes(tf, range);
+        let base = spread(&fixed, fixed.len() + MIN_SPREAD_NODES);
+        let (nodes, miss) = refine(tf, base, &fixed, max_length, max_nodes, target);
         ScalarAxis { estimated_miss: miss, ..ScalarAxis::from_nodes(nodes, range) }
     }
 
@@ -140,6 +148,18 @@ impl ScalarAxis {
         4 * (self.nodes.len() + self.inverse_widths.len() + self.grid.len())
     }
 }
+
+/// The range's ends and every control point of `tf` inside it, sorted.
+fn fixed_nodes(tf: &TransferFunction, (lo, hi): (f64, f64)) -> Vec<f64> {
+    let mut fixed: Vec<f64> = vec![lo];
+    fixed.extend(tf.breaks().iter().copied().filter(|&b| b > lo && b < hi));
+    fixed.push(hi);
+    fixed
+}
+
+/// Nodes spread by width before a tolerance's refinement: a coarse start that probes every part of
+/// the range, so a smooth stretch is not judged from its ends alone.
+const MIN_SPREAD_NODES: usize = 16;
 
 /// Lengths at which `refine` measures an interval: the longest segment and a shorter one (the
 /// table's length axis is exact in depth, so the scalar axes' error shows at every length alike but

@@ -3,6 +3,7 @@
 
 use crate::camera::{Camera, Projection};
 use crate::optics::preintegration::TableSize;
+use crate::optics::tolerance::{ErrorBudget, DEFAULT_TOLERANCE};
 use crate::project::{Interpolation, VisibilitySort};
 use crate::{Error, Result};
 use glam::DVec3;
@@ -92,8 +93,9 @@ pub const GPU_TABLES: [&str; 3] = ["buffer", "texture-f16", "texture-f32"];
 /// How each segment's emission and absorption is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Integration {
-    /// The 3D pre-integration table (s_front, s_back, length) of this size.
-    Table(TableSize),
+    /// The 3D pre-integration table (s_front, s_back, length): of this size, or with None the
+    /// smallest that keeps the tolerance (`optics::tolerance`).
+    Table(Option<TableSize>),
     /// Post-classification: this many samples per tet segment.
     Samples(u32),
     /// The f64 ground truth: exact segment integrals, no early ray termination.
@@ -106,7 +108,8 @@ impl Integration {
         match self {
             Integration::Reference => "reference (exact f64 segments, no early termination)".to_string(),
             Integration::Samples(n) => format!("post-classification, {n} samples per segment"),
-            Integration::Table(p) => format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length),
+            Integration::Table(Some(p)) => format!("pre-integrated {}x{}x{}", p.scalar, p.scalar, p.length),
+            Integration::Table(None) => "pre-integrated, fitted to the tolerance".to_string(),
         }
     }
 }
@@ -179,8 +182,12 @@ pub struct RenderOptions {
     /// How the GPU reads the table: one of `GPU_TABLES`.
     pub gpu_table: String,
     pub integration: Integration,
-    /// Stop a ray at this opacity (the reference never stops early).
-    pub early_termination: f64,
+    /// The largest per-channel error of the linear premultiplied RGBA against the f64 reference the
+    /// render is to keep: it sets the early termination and the table's size (`optics::tolerance`).
+    pub tolerance: f64,
+    /// Stop a ray at this opacity instead of where the tolerance says (the tolerance is then not
+    /// guaranteed; the reference never stops early).
+    pub early_termination: Option<f64>,
     /// For timing: render this many frames after a warm-up; the statistics keep the fastest.
     pub frames: u32,
     pub camera: CameraSpec,
@@ -198,8 +205,9 @@ impl Default for RenderOptions {
             interpolation: Interpolation::Perspective,
             backend: BackendChoice::Cpu,
             gpu_table: "buffer".into(),
-            integration: Integration::Table(TableSize::default()),
-            early_termination: 0.99,
+            integration: Integration::Table(None),
+            tolerance: DEFAULT_TOLERANCE,
+            early_termination: None,
             frames: 1,
             camera: CameraSpec::default(),
             background: [1.0; 3],
@@ -209,6 +217,16 @@ impl Default for RenderOptions {
 }
 
 impl RenderOptions {
+    /// The opacity rays stop at: the one given, or the tolerance's (1 for the reference, which
+    /// never stops early).
+    pub fn early_termination(&self) -> Result<f64> {
+        Ok(match (self.integration, self.early_termination) {
+            (Integration::Reference, _) => 1.0,
+            (_, Some(e)) => e,
+            (_, None) => ErrorBudget::of(self.tolerance)?.early_termination,
+        })
+    }
+
     /// What in these options runs on the CPU only, if anything, for a scene that draws `layers`
     /// (isosurfaces or context): a GPU backend is then refused, `auto` falls back.
     pub fn cpu_only(&self, layers: bool) -> Option<&'static str> {
@@ -222,9 +240,10 @@ impl RenderOptions {
 
     /// Refuse values no render can use, by name.
     pub fn check(&self) -> Result<()> {
-        if !(0.0..=1.0).contains(&self.early_termination) {
-            return Err(Error::Usage(format!("early termination {}: give an opacity in 0..1", self.early_termination)));
+        if let Some(e) = self.early_termination.filter(|e| !(0.0..=1.0).contains(e)) {
+            return Err(Error::Usage(format!("early termination {e}: give an opacity in 0..1")));
         }
+        ErrorBudget::of(self.tolerance)?;
         if !(1..=1000).contains(&self.frames) {
             return Err(Error::Usage(format!("frames {}: give 1 to 1000", self.frames)));
         }
@@ -233,7 +252,7 @@ impl RenderOptions {
         }
         match self.integration {
             Integration::Samples(0) => Err(Error::Usage("samples: give at least 1 per segment".into())),
-            Integration::Table(t) if t.scalar < 2 || t.length < 2 => Err(Error::Usage("table size: each axis at least 2, e.g. 128x128x64".into())),
+            Integration::Table(Some(t)) if t.scalar < 2 || t.length < 2 => Err(Error::Usage("table size: each axis at least 2, e.g. 128x128x64".into())),
             _ if self.background.iter().any(|c| !(0.0..=1.0).contains(c)) => Err(Error::Usage("background: each of R, G, B in 0..1".into())),
             _ => Ok(()),
         }

@@ -11,6 +11,8 @@ use crate::image::Image;
 use crate::legend::Legend;
 use crate::optics::context::ContextKind;
 use crate::optics::transfer_function::linear_to_srgb;
+use crate::optics::preintegration::{MAX_FITTED_BYTES, MAX_FITTED_NODES};
+use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{PreintegrationTable, TransferFunction};
 use crate::progress::Progress;
 use crate::project::{ProjectSettings, ProjectStats, Projector, VisibilitySort};
@@ -78,6 +80,8 @@ pub struct FrameStats {
     /// The pre-integration table used, where one was.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub table: Option<TableStats>,
+    /// The error the frame is built to keep against the f64 reference, and whether it is kept.
+    pub accuracy: AccuracyStats,
     pub load_ms: f64,
     /// A distributed frame's ranks: what each read, walked, sent and composited.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -95,13 +99,84 @@ pub struct TableStats {
     /// The scalar axes' worst midpoint miss left by the fit: the estimated largest error of one
     /// segment's RGBA from the scalar interpolation.
     pub estimated_miss: f64,
+    /// The length axis's, where its steps were chosen for the tolerance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub length_miss: Option<f64>,
 }
 
 impl TableStats {
     fn of(table: &PreintegrationTable) -> TableStats {
         let h = &table.header;
-        TableStats { shape: [h.n_scalar, h.n_scalar, h.n_length], bytes: table.memory_bytes(), estimated_miss: table.axis.estimated_miss }
+        TableStats { shape: [h.n_scalar, h.n_scalar, h.n_length], bytes: table.memory_bytes(), estimated_miss: table.axis.estimated_miss, length_miss: table.length_miss }
     }
+}
+
+/// What a frame promises against the f64 reference (`optics::tolerance`).
+#[derive(Debug, Clone, Serialize)]
+pub struct AccuracyStats {
+    /// The largest per-channel error asked for (`RenderOptions::tolerance`).
+    pub tolerance: f64,
+    /// The opacity rays stopped at.
+    pub early_termination: f64,
+    /// The colour left behind that threshold plus the table's estimated misses per segment (0 for
+    /// the exact reference); None where no estimate exists (post-classification sampling).
+    pub estimated_bound: Option<f64>,
+    /// Whether the frame was built to keep the tolerance; where not, `not_guaranteed` says why.
+    pub guaranteed: bool,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_guaranteed: Vec<String>,
+}
+
+impl AccuracyStats {
+    /// The accuracy of a frame rendered with `options`, `table` and early termination at
+    /// `early_termination`, whose method measured `render`.
+    fn of(options: &RenderOptions, table: Option<&PreintegrationTable>, early_termination: f64, render: &MethodStats) -> AccuracyStats {
+        let mut why = Vec::new();
+        let estimated_bound = match (options.integration, table) {
+            (Integration::Reference, _) => Some(0.0),
+            (Integration::Samples(_), _) => {
+                why.push("post-classification sampling (--samples) has no error estimate".to_string());
+                None
+            }
+            (_, Some(t)) => Some(ErrorBudget::estimate(early_termination, t.axis.estimated_miss, t.length_miss.unwrap_or(0.0))),
+            (_, None) => None,
+        };
+        if matches!(options.integration, Integration::Table(Some(_))) {
+            why.push("--preint fixes the table's size instead of fitting it to the tolerance".into());
+        }
+        if options.early_termination.is_some() && options.integration != Integration::Reference {
+            why.push(format!("--early-termination {early_termination} replaces the tolerance's threshold"));
+        }
+        if let Some(bound) = estimated_bound.filter(|&b| b > options.tolerance && why.is_empty()) {
+            why.push(format!("the table is at its cap ({MAX_FITTED_NODES} scalar nodes, {} MiB) and estimates {bound:.2e}", MAX_FITTED_BYTES >> 20));
+        }
+        if options.method == Method::Project {
+            why.extend(projection_approximations(options, render));
+        }
+        AccuracyStats { tolerance: options.tolerance, early_termination, estimated_bound, guaranteed: why.is_empty(), not_guaranteed: why }
+    }
+}
+
+/// What in a projected frame is approximate whatever the table: a centroid order, screen-linear
+/// interpolation, cells whose visibility cycles were broken.
+fn projection_approximations(options: &RenderOptions, render: &MethodStats) -> Vec<String> {
+    let mut why = Vec::new();
+    if options.sort == VisibilitySort::Centroid {
+        why.push("the centroid sort (--sort centroid) is an approximate order".into());
+    }
+    if options.interpolation == crate::project::Interpolation::Linear {
+        why.push("screen-linear interpolation (--interpolation linear) is approximate".into());
+    }
+    let cycles = match render {
+        MethodStats::Project(p) => p.order.cycle_breaks,
+        #[cfg(feature = "gpu")]
+        MethodStats::GpuProject(p) => p.project.order.cycle_breaks,
+        _ => 0,
+    };
+    if cycles > 0 {
+        why.push(format!("{cycles} visibility cycles were broken by drawing a cell early"));
+    }
+    why
 }
 
 /// How a frame is written: over which background, in which space, with which legend.
@@ -223,10 +298,10 @@ impl<'a> Renderer<'a> {
         }
         let (mesh, field) = (scene.mesh(), scene.field.as_str());
         let table = match options.integration {
-            Integration::Table(size) => Some(scene.table(size)?),
+            Integration::Table(size) => Some(scene.table(size, options.tolerance)?),
             _ => None,
         };
-        let early_termination = if options.integration == Integration::Reference { 1.0 } else { options.early_termination };
+        let early_termination = options.early_termination()?;
         let mut isos = scene.isosurfaces.clone();
         // In display space the colours stay as given, the background too (both were decoded from sRGB).
         if scene.display_space() {
@@ -349,6 +424,11 @@ impl<'a> Renderer<'a> {
 
     fn stats(&self, camera: &Camera, render: MethodStats) -> FrameStats {
         let (scene, options) = (self.scene, &self.options);
+        let early_termination = match &self.engine {
+            Engine::Raycast { settings, .. } => settings.early_termination,
+            Engine::Project { settings, .. } => settings.early_termination,
+        };
+        let accuracy = AccuracyStats::of(options, self.table.as_ref().map(|t| &*t.0), early_termination, &render);
         FrameStats {
             file: scene.input.label.clone(),
             field: scene.field.clone(),
@@ -371,6 +451,7 @@ impl<'a> Renderer<'a> {
             frames: None,
             table_ms: self.table.as_ref().map_or(0.0, |t| t.1),
             table: self.table.as_ref().map(|t| TableStats::of(&t.0)),
+            accuracy,
             load_ms: scene.input.load_ms,
             ranks: None,
         }

@@ -10,6 +10,7 @@ use crate::mesh::quality::{MeshQuality, METRICS};
 use crate::optics::context::ContextKind;
 use crate::optics::opacity_unit::chord_unit;
 use crate::optics::preintegration::TableSize;
+use crate::optics::tolerance::ErrorBudget;
 use crate::optics::transfer_function::{linear_to_srgb, srgb_to_linear};
 use crate::optics::{PreintegrationTable, TransferFunction};
 use crate::raycast::IsoLayer;
@@ -121,8 +122,15 @@ impl SceneOptions {
     }
 }
 
-/// Pre-integration tables by size, with their build times.
-type Tables = Mutex<Vec<(TableSize, Arc<PreintegrationTable>, f64)>>;
+/// Pre-integration tables by what they were built to (a size, or a tolerance's bits), with their
+/// build times.
+type Tables = Mutex<Vec<(TableFor, Arc<PreintegrationTable>, f64)>>;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum TableFor {
+    Size(TableSize),
+    Tolerance(u64),
+}
 
 /// A scene ready to render.
 #[derive(Debug)]
@@ -258,17 +266,26 @@ impl Scene {
         !self.isosurfaces.is_empty() || self.context != ContextKind::None
     }
 
-    /// The pre-integration table of this size and the milliseconds its build took; built on first
-    /// use and kept, so renderers of one scene share it.
-    pub fn table(&self, size: TableSize) -> Result<(Arc<PreintegrationTable>, f64)> {
+    /// The pre-integration table of this size, or with None the smallest that keeps `tolerance`
+    /// (`ErrorBudget`), and the milliseconds its build took; built on first use and kept, so
+    /// renderers of one scene share it.
+    pub fn table(&self, size: Option<TableSize>, tolerance: f64) -> Result<(Arc<PreintegrationTable>, f64)> {
+        let key = size.map_or(TableFor::Tolerance(tolerance.to_bits()), TableFor::Size);
         let mut tables = self.tables.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if let Some((_, table, ms)) = tables.iter().find(|t| t.0 == size) {
+        if let Some((_, table, ms)) = tables.iter().find(|t| t.0 == key) {
             return Ok((table.clone(), *ms));
         }
         let start = Instant::now();
-        let table = Arc::new(PreintegrationTable::build(&self.tf, self.range, self.longest_edge, size)?);
+        let table = match size {
+            Some(size) => PreintegrationTable::build(&self.tf, self.range, self.longest_edge, size)?,
+            None => {
+                let budget = ErrorBudget::of(tolerance)?;
+                PreintegrationTable::build_within(&self.tf, self.range, self.longest_edge, budget.scalar_miss, budget.length_miss)?
+            }
+        };
+        let table = Arc::new(table);
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        tables.push((size, table.clone(), ms));
+        tables.push((key, table.clone(), ms));
         Ok((table, ms))
     }
 

@@ -6,17 +6,22 @@ use crate::image::Image;
 use crate::mesh::generate::structured::wavelet;
 use crate::mesh::generate::{boundary_layer, structured_grid, BoundaryLayer, GridSplit};
 use crate::optics::segment::{integrate_segment, Rgba};
+use crate::optics::tolerance::DEFAULT_TOLERANCE;
 use crate::optics::TransferFunction;
 use crate::{Association, Field, FieldSelection, TetMesh};
 use glam::DVec3;
 use Method::*;
 
-/// The pre-integration table's error (its 128 x 128 x 64 entries fitted to the transfer function,
-/// trilinear in optical depth and chromaticity), a step in the transfer function included.
-const TABLE: Bound = Bound::Within { rmse: 1e-3, max: 1e-2 };
-/// The table on narrow opacity spikes, each a peak between two control points on a smooth field:
-/// the table's nodes sit on them, but their corners bend the entries more than a ramp does.
-const FEATURES: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
+/// The default tolerance (`optics::tolerance`): what the table and the early termination at
+/// `tetvr render`'s defaults must keep, a step or spikes in the transfer function included.
+const TABLE: Bound = Bound::Within { rmse: DEFAULT_TOLERANCE, max: DEFAULT_TOLERANCE };
+/// The GPU's rows: the tolerance plus its f32 arithmetic (the same table, looked up and composited
+/// in f32 in another order; measured within 1.2e-4 of the CPU's picture on every case).
+const TABLE_GPU: Bound = Bound::Within { rmse: DEFAULT_TOLERANCE, max: DEFAULT_TOLERANCE + GPU_ROUNDING };
+const GPU_ROUNDING: f64 = 2e-4;
+/// A uniform table on narrow opacity spikes, the comparison for the fitted one: each spike's
+/// corners bend its entries between nodes that do not sit on them.
+const UNIFORM: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
 /// The f64 reference of a mesh moved or scaled against the reference in place: rounding only.
 const SAME: Bound = Bound::Within { rmse: 1e-4, max: 2e-3 };
 /// The f64 reference against an analytic answer.
@@ -26,7 +31,15 @@ const CENTROID: &str = "a centroid sort is no visibility order on a non-convex m
 
 /// The methods that draw a volume, each held to `table` (the reference to `reference`).
 fn volume_rows(reference: Bound, table: Bound) -> Vec<(Method, Bound)> {
-    vec![(Reference, reference), (Raycast, table), (RaycastGpu, table), (Project, table), (ProjectGpu, table)]
+    vec![(Reference, reference), (Raycast, table), (RaycastGpu, on_gpu(table)), (Project, table), (ProjectGpu, on_gpu(table))]
+}
+
+/// A CPU row's bound as the GPU's: plus its f32 rounding.
+fn on_gpu(bound: Bound) -> Bound {
+    match bound {
+        Bound::Within { rmse, max } => Bound::Within { rmse, max: max + GPU_ROUNDING },
+        other => other,
+    }
 }
 
 pub fn all() -> Vec<Case> {
@@ -54,22 +67,26 @@ pub fn all() -> Vec<Case> {
         Case {
             name: "cyclic-sticks",
             what: "three sticks each lying over the next: no visibility order exists",
-            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE), (Project, Bound::KnownLimit(CYCLE)), (ProjectGpu, Bound::KnownLimit(CYCLE))],
+            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE_GPU), (Project, Bound::KnownLimit(CYCLE)), (ProjectGpu, Bound::KnownLimit(CYCLE))],
             setup: |_| sticks_scene(),
         },
         Case { name: "camera-inside", what: "the eye inside the mesh: rays start in the tet around the eye, cells cross the near plane", rows: walk(TABLE), setup: |_| inside_scene() },
-        Case { name: "tf-spikes", what: "three opacity spikes 4% of the range wide (five table entries) on a smooth field: sampling misses them, the table must not", rows: sampled(FEATURES), setup: |_| wavelet_scene(spikes_4_percent) },
+        Case { name: "tf-spikes", what: "three opacity spikes 4% of the range wide (five table entries) on a smooth field: sampling misses them, the table must not", rows: sampled(TABLE), setup: |_| wavelet_scene(spikes_4_percent) },
         Case {
             name: "tf-spikes-narrow",
             what: "the spikes 0.5% of the range wide, narrower than one entry of a uniform 128-node table (the fitted table puts nodes on them; a uniform one of 1024 nodes is the comparison)",
             rows: {
-                let mut rows = sampled(FEATURES);
-                rows.push((RaycastTable(1024), FEATURES));
+                let mut rows = sampled(TABLE);
+                rows.push((RaycastTable(1024), UNIFORM));
                 rows
             },
             setup: |_| wavelet_scene(spikes_half_percent),
         },
         Case { name: "tf-step", what: "opacity stepping from 0 to 1 at mid-range, over 0.1% of the range", rows: sampled(TABLE), setup: |_| wavelet_scene(step) },
+        Case { name: "tf-spikes-ten", what: "ten opacity spikes each 0.2% of the range wide: twenty corners the fitted table must each resolve", rows: sampled(TABLE), setup: |_| wavelet_scene(ten_spikes) },
+        Case { name: "tf-two-level-step", what: "opacity 0.3 below mid-range and 0.9 above, the colour jumping from blue to orange at the same place over 0.01% of the range", rows: sampled(TABLE), setup: |_| wavelet_scene(two_level_step) },
+        Case { name: "long-edge-1000", what: "a grid whose far layer is stretched until its longest edge is 1,000 times the median: the length axis spans both, the short segments in its first step", rows: walk(TABLE), setup: |_| long_edge_scene() },
+        Case { name: "tolerance-1e-4", what: "the wavelet under viridis at a tolerance of 1e-4: the table and early termination that asks for, held to it", rows: volume_rows(Bound::Truth, Bound::Within { rmse: 1e-4, max: 1e-4 }), setup: |_| tolerance_scene(1e-4) },
         Case { name: "opacity-deep", what: "opacity unit 1e-6 of the mesh size: optical depths of millions (the table build must stay bounded)", rows: walk(TABLE), setup: |_| depth_scene(1e-6) },
         Case { name: "opacity-thin", what: "opacity unit 1e6 of the mesh size: optical depths near zero", rows: walk(TABLE), setup: |_| depth_scene(1e6) },
         Case { name: "long-segments", what: "a table whose lengths reach 1/8 of the longest edge: longer segments are looked up in pieces", rows: walk(TABLE), setup: |_| long_segment_scene() },
@@ -109,7 +126,7 @@ fn axis_grid(split: GridSplit, field: fn(DVec3) -> f32) -> Setup {
     let offset = DVec3::new(1.0 / 64.0, 1.0 / 64.0, 0.0);
     let camera = Camera { eye: offset + DVec3::Z * 3.0, target: offset, up: DVec3::Y, projection: Projection::Orthographic { half_height: 0.5 }, width: 32, height: 32 };
     let truth = analytic(&camera, |o, _| integrate_segment(&tf, field(DVec3::new(o.x, o.y, 1.0)) as f64, field(DVec3::new(o.x, o.y, -1.0)) as f64, 2.0));
-    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Image(truth), table_length: None })
+    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Image(truth), table_length: None, tolerance: DEFAULT_TOLERANCE })
 }
 
 /// A mesh with `field` over its range, viridis with an opacity unit of 1/8 of the diagonal, seen in
@@ -119,7 +136,7 @@ fn scene(mesh: TetMesh, field: &str) -> Setup {
     let (a, b) = mesh.bounds();
     let tf = viridis((lo as f64, hi as f64), (b - a).length() / 8.0);
     let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
-    Setup::Render(Scene { mesh, field: field.into(), tf, camera, truth: Truth::Reference, table_length: None })
+    Setup::Render(Scene { mesh, field: field.into(), tf, camera, truth: Truth::Reference, table_length: None, tolerance: DEFAULT_TOLERANCE })
 }
 
 /// The scene held to the brute-force truth instead of the reference walk.
@@ -179,7 +196,7 @@ pub fn flat_tets() -> (TetMesh, Camera) {
 fn flat_scene() -> Setup {
     let (mesh, camera) = flat_tets();
     let tf = TransferFunction::new(&[(0.0, [1.0; 3])], &[(0.0, 0.5)], 1.0).expect("a valid transfer function");
-    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None })
+    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None, tolerance: DEFAULT_TOLERANCE })
 }
 
 /// Three long thin tets, each lying over the next where they cross on screen (seen from +z): no
@@ -208,7 +225,7 @@ pub fn three_sticks() -> TetMesh {
 fn sticks_scene() -> Setup {
     let tf = TransferFunction::new(&[(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 1.0, 0.0]), (2.0, [0.0, 0.0, 1.0])], &[(0.0, 0.9)], 0.1).expect("a valid transfer function");
     let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
-    Setup::Render(Scene { mesh: three_sticks(), field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None })
+    Setup::Render(Scene { mesh: three_sticks(), field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None, tolerance: DEFAULT_TOLERANCE })
 }
 
 fn inside_scene() -> Setup {
@@ -258,6 +275,64 @@ fn step((lo, hi): (f64, f64), unit: f64) -> TransferFunction {
     TransferFunction::new(&[(lo, [0.2, 0.3, 0.9]), (hi, [0.9, 0.2, 0.1])], &opacity, unit).expect("a valid transfer function")
 }
 
+/// Ten opacity spikes (peak 0.8), each 0.2% of the range wide, evenly over the range.
+fn ten_spikes((lo, hi): (f64, f64), unit: f64) -> TransferFunction {
+    let at = |f: f64| lo + f * (hi - lo);
+    let mut opacity = vec![(lo, 0.0)];
+    for k in 0..10 {
+        let c = (k as f64 + 0.5) / 10.0;
+        opacity.extend([(at(c - 0.001), 0.0), (at(c), 0.8), (at(c + 0.001), 0.0)]);
+    }
+    opacity.push((hi, 0.0));
+    TransferFunction::new(&[(lo, [0.2, 0.3, 0.9]), (at(0.5), [0.9, 0.9, 0.2]), (hi, [0.9, 0.2, 0.1])], &opacity, unit / 8.0).expect("a valid transfer function")
+}
+
+/// Opacity 0.3 below mid-range, 0.9 above, and the colour jumping from blue to orange there, both
+/// over 0.01% of the range.
+fn two_level_step((lo, hi): (f64, f64), unit: f64) -> TransferFunction {
+    let (mid, above) = (0.5 * (lo + hi), 0.5 * (lo + hi) + 1e-4 * (hi - lo));
+    let opacity = [(lo, 0.3), (mid, 0.3), (above, 0.9), (hi, 0.9)];
+    let colour = [(lo, [0.1, 0.2, 0.8]), (mid, [0.2, 0.4, 0.9]), (above, [1.0, 0.5, 0.05]), (hi, [0.9, 0.3, 0.0])];
+    TransferFunction::new(&colour, &opacity, unit).expect("a valid transfer function")
+}
+
+/// The 6^3 wavelet grid over [-1, 1]^3 with its far z layer pulled back until its longest edge is
+/// 1,000 times the grid's median, seen straight down z (orthographic) through the near layers
+/// first: segments from a tenth of the median to 1,000 times it in one picture.
+fn long_edge_scene() -> Setup {
+    let grid = structured_grid([6, 6, 6], GridSplit::Five, wavelet);
+    let median = median_edge(&grid);
+    let far = -1.0 + 2.0 / 6.0;
+    let stretch = |p: DVec3| if p.z < far + 1e-9 { DVec3::new(p.x, p.y, far - (far - p.z) / (2.0 / 6.0) * 1000.0 * median) } else { p };
+    let world: Vec<[f64; 3]> = grid.positions().iter().map(|p| stretch(glam::Vec3::from_array(*p).as_dvec3() + grid.origin()).to_array()).collect();
+    let field = grid.field("f").expect("the grid's field").clone();
+    let mesh = match TetMesh::from_tets(&world, grid.tets().to_vec(), vec![field]) {
+        Ok(m) => m,
+        Err(e) => return Setup::Skip(e.to_string()),
+    };
+    let (lo, hi) = mesh.field("f").expect("the field").range();
+    // Opacity per 20 median edges: the near layers are translucent, the far one nearly opaque.
+    let tf = viridis((lo as f64, hi as f64), 20.0 * median);
+    let camera = Camera { eye: DVec3::new(0.01, 0.02, 3.0), target: DVec3::new(0.01, 0.02, 0.0), up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.1 }, width: 48, height: 48 };
+    Setup::Render(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Reference, table_length: None, tolerance: DEFAULT_TOLERANCE })
+}
+
+/// The median edge length of a mesh's tets (each tet's six edges, shared ones counted per tet).
+pub fn median_edge(mesh: &TetMesh) -> f64 {
+    let p = mesh.positions();
+    let mut lengths: Vec<f64> = mesh.tets().iter().flat_map(|t| {
+        [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| (glam::Vec3::from_array(p[t[a] as usize]) - glam::Vec3::from_array(p[t[b] as usize])).length() as f64)
+    }).collect();
+    lengths.sort_by(f64::total_cmp);
+    lengths[lengths.len() / 2]
+}
+
+/// The 12^3 wavelet grid under viridis, rendered for `tolerance`.
+fn tolerance_scene(tolerance: f64) -> Setup {
+    let Setup::Render(s) = scene(structured_grid([12, 12, 12], GridSplit::Five, wavelet), "f") else { unreachable!("scene renders") };
+    Setup::Render(Scene { tolerance, ..s })
+}
+
 /// The wavelet grid with the opacity unit at `factor` times the mesh's diagonal.
 fn depth_scene(factor: f64) -> Setup {
     let mesh = structured_grid([12, 12, 12], GridSplit::Five, wavelet);
@@ -293,7 +368,7 @@ fn transformed_scene(env: &Env, offset: DVec3, scale: f64) -> Setup {
     let tf = viridis((lo as f64, hi as f64), (b - a).length() / 8.0 * scale);
     let c = base.camera;
     let camera = Camera { eye: c.eye * scale + offset, target: c.target * scale + offset, ..c };
-    Setup::Render(Scene { mesh, field: "wave".into(), tf, camera, truth: Truth::Image(truth), table_length: None })
+    Setup::Render(Scene { mesh, field: "wave".into(), tf, camera, truth: Truth::Image(truth), table_length: None, tolerance: DEFAULT_TOLERANCE })
 }
 
 /// |p|^2 on an 8^3 grid over [-1, 1]^3 (vertex values are multiples of 1/16, exact), cut at values

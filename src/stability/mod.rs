@@ -3,8 +3,9 @@
 //! analytic answer where one exists, else the f64 reference walk), and judged against the bound its row
 //! states. `tests/stability.rs` runs every case, so a regression fails CI.
 //!
-//! Methods run without early ray termination: the suite measures the method's own error, not the cost of
-//! stopping at 99% opacity (at most 1% of a pixel, and the same for every method).
+//! Methods run at `tetvr render`'s defaults: the table and the early termination the default tolerance
+//! (1/255) asks for (`optics::tolerance`), so a row's bound is that tolerance. The reference never
+//! stops early.
 
 pub mod cases;
 pub mod report;
@@ -13,6 +14,7 @@ use crate::camera::Camera;
 use crate::image::Image;
 use crate::iso::IsoSurface;
 use crate::optics::preintegration::TableSize;
+use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{Integrator, PreintegrationTable, TransferFunction};
 use crate::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
 use crate::raycast::{RaycastSettings, Raycaster};
@@ -86,13 +88,19 @@ pub enum Bound {
 impl Bound {
     pub fn describe(&self) -> String {
         match self {
-            Bound::Within { rmse, max } => format!("RMSE <= {rmse:.0e}, max <= {max:.0e}"),
+            Bound::Within { rmse, max } => format!("RMSE <= {}, max <= {}", short(*rmse), short(*max)),
             Bound::KnownLimit(_) => "known limit".into(),
             Bound::Refused(text) => format!("refused, naming \"{text}\""),
             Bound::Closed => "closed surface".into(),
             Bound::Truth => "the truth: no lost, stuck or NaN".into(),
         }
     }
+}
+
+/// A bound as few digits as say it: 1e-3, 3.92e-3.
+fn short(v: f64) -> String {
+    let one = format!("{v:.0e}");
+    if one.parse::<f64>().is_ok_and(|w| (w - v).abs() <= 1e-9 * v) { one } else { format!("{v:.2e}") }
 }
 
 /// The outcome of a row.
@@ -169,6 +177,8 @@ pub struct Scene {
     pub truth: Truth,
     /// The table's longest length (default: the mesh's longest edge).
     pub table_length: Option<f64>,
+    /// What the methods are rendered to keep (`optics::tolerance`).
+    pub tolerance: f64,
 }
 
 /// What a case sets up.
@@ -306,7 +316,11 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
     let field = scene.mesh.field(&scene.field).expect("the case's own field");
     let (lo, hi) = field.range();
     let length = scene.table_length.unwrap_or_else(|| scene.mesh.longest_edge());
-    let table = match PreintegrationTable::build(&scene.tf, (lo as f64, hi as f64), length, TableSize::default()) {
+    let budget = match ErrorBudget::of(scene.tolerance) {
+        Ok(b) => b,
+        Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(e.to_string()))).collect(),
+    };
+    let table = match PreintegrationTable::build_within(&scene.tf, (lo as f64, hi as f64), length, budget.scalar_miss, budget.length_miss) {
         Ok(t) => t,
         Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the table does not build: {e}")))).collect(),
     };
@@ -314,13 +328,16 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
         Ok(c) => c,
         Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the ray caster does not build: {e}")))).collect(),
     };
-    let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    // The methods at `tetvr render`'s defaults; the reference never stops early.
+    let settings = RaycastSettings { early_termination: budget.early_termination, ..Default::default() };
     let quiet = |_: u64| {};
-    let raycast = |integrator: Integrator| {
+    let raycast_with = |integrator: Integrator, settings: RaycastSettings| {
         let (image, s) = caster.render(&scene.camera, integrator, settings, &quiet);
         Drawn { image, ms: s.ms, lost: Some(s.lost_rays), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
     };
-    let reference = raycast(Integrator::Exact(&scene.tf));
+    let raycast = |integrator: Integrator| raycast_with(integrator, settings);
+    let reference = raycast_with(Integrator::Exact(&scene.tf), RaycastSettings { early_termination: 1.0, ..Default::default() });
+    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination };
     let brute;
     let truth = match &scene.truth {
         Truth::Reference => &reference.image,
@@ -340,7 +357,7 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
             Method::Project | Method::ProjectCentroid => {
                 let sort = if method == Method::Project { VisibilitySort::Mpvo } else { VisibilitySort::Centroid };
                 Projector::new(&scene.mesh, &scene.field, sort).and_then(|p| p.with_conflict_count()).map(|p| {
-                    let (image, s) = p.render(&scene.camera, Integrator::Table(&table), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 }, &quiet);
+                    let (image, s) = p.render(&scene.camera, Integrator::Table(&table), project_settings, &quiet);
                     Drawn { image, ms: s.ms, lost: None, stuck: None, conflicts: s.order.order_conflicts, cycle_breaks: Some(s.order.cycle_breaks) }
                 })
             }
@@ -351,7 +368,7 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
                     continue;
                 }
             },
-            Method::ProjectGpu => match gpu_project(env, scene, &table) {
+            Method::ProjectGpu => match gpu_project(env, scene, &table, project_settings) {
                 Some(drawn) => drawn,
                 None => {
                     rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
@@ -392,11 +409,10 @@ fn gpu_raycast(env: &Env, caster: &Raycaster, camera: &Camera, table: &Preintegr
 
 /// The GPU projector (MPVO order) with the same table, where a GPU is on.
 #[cfg(feature = "gpu")]
-fn gpu_project(env: &Env, scene: &Scene, table: &PreintegrationTable) -> Option<crate::Result<Drawn>> {
+fn gpu_project(env: &Env, scene: &Scene, table: &PreintegrationTable, settings: ProjectSettings) -> Option<crate::Result<Drawn>> {
     let Gpu::On(gpu) = env.gpu else { return None };
     let run = || {
         let projector = Projector::new(&scene.mesh, &scene.field, VisibilitySort::Mpvo)?;
-        let settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0 };
         let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&projector, &scene.camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
         Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.project.ms), lost: None, stuck: None, conflicts: s.project.order.order_conflicts, cycle_breaks: Some(s.project.order.cycle_breaks) })
     };
@@ -404,7 +420,7 @@ fn gpu_project(env: &Env, scene: &Scene, table: &PreintegrationTable) -> Option<
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_project(_: &Env, _: &Scene, _: &PreintegrationTable) -> Option<crate::Result<Drawn>> {
+fn gpu_project(_: &Env, _: &Scene, _: &PreintegrationTable, _: ProjectSettings) -> Option<crate::Result<Drawn>> {
     None
 }
 

@@ -74,14 +74,17 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     if args.frames != d.frames {
         push("frames", args.frames.to_string());
     }
-    if args.preint != d.preint {
-        push("preint", format!("{0}x{0}x{1}", args.preint.scalar, args.preint.length));
+    if args.tolerance != d.tolerance {
+        push("tolerance", args.tolerance.to_string());
+    }
+    if let Some(p) = args.preint {
+        push("preint", format!("{0}x{0}x{1}", p.scalar, p.length));
     }
     if let Some(n) = args.samples {
         push("samples", n.to_string());
     }
-    if args.early_termination != d.early_termination {
-        push("early-termination", args.early_termination.to_string());
+    if let Some(e) = args.early_termination {
+        push("early-termination", e.to_string());
     }
     if args.background != d.background {
         push("background", args.background.map(|c| linear_to_srgb(c as f64).to_string()).join(","));
