@@ -10,6 +10,9 @@
 //   keeps f32 precise far from it;
 // * a segment composites as soon as it is found (the CPU queues one tet's fragments to overlap its
 //   table lookups; a GPU hides latency with other pixels).
+// * the cells of a visibility cycle (marked CYCLE by the host) are drawn as the CPU's clipped tets
+//   are, by their pixel ray's crossing, and a run of them composites in the order the ray meets
+//   them, found by selection (`draw_cycle`) where the CPU sorts its queued fragments.
 // Isosurfaces and context layers are not drawn here yet (the host refuses them by name).
 
 @group(0) @binding(0) var<uniform> frame: ProjectFrame;
@@ -35,6 +38,9 @@ const PASS_ENTRIES: u32 = 2048u;
 var<workgroup> group_fragments: atomic<u32>;
 
 const CLIPPED: u32 = 0x80000000u;
+// layout::PROJECT_CYCLE_CELL.
+const CYCLE: u32 = 0x40000000u;
+const TET: u32 = 0x3fffffffu;
 // raster::Edge::new and Edge::limit at one pixel centre: whether (px, py) is on the triangle's side
 // of the edge a -> b, by the crossing computed from the edge's lower-keyed end (so the triangle on
 // the other side computes the same crossing) and the ownership rule for centres exactly on it.
@@ -121,6 +127,11 @@ fn pixel_ray(x: u32, y: u32) -> PixelRay {
 // ClippedTet::crossing for the pixel's ray: the segment inside tet `ids` (positions relative to the
 // mesh origin), or a zero length where the ray misses it.
 fn clipped_fragment(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec3<f32> {
+    return crossing(ids, s, ray).xyz;
+}
+
+// The segment and, in w, the middle of its stretch of the ray (Projector::flush_cycle's depth).
+fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     var p: array<vec3<f32>, 4>;
     p[0] = vertices[ids.x].position;
     p[1] = vertices[ids.y].position;
@@ -138,11 +149,11 @@ fn clipped_fragment(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec3<f32> {
         } else if (slope < 0.0) {
             t0 = max(t0, -start / slope);
         } else if (start > 0.0) {
-            return vec3<f32>(0.0);
+            return vec4<f32>(0.0);
         }
     }
     if (!(t0 < t1)) {
-        return vec3<f32>(0.0);
+        return vec4<f32>(0.0);
     }
     // The linear field: s0 + g . (x - p0) (iso::marching_tets::tet_gradient).
     let e1 = p[1] - p[0];
@@ -155,7 +166,61 @@ fn clipped_fragment(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec3<f32> {
     }
     let a = ray.origin + ray.direction * t0 - p[0];
     let b = ray.origin + ray.direction * t1 - p[0];
-    return vec3<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction));
+    return vec4<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction), 0.5 * (t0 + t1));
+}
+
+struct CycleDrawn {
+    acc: vec4<f32>,
+    fragments: u32,
+}
+
+// Projector::flush_cycle: the crossings of the pixel's ray with the run of cycle cells
+// bins[first .. last], composited nearest first (the cells are disjoint, so the middles of their
+// stretches order them); by selection, each pass finding the nearest beyond the last composited.
+fn draw_cycle(first: u32, last: u32, ray: PixelRay, start: vec4<f32>) -> CycleDrawn {
+    var acc = start;
+    var fragments = 0u;
+    var after = -3.0e38;
+    for (var n = first; n < last; n++) {
+        var best = 3.0e38;
+        var seg = vec3<f32>(0.0);
+        for (var k = first; k < last; k++) {
+            let t = bins[k] & TET;
+            let ids = tets[t];
+            let c = crossing(ids, scalars(t, ids), ray);
+            if (c.z > 0.0 && c.w > after && c.w < best) {
+                best = c.w;
+                seg = c.xyz;
+            }
+        }
+        if (best == 3.0e38) {
+            break;
+        }
+        after = best;
+        if (acc.w < frame.early_termination) {
+            acc = composite(acc, lookup(frame.table, seg.x, seg.y, seg.z));
+            fragments++;
+        }
+    }
+    return CycleDrawn(acc, fragments);
+}
+
+// Three-, four-triangle, degenerate and flat tets, each counted once (in its first tile).
+fn count_class(t: u32, ids: vec4<u32>, tile: u32) {
+    let v = array<ScreenVertex, 4>(screen[ids.x], screen[ids.y], screen[ids.z], screen[ids.w]);
+    if (first_tile(v) != tile) {
+        return;
+    }
+    let rec = splats[t];
+    let count = (rec.code >> 8u) & 7u;
+    if (count == 0u) {
+        atomicAdd(&counters[3], 1u);
+    } else {
+        atomicAdd(&counters[select(0u, 1u, (rec.code & (1u << 11u)) != 0u)], 1u);
+    }
+    if ((rec.code & (1u << 12u)) != 0u) {
+        atomicAdd(&counters[2], 1u);
+    }
 }
 
 // Projector::scalars.
@@ -190,9 +255,37 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
         acc = image[y * frame.width + x];
     }
     var fragments = 0u;
-    for (var k = begin; k < end; k++) {
+    let tile_end = bins[tile + 1u];
+    var k = begin;
+    // A run of cycle cells begun in the last slice was drawn there, whole.
+    if (pass_slice.x > 0u) {
+        while (k < tile_end && (bins[k] & CYCLE) != 0u && (bins[k - 1u] & CYCLE) != 0u) {
+            k++;
+        }
+    }
+    while (k < end) {
         let entry = bins[k];
-        let t = entry & ~CLIPPED;
+        if ((entry & CYCLE) != 0u) {
+            var last = k + 1u;
+            while (last < tile_end && (bins[last] & CYCLE) != 0u) {
+                last++;
+            }
+            for (var c = k; c < last; c++) {
+                let t = bins[c] & TET;
+                if (lid == 0u && (bins[c] & CLIPPED) == 0u) {
+                    count_class(t, tets[t], tile);
+                }
+            }
+            if (on_image) {
+                let drawn = draw_cycle(k, last, ray, acc);
+                acc = drawn.acc;
+                fragments += drawn.fragments;
+            }
+            k = last;
+            continue;
+        }
+        k++;
+        let t = entry & TET;
         let ids = tets[t];
         let s = scalars(t, ids);
         var seg = vec3<f32>(0.0);
@@ -204,16 +297,8 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
             let v = array<ScreenVertex, 4>(screen[ids.x], screen[ids.y], screen[ids.z], screen[ids.w]);
             let rec = splats[t];
             let count = (rec.code >> 8u) & 7u;
-            if (lid == 0u && first_tile(v) == tile) {
-                // Three-, four-triangle, degenerate and flat tets, each once (in its first tile).
-                if (count == 0u) {
-                    atomicAdd(&counters[3], 1u);
-                } else {
-                    atomicAdd(&counters[select(0u, 1u, (rec.code & (1u << 11u)) != 0u)], 1u);
-                }
-                if ((rec.code & (1u << 12u)) != 0u) {
-                    atomicAdd(&counters[2], 1u);
-                }
+            if (lid == 0u) {
+                count_class(t, ids, tile);
             }
             let idv = array<u32, 4>(ids.x, ids.y, ids.z, ids.w);
             let sv = array<f32, 4>(s.x, s.y, s.z, s.w);

@@ -24,6 +24,8 @@
 @group(0) @binding(12) var<storage, read> clipped: array<ClippedPlacement>;
 
 const BIN_CLIPPED: u32 = 0x80000000u;
+// layout::PROJECT_CYCLE_CELL: a tet of a visibility cycle, marked in the order and kept in its entry.
+const BIN_CYCLE: u32 = 0x40000000u;
 
 // Where a tet goes: its kind (BIN_CULLED, BIN_EMPTY, BIN_DRAWN), its inclusive tile bounds, and the
 // entry the tiles' lists hold (the tet, with BIN_CLIPPED for the exact per-pixel path).
@@ -82,7 +84,7 @@ fn bin_count(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) grou
     if (i >= params.n) {
         return;
     }
-    let p = place(order[i]);
+    let p = place(order[i] & ~BIN_CYCLE);
     if ((p.entry & BIN_CLIPPED) != 0u && p.kind != BIN_CULLED) {
         atomicAdd(&bin_counters[2], 1u);
     }
@@ -114,15 +116,16 @@ fn bin_emit(@builtin(workgroup_id) id: vec3<u32>, @builtin(num_workgroups) group
     if (i >= params.n) {
         return;
     }
-    let p = place(order[i]);
+    let p = place(order[i] & ~BIN_CYCLE);
     if (p.kind != BIN_DRAWN) {
         return;
     }
+    let entry = p.entry | (order[i] & BIN_CYCLE);
     var slot = position_counts[i];
     for (var ty = p.tiles.y; ty <= p.tiles.w; ty++) {
         for (var tx = p.tiles.x; tx <= p.tiles.z; tx++) {
             entry_tiles[slot] = ty * frame.tiles_x + tx;
-            entry_tets[slot] = p.entry;
+            entry_tets[slot] = entry;
             slot++;
         }
     }

@@ -234,6 +234,13 @@ pub struct ProjectFrame {
 /// `ProjectFrame::flags` bits: the field is per tet; depth and scalars are interpolated
 /// perspective-correctly (`Interpolation::Perspective` in a perspective view).
 pub const PROJECT_CELL_FIELD: u32 = 1;
+/// Marks a tet of the uploaded MPVO order (and of the tile lists binned from it) that lies in a
+/// visibility cycle: `shaders/project.wgsl` sorts a run of such entries' fragments per pixel.
+pub const PROJECT_CYCLE_CELL: u32 = 1 << 30;
+/// The most cells in a run of adjacent cycles of the order that the GPU sorts per pixel (it pays
+/// the square of a run's length at each pixel); longer runs are drawn in their order, counted as
+/// cycle breaks.
+pub const PROJECT_MAX_CYCLE_RUN: usize = 32;
 pub const PROJECT_PERSPECTIVE_CORRECT: u32 = 2;
 /// Pixels per side of the GPU projector's tiles (one workgroup each).
 pub const PROJECT_TILE: u32 = 16;

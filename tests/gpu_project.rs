@@ -80,7 +80,7 @@ fn a_camera_inside_the_mesh_and_the_cyclic_sticks_give_the_cpus_picture() {
     let inside = Camera { eye, target: eye + DVec3::new(1.0, 0.4, -0.3), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 40, height: 40 };
     assert_same(gpu, &grid, "f", &inside, VisibilitySort::Mpvo, ProjectSettings::default(), "grid from inside");
     let sticks = tetvr::stability::cases::three_sticks();
-    let top = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 48, height: 48 };
+    let top = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
     assert_same(gpu, &sticks, "f", &top, VisibilitySort::Mpvo, ProjectSettings::default(), "cyclic sticks");
     let linear = ProjectSettings { interpolation: Interpolation::Linear, ..Default::default() };
     assert_same(gpu, &grid, "f", &Camera::framing(grid.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 40.0 }, 40, 40), VisibilitySort::Mpvo, linear, "linear interpolation");
@@ -122,4 +122,24 @@ fn layers_the_gpu_projector_cannot_draw_are_refused_by_name() {
     let projector = Projector::new(&mesh, "wave", VisibilitySort::Mpvo).unwrap().with_context(tetvr::optics::context::ContextKind::Outline).unwrap();
     let e = GpuProjector::new(gpu, &projector).err().expect("refused").to_string();
     assert!(e.contains("--context") && e.contains("--backend cpu"), "{e}");
+}
+
+#[test]
+fn a_visibility_cycle_composites_in_ray_order_as_on_the_cpu() {
+    // Three sticks each over the next: no order exists; both backends sort the cycle's crossings
+    // per pixel, from above and from below, and draw the ray caster's picture.
+    let Some(gpu) = gpu() else { return };
+    let mesh = tetvr::stability::cases::three_sticks();
+    for z in [10.0, -10.0] {
+        let camera = Camera { eye: DVec3::new(0.0, 0.0, z), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
+        assert_same(gpu, &mesh, "f", &camera, VisibilitySort::Mpvo, ProjectSettings { early_termination: 1.0, ..Default::default() }, &format!("cyclic sticks from z = {z}"));
+        let tf = field_tf(&mesh, "f");
+        let projector = Projector::new(&mesh, "f", VisibilitySort::Mpvo).unwrap();
+        let (image, stats) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &camera, &GpuTable::upload(gpu, &table(&mesh, "f", &tf), TableKind::Buffer).unwrap(), ProjectSettings { early_termination: 1.0, ..Default::default() }).unwrap();
+        let caster = tetvr::raycast::Raycaster::new(&mesh, "f").unwrap();
+        let (cast, _) = caster.render(&camera, Integrator::Exact(&tf), tetvr::raycast::RaycastSettings { early_termination: 1.0, ..Default::default() }, &|_| {});
+        let d = image.diff(&cast).unwrap();
+        assert_eq!((stats.project.order.cycle_blocks, stats.project.order.cycle_breaks), (1, 0), "z = {z}");
+        assert!(d.max_abs < 2e-3, "z = {z}: {d:?}");
+    }
 }

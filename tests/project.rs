@@ -142,21 +142,26 @@ fn a_camera_inside_the_mesh_sees_what_the_ray_caster_sees() {
 }
 
 #[test]
-fn a_visibility_cycle_is_detected_reported_and_broken() {
+fn a_visibility_cycle_is_found_reported_and_drawn_exactly() {
     let mesh = tetvr::stability::cases::three_sticks();
     let tf = TransferFunction::new(&[(0.0, [1.0, 0.0, 0.0]), (1.0, [0.0, 1.0, 0.0]), (2.0, [0.0, 0.0, 1.0])], &[(0.0, 0.9)], 0.1).unwrap();
     let camera = Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 96, height: 96 };
     let (image, stats) = mpvo(&mesh, "f", &camera, Integrator::Exact(&tf));
     let reference = raycast(&mesh, "f", &camera, Integrator::Exact(&tf));
-    eprintln!("{stats:?} {:?}", image.diff(&reference).unwrap());
+    let d = image.diff(&reference).unwrap();
+    eprintln!("{stats:?} {d:?}");
     assert_eq!(stats.order.gap_constraints, 3, "each crossing orders one pair");
-    assert_eq!(stats.order.cycle_cells, 3);
-    assert_eq!(stats.order.cycle_breaks, 1);
-    assert_eq!(stats.order.order_conflicts, Some(1), "breaking the cycle violates exactly one relation");
-    // Only the crossing whose relation was broken is wrong; the rest of the picture is exact.
-    let wrong = image.pixels.iter().zip(&reference.pixels).filter(|(a, b)| (0..3).any(|k| (a[k] - b[k]).abs() > 1e-3)).count();
-    let covered = reference.pixels.iter().filter(|p| p[3] > 0.0).count();
-    assert!(wrong > 0 && wrong * 10 < covered, "{wrong} of {covered} pixels differ");
+    assert_eq!((stats.order.cycle_cells, stats.order.cycle_blocks, stats.order.cycle_breaks), (3, 1, 0));
+    assert_eq!(stats.order.order_conflicts, Some(0));
+    // Each crossing composites its two sticks in the order its pixels' rays meet them: the picture
+    // is the ray caster's to rounding (it was 0.59 off at the crossing whose relation was broken).
+    assert!(d.max_abs < 1e-5, "{d:?}");
+    // The same two sticks seen from below cross the other way round: still exact.
+    let below = Camera { eye: DVec3::new(0.0, 0.0, -10.0), ..camera };
+    let (image, stats) = mpvo(&mesh, "f", &below, Integrator::Exact(&tf));
+    let d = image.diff(&raycast(&mesh, "f", &below, Integrator::Exact(&tf))).unwrap();
+    assert_eq!(stats.order.cycle_blocks, 1);
+    assert!(d.max_abs < 1e-5, "from below: {d:?}");
 }
 
 #[test]

@@ -16,9 +16,9 @@ use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
-use crate::layout::{self, BinParams, ClippedPlacement, ProjectCounters, ProjectFrame, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
+use crate::layout::{self, BinParams, ClippedPlacement, ProjectCounters, ProjectFrame, PROJECT_CYCLE_CELL, PROJECT_MAX_CYCLE_RUN, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
 use crate::mesh::Association;
-use crate::project::{Bounds, Interpolation, OrderStats, Placement, ProjectSettings, ProjectStats, Projector, VisibilitySort};
+use crate::project::{Bounds, Interpolation, OrderStats, Ordered, Placement, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use crate::{Error, Result};
 use std::time::Instant;
 
@@ -44,6 +44,32 @@ pub struct GpuProjectStats {
     /// Device memory of the mesh and the frame (vertices, tets, values, screen vertices, bins), per tet.
     pub device_bytes_per_tet: f64,
     pub gpu_table: &'static str,
+}
+
+/// The MPVO order as the GPU reads it: the cells of visibility cycles marked
+/// (`PROJECT_CYCLE_CELL`) where they lie in runs of adjacent cycles no longer than
+/// `PROJECT_MAX_CYCLE_RUN`, so the drawing sorts their fragments per pixel; the cycles of longer
+/// runs, drawn in their order instead, and the relations that order violates.
+fn marked_cycles(ordered: &Ordered) -> (Vec<u32>, u64, u64) {
+    let mut order = ordered.order.clone();
+    let (mut breaks, mut conflicts) = (0, 0);
+    let blocks = &ordered.blocks;
+    let mut first = 0;
+    while first < blocks.len() {
+        let mut last = first + 1;
+        while last < blocks.len() && blocks[last].start == blocks[last - 1].end {
+            last += 1;
+        }
+        let cells = blocks[first].start..blocks[last - 1].end;
+        if cells.len() <= PROJECT_MAX_CYCLE_RUN {
+            order[cells].iter_mut().for_each(|t| *t |= PROJECT_CYCLE_CELL);
+        } else {
+            breaks += (last - first) as u64;
+            conflicts += ordered.block_conflicts[first..last].iter().sum::<u64>();
+        }
+        first = last;
+    }
+    (order, breaks, conflicts)
 }
 
 /// A projector's mesh and field on the GPU. It draws with the CPU `Projector` it was made from (the
@@ -120,6 +146,7 @@ impl<'a> GpuProjector<'a> {
         let begin = Instant::now();
         let (view, screen_vertices, project_ms) = projector.screen_vertices(camera);
         let cpu_order = (projector.sort() == VisibilitySort::Mpvo).then(|| projector.order(&view, &screen_vertices));
+        let marked = cpu_order.as_ref().map(marked_cycles);
         let clipped: Vec<ClippedPlacement> = projector.clipped_placements(&screen_vertices, &view).into_iter().map(|(t, p)| clipped_placement(t, p)).collect();
         let prepare_ms = begin.elapsed().as_secs_f64() * 1e3;
 
@@ -139,7 +166,7 @@ impl<'a> GpuProjector<'a> {
 
         // First submission: the order (sorted here for a centroid order), each tet's tiles counted and
         // scanned; the total sizes the tile lists.
-        let (uploaded, sorted) = match &cpu_order {
+        let (uploaded, sorted) = match &marked {
             Some((order, _, _)) => (Some(storage(gpu, "the visibility order", order)?), None),
             None => (None, Some(SortPairs::new(gpu, "the centroid sort", n)?)),
         };
@@ -265,7 +292,10 @@ impl<'a> GpuProjector<'a> {
 
         let tets = n as u64;
         let (mut order, graph_bytes) = match cpu_order {
-            Some((_, stats, graph_bytes)) => (stats, graph_bytes),
+            Some(ordered) => {
+                let (_, breaks, conflicts) = marked.expect("marked with the order");
+                (OrderStats { cycle_breaks: breaks, order_conflicts: Some(conflicts), ..ordered.stats }, ordered.graph_bytes)
+            }
             None => {
                 // Timestamps time the sort pass alone; without them, the first submission's wall time.
                 let sort_ms = pass_ms.as_ref().map_or(binning_wall_ms, |p| p[0]);

@@ -92,6 +92,28 @@ pub struct Projector<'a> {
 const TILE: u32 = 64;
 /// Marks a binned tet with a vertex off screen (drawn by the exact per-pixel path).
 pub(crate) const CLIPPED: u32 = 1 << 31;
+/// Marks a binned tet of a visibility cycle (its fragments are sorted per pixel with the cycle's).
+const CYCLE: u32 = 1 << 30;
+/// A binned entry's tet.
+const TET: u32 = CYCLE - 1;
+
+/// The tets of the order's visibility cycles, each with its cycle's number, sorted by tet.
+struct CycleCells(Vec<(u32, u32)>);
+
+impl CycleCells {
+    fn new(order: &[u32], blocks: &[std::ops::Range<usize>]) -> CycleCells {
+        let mut cells: Vec<(u32, u32)> = blocks.iter().enumerate().flat_map(|(k, b)| order[b.clone()].iter().map(move |&t| (t, k as u32))).collect();
+        cells.sort_unstable();
+        CycleCells(cells)
+    }
+
+    fn block_of(&self, t: u32) -> Option<u32> {
+        if self.0.is_empty() {
+            return None;
+        }
+        self.0.binary_search_by_key(&t, |c| c.0).ok().map(|i| self.0[i].1)
+    }
+}
 
 /// Per-chunk binning counts: culled, empty, clipped.
 type BinCounts = [u64; 3];
@@ -114,10 +136,20 @@ impl Binned {
 pub(crate) struct Prepared {
     pub view: ScreenTransform,
     pub screen: Vec<ScreenVertex>,
-    pub order: Vec<u32>,
-    pub order_stats: OrderStats,
-    pub graph_bytes: usize,
+    pub ordered: Ordered,
     pub project_ms: f64,
+}
+
+/// A visibility order (`Projector::order`): the tets front to back; the visibility cycles in it,
+/// each a block of the order drawn with its fragments sorted per pixel; the statistics; the
+/// visibility graph's bytes; and the relations inside blocks their own order violates (what a
+/// drawing without the per-pixel sort gets wrong).
+pub(crate) struct Ordered {
+    pub order: Vec<u32>,
+    pub blocks: Vec<std::ops::Range<usize>>,
+    pub stats: OrderStats,
+    pub graph_bytes: usize,
+    pub block_conflicts: Vec<u64>,
 }
 
 fn adjacency_and_convexity(mesh: &TetMesh) -> Result<(Arc<FaceAdjacency>, bool)> {
@@ -135,8 +167,8 @@ impl<'a> Projector<'a> {
     /// The same, taking the mesh's face adjacency where the caller has already built it (kept for a
     /// centroid sort too, which then counts its order conflicts).
     pub fn with_adjacency(mesh: &'a TetMesh, field_name: &str, sort: VisibilitySort, adjacency: Option<Arc<FaceAdjacency>>) -> Result<Projector<'a>> {
-        if mesh.tet_count() >= CLIPPED as usize {
-            return Err(crate::Error::Usage(format!("{} tets: projection handles at most 2^31 - 1", mesh.tet_count())));
+        if mesh.tet_count() > TET as usize {
+            return Err(crate::Error::Usage(format!("{} tets: projection handles at most 2^30 - 1", mesh.tet_count())));
         }
         let field = mesh.field(field_name)?;
         let start = Instant::now();
@@ -210,11 +242,13 @@ impl<'a> Projector<'a> {
     /// `progress` cancels stay empty (the caller then discards the picture).
     pub fn render(&self, camera: &Camera, integrator: Integrator, settings: ProjectSettings, progress: &dyn crate::progress::Progress) -> (Image, ProjectStats) {
         let start = Instant::now();
-        let Prepared { view, screen, order, mut order_stats, graph_bytes, project_ms } = self.prepare(camera);
+        let Prepared { view, screen, ordered, project_ms } = self.prepare(camera);
+        let Ordered { order, blocks, stats: mut order_stats, graph_bytes, .. } = ordered;
 
         let draw_start = Instant::now();
         let (tiles_x, tiles_y) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
-        let binned = self.bin_order(&order, &screen, &view, TILE, tiles_x, tiles_y);
+        let cycles = CycleCells::new(&order, &blocks);
+        let binned = self.bin_order(&order, &cycles, &screen, &view, TILE, tiles_x, tiles_y);
         let (columns, rows) = view.length_factors();
         let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
         let context = self.face_context(camera, &view, settings.early_termination);
@@ -224,15 +258,26 @@ impl<'a> Projector<'a> {
                 let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
                 let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
-                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO };
+                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO, deferred: Vec::new() };
                 let mut counts = [0u64; 5];
                 if progress.cancelled() {
                     return (index, pixels, counts);
                 }
+                // The cycle whose tets are being deferred, if any: its fragments composite sorted
+                // per pixel once its last tet in this tile is drawn.
+                let mut cycle = None;
                 for bins in &binned.chunks {
                     for &entry in &bins[index as usize] {
+                        let this = (entry & CYCLE != 0).then(|| cycles.block_of(entry & TET));
+                        if this != cycle && cycle.is_some() {
+                            counts[3] += self.flush_cycle(&mut tile, &view, &shading);
+                        }
+                        cycle = this;
                         self.draw(entry, &screen, &view, &mut tile, &shading, context.as_ref(), index, tiles_x, &mut counts);
                     }
+                }
+                if cycle.is_some() {
+                    counts[3] += self.flush_cycle(&mut tile, &view, &shading);
                 }
                 progress.advance((width * height) as u64);
                 (index, pixels, counts)
@@ -287,8 +332,8 @@ impl<'a> Projector<'a> {
     /// The first half of every CPU frame: the screen vertices and the visibility order, timed.
     pub(crate) fn prepare(&self, camera: &Camera) -> Prepared {
         let (view, screen, project_ms) = self.screen_vertices(camera);
-        let (order, order_stats, graph_bytes) = self.order(&view, &screen);
-        Prepared { view, screen, order, order_stats, graph_bytes, project_ms }
+        let ordered = self.order(&view, &screen);
+        Prepared { view, screen, ordered, project_ms }
     }
 
     /// Every vertex on the screen (the CPU's and the GPU's frames), and the milliseconds it took.
@@ -299,21 +344,23 @@ impl<'a> Projector<'a> {
         (view, screen, start.elapsed().as_secs_f64() * 1e3)
     }
 
-    /// The visibility order (MPVO or centroid) on the CPU, its statistics and the visibility graph's bytes.
-    pub(crate) fn order(&self, view: &ScreenTransform, screen: &[ScreenVertex]) -> (Vec<u32>, OrderStats, usize) {
+    /// The visibility order (MPVO, its cycles as blocks, or centroid) on the CPU.
+    pub(crate) fn order(&self, view: &ScreenTransform, screen: &[ScreenVertex]) -> Ordered {
         let sort_start = Instant::now();
-        let mut order_stats = OrderStats::default();
-        let mut graph_bytes = 0;
-        let order = match (self.sort, &self.adjacency) {
+        let mut stats = OrderStats::default();
+        let (mut graph_bytes, mut block_conflicts) = (0, Vec::new());
+        let (order, blocks) = match (self.sort, &self.adjacency) {
             (VisibilitySort::Mpvo, Some((adjacency, convex))) => {
                 let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, view, screen);
                 graph_bytes = graph.memory_bytes();
-                graph.order(self.mesh, adjacency, view, &mut order_stats)
+                let (order, blocks) = graph.order(self.mesh, adjacency, view, &mut stats);
+                block_conflicts = graph.block_conflicts(adjacency, &order, &blocks);
+                (order, blocks)
             }
-            _ => order::centroid_order(self.mesh, view),
+            _ => (order::centroid_order(self.mesh, view), Vec::new()),
         };
-        order_stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
-        (order, order_stats, graph_bytes)
+        stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
+        Ordered { order, blocks, stats, graph_bytes, block_conflicts }
     }
 
     /// The order this projector sorts by.
@@ -359,17 +406,19 @@ impl<'a> Projector<'a> {
     }
 
     /// Bin the visibility order into `tile`-pixel square tiles, in parallel over chunks of the order (a
-    /// tile draws chunk after chunk, so its tets stay in order); the CPU's and the GPU's drawing both.
-    pub(crate) fn bin_order(&self, order: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> Binned {
+    /// tile draws chunk after chunk, so its tets stay in order), the cycles' tets marked.
+    #[allow(clippy::too_many_arguments)]
+    fn bin_order(&self, order: &[u32], cycles: &CycleCells, screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> Binned {
         let chunk_len = order.len().div_ceil(4 * rayon::current_num_threads()).max(1);
-        let binned: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, screen, view, tile, tiles_x, tiles_y)).collect();
+        let binned: Vec<(Vec<Vec<u32>>, BinCounts)> = order.par_chunks(chunk_len).map(|chunk| self.bin(chunk, cycles, screen, view, tile, tiles_x, tiles_y)).collect();
         let counts = binned.iter().fold([0; 3], |acc, (_, c)| [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]]);
         Binned { chunks: binned.into_iter().map(|(bins, _)| bins).collect(), counts }
     }
 
     /// Bin one chunk of the order into `tile`-pixel square tiles (keeping the order within each tile);
     /// counts culled, empty and clipped tets.
-    fn bin(&self, chunk: &[u32], screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
+    #[allow(clippy::too_many_arguments)]
+    fn bin(&self, chunk: &[u32], cycles: &CycleCells, screen: &[ScreenVertex], view: &ScreenTransform, tile: u32, tiles_x: u32, tiles_y: u32) -> (Vec<Vec<u32>>, BinCounts) {
         let mut bins = vec![Vec::new(); (tiles_x * tiles_y) as usize];
         let mut counts = [0u64; 3];
         for &t in chunk {
@@ -386,7 +435,7 @@ impl<'a> Projector<'a> {
                 }
                 Bounds::Pixels(x0, y0, x1, y1) => (x0, y0, x1, y1),
             };
-            let entry = if placement.clipped { t | CLIPPED } else { t };
+            let entry = t | if placement.clipped { CLIPPED } else { 0 } | if cycles.block_of(t).is_some() { CYCLE } else { 0 };
             for ty in y0 / tile..=y1 / tile {
                 for tx in x0 / tile..=x1 / tile {
                     bins[(ty * tiles_x + tx) as usize].push(entry);
@@ -427,7 +476,7 @@ impl<'a> Projector<'a> {
     /// and every fragment (`counts[3]`).
     #[allow(clippy::too_many_arguments)]
     fn draw(&self, entry: u32, screen: &[ScreenVertex], view: &ScreenTransform, tile: &mut Tile, shading: &Shading, context: Option<&FaceContext>, index: u32, tiles_x: u32, counts: &mut [u64; 5]) {
-        let t = (entry & !CLIPPED) as usize;
+        let t = (entry & TET) as usize;
         let ids = self.mesh.tets()[t];
         let s = self.scalars(t, ids);
         let context = context.filter(|c| c.on_boundary(t));
@@ -438,7 +487,7 @@ impl<'a> Projector<'a> {
             }
             tile.gradient = clipped.gradient;
             clipped.draw(tile, view, shading);
-            counts[3] += tile.flush(shading, view);
+            counts[3] += self.flush_or_defer(entry, tile, shading, view);
             if let Some(c) = context {
                 c.draw_clipped_faces(t, &clipped, tile, Facing::Back);
             }
@@ -464,10 +513,37 @@ impl<'a> Projector<'a> {
         for tri in &splat.triangles[..splat.count] {
             raster::draw_triangle(tile, tri, shading);
         }
-        counts[3] += tile.flush(shading, view);
+        counts[3] += self.flush_or_defer(entry, tile, shading, view);
         if let Some(c) = context {
             c.draw_faces(t, screen, tile, Facing::Back);
         }
+    }
+}
+
+impl Projector<'_> {
+    /// Composite a tet's pending fragments, or hold them with its cycle's (returns the fragments
+    /// composited).
+    fn flush_or_defer(&self, entry: u32, tile: &mut Tile, shading: &Shading, view: &ScreenTransform) -> u64 {
+        if entry & CYCLE == 0 {
+            return tile.flush(shading, view);
+        }
+        tile.defer(entry & TET, tile.gradient);
+        0
+    }
+
+    /// Composite a cycle's held fragments, each pixel's front to back: a fragment's depth is the
+    /// middle of its pixel ray's stretch inside its tet (or, where rounding puts the ray just
+    /// outside, the tet's centroid depth along it).
+    fn flush_cycle(&self, tile: &mut Tile, view: &ScreenTransform, shading: &Shading) -> u64 {
+        tile.flush_sorted(shading, view, |t, x, y| {
+            let corners = self.mesh.corners(t as usize);
+            let (o, d) = view.ray(x, y);
+            let tet = ClippedTet::new(corners, [0.0; 4], view);
+            match tet.interval(o, d) {
+                Some((t0, t1)) => 0.5 * (t0 + t1),
+                None => (corners.iter().sum::<glam::DVec3>() * 0.25 - o).dot(d) / d.length_squared(),
+            }
+        })
     }
 }
 

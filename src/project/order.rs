@@ -46,7 +46,10 @@ pub struct OrderStats {
     pub gap_constraints: u64,
     /// Cells in visibility cycles (strongly connected components of two or more cells).
     pub cycle_cells: u64,
-    /// Stalls of the topological sort broken by drawing a cell early.
+    /// The visibility cycles: each drawn as one block whose fragments are sorted per pixel.
+    pub cycle_blocks: u64,
+    /// Cycles drawn in a fixed order instead (the GPU projector's, which does not sort a block's
+    /// fragments per pixel yet): each composites some crossing out of order.
     pub cycle_breaks: u64,
     /// Visibility relations (face and gap) the order violates; None when not measured (a centroid sort
     /// without adjacency).
@@ -130,23 +133,28 @@ impl VisibilityGraph {
     }
 
     /// A front-to-back order of all tets (Kahn's topological sort, the order itself serving as the
-    /// queue), with cycles counted and broken. Sequential with plain counters: at a few nanoseconds a
-    /// relation it is cheaper than any parallel level-by-level version on a handful of cores.
-    pub fn order(&self, mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, stats: &mut OrderStats) -> Vec<u32> {
+    /// queue). Where it stalls, every cell left has a cell in front of it that is also left: the
+    /// cells in front of all the others left are a visibility cycle (a strongly connected component
+    /// with no relation into it from the rest, `source_cycle`). Its cells go into the order together,
+    /// as one block (by centroid depth among themselves), and the sort goes on behind them; the
+    /// blocks are returned as ranges of the order. No order of the block's cells is right for every
+    /// pixel, so the CPU's drawing sorts their fragments per pixel (`Projector::render`).
+    /// Sequential with plain counters: at a few nanoseconds a relation it is cheaper than any
+    /// parallel level-by-level version on a handful of cores.
+    pub fn order(&self, mesh: &TetMesh, adjacency: &FaceAdjacency, view: &ScreenTransform, stats: &mut OrderStats) -> (Vec<u32>, Vec<std::ops::Range<usize>>) {
         let n = self.in_front.len();
         let mut remaining = self.in_front.clone();
         let mut order: Vec<u32> = Vec::with_capacity(n);
         order.extend((0..n as u32).filter(|&t| remaining[t as usize] == 0));
+        let mut blocks = Vec::new();
         let mut head = 0;
-        let mut by_depth: Option<(Vec<u32>, usize)> = None;
         stats.gap_constraints = self.gaps.len() as u64;
-        let mut broken = 0u64;
         loop {
             while head < order.len() {
                 let t = order[head];
                 head += 1;
                 for u in self.successors(adjacency, t) {
-                    // A cell drawn early to break a cycle is at zero already: it stays there.
+                    // A cell of a block is at zero already: it stays there.
                     let count = &mut remaining[u as usize];
                     if *count > 0 {
                         *count -= 1;
@@ -159,26 +167,36 @@ impl VisibilityGraph {
             if order.len() >= n {
                 break;
             }
-            // Stalled: every cell left has a cell in front of it that is also left.
-            let (list, next) = by_depth.get_or_insert_with(|| {
-                let left: Vec<u32> = (0..n as u32).filter(|&t| remaining[t as usize] > 0).collect();
-                stats.cycle_cells = self.cycle_cells(adjacency, &left, &remaining);
-                (centroid_order_of(mesh, view, left), 0)
-            });
-            while remaining[list[*next] as usize] == 0 {
-                *next += 1;
+            let left: Vec<u32> = (0..n as u32).filter(|&t| remaining[t as usize] > 0).collect();
+            let cycle = self.source_cycle(adjacency, &left, &remaining);
+            stats.cycle_cells += cycle.len() as u64;
+            stats.cycle_blocks += 1;
+            for &t in &cycle {
+                remaining[t as usize] = 0;
             }
-            let forced = list[*next];
-            broken += std::mem::take(&mut remaining[forced as usize]) as u64;
-            stats.cycle_breaks += 1;
-            order.push(forced);
+            blocks.push(order.len()..order.len() + cycle.len());
+            order.extend(centroid_order_of(mesh, view, cycle));
         }
-        stats.order_conflicts = Some(broken);
-        order
+        stats.order_conflicts = Some(0);
+        (order, blocks)
     }
 
-    /// Cells of `left` in strongly connected components of two or more (iterative Tarjan).
-    fn cycle_cells(&self, adjacency: &FaceAdjacency, left: &[u32], remaining: &[u32]) -> u64 {
+    /// For each block, the relations between its cells that its own order violates: what drawing
+    /// it in that order, without the per-pixel sort, gets wrong.
+    pub fn block_conflicts(&self, adjacency: &FaceAdjacency, order: &[u32], blocks: &[std::ops::Range<usize>]) -> Vec<u64> {
+        blocks
+            .iter()
+            .map(|block| {
+                let cells = &order[block.clone()];
+                cells.iter().enumerate().map(|(i, &t)| self.successors(adjacency, t).filter(|u| cells[..i].contains(u)).count() as u64).sum()
+            })
+            .collect()
+    }
+
+    /// Of the cells `left` (each with a relation from another of them), the strongly connected
+    /// component that no other of them is in front of: the last Tarjan finds (it finds them in
+    /// reverse topological order), iteratively.
+    fn source_cycle(&self, adjacency: &FaceAdjacency, left: &[u32], remaining: &[u32]) -> Vec<u32> {
         const NONE: u32 = u32::MAX;
         let local: std::collections::HashMap<u32, u32> = left.iter().enumerate().map(|(i, &t)| (t, i as u32)).collect();
         let succ = |i: u32| -> Vec<u32> {
@@ -189,7 +207,7 @@ impl VisibilityGraph {
         };
         let m = left.len();
         let (mut index, mut low, mut on_stack) = (vec![NONE; m], vec![0u32; m], vec![false; m]);
-        let (mut stack, mut next_index, mut in_cycles) = (Vec::new(), 0u32, 0u64);
+        let (mut stack, mut next_index, mut last) = (Vec::new(), 0u32, Vec::new());
         for root in 0..m as u32 {
             if index[root as usize] != NONE {
                 continue;
@@ -222,21 +240,18 @@ impl VisibilityGraph {
                     low[*parent as usize] = low[*parent as usize].min(low[v as usize]);
                 }
                 if low[v as usize] == index[v as usize] {
-                    let mut size = 0u64;
+                    last.clear();
                     while let Some(w) = stack.pop() {
                         on_stack[w as usize] = false;
-                        size += 1;
+                        last.push(left[w as usize]);
                         if w == v {
                             break;
                         }
                     }
-                    if size > 1 {
-                        in_cycles += size;
-                    }
                 }
             }
         }
-        in_cycles
+        last
     }
 
     /// Relations `order` violates: a cell drawn after one that is behind it.

@@ -83,10 +83,13 @@ pub struct Tile<'a> {
     /// Squared tangents per image column and row (see `ScreenTransform::length_factors`).
     pub columns: &'a [f64],
     pub rows: &'a [f64],
-    /// One tet's fragments, waiting for `flush` (reused: no allocation per tet).
+    /// One tet's fragments, waiting for `flush` (reused: no allocation per tet); in a visibility
+    /// cycle, all the cycle's tets' fragments, waiting for `flush_sorted`.
     pub pending: Vec<Fragment>,
     /// The pending tet's field gradient (shades isosurfaces).
     pub gradient: DVec3,
+    /// A cycle's tets drawn so far: each tet's end in `pending` and its field gradient.
+    pub deferred: Vec<(u32, usize, DVec3)>,
 }
 
 /// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
@@ -133,23 +136,68 @@ impl Tile<'_> {
                 self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length);
             }
         } else {
+            let g = self.gradient;
             for f in &pending {
-                let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
-                let g = self.gradient;
-                let cos = || {
-                    let d = view.ray(x, y).1;
-                    if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 }
-                };
-                let p = &mut self.pixels[f.index as usize];
-                let mut acc = p.map(|v| v as f64);
-                composite_segment(&mut acc, shading.integrator, shading.isos, f.s_front as f64, f.s_back as f64, f.length as f64, cos, shading.max_alpha as f64);
-                *p = acc.map(|v| v as f32);
+                self.composite_with_isos(f, g, shading, view);
             }
         }
         let n = pending.len() as u64;
         self.pending = pending;
         self.pending.clear();
         n
+    }
+
+    /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet.
+    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, shading: &Shading, view: &ScreenTransform) {
+        let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
+        let cos = || {
+            let d = view.ray(x, y).1;
+            if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 }
+        };
+        let p = &mut self.pixels[f.index as usize];
+        let mut acc = p.map(|v| v as f64);
+        composite_segment(&mut acc, shading.integrator, shading.isos, f.s_front as f64, f.s_back as f64, f.length as f64, cos, shading.max_alpha as f64);
+        *p = acc.map(|v| v as f32);
+    }
+
+    /// Hold the pending fragments of tet `t` (its field gradient `gradient`) with the cycle's others.
+    pub fn defer(&mut self, t: u32, gradient: DVec3) {
+        self.deferred.push((t, self.pending.len(), gradient));
+    }
+
+    /// Composite a visibility cycle's fragments (`defer`red tet by tet), each pixel's in the order
+    /// its ray meets them: `depth(t, x, y)` is where the ray through pixel (x, y) is inside tet `t`
+    /// (the cycle's tets are disjoint, so any point of that stretch orders them).
+    pub fn flush_sorted(&mut self, shading: &Shading, view: &ScreenTransform, depth: impl Fn(u32, u32, u32) -> f64) -> u64 {
+        let pending = std::mem::take(&mut self.pending);
+        let deferred = std::mem::take(&mut self.deferred);
+        let mut keyed: Vec<(u32, f64, usize, usize)> = Vec::with_capacity(pending.len());
+        let mut start = 0;
+        for (k, &(t, end, _)) in deferred.iter().enumerate() {
+            for (i, f) in pending.iter().enumerate().take(end).skip(start) {
+                let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
+                keyed.push((f.index, depth(t, x, y), i, k));
+            }
+            start = end;
+        }
+        keyed.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let mut drawn = 0;
+        for &(index, _, i, k) in &keyed {
+            if self.pixels[index as usize][3] >= shading.max_alpha {
+                continue;
+            }
+            let f = pending[i];
+            if shading.isos.is_empty() {
+                self.composite(index as usize, shading, f.s_front, f.s_back, f.length);
+            } else {
+                self.composite_with_isos(&f, deferred[k].2, shading, view);
+            }
+            drawn += 1;
+        }
+        (self.pending, self.deferred) = (pending, deferred);
+        self.pending.clear();
+        self.deferred.clear();
+        drawn
     }
 
 }
@@ -391,7 +439,7 @@ impl ClippedTet {
     }
 
     /// The ray parameters (view depths, from 0 on) where the ray is inside every face plane.
-    fn interval(&self, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
+    pub fn interval(&self, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
         self.crossing(o, d).map(|c| (c.t0, c.t1))
     }
 

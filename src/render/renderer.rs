@@ -488,6 +488,8 @@ pub fn project_summary(stats: &ProjectStats, sort: VisibilitySort) -> String {
     }
     if o.cycle_breaks > 0 {
         line += &format!(", {} cells in visibility cycles, {} cycle breaks", o.cycle_cells, o.cycle_breaks);
+    } else if o.cycle_blocks > 0 {
+        line += &format!(", {} cells in {} visibility cycles (their fragments sorted per pixel)", o.cycle_cells, o.cycle_blocks);
     }
     if let Some(c) = o.order_conflicts.filter(|&c| c > 0) {
         line += &format!(", {c} order conflicts");

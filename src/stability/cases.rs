@@ -26,7 +26,6 @@ const UNIFORM: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
 const SAME: Bound = Bound::Within { rmse: 1e-4, max: 2e-3 };
 /// The f64 reference against an analytic answer.
 const EXACT: Bound = Bound::Within { rmse: 1e-6, max: 1e-5 };
-const CYCLE: &str = "no order exists: MPVO finds the cycle and breaks it at one relation, so one crossing composites out of order";
 const CENTROID: &str = "a centroid sort is no visibility order on a non-convex mesh or one with long cells: cells composite out of order";
 
 /// The methods that draw a volume, each held to `table` (the reference to `reference`).
@@ -66,8 +65,8 @@ pub fn all() -> Vec<Case> {
         Case { name: "holed-block", what: "a block with a square through-hole: concave edges, re-entry through the hole", rows: non_convex, setup: |env| fixture_scene(env, "holed_block.vtu", "wave") },
         Case {
             name: "cyclic-sticks",
-            what: "three sticks each lying over the next: no visibility order exists",
-            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE_GPU), (Project, Bound::KnownLimit(CYCLE)), (ProjectGpu, Bound::KnownLimit(CYCLE))],
+            what: "three sticks each lying over the next: no visibility order exists (MPVO finds the cycle; its fragments are sorted per pixel)",
+            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE_GPU), (Project, TABLE), (ProjectGpu, TABLE_GPU)],
             setup: |_| sticks_scene(),
         },
         Case { name: "camera-inside", what: "the eye inside the mesh: rays start in the tet around the eye, cells cross the near plane", rows: walk(TABLE), setup: |_| inside_scene() },
