@@ -171,6 +171,7 @@ def test_a_log_scale_of_a_field_with_non_positive_values_is_refused():
         (dict(size=(0, 10)), "size"),
         (dict(size=(20000, 10)), "size"),
         (dict(early_termination=1.5), "early termination"),
+        (dict(tolerance=0.0), "tolerance"),
         (dict(opacity_unit=-1.0), "opacity unit"),
         (dict(preint=(64, 32, 16)), "scalar axes"),
         (dict(reference=True, samples=2), "not both"),
@@ -182,3 +183,15 @@ def test_a_log_scale_of_a_field_with_non_positive_values_is_refused():
 def test_bad_options_raise_tetvr_error_naming_them(post, options, message):
     with pytest.raises(tetvr.Error, match=message):
         tetvr.load(post).render(size=options.pop("size", (16, 16)), **options)
+
+
+def test_a_tolerance_is_kept_and_said_and_an_override_says_why_not(cli, tmp_path):
+    """The tolerance's flag and option give the same picture; the stats say what was kept."""
+    ours, theirs, stats, image = render_both(cli, tmp_path, None, ["--size", "64x64", "--tolerance", "1e-4"], dict(size=(64, 64), tolerance=1e-4))
+    assert ours == theirs
+    accuracy = image.stats["accuracy"]
+    assert accuracy["guaranteed"] and accuracy["tolerance"] == 1e-4 and accuracy["estimated_bound"] <= 1e-4
+    coarse = tetvr.default_scene().render(size=(64, 64)).stats
+    assert image.stats["table"]["shape"][0] > coarse["table"]["shape"][0]
+    fixed = tetvr.default_scene().render(size=(64, 64), preint=(128, 128, 64), early_termination=0.99).stats["accuracy"]
+    assert not fixed["guaranteed"] and len(fixed["not_guaranteed"]) == 2

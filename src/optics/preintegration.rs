@@ -609,4 +609,50 @@ mod tests {
         let got = table.lookup(0.1, 0.9, 1.5);
         assert!(max_err(got, exact(&t, 0.1, 0.9, 1.5)) < 0.01, "{got:?}");
     }
+
+    /// The largest channel error over probe segments `(s_front, s_back, fraction of max_length)`.
+    fn worst_probe(t: &TransferFunction, table: &PreintegrationTable, max_length: f64, fractions: &[f64]) -> f64 {
+        let mut worst = 0.0f64;
+        for k in 0..300 {
+            let x = k as f64;
+            let (a, b) = ((x * 0.618).fract(), (x * 0.414 + 0.3).fract());
+            for &f in fractions {
+                let l = f * max_length * (0.5 + 0.5 * (x * 0.732).fract());
+                worst = worst.max(max_err(table.lookup(a as f32, b as f32, l as f32), exact(t, a, b, l)));
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_table_within_a_target_is_small_for_a_ramp_and_keeps_the_target_where_it_bends() {
+        // The ramp needs a few dozen nodes and the fewest length entries; a step needs more nodes,
+        // all near it, and keeps the same target on segments away from its corner.
+        let ramp = TransferFunction::new(&[(0.0, [0.2, 0.3, 0.9]), (1.0, [0.9, 0.2, 0.1])], &[(0.0, 0.0), (1.0, 0.8)], 0.1).unwrap();
+        let table = PreintegrationTable::build_within(&ramp, (0.0, 1.0), 0.5, 5e-4, 5e-4).unwrap();
+        let (ns, nl) = (table.header.n_scalar, table.header.n_length);
+        let worst = worst_probe(&ramp, &table, 0.5, &[0.05, 0.5, 1.0]);
+        assert!(ns <= 48 && nl <= 17, "{ns} x {nl}");
+        assert!(worst <= 1e-3 && table.axis.estimated_miss <= 5e-4 && table.length_miss.unwrap() <= 5e-4, "worst {worst:.2e}, {:?} {:?}", table.axis.estimated_miss, table.length_miss);
+        let step = TransferFunction::new(&[(0.0, [0.2, 0.3, 0.9]), (1.0, [0.9, 0.2, 0.1])], &[(0.0, 0.0), (0.5, 0.0), (0.501, 1.0), (1.0, 1.0)], 0.1).unwrap();
+        let fine = PreintegrationTable::build_within(&step, (0.0, 1.0), 0.5, 5e-4, 5e-4).unwrap();
+        assert!(fine.header.n_scalar > ns, "{} nodes for the step", fine.header.n_scalar);
+        let near = fine.axis.nodes.iter().filter(|&&s| (s - 0.5).abs() < 0.05).count();
+        assert!(near * 4 > fine.axis.len(), "{near} of {} nodes within 0.05 of the step", fine.axis.len());
+    }
+
+    #[test]
+    fn a_length_axis_spaced_by_depth_holds_segments_a_thousand_times_shorter_than_the_longest() {
+        // Opacity 0.5 per 1/1000 of the longest length: the longest segments are ~700 optical depths
+        // deep, the common ones below one. A uniform axis's first step holds every segment up to a
+        // depth of 10; spaced by depth, the fit keeps its target from the shortest to the longest.
+        let t = TransferFunction::new(&[(0.0, [0.2, 0.3, 0.9]), (0.5, [0.9, 0.9, 0.2]), (1.0, [0.9, 0.2, 0.1])], &[(0.0, 0.05), (1.0, 0.5)], 1e-3).unwrap();
+        let fitted = PreintegrationTable::build_within(&t, (0.0, 1.0), 1.0, 5e-4, 5e-4).unwrap();
+        assert!(fitted.header.length_warp > 0.0, "spaced by depth: {:?}", fitted.header);
+        let uniform = PreintegrationTable::build(&t, (0.0, 1.0), 1.0, TableSize { scalar: fitted.header.n_scalar as usize, length: 129 }).unwrap();
+        let fractions = [1e-4, 1e-3, 1e-2, 0.1, 1.0];
+        let (f, u) = (worst_probe(&t, &fitted, 1.0, &fractions), worst_probe(&t, &uniform, 1.0, &fractions));
+        assert!(f <= 1e-3 && u > 10.0 * f, "by depth {f:.2e} ({} entries), uniform {u:.2e} (129)", fitted.header.n_length);
+    }
+
 }

@@ -161,10 +161,19 @@ fn fixed_nodes(tf: &TransferFunction, (lo, hi): (f64, f64)) -> Vec<f64> {
 /// the range, so a smooth stretch is not judged from its ends alone.
 const MIN_SPREAD_NODES: usize = 16;
 
-/// Lengths at which `refine` measures an interval: the longest segment and a shorter one (the
-/// table's length axis is exact in depth, so the scalar axes' error shows at every length alike but
-/// for where opacity saturates).
-const PROBE_LENGTHS: [f64; 2] = [1.0, 0.125];
+/// Lengths at which `refine` measures an interval: the longest segment, an eighth of it, and where
+/// the transfer function's largest extinction reaches optical depths of 1/2, 2 and 8 if those are
+/// shorter still. The scalar axes' error is largest where segments are neither thin nor opaque:
+/// on a mesh whose longest segments are hundreds of depths deep the first two see only opaque
+/// segments (a test missed errors of 3e-3 at a hundredth of the longest length without the others).
+fn probe_lengths(tf: &TransferFunction, max_length: f64) -> Vec<f64> {
+    let mut lengths = vec![max_length, max_length / 8.0];
+    let extinction = tf.max_extinction();
+    if extinction > 0.0 && extinction.is_finite() {
+        lengths.extend([0.5, 2.0, 8.0].map(|depth| depth / extinction).into_iter().filter(|&l| l < max_length / 16.0));
+    }
+    lengths
+}
 
 /// Evenly spread probes of the other scalar axis, besides the control points.
 const PROBE_SCALARS: usize = 16;
@@ -183,7 +192,7 @@ struct Probed {
 /// `nodes` (sorted) grown by halving, each time, the interval whose midpoint the table's
 /// interpolation gets most wrong, until `n` nodes or until no midpoint misses by more than
 /// `target`: the midpoint's exact segments (as front and as back, against a probe set of the other
-/// scalar and two lengths) against the mean of its ends' stored entries (chromaticity, depth)
+/// scalar and `probe_lengths`) against the mean of its ends' stored entries (chromaticity, depth)
 /// decoded, as `PreintegrationTable::lookup` would. This is the curvature estimate: it puts the
 /// nodes where a step's or a spike's corner bends the entries most, and few on a smooth ramp.
 /// Returns the nodes and the worst midpoint miss left.
@@ -196,12 +205,13 @@ pub fn refine(tf: &TransferFunction, nodes: Vec<f64>, fixed: &[f64], max_length:
     }
     let mut probes: Vec<f64> = fixed.to_vec();
     probes.extend((0..PROBE_SCALARS).map(|k| lo + (hi - lo) * (k as f64 + 0.5) / PROBE_SCALARS as f64));
+    let lengths = probe_lengths(tf, max_length);
     let probe = |s: f64| -> Probed {
         let mut out = Probed { exact: Vec::new(), stored: Vec::new() };
         for &p in &probes {
-            for f in PROBE_LENGTHS {
+            for &length in &lengths {
                 for (s0, s1) in [(s, p), (p, s)] {
-                    let (exact, stored) = entry(tf, s0, s1, f * max_length);
+                    let (exact, stored) = entry(tf, s0, s1, length);
                     out.exact.push(exact);
                     out.stored.push(stored);
                 }
