@@ -207,3 +207,28 @@ fn the_context_layers_are_the_cpus_on_the_gpu() {
         assert!(plain.diff(&cpu).unwrap().max_abs > 0.05, "{kind:?}");
     }
 }
+
+#[test]
+fn a_table_spaced_by_optical_depth_gives_the_cpu_picture_from_every_table_kind() {
+    // An opacity unit of 1/500 of the longest edge: the fitted table's length axis is spaced by
+    // depth (a logarithmic coordinate), which the buffer and texture lookups must both follow.
+    let Some(gpu) = gpu() else { return };
+    let mesh = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let (lo, hi) = mesh.field("wave").unwrap().range();
+    let (lo, hi) = (lo as f64, hi as f64);
+    let tf = TransferFunction::new(&[(lo, [0.2, 0.3, 0.9]), (hi, [0.9, 0.2, 0.1])], &[(lo, 0.02), (hi, 0.3)], mesh.longest_edge() / 500.0).unwrap();
+    let table = tetvr::optics::PreintegrationTable::build_within(&tf, (lo, hi), mesh.longest_edge(), 5e-4, 5e-4).unwrap();
+    assert!(table.header.length_warp > 0.0, "spaced by depth: {:?}", table.header);
+    let caster = Raycaster::new(&mesh, "wave").unwrap();
+    let camera = perspective(&mesh, 20.0, 30.0, 40);
+    let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    let (cpu, _) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
+    let walk = GpuRaycaster::new(gpu, &caster).unwrap();
+    for kind in [TableKind::Buffer, TableKind::TextureF16, TableKind::TextureF32] {
+        let Ok(uploaded) = GpuTable::upload(gpu, &table, kind) else { continue };
+        let (image, _) = walk.render(&camera, &uploaded, settings).unwrap();
+        let d = image.diff(&cpu).unwrap();
+        eprintln!("{} spaced by depth: GPU vs CPU RMSE {:.2e}, max {:.2e}", kind.name(), d.rmse, d.max_abs);
+        assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{}: {d:?}", kind.name());
+    }
+}
