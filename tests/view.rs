@@ -78,10 +78,10 @@ fn a_scripted_gpu_view_s_screenshot_is_what_render_writes_with_the_printed_flags
     let Some((view, render, stdout)) = view_then_batch(dir.path(), &["--size", "96x80", "--backend", "gpu"], script) else { return };
     assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
     assert!(stdout.contains("--backend=gpu") && stdout.contains("--range=80:240") && stdout.contains("--iso=190:orange:1"), "{stdout}");
-    // The measurement against the f64 reference came back and is small (the table and early
-    // termination at 0.99 are the only differences).
+    // The measurement against the f64 reference came back and is within the default tolerance
+    // (the table and early termination are the only differences).
     let rmse: f64 = stdout.split("RMSE ").nth(1).and_then(|s| s.split(',').next()).and_then(|s| s.parse().ok()).expect("a measured RMSE");
-    assert!(rmse < 0.02, "RMSE {rmse} against the reference: {stdout}");
+    assert!(rmse < 1.0 / 255.0, "RMSE {rmse} against the reference: {stdout}");
 }
 
 #[test]

@@ -20,6 +20,10 @@ use crate::{Error, Result};
 /// One display level of 8-bit output: `tetvr render`'s default tolerance.
 pub const DEFAULT_TOLERANCE: f64 = 1.0 / 255.0;
 
+/// The early termination of the default tolerance: the low-level renderers' default
+/// (`RaycastSettings`, `ProjectSettings`), as `tetvr render`'s.
+pub const DEFAULT_EARLY_TERMINATION: f64 = 1.0 - EARLY_TERMINATION_SHARE * DEFAULT_TOLERANCE;
+
 /// The smallest tolerance accepted: below it f32 arithmetic (about 1e-7 per operation over hundreds of
 /// segments) is the larger error and no table could keep it.
 pub const MIN_TOLERANCE: f64 = 1e-6;
@@ -66,6 +70,7 @@ mod tests {
         let total = ErrorBudget::estimate(b.early_termination, b.scalar_miss, b.length_miss);
         assert!((total - DEFAULT_TOLERANCE).abs() < 1e-15, "{total}");
         assert!(b.early_termination > 0.99 && b.early_termination < 1.0);
+        assert_eq!(b.early_termination, DEFAULT_EARLY_TERMINATION);
         for bad in [0.0, -1.0, 1e-9, 0.9, f64::NAN] {
             let e = ErrorBudget::of(bad).unwrap_err().to_string();
             assert!(e.contains("tolerance"), "{e}");

@@ -41,7 +41,7 @@ pub struct ProjectSettings {
 
 impl Default for ProjectSettings {
     fn default() -> Self {
-        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 0.99 }
+        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION }
     }
 }
 

@@ -36,7 +36,7 @@ pub struct RaycastSettings {
 
 impl Default for RaycastSettings {
     fn default() -> Self {
-        RaycastSettings { early_termination: 0.99, max_steps: 1 << 20 }
+        RaycastSettings { early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, max_steps: 1 << 20 }
     }
 }
 
