@@ -9,11 +9,11 @@ use common::{fixture, shared_data};
 use tetvr::image::Image;
 use tetvr::optics::tolerance::DEFAULT_TOLERANCE;
 use tetvr::progress::Quiet;
-use tetvr::render::{Backend, BackendChoice, CameraSpec, Input, Integration, Method, RenderOptions, Renderer, Scene, SceneOptions};
+#[cfg(feature = "gpu")]
+use tetvr::stability::cases::GPU_ROUNDING;
+use tetvr::render::{Backend, CameraSpec, Input, Integration, Method, RenderOptions, Renderer, Scene, SceneOptions};
 use tetvr::FieldSelection;
 
-/// What the GPU adds to the tolerance: its f32 arithmetic in another order (`stability::cases`).
-const GPU_ROUNDING: f64 = 2e-4;
 
 fn scene(input: Input, field: Option<&str>) -> Scene {
     Scene::new(input, &SceneOptions { field: field.map(String::from), ..Default::default() }).unwrap()
@@ -76,7 +76,7 @@ fn every_default_render_keeps_one_display_level_on_the_cpu() {
 #[cfg(feature = "gpu")]
 #[test]
 fn every_default_render_keeps_one_display_level_on_the_gpu() {
-    let Ok(backend) = Backend::open(BackendChoice::Gpu, None) else {
+    let Ok(backend) = Backend::open(tetvr::render::BackendChoice::Gpu, None) else {
         assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens");
         eprintln!("skipped: no GPU adapter opens");
         return;

@@ -46,12 +46,12 @@ pub struct GpuProjectStats {
     pub gpu_table: &'static str,
 }
 
-/// The MPVO order as the GPU reads it: the cells of visibility cycles marked
-/// (`PROJECT_CYCLE_CELL`) where they lie in runs of adjacent cycles no longer than
-/// `PROJECT_MAX_CYCLE_RUN`, so the drawing sorts their fragments per pixel; the cycles of longer
-/// runs, drawn in their order instead, and the relations that order violates.
-fn marked_cycles(ordered: &Ordered) -> (Vec<u32>, u64, u64) {
-    let mut order = ordered.order.clone();
+/// Make the MPVO order the GPU reads: mark the cells of visibility cycles (`PROJECT_CYCLE_CELL`)
+/// where they lie in runs of adjacent cycles no longer than `PROJECT_MAX_CYCLE_RUN`, so the drawing
+/// sorts their fragments per pixel. Returns the cycles of longer runs, drawn in their order
+/// instead, and the relations that order violates.
+fn mark_cycles(ordered: &mut Ordered) -> (u64, u64) {
+    let order = &mut ordered.order;
     let (mut breaks, mut conflicts) = (0, 0);
     let blocks = &ordered.blocks;
     let mut first = 0;
@@ -69,7 +69,7 @@ fn marked_cycles(ordered: &Ordered) -> (Vec<u32>, u64, u64) {
         }
         first = last;
     }
-    (order, breaks, conflicts)
+    (breaks, conflicts)
 }
 
 /// A projector's mesh and field on the GPU. It draws with the CPU `Projector` it was made from (the
@@ -145,8 +145,8 @@ impl<'a> GpuProjector<'a> {
         }
         let begin = Instant::now();
         let (view, screen_vertices, project_ms) = projector.screen_vertices(camera);
-        let cpu_order = (projector.sort() == VisibilitySort::Mpvo).then(|| projector.order(&view, &screen_vertices));
-        let marked = cpu_order.as_ref().map(marked_cycles);
+        let mut cpu_order = (projector.sort() == VisibilitySort::Mpvo).then(|| projector.order(&view, &screen_vertices));
+        let broken = cpu_order.as_mut().map(mark_cycles);
         let clipped: Vec<ClippedPlacement> = projector.clipped_placements(&screen_vertices, &view).into_iter().map(|(t, p)| clipped_placement(t, p)).collect();
         let prepare_ms = begin.elapsed().as_secs_f64() * 1e3;
 
@@ -166,8 +166,8 @@ impl<'a> GpuProjector<'a> {
 
         // First submission: the order (sorted here for a centroid order), each tet's tiles counted and
         // scanned; the total sizes the tile lists.
-        let (uploaded, sorted) = match &marked {
-            Some((order, _, _)) => (Some(storage(gpu, "the visibility order", order)?), None),
+        let (uploaded, sorted) = match &cpu_order {
+            Some(ordered) => (Some(storage(gpu, "the visibility order", &ordered.order)?), None),
             None => (None, Some(SortPairs::new(gpu, "the centroid sort", n)?)),
         };
         let submitted = Instant::now();
@@ -293,7 +293,7 @@ impl<'a> GpuProjector<'a> {
         let tets = n as u64;
         let (mut order, graph_bytes) = match cpu_order {
             Some(ordered) => {
-                let (_, breaks, conflicts) = marked.expect("marked with the order");
+                let (breaks, conflicts) = broken.expect("marked with the order");
                 (OrderStats { cycle_breaks: breaks, order_conflicts: Some(conflicts), ..ordered.stats }, ordered.graph_bytes)
             }
             None => {

@@ -25,7 +25,7 @@
 //! for `max_length`; each length step then multiplies every node's transmittance by a factor, so the
 //! whole length row costs one multiply-add per node and step.
 
-use super::scalar_axis::ScalarAxis;
+use super::scalar_axis::{decoded, miss_between, ScalarAxis};
 use super::segment::{control_pieces, mean_colour, GAUSS8, INVISIBLE_DEPTH};
 use super::transfer_function::TransferFunction;
 use crate::{Error, Result};
@@ -287,22 +287,19 @@ pub fn length_steps(tf: &TransferFunction, axis: &ScalarAxis, max_length: f64, t
 /// would store it (its first entry takes the chromaticity of its second, `fill_row`).
 fn row_miss(fine: &[[f32; 4]], lengths: &[f64], stride: usize) -> f64 {
     let max_length = lengths[lengths.len() - 1];
-    let decoded = |e: [f64; 4], length: f64| {
-        let alpha = -(-e[3] * length / max_length).exp_m1();
-        [e[0] * alpha, e[1] * alpha, e[2] * alpha, alpha]
-    };
-    let widen = |e: [f32; 4]| e.map(|v| v as f64);
     let mut worst = 0.0f64;
     for a in (0..fine.len() - stride).step_by(stride) {
-        let mut ea = widen(fine[a]);
-        if a == 0 {
-            ea[..3].copy_from_slice(&widen(fine[stride])[..3]);
-        }
-        let eb = widen(fine[a + stride]);
         let m = a + stride / 2;
-        let mean = decoded(std::array::from_fn(|k| 0.5 * (ea[k] + eb[k])), lengths[m]);
-        let exact = decoded(widen(fine[m]), lengths[m]);
-        worst = worst.max((0..4).map(|k| (mean[k] - exact[k]).abs()).fold(0.0, f64::max));
+        // The entries' stored forms at the midpoint's length: their depth over the range scaled.
+        let at_midpoint = |e: [f32; 4]| {
+            let [r, g, b, depth] = e.map(|v| v as f64);
+            [r, g, b, depth * lengths[m] / max_length]
+        };
+        let mut ea = at_midpoint(fine[a]);
+        if a == 0 {
+            ea[..3].copy_from_slice(&at_midpoint(fine[stride])[..3]);
+        }
+        worst = worst.max(miss_between(decoded(at_midpoint(fine[m])), ea, at_midpoint(fine[a + stride])));
     }
     worst
 }

@@ -274,12 +274,16 @@ fn entry(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -> ([f64; 4], [f6
     (rgba, [rgba[0] / alpha, rgba[1] / alpha, rgba[2] / alpha, depth])
 }
 
-/// The largest channel error of the mean of two stored entries, decoded, against `exact`.
-fn miss_between(exact: [f64; 4], ea: [f64; 4], eb: [f64; 4]) -> f64 {
-    let mean: [f64; 4] = std::array::from_fn(|k| 0.5 * (ea[k] + eb[k]));
-    let alpha = -(-mean[3]).exp_m1();
-    let decoded = [mean[0] * alpha, mean[1] * alpha, mean[2] * alpha, alpha];
-    (0..4).map(|k| (decoded[k] - exact[k]).abs()).fold(0.0, f64::max)
+/// Premultiplied RGBA of a stored form (chromaticity, optical depth), in f64.
+pub(super) fn decoded(e: [f64; 4]) -> [f64; 4] {
+    let alpha = -(-e[3]).exp_m1();
+    [e[0] * alpha, e[1] * alpha, e[2] * alpha, alpha]
+}
+
+/// The largest channel error of the mean of two stored forms, decoded, against `exact`.
+pub(super) fn miss_between(exact: [f64; 4], ea: [f64; 4], eb: [f64; 4]) -> f64 {
+    let mean = decoded(std::array::from_fn(|k| 0.5 * (ea[k] + eb[k])));
+    (0..4).map(|k| (mean[k] - exact[k]).abs()).fold(0.0, f64::max)
 }
 
 /// At least `n` nodes: every one of `fixed` (sorted), the rest given to the intervals between them

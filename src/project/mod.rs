@@ -97,21 +97,18 @@ const CYCLE: u32 = 1 << 30;
 /// A binned entry's tet.
 const TET: u32 = CYCLE - 1;
 
-/// The tets of the order's visibility cycles, each with its cycle's number, sorted by tet.
-struct CycleCells(Vec<(u32, u32)>);
+/// The tets of the order's visibility cycles, sorted.
+struct CycleCells(Vec<u32>);
 
 impl CycleCells {
     fn new(order: &[u32], blocks: &[std::ops::Range<usize>]) -> CycleCells {
-        let mut cells: Vec<(u32, u32)> = blocks.iter().enumerate().flat_map(|(k, b)| order[b.clone()].iter().map(move |&t| (t, k as u32))).collect();
+        let mut cells: Vec<u32> = blocks.iter().flat_map(|b| order[b.clone()].iter().copied()).collect();
         cells.sort_unstable();
         CycleCells(cells)
     }
 
-    fn block_of(&self, t: u32) -> Option<u32> {
-        if self.0.is_empty() {
-            return None;
-        }
-        self.0.binary_search_by_key(&t, |c| c.0).ok().map(|i| self.0[i].1)
+    fn contains(&self, t: u32) -> bool {
+        !self.0.is_empty() && self.0.binary_search(&t).is_ok()
     }
 }
 
@@ -142,13 +139,14 @@ pub(crate) struct Prepared {
 
 /// A visibility order (`Projector::order`): the tets front to back; the visibility cycles in it,
 /// each a block of the order drawn with its fragments sorted per pixel; the statistics; the
-/// visibility graph's bytes; and the relations inside blocks their own order violates (what a
-/// drawing without the per-pixel sort gets wrong).
+/// visibility graph's bytes; and, for the GPU projector, the relations inside each block that its
+/// own order violates (what a drawing without the per-pixel sort gets wrong).
 pub(crate) struct Ordered {
     pub order: Vec<u32>,
     pub blocks: Vec<std::ops::Range<usize>>,
     pub stats: OrderStats,
     pub graph_bytes: usize,
+    #[cfg(feature = "gpu")]
     pub block_conflicts: Vec<u64>,
 }
 
@@ -263,21 +261,22 @@ impl<'a> Projector<'a> {
                 if progress.cancelled() {
                     return (index, pixels, counts);
                 }
-                // The cycle whose tets are being deferred, if any: its fragments composite sorted
-                // per pixel once its last tet in this tile is drawn.
-                let mut cycle = None;
+                // Whether a run of cycle tets is being deferred: its fragments composite sorted per
+                // pixel once the run ends in this tile's list. A per-pixel depth sort of any run of
+                // the list is exact, so adjacent cycles may share one.
+                let mut deferring = false;
                 for bins in &binned.chunks {
                     for &entry in &bins[index as usize] {
-                        let this = (entry & CYCLE != 0).then(|| cycles.block_of(entry & TET));
-                        if this != cycle && cycle.is_some() {
-                            counts[3] += self.flush_cycle(&mut tile, &view, &shading);
+                        let in_cycle = entry & CYCLE != 0;
+                        if deferring && !in_cycle {
+                            counts[3] += tile.flush_sorted(&shading, &view);
                         }
-                        cycle = this;
+                        deferring = in_cycle;
                         self.draw(entry, &screen, &view, &mut tile, &shading, context.as_ref(), index, tiles_x, &mut counts);
                     }
                 }
-                if cycle.is_some() {
-                    counts[3] += self.flush_cycle(&mut tile, &view, &shading);
+                if deferring {
+                    counts[3] += tile.flush_sorted(&shading, &view);
                 }
                 progress.advance((width * height) as u64);
                 (index, pixels, counts)
@@ -348,19 +347,31 @@ impl<'a> Projector<'a> {
     pub(crate) fn order(&self, view: &ScreenTransform, screen: &[ScreenVertex]) -> Ordered {
         let sort_start = Instant::now();
         let mut stats = OrderStats::default();
-        let (mut graph_bytes, mut block_conflicts) = (0, Vec::new());
+        let mut graph_bytes = 0;
+        #[cfg(feature = "gpu")]
+        let mut block_conflicts = Vec::new();
         let (order, blocks) = match (self.sort, &self.adjacency) {
             (VisibilitySort::Mpvo, Some((adjacency, convex))) => {
                 let graph = VisibilityGraph::build(self.mesh, adjacency, *convex, view, screen);
                 graph_bytes = graph.memory_bytes();
                 let (order, blocks) = graph.order(self.mesh, adjacency, view, &mut stats);
-                block_conflicts = graph.block_conflicts(adjacency, &order, &blocks);
+                #[cfg(feature = "gpu")]
+                {
+                    block_conflicts = graph.block_conflicts(adjacency, &order, &blocks);
+                }
                 (order, blocks)
             }
             _ => (order::centroid_order(self.mesh, view), Vec::new()),
         };
         stats.sort_ms = sort_start.elapsed().as_secs_f64() * 1e3;
-        Ordered { order, blocks, stats, graph_bytes, block_conflicts }
+        Ordered {
+            order,
+            blocks,
+            stats,
+            graph_bytes,
+            #[cfg(feature = "gpu")]
+            block_conflicts,
+        }
     }
 
     /// The order this projector sorts by.
@@ -435,7 +446,7 @@ impl<'a> Projector<'a> {
                 }
                 Bounds::Pixels(x0, y0, x1, y1) => (x0, y0, x1, y1),
             };
-            let entry = t | if placement.clipped { CLIPPED } else { 0 } | if cycles.block_of(t).is_some() { CYCLE } else { 0 };
+            let entry = t | if placement.clipped { CLIPPED } else { 0 } | if cycles.contains(t) { CYCLE } else { 0 };
             for ty in y0 / tile..=y1 / tile {
                 for tx in x0 / tile..=x1 / tile {
                     bins[(ty * tiles_x + tx) as usize].push(entry);
@@ -487,7 +498,7 @@ impl<'a> Projector<'a> {
             }
             tile.gradient = clipped.gradient;
             clipped.draw(tile, view, shading);
-            counts[3] += self.flush_or_defer(entry, tile, shading, view);
+            counts[3] += self.flush_or_defer(entry, Some(&clipped), s, tile, shading, view);
             if let Some(c) = context {
                 c.draw_clipped_faces(t, &clipped, tile, Facing::Back);
             }
@@ -513,7 +524,7 @@ impl<'a> Projector<'a> {
         for tri in &splat.triangles[..splat.count] {
             raster::draw_triangle(tile, tri, shading);
         }
-        counts[3] += self.flush_or_defer(entry, tile, shading, view);
+        counts[3] += self.flush_or_defer(entry, None, s, tile, shading, view);
         if let Some(c) = context {
             c.draw_faces(t, screen, tile, Facing::Back);
         }
@@ -521,29 +532,17 @@ impl<'a> Projector<'a> {
 }
 
 impl Projector<'_> {
-    /// Composite a tet's pending fragments, or hold them with its cycle's (returns the fragments
-    /// composited).
-    fn flush_or_defer(&self, entry: u32, tile: &mut Tile, shading: &Shading, view: &ScreenTransform) -> u64 {
+    /// Composite a tet's pending fragments, or, for a cycle's tet, hold them with the cycle's
+    /// (its `clipped` form where it was drawn by the exact path; its scalars `s`). Returns the
+    /// fragments composited.
+    fn flush_or_defer(&self, entry: u32, clipped: Option<&ClippedTet>, s: [f32; 4], tile: &mut Tile, shading: &Shading, view: &ScreenTransform) -> u64 {
         if entry & CYCLE == 0 {
             return tile.flush(shading, view);
         }
-        tile.defer(entry & TET, tile.gradient);
+        let corners = self.mesh.corners((entry & TET) as usize);
+        let tet = clipped.copied().unwrap_or_else(|| ClippedTet::new(corners, s, view));
+        tile.defer(tet, corners.iter().sum::<glam::DVec3>() * 0.25);
         0
-    }
-
-    /// Composite a cycle's held fragments, each pixel's front to back: a fragment's depth is the
-    /// middle of its pixel ray's stretch inside its tet (or, where rounding puts the ray just
-    /// outside, the tet's centroid depth along it).
-    fn flush_cycle(&self, tile: &mut Tile, view: &ScreenTransform, shading: &Shading) -> u64 {
-        tile.flush_sorted(shading, view, |t, x, y| {
-            let corners = self.mesh.corners(t as usize);
-            let (o, d) = view.ray(x, y);
-            let tet = ClippedTet::new(corners, [0.0; 4], view);
-            match tet.interval(o, d) {
-                Some((t0, t1)) => 0.5 * (t0 + t1),
-                None => (corners.iter().sum::<glam::DVec3>() * 0.25 - o).dot(d) / d.length_squared(),
-            }
-        })
     }
 }
 

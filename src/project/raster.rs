@@ -88,8 +88,18 @@ pub struct Tile<'a> {
     pub pending: Vec<Fragment>,
     /// The pending tet's field gradient (shades isosurfaces).
     pub gradient: DVec3,
-    /// A cycle's tets drawn so far: each tet's end in `pending` and its field gradient.
-    pub deferred: Vec<(u32, usize, DVec3)>,
+    /// A cycle's tets drawn so far, in drawing order.
+    pub deferred: Vec<Deferred>,
+}
+
+/// One tet of a visibility cycle whose fragments wait in `Tile::pending` for `flush_sorted`: where
+/// they end there, the tet (its faces order them along each ray, its gradient shades isosurfaces)
+/// and its centroid.
+#[derive(Debug, Clone, Copy)]
+pub struct Deferred {
+    end: usize,
+    tet: ClippedTet,
+    centroid: DVec3,
 }
 
 /// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
@@ -160,25 +170,27 @@ impl Tile<'_> {
         *p = acc.map(|v| v as f32);
     }
 
-    /// Hold the pending fragments of tet `t` (its field gradient `gradient`) with the cycle's others.
-    pub fn defer(&mut self, t: u32, gradient: DVec3) {
-        self.deferred.push((t, self.pending.len(), gradient));
+    /// Hold the pending fragments of `tet` (centroid `centroid`) with the cycle's others.
+    pub fn defer(&mut self, tet: ClippedTet, centroid: DVec3) {
+        self.deferred.push(Deferred { end: self.pending.len(), tet, centroid });
     }
 
     /// Composite a visibility cycle's fragments (`defer`red tet by tet), each pixel's in the order
-    /// its ray meets them: `depth(t, x, y)` is where the ray through pixel (x, y) is inside tet `t`
-    /// (the cycle's tets are disjoint, so any point of that stretch orders them).
-    pub fn flush_sorted(&mut self, shading: &Shading, view: &ScreenTransform, depth: impl Fn(u32, u32, u32) -> f64) -> u64 {
+    /// its ray meets them: by the middle of the ray's stretch inside the fragment's tet (the
+    /// cycle's tets are disjoint, so any point of that stretch orders them), or, where rounding puts
+    /// the ray just outside, by the tet's centroid along it.
+    pub fn flush_sorted(&mut self, shading: &Shading, view: &ScreenTransform) -> u64 {
         let pending = std::mem::take(&mut self.pending);
         let deferred = std::mem::take(&mut self.deferred);
         let mut keyed: Vec<(u32, f64, usize, usize)> = Vec::with_capacity(pending.len());
         let mut start = 0;
-        for (k, &(t, end, _)) in deferred.iter().enumerate() {
-            for (i, f) in pending.iter().enumerate().take(end).skip(start) {
-                let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
-                keyed.push((f.index, depth(t, x, y), i, k));
+        for (k, d) in deferred.iter().enumerate() {
+            for (i, f) in pending.iter().enumerate().take(d.end).skip(start) {
+                let (o, dir) = view.ray(self.x0 + f.index % self.width, self.y0 + f.index / self.width);
+                let depth = d.tet.interval(o, dir).map_or_else(|| (d.centroid - o).dot(dir) / dir.length_squared(), |(t0, t1)| 0.5 * (t0 + t1));
+                keyed.push((f.index, depth, i, k));
             }
-            start = end;
+            start = d.end;
         }
         keyed.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
         let mut drawn = 0;
@@ -190,7 +202,7 @@ impl Tile<'_> {
             if shading.isos.is_empty() {
                 self.composite(index as usize, shading, f.s_front, f.s_back, f.length);
             } else {
-                self.composite_with_isos(&f, deferred[k].2, shading, view);
+                self.composite_with_isos(&f, deferred[k].tet.gradient, shading, view);
             }
             drawn += 1;
         }

@@ -15,10 +15,10 @@ use Method::*;
 /// The default tolerance (`optics::tolerance`): what the table and the early termination at
 /// `tetvr render`'s defaults must keep, a step or spikes in the transfer function included.
 const TABLE: Bound = Bound::Within { rmse: DEFAULT_TOLERANCE, max: DEFAULT_TOLERANCE };
-/// The GPU's rows: the tolerance plus its f32 arithmetic (the same table, looked up and composited
-/// in f32 in another order; measured within 1.2e-4 of the CPU's picture on every case).
-const TABLE_GPU: Bound = Bound::Within { rmse: DEFAULT_TOLERANCE, max: DEFAULT_TOLERANCE + GPU_ROUNDING };
-const GPU_ROUNDING: f64 = 2e-4;
+/// What the GPU's rows add to a CPU row's bound (`on_gpu`): its f32 arithmetic (the same table,
+/// looked up and composited in f32 in another order; measured within 1.2e-4 of the CPU's picture
+/// on every case).
+pub const GPU_ROUNDING: f64 = 2e-4;
 /// A uniform table on narrow opacity spikes, the comparison for the fitted one: each spike's
 /// corners bend its entries between nodes that do not sit on them.
 const UNIFORM: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
@@ -66,7 +66,7 @@ pub fn all() -> Vec<Case> {
         Case {
             name: "cyclic-sticks",
             what: "three sticks each lying over the next: no visibility order exists (MPVO finds the cycle; its fragments are sorted per pixel)",
-            rows: vec![(Reference, Bound::Truth), (Raycast, TABLE), (RaycastGpu, TABLE_GPU), (Project, TABLE), (ProjectGpu, TABLE_GPU)],
+            rows: walk(TABLE),
             setup: |_| sticks_scene(),
         },
         Case { name: "camera-inside", what: "the eye inside the mesh: rays start in the tet around the eye, cells cross the near plane", rows: walk(TABLE), setup: |_| inside_scene() },
