@@ -130,7 +130,7 @@ fn clipped_fragment(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec3<f32> {
     return crossing(ids, s, ray).xyz;
 }
 
-// The segment and, in w, the middle of its stretch of the ray (Projector::flush_cycle's depth).
+// The segment and, in w, the middle of its stretch of the ray (Tile::flush_sorted's depth).
 fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     var p: array<vec3<f32>, 4>;
     p[0] = vertices[ids.x].position;
@@ -174,7 +174,7 @@ struct CycleDrawn {
     fragments: u32,
 }
 
-// Projector::flush_cycle: the crossings of the pixel's ray with the run of cycle cells
+// Tile::flush_sorted: the crossings of the pixel's ray with the run of cycle cells
 // bins[first .. last], composited nearest first (the cells are disjoint, so the middles of their
 // stretches order them); by selection, each pass finding the nearest beyond the last composited.
 fn draw_cycle(first: u32, last: u32, ray: PixelRay, start: vec4<f32>) -> CycleDrawn {
