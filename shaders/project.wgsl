@@ -169,6 +169,15 @@ fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     return vec4<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction), 0.5 * (t0 + t1));
 }
 
+// Tile::shade: the volume's shading of tet `ids` (scalars `s`) for the pixel's light.
+fn tet_shade(light: RayLight, ids: vec4<u32>, s: vec4<f32>) -> vec2<f32> {
+    if ((frame.flags & PROJECT_SHADE) == 0u) {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let g = field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, s);
+    return shade_factor(frame.light, light, g);
+}
+
 struct CycleDrawn {
     acc: vec4<f32>,
     fragments: u32,
@@ -177,13 +186,14 @@ struct CycleDrawn {
 // Tile::flush_sorted: the crossings of the pixel's ray with the run of cycle cells
 // bins[first .. last], composited nearest first (the cells are disjoint, so the middles of their
 // stretches order them); by selection, each pass finding the nearest beyond the last composited.
-fn draw_cycle(first: u32, last: u32, ray: PixelRay, start: vec4<f32>) -> CycleDrawn {
+fn draw_cycle(first: u32, last: u32, ray: PixelRay, light: RayLight, start: vec4<f32>) -> CycleDrawn {
     var acc = start;
     var fragments = 0u;
     var after = -3.0e38;
     for (var n = first; n < last; n++) {
         var best = 3.0e38;
         var seg = vec3<f32>(0.0);
+        var nearest = 0u;
         for (var k = first; k < last; k++) {
             let t = bins[k] & TET;
             let ids = tets[t];
@@ -191,6 +201,7 @@ fn draw_cycle(first: u32, last: u32, ray: PixelRay, start: vec4<f32>) -> CycleDr
             if (c.z > 0.0 && c.w > after && c.w < best) {
                 best = c.w;
                 seg = c.xyz;
+                nearest = t;
             }
         }
         if (best == 3.0e38) {
@@ -198,7 +209,8 @@ fn draw_cycle(first: u32, last: u32, ray: PixelRay, start: vec4<f32>) -> CycleDr
         }
         after = best;
         if (acc.w < frame.early_termination) {
-            acc = composite(acc, lookup(frame.table, seg.x, seg.y, seg.z));
+            let ids = tets[nearest];
+            acc = composite(acc, shaded(lookup(frame.table, seg.x, seg.y, seg.z), tet_shade(light, ids, scalars(nearest, ids))));
             fragments++;
         }
     }
@@ -248,6 +260,11 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
     let ray = pixel_ray(x, y);
     // ScreenTransform::length_factors: the ray's length per unit of view depth.
     let factor = length(ray.direction);
+    // The pixel's light (Tile::shade), where the volume is shaded.
+    var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    if ((frame.flags & PROJECT_SHADE) != 0u) {
+        light = ray_light(frame.light.direction, normalize(ray.direction));
+    }
     let begin = bins[tile] + pass_slice.x * PASS_ENTRIES;
     let end = min(bins[tile + 1u], begin + PASS_ENTRIES);
     var acc = vec4<f32>(0.0);
@@ -277,7 +294,7 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
                 }
             }
             if (on_image) {
-                let drawn = draw_cycle(k, last, ray, acc);
+                let drawn = draw_cycle(k, last, ray, light, acc);
                 acc = drawn.acc;
                 fragments += drawn.fragments;
             }
@@ -326,7 +343,7 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
             }
         }
         if (covered && on_image && acc.w < frame.early_termination) {
-            acc = composite(acc, lookup(frame.table, seg.x, seg.y, seg.z));
+            acc = composite(acc, shaded(lookup(frame.table, seg.x, seg.y, seg.z), tet_shade(light, ids, s)));
             fragments++;
         }
     }

@@ -151,6 +151,13 @@ fn started_in(ray: RayFrame) -> Started {
     return best;
 }
 
+// The shading of the tet the walk is in, from its field gradient in the ray frame (the entry face's
+// corners and the fourth vertex).
+fn tet_shade(light: RayLight, c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> vec2<f32> {
+    let g = field_gradient(c[0].proj, c[1].proj, c[2].proj, d, vec4<f32>(c[0].value, c[1].value, c[2].value, d_value));
+    return shade_factor(walk.light, light, g);
+}
+
 // |cos| between the tet's field gradient and the ray, in the ray frame (the ray is +z), from the entry
 // face's corners and the fourth vertex (iso::marching_tets::tet_gradient).
 fn headlight_cos(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> f32 {
@@ -195,6 +202,13 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             s_in = w.x * value_at(ids.x) + w.y * value_at(ids.y) + w.z * value_at(ids.z) + w.w * value_at(ids.w);
         }
         in_cell = true;
+    }
+    // The light in the ray's frame, where the walk's gradients are (the ray is +z there).
+    let lit = (walk.flags & FLAG_SHADE) != 0u;
+    var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    if (lit) {
+        let l = walk.light.direction;
+        light = ray_light(vec3<f32>(dot(l, ray.e1), dot(l, ray.e2), dot(l, ray.direction)), vec3<f32>(0.0, 0.0, 1.0));
     }
     var t_min = 0.0;
     var after_t = -FAR;
@@ -269,8 +283,12 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             if (cell_field()) {
                 s_out = cell_values[tet];
             }
+            var shade = vec2<f32>(1.0, 0.0);
+            if (lit) {
+                shade = tet_shade(light, corners, d_proj, d_value);
+            }
             if (walk.iso_count == 0u || cell_field()) {
-                r.rgba = composite(r.rgba, lookup(walk.table, s_in, s_out, t_out - t_in));
+                r.rgba = composite(r.rgba, shaded(lookup(walk.table, s_in, s_out, t_out - t_in), shade));
                 if (r.rgba.w >= walk.early_termination) {
                     return r;
                 }
@@ -279,7 +297,7 @@ fn cast_ray(ray: RayFrame) -> RayResult {
                 if (crosses(s_in, s_out)) {
                     cos = headlight_cos(corners, d_proj, d_value);
                 }
-                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, cos);
+                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, shade, cos);
                 r.rgba = c.acc;
                 if (c.done) {
                     return r;

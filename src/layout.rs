@@ -160,6 +160,8 @@ pub const FLAG_CELL_FIELD: u32 = 2;
 /// feature edges the cells' boundary masks name.
 pub const FLAG_CONTEXT_SURFACE: u32 = 4;
 pub const FLAG_CONTEXT_OUTLINE: u32 = 8;
+/// Shade the volume by the field's gradient with `WalkParams::light`.
+pub const FLAG_SHADE: u32 = 16;
 
 /// Everything else the walk reads per frame.
 #[repr(C)]
@@ -174,7 +176,39 @@ pub struct WalkParams {
     pub iso_count: u32,
     pub node_count: u32,
     pub _pad: [u32; 2],
+    /// Read where `flags` has `FLAG_SHADE`.
+    pub light: LightLayout,
     pub isos: [IsoLayerLayout; crate::optics::MAX_ISO_LAYERS],
+}
+
+/// `optics::shading::Shading` in f32: toward the light (the mesh's frame, unit length) and the
+/// coefficients, 32 bytes; zero where unlit.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LightLayout {
+    pub direction: [f32; 3],
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    pub full_gradient: f32,
+}
+
+impl LightLayout {
+    pub fn of(shading: Option<&crate::optics::shading::Shading>) -> LightLayout {
+        let Some(s) = shading else {
+            return bytemuck::Zeroable::zeroed();
+        };
+        LightLayout {
+            direction: s.light.as_vec3().to_array(),
+            ambient: s.ambient as f32,
+            diffuse: s.diffuse as f32,
+            specular: s.specular as f32,
+            shininess: s.shininess as f32,
+            // The least positive f32 where the f64 one underflows (a flat range: full shading).
+            full_gradient: (s.full_gradient as f32).max(f32::MIN_POSITIVE),
+        }
+    }
 }
 
 /// What the walk counts, summed over all rays.
@@ -203,7 +237,9 @@ const _: () = {
     assert!(size_of::<BoundaryFace>() == 16);
     assert!(size_of::<WalkCamera>() == 112);
     assert!(size_of::<IsoLayerLayout>() == 32);
-    assert!(size_of::<WalkParams>() == 80 + 32 * crate::optics::MAX_ISO_LAYERS);
+    assert!(size_of::<WalkParams>() == 112 + 32 * crate::optics::MAX_ISO_LAYERS);
+    assert!(size_of::<LightLayout>() == 32);
+    assert!(size_of::<ProjectFrame>() == 160);
     assert!(size_of::<WalkCounters>() == 16);
 };
 
@@ -227,8 +263,10 @@ pub struct ProjectFrame {
     pub height: u32,
     /// Tiles per image row (`PROJECT_TILE` pixels square).
     pub tiles_x: u32,
-    /// `PROJECT_CELL_FIELD`, `PROJECT_PERSPECTIVE_CORRECT`.
+    /// `PROJECT_CELL_FIELD`, `PROJECT_PERSPECTIVE_CORRECT`, `PROJECT_SHADE`.
     pub flags: u32,
+    /// Read where `flags` has `PROJECT_SHADE`.
+    pub light: LightLayout,
 }
 
 /// `ProjectFrame::flags` bits: the field is per tet; depth and scalars are interpolated
@@ -242,6 +280,8 @@ pub const PROJECT_CYCLE_CELL: u32 = 1 << 30;
 /// cycle breaks.
 pub const PROJECT_MAX_CYCLE_RUN: usize = 32;
 pub const PROJECT_PERSPECTIVE_CORRECT: u32 = 2;
+/// Shade the volume by the field's gradient with `ProjectFrame::light`.
+pub const PROJECT_SHADE: u32 = 4;
 /// Pixels per side of the GPU projector's tiles (one workgroup each).
 pub const PROJECT_TILE: u32 = 16;
 /// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s PASS_ENTRIES).
@@ -370,7 +410,6 @@ pub struct IsoVertex {
 }
 
 const _: () = {
-    assert!(size_of::<ProjectFrame>() == 128);
     assert!(size_of::<GatherParams>() == 16);
     assert!(size_of::<IsoParams>() == 32 + 4 * MAX_GPU_ISOVALUES);
     assert!(size_of::<IsoVertex>() == 32);

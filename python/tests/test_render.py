@@ -195,3 +195,16 @@ def test_a_tolerance_is_kept_and_said_and_an_override_says_why_not(cli, tmp_path
     assert image.stats["table"]["shape"][0] > coarse["table"]["shape"][0]
     fixed = tetvr.default_scene().render(size=(64, 64), preint=(128, 128, 64), early_termination=0.99).stats["accuracy"]
     assert not fixed["guaranteed"] and len(fixed["not_guaranteed"]) == 2
+
+
+def test_shading_is_the_clis_picture_and_lights_the_volume(cli, tmp_path, post):
+    """--shade and its coefficients by the same names; the stats say the light; bad ones are named."""
+    flags = ["--size", "96x80", "--shade", "--light", "40,20", "--specular", "0.5", "--shininess", "8"]
+    options = dict(size=(96, 80), shade=True, light=(40, 20), specular=0.5, shininess=8)
+    ours, theirs, stats, image = render_both(cli, tmp_path, post, flags, options)
+    assert ours == theirs
+    assert stats["shade"]["light"] == [40.0, 20.0] and image.stats["shade"]["specular"] == 0.5
+    unlit = tetvr.load(post).render(size=(96, 80)).to_uint8()
+    assert np.abs(image.to_uint8().astype(float) - unlit.astype(float)).max() > 10
+    with pytest.raises(tetvr.Error, match="--diffuse"):
+        tetvr.load(post).render(size=(16, 16), shade=True, diffuse=2.0)

@@ -422,6 +422,12 @@ class Mesh:
         legend: bool = True,
         frames: int = 1,
         gpu_table: str = "buffer",
+        shade: bool = False,
+        ambient: float = 0.1,
+        diffuse: float = 0.7,
+        specular: float = 0.2,
+        shininess: float = 10.0,
+        light: Tuple[float, float] = (0.0, 0.0),
     ) -> Image:
         """Render ``field`` (default: the first) as `tetvr render` does, with its options by the same names.
 
@@ -458,6 +464,10 @@ class Mesh:
         background: sRGB triple in 0..1 behind the volume in 8-bit output.
         legend: draw the colour legend into PNG output. frames: time this many frames, keep the fastest.
         gpu_table: ``"buffer"``, ``"texture-f16"`` or ``"texture-f32"``.
+        shade: light the volume by its field's gradient (Blinn-Phong, exact per tet; flat regions
+            stay unlit), with ParaView's ``ambient``, ``diffuse``, ``specular`` and ``shininess``
+            (VTK's volume defaults) and ``light`` = (azimuth, elevation) in degrees relative to the
+            camera, (0, 0) a headlight. A cell field needs ``cell_to_point=True``.
         """
         camera = camera or Camera()
         if isinstance(iso, (int, float, str, np.number)):
@@ -470,6 +480,7 @@ class Mesh:
             bool(cell_to_point), float(tolerance), None if preint is None else tuple(int(p) for p in preint), samples, bool(reference),
             None if early_termination is None else float(early_termination),
             tuple(float(c) for c in background), bool(legend), int(frames), gpu_table,
+            bool(shade), float(ambient), float(diffuse), float(specular), float(shininess), tuple(float(a) for a in light),
         )
         _warn(note)
         return Image(frame, note)

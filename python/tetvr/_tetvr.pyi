@@ -63,14 +63,21 @@ class Mesh:
         compositing: str,
         opacity_model: str,
         cell_to_point: bool,
-        preint: Tuple[int, int, int],
+        tolerance: float,
+        preint: Optional[Tuple[int, int, int]],
         samples: Optional[int],
         reference: bool,
-        early_termination: float,
+        early_termination: Optional[float],
         background: Vec3,
         legend: bool,
         frames: int,
         gpu_table: str,
+        shade: bool,
+        ambient: float,
+        diffuse: float,
+        specular: float,
+        shininess: float,
+        light: Tuple[float, float],
     ) -> Tuple["Frame", Optional[str]]: ...
     def isosurface(self, field: str, values: List[float], backend: str = "cpu", index: bool = False, colour_by: Optional[str] = None) -> Tuple["Surface", Optional[str]]: ...
 

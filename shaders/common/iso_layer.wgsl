@@ -8,9 +8,10 @@ struct Composited {
     done: bool,
 }
 
-// Composite the segment s_in -> s_out (`length` long) with the isosurfaces it crosses; `cos` is |cos|
-// of the angle between the tet's gradient and the ray (the caller computes it only when `crosses`).
-fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, cos: f32) -> Composited {
+// Composite the segment s_in -> s_out (`length` long) with the isosurfaces it crosses, the volume's
+// pieces shaded by `volume_shade` (shading.wgsl); `cos` is |cos| of the angle between the tet's gradient and
+// the ray (the caller computes it only when `crosses`).
+fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, volume_shade: vec2<f32>, cos: f32) -> Composited {
     var acc = acc_in;
     var u_cut: array<f32, 16>;
     var layer: array<u32, 16>;
@@ -36,7 +37,7 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, cos:
     var u_prev = 0.0;
     for (var k = 0u; k < n; k++) {
         let iso = walk.isos[layer[k]];
-        acc = composite(acc, lookup(walk.table, s_prev, iso.value, (u_cut[k] - u_prev) * length));
+        acc = composite(acc, shaded(lookup(walk.table, s_prev, iso.value, (u_cut[k] - u_prev) * length), volume_shade));
         acc = composite(acc, shade(iso, cos));
         if (acc.w >= walk.early_termination) {
             return Composited(acc, true);
@@ -44,7 +45,7 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, cos:
         s_prev = iso.value;
         u_prev = u_cut[k];
     }
-    acc = composite(acc, lookup(walk.table, s_prev, s_out, (1.0 - u_prev) * length));
+    acc = composite(acc, shaded(lookup(walk.table, s_prev, s_out, (1.0 - u_prev) * length), volume_shade));
     return Composited(acc, acc.w >= walk.early_termination);
 }
 

@@ -65,6 +65,15 @@ struct IsoLayerLayout {
 
 const MAX_ISO_LAYERS: u32 = 16u;
 
+struct LightLayout {
+    direction: vec3<f32>,
+    ambient: f32,
+    diffuse: f32,
+    specular: f32,
+    shininess: f32,
+    full_gradient: f32,
+}
+
 struct WalkParams {
     table: TableHeader,
     early_termination: f32,
@@ -74,6 +83,7 @@ struct WalkParams {
     iso_count: u32,
     node_count: u32,
     _pad: vec2<u32>,
+    light: LightLayout,
     isos: array<IsoLayerLayout, 16>,
 }
 
@@ -84,6 +94,7 @@ const FLAG_CONVEX: u32 = 1u;
 const FLAG_CELL_FIELD: u32 = 2u;
 const FLAG_CONTEXT_SURFACE: u32 = 4u;
 const FLAG_CONTEXT_OUTLINE: u32 = 8u;
+const FLAG_SHADE: u32 = 16u;
 
 struct ProjectFrame {
     table: TableHeader,
@@ -99,6 +110,7 @@ struct ProjectFrame {
     height: u32,
     tiles_x: u32,
     flags: u32,
+    light: LightLayout,
 }
 
 struct ScreenVertex {
@@ -110,6 +122,7 @@ struct ScreenVertex {
 
 const PROJECT_CELL_FIELD: u32 = 1u;
 const PROJECT_PERSPECTIVE_CORRECT: u32 = 2u;
+const PROJECT_SHADE: u32 = 4u;
 const PROJECT_TILE: u32 = 16u;
 
 struct BinParams {

@@ -98,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 let interpolation = if projection == "project-linear" { Interpolation::Linear } else { Interpolation::Perspective };
                 let projector = Projector::new(mesh, field, sort)?.with_conflict_count()?;
                 let on = if projection.ends_with("-gpu") { gpu.as_ref().expect("opened above") } else { &Backend::Cpu };
-                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination }, &quiet)?;
+                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination, shading: None }, &quiet)?;
                 (image, s.ms, None, s.order.order_conflicts)
             }
         };

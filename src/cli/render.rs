@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
+use tetvr::optics::shading::Lighting;
 use tetvr::project::{Interpolation, VisibilitySort};
 use tetvr::raycast::IsoLayer;
 use tetvr::render::{Backend, BackendChoice, Frame, Integration, Method, RenderOptions, Renderer, Scene, SceneOptions};
@@ -83,6 +84,28 @@ pub struct Args {
     /// [default: outline for the built-in scene, none for a file]
     #[arg(long, value_parser = parse_context)]
     pub context: Option<ContextKind>,
+    /// Shade the volume by its field's gradient (Blinn-Phong, two-sided): the gradient is constant in
+    /// each tet, so each segment's emission is scaled by one factor, exactly. Flat regions are left
+    /// unlit: shading fades in with the gradient, full where the field would cross the colour range
+    /// over the mesh's diagonal. A cell field needs --cell-to-point. Every method and backend.
+    #[arg(long)]
+    pub shade: bool,
+    /// Ambient coefficient of --shade (ParaView's Ambient; VTK's volume default).
+    #[arg(long, value_name = "K", default_value_t = 0.1, requires = "shade")]
+    pub ambient: f64,
+    /// Diffuse coefficient of --shade.
+    #[arg(long, value_name = "K", default_value_t = 0.7, requires = "shade")]
+    pub diffuse: f64,
+    /// Specular coefficient of --shade (a white highlight).
+    #[arg(long, value_name = "K", default_value_t = 0.2, requires = "shade")]
+    pub specular: f64,
+    /// Specular exponent of --shade (ParaView's Specular Power).
+    #[arg(long, value_name = "P", default_value_t = 10.0, requires = "shade")]
+    pub shininess: f64,
+    /// The light's direction for --shade relative to the camera, in degrees: AZ to the right of the
+    /// view direction, EL above it. [default: 0,0, a headlight]
+    #[arg(long, value_name = "AZ,EL", value_parser = parse_light, allow_hyphen_values = true, requires = "shade")]
+    pub light: Option<(f64, f64)>,
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
     pub no_legend: bool,
@@ -96,6 +119,18 @@ pub struct Args {
 
 pub fn parse_context(s: &str) -> Result<ContextKind, String> {
     tetvr::render::scene::parse_context(s).map_err(|e| e.to_string())
+}
+
+/// AZ,EL in degrees.
+pub fn parse_light(s: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    match parts.as_slice() {
+        [az, el] => match (az.parse::<f64>(), el.parse::<f64>()) {
+            (Ok(az), Ok(el)) if az.is_finite() && el.is_finite() => Ok((az, el)),
+            _ => Err(format!("'{s}': give AZIMUTH,ELEVATION in degrees, e.g. 45,30")),
+        },
+        _ => Err(format!("'{s}': give AZIMUTH,ELEVATION in degrees, e.g. 45,30")),
+    }
 }
 
 pub fn parse_iso(s: &str) -> Result<IsoLayer, String> {
@@ -129,7 +164,13 @@ impl Args {
             camera: self.scene.view.spec(),
             background: self.background,
             legend: !self.no_legend,
+            shade: self.shade.then(|| self.lighting()),
         }
+    }
+
+    /// The light `--shade` and its coefficients describe.
+    pub fn lighting(&self) -> Lighting {
+        Lighting { ambient: self.ambient, diffuse: self.diffuse, specular: self.specular, shininess: self.shininess, light: self.light.unwrap_or((0.0, 0.0)) }
     }
 
     /// What `--context` draws (outline for the built-in scene unless told): the window shows it.

@@ -72,7 +72,7 @@ pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Resu
     };
     let longest_edge = comm.max(&[mesh.longest_edge()])?[0];
     let tets = comm.sum(&[mesh.tet_count() as f64])?[0] as usize;
-    let resolved = Resolved { field, log, range, opacity_unit, longest_edge };
+    let resolved = Resolved { field, log, range, opacity_unit, longest_edge, diagonal: (bounds.1 - bounds.0).length() };
     let scene = comm.agree(Scene::from_resolved(input, options, resolved, Some(adjacency), Some(Arc::new(boundary))))?;
     Ok(DistributedScene { scene, bounds, tets, read, read_whole })
 }

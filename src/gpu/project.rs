@@ -98,6 +98,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/preintegration.wgsl"),
         include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
+        include_str!("../../shaders/common/shading.wgsl"),
         include_str!("../../shaders/project_classify.wgsl"),
         include_str!("../../shaders/project.wgsl"),
     ]
@@ -372,6 +373,9 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: Proje
     if perspective && settings.interpolation == Interpolation::Perspective {
         flags |= layout::PROJECT_PERSPECTIVE_CORRECT;
     }
+    if settings.shading.is_some() {
+        flags |= layout::PROJECT_SHADE;
+    }
     let f = |v: glam::DVec3| v.as_vec3().to_array();
     ProjectFrame {
         table: table.header,
@@ -387,5 +391,6 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: Proje
         height: camera.height,
         tiles_x,
         flags,
+        light: layout::LightLayout::of(settings.shading.as_ref()),
     }
 }

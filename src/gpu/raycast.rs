@@ -11,7 +11,7 @@ use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::Camera;
 use crate::image::Image;
-use crate::layout::{self, BoundaryFace, IsoLayerLayout, WalkCamera, WalkCounters, WalkParams};
+use crate::layout::{self, BoundaryFace, IsoLayerLayout, LightLayout, WalkCamera, WalkCounters, WalkParams};
 use crate::mesh::split::TET_FACES;
 use crate::mesh::Association;
 use crate::optics::context::ContextKind;
@@ -29,6 +29,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/preintegration.wgsl"),
         include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
+        include_str!("../../shaders/common/shading.wgsl"),
         include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/common/context.wgsl"),
         include_str!("../../shaders/common/bvh.wgsl"),
@@ -151,10 +152,11 @@ impl<'a> GpuRaycaster<'a> {
             early_termination: settings.early_termination as f32,
             max_steps: settings.max_steps,
             reentry_slack: self.reentry_slack,
-            flags: self.flags,
+            flags: self.flags | if settings.shading.is_some() { layout::FLAG_SHADE } else { 0 },
             iso_count: self.isos.len() as u32,
             node_count: self.node_count,
             _pad: [0; 2],
+            light: LightLayout::of(settings.shading.as_ref()),
             isos,
         };
         let output = FrameOutput::new(gpu, camera.width, camera.height, &WalkCounters::default())?;
@@ -233,8 +235,9 @@ mod tests {
             rust_layout!(BoundaryFace, ids, tet),
             rust_layout!(WalkCamera, eye, projection, forward, scale, right, aspect, up, width, height, start_tet, inv_size, start_ids, start_weights),
             rust_layout!(IsoLayerLayout, color, value, opacity),
-            rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, isos),
-            rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags),
+            rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, light, isos),
+            rust_layout!(LightLayout, direction, ambient, diffuse, specular, shininess, full_gradient),
+            rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags, light),
             rust_layout!(ScreenVertex, x, y, z, clipped),
             rust_layout!(BinParams, n, tiles_y, clipped_count),
             rust_layout!(ClippedPlacement, tet, kind, lo, hi),

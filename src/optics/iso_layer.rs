@@ -3,6 +3,7 @@
 //! the tet's field gradient), composited in depth order with the volume on either side of it.
 
 use super::segment::{composite, Rgba};
+use super::shading::ShadeFactor;
 use super::Integrator;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,10 +29,10 @@ pub fn check_isosurfaces(isos: &[IsoLayer], field: &crate::Field) -> crate::Resu
 }
 
 /// Composite the segment from s_in to s_out (`length` long) into `acc` with the isosurfaces it crosses;
-/// `cos` gives |cos| of the angle between the tet's gradient and the ray (asked only at a crossing).
-/// True once `acc` is opaque enough to stop.
+/// the volume's pieces shaded by `shade` (`optics::shading`); `cos` gives |cos| of the angle between
+/// the tet's gradient and the ray (asked only at a crossing). True once `acc` is opaque enough to stop.
 #[allow(clippy::too_many_arguments)]
-pub fn composite_segment(acc: &mut Rgba, integrator: Integrator, isos: &[IsoLayer], s_in: f64, s_out: f64, length: f64, cos: impl Fn() -> f64, max_alpha: f64) -> bool {
+pub fn composite_segment(acc: &mut Rgba, integrator: Integrator, isos: &[IsoLayer], s_in: f64, s_out: f64, length: f64, shade: ShadeFactor, cos: impl Fn() -> f64, max_alpha: f64) -> bool {
     let mut cuts = [(0.0f64, 0usize); MAX_ISO_LAYERS];
     let mut n = 0;
     for (i, iso) in isos.iter().enumerate().take(MAX_ISO_LAYERS) {
@@ -45,14 +46,14 @@ pub fn composite_segment(acc: &mut Rgba, integrator: Integrator, isos: &[IsoLaye
     let (mut s_prev, mut u_prev) = (s_in, 0.0);
     for &(u, i) in &cuts[..n] {
         let iso = isos[i];
-        composite(acc, integrator.segment(s_prev, iso.value, (u - u_prev) * length));
-        composite(acc, shade(&iso, cos()));
+        composite(acc, shade.apply(integrator.segment(s_prev, iso.value, (u - u_prev) * length)));
+        composite(acc, self::shade(&iso, cos()));
         if acc[3] >= max_alpha {
             return true;
         }
         (s_prev, u_prev) = (iso.value, u);
     }
-    composite(acc, integrator.segment(s_prev, s_out, (1.0 - u_prev) * length));
+    composite(acc, shade.apply(integrator.segment(s_prev, s_out, (1.0 - u_prev) * length)));
     acc[3] >= max_alpha
 }
 

@@ -8,6 +8,7 @@ pub mod opacity_unit;
 pub mod preintegration;
 pub mod scalar_axis;
 pub mod segment;
+pub mod shading;
 pub mod tolerance;
 pub mod transfer_function;
 

@@ -37,11 +37,13 @@ pub struct ProjectSettings {
     pub interpolation: Interpolation,
     /// Stop compositing into a pixel once its opacity reaches this (1.0 = never).
     pub early_termination: f64,
+    /// Gradient shading (`optics::shading`) for this view, or unlit.
+    pub shading: Option<crate::optics::shading::Shading>,
 }
 
 impl Default for ProjectSettings {
     fn default() -> Self {
-        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION }
+        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, shading: None }
     }
 }
 
@@ -248,7 +250,7 @@ impl<'a> Projector<'a> {
         let cycles = CycleCells::new(&order, &blocks);
         let binned = self.bin_order(&order, &cycles, &screen, &view, TILE, tiles_x, tiles_y);
         let (columns, rows) = view.length_factors();
-        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32 };
+        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32, light: settings.shading };
         let context = self.face_context(camera, &view, settings.early_termination);
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 5])> = (0..tiles_x * tiles_y)
             .into_par_iter()
@@ -507,7 +509,7 @@ impl<'a> Projector<'a> {
         if let Some(c) = context {
             c.draw_faces(t, screen, tile, Facing::Front);
         }
-        if !shading.isos.is_empty() {
+        if !shading.isos.is_empty() || shading.light.is_some() {
             tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
         }
         let v = ids.map(|i| screen[i as usize]);

@@ -21,6 +21,7 @@
 use super::classify::{orient, Corner};
 use super::screen::ScreenTransform;
 use crate::optics::iso_layer::composite_segment;
+use crate::optics::shading::{self, ShadeFactor};
 use crate::optics::{Integrator, IsoLayer};
 use glam::DVec3;
 
@@ -86,7 +87,7 @@ pub struct Tile<'a> {
     /// One tet's fragments, waiting for `flush` (reused: no allocation per tet); in a visibility
     /// cycle, all the cycle's tets' fragments, waiting for `flush_sorted`.
     pub pending: Vec<Fragment>,
-    /// The pending tet's field gradient (shades isosurfaces).
+    /// The pending tet's field gradient (shades the volume and isosurfaces).
     pub gradient: DVec3,
     /// A cycle's tets drawn so far, in drawing order.
     pub deferred: Vec<Deferred>,
@@ -122,13 +123,15 @@ pub struct Shading<'a> {
     pub perspective: bool,
     /// Stop compositing into a pixel at this opacity.
     pub max_alpha: f32,
+    /// Gradient shading of the volume (`optics::shading`), or unlit.
+    pub light: Option<shading::Shading>,
 }
 
 impl Tile<'_> {
-    /// Composite one segment into the tile pixel at `index` (front to back).
+    /// Composite one segment, shaded by `shade`, into the tile pixel at `index` (front to back).
     #[inline(always)]
-    fn composite(&mut self, index: usize, shading: &Shading, s_front: f32, s_back: f32, length: f32) {
-        let seg = shading.integrator.segment_f32(s_front, s_back, length);
+    fn composite(&mut self, index: usize, shading: &Shading, s_front: f32, s_back: f32, length: f32, shade: ShadeFactor) {
+        let seg = shade.apply_f32(shading.integrator.segment_f32(s_front, s_back, length));
         let p = &mut self.pixels[index];
         let t = 1.0 - p[3];
         for k in 0..4 {
@@ -141,9 +144,15 @@ impl Tile<'_> {
     /// CPU instead of queueing behind each pixel's interpolation.
     pub fn flush(&mut self, shading: &Shading, view: &ScreenTransform) -> u64 {
         let pending = std::mem::take(&mut self.pending);
-        if shading.isos.is_empty() {
+        if shading.isos.is_empty() && shading.light.is_none() {
             for f in &pending {
-                self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length);
+                self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length, ShadeFactor::NONE);
+            }
+        } else if shading.isos.is_empty() {
+            let g = self.gradient;
+            for f in &pending {
+                let shade = self.shade(f.index, g, shading, view);
+                self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length, shade);
             }
         } else {
             let g = self.gradient;
@@ -157,6 +166,16 @@ impl Tile<'_> {
         n
     }
 
+    /// The volume's shading at the tile pixel `index` of a tet with field gradient `g`: the pixel's
+    /// ray gives the view.
+    fn shade(&self, index: u32, g: DVec3, shading: &Shading, view: &ScreenTransform) -> ShadeFactor {
+        let Some(light) = shading.light else {
+            return ShadeFactor::NONE;
+        };
+        let d = view.ray(self.x0 + index % self.width, self.y0 + index / self.width).1.normalize();
+        light.factor(&shading::Shading::for_ray(light.light, d), g)
+    }
+
     /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet.
     fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, shading: &Shading, view: &ScreenTransform) {
         let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
@@ -164,9 +183,10 @@ impl Tile<'_> {
             let d = view.ray(x, y).1;
             if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 }
         };
+        let shade = self.shade(f.index, g, shading, view);
         let p = &mut self.pixels[f.index as usize];
         let mut acc = p.map(|v| v as f64);
-        composite_segment(&mut acc, shading.integrator, shading.isos, f.s_front as f64, f.s_back as f64, f.length as f64, cos, shading.max_alpha as f64);
+        composite_segment(&mut acc, shading.integrator, shading.isos, f.s_front as f64, f.s_back as f64, f.length as f64, shade, cos, shading.max_alpha as f64);
         *p = acc.map(|v| v as f32);
     }
 
@@ -200,7 +220,8 @@ impl Tile<'_> {
             }
             let f = pending[i];
             if shading.isos.is_empty() {
-                self.composite(index as usize, shading, f.s_front, f.s_back, f.length);
+                let shade = self.shade(f.index, deferred[k].tet.gradient, shading, view);
+                self.composite(index as usize, shading, f.s_front, f.s_back, f.length, shade);
             } else {
                 self.composite_with_isos(&f, deferred[k].tet.gradient, shading, view);
             }

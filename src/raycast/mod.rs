@@ -16,6 +16,7 @@ use crate::mesh::feature_edges::FEATURE_ANGLE_DEG;
 use crate::mesh::piece_boundary::PieceBoundary;
 use crate::mesh::{FaceAdjacency, FeatureEdges, TetMesh};
 use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
+use crate::optics::shading::Shading;
 use crate::Result;
 use bvh::BoundaryBvh;
 use plucker::RayFrame;
@@ -32,11 +33,13 @@ pub struct RaycastSettings {
     pub early_termination: f64,
     /// Tets one ray may visit before it is counted stuck.
     pub max_steps: u32,
+    /// Gradient shading (`optics::shading`) for this view, or unlit.
+    pub shading: Option<Shading>,
 }
 
 impl Default for RaycastSettings {
     fn default() -> Self {
-        RaycastSettings { early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, max_steps: 1 << 20 }
+        RaycastSettings { early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, max_steps: 1 << 20, shading: None }
     }
 }
 
@@ -171,8 +174,8 @@ impl<'a> Raycaster<'a> {
             + self.piece.as_ref().map_or(0, |p| p.memory_bytes())
     }
 
-    /// What the walk of one frame reads.
-    fn walker(&self, camera: &Camera) -> Walker<'_> {
+    /// What the walk of one frame reads, lit by `shading`.
+    fn walker(&self, camera: &Camera, shading: Option<Shading>) -> Walker<'_> {
         let (lo, hi) = self.mesh.bounds();
         Walker {
             mesh: self.mesh,
@@ -185,6 +188,7 @@ impl<'a> Raycaster<'a> {
             isos: &self.isos,
             context: self.context_layer(camera),
             piece: self.piece.as_deref(),
+            shading,
         }
     }
 
@@ -212,7 +216,7 @@ impl<'a> Raycaster<'a> {
     pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (Image, RenderStats) {
         let start = Instant::now();
         let origin = self.mesh.origin();
-        let walker = self.walker(camera);
+        let walker = self.walker(camera, settings.shading);
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tx * ty)
@@ -262,7 +266,7 @@ impl<'a> Raycaster<'a> {
     pub fn render_runs(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (crate::render::deep::DeepImage, RenderStats) {
         let start = Instant::now();
         let origin = self.mesh.origin();
-        let walker = self.walker(camera);
+        let walker = self.walker(camera, settings.shading);
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         // Per tile: its pixels' run counts (row-major in the tile), their runs, and the walk's counts.

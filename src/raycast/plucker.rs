@@ -60,6 +60,11 @@ impl RayFrame {
         RayFrame { origin, direction, e1, e2 }
     }
 
+    /// A direction in the ray's frame (across, across, along).
+    pub fn rotate(&self, v: DVec3) -> DVec3 {
+        DVec3::new(v.dot(self.e1), v.dot(self.e2), v.dot(self.direction))
+    }
+
     #[inline(always)]
     pub fn project(&self, p: DVec3) -> Projected {
         let q = p - self.origin;

@@ -12,6 +12,7 @@ use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::context::{face_cos, ContextLayer};
 use crate::optics::iso_layer::composite_segment;
 use crate::optics::segment::{composite, Rgba};
+use crate::optics::shading::{RayLight, ShadeFactor, Shading};
 pub use crate::optics::{Integrator, IsoLayer};
 use glam::Vec3;
 
@@ -36,6 +37,8 @@ pub struct Walker<'a> {
     pub context: ContextLayer<'a>,
     /// A distributed mesh's piece: its interface faces get no context layer.
     pub piece: Option<&'a PieceBoundary>,
+    /// Gradient shading of each segment (`optics::shading`), or unlit.
+    pub shading: Option<Shading>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -241,7 +244,9 @@ impl Walker<'_> {
         // still stops at the same segment: the picture is the same, the walk may run LAG - 1 steps on.
         // A deep walk composites each segment at once, so every run ends where its last segment does.
         let queued = (self.isos.is_empty() || self.association == Association::Cell) && matches!(self.context, ContextLayer::None) && sink.is_none();
-        let mut queue = [(0.0f64, 0.0f64, 0.0f64); LAG];
+        let mut queue = [Queued { s_in: 0.0, s_out: 0.0, length: 0.0, shade: ShadeFactor::NONE }; LAG];
+        // The light in the ray's frame, where the walk's gradients are (the ray is +z there).
+        let light = self.shading.map(|s| (s, Shading::for_ray(ray.rotate(s.light), glam::DVec3::Z)));
         let mut waiting = 0;
         loop {
             let (mut cell, mut t_in, mut s_in) = match state.take() {
@@ -307,8 +312,12 @@ impl Walker<'_> {
                 if let Some(sink) = sink.as_deref_mut() {
                     sink.t_last = t_out;
                 }
+                let shade = match &light {
+                    Some((shading, ray_light)) => tet_shade(shading, ray_light, &cell.corners, d_proj, d_value),
+                    None => ShadeFactor::NONE,
+                };
                 if queued {
-                    queue[waiting] = (s_in, s_out, t_out - t_in);
+                    queue[waiting] = Queued { s_in, s_out, length: t_out - t_in, shade };
                     waiting += 1;
                     if waiting == LAG {
                         if drain(&mut r, integrator, &queue, max_alpha) {
@@ -316,7 +325,7 @@ impl Walker<'_> {
                         }
                         waiting = 0;
                     }
-                } else if composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, t_out - t_in, || headlight_cos(&cell.corners, d_proj, d_value), max_alpha) {
+                } else if composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, t_out - t_in, shade, || headlight_cos(&cell.corners, d_proj, d_value), max_alpha) {
                     // Isosurfaces on a point field: each segment composites at once, with its crossings.
                     return r;
                 }
@@ -370,16 +379,32 @@ pub const NO_HINT: u32 = u32::MAX;
 /// Segments a ray may walk ahead of its compositing.
 const LAG: usize = 4;
 
-/// Composite queued segments (s_in, s_out, length) front to back; true once opaque enough to stop
-/// (the rest of the queue is dropped, as if the walk had stopped there).
-fn drain(r: &mut RayResult, integrator: Integrator, queue: &[(f64, f64, f64)], max_alpha: f64) -> bool {
-    for &(s0, s1, length) in queue {
-        composite(&mut r.rgba, integrator.segment(s0, s1, length));
+/// A segment waiting for its lookup: its scalars, its length and its shading.
+#[derive(Clone, Copy)]
+struct Queued {
+    s_in: f64,
+    s_out: f64,
+    length: f64,
+    shade: ShadeFactor,
+}
+
+/// Composite queued segments front to back; true once opaque enough to stop (the rest of the queue
+/// is dropped, as if the walk had stopped there).
+fn drain(r: &mut RayResult, integrator: Integrator, queue: &[Queued], max_alpha: f64) -> bool {
+    for q in queue {
+        composite(&mut r.rgba, q.shade.apply(integrator.segment(q.s_in, q.s_out, q.length)));
         if r.rgba[3] >= max_alpha {
             return true;
         }
     }
     false
+}
+
+/// The shading of the tet the walk is in, from its field gradient in the ray frame (the entry face's
+/// corners and the fourth vertex).
+fn tet_shade(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> ShadeFactor {
+    let p = [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| glam::DVec3::new(q.x, q.y, q.z));
+    shading.factor_of_tet(light, p, [corners[0].value, corners[1].value, corners[2].value, d_value])
 }
 
 /// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from

@@ -3,6 +3,7 @@
 
 use crate::camera::{Camera, Projection};
 use crate::optics::preintegration::TableSize;
+use crate::optics::shading::Lighting;
 use crate::optics::tolerance::{ErrorBudget, DEFAULT_TOLERANCE};
 use crate::project::{Interpolation, VisibilitySort};
 use crate::{Error, Result};
@@ -195,6 +196,8 @@ pub struct RenderOptions {
     pub background: [f32; 3],
     /// A colour legend in PNG output.
     pub legend: bool,
+    /// Gradient shading of the volume (`--shade`, `optics::shading`), or unlit.
+    pub shade: Option<Lighting>,
 }
 
 impl Default for RenderOptions {
@@ -212,6 +215,7 @@ impl Default for RenderOptions {
             camera: CameraSpec::default(),
             background: [1.0; 3],
             legend: true,
+            shade: None,
         }
     }
 }
@@ -244,6 +248,9 @@ impl RenderOptions {
             return Err(Error::Usage(format!("early termination {e}: give an opacity in 0..1")));
         }
         ErrorBudget::of(self.tolerance)?;
+        if let Some(lighting) = &self.shade {
+            lighting.check()?;
+        }
         if !(1..=1000).contains(&self.frames) {
             return Err(Error::Usage(format!("frames {}: give 1 to 1000", self.frames)));
         }

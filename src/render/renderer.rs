@@ -12,6 +12,7 @@ use crate::legend::Legend;
 use crate::optics::context::ContextKind;
 use crate::optics::transfer_function::linear_to_srgb;
 use crate::optics::preintegration::{MAX_FITTED_BYTES, MAX_FITTED_NODES};
+use crate::optics::shading::Shading;
 use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{PreintegrationTable, TransferFunction};
 use crate::progress::Progress;
@@ -82,6 +83,9 @@ pub struct FrameStats {
     pub table: Option<TableStats>,
     /// The error the frame is built to keep against the f64 reference, and whether it is kept.
     pub accuracy: AccuracyStats,
+    /// The light of `--shade` (coefficients, and the light's azimuth and elevation from the view).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shade: Option<crate::optics::shading::Lighting>,
     pub load_ms: f64,
     /// A distributed frame's ranks: what each read, walked, sent and composited.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -297,6 +301,9 @@ impl<'a> Renderer<'a> {
             }
         }
         let (mesh, field) = (scene.mesh(), scene.field.as_str());
+        if options.shade.is_some() && mesh.field(field)?.association == crate::Association::Cell {
+            return Err(Error::Usage(format!("--shade: field '{field}' is a cell field, constant in each tet, so it has no gradient to shade by; add --cell-to-point")));
+        }
         let table = match options.integration {
             Integration::Table(size) => Some(scene.table(size, options.tolerance)?),
             _ => None,
@@ -313,7 +320,7 @@ impl<'a> Renderer<'a> {
             Method::Project => {
                 let projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_context(scene.context)?;
                 let projection = if table.is_some() { backend.projection(&projector)? } else { Projection::Cpu };
-                Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination } }
+                Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination, shading: None } }
             }
             Method::Raycast => {
                 let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_piece(scene.piece.clone()).with_context(scene.context);
@@ -361,8 +368,10 @@ impl<'a> Renderer<'a> {
         }
         let on = self.backend.name().to_uppercase();
         let integrator = self.integrator();
+        let shading = self.shading(camera);
         let (image, summary, render, ms, lost_rays) = match &self.engine {
             Engine::Raycast { caster, walk, settings } => {
+                let settings = &RaycastSettings { shading, ..*settings };
                 let (image, stats, all) = match integrator {
                     Integrator::Table(table) => walk.render(caster, camera, table, &self.options.gpu_table, *settings, progress)?,
                     _ => {
@@ -373,6 +382,7 @@ impl<'a> Renderer<'a> {
                 (image, raycast_summary(&stats, &on), all, stats.ms, Some(stats.lost_rays))
             }
             Engine::Project { projector, projection, settings } => {
+                let settings = &ProjectSettings { shading, ..*settings };
                 let (image, stats, all) = match integrator {
                     Integrator::Table(table) => projection.render(projector, camera, table, &self.options.gpu_table, *settings, progress)?,
                     _ => {
@@ -387,6 +397,12 @@ impl<'a> Renderer<'a> {
             return Err(Error::Cancelled);
         }
         Ok(Frame { image, summary, stats: self.stats(camera, render), ms, lost_rays, output: self.output() })
+    }
+
+    /// The light of `camera`'s view, where the options shade.
+    fn shading(&self, camera: &Camera) -> Option<Shading> {
+        let full = crate::optics::shading::full_gradient(self.scene.range, self.scene.diagonal);
+        self.options.shade.map(|lighting| lighting.for_camera(camera, full))
     }
 
     fn integrator(&self) -> Integrator<'_> {
@@ -405,7 +421,8 @@ impl<'a> Renderer<'a> {
         let Engine::Raycast { caster, settings, .. } = &self.engine else {
             return Err(Error::Usage("runs per pixel come from ray casting: use --method raycast".into()));
         };
-        let (deep, stats) = caster.render_runs(camera, self.integrator(), *settings, progress);
+        let settings = RaycastSettings { shading: self.shading(camera), ..*settings };
+        let (deep, stats) = caster.render_runs(camera, self.integrator(), settings, progress);
         if progress.cancelled() {
             return Err(Error::Cancelled);
         }
@@ -452,6 +469,7 @@ impl<'a> Renderer<'a> {
             table_ms: self.table.as_ref().map_or(0.0, |t| t.1),
             table: self.table.as_ref().map(|t| TableStats::of(&t.0)),
             accuracy,
+            shade: options.shade,
             load_ms: scene.input.load_ms,
             ranks: None,
         }

@@ -154,6 +154,8 @@ pub struct Scene {
     pub adjacency: Option<Arc<FaceAdjacency>>,
     /// The longest edge of the mesh: the pre-integration table's longest length.
     pub longest_edge: f64,
+    /// The diagonal of the whole mesh's bounds (a distributed scene's, not its piece's).
+    pub diagonal: f64,
     /// Where the mesh is one rank's piece of a distributed mesh: its interfaces and feature edges.
     pub piece: Option<Arc<PieceBoundary>>,
     /// Pre-integration tables built so far, by size, with their build times.
@@ -169,6 +171,7 @@ pub struct Resolved {
     pub range: (f64, f64),
     pub opacity_unit: f64,
     pub longest_edge: f64,
+    pub diagonal: f64,
 }
 
 impl Scene {
@@ -205,17 +208,18 @@ impl Scene {
             }
         };
         let longest_edge = mesh.longest_edge();
-        Scene::from_resolved(input, options, Resolved { field, log, range, opacity_unit, longest_edge }, adjacency, None)
+        let (lo, hi) = mesh.bounds();
+        Scene::from_resolved(input, options, Resolved { field, log, range, opacity_unit, longest_edge, diagonal: (hi - lo).length() }, adjacency, None)
     }
 
     /// The scene from what its mesh and options resolve to (`Resolved`): what a distributed scene
     /// builds on each rank from values found over all ranks, with its piece's boundary.
     pub fn from_resolved(input: Input, options: &SceneOptions, resolved: Resolved, adjacency: Option<Arc<FaceAdjacency>>, piece: Option<Arc<PieceBoundary>>) -> Result<Scene> {
-        let Resolved { field, log, range, opacity_unit, longest_edge } = resolved;
+        let Resolved { field, log, range, opacity_unit, longest_edge, diagonal } = resolved;
         let tf = options.opacity_model(transfer_function(&options.tf, range, options.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if options.compositing == Compositing::Display { tf.in_display_space() } else { tf };
         let (isosurfaces, context) = layers(&input, range, options);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, piece, tables: Arc::default() })
+        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default() })
     }
 
     /// The same scene with the isosurfaces and context `isosurfaces` and `context` ask for (None:

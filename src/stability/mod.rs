@@ -337,7 +337,7 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
     };
     let raycast = |integrator: Integrator| raycast_with(integrator, settings);
     let reference = raycast_with(Integrator::Exact(&scene.tf), RaycastSettings { early_termination: 1.0, ..Default::default() });
-    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination };
+    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination, shading: None };
     let brute;
     let truth = match &scene.truth {
         Truth::Reference => &reference.image,

@@ -186,6 +186,7 @@ fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, statu
         }
     });
     view.set_context(context);
+    light_controls(ui, view);
 
     heading(ui, "Quality");
     ui.checkbox(&mut quality.on, "show the cells failing");
@@ -231,6 +232,24 @@ fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, statu
     view.edit(|a| a.scene.view.size = (w, h));
     ui.add_space(6.0);
     ui.small(format!("window drawn by {}", status.adapter));
+}
+
+/// `--shade` and its light: the direction from the view, then ParaView's coefficients.
+fn light_controls(ui: &mut egui::Ui, view: &mut View) {
+    heading(ui, "Light");
+    let mut args = view.args().clone();
+    ui.checkbox(&mut args.shade, "shade by the field's gradient");
+    ui.add_enabled_ui(args.shade, |ui| {
+        let (mut az, mut el) = args.light.unwrap_or((0.0, 0.0));
+        ui.add(egui::Slider::new(&mut az, -180.0..=180.0).text("azimuth"));
+        ui.add(egui::Slider::new(&mut el, -90.0..=90.0).text("elevation"));
+        args.light = (az != 0.0 || el != 0.0).then_some((az, el));
+        ui.add(egui::Slider::new(&mut args.ambient, 0.0..=1.0).text("ambient"));
+        ui.add(egui::Slider::new(&mut args.diffuse, 0.0..=1.0).text("diffuse"));
+        ui.add(egui::Slider::new(&mut args.specular, 0.0..=1.0).text("specular"));
+        ui.add(egui::Slider::new(&mut args.shininess, 1.0..=128.0).logarithmic(true).text("shininess"));
+    });
+    view.edit(|a| (a.shade, a.light, a.ambient, a.diffuse, a.specular, a.shininess) = (args.shade, args.light, args.ambient, args.diffuse, args.specular, args.shininess));
 }
 
 fn field_controls(ui: &mut egui::Ui, view: &mut View, status: &Status) {

@@ -1,0 +1,60 @@
+// Twin of src/optics/shading.rs: gradient shading of the volume. The field's gradient is constant in
+// a tet, so one Blinn-Phong factor (scale, add) holds for a whole segment: premultiplied colour times
+// scale, plus add times the opacity (the white highlight); two-sided, faded out where the field is
+// flat.
+
+// One ray's light in the frame its gradients are in: toward the light, the half vector, the view.
+struct RayLight {
+    light: vec3<f32>,
+    half: vec3<f32>,
+    view: vec3<f32>,
+}
+
+// Shading::for_ray.
+fn ray_light(light: vec3<f32>, direction: vec3<f32>) -> RayLight {
+    let view = -direction;
+    let h = light + view;
+    var half = view;
+    if (dot(h, h) > 0.0) {
+        half = normalize(h);
+    }
+    return RayLight(light, half, view);
+}
+
+// Shading::factor: (scale, add) for a tet with field gradient g.
+fn shade_factor(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec2<f32> {
+    let magnitude = length(g);
+    if (!(magnitude > 0.0 && magnitude <= 3.4e38)) {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let w = min(magnitude / l.full_gradient, 1.0);
+    var n = g / magnitude;
+    if (dot(n, ray.view) < 0.0) {
+        n = -n;
+    }
+    let diffuse = max(dot(n, ray.light), 0.0);
+    let highlight = dot(n, ray.half);
+    var specular = 0.0;
+    if (diffuse > 0.0 && highlight > 0.0) {
+        specular = pow(highlight, l.shininess);
+    }
+    return vec2<f32>(1.0 - w + w * (l.ambient + l.diffuse * diffuse), w * l.specular * specular);
+}
+
+// ShadeFactor::apply.
+fn shaded(rgba: vec4<f32>, f: vec2<f32>) -> vec4<f32> {
+    return vec4<f32>(rgba.xyz * f.x + vec3<f32>(f.y * rgba.w), rgba.w);
+}
+
+// shading::gradient: the linear field with values s at corners p0..p3; zero for a flat tet.
+fn field_gradient(p0: vec3<f32>, p1: vec3<f32>, p2: vec3<f32>, p3: vec3<f32>, s: vec4<f32>) -> vec3<f32> {
+    let e1 = p1 - p0;
+    let e2 = p2 - p0;
+    let e3 = p3 - p0;
+    let n1 = cross(e2, e3);
+    let det = dot(e1, n1);
+    if (det == 0.0) {
+        return vec3<f32>(0.0);
+    }
+    return (n1 * (s.y - s.x) + cross(e3, e1) * (s.z - s.x) + cross(e1, e2) * (s.w - s.x)) / det;
+}
