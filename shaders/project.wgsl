@@ -261,7 +261,7 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
     // ScreenTransform::length_factors: the ray's length per unit of view depth.
     let factor = length(ray.direction);
     // The pixel's light (Tile::shade), where the volume is shaded.
-    var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0));
     if ((frame.flags & PROJECT_SHADE) != 0u) {
         light = ray_light(frame.light.direction, normalize(ray.direction));
     }

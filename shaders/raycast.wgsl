@@ -205,7 +205,7 @@ fn cast_ray(ray: RayFrame) -> RayResult {
     }
     // The light in the ray's frame, where the walk's gradients are (the ray is +z there).
     let lit = (walk.flags & FLAG_SHADE) != 0u;
-    var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0));
     if (lit) {
         let l = walk.light.direction;
         light = ray_light(vec3<f32>(dot(l, ray.e1), dot(l, ray.e2), dot(l, ray.direction)), vec3<f32>(0.0, 0.0, 1.0));

@@ -26,12 +26,12 @@ fn assert_deep_is_whole_with(mesh: &TetMesh, field: &str, camera: &Camera, parts
     let tf = field_tf(mesh, field);
     let table = table(mesh, field, &tf);
     let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
-    let (whole, whole_stats) = caster(mesh, field, isos).render(camera, Integrator::Table(&table), settings, &Quiet);
+    let (whole, whole_stats) = caster(mesh, field, isos).render(camera, Integrator::Table(&table), settings.clone(), &Quiet);
     let part_of = partition(mesh, parts, method).unwrap();
     let mut deep: Vec<DeepImage> = Vec::new();
     for p in 0..parts {
         let (piece_mesh, _) = piece(mesh, &part_of, p).unwrap();
-        let (runs, stats) = caster(&piece_mesh, field, isos).render_runs(camera, Integrator::Table(&table), settings, &Quiet);
+        let (runs, stats) = caster(&piece_mesh, field, isos).render_runs(camera, Integrator::Table(&table), settings.clone(), &Quiet);
         assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{what}: piece {p}");
         deep.push(runs);
     }
@@ -132,7 +132,7 @@ fn runs_sent_to_interleaved_tile_owners_composite_into_the_same_picture() {
         let deep: Vec<DeepImage> = (0..ranks)
             .map(|p| {
                 let (piece_mesh, _) = piece(&mesh, &part_of, p).unwrap();
-                caster(&piece_mesh, "wave", &[]).render_runs(&camera, Integrator::Table(&table), settings, &Quiet).0
+                caster(&piece_mesh, "wave", &[]).render_runs(&camera, Integrator::Table(&table), settings.clone(), &Quiet).0
             })
             .collect();
         let owners = TileOwners::new(camera.width, camera.height, tile, ranks).unwrap();

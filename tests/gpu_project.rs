@@ -24,7 +24,7 @@ fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, s
     let tf = field_tf(mesh, field);
     let table = table(mesh, field, &tf);
     let projector = Projector::new(mesh, field, sort).unwrap().with_conflict_count().unwrap();
-    let (cpu, cs) = projector.render(camera, Integrator::Table(&table), settings, &|_| {});
+    let (cpu, cs) = projector.render(camera, Integrator::Table(&table), settings.clone(), &|_| {});
     let (image, gs) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
     let d = image.diff(&cpu).unwrap();
     let g = &gs.project;

@@ -30,7 +30,7 @@ fn render_both(gpu: &GpuContext, mesh: &TetMesh, field: &str, tf: &TransferFunct
     let table = table(mesh, field, tf);
     let caster = Raycaster::new(mesh, field).unwrap().with_isosurfaces(isos.to_vec()).unwrap();
     let settings = RaycastSettings { early_termination: ert, ..Default::default() };
-    let (cpu, cpu_stats) = caster.render(camera, Integrator::Table(&table), settings, &|_| {});
+    let (cpu, cpu_stats) = caster.render(camera, Integrator::Table(&table), settings.clone(), &|_| {});
     let gpu_caster = GpuRaycaster::new(gpu, &caster).unwrap();
     let (gpu_image, gpu_stats) = gpu_caster.render(camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
     Both { cpu, cpu_stats, gpu: gpu_image, gpu_stats }
@@ -168,7 +168,7 @@ fn a_texture_table_filtered_by_the_sampler_stays_within_the_bounds() {
     let caster = Raycaster::new(&mesh, "wave").unwrap();
     let camera = perspective(&mesh, 20.0, 30.0, 40);
     let settings = RaycastSettings::default();
-    let (cpu, _) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
+    let (cpu, _) = caster.render(&camera, Integrator::Table(&table), settings.clone(), &|_| {});
     let walk = GpuRaycaster::new(gpu, &caster).unwrap();
     for kind in [TableKind::TextureF16, TableKind::TextureF32] {
         let uploaded = match GpuTable::upload(gpu, &table, kind) {
@@ -179,7 +179,7 @@ fn a_texture_table_filtered_by_the_sampler_stays_within_the_bounds() {
                 continue;
             }
         };
-        let (image, stats) = walk.render(&camera, &uploaded, settings).unwrap();
+        let (image, stats) = walk.render(&camera, &uploaded, settings.clone()).unwrap();
         assert_eq!(stats.gpu_table, kind.name());
         let d = image.diff(&cpu).unwrap();
         eprintln!("{}: GPU vs CPU RMSE {:.2e}, max {:.2e}", kind.name(), d.rmse, d.max_abs);
@@ -197,11 +197,11 @@ fn the_context_layers_are_the_cpus_on_the_gpu() {
     let table = table(&mesh, "wave", &tf);
     let camera = perspective(&mesh, 25.0, 35.0, 40);
     let settings = RaycastSettings::default();
-    let (plain, _) = Raycaster::new(&mesh, "wave").unwrap().render(&camera, Integrator::Table(&table), settings, &|_| {});
+    let (plain, _) = Raycaster::new(&mesh, "wave").unwrap().render(&camera, Integrator::Table(&table), settings.clone(), &|_| {});
     for kind in [ContextKind::Surface, ContextKind::Outline] {
         let caster = Raycaster::new(&mesh, "wave").unwrap().with_context(kind);
-        let (cpu, cpu_stats) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
-        let (image, gpu_stats) = GpuRaycaster::new(gpu, &caster).unwrap().render(&camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+        let (cpu, cpu_stats) = caster.render(&camera, Integrator::Table(&table), settings.clone(), &|_| {});
+        let (image, gpu_stats) = GpuRaycaster::new(gpu, &caster).unwrap().render(&camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings.clone()).unwrap();
         assert_same_picture(&Both { cpu: cpu.clone(), cpu_stats, gpu: image, gpu_stats }, &format!("holed block with its context {kind:?}"));
         // The layers are there: the picture differs from the one without them.
         assert!(plain.diff(&cpu).unwrap().max_abs > 0.05, "{kind:?}");
@@ -222,11 +222,11 @@ fn a_table_spaced_by_optical_depth_gives_the_cpu_picture_from_every_table_kind()
     let caster = Raycaster::new(&mesh, "wave").unwrap();
     let camera = perspective(&mesh, 20.0, 30.0, 40);
     let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
-    let (cpu, _) = caster.render(&camera, Integrator::Table(&table), settings, &|_| {});
+    let (cpu, _) = caster.render(&camera, Integrator::Table(&table), settings.clone(), &|_| {});
     let walk = GpuRaycaster::new(gpu, &caster).unwrap();
     for kind in [TableKind::Buffer, TableKind::TextureF16, TableKind::TextureF32] {
         let Ok(uploaded) = GpuTable::upload(gpu, &table, kind) else { continue };
-        let (image, _) = walk.render(&camera, &uploaded, settings).unwrap();
+        let (image, _) = walk.render(&camera, &uploaded, settings.clone()).unwrap();
         let d = image.diff(&cpu).unwrap();
         eprintln!("{} spaced by depth: GPU vs CPU RMSE {:.2e}, max {:.2e}", kind.name(), d.rmse, d.max_abs);
         assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{}: {d:?}", kind.name());

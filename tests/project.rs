@@ -18,7 +18,7 @@ fn quiet(_: u64) {}
 
 fn project(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator, sort: VisibilitySort, interpolation: Interpolation) -> (Image, ProjectStats) {
     let projector = Projector::new(mesh, field, sort).unwrap().with_conflict_count().unwrap();
-    projector.render(camera, integrator, ProjectSettings { interpolation, early_termination: 1.0, shading: None }, &quiet)
+    projector.render(camera, integrator, ProjectSettings { interpolation, early_termination: 1.0, shading: None, light: Default::default() }, &quiet)
 }
 
 fn mpvo(mesh: &TetMesh, field: &str, camera: &Camera, integrator: Integrator) -> (Image, ProjectStats) {
@@ -193,7 +193,7 @@ fn isosurfaces_inside_the_volume_match_the_ray_caster() {
     let caster = Raycaster::new(&mesh, "wave").unwrap().with_isosurfaces(isos.clone()).unwrap();
     let (cast, _) = caster.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, ..Default::default() }, &quiet);
     let projector = Projector::new(&mesh, "wave", VisibilitySort::Mpvo).unwrap().with_isosurfaces(isos).unwrap();
-    let (projected, _) = projector.render(&camera, Integrator::Exact(&tf), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0, shading: None }, &quiet);
+    let (projected, _) = projector.render(&camera, Integrator::Exact(&tf), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0, shading: None, light: Default::default() }, &quiet);
     let plain = raycast(&mesh, "wave", &camera, Integrator::Exact(&tf));
     let (d, surfaces) = (projected.diff(&cast).unwrap(), cast.diff(&plain).unwrap());
     eprintln!("isosurfaces: projection vs ray caster {d:?}; surfaces vs none {surfaces:?}");
@@ -227,9 +227,9 @@ fn the_context_layers_match_the_ray_caster_from_outside_and_from_inside_the_mesh
         let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
         let plain = raycast(mesh, field, camera, Integrator::Exact(&tf));
         for kind in [ContextKind::Surface, ContextKind::Outline] {
-            let (cast, _) = Raycaster::new(mesh, field).unwrap().with_context(kind).render(camera, Integrator::Exact(&tf), settings, &quiet);
+            let (cast, _) = Raycaster::new(mesh, field).unwrap().with_context(kind).render(camera, Integrator::Exact(&tf), settings.clone(), &quiet);
             let projector = Projector::new(mesh, field, VisibilitySort::Mpvo).unwrap().with_context(kind).unwrap();
-            let (projected, stats) = projector.render(camera, Integrator::Exact(&tf), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0, shading: None }, &quiet);
+            let (projected, stats) = projector.render(camera, Integrator::Exact(&tf), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: 1.0, shading: None, light: Default::default() }, &quiet);
             let (d, layers) = (projected.diff(&cast).unwrap(), cast.diff(&plain).unwrap());
             eprintln!("{what} {kind:?}: projection vs ray caster {d:?}; layers vs none {layers:?}; {} clipped", stats.clipped_tets);
             assert!(layers.max_abs > 0.05, "{what} {kind:?}: the layer shows: {layers:?}");

@@ -214,7 +214,7 @@ fn flat_tets_thinner_than_the_reentry_slack_never_trap_a_ray() {
     // must not find the same face again.
     let (mesh, tf, camera) = flat_tets_scene();
     let rc = Raycaster::new(&mesh, "f").unwrap();
-    let (_, stats) = rc.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, max_steps: 1000, shading: None }, &no_progress);
+    let (_, stats) = rc.render(&camera, Integrator::Exact(&tf), RaycastSettings { early_termination: 1.0, max_steps: 1000, shading: None, light: Default::default() }, &no_progress);
     assert_eq!((stats.lost_rays, stats.stuck_rays), (0, 0), "{stats:?}");
     assert!(stats.tet_steps >= 2 * 100, "most rays cross both tets: {stats:?}");
 }

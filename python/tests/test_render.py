@@ -208,3 +208,14 @@ def test_shading_is_the_clis_picture_and_lights_the_volume(cli, tmp_path, post):
     assert np.abs(image.to_uint8().astype(float) - unlit.astype(float)).max() > 10
     with pytest.raises(tetvr.Error, match="--diffuse"):
         tetvr.load(post).render(size=(16, 16), shade=True, diffuse=2.0)
+
+
+def test_shadows_are_the_clis_picture_and_need_shade(cli, tmp_path, post):
+    """--shadows and --light-size by the same names; the light pass is in the stats."""
+    flags = ["--size", "64x48", "--shade", "--shadows", "--light-size", "10", "--light", "60,30"]
+    options = dict(size=(64, 48), shade=True, shadows=True, light_size=10, light=(60, 30))
+    ours, theirs, stats, image = render_both(cli, tmp_path, post, flags, options)
+    assert ours == theirs
+    assert image.stats["light"]["light_rays"] == 16 * 2288 and stats["light"]["light_lost_rays"] == 0
+    with pytest.raises(tetvr.Error, match="shade=True"):
+        tetvr.load(post).render(size=(16, 16), shadows=True)

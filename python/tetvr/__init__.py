@@ -428,6 +428,8 @@ class Mesh:
         specular: float = 0.2,
         shininess: float = 10.0,
         light: Tuple[float, float] = (0.0, 0.0),
+        shadows: bool = False,
+        light_size: float = 0.0,
     ) -> Image:
         """Render ``field`` (default: the first) as `tetvr render` does, with its options by the same names.
 
@@ -468,6 +470,8 @@ class Mesh:
             stay unlit), with ParaView's ``ambient``, ``diffuse``, ``specular`` and ``shininess``
             (VTK's volume defaults) and ``light`` = (azimuth, elevation) in degrees relative to the
             camera, (0, 0) a headlight. A cell field needs ``cell_to_point=True``.
+        shadows: with ``shade``, volumetric shadows (the light's transmittance at every vertex, one
+            shadow ray each); ``light_size``: the light's diameter in degrees for soft shadows.
         """
         camera = camera or Camera()
         if isinstance(iso, (int, float, str, np.number)):
@@ -481,6 +485,7 @@ class Mesh:
             None if early_termination is None else float(early_termination),
             tuple(float(c) for c in background), bool(legend), int(frames), gpu_table,
             bool(shade), float(ambient), float(diffuse), float(specular), float(shininess), tuple(float(a) for a in light),
+            bool(shadows), float(light_size),
         )
         _warn(note)
         return Image(frame, note)

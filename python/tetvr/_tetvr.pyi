@@ -78,6 +78,8 @@ class Mesh:
         specular: float,
         shininess: float,
         light: Tuple[float, float],
+        shadows: bool,
+        light_size: float,
     ) -> Tuple["Frame", Optional[str]]: ...
     def isosurface(self, field: str, values: List[float], backend: str = "cpu", index: bool = False, colour_by: Optional[str] = None) -> Tuple["Surface", Optional[str]]: ...
 

@@ -1,13 +1,12 @@
 // Twin of src/optics/shading.rs: gradient shading of the volume. The field's gradient is constant in
 // a tet, so one Blinn-Phong factor (scale, add) holds for a whole segment: premultiplied colour times
-// scale, plus add times the opacity (the white highlight); two-sided, faded out where the field is
-// flat.
+// scale, plus add times the opacity (the white highlight); two-sided (|n.l|, |n.h|), faded out where
+// the field is flat.
 
-// One ray's light in the frame its gradients are in: toward the light, the half vector, the view.
+// One ray's light in the frame its gradients are in: toward the light, and the half vector.
 struct RayLight {
     light: vec3<f32>,
     half: vec3<f32>,
-    view: vec3<f32>,
 }
 
 // Shading::for_ray.
@@ -18,7 +17,7 @@ fn ray_light(light: vec3<f32>, direction: vec3<f32>) -> RayLight {
     if (dot(h, h) > 0.0) {
         half = normalize(h);
     }
-    return RayLight(light, half, view);
+    return RayLight(light, half);
 }
 
 // Shading::factor: (scale, add) for a tet with field gradient g.
@@ -28,12 +27,9 @@ fn shade_factor(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec2<f32> {
         return vec2<f32>(1.0, 0.0);
     }
     let w = min(magnitude / l.full_gradient, 1.0);
-    var n = g / magnitude;
-    if (dot(n, ray.view) < 0.0) {
-        n = -n;
-    }
-    let diffuse = max(dot(n, ray.light), 0.0);
-    let highlight = dot(n, ray.half);
+    let n = g / magnitude;
+    let diffuse = abs(dot(n, ray.light));
+    let highlight = abs(dot(n, ray.half));
     var specular = 0.0;
     if (diffuse > 0.0 && highlight > 0.0) {
         specular = pow(highlight, l.shininess);

@@ -280,9 +280,9 @@ fn measure_scene(name: &str, scene: &Scene, camera: &Camera, cx: &Context) -> an
     // GPU projection (MPVO, the table in a buffer) where a GPU was asked for, after a warm-up frame.
     if !matches!(cx.backend, Backend::Cpu) {
         let projector = Projector::new(mesh, field, VisibilitySort::Mpvo)?;
-        let settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: ert, shading: None };
+        let settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: ert, shading: None, light: Default::default() };
         let project = || {
-            let (img, s, _) = cx.backend.project(&projector, camera, &table, "buffer", settings, &quiet)?;
+            let (img, s, _) = cx.backend.project(&projector, camera, &table, "buffer", settings.clone(), &quiet)?;
             Ok((img, s.ms, None))
         };
         project()?;
@@ -295,9 +295,9 @@ fn measure_scene(name: &str, scene: &Scene, camera: &Camera, cx: &Context) -> an
         ("projection, linear interpolation", VisibilitySort::Mpvo, Interpolation::Linear),
     ] {
         let projector = Projector::new(mesh, field, sort)?;
-        let settings = ProjectSettings { interpolation, early_termination: ert, shading: None };
+        let settings = ProjectSettings { interpolation, early_termination: ert, shading: None, light: Default::default() };
         let project = || {
-            let (img, s) = projector.render(camera, Integrator::Table(&table), settings, &quiet);
+            let (img, s) = projector.render(camera, Integrator::Table(&table), settings.clone(), &quiet);
             Ok((img, s.ms, None))
         };
         rows.push(measured(cx, cx.runs, id, method.into(), "cell projection (the default table)", setup, &reference, &project)?);
@@ -332,7 +332,7 @@ fn measure_sizes(args: &Args, cx: &Context) -> anyhow::Result<Vec<Row>> {
         rows.push(measured(cx, 1, id, "ray casting, 2 samples (CPU)".into(), "post-classification sampling", 0.0, &reference, &|| cast(Integrator::Samples { n: 2, tf: &tf }))?);
         let projector = Projector::new(&mesh, "f", VisibilitySort::Mpvo)?;
         let project = || {
-            let (img, s) = projector.render(&camera, Integrator::Table(&table), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: cx.early_termination, shading: None }, &quiet);
+            let (img, s) = projector.render(&camera, Integrator::Table(&table), ProjectSettings { interpolation: Interpolation::Perspective, early_termination: cx.early_termination, shading: None, light: Default::default() }, &quiet);
             Ok((img, s.ms, None))
         };
         rows.push(measured(cx, 1, id, "projection, MPVO (CPU)".into(), "cell projection (the default table)", 0.0, &reference, &project)?);

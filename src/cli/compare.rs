@@ -90,7 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "reference" => (reference.clone(), reference_stats.ms, Some(reference_stats.lost_rays), None),
             "raycast" | "raycast-gpu" => {
                 let on = if method == "raycast" { &backend } else { gpu.as_ref().expect("opened above") };
-                let (image, s, _) = on.walk(&caster)?.render(&caster, camera, &table, &args.gpu_table, fast_settings, &quiet)?;
+                let (image, s, _) = on.walk(&caster)?.render(&caster, camera, &table, &args.gpu_table, fast_settings.clone(), &quiet)?;
                 (image, s.ms, Some(s.lost_rays), None)
             }
             projection => {
@@ -98,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 let interpolation = if projection == "project-linear" { Interpolation::Linear } else { Interpolation::Perspective };
                 let projector = Projector::new(mesh, field, sort)?.with_conflict_count()?;
                 let on = if projection.ends_with("-gpu") { gpu.as_ref().expect("opened above") } else { &Backend::Cpu };
-                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination, shading: None }, &quiet)?;
+                let (image, s, _) = on.project(&projector, camera, &table, &args.gpu_table, ProjectSettings { interpolation, early_termination, shading: None, light: Default::default() }, &quiet)?;
                 (image, s.ms, None, s.order.order_conflicts)
             }
         };

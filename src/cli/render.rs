@@ -106,6 +106,16 @@ pub struct Args {
     /// view direction, EL above it. [default: 0,0, a headlight]
     #[arg(long, value_name = "AZ,EL", value_parser = parse_light, allow_hyphen_values = true, requires = "shade")]
     pub light: Option<(f64, f64)>,
+    /// Volumetric shadows for --shade: the light's transmittance through the volume at every vertex
+    /// (one shadow ray each, the same walk; `light_ms` in the stats, once per light direction), taken
+    /// as linear in each tet and integrated with each segment exactly. Light that is not direct
+    /// (--ambient) is not shadowed. --reference traces a shadow ray from every quadrature node instead.
+    #[arg(long, requires = "shade")]
+    pub shadows: bool,
+    /// The light's angular diameter in degrees for soft --shadows: 16 shadow rays per vertex over the
+    /// light's cone, averaged. 0: a point-like light.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, requires = "shadows")]
+    pub light_size: f64,
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
     pub no_legend: bool,
@@ -170,7 +180,15 @@ impl Args {
 
     /// The light `--shade` and its coefficients describe.
     pub fn lighting(&self) -> Lighting {
-        Lighting { ambient: self.ambient, diffuse: self.diffuse, specular: self.specular, shininess: self.shininess, light: self.light.unwrap_or((0.0, 0.0)) }
+        Lighting {
+            ambient: self.ambient,
+            diffuse: self.diffuse,
+            specular: self.specular,
+            shininess: self.shininess,
+            light: self.light.unwrap_or((0.0, 0.0)),
+            shadows: self.shadows,
+            light_size: self.light_size,
+        }
     }
 
     /// What `--context` draws (outline for the built-in scene unless told): the window shows it.

@@ -3,8 +3,6 @@
 //! the tet's field gradient), composited in depth order with the volume on either side of it.
 
 use super::segment::{composite, Rgba};
-use super::shading::ShadeFactor;
-use super::Integrator;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IsoLayer {
@@ -28,11 +26,11 @@ pub fn check_isosurfaces(isos: &[IsoLayer], field: &crate::Field) -> crate::Resu
     Ok(())
 }
 
-/// Composite the segment from s_in to s_out (`length` long) into `acc` with the isosurfaces it crosses;
-/// the volume's pieces shaded by `shade` (`optics::shading`); `cos` gives |cos| of the angle between
-/// the tet's gradient and the ray (asked only at a crossing). True once `acc` is opaque enough to stop.
-#[allow(clippy::too_many_arguments)]
-pub fn composite_segment(acc: &mut Rgba, integrator: Integrator, isos: &[IsoLayer], s_in: f64, s_out: f64, length: f64, shade: ShadeFactor, cos: impl Fn() -> f64, max_alpha: f64) -> bool {
+/// Composite the segment from s_in to s_out into `acc` with the isosurfaces it crosses: the volume
+/// between crossings is `piece(s_a, s_b, u_a, u_b)` for its stretch u_a..u_b of the segment (0 at
+/// the front, 1 at the back); `cos` gives |cos| of the angle between the tet's gradient and the ray
+/// (asked only at a crossing). True once `acc` is opaque enough to stop.
+pub fn composite_segment(acc: &mut Rgba, isos: &[IsoLayer], s_in: f64, s_out: f64, piece: impl Fn(f64, f64, f64, f64) -> Rgba, cos: impl Fn() -> f64, max_alpha: f64) -> bool {
     let mut cuts = [(0.0f64, 0usize); MAX_ISO_LAYERS];
     let mut n = 0;
     for (i, iso) in isos.iter().enumerate().take(MAX_ISO_LAYERS) {
@@ -46,14 +44,14 @@ pub fn composite_segment(acc: &mut Rgba, integrator: Integrator, isos: &[IsoLaye
     let (mut s_prev, mut u_prev) = (s_in, 0.0);
     for &(u, i) in &cuts[..n] {
         let iso = isos[i];
-        composite(acc, shade.apply(integrator.segment(s_prev, iso.value, (u - u_prev) * length)));
+        composite(acc, piece(s_prev, iso.value, u_prev, u));
         composite(acc, self::shade(&iso, cos()));
         if acc[3] >= max_alpha {
             return true;
         }
         (s_prev, u_prev) = (iso.value, u);
     }
-    composite(acc, shade.apply(integrator.segment(s_prev, s_out, (1.0 - u_prev) * length)));
+    composite(acc, piece(s_prev, s_out, u_prev, 1.0));
     acc[3] >= max_alpha
 }
 

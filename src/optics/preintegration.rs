@@ -57,6 +57,11 @@ pub struct PreintegrationTable {
     /// The length axis's worst midpoint miss (`length_steps`), where its steps were chosen for a
     /// tolerance; None for a fixed size.
     pub length_miss: Option<f64>,
+    /// Where the light varies along segments (`--shadows`, `--ambient-occlusion`): each entry's
+    /// far-end shares (`with_light_weights`), indexed as `data`.
+    pub light: Option<Vec<[f32; 4]>>,
+    /// How the length axis's entries are spaced.
+    pub spacing: LengthAxis,
     /// Shape constants of the lookup, computed once: the largest length coordinate as f32 (n - 1),
     /// the last length cell's first entry (n - 2), and the step between front and back entries.
     last_length: f32,
@@ -70,6 +75,9 @@ pub struct PreintegrationTable {
 struct Node {
     weighted: [f64; 3],
     depth: f64,
+    /// Where along the segment (0 at the front, 1 at the back) and weight x extinction.
+    u: f64,
+    extinction: f64,
 }
 
 impl PreintegrationTable {
@@ -141,7 +149,7 @@ impl PreintegrationTable {
             depth_scale: 1.0 / max_length as f32,
             _pad: [0; 2],
         };
-        Ok(PreintegrationTable { header, data, axis, length_miss: None, last_length: (nl - 1) as f32, last_length_cell: nl - 2, front_stride: ns * nl })
+        Ok(PreintegrationTable { header, data, axis, length_miss: None, light: None, spacing, last_length: (nl - 1) as f32, last_length_cell: nl - 2, front_stride: ns * nl })
     }
 
     /// The length axis's coordinate of a segment length (not clamped): uniform, or uniform in
@@ -154,7 +162,71 @@ impl PreintegrationTable {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        std::mem::size_of_val(self.data.as_slice()) + self.axis.memory_bytes()
+        std::mem::size_of_val(self.data.as_slice()) + self.light.as_ref().map_or(0, |l| std::mem::size_of_val(l.as_slice())) + self.axis.memory_bytes()
+    }
+
+    /// The table with the light's weights: where the light falls linearly along a segment,
+    /// L(u) = L0 (1 - u) + L1 u, the segment emits L0 C + (L1 - L0) C_u, C_u = integral of u c tau
+    /// exp(-D) (and its opacity, weighted alike, A_u for the white highlight). Each entry stores the
+    /// shares C_u / C per channel and A_u / A, in [0, 1] (1/2 for a homogeneous thin segment, towards
+    /// 0 as the front hides the back), from the entry's own Gauss nodes; a channel without emission
+    /// takes the opacity's share. Built only where the light varies: twice the table's bytes.
+    pub fn with_light_weights(mut self, tf: &TransferFunction) -> PreintegrationTable {
+        let (ns, nl) = (self.axis.len(), self.header.n_length as usize);
+        let max_length = self.header.max_length as f64;
+        let lengths = self.spacing.lengths(max_length, nl);
+        let mut light = vec![[0f32; 4]; ns * ns * nl];
+        let axis = &self.axis;
+        light.par_chunks_mut(nl).enumerate().for_each_init(
+            || (Vec::new(), Vec::new()),
+            |(cuts, nodes), (pair, row)| {
+                let (s0, s1) = (axis.node(pair / ns), axis.node(pair % ns));
+                pair_nodes(tf, s0, s1, max_length, lengths[1], cuts, nodes);
+                for (entry, &length) in row.iter_mut().zip(&lengths) {
+                    *entry = far_shares(nodes, length);
+                }
+            },
+        );
+        self.light = Some(light);
+        self
+    }
+
+    /// `lookup` and the far end's part of it (`with_light_weights`): premultiplied RGBA and
+    /// (C_u, A_u). Without light weights the far end's part is half (a light that does not vary
+    /// needs none).
+    #[inline(always)]
+    pub fn lookup_lit(&self, s_front: f32, s_back: f32, length: f32) -> ([f32; 4], [f32; 4]) {
+        if length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return ([0.0; 4], [0.0; 4]);
+        }
+        if length > self.header.max_length {
+            return self.lookup_lit_split(s_front, s_back, length);
+        }
+        let rgba = decode(self.lookup_in_range(s_front, s_back, length), length * self.header.depth_scale);
+        let shares = match &self.light {
+            Some(light) => self.trilinear(light, s_front, s_back, length),
+            None => [0.5; 4],
+        };
+        (rgba, [rgba[0] * shares[0], rgba[1] * shares[1], rgba[2] * shares[2], rgba[3] * shares[3]])
+    }
+
+    /// A long segment's `lookup_lit` in equal pieces: piece k of n spans u in [k/n, (k+1)/n], so its
+    /// far part is k/n of its whole plus 1/n of its own far part, behind the pieces before it.
+    #[inline(never)]
+    fn lookup_lit_split(&self, s_front: f32, s_back: f32, length: f32) -> ([f32; 4], [f32; 4]) {
+        let n = (length / self.header.max_length).ceil();
+        let piece = length / n;
+        let (mut acc, mut far) = ([0f32; 4], [0f32; 4]);
+        for k in 0..n as usize {
+            let (a, b) = (k as f32 / n, (k + 1) as f32 / n);
+            let (seg, seg_far) = self.lookup_lit(s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece);
+            let t = 1.0 - acc[3];
+            for c in 0..4 {
+                far[c] += t * (a * seg[c] + seg_far[c] / n);
+                acc[c] += t * seg[c];
+            }
+        }
+        (acc, far)
     }
 
     /// Trilinear lookup of the entry of a segment no longer than `max_length` (not yet decoded). Written for the per-fragment loop:
@@ -163,6 +235,12 @@ impl PreintegrationTable {
     /// check for all eight entries.
     #[inline(always)]
     fn lookup_in_range(&self, s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
+        self.trilinear(&self.data, s_front, s_back, length)
+    }
+
+    /// The trilinear read of `entries` (the table's or its light weights', in the table's shape).
+    #[inline(always)]
+    fn trilinear(&self, entries: &[[f32; 4]], s_front: f32, s_back: f32, length: f32) -> [f32; 4] {
         let nl = self.header.n_length as usize;
         let ((i, fi), (j, fj)) = (self.axis.coordinate(s_front), self.axis.coordinate(s_back));
         // Clamped to [0, n - 1] (NaN too, through max: it returns the other operand).
@@ -175,7 +253,7 @@ impl PreintegrationTable {
         // one SSE/NEON register, so each pair blends in two instructions.
         let base = i * self.front_stride + j * nl + l;
         let next_front = self.front_stride;
-        let quad = &self.data[base..base + next_front + nl + 2];
+        let quad = &entries[base..base + next_front + nl + 2];
         // SAFETY: r is one of 0, nl, next_front, next_front + nl, so r + 1 < quad.len() (checked once by
         // the slice above); unchecked, the eight reads skip eight more bounds checks.
         let at = |r: usize| Vec4::from_array(unsafe { *quad.get_unchecked(r) });
@@ -381,7 +459,7 @@ fn pair_nodes(tf: &TransferFunction, s0: f64, s1: f64, max_length: f64, dl: f64,
                 let tau = ta + (tb - ta) * x;
                 let c = tf.color(s_at(pa + h * x));
                 let d = depth + h * (ta * x + (tb - ta) * x * x / 2.0);
-                nodes.push(Node { weighted: c.map(|ci| wgt * h * tau * ci), depth: d });
+                nodes.push(Node { weighted: c.map(|ci| wgt * h * tau * ci), depth: d, u: pa + h * x, extinction: wgt * h * tau });
             }
             depth += h * (ta + tb) / 2.0;
             pa = pb;
@@ -442,6 +520,26 @@ fn fill_row(nodes: &[Node], total_depth: f64, clear: [f64; 3], lengths: &[f64], 
     }
 }
 
+/// The far end's shares of one entry (`with_light_weights`) at `length`, from its pair's nodes.
+fn far_shares(nodes: &[Node], length: f64) -> [f32; 4] {
+    let (mut rgb, mut rgb_u, mut a, mut a_u) = ([0.0f64; 3], [0.0f64; 3], 0.0f64, 0.0f64);
+    for n in nodes {
+        if n.depth * length > INVISIBLE_DEPTH {
+            break;
+        }
+        let t = (-n.depth * length).exp();
+        for k in 0..3 {
+            rgb[k] += n.weighted[k] * t;
+            rgb_u[k] += n.weighted[k] * n.u * t;
+        }
+        a += n.extinction * t;
+        a_u += n.extinction * n.u * t;
+    }
+    let alpha_share = if a > 0.0 { a_u / a } else { 0.5 };
+    let share = |k: usize| if rgb[k] > 0.0 { rgb_u[k] / rgb[k] } else { alpha_share };
+    [share(0) as f32, share(1) as f32, share(2) as f32, alpha_share as f32]
+}
+
 /// How the length axis's entries are spaced.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LengthAxis {
@@ -477,6 +575,26 @@ mod tests {
 
     fn max_err(a: [f32; 4], b: Rgba) -> f64 {
         (0..4).map(|k| (a[k] as f64 - b[k]).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_light_weights_give_the_exact_far_end_part_on_the_grid_and_through_splits() {
+        let t = tf();
+        let table = PreintegrationTable::build(&t, (0.0, 1.0), 0.5, TableSize { scalar: 17, length: 9 }).unwrap().with_light_weights(&t);
+        for (i, j, l) in [(0, 16, 8), (16, 0, 3), (5, 5, 8), (3, 11, 1)] {
+            let (s0, s1, len) = (table.axis.node(i), table.axis.node(j), l as f64 * 0.5 / 8.0);
+            let (seg, far) = table.lookup_lit(s0 as f32, s1 as f32, len as f32);
+            let (want, want_far) = crate::optics::segment::integrate_segment_far(&t, s0, s1, len);
+            assert!(max_err(seg, want) < 2e-6 && max_err(far, want_far) < 2e-6, "({i},{j},{l}): {far:?} vs {want_far:?}");
+        }
+        // Three times the table's longest length, on a node: split into pieces, the far part composed.
+        let s = table.axis.node(5);
+        let (seg, far) = table.lookup_lit(s as f32, s as f32, 1.5);
+        let (want, want_far) = crate::optics::segment::integrate_segment_far(&t, s, s, 1.5);
+        assert!(max_err(seg, want) < 2e-6 && max_err(far, want_far) < 2e-6, "{far:?} vs {want_far:?}");
+        // A homogeneous thin segment's far half carries half its light.
+        let (seg, far) = table.lookup_lit(0.5, 0.5, 1e-3);
+        assert!((far[3] / seg[3] - 0.5).abs() < 1e-3, "{seg:?} {far:?}");
     }
 
     #[test]

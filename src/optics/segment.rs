@@ -98,13 +98,23 @@ pub fn integrate_segment(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -
 /// `integrate_segment` with Gauss pieces of optical depth at most `max_piece_depth` (for the
 /// convergence test: the default is converged to round-off).
 pub fn integrate_segment_with(tf: &TransferFunction, s0: f64, s1: f64, length: f64, max_piece_depth: f64) -> Rgba {
+    let (rgb, _, alpha) = integrate_weighted(tf, s0, s1, length, max_piece_depth, |_| (1.0, 0.0));
+    [rgb[0], rgb[1], rgb[2], alpha]
+}
+
+/// A segment's emission weighted along it: `weight(u)` (u from 0 at the front to 1 at the back)
+/// gives (a, b); returns the integral of c tau exp(-D) a (premultiplied RGB), of tau exp(-D) b, and
+/// the opacity. With a light that varies along the segment, a and b are the light its colour and
+/// its highlight see (`optics::shading`).
+pub fn integrate_weighted(tf: &TransferFunction, s0: f64, s1: f64, length: f64, max_piece_depth: f64, mut weight: impl FnMut(f64) -> (f64, f64)) -> ([f64; 3], f64, f64) {
     if length <= 0.0 {
-        return [0.0; 4];
+        return ([0.0; 3], 0.0, 0.0);
     }
     let mut cuts = Vec::with_capacity(8);
     control_pieces(tf, s0, s1, &mut cuts);
     let s_at = |u: f64| s0 + (s1 - s0) * u;
     let mut rgb = [0.0f64; 3];
+    let mut weighted_alpha = 0.0f64;
     let mut transmittance = 1.0f64;
     let invisible = (-INVISIBLE_DEPTH).exp();
     for w in cuts.windows(2) {
@@ -115,7 +125,7 @@ pub fn integrate_segment_with(tf: &TransferFunction, s0: f64, s1: f64, length: f
         for k in 0..n {
             if transmittance < invisible {
                 // Everything behind is hidden: alpha is 1 to 1e-13, the colour complete to as much.
-                return [rgb[0], rgb[1], rgb[2], 1.0 - transmittance];
+                return (rgb, weighted_alpha, 1.0 - transmittance);
             }
             let (pa, pb) = (ua + (ub - ua) * k as f64 / n as f64, ua + (ub - ua) * (k + 1) as f64 / n as f64);
             let (tau_a, tau_b) = (tf.extinction(s_at(pa)), tf.extinction(s_at(pb)));
@@ -127,14 +137,24 @@ pub fn integrate_segment_with(tf: &TransferFunction, s0: f64, s1: f64, length: f
                 let tau = tau_a + (tau_b - tau_a) * x;
                 let c = tf.color(s_at(u));
                 let f = wgt * h * tau * (-depth_at(x * h)).exp() * transmittance;
+                let (a, b) = weight(u);
                 for i in 0..3 {
-                    rgb[i] += c[i] * f;
+                    rgb[i] += c[i] * f * a;
                 }
+                weighted_alpha += f * b;
             }
             transmittance *= (-depth_at(h)).exp();
         }
     }
-    [rgb[0], rgb[1], rgb[2], 1.0 - transmittance]
+    (rgb, weighted_alpha, 1.0 - transmittance)
+}
+
+/// The segment and its far end's part (`PreintegrationTable::with_light_weights`), exactly:
+/// premultiplied RGBA and (C_u, A_u).
+pub fn integrate_segment_far(tf: &TransferFunction, s0: f64, s1: f64, length: f64) -> (Rgba, Rgba) {
+    let (rgb, _, alpha) = integrate_weighted(tf, s0, s1, length, MAX_PIECE_DEPTH, |_| (1.0, 0.0));
+    let (rgb_u, alpha_u, _) = integrate_weighted(tf, s0, s1, length, MAX_PIECE_DEPTH, |u| (u, u));
+    ([rgb[0], rgb[1], rgb[2], alpha], [rgb_u[0], rgb_u[1], rgb_u[2], alpha_u])
 }
 
 /// Front-to-back "over": `acc` is in front of `seg`.

@@ -4,10 +4,11 @@
 //! whole of a segment, and shading the segment's pre-integrated colour C (premultiplied) and
 //! opacity A is exact for the model inside it:
 //!
-//!   C' = C (1 - w + w (ka + kd max(0, n.l))) + w ks max(0, n.h)^p A,      A' = A,
+//!   C' = C (1 - w + w (ka + kd |n.l|)) + w ks |n.h|^p A,      A' = A,
 //!
-//! n the unit gradient turned toward the viewer (two-sided: a field's gradient may point either way
-//! through a surface of the volume), l toward the light, h the half vector of l and the view, ka, kd,
+//! n the unit gradient, two-sided (|n.l|: a field's gradient may point either way through a surface
+//! of the volume, and turning it toward the viewer would flip the light where the gradient is
+//! across the view, by rounding), l toward the light, h the half vector of l and the view, ka, kd,
 //! ks, p ambient, diffuse, specular and shininess (VTK's vtkVolumeProperty defaults: 0.1, 0.7, 0.2,
 //! 10). The weight w = min(1, |g| / g_full) fades shading out where the field is flat, so noise in
 //! a nearly constant region is not lit as if it were a surface (the idea of ParaView's gradient
@@ -32,11 +33,16 @@ pub struct Lighting {
     /// The light's direction relative to the camera: degrees to the right of the view direction and
     /// above it (0, 0: a headlight, shining along the view).
     pub light: (f64, f64),
+    /// Volumetric shadows (`--shadows`): the light's transmittance through the volume at every
+    /// vertex (`raycast::vertex_light`), linear in each tet.
+    pub shadows: bool,
+    /// The light's angular diameter in degrees for soft shadows (`--light-size`; 0: a point-like light).
+    pub light_size: f64,
 }
 
 impl Default for Lighting {
     fn default() -> Self {
-        Lighting { ambient: 0.1, diffuse: 0.7, specular: 0.2, shininess: 10.0, light: (0.0, 0.0) }
+        Lighting { ambient: 0.1, diffuse: 0.7, specular: 0.2, shininess: 10.0, light: (0.0, 0.0), shadows: false, light_size: 0.0 }
     }
 }
 
@@ -50,6 +56,9 @@ impl Lighting {
         }
         if !(0.0..=1000.0).contains(&self.shininess) {
             return Err(Error::Usage(format!("--shininess {}: give an exponent in 0..1000", self.shininess)));
+        }
+        if !(0.0..=90.0).contains(&self.light_size) {
+            return Err(Error::Usage(format!("--light-size {}: give the light's diameter in degrees, 0..90", self.light_size)));
         }
         let (az, el) = self.light;
         if !(az.is_finite() && (-90.0..=90.0).contains(&el)) {
@@ -91,13 +100,42 @@ pub struct Shading {
     pub full_gradient: f64,
 }
 
-/// One ray's light, in the frame its gradients are given in: toward the light, the half vector of
-/// the light and the view, and the view (toward the eye).
+/// One ray's light, in the frame its gradients are given in: toward the light, and the half vector
+/// of the light and the view (toward the eye).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RayLight {
     pub light: DVec3,
     pub half: DVec3,
-    pub view: DVec3,
+}
+
+/// A tet's light in parts: its colour times `ambient` (seen by the ambient light) plus `direct` (seen
+/// by the light), plus `highlight` times its opacity (seen by the light). Unshadowed, they make
+/// `ShadeFactor { scale: ambient + direct, add: highlight }`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightTerms {
+    pub ambient: f64,
+    pub direct: f64,
+    pub highlight: f64,
+}
+
+impl LightTerms {
+    /// In full light.
+    #[inline(always)]
+    pub fn full(self) -> ShadeFactor {
+        ShadeFactor { scale: self.ambient + self.direct, add: self.highlight }
+    }
+
+    /// A segment (`seg`, its far end's part `far`: `Integrator::segment_lit`) whose light's
+    /// transmittance runs linearly from `light.0` at the front to `light.1` at the back, and the
+    /// ambient light's visibility from `ambient.0` to `ambient.1`: with L(u) = L0 + (L1 - L0) u
+    /// the emission is L0 C + (L1 - L0) C_u, exactly.
+    #[inline(always)]
+    pub fn apply_varying(self, seg: [f64; 4], far: [f64; 4], light: (f64, f64), ambient: (f64, f64)) -> [f64; 4] {
+        let (l0, dl, q0, dq) = (light.0, light.1 - light.0, ambient.0, ambient.1 - ambient.0);
+        let add = self.highlight * (l0 * seg[3] + dl * far[3]);
+        let rgb = |k: usize| self.ambient * (q0 * seg[k] + dq * far[k]) + self.direct * (l0 * seg[k] + dl * far[k]) + add;
+        [rgb(0), rgb(1), rgb(2), seg[3]]
+    }
 }
 
 /// How a segment's shading changes it: premultiplied colour times `scale`, plus `add` times its
@@ -134,25 +172,31 @@ impl Shading {
         let view = -direction;
         let h = light + view;
         let half = if h.length_squared() > 0.0 { h.normalize() } else { view };
-        RayLight { light, half, view }
+        RayLight { light, half }
     }
 
     /// The factor of a tet whose field gradient is `g` (in the ray's frame).
     #[inline]
     pub fn factor(&self, ray: &RayLight, g: DVec3) -> ShadeFactor {
+        self.terms(ray, g).full()
+    }
+
+    /// The parts of a tet's light (field gradient `g`, in the ray's frame): what the ambient light
+    /// lights, what the light itself lights, and its highlight. A flat field's part of the light
+    /// (1 - w) is lit as a whole by the light less its ambient share, so a shadow darkens a plateau
+    /// to the ambient level as it darkens a surface facing away.
+    #[inline]
+    pub fn terms(&self, ray: &RayLight, g: DVec3) -> LightTerms {
         let magnitude = g.length();
         if !(magnitude > 0.0 && magnitude.is_finite()) {
-            return ShadeFactor::NONE;
+            return LightTerms { ambient: self.ambient, direct: 1.0 - self.ambient, highlight: 0.0 };
         }
         let w = (magnitude / self.full_gradient).min(1.0);
-        let mut n = g / magnitude;
-        if n.dot(ray.view) < 0.0 {
-            n = -n;
-        }
-        let diffuse = n.dot(ray.light).max(0.0);
-        let highlight = n.dot(ray.half);
+        let n = g / magnitude;
+        let diffuse = n.dot(ray.light).abs();
+        let highlight = n.dot(ray.half).abs();
         let specular = if diffuse > 0.0 && highlight > 0.0 { highlight.powf(self.shininess) } else { 0.0 };
-        ShadeFactor { scale: 1.0 - w + w * (self.ambient + self.diffuse * diffuse), add: w * self.specular * specular }
+        LightTerms { ambient: self.ambient, direct: (1.0 - w) * (1.0 - self.ambient) + w * self.diffuse * diffuse, highlight: w * self.specular * specular }
     }
 
     /// `factor` of a tet with corners `p` and point values `s` (f64, any frame the ray's light is in).

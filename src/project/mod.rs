@@ -32,18 +32,21 @@ use screen::{ScreenTransform, ScreenVertex};
 use std::sync::Arc;
 use std::time::Instant;
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct ProjectSettings {
     pub interpolation: Interpolation,
     /// Stop compositing into a pixel once its opacity reaches this (1.0 = never).
     pub early_termination: f64,
     /// Gradient shading (`optics::shading`) for this view, or unlit.
     pub shading: Option<crate::optics::shading::Shading>,
+    /// With shading: the light's transmittance at each vertex, or full light (`LightSource`;
+    /// projection takes no traced light: the reference ray casts).
+    pub light: crate::raycast::LightSource,
 }
 
 impl Default for ProjectSettings {
     fn default() -> Self {
-        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, shading: None }
+        ProjectSettings { interpolation: Interpolation::Perspective, early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, shading: None, light: crate::raycast::LightSource::Full }
     }
 }
 
@@ -250,7 +253,7 @@ impl<'a> Projector<'a> {
         let cycles = CycleCells::new(&order, &blocks);
         let binned = self.bin_order(&order, &cycles, &screen, &view, TILE, tiles_x, tiles_y);
         let (columns, rows) = view.length_factors();
-        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32, light: settings.shading };
+        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32, light: settings.shading, vertex_light: settings.light.per_vertex() };
         let context = self.face_context(camera, &view, settings.early_termination);
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 5])> = (0..tiles_x * tiles_y)
             .into_par_iter()
@@ -258,7 +261,7 @@ impl<'a> Projector<'a> {
                 let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
                 let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
-                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO, deferred: Vec::new() };
+                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO, light_field: None, deferred: Vec::new() };
                 let mut counts = [0u64; 5];
                 if progress.cancelled() {
                     return (index, pixels, counts);
@@ -499,6 +502,7 @@ impl<'a> Projector<'a> {
                 c.draw_clipped_faces(t, &clipped, tile, Facing::Front);
             }
             tile.gradient = clipped.gradient;
+            tile.light_field = self.light_field(t, shading, view);
             clipped.draw(tile, view, shading);
             counts[3] += self.flush_or_defer(entry, Some(&clipped), s, tile, shading, view);
             if let Some(c) = context {
@@ -512,6 +516,7 @@ impl<'a> Projector<'a> {
         if !shading.isos.is_empty() || shading.light.is_some() {
             tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
         }
+        tile.light_field = self.light_field(t, shading, view);
         let v = ids.map(|i| screen[i as usize]);
         let splat = classify(&v, ids, s, view.perspective);
         let first_tile = pixel_bounds(&v, view).is_some_and(|(x0, y0, _, _)| (y0 / TILE) * tiles_x + x0 / TILE == index);
@@ -537,6 +542,13 @@ impl Projector<'_> {
     /// Composite a tet's pending fragments, or, for a cycle's tet, hold them with the cycle's
     /// (its `clipped` form where it was drawn by the exact path; its scalars `s`). Returns the
     /// fragments composited.
+    /// With shadows, tet `t`'s light (its vertices' transmittance, linear in it).
+    fn light_field(&self, t: usize, shading: &Shading, view: &ScreenTransform) -> Option<ClippedTet> {
+        let light = shading.vertex_light?;
+        let ids = self.mesh.tets()[t];
+        Some(ClippedTet::new(self.mesh.corners(t), ids.map(|v| light[v as usize]), view))
+    }
+
     fn flush_or_defer(&self, entry: u32, clipped: Option<&ClippedTet>, s: [f32; 4], tile: &mut Tile, shading: &Shading, view: &ScreenTransform) -> u64 {
         if entry & CYCLE == 0 {
             return tile.flush(shading, view);

@@ -89,6 +89,8 @@ pub struct Tile<'a> {
     pub pending: Vec<Fragment>,
     /// The pending tet's field gradient (shades the volume and isosurfaces).
     pub gradient: DVec3,
+    /// With shadows: the pending tet's light, linear in it (`Shading::vertex_light`).
+    pub light_field: Option<ClippedTet>,
     /// A cycle's tets drawn so far, in drawing order.
     pub deferred: Vec<Deferred>,
 }
@@ -101,6 +103,7 @@ pub struct Deferred {
     end: usize,
     tet: ClippedTet,
     centroid: DVec3,
+    light_field: Option<ClippedTet>,
 }
 
 /// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
@@ -125,6 +128,8 @@ pub struct Shading<'a> {
     pub max_alpha: f32,
     /// Gradient shading of the volume (`optics::shading`), or unlit.
     pub light: Option<shading::Shading>,
+    /// With shadows: the light's transmittance at each mesh vertex.
+    pub vertex_light: Option<&'a [f32]>,
 }
 
 impl Tile<'_> {
@@ -148,16 +153,16 @@ impl Tile<'_> {
             for f in &pending {
                 self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length, ShadeFactor::NONE);
             }
-        } else if shading.isos.is_empty() {
+        } else if shading.isos.is_empty() && self.light_field.is_none() {
             let g = self.gradient;
             for f in &pending {
                 let shade = self.shade(f.index, g, shading, view);
                 self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length, shade);
             }
         } else {
-            let g = self.gradient;
+            let (g, light_field) = (self.gradient, self.light_field);
             for f in &pending {
-                self.composite_with_isos(f, g, shading, view);
+                self.composite_with_isos(f, g, light_field.as_ref(), shading, view);
             }
         }
         let n = pending.len() as u64;
@@ -176,23 +181,33 @@ impl Tile<'_> {
         light.factor(&shading::Shading::for_ray(light.light, d), g)
     }
 
-    /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet.
-    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, shading: &Shading, view: &ScreenTransform) {
+    /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet and lit
+    /// by its light `light_field` where there are shadows.
+    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, light_field: Option<&ClippedTet>, shading: &Shading, view: &ScreenTransform) {
         let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
-        let cos = || {
-            let d = view.ray(x, y).1;
-            if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 }
-        };
+        let (o, d) = view.ray(x, y);
+        let cos = || if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 };
         let shade = self.shade(f.index, g, shading, view);
+        // The light where the pixel's ray enters and leaves the tet, and the tet's light in parts.
+        let lit = light_field.zip(shading.light).map(|(field, light)| (field.along(o, d), light.terms(&shading::Shading::for_ray(light.light, d.normalize()), g)));
         let p = &mut self.pixels[f.index as usize];
         let mut acc = p.map(|v| v as f64);
-        composite_segment(&mut acc, shading.integrator, shading.isos, f.s_front as f64, f.s_back as f64, f.length as f64, shade, cos, shading.max_alpha as f64);
+        let (integrator, length) = (shading.integrator, f.length as f64);
+        let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match lit {
+            Some(((l0, l1), terms)) => {
+                let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
+                let at = |u: f64| l0 + (l1 - l0) * u;
+                terms.apply_varying(seg, far, (at(ua), at(ub)), (1.0, 1.0))
+            }
+            None => shade.apply(integrator.segment(sa, sb, (ub - ua) * length)),
+        };
+        composite_segment(&mut acc, shading.isos, f.s_front as f64, f.s_back as f64, piece, cos, shading.max_alpha as f64);
         *p = acc.map(|v| v as f32);
     }
 
     /// Hold the pending fragments of `tet` (centroid `centroid`) with the cycle's others.
     pub fn defer(&mut self, tet: ClippedTet, centroid: DVec3) {
-        self.deferred.push(Deferred { end: self.pending.len(), tet, centroid });
+        self.deferred.push(Deferred { end: self.pending.len(), tet, centroid, light_field: self.light_field });
     }
 
     /// Composite a visibility cycle's fragments (`defer`red tet by tet), each pixel's in the order
@@ -219,11 +234,12 @@ impl Tile<'_> {
                 continue;
             }
             let f = pending[i];
-            if shading.isos.is_empty() {
-                let shade = self.shade(f.index, deferred[k].tet.gradient, shading, view);
+            let d = &deferred[k];
+            if shading.isos.is_empty() && d.light_field.is_none() {
+                let shade = self.shade(f.index, d.tet.gradient, shading, view);
                 self.composite(index as usize, shading, f.s_front, f.s_back, f.length, shade);
             } else {
-                self.composite_with_isos(&f, deferred[k].tet.gradient, shading, view);
+                self.composite_with_isos(&f, d.tet.gradient, d.light_field.as_ref(), shading, view);
             }
             drawn += 1;
         }
@@ -435,6 +451,8 @@ pub struct ClippedTet {
     /// s(p) = gradient . p + constant (constant only, for cell fields).
     pub gradient: DVec3,
     constant: f64,
+    /// The mean of the corners.
+    centre: DVec3,
     /// Inclusive pixel bounds, or None when nothing is in front of the near plane.
     pub pixels: Option<(u32, u32, u32, u32)>,
 }
@@ -448,7 +466,16 @@ impl ClippedTet {
         });
         let gradient = crate::iso::marching_tets::tet_gradient(p, s);
         let constant = s[0] as f64 - gradient.dot(p[0]);
-        ClippedTet { planes, gradient, constant, pixels: clipped_bounds(&p, view) }
+        ClippedTet { planes, gradient, constant, centre: p.iter().sum::<DVec3>() * 0.25, pixels: clipped_bounds(&p, view) }
+    }
+
+    /// The field where the ray through `o` along `d` enters and leaves the tet; at its centre, both,
+    /// where rounding puts the ray just outside (a pixel at the tet's silhouette).
+    pub fn along(&self, o: DVec3, d: DVec3) -> (f64, f64) {
+        match self.interval(o, d) {
+            Some((t0, t1)) => (self.scalar(o + d * t0), self.scalar(o + d * t1)),
+            None => (self.scalar(self.centre), self.scalar(self.centre)),
+        }
     }
 
     /// Queue in the tile the part of every pixel's ray (from the eye on) inside the tet.

@@ -7,6 +7,7 @@
 pub mod bvh;
 pub mod plucker;
 pub mod traverse;
+pub mod vertex_light;
 
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
@@ -27,7 +28,7 @@ pub use traverse::{Integrator, IsoLayer};
 pub use traverse::{Run, Start};
 use traverse::{Walker, NO_HINT};
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RaycastSettings {
     /// Stop a ray once its opacity reaches this (1.0 = never; the reference uses no early stop).
     pub early_termination: f64,
@@ -35,11 +36,56 @@ pub struct RaycastSettings {
     pub max_steps: u32,
     /// Gradient shading (`optics::shading`) for this view, or unlit.
     pub shading: Option<Shading>,
+    /// With shading: the light's transmittance at each vertex (`vertex_light`), or traced at every
+    /// point (the reference), or full light.
+    pub light: LightSource,
+}
+
+/// Where a frame's light comes from (`RaycastSettings::light`, `ProjectSettings::light`).
+#[derive(Clone, Default)]
+pub enum LightSource {
+    /// No shadows.
+    #[default]
+    Full,
+    /// The transmittance at each vertex (`Raycaster::vertex_light`).
+    PerVertex(Arc<Vec<f32>>),
+    /// Traced toward these directions (unit, toward the light) from every quadrature node: the
+    /// brute-force reference, with exact integration.
+    Traced(Arc<Vec<glam::DVec3>>),
+}
+
+impl std::fmt::Debug for LightSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LightSource::Full => write!(f, "Full"),
+            LightSource::PerVertex(v) => write!(f, "PerVertex({} vertices)", v.len()),
+            LightSource::Traced(d) => write!(f, "Traced({} directions)", d.len()),
+        }
+    }
+}
+
+impl LightSource {
+    /// The vertex light, where there is one.
+    pub fn per_vertex(&self) -> Option<&[f32]> {
+        match self {
+            LightSource::PerVertex(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// As the walk reads it, with `trace` the traced light's function.
+    fn walk<'s>(&'s self, trace: Option<&'s (dyn Fn(glam::DVec3) -> f64 + Sync)>) -> traverse::Light<'s> {
+        match (self, trace) {
+            (LightSource::PerVertex(v), _) => traverse::Light::PerVertex(v),
+            (LightSource::Traced(_), Some(trace)) => traverse::Light::Traced(trace),
+            _ => traverse::Light::Full,
+        }
+    }
 }
 
 impl Default for RaycastSettings {
     fn default() -> Self {
-        RaycastSettings { early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, max_steps: 1 << 20, shading: None }
+        RaycastSettings { early_termination: crate::optics::tolerance::DEFAULT_EARLY_TERMINATION, max_steps: 1 << 20, shading: None, light: LightSource::Full }
     }
 }
 
@@ -175,7 +221,7 @@ impl<'a> Raycaster<'a> {
     }
 
     /// What the walk of one frame reads, lit by `shading`.
-    fn walker(&self, camera: &Camera, shading: Option<Shading>) -> Walker<'_> {
+    fn walker<'s>(&'s self, camera: &Camera, settings: &'s RaycastSettings, trace: Option<&'s (dyn Fn(glam::DVec3) -> f64 + Sync)>) -> Walker<'s> {
         let (lo, hi) = self.mesh.bounds();
         Walker {
             mesh: self.mesh,
@@ -188,8 +234,22 @@ impl<'a> Raycaster<'a> {
             isos: &self.isos,
             context: self.context_layer(camera),
             piece: self.piece.as_deref(),
-            shading,
+            shading: settings.shading,
+            light: settings.light.walk(trace),
         }
+    }
+
+    /// The traced light's function (the reference's shadow rays, exact), where `light` traces.
+    fn tracer<'s>(&'s self, light: &'s LightSource, integrator: Integrator<'s>) -> Option<Box<dyn Fn(glam::DVec3) -> f64 + Sync + 's>> {
+        let LightSource::Traced(directions) = light else {
+            return None;
+        };
+        let (walker, bounds) = (self.light_walker(), self.relative_bounds());
+        Some(Box::new(move |p| {
+            let mut hint = NO_HINT;
+            let sum: f64 = directions.iter().map(|&l| vertex_light::transmittance_to(&walker, bounds, p, l, integrator, 1.0, &mut hint).0).sum();
+            sum / directions.len() as f64
+        }))
     }
 
     /// A frame's statistics from its wall time and its totals (rays, tet steps, lost, stuck).
@@ -216,7 +276,8 @@ impl<'a> Raycaster<'a> {
     pub fn render(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (Image, RenderStats) {
         let start = Instant::now();
         let origin = self.mesh.origin();
-        let walker = self.walker(camera, settings.shading);
+        let trace = self.tracer(&settings.light, integrator);
+        let walker = self.walker(camera, &settings, trace.as_deref());
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 4])> = (0..tx * ty)
@@ -266,7 +327,8 @@ impl<'a> Raycaster<'a> {
     pub fn render_runs(&self, camera: &Camera, integrator: Integrator, settings: RaycastSettings, progress: &dyn crate::progress::Progress) -> (crate::render::deep::DeepImage, RenderStats) {
         let start = Instant::now();
         let origin = self.mesh.origin();
-        let walker = self.walker(camera, settings.shading);
+        let trace = self.tracer(&settings.light, integrator);
+        let walker = self.walker(camera, &settings, trace.as_deref());
         let eye_start = eye_start(self.mesh, camera);
         let (tx, ty) = (camera.width.div_ceil(TILE), camera.height.div_ceil(TILE));
         // Per tile: its pixels' run counts (row-major in the tile), their runs, and the walk's counts.

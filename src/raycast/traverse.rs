@@ -11,8 +11,8 @@ use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::context::{face_cos, ContextLayer};
 use crate::optics::iso_layer::composite_segment;
-use crate::optics::segment::{composite, Rgba};
-use crate::optics::shading::{RayLight, ShadeFactor, Shading};
+use crate::optics::segment::{composite, integrate_weighted, Rgba, MAX_PIECE_DEPTH};
+use crate::optics::shading::{LightTerms, RayLight, ShadeFactor, Shading};
 pub use crate::optics::{Integrator, IsoLayer};
 use glam::Vec3;
 
@@ -39,6 +39,21 @@ pub struct Walker<'a> {
     pub piece: Option<&'a PieceBoundary>,
     /// Gradient shading of each segment (`optics::shading`), or unlit.
     pub shading: Option<Shading>,
+    /// How much of the light reaches each point (`--shadows`).
+    pub light: Light<'a>,
+}
+
+/// How much of the light reaches the volume.
+#[derive(Clone, Copy)]
+pub enum Light<'a> {
+    /// All of it (no shadows).
+    Full,
+    /// The transmittance at each mesh vertex (`vertex_light`), linear in each tet: each segment is
+    /// lit by it exactly (`LightTerms::apply_varying`).
+    PerVertex(&'a [f32]),
+    /// The transmittance at any point (relative to the mesh origin), traced there: the brute-force
+    /// reference, at every quadrature node of every segment (exact integration only).
+    Traced(&'a (dyn Fn(glam::DVec3) -> f64 + Sync)),
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -116,6 +131,15 @@ struct Cell {
 }
 
 impl Walker<'_> {
+    /// The light's transmittance at mesh vertex `v` (1 without shadows).
+    #[inline(always)]
+    fn light_at(&self, v: u32) -> f64 {
+        match self.light {
+            Light::PerVertex(l) => l[v as usize] as f64,
+            _ => 1.0,
+        }
+    }
+
     /// The field at mesh vertex `v` (a cell field has none: its value is the tet's).
     #[inline(always)]
     fn value_at(&self, v: u32) -> f64 {
@@ -201,7 +225,13 @@ impl Walker<'_> {
     /// which keeps d in place of one corner. The exit face's three weights are two of the new products
     /// and the dropped corner's old one, so every edge product is computed once per ray.
     pub fn cast(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, hint: &mut u32) -> RayResult {
-        self.walk(ray, start, integrator, max_alpha, max_steps, hint, None)
+        self.walk(ray, start, integrator, max_alpha, max_steps, f64::INFINITY, hint, None)
+    }
+
+    /// The walk of `cast` up to depth `t_stop` along the ray, the last segment cut there: what a
+    /// shadow ray integrates from outside the mesh to the point it lights.
+    pub fn cast_to(&self, ray: &RayFrame, integrator: Integrator, max_alpha: f64, max_steps: u32, t_stop: f64, hint: &mut u32) -> RayResult {
+        self.walk(ray, Start::Outside, integrator, max_alpha, max_steps, t_stop, hint, None)
     }
 
     /// The same walk without early termination, keeping each stretch inside the mesh as a `Run` in
@@ -209,7 +239,7 @@ impl Walker<'_> {
     /// empty (the runs hold it).
     pub fn cast_runs(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_steps: u32, hint: &mut u32, runs: &mut Vec<Run>) -> RayResult {
         let mut sink = RunSink { runs, t_in: f64::NAN, t_last: 0.0 };
-        let mut r = self.walk(ray, start, integrator, f64::INFINITY, max_steps, hint, Some(&mut sink));
+        let mut r = self.walk(ray, start, integrator, f64::INFINITY, max_steps, f64::INFINITY, hint, Some(&mut sink));
         // A walk that stopped inside (stuck, or a layer that made it opaque) ends its stretch there.
         let t_last = sink.t_last;
         sink.close(&mut r.rgba, t_last);
@@ -219,7 +249,7 @@ impl Walker<'_> {
     /// Inlined into `cast` and `cast_runs` alike, so the plain walk carries no test of the sink.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn walk(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, hint: &mut u32, mut sink: Option<&mut RunSink>) -> RayResult {
+    fn walk(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, t_stop: f64, hint: &mut u32, mut sink: Option<&mut RunSink>) -> RayResult {
         let mut r = RayResult::default();
         // (cell, entry depth, entry scalar)
         let mut state = match start {
@@ -230,10 +260,11 @@ impl Walker<'_> {
                     Association::Cell => self.values[tet as usize] as f64,
                     Association::Point => (0..4).map(|k| weights[k] * self.value_at(c.ids[k])).sum(),
                 };
+                let l = (0..4).map(|k| weights[k] * self.light_at(c.ids[k])).sum();
                 if let Some(sink) = sink.as_deref_mut() {
                     sink.t_in = 0.0;
                 }
-                Some((c, 0.0f64, s))
+                Some((c, 0.0f64, s, l))
             }
             Start::Outside => None,
         };
@@ -243,16 +274,20 @@ impl Walker<'_> {
         // walk, so the table lookups (long dependent chains) overlap with the walk's own work. Compositing
         // still stops at the same segment: the picture is the same, the walk may run LAG - 1 steps on.
         // A deep walk composites each segment at once, so every run ends where its last segment does.
-        let queued = (self.isos.is_empty() || self.association == Association::Cell) && matches!(self.context, ContextLayer::None) && sink.is_none();
+        let queued = (self.isos.is_empty() || self.association == Association::Cell) && matches!(self.context, ContextLayer::None) && sink.is_none() && matches!(self.light, Light::Full);
         let mut queue = [Queued { s_in: 0.0, s_out: 0.0, length: 0.0, shade: ShadeFactor::NONE }; LAG];
         // The light in the ray's frame, where the walk's gradients are (the ray is +z there).
         let light = self.shading.map(|s| (s, Shading::for_ray(ray.rotate(s.light), glam::DVec3::Z)));
         let mut waiting = 0;
         loop {
-            let (mut cell, mut t_in, mut s_in) = match state.take() {
+            let (mut cell, mut t_in, mut s_in, mut l_in) = match state.take() {
                 Some(s) => s,
                 None => match self.entry(ray, t_min, last_entry, hint) {
                     None => {
+                        drain(&mut r, integrator, &queue[..waiting], max_alpha);
+                        return r;
+                    }
+                    Some(e) if e.t >= t_stop => {
                         drain(&mut r, integrator, &queue[..waiting], max_alpha);
                         return r;
                     }
@@ -269,7 +304,8 @@ impl Walker<'_> {
                             Association::Cell => self.values[c.tet] as f64,
                             Association::Point => (0..3).map(|k| e.weights[k] * self.value_at(e.ids[k])).sum(),
                         };
-                        (c, e.t, s)
+                        let l = (0..3).map(|k| e.weights[k] * self.light_at(e.ids[k])).sum();
+                        (c, e.t, s, l)
                     }
                 },
             };
@@ -304,18 +340,31 @@ impl Walker<'_> {
                 // Weighted means of the exit corners: one division for depth and scalar.
                 let sum = raw[0] + raw[1] + raw[2];
                 let (w, inv) = if sum > 0.0 { (raw, 1.0 / sum) } else { ([1.0; 3], 1.0 / 3.0) };
-                let t_out = ((w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) * inv).max(t_in);
-                let s_out = match self.association {
+                let mut t_out = ((w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) * inv).max(t_in);
+                let mut s_out = match self.association {
                     Association::Cell => self.values[cell.tet] as f64,
                     Association::Point => (w[0] * v[0] + w[1] * v[1] + w[2] * v[2]) * inv,
                 };
+                let l_out = match self.light {
+                    Light::PerVertex(light) => {
+                        let mut ids = [c[0].id, c[1].id, c[2].id];
+                        ids[m] = d;
+                        (w[0] * light[ids[0] as usize] as f64 + w[1] * light[ids[1] as usize] as f64 + w[2] * light[ids[2] as usize] as f64) * inv
+                    }
+                    _ => 1.0,
+                };
+                // A ray that ends in this tet (`cast_to`): its last segment is cut where it ends.
+                let ends = t_out >= t_stop;
+                if ends {
+                    let u = if t_out > t_in { ((t_stop - t_in) / (t_out - t_in)).clamp(0.0, 1.0) } else { 1.0 };
+                    (t_out, s_out) = (t_stop.max(t_in), s_in + (s_out - s_in) * u);
+                }
                 if let Some(sink) = sink.as_deref_mut() {
                     sink.t_last = t_out;
                 }
-                let shade = match &light {
-                    Some((shading, ray_light)) => tet_shade(shading, ray_light, &cell.corners, d_proj, d_value),
-                    None => ShadeFactor::NONE,
-                };
+                let terms = light.as_ref().map(|(shading, ray_light)| tet_terms(shading, ray_light, &cell.corners, d_proj, d_value));
+                let shade = terms.map_or(ShadeFactor::NONE, LightTerms::full);
+                let length = t_out - t_in;
                 if queued {
                     queue[waiting] = Queued { s_in, s_out, length: t_out - t_in, shade };
                     waiting += 1;
@@ -325,8 +374,33 @@ impl Walker<'_> {
                         }
                         waiting = 0;
                     }
-                } else if composite_segment(&mut r.rgba, integrator, self.isos, s_in, s_out, t_out - t_in, shade, || headlight_cos(&cell.corners, d_proj, d_value), max_alpha) {
-                    // Isosurfaces on a point field: each segment composites at once, with its crossings.
+                } else {
+                    // Isosurfaces on a point field, or a light that varies: each segment composites at
+                    // once, with its crossings.
+                    let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match (terms, self.light, integrator) {
+                        (Some(terms), Light::PerVertex(_), _) => {
+                            let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
+                            let at = |u: f64| l_in + (l_out - l_in) * u;
+                            terms.apply_varying(seg, far, (at(ua), at(ub)), (1.0, 1.0))
+                        }
+                        (Some(terms), Light::Traced(trace), Integrator::Exact(tf)) => {
+                            // The light at each quadrature node, traced there.
+                            let at = |u: f64| ray.origin + ray.direction * (t_in + (ua + (ub - ua) * u) * length);
+                            let (rgb, highlight, alpha) = integrate_weighted(tf, sa, sb, (ub - ua) * length, MAX_PIECE_DEPTH, |u| {
+                                let light = trace(at(u));
+                                (terms.ambient + terms.direct * light, terms.highlight * light)
+                            });
+                            [rgb[0] + highlight, rgb[1] + highlight, rgb[2] + highlight, alpha]
+                        }
+                        _ => shade.apply(integrator.segment(sa, sb, (ub - ua) * length)),
+                    };
+                    let isos = if self.association == Association::Cell { &[][..] } else { self.isos };
+                    if composite_segment(&mut r.rgba, isos, s_in, s_out, piece, || headlight_cos(&cell.corners, d_proj, d_value), max_alpha) {
+                        return r;
+                    }
+                }
+                if ends {
+                    drain(&mut r, integrator, &queue[..waiting], max_alpha);
                     return r;
                 }
                 // The exit face is the one opposite the dropped corner.
@@ -362,6 +436,7 @@ impl Walker<'_> {
                     Association::Cell => self.values[cell.tet] as f64,
                     Association::Point => s_out,
                 };
+                l_in = l_out;
             }
         }
     }
@@ -400,11 +475,11 @@ fn drain(r: &mut RayResult, integrator: Integrator, queue: &[Queued], max_alpha:
     false
 }
 
-/// The shading of the tet the walk is in, from its field gradient in the ray frame (the entry face's
+/// The light of the tet the walk is in, from its field gradient in the ray frame (the entry face's
 /// corners and the fourth vertex).
-fn tet_shade(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> ShadeFactor {
+fn tet_terms(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> LightTerms {
     let p = [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| glam::DVec3::new(q.x, q.y, q.z));
-    shading.factor_of_tet(light, p, [corners[0].value, corners[1].value, corners[2].value, d_value])
+    shading.terms(light, crate::optics::shading::gradient(p, [corners[0].value, corners[1].value, corners[2].value, d_value]))
 }
 
 /// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from

@@ -17,7 +17,8 @@ use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{PreintegrationTable, TransferFunction};
 use crate::progress::Progress;
 use crate::project::{ProjectSettings, ProjectStats, Projector, VisibilitySort};
-use crate::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
+use crate::raycast::vertex_light::{light_directions, LightStats};
+use crate::raycast::{Integrator, LightSource, RaycastSettings, Raycaster, RenderStats};
 use crate::{Error, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -86,6 +87,9 @@ pub struct FrameStats {
     /// The light of `--shade` (coefficients, and the light's azimuth and elevation from the view).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shade: Option<crate::optics::shading::Lighting>,
+    /// With shadows: the vertex light pass this frame used (`light_ms` once per light).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub light: Option<LightStats>,
     pub load_ms: f64,
     /// A distributed frame's ranks: what each read, walked, sent and composited.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -260,6 +264,9 @@ enum Engine<'a> {
     Project { projector: Projector<'a>, projection: Projection<'a>, settings: ProjectSettings },
 }
 
+/// A vertex light pass: its directions, the vertex light and what it cost.
+type LightPass = (Vec<glam::DVec3>, Arc<Vec<f32>>, LightStats);
+
 /// A scene ready to render with one set of options on one backend.
 ///
 /// ```
@@ -282,6 +289,10 @@ pub struct Renderer<'a> {
     backend: &'a Backend,
     engine: Engine<'a>,
     table: Option<(Arc<PreintegrationTable>, f64)>,
+    /// With shadows under projection: the walk the light pass takes (ray casting has its own).
+    light_caster: Option<Raycaster<'a>>,
+    /// The last light pass (`vertex_light`).
+    light_pass: std::sync::Mutex<Option<LightPass>>,
 }
 
 impl<'a> Renderer<'a> {
@@ -304,8 +315,12 @@ impl<'a> Renderer<'a> {
         if options.shade.is_some() && mesh.field(field)?.association == crate::Association::Cell {
             return Err(Error::Usage(format!("--shade: field '{field}' is a cell field, constant in each tet, so it has no gradient to shade by; add --cell-to-point")));
         }
+        let shadows = options.shade.is_some_and(|l| l.shadows);
+        if shadows && options.integration == Integration::Reference && options.method == Method::Project {
+            return Err(Error::Usage("--reference with --shadows traces the light at every point along each ray: use --method raycast".into()));
+        }
         let table = match options.integration {
-            Integration::Table(size) => Some(scene.table(size, options.tolerance)?),
+            Integration::Table(size) => Some(scene.table_lit(size, options.tolerance, shadows)?),
             _ => None,
         };
         let early_termination = options.early_termination()?;
@@ -320,7 +335,7 @@ impl<'a> Renderer<'a> {
             Method::Project => {
                 let projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_context(scene.context)?;
                 let projection = if table.is_some() { backend.projection(&projector)? } else { Projection::Cpu };
-                Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination, shading: None } }
+                Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination, shading: None, light: Default::default() } }
             }
             Method::Raycast => {
                 let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_piece(scene.piece.clone()).with_context(scene.context);
@@ -328,7 +343,11 @@ impl<'a> Renderer<'a> {
                 Engine::Raycast { caster, walk, settings: RaycastSettings { early_termination, ..Default::default() } }
             }
         };
-        Ok(Renderer { scene, options: options.clone(), backend, engine, table })
+        let light_caster = match (&engine, shadows) {
+            (Engine::Project { .. }, true) => Some(Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?),
+            _ => None,
+        };
+        Ok(Renderer { scene, options: options.clone(), backend, engine, table, light_caster, light_pass: Default::default() })
     }
 
     /// The camera the options describe for this scene's mesh.
@@ -369,24 +388,25 @@ impl<'a> Renderer<'a> {
         let on = self.backend.name().to_uppercase();
         let integrator = self.integrator();
         let shading = self.shading(camera);
+        let (light, light_stats) = self.light(shading.as_ref(), integrator);
         let (image, summary, render, ms, lost_rays) = match &self.engine {
             Engine::Raycast { caster, walk, settings } => {
-                let settings = &RaycastSettings { shading, ..*settings };
+                let settings = RaycastSettings { shading, light, ..settings.clone() };
                 let (image, stats, all) = match integrator {
-                    Integrator::Table(table) => walk.render(caster, camera, table, &self.options.gpu_table, *settings, progress)?,
+                    Integrator::Table(table) => walk.render(caster, camera, table, &self.options.gpu_table, settings, progress)?,
                     _ => {
-                        let (image, stats) = caster.render(camera, integrator, *settings, progress);
+                        let (image, stats) = caster.render(camera, integrator, settings, progress);
                         (image, stats.clone(), MethodStats::Raycast(stats))
                     }
                 };
                 (image, raycast_summary(&stats, &on), all, stats.ms, Some(stats.lost_rays))
             }
             Engine::Project { projector, projection, settings } => {
-                let settings = &ProjectSettings { shading, ..*settings };
+                let settings = ProjectSettings { shading, light, ..settings.clone() };
                 let (image, stats, all) = match integrator {
-                    Integrator::Table(table) => projection.render(projector, camera, table, &self.options.gpu_table, *settings, progress)?,
+                    Integrator::Table(table) => projection.render(projector, camera, table, &self.options.gpu_table, settings, progress)?,
                     _ => {
-                        let (image, stats) = projector.render(camera, integrator, *settings, progress);
+                        let (image, stats) = projector.render(camera, integrator, settings, progress);
                         (image, stats.clone(), MethodStats::Project(stats))
                     }
                 };
@@ -396,8 +416,40 @@ impl<'a> Renderer<'a> {
         if progress.cancelled() {
             return Err(Error::Cancelled);
         }
-        Ok(Frame { image, summary, stats: self.stats(camera, render), ms, lost_rays, output: self.output() })
+        let mut stats = self.stats(camera, render);
+        stats.light = light_stats;
+        Ok(Frame { image, summary, stats, ms, lost_rays, output: self.output() })
     }
+
+    /// Where the frame's light comes from: with shadows, the vertex light for this view's light
+    /// directions (kept while they do not change: another camera with a light fixed to it needs a
+    /// new pass), or for the reference the directions to trace from every point.
+    fn light(&self, shading: Option<&Shading>, integrator: Integrator) -> (LightSource, Option<LightStats>) {
+        let (Some(shading), Some(lighting)) = (shading, self.options.shade.filter(|l| l.shadows)) else {
+            return (LightSource::Full, None);
+        };
+        let directions = light_directions(shading.light, lighting.light_size);
+        if self.options.integration == Integration::Reference {
+            return (LightSource::Traced(Arc::new(directions)), None);
+        }
+        let mut pass = self.light_pass.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, light, stats)) = pass.as_ref().filter(|p| p.0 == directions) {
+            return (LightSource::PerVertex(light.clone()), Some(stats.clone()));
+        }
+        let caster = match (&self.engine, &self.light_caster) {
+            (Engine::Raycast { caster, .. }, _) => caster,
+            (_, Some(caster)) => caster,
+            _ => unreachable!("Renderer::new builds the light's caster for projection"),
+        };
+        // A shadow ray stops where the light left is below a sixteenth of the tolerance: what it
+        // leaves out reaches the picture times the direct light's share, at most 1.
+        let stop = 1.0 - self.options.tolerance / 16.0;
+        let (light, stats) = caster.vertex_light(&directions, integrator, stop);
+        let light = Arc::new(light);
+        *pass = Some((directions, light.clone(), stats.clone()));
+        (LightSource::PerVertex(light), Some(stats))
+    }
+
 
     /// The light of `camera`'s view, where the options shade.
     fn shading(&self, camera: &Camera) -> Option<Shading> {
@@ -421,7 +473,9 @@ impl<'a> Renderer<'a> {
         let Engine::Raycast { caster, settings, .. } = &self.engine else {
             return Err(Error::Usage("runs per pixel come from ray casting: use --method raycast".into()));
         };
-        let settings = RaycastSettings { shading: self.shading(camera), ..*settings };
+        let shading = self.shading(camera);
+        let (light, _) = self.light(shading.as_ref(), self.integrator());
+        let settings = RaycastSettings { shading, light, ..settings.clone() };
         let (deep, stats) = caster.render_runs(camera, self.integrator(), settings, progress);
         if progress.cancelled() {
             return Err(Error::Cancelled);
@@ -470,6 +524,7 @@ impl<'a> Renderer<'a> {
             table: self.table.as_ref().map(|t| TableStats::of(&t.0)),
             accuracy,
             shade: options.shade,
+            light: None,
             load_ms: scene.input.load_ms,
             ranks: None,
         }

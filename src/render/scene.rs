@@ -124,7 +124,7 @@ impl SceneOptions {
 
 /// Pre-integration tables by what they were built to (a size, or a tolerance's bits), with their
 /// build times.
-type Tables = Mutex<Vec<(TableFor, Arc<PreintegrationTable>, f64)>>;
+type Tables = Mutex<Vec<((TableFor, bool), Arc<PreintegrationTable>, f64)>>;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum TableFor {
@@ -274,7 +274,13 @@ impl Scene {
     /// (`ErrorBudget`), and the milliseconds its build took; built on first use and kept, so
     /// renderers of one scene share it.
     pub fn table(&self, size: Option<TableSize>, tolerance: f64) -> Result<(Arc<PreintegrationTable>, f64)> {
-        let key = size.map_or(TableFor::Tolerance(tolerance.to_bits()), TableFor::Size);
+        self.table_lit(size, tolerance, false)
+    }
+
+    /// `table`, with the light's weights (`PreintegrationTable::with_light_weights`) where `lit`:
+    /// what shadows and ambient occlusion render with.
+    pub fn table_lit(&self, size: Option<TableSize>, tolerance: f64, lit: bool) -> Result<(Arc<PreintegrationTable>, f64)> {
+        let key = (size.map_or(TableFor::Tolerance(tolerance.to_bits()), TableFor::Size), lit);
         let mut tables = self.tables.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         if let Some((_, table, ms)) = tables.iter().find(|t| t.0 == key) {
             return Ok((table.clone(), *ms));
@@ -287,7 +293,7 @@ impl Scene {
                 PreintegrationTable::build_within(&self.tf, self.range, self.longest_edge, budget.scalar_miss, budget.length_miss)?
             }
         };
-        let table = Arc::new(table);
+        let table = Arc::new(if lit { table.with_light_weights(&self.tf) } else { table });
         let ms = start.elapsed().as_secs_f64() * 1e3;
         tables.push((key, table.clone(), ms));
         Ok((table, ms))

@@ -335,9 +335,9 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
         let (image, s) = caster.render(&scene.camera, integrator, settings, &quiet);
         Drawn { image, ms: s.ms, lost: Some(s.lost_rays), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
     };
-    let raycast = |integrator: Integrator| raycast_with(integrator, settings);
+    let raycast = |integrator: Integrator| raycast_with(integrator, settings.clone());
     let reference = raycast_with(Integrator::Exact(&scene.tf), RaycastSettings { early_termination: 1.0, ..Default::default() });
-    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination, shading: None };
+    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination, shading: None, light: Default::default() };
     let brute;
     let truth = match &scene.truth {
         Truth::Reference => &reference.image,
@@ -357,18 +357,18 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
             Method::Project | Method::ProjectCentroid => {
                 let sort = if method == Method::Project { VisibilitySort::Mpvo } else { VisibilitySort::Centroid };
                 Projector::new(&scene.mesh, &scene.field, sort).and_then(|p| p.with_conflict_count()).map(|p| {
-                    let (image, s) = p.render(&scene.camera, Integrator::Table(&table), project_settings, &quiet);
+                    let (image, s) = p.render(&scene.camera, Integrator::Table(&table), project_settings.clone(), &quiet);
                     Drawn { image, ms: s.ms, lost: None, stuck: None, conflicts: s.order.order_conflicts, cycle_breaks: Some(s.order.cycle_breaks) }
                 })
             }
-            Method::RaycastGpu => match gpu_raycast(env, &caster, &scene.camera, &table, settings) {
+            Method::RaycastGpu => match gpu_raycast(env, &caster, &scene.camera, &table, settings.clone()) {
                 Some(drawn) => drawn,
                 None => {
                     rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
                     continue;
                 }
             },
-            Method::ProjectGpu => match gpu_project(env, scene, &table, project_settings) {
+            Method::ProjectGpu => match gpu_project(env, scene, &table, project_settings.clone()) {
                 Some(drawn) => drawn,
                 None => {
                     rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));

@@ -95,7 +95,7 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     if let Some(c) = args.context {
         push("context", tetvr::render::scene::context_name(c).to_string());
     }
-    for (name, value, default) in [("ambient", args.ambient, d.ambient), ("diffuse", args.diffuse, d.diffuse), ("specular", args.specular, d.specular), ("shininess", args.shininess, d.shininess)] {
+    for (name, value, default) in [("ambient", args.ambient, d.ambient), ("diffuse", args.diffuse, d.diffuse), ("specular", args.specular, d.specular), ("shininess", args.shininess, d.shininess), ("light-size", args.light_size, d.light_size)] {
         if value != default {
             push(name, value.to_string());
         }
@@ -117,6 +117,9 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     }
     if args.shade {
         all.push("--shade".into());
+    }
+    if args.shadows {
+        all.push("--shadows".into());
     }
     if s.cell_to_point {
         all.push("--cell-to-point".into());
@@ -182,6 +185,7 @@ mod tests {
         round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend"]);
         round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--output", "x y.png", "--stats", "s.json", "--step", "2"]);
         round_trip(&["--shade", "--light=-30,45", "--ambient", "0.25", "--diffuse", "0.5", "--specular", "0", "--shininess", "32.5"]);
+        round_trip(&["--shade", "--shadows", "--light-size", "12.5"]);
         round_trip(&["--samples", "4", "--time", "0.5", "--field", "quality:radius_ratio", "--azimuth=-45", "--elevation", "80", "--cell-to-point"]);
     }
 

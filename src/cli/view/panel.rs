@@ -248,8 +248,14 @@ fn light_controls(ui: &mut egui::Ui, view: &mut View) {
         ui.add(egui::Slider::new(&mut args.diffuse, 0.0..=1.0).text("diffuse"));
         ui.add(egui::Slider::new(&mut args.specular, 0.0..=1.0).text("specular"));
         ui.add(egui::Slider::new(&mut args.shininess, 1.0..=128.0).logarithmic(true).text("shininess"));
+        ui.checkbox(&mut args.shadows, "shadows");
+        ui.add_enabled(args.shadows, egui::Slider::new(&mut args.light_size, 0.0..=45.0).text("light size°"));
     });
-    view.edit(|a| (a.shade, a.light, a.ambient, a.diffuse, a.specular, a.shininess) = (args.shade, args.light, args.ambient, args.diffuse, args.specular, args.shininess));
+    args.shadows &= args.shade;
+    view.edit(|a| {
+        (a.shade, a.light, a.ambient, a.diffuse, a.specular, a.shininess) = (args.shade, args.light, args.ambient, args.diffuse, args.specular, args.shininess);
+        (a.shadows, a.light_size) = (args.shadows, if args.shadows { args.light_size } else { 0.0 });
+    });
 }
 
 fn field_controls(ui: &mut egui::Ui, view: &mut View, status: &Status) {
