@@ -29,11 +29,15 @@
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 8>;
 // x: which PASS_ENTRIES-long slice of every tile's list this dispatch draws (see `project`).
 @group(0) @binding(11) var<uniform> pass_slice: vec4<u32>;
+// With PROJECT_SHADOWS: the light's transmittance at each vertex (raycast::vertex_light).
+@group(0) @binding(14) var<storage, read> vertex_light: array<f32>;
 
 // Entries a tile draws per dispatch. Lavapipe stops a loop after 65535 iterations of the loops inside
-// it (about 11 per tet here): a long list is drawn in slices, each dispatch going on from the image
-// the last one left (the host orders them), so the picture never depends on that limit.
-const PASS_ENTRIES: u32 = 2048u;
+// it, every loop of the body counting at least once per tet even where no lane takes it (more than
+// 32 per tet since the lit path's lookups joined the body, fewer than 64: tests/gpu_project.rs's
+// shared-edge grid shows either): a long list is drawn in slices, each dispatch going on from the
+// image the last one left (the host orders them), so the picture never depends on that limit.
+const PASS_ENTRIES: u32 = 1024u;
 
 var<workgroup> group_fragments: atomic<u32>;
 
@@ -169,13 +173,34 @@ fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     return vec4<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction), 0.5 * (t0 + t1));
 }
 
-// Tile::shade: the volume's shading of tet `ids` (scalars `s`) for the pixel's light.
-fn tet_shade(light: RayLight, ids: vec4<u32>, s: vec4<f32>) -> vec2<f32> {
+// Tile::composite_with_isos's volume: the segment `seg` of tet `ids` (scalars `s`) shaded for the
+// pixel's light and, with shadows, lit by the vertex light where the pixel's ray enters and leaves
+// the tet (ClippedTet::along: at the tet's centre where rounding puts the ray just outside).
+fn lit_fragment(light: RayLight, ids: vec4<u32>, s: vec4<f32>, seg: vec3<f32>, ray: PixelRay) -> vec4<f32> {
+    let shadows = (frame.flags & PROJECT_SHADOWS) != 0u;
+    // One lookup for every case (preintegration.wgsl's lookup_lit says why).
+    let piece = lookup_lit(frame.table, seg.x, seg.y, seg.z, shadows);
     if ((frame.flags & PROJECT_SHADE) == 0u) {
-        return vec2<f32>(1.0, 0.0);
+        return piece.seg;
     }
     let g = field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, s);
-    return shade_factor(frame.light, light, g);
+    let terms = shade_terms(frame.light, light, g);
+    if (!shadows) {
+        return shaded(piece.seg, vec2<f32>(terms.x + terms.y, terms.z));
+    }
+    let corner_light = vec4<f32>(vertex_light[ids.x], vertex_light[ids.y], vertex_light[ids.z], vertex_light[ids.w]);
+    let c = crossing(ids, corner_light, ray);
+    var ends = c.xy;
+    if (!(c.z > 0.0)) {
+        let p = (vertices[ids.x].position + vertices[ids.y].position + vertices[ids.z].position + vertices[ids.w].position) * 0.25;
+        let centre = corner_light.x + dot(field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, corner_light), p - vertices[ids.x].position);
+        ends = vec2<f32>(centre);
+    }
+    // Within the corners' range, as a linear field in the tet is (a sliver's f32 gradient is not).
+    let lo = min(min(corner_light.x, corner_light.y), min(corner_light.z, corner_light.w));
+    let hi = max(max(corner_light.x, corner_light.y), max(corner_light.z, corner_light.w));
+    ends = clamp(ends, vec2<f32>(lo), vec2<f32>(hi));
+    return lit(terms, piece, ends.x, ends.y);
 }
 
 struct CycleDrawn {
@@ -210,7 +235,7 @@ fn draw_cycle(first: u32, last: u32, ray: PixelRay, light: RayLight, start: vec4
         after = best;
         if (acc.w < frame.early_termination) {
             let ids = tets[nearest];
-            acc = composite(acc, shaded(lookup(frame.table, seg.x, seg.y, seg.z), tet_shade(light, ids, scalars(nearest, ids))));
+            acc = composite(acc, lit_fragment(light, ids, scalars(nearest, ids), seg, ray));
             fragments++;
         }
     }
@@ -343,7 +368,7 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
             }
         }
         if (covered && on_image && acc.w < frame.early_termination) {
-            acc = composite(acc, shaded(lookup(frame.table, seg.x, seg.y, seg.z), tet_shade(light, ids, s)));
+            acc = composite(acc, lit_fragment(light, ids, s, seg, ray));
             fragments++;
         }
     }

@@ -22,6 +22,8 @@
 @group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
 // lost rays, stuck rays, tet steps (low and high word)
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 4>;
+// With FLAG_SHADOWS: the light's transmittance at each vertex (raycast::vertex_light).
+@group(0) @binding(14) var<storage, read> vertex_light: array<f32>;
 
 var<workgroup> group_steps: atomic<u32>;
 
@@ -153,9 +155,9 @@ fn started_in(ray: RayFrame) -> Started {
 
 // The shading of the tet the walk is in, from its field gradient in the ray frame (the entry face's
 // corners and the fourth vertex).
-fn tet_shade(light: RayLight, c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> vec2<f32> {
+fn tet_terms(light: RayLight, c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> vec3<f32> {
     let g = field_gradient(c[0].proj, c[1].proj, c[2].proj, d, vec4<f32>(c[0].value, c[1].value, c[2].value, d_value));
-    return shade_factor(walk.light, light, g);
+    return shade_terms(walk.light, light, g);
 }
 
 // |cos| between the tet's field gradient and the ray, in the ray frame (the ray is +z), from the entry
@@ -180,16 +182,19 @@ fn headlight_cos(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> f32 {
 // cross(d, b), cross(d, c) with the entry face's corners; their signs pick the exit face (DROP), which
 // keeps d in place of one corner. The exit face's three weights are two of the new products and the
 // dropped corner's old one, so every edge product is computed once per ray.
-// Walker::cast (`cast` is reserved in WGSL).
-fn cast_ray(ray: RayFrame) -> RayResult {
+// Walker::cast (`cast` is reserved in WGSL), and Walker::cast_to for a ray that ends at depth
+// `t_stop` (a shadow ray, `from_eye` false: it starts outside the mesh).
+fn cast_ray(ray: RayFrame, t_stop: f32, from_eye: bool) -> RayResult {
     var r = RayResult(vec4<f32>(0.0), 0u, false, false);
     let convex = (walk.flags & FLAG_CONVEX) != 0u;
     var tet = 0u;
     var corners: array<Corner, 3>;
     var t_in = 0.0;
     var s_in = 0.0;
+    var l_in = 1.0;
+    let shadows = (walk.flags & FLAG_SHADOWS) != 0u;
     var in_cell = false;
-    if (camera.start_tet != NO_START) {
+    if (from_eye && camera.start_tet != NO_START) {
         let started = started_in(ray);
         r.lost = started.lost;
         tet = camera.start_tet;
@@ -201,12 +206,17 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             let w = camera.start_weights;
             s_in = w.x * value_at(ids.x) + w.y * value_at(ids.y) + w.z * value_at(ids.z) + w.w * value_at(ids.w);
         }
+        if (shadows) {
+            let ids = camera.start_ids;
+            let w = camera.start_weights;
+            l_in = w.x * vertex_light[ids.x] + w.y * vertex_light[ids.y] + w.z * vertex_light[ids.z] + w.w * vertex_light[ids.w];
+        }
         in_cell = true;
     }
     // The light in the ray's frame, where the walk's gradients are (the ray is +z there).
-    let lit = (walk.flags & FLAG_SHADE) != 0u;
+    let shade_volume = (walk.flags & FLAG_SHADE) != 0u;
     var light = RayLight(vec3<f32>(0.0), vec3<f32>(0.0));
-    if (lit) {
+    if (shade_volume) {
         let l = walk.light.direction;
         light = ray_light(vec3<f32>(dot(l, ray.e1), dot(l, ray.e2), dot(l, ray.direction)), vec3<f32>(0.0, 0.0, 1.0));
     }
@@ -216,7 +226,7 @@ fn cast_ray(ray: RayFrame) -> RayResult {
     loop {
         if (!in_cell) {
             let e = first_entry(ray, t_min, after_t, after_face, convex);
-            if (!e.found) {
+            if (!e.found || e.t >= t_stop) {
                 return r;
             }
             after_t = e.t;
@@ -237,6 +247,9 @@ fn cast_ray(ray: RayFrame) -> RayResult {
                 s_in = cell_values[tet];
             } else {
                 s_in = e.weights.x * value_at(e.ids.x) + e.weights.y * value_at(e.ids.y) + e.weights.z * value_at(e.ids.z);
+            }
+            if (shadows) {
+                l_in = e.weights.x * vertex_light[e.ids.x] + e.weights.y * vertex_light[e.ids.y] + e.weights.z * vertex_light[e.ids.z];
             }
             t_in = e.t;
             in_cell = true;
@@ -278,17 +291,34 @@ fn cast_ray(ray: RayFrame) -> RayResult {
                 w = vec3<f32>(1.0);
                 inv = 1.0 / 3.0;
             }
-            let t_out = max(dot(w, z) * inv, t_in);
+            var t_out = max(dot(w, z) * inv, t_in);
             var s_out = dot(w, v) * inv;
             if (cell_field()) {
                 s_out = cell_values[tet];
             }
-            var shade = vec2<f32>(1.0, 0.0);
-            if (lit) {
-                shade = tet_shade(light, corners, d_proj, d_value);
+            // A ray that ends in this tet (cast_to): its last segment is cut where it ends.
+            let ends = t_out >= t_stop;
+            if (ends) {
+                let u = select(1.0, clamp((t_stop - t_in) / (t_out - t_in), 0.0, 1.0), t_out > t_in);
+                s_out = s_in + (s_out - s_in) * u;
+                t_out = max(t_stop, t_in);
+            }
+            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), 1.0, 1.0, shadows);
+            if (shade_volume) {
+                segment_light.terms = tet_terms(light, corners, d_proj, d_value);
+                segment_light.shade = vec2<f32>(segment_light.terms.x + segment_light.terms.y, segment_light.terms.z);
+            }
+            var l_out = 1.0;
+            if (shadows) {
+                let i0 = select(corners[0].id, d, m == 0u);
+                let i1 = select(corners[1].id, d, m == 1u);
+                let i2 = select(corners[2].id, d, m == 2u);
+                l_out = dot(w, vec3<f32>(vertex_light[i0], vertex_light[i1], vertex_light[i2])) * inv;
+                segment_light.l_in = l_in;
+                segment_light.l_out = l_out;
             }
             if (walk.iso_count == 0u || cell_field()) {
-                r.rgba = composite(r.rgba, shaded(lookup(walk.table, s_in, s_out, t_out - t_in), shade));
+                r.rgba = composite(r.rgba, volume_piece(s_in, s_out, 0.0, 1.0, t_out - t_in, segment_light));
                 if (r.rgba.w >= walk.early_termination) {
                     return r;
                 }
@@ -297,11 +327,14 @@ fn cast_ray(ray: RayFrame) -> RayResult {
                 if (crosses(s_in, s_out)) {
                     cos = headlight_cos(corners, d_proj, d_value);
                 }
-                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, shade, cos);
+                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, segment_light, cos);
                 r.rgba = c.acc;
                 if (c.done) {
                     return r;
                 }
+            }
+            if (ends) {
+                return r;
             }
             // The exit face is the one opposite the dropped corner: its slot is that vertex's rank.
             let dropped = select(select(corners[2].id, corners[1].id, m == 1u), corners[0].id, m == 0u);
@@ -334,6 +367,7 @@ fn cast_ray(ray: RayFrame) -> RayResult {
             t_in = t_out;
             // A cell field is constant in each tet: the neighbour's value at both ends.
             s_in = s_out;
+            l_in = l_out;
             if (cell_field()) {
                 s_in = cell_values[tet];
             }
@@ -346,7 +380,7 @@ fn cast_ray(ray: RayFrame) -> RayResult {
 fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     var steps = 0u;
     if (gid.x < camera.width && gid.y < camera.height) {
-        let r = cast_ray(pixel_ray(gid.x, gid.y));
+        let r = cast_ray(pixel_ray(gid.x, gid.y), FAR, true);
         image[gid.y * camera.width + gid.x] = r.rgba;
         steps = r.steps;
         if (r.lost) {
@@ -357,6 +391,59 @@ fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
         }
     }
     // One global add of the tile's steps, carried into the high word when the low one wraps.
+    atomicAdd(&group_steps, steps);
+    workgroupBarrier();
+    if (lid == 0u) {
+        let n = atomicLoad(&group_steps);
+        let old = atomicAdd(&counters[2], n);
+        if (old + n < old) {
+            atomicAdd(&counters[3], 1u);
+        }
+    }
+}
+
+// The vertex light pass (Raycaster::vertex_light): one invocation per vertex, one shadow ray per
+// light direction from outside the mesh's bounds to the point just inside a tet around the vertex
+// (`light_points`, made on the CPU), the mean transmittance written to `light_out`.
+@group(0) @binding(15) var<uniform> light_pass: LightPassParams;
+@group(0) @binding(16) var<storage, read> light_points: array<vec4<f32>>;
+@group(0) @binding(17) var<storage, read_write> light_out: array<f32>;
+
+// vertex_light::transmittance_to: how far along `l` the point `p` is from leaving the bounds.
+fn exit_distance(p: vec3<f32>, l: vec3<f32>) -> f32 {
+    var exit = FAR;
+    for (var k = 0u; k < 3u; k++) {
+        if (l[k] > 0.0) {
+            exit = min(exit, (light_pass.hi[k] - p[k]) / l[k]);
+        } else if (l[k] < 0.0) {
+            exit = min(exit, (light_pass.lo[k] - p[k]) / l[k]);
+        }
+    }
+    return max(exit, 0.0);
+}
+
+@compute @workgroup_size(64)
+fn vertex_light_pass(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let v = item_of(group, groups, lid);
+    var steps = 0u;
+    if (v < light_pass.count) {
+        let p = light_points[v].xyz;
+        var sum = 0.0;
+        for (var k = 0u; k < light_pass.directions; k++) {
+            let l = light_pass.dirs[k].xyz;
+            let distance = exit_distance(p, l) + light_pass.margin;
+            let r = cast_ray(ray_frame(p + l * distance, -l), distance, false);
+            sum += 1.0 - r.rgba.w;
+            steps += r.steps;
+            if (r.lost) {
+                atomicAdd(&counters[0], 1u);
+            }
+            if (r.stuck) {
+                atomicAdd(&counters[1], 1u);
+            }
+        }
+        light_out[v] = sum / f32(light_pass.directions);
+    }
     atomicAdd(&group_steps, steps);
     workgroupBarrier();
     if (lid == 0u) {

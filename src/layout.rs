@@ -52,7 +52,10 @@ pub struct TableHeader {
     pub length_warp: f32,
     /// 1 / max_length: an entry's depth is that of the whole range, scaled by the segment's length.
     pub depth_scale: f32,
-    pub _pad: [u32; 2],
+    /// Where the light weights (`PreintegrationTable::light`) start in the GPU's table buffer, in
+    /// entries; 0 where there are none.
+    pub light_offset: u32,
+    pub _pad: u32,
 }
 
 #[repr(C)]
@@ -162,6 +165,8 @@ pub const FLAG_CONTEXT_SURFACE: u32 = 4;
 pub const FLAG_CONTEXT_OUTLINE: u32 = 8;
 /// Shade the volume by the field's gradient with `WalkParams::light`.
 pub const FLAG_SHADE: u32 = 16;
+/// Light each segment by the vertex light (`--shadows`), linear in each tet.
+pub const FLAG_SHADOWS: u32 = 32;
 
 /// Everything else the walk reads per frame.
 #[repr(C)]
@@ -211,6 +216,21 @@ impl LightLayout {
     }
 }
 
+/// `shaders/raycast.wgsl`'s vertex light pass: the vertices, the light's directions (toward it,
+/// `vertex_light::SOFT_LIGHT_DIRECTIONS` at most), how far outside the bounds a shadow ray starts,
+/// and the mesh's bounds relative to its origin.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LightPassParams {
+    pub count: u32,
+    pub directions: u32,
+    pub margin: f32,
+    pub _pad: u32,
+    pub lo: [f32; 4],
+    pub hi: [f32; 4],
+    pub dirs: [[f32; 4]; crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS],
+}
+
 /// What the walk counts, summed over all rays.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -239,6 +259,7 @@ const _: () = {
     assert!(size_of::<IsoLayerLayout>() == 32);
     assert!(size_of::<WalkParams>() == 112 + 32 * crate::optics::MAX_ISO_LAYERS);
     assert!(size_of::<LightLayout>() == 32);
+    assert!(size_of::<LightPassParams>() == 48 + 16 * crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS);
     assert!(size_of::<ProjectFrame>() == 160);
     assert!(size_of::<WalkCounters>() == 16);
 };
@@ -282,10 +303,12 @@ pub const PROJECT_MAX_CYCLE_RUN: usize = 32;
 pub const PROJECT_PERSPECTIVE_CORRECT: u32 = 2;
 /// Shade the volume by the field's gradient with `ProjectFrame::light`.
 pub const PROJECT_SHADE: u32 = 4;
+/// Light each fragment by the vertex light (`--shadows`), linear in each tet.
+pub const PROJECT_SHADOWS: u32 = 8;
 /// Pixels per side of the GPU projector's tiles (one workgroup each).
 pub const PROJECT_TILE: u32 = 16;
 /// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s PASS_ENTRIES).
-pub const PROJECT_PASS_ENTRIES: u32 = 2048;
+pub const PROJECT_PASS_ENTRIES: u32 = 1024;
 
 /// What the GPU projector counts, as `ProjectStats` does: tets drawn as 3 or 4 triangles, degenerate
 /// and flat ones (each in its first tile), and fragments (a 64-bit count in two words).

@@ -11,8 +11,10 @@ use glam::DVec3;
 use tetvr::camera::{Camera, Projection};
 use tetvr::gpu::{GpuContext, GpuProjector, GpuTable, TableKind};
 use tetvr::mesh::generate::{structured_grid, GridSplit};
+use tetvr::optics::shading::Shading;
 use tetvr::optics::Integrator;
 use tetvr::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
+use tetvr::raycast::LightSource;
 use tetvr::{FieldSelection, TetMesh};
 
 const MAX_RMSE: f64 = 1e-4;
@@ -64,10 +66,21 @@ fn shared_edges_tile_the_screen_on_the_gpu_with_the_analytic_opacity() {
         let top = Camera { eye: DVec3::new(0.0, 0.0, 5.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 1.0 }, width: 16, height: 16 };
         let projector = Projector::new(&mesh, "f", VisibilitySort::Mpvo).unwrap();
         let settings = ProjectSettings { early_termination: 1.0, ..Default::default() };
-        let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &top, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
+        let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &top, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings.clone()).unwrap();
         let alpha = 1.0 - 0.25f64;
         for (i, p) in image.pixels.iter().enumerate() {
             assert!((p[3] as f64 - alpha).abs() < 1e-5, "{split:?} pixel {i}: {} vs {alpha}", p[3]);
+        }
+        // With shadows every tet takes the lit path's lookups (more loop iterations toward lavapipe's
+        // limit, project.wgsl's PASS_ENTRIES): a flat field is lit by the ambient and half the
+        // direct light, and no fragment may be lost.
+        let shading = Shading { light: DVec3::Z, ambient: 0.2, diffuse: 0.8, specular: 0.0, shininess: 1.0, full_gradient: 1.0 };
+        let shadowed = ProjectSettings { shading: Some(shading), light: LightSource::PerVertex(std::sync::Arc::new(vec![0.5; mesh.point_count()])), ..settings };
+        let lit_table = table.with_light_weights(&tf);
+        let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &top, &GpuTable::upload(gpu, &lit_table, TableKind::Buffer).unwrap(), shadowed).unwrap();
+        for (i, p) in image.pixels.iter().enumerate() {
+            let rgb = alpha * (0.2 + 0.8 * 0.5);
+            assert!((p[3] as f64 - alpha).abs() < 1e-5 && (p[0] as f64 - rgb).abs() < 1e-5, "{split:?} shadowed pixel {i}: {p:?} vs {rgb}, {alpha}");
         }
     }
 }

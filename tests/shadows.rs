@@ -161,12 +161,55 @@ fn the_light_pass_is_kept_while_the_light_does_not_move_and_redone_when_it_does(
 }
 
 #[test]
-fn shadows_on_the_gpu_and_projected_references_are_refused_by_name() {
+fn a_projected_shadowed_reference_is_refused_by_name() {
     let scene = ball_over_plate(4);
     let options = options(from_above());
-    assert!(options.cpu_only(false).is_some_and(|why| why.contains("--shadows")));
     let projected_truth = RenderOptions { method: Method::Project, integration: Integration::Reference, ..options };
     let e = Renderer::new(&scene, &projected_truth, &Backend::Cpu).err().expect("refused").to_string();
     assert!(e.contains("--method raycast"), "{e}");
 }
 
+
+#[cfg(feature = "gpu")]
+#[test]
+fn the_gpu_shadows_as_the_cpu_does() {
+    let backend = match Backend::open(tetvr::render::BackendChoice::Gpu, None) {
+        Ok(b) => b,
+        Err(e) => {
+            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens: {e}");
+            eprintln!("skipped: no GPU adapter opens ({e})");
+            return;
+        }
+    };
+    // The light pass on the device: the slab's analytic transmittance, and the CPU's pass along an
+    // oblique light through the ball and plate.
+    let mesh = structured_grid([6, 6, 6], GridSplit::Five, |_| 0.5);
+    let slab_options = SceneOptions { tf: "grayscale".into(), range: Some((RangeEnd::Value(0.0), RangeEnd::Value(1.0))), opacity_unit: Some(0.5), ..Default::default() };
+    let slab = Scene::new(Input::from_mesh(mesh, "slab"), &slab_options).unwrap();
+    let tau = slab.tf.extinction(0.5);
+    let (table, _) = slab.table(None, DEFAULT_TOLERANCE).unwrap();
+    let caster = Raycaster::new(slab.mesh(), &slab.field).unwrap();
+    let (light, stats) = backend.walk(&caster).unwrap().vertex_light(&caster, &[DVec3::X], &table, 1.0).unwrap();
+    assert_eq!((stats.light_rays, stats.light_lost_rays), (slab.mesh().point_count() as u64, 0));
+    let origin = slab.mesh().origin();
+    let worst = slab.mesh().positions().iter().zip(&light).map(|(p, &t)| (t as f64 - (-tau * (1.0 - (p[0] as f64 + origin.x))).exp()).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-5, "the GPU's transmittance off the analytic one by {worst:e}");
+    let scene = ball_over_plate(6);
+    let (table, _) = scene.table(None, DEFAULT_TOLERANCE).unwrap();
+    let caster = Raycaster::new(scene.mesh(), &scene.field).unwrap();
+    let oblique = [DVec3::new(0.4, -0.3, 0.87).normalize()];
+    let (gpu, gs) = backend.walk(&caster).unwrap().vertex_light(&caster, &oblique, &table, 1.0).unwrap();
+    let (cpu, cs) = caster.vertex_light(&oblique, Integrator::Table(&table), 1.0);
+    let off = gpu.iter().zip(&cpu).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    // (The step counts differ: an f32 ray through the plate reaches opacity 1 and stops.)
+    assert!(off < 1e-5 && gs.light_lost_rays == 0 && cs.light_lost_rays == 0, "GPU light pass against the CPU's: {off:e}, {gs:?} vs {cs:?}");
+    for (method, lighting) in [(Method::Raycast, from_above()), (Method::Project, from_above()), (Method::Raycast, from_the_right()), (Method::Project, Lighting { light_size: 20.0, ..from_the_right() })] {
+        let options = RenderOptions { method, ..options(lighting) };
+        let cpu = frame(&scene, &options).image;
+        let r = Renderer::new(&scene, &options, &backend).unwrap();
+        let gpu = r.render(&r.camera().unwrap(), &Quiet).unwrap().image;
+        let d = gpu.diff(&cpu).unwrap();
+        // The unlit pictures' bounds (tests/gpu_raycast.rs, tests/gpu_project.rs).
+        assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{method:?} {lighting:?}: {d:?}");
+    }
+}

@@ -8,10 +8,31 @@ struct Composited {
     done: bool,
 }
 
+// How the volume between crossings is lit (shading.wgsl): by one factor, or with shadows by its
+// terms and the light's transmittance at the segment's ends.
+struct SegmentLight {
+    shade: vec2<f32>,
+    terms: vec3<f32>,
+    l_in: f32,
+    l_out: f32,
+    shadows: bool,
+}
+
+// The volume from s_a to s_b over the stretch u_a..u_b of a segment `length` long (composite_segment's
+// `piece` on the CPU).
+fn volume_piece(s_a: f32, s_b: f32, u_a: f32, u_b: f32, length: f32, light: SegmentLight) -> vec4<f32> {
+    let s = lookup_lit(walk.table, s_a, s_b, (u_b - u_a) * length, light.shadows);
+    if (light.shadows) {
+        let dl = light.l_out - light.l_in;
+        return lit(light.terms, s, light.l_in + dl * u_a, light.l_in + dl * u_b);
+    }
+    return shaded(s.seg, light.shade);
+}
+
 // Composite the segment s_in -> s_out (`length` long) with the isosurfaces it crosses, the volume's
-// pieces shaded by `volume_shade` (shading.wgsl); `cos` is |cos| of the angle between the tet's gradient and
-// the ray (the caller computes it only when `crosses`).
-fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, volume_shade: vec2<f32>, cos: f32) -> Composited {
+// pieces lit by `light`; `cos` is |cos| of the angle between the tet's gradient and the ray (the
+// caller computes it only when `crosses`).
+fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, light: SegmentLight, cos: f32) -> Composited {
     var acc = acc_in;
     var u_cut: array<f32, 16>;
     var layer: array<u32, 16>;
@@ -37,7 +58,7 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, volu
     var u_prev = 0.0;
     for (var k = 0u; k < n; k++) {
         let iso = walk.isos[layer[k]];
-        acc = composite(acc, shaded(lookup(walk.table, s_prev, iso.value, (u_cut[k] - u_prev) * length), volume_shade));
+        acc = composite(acc, volume_piece(s_prev, iso.value, u_prev, u_cut[k], length, light));
         acc = composite(acc, shade(iso, cos));
         if (acc.w >= walk.early_termination) {
             return Composited(acc, true);
@@ -45,7 +66,7 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, volu
         s_prev = iso.value;
         u_prev = u_cut[k];
     }
-    acc = composite(acc, shaded(lookup(walk.table, s_prev, s_out, (1.0 - u_prev) * length), volume_shade));
+    acc = composite(acc, volume_piece(s_prev, s_out, u_prev, 1.0, length, light));
     return Composited(acc, acc.w >= walk.early_termination);
 }
 

@@ -19,8 +19,8 @@ struct TableHeader {
     n_grid: u32,
     length_warp: f32,
     depth_scale: f32,
-    _pad0: u32,
-    _pad1: u32,
+    light_offset: u32,
+    _pad: u32,
 }
 
 struct WalkVertex {
@@ -87,6 +87,16 @@ struct WalkParams {
     isos: array<IsoLayerLayout, 16>,
 }
 
+struct LightPassParams {
+    count: u32,
+    directions: u32,
+    margin: f32,
+    _pad: u32,
+    lo: vec4<f32>,
+    hi: vec4<f32>,
+    dirs: array<vec4<f32>, 16>,
+}
+
 const NO_NEIGHBOR: u32 = 0xfffffff8u;
 const NO_START: u32 = 0xffffffffu;
 const PERSPECTIVE: u32 = 0u;
@@ -95,6 +105,7 @@ const FLAG_CELL_FIELD: u32 = 2u;
 const FLAG_CONTEXT_SURFACE: u32 = 4u;
 const FLAG_CONTEXT_OUTLINE: u32 = 8u;
 const FLAG_SHADE: u32 = 16u;
+const FLAG_SHADOWS: u32 = 32u;
 
 struct ProjectFrame {
     table: TableHeader,
@@ -123,6 +134,7 @@ struct ScreenVertex {
 const PROJECT_CELL_FIELD: u32 = 1u;
 const PROJECT_PERSPECTIVE_CORRECT: u32 = 2u;
 const PROJECT_SHADE: u32 = 4u;
+const PROJECT_SHADOWS: u32 = 8u;
 const PROJECT_TILE: u32 = 16u;
 
 struct BinParams {

@@ -33,30 +33,52 @@ fn table_coordinate(v: f32, last: f32) -> f32 {
 // Zero, negative and NaN lengths contribute nothing; segments longer than the table's range are split
 // into equal pieces along the linear scalar and composited front to back.
 fn lookup(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
-    if (!(length > 0.0)) {
-        return vec4<f32>(0.0);
-    }
-    if (length <= h.max_length) {
-        return decode(h, lookup_in_range(h, s_front, s_back, length), length);
-    }
-    return lookup_split(h, s_front, s_back, length);
+    return lookup_lit(h, s_front, s_back, length, false).seg;
 }
 
 // Pieces a split may take: segments inside a tet are at most a rounding longer than the table's
 // range, so more than this means a broken input, which must not hang the device.
 const MAX_PIECES: f32 = 4096.0;
 
-fn lookup_split(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+// PreintegrationTable::lookup_lit: the segment and, with `far`, its far end's part (C_u, A_u).
+// `lookup` is this without `far`: one loop for both, as lavapipe counts every loop's iterations
+// toward a limit per invocation, those of a loop no lane takes included (project.wgsl's slices).
+struct LitSegment {
+    seg: vec4<f32>,
+    far: vec4<f32>,
+}
+
+fn lookup_lit(h: TableHeader, s_front: f32, s_back: f32, length: f32, far: bool) -> LitSegment {
+    if (!(length > 0.0)) {
+        return LitSegment(vec4<f32>(0.0), vec4<f32>(0.0));
+    }
+    if (length <= h.max_length) {
+        let seg = decode(h, lookup_in_range(h, s_front, s_back, length), length);
+        var far_part = vec4<f32>(0.0);
+        if (far) {
+            far_part = seg * light_shares(h, s_front, s_back, length);
+        }
+        return LitSegment(seg, far_part);
+    }
+    // PreintegrationTable::lookup_split (and lookup_lit_split: piece k's far part is k/n of it plus
+    // 1/n of its own).
     let n = min(ceil(length / h.max_length), MAX_PIECES);
     let piece = length / n;
     var acc = vec4<f32>(0.0);
+    var far_part = vec4<f32>(0.0);
     for (var k = 0u; k < u32(n); k++) {
         let a = f32(k) / n;
         let b = f32(k + 1u) / n;
-        let seg = decode(h, lookup_in_range(h, s_front + (s_back - s_front) * a, s_front + (s_back - s_front) * b, piece), piece);
-        acc += (1.0 - acc.w) * seg;
+        let sa = s_front + (s_back - s_front) * a;
+        let sb = s_front + (s_back - s_front) * b;
+        let seg = decode(h, lookup_in_range(h, sa, sb, piece), piece);
+        let t = 1.0 - acc.w;
+        if (far) {
+            far_part += t * (a * seg + seg * light_shares(h, sa, sb, piece) / n);
+        }
+        acc += t * seg;
     }
-    return acc;
+    return LitSegment(acc, far_part);
 }
 
 // Front-to-back compositing of a premultiplied segment (src/optics/segment.rs `composite`).

@@ -22,9 +22,16 @@ fn ray_light(light: vec3<f32>, direction: vec3<f32>) -> RayLight {
 
 // Shading::factor: (scale, add) for a tet with field gradient g.
 fn shade_factor(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec2<f32> {
+    let t = shade_terms(l, ray, g);
+    return vec2<f32>(t.x + t.y, t.z);
+}
+
+// Shading::terms: (ambient, direct, highlight) for a tet with field gradient g; shade_factor is
+// (ambient + direct, highlight).
+fn shade_terms(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec3<f32> {
     let magnitude = length(g);
     if (!(magnitude > 0.0 && magnitude <= 3.4e38)) {
-        return vec2<f32>(1.0, 0.0);
+        return vec3<f32>(l.ambient, 1.0 - l.ambient, 0.0);
     }
     let w = min(magnitude / l.full_gradient, 1.0);
     let n = g / magnitude;
@@ -34,7 +41,15 @@ fn shade_factor(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec2<f32> {
     if (diffuse > 0.0 && highlight > 0.0) {
         specular = pow(highlight, l.shininess);
     }
-    return vec2<f32>(1.0 - w + w * (l.ambient + l.diffuse * diffuse), w * l.specular * specular);
+    return vec3<f32>(l.ambient, (1.0 - w) * (1.0 - l.ambient) + w * l.diffuse * diffuse, w * l.specular * specular);
+}
+
+// LightTerms::apply_varying: a segment whose light runs from l0 at its front to l1 at its back.
+fn lit(terms: vec3<f32>, s: LitSegment, l0: f32, l1: f32) -> vec4<f32> {
+    let dl = l1 - l0;
+    let highlight = terms.z * (l0 * s.seg.w + dl * s.far.w);
+    let rgb = terms.x * s.seg.xyz + terms.y * (l0 * s.seg.xyz + dl * s.far.xyz) + vec3<f32>(highlight);
+    return vec4<f32>(rgb, s.seg.w);
 }
 
 // ShadeFactor::apply.

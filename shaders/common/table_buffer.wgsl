@@ -10,6 +10,16 @@ fn axis_word(h: TableHeader, i: u32) -> f32 {
 }
 
 fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+    return trilinear(h, 0u, s_front, s_back, length);
+}
+
+// PreintegrationTable::lookup_lit's light weights: the far end's shares, interpolated as the entries.
+fn light_shares(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+    return trilinear(h, h.light_offset, s_front, s_back, length);
+}
+
+// PreintegrationTable::trilinear: the entries from element `offset` on.
+fn trilinear(h: TableHeader, offset: u32, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
     let ns = h.n_scalar;
     let nl = h.n_length;
     let x = scalar_coordinate(h, s_front);
@@ -22,7 +32,7 @@ fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> ve
     let fj = y.y;
     let fl = z - f32(l);
     let next_front = ns * nl;
-    let base = i * next_front + j * nl + l;
+    let base = offset + i * next_front + j * nl + l;
     let front = blend(base, fl) * (1.0 - fj) + blend(base + nl, fl) * fj;
     let back = blend(base + next_front, fl) * (1.0 - fj) + blend(base + next_front + nl, fl) * fj;
     return front * (1.0 - fi) + back * fi;

@@ -12,6 +12,11 @@ fn axis_word(h: TableHeader, i: u32) -> f32 {
     return table_axis[i];
 }
 
+// The host refuses shadows with a texture (their light weights live in the buffer's table).
+fn light_shares(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
+    return vec4<f32>(0.5);
+}
+
 fn lookup_in_range(h: TableHeader, s_front: f32, s_back: f32, length: f32) -> vec4<f32> {
     let front = scalar_coordinate(h, s_front);
     let back = scalar_coordinate(h, s_back);

@@ -154,7 +154,8 @@ impl<'a> GpuProjector<'a> {
         let n = mesh.tet_count() as u32;
         let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
         let tiles = tiles_x * tiles_y;
-        let frame = frame(camera, mesh.origin(), table, settings, tiles_x, projector.field().association);
+        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[1.0]))?;
+        let frame = frame(camera, mesh.origin(), table, &settings, tiles_x, projector.field().association);
         let frame_buffer = uniform(gpu, "frame", &frame);
         let screen = storage(gpu, "the screen vertices", &screen_vertices)?;
         let clipped_buffer = storage(gpu, "the clipped tets' placements", &clipped)?;
@@ -254,6 +255,7 @@ impl<'a> GpuProjector<'a> {
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 14, resource: vertex_light.as_entire_binding() });
             let slice_buffers: Vec<wgpu::Buffer> = (0..slices).map(|k| uniform(gpu, "slice", &[k, 0u32, 0, 0])).collect();
             let layout = pipeline.get_bind_group_layout(0);
             let groups: Vec<wgpu::BindGroup> = slice_buffers
@@ -363,7 +365,7 @@ fn bin_source() -> String {
 }
 
 /// The frame's uniform: `ScreenTransform`'s view, relative to the mesh origin.
-fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: ProjectSettings, tiles_x: u32, association: Association) -> ProjectFrame {
+fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &ProjectSettings, tiles_x: u32, association: Association) -> ProjectFrame {
     let (forward, right, up) = camera.basis();
     let (perspective, scale) = match camera.projection {
         Projection::Perspective { fov_y_deg } => (true, (fov_y_deg.to_radians() * 0.5).tan()),
@@ -375,6 +377,9 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: Proje
     }
     if settings.shading.is_some() {
         flags |= layout::PROJECT_SHADE;
+    }
+    if settings.light.per_vertex().is_some() {
+        flags |= layout::PROJECT_SHADOWS;
     }
     let f = |v: glam::DVec3| v.as_vec3().to_array();
     ProjectFrame {

@@ -6,7 +6,7 @@
 //! counters. Every buffer is checked against the device's limits first, so a mesh too large for one
 //! binding is refused with the sizes and the limit named, never a validation panic.
 
-use super::common::{cached_pipeline, numbered_entries, scoped, storage, FrameOutput, Timer};
+use super::common::{cached_pipeline, map_read, numbered_entries, scoped, storage, FrameOutput, Timer};
 use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::Camera;
@@ -25,6 +25,7 @@ use wgpu::util::DeviceExt;
 pub fn shader_source(table: TableKind) -> String {
     [
         include_str!("../../shaders/common/layout.wgsl"),
+        include_str!("../../shaders/common/dispatch.wgsl"),
         include_str!("../../shaders/common/plucker.wgsl"),
         include_str!("../../shaders/common/preintegration.wgsl"),
         include_str!("../../shaders/common/scalar_axis.wgsl"),
@@ -152,7 +153,7 @@ impl<'a> GpuRaycaster<'a> {
             early_termination: settings.early_termination as f32,
             max_steps: settings.max_steps,
             reentry_slack: self.reentry_slack,
-            flags: self.flags | if settings.shading.is_some() { layout::FLAG_SHADE } else { 0 },
+            flags: self.flags | if settings.shading.is_some() { layout::FLAG_SHADE } else { 0 } | if settings.light.per_vertex().is_some() { layout::FLAG_SHADOWS } else { 0 },
             iso_count: self.isos.len() as u32,
             node_count: self.node_count,
             _pad: [0; 2],
@@ -160,6 +161,7 @@ impl<'a> GpuRaycaster<'a> {
             isos,
         };
         let output = FrameOutput::new(gpu, camera.width, camera.height, &WalkCounters::default())?;
+        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[1.0]))?;
         let (camera_buffer, params_buffer) = scoped(gpu, "allocating the frame's uniforms", || {
             let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
             (uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))), uniform("walk", bytemuck::bytes_of(&params)))
@@ -171,6 +173,7 @@ impl<'a> GpuRaycaster<'a> {
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 14, resource: vertex_light.as_entire_binding() });
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast") });
             {
@@ -208,6 +211,87 @@ impl<'a> GpuRaycaster<'a> {
     }
 }
 
+impl GpuRaycaster<'_> {
+    /// `Raycaster::vertex_light` on the device: the mean transmittance toward `directions` at each
+    /// of `points` (the shadow rays' ends, `Raycaster::light_points`), with `table` (a buffer), rays
+    /// stopping at `max_alpha`.
+    pub fn vertex_light(&self, points: &[glam::DVec3], directions: &[glam::DVec3], table: &GpuTable, max_alpha: f64) -> Result<(Vec<f32>, crate::raycast::vertex_light::LightStats)> {
+        let gpu = self.gpu;
+        let begin = Instant::now();
+        let (lo, hi) = self.mesh.bounds();
+        let origin = self.mesh.origin();
+        let mut dirs = [[0f32; 4]; crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS];
+        for (d, l) in dirs.iter_mut().zip(directions) {
+            *d = [l.x as f32, l.y as f32, l.z as f32, 0.0];
+        }
+        let corner = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        let pass = layout::LightPassParams {
+            count: points.len() as u32,
+            directions: directions.len().min(dirs.len()) as u32,
+            margin: (1e-3 * (hi - lo).length()) as f32,
+            _pad: 0,
+            lo: corner(lo - origin),
+            hi: corner(hi - origin),
+            dirs,
+        };
+        // The walk of the volume alone: no layers, no light of its own.
+        let params = WalkParams {
+            table: table.header,
+            early_termination: max_alpha as f32,
+            max_steps: 1 << 20,
+            reentry_slack: self.reentry_slack,
+            flags: self.flags & (layout::FLAG_CONVEX | layout::FLAG_CELL_FIELD),
+            iso_count: 0,
+            node_count: self.node_count,
+            _pad: [0; 2],
+            light: bytemuck::Zeroable::zeroed(),
+            isos: [bytemuck::Zeroable::zeroed(); MAX_ISO_LAYERS],
+        };
+        let point_words: Vec<[f32; 4]> = points.iter().map(|&p| corner(p)).collect();
+        let camera = WalkCamera { start_tet: layout::NO_START, ..bytemuck::Zeroable::zeroed() };
+        let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
+        let (camera_buffer, params_buffer, pass_buffer) = scoped(gpu, "allocating the light pass's uniforms", || (uniform("camera", bytemuck::bytes_of(&camera)), uniform("walk", bytemuck::bytes_of(&params)), uniform("light pass", bytemuck::bytes_of(&pass))))?;
+        let points_buffer = storage(gpu, "the shadow rays' ends", &point_words)?;
+        let out = super::common::zeroed(gpu, "the vertex light", points.len() as u64 * 4)?;
+        let counters = super::common::zeroed(gpu, "the light pass's counters", 16)?;
+        // The walk's own vertex light, which a shadow ray does not read (no FLAG_SHADOWS).
+        let no_light = storage(gpu, "the vertex light", &[1.0f32])?;
+        let pipeline = super::common::stage_pipeline(gpu, "raycast.wgsl", "vertex_light_pass", || shader_source(TableKind::Buffer))?;
+        let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
+        let light_readback = super::common::readback(gpu, "the vertex light", points.len() as u64 * 4);
+        let counter_readback = super::common::readback(gpu, "the light pass's counters", 16);
+        scoped(gpu, "running the vertex light pass", || {
+            let mut entries = numbered_entries(&buffers);
+            entries.extend(table.bind_entries());
+            entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 14, resource: no_light.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 15, resource: pass_buffer.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 16, resource: points_buffer.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 17, resource: out.as_entire_binding() });
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vertex light"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vertex light") });
+            {
+                let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vertex light"), timestamp_writes: None });
+                cpass.set_pipeline(&pipeline);
+                cpass.set_bind_group(0, &bind_group, &[]);
+                super::common::dispatch_linear(gpu, &mut cpass, (points.len() as u32).div_ceil(64));
+            }
+            encoder.copy_buffer_to_buffer(&out, 0, &light_readback, 0, points.len() as u64 * 4);
+            encoder.copy_buffer_to_buffer(&counters, 0, &counter_readback, 0, 16);
+            gpu.queue.submit([encoder.finish()]);
+        })?;
+        let light: Vec<f32> = bytemuck::cast_slice(&map_read(gpu, &light_readback)?).to_vec();
+        let counts: WalkCounters = bytemuck::pod_read_unaligned(&map_read(gpu, &counter_readback)?);
+        let stats = crate::raycast::vertex_light::LightStats {
+            light_ms: begin.elapsed().as_secs_f64() * 1e3,
+            light_rays: (points.len() * directions.len()) as u64,
+            light_steps: counts.tet_steps(),
+            light_lost_rays: counts.lost_rays as u64,
+        };
+        Ok((light, stats))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -229,7 +313,7 @@ mod tests {
         layouter.update(module.to_ctx()).unwrap();
         let layouts = [
             rust_layout!(BvhNode, min, first_or_right, max, count),
-            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, grid_scale, length_scale, n_grid, length_warp, depth_scale),
+            rust_layout!(TableHeader, s_min, s_max, max_length, n_scalar, n_length, grid_scale, length_scale, n_grid, length_warp, depth_scale, light_offset),
             rust_layout!(WalkVertex, position, value),
             rust_layout!(WalkCell, xor_ids, next),
             rust_layout!(BoundaryFace, ids, tet),
@@ -237,6 +321,7 @@ mod tests {
             rust_layout!(IsoLayerLayout, color, value, opacity),
             rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, light, isos),
             rust_layout!(LightLayout, direction, ambient, diffuse, specular, shininess, full_gradient),
+            rust_layout!(LightPassParams, count, directions, margin, lo, hi, dirs),
             rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags, light),
             rust_layout!(ScreenVertex, x, y, z, clipped),
             rust_layout!(BinParams, n, tiles_y, clipped_count),

@@ -54,20 +54,29 @@ pub(crate) enum TableBinding {
 
 impl GpuTable {
     pub fn upload(gpu: &GpuContext, table: &PreintegrationTable, kind: TableKind) -> Result<GpuTable> {
+        let mut header = table.header;
         let binding = match kind {
             TableKind::Buffer => {
-                // The entries, then the scalar axis's words four to an element (table_buffer.wgsl).
+                // The entries, then the scalar axis's words four to an element, then the light
+                // weights where there are (table_buffer.wgsl).
                 let words = table.axis.device_words();
                 let axis = words.chunks(4).map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)));
-                let contents: Vec<[f32; 4]> = table.data.iter().copied().chain(axis).collect();
+                let mut contents: Vec<[f32; 4]> = table.data.iter().copied().chain(axis).collect();
+                if let Some(light) = &table.light {
+                    header.light_offset = contents.len() as u32;
+                    contents.extend_from_slice(light);
+                }
                 TableBinding::Buffer(storage(gpu, "the pre-integration table", &contents)?)
+            }
+            TableKind::TextureF16 | TableKind::TextureF32 if table.light.is_some() => {
+                return Err(Error::Usage(format!("--gpu-table {}: shadows read the light weights from the table's buffer; use --gpu-table buffer", kind.name())));
             }
             TableKind::TextureF16 | TableKind::TextureF32 => {
                 let (view, sampler) = scoped(gpu, "uploading the pre-integration table", || texture(gpu, table, kind))??;
                 TableBinding::Texture(view, sampler, storage(gpu, "the pre-integration table's scalar axis", &table.axis.device_words())?)
             }
         };
-        Ok(GpuTable { header: table.header, kind, binding })
+        Ok(GpuTable { header, kind, binding })
     }
 
     pub fn kind(&self) -> TableKind {

@@ -147,7 +147,8 @@ impl PreintegrationTable {
             n_grid: axis.grid_cells() as u32,
             length_warp,
             depth_scale: 1.0 / max_length as f32,
-            _pad: [0; 2],
+            light_offset: 0,
+            _pad: 0,
         };
         Ok(PreintegrationTable { header, data, axis, length_miss: None, light: None, spacing, last_length: (nl - 1) as f32, last_length_cell: nl - 2, front_stride: ns * nl })
     }

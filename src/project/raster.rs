@@ -451,8 +451,9 @@ pub struct ClippedTet {
     /// s(p) = gradient . p + constant (constant only, for cell fields).
     pub gradient: DVec3,
     constant: f64,
-    /// The mean of the corners.
+    /// The mean of the corners, and the least and greatest corner value.
     centre: DVec3,
+    span: (f64, f64),
     /// Inclusive pixel bounds, or None when nothing is in front of the near plane.
     pub pixels: Option<(u32, u32, u32, u32)>,
 }
@@ -466,16 +467,19 @@ impl ClippedTet {
         });
         let gradient = crate::iso::marching_tets::tet_gradient(p, s);
         let constant = s[0] as f64 - gradient.dot(p[0]);
-        ClippedTet { planes, gradient, constant, centre: p.iter().sum::<DVec3>() * 0.25, pixels: clipped_bounds(&p, view) }
+        let span = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v as f64), hi.max(v as f64)));
+        ClippedTet { planes, gradient, constant, centre: p.iter().sum::<DVec3>() * 0.25, span, pixels: clipped_bounds(&p, view) }
     }
 
     /// The field where the ray through `o` along `d` enters and leaves the tet; at its centre, both,
-    /// where rounding puts the ray just outside (a pixel at the tet's silhouette).
+    /// where rounding puts the ray just outside (a pixel at the tet's silhouette). Within the
+    /// corners' range, as the linear field inside the tet is (a sliver's gradient may round past it).
     pub fn along(&self, o: DVec3, d: DVec3) -> (f64, f64) {
-        match self.interval(o, d) {
+        let (a, b) = match self.interval(o, d) {
             Some((t0, t1)) => (self.scalar(o + d * t0), self.scalar(o + d * t1)),
             None => (self.scalar(self.centre), self.scalar(self.centre)),
-        }
+        };
+        (a.clamp(self.span.0, self.span.1), b.clamp(self.span.0, self.span.1))
     }
 
     /// Queue in the tile the part of every pixel's ray (from the eye on) inside the tet.

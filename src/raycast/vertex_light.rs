@@ -57,8 +57,8 @@ impl Raycaster<'_> {
         let start = std::time::Instant::now();
         let walker = self.light_walker();
         let bounds = self.relative_bounds();
-        let inward = self.inward_points();
-        let totals: Vec<(f32, [u64; 2])> = inward
+        let totals: Vec<(f32, [u64; 2])> = self
+            .light_points()
             .par_iter()
             .map_init(
                 || NO_HINT,
@@ -89,7 +89,7 @@ impl Raycaster<'_> {
     /// reach the face's vertices unattenuated along the face, where the volume behind them sees it
     /// shadowed. Inside the tet the ray has the light the volume there has, to a millionth of the
     /// tet's size.
-    fn inward_points(&self) -> Vec<DVec3> {
+    pub fn light_points(&self) -> Vec<DVec3> {
         let positions = self.mesh.positions();
         let mut around = vec![u32::MAX; positions.len()];
         for (t, ids) in self.mesh.tets().iter().enumerate() {

@@ -192,6 +192,21 @@ impl Walk<'_> {
     }
 }
 
+impl Walk<'_> {
+    /// `caster`'s vertex light toward `directions` (`Raycaster::vertex_light`) on this backend,
+    /// with `table`, shadow rays stopping at `max_alpha` (`shaders/raycast.wgsl`'s
+    /// `vertex_light_pass` on the GPU).
+    pub fn vertex_light(&self, caster: &Raycaster, directions: &[glam::DVec3], table: &PreintegrationTable, max_alpha: f64) -> Result<(Vec<f32>, crate::raycast::vertex_light::LightStats)> {
+        match self {
+            Walk::Cpu => Ok(caster.vertex_light(directions, Integrator::Table(table), max_alpha)),
+            #[cfg(feature = "gpu")]
+            Walk::Gpu(gpu, walk) => walk.vertex_light(&caster.light_points(), directions, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, max_alpha),
+            #[cfg(not(feature = "gpu"))]
+            Walk::NoGpu(never, _) => match *never {},
+        }
+    }
+}
+
 #[cfg(feature = "gpu")]
 fn open_gpu(auto: bool) -> Result<Chosen> {
     match crate::gpu::GpuContext::new() {

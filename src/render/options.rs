@@ -238,7 +238,6 @@ impl RenderOptions {
             Integration::Reference => Some("the f64 reference (--reference)"),
             Integration::Samples(_) => Some("post-classification sampling (--samples)"),
             Integration::Table(_) if self.method == Method::Project && layers => Some("cell projection with isosurfaces or --context layers (the default scene has both)"),
-            Integration::Table(_) if self.shade.is_some_and(|l| l.shadows) => Some("--shadows (the GPU walk and projection do not read the vertex light yet)"),
             Integration::Table(_) => None,
         }
     }

@@ -289,8 +289,9 @@ pub struct Renderer<'a> {
     backend: &'a Backend,
     engine: Engine<'a>,
     table: Option<(Arc<PreintegrationTable>, f64)>,
-    /// With shadows under projection: the walk the light pass takes (ray casting has its own).
-    light_caster: Option<Raycaster<'a>>,
+    /// With shadows under projection: the walk the light pass takes, on the renderer's backend (ray
+    /// casting has its own).
+    light_caster: Option<(Raycaster<'a>, Walk<'a>)>,
     /// The last light pass (`vertex_light`).
     light_pass: std::sync::Mutex<Option<LightPass>>,
 }
@@ -344,7 +345,11 @@ impl<'a> Renderer<'a> {
             }
         };
         let light_caster = match (&engine, shadows) {
-            (Engine::Project { .. }, true) => Some(Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?),
+            (Engine::Project { .. }, true) => {
+                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?;
+                let walk = if table.is_some() { backend.walk(&caster)? } else { Walk::Cpu };
+                Some((caster, walk))
+            }
             _ => None,
         };
         Ok(Renderer { scene, options: options.clone(), backend, engine, table, light_caster, light_pass: Default::default() })
@@ -388,7 +393,7 @@ impl<'a> Renderer<'a> {
         let on = self.backend.name().to_uppercase();
         let integrator = self.integrator();
         let shading = self.shading(camera);
-        let (light, light_stats) = self.light(shading.as_ref(), integrator);
+        let (light, light_stats) = self.light(shading.as_ref(), integrator)?;
         let (image, summary, render, ms, lost_rays) = match &self.engine {
             Engine::Raycast { caster, walk, settings } => {
                 let settings = RaycastSettings { shading, light, ..settings.clone() };
@@ -424,30 +429,33 @@ impl<'a> Renderer<'a> {
     /// Where the frame's light comes from: with shadows, the vertex light for this view's light
     /// directions (kept while they do not change: another camera with a light fixed to it needs a
     /// new pass), or for the reference the directions to trace from every point.
-    fn light(&self, shading: Option<&Shading>, integrator: Integrator) -> (LightSource, Option<LightStats>) {
+    fn light(&self, shading: Option<&Shading>, integrator: Integrator) -> Result<(LightSource, Option<LightStats>)> {
         let (Some(shading), Some(lighting)) = (shading, self.options.shade.filter(|l| l.shadows)) else {
-            return (LightSource::Full, None);
+            return Ok((LightSource::Full, None));
         };
         let directions = light_directions(shading.light, lighting.light_size);
         if self.options.integration == Integration::Reference {
-            return (LightSource::Traced(Arc::new(directions)), None);
+            return Ok((LightSource::Traced(Arc::new(directions)), None));
         }
         let mut pass = self.light_pass.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         if let Some((_, light, stats)) = pass.as_ref().filter(|p| p.0 == directions) {
-            return (LightSource::PerVertex(light.clone()), Some(stats.clone()));
+            return Ok((LightSource::PerVertex(light.clone()), Some(stats.clone())));
         }
-        let caster = match (&self.engine, &self.light_caster) {
-            (Engine::Raycast { caster, .. }, _) => caster,
-            (_, Some(caster)) => caster,
+        let (caster, walk) = match (&self.engine, &self.light_caster) {
+            (Engine::Raycast { caster, walk, .. }, _) => (caster, walk),
+            (_, Some((caster, walk))) => (caster, walk),
             _ => unreachable!("Renderer::new builds the light's caster for projection"),
         };
         // A shadow ray stops where the light left is below a sixteenth of the tolerance: what it
         // leaves out reaches the picture times the direct light's share, at most 1.
         let stop = 1.0 - self.options.tolerance / 16.0;
-        let (light, stats) = caster.vertex_light(&directions, integrator, stop);
+        let (light, stats) = match integrator {
+            Integrator::Table(table) => walk.vertex_light(caster, &directions, table, stop)?,
+            _ => caster.vertex_light(&directions, integrator, stop),
+        };
         let light = Arc::new(light);
         *pass = Some((directions, light.clone(), stats.clone()));
-        (LightSource::PerVertex(light), Some(stats))
+        Ok((LightSource::PerVertex(light), Some(stats)))
     }
 
 
@@ -474,7 +482,7 @@ impl<'a> Renderer<'a> {
             return Err(Error::Usage("runs per pixel come from ray casting: use --method raycast".into()));
         };
         let shading = self.shading(camera);
-        let (light, _) = self.light(shading.as_ref(), self.integrator());
+        let (light, _) = self.light(shading.as_ref(), self.integrator())?;
         let settings = RaycastSettings { shading, light, ..settings.clone() };
         let (deep, stats) = caster.render_runs(camera, self.integrator(), settings, progress);
         if progress.cancelled() {
