@@ -6,6 +6,7 @@ use crate::image::Image;
 use crate::mesh::generate::structured::wavelet;
 use crate::mesh::generate::{boundary_layer, structured_grid, BoundaryLayer, GridSplit};
 use crate::optics::segment::{integrate_segment, Rgba};
+use crate::optics::shading::Lighting;
 use crate::optics::tolerance::DEFAULT_TOLERANCE;
 use crate::optics::TransferFunction;
 use crate::{Association, Field, FieldSelection, TetMesh};
@@ -26,6 +27,10 @@ const UNIFORM: Bound = Bound::Within { rmse: 5e-3, max: 1e-1 };
 const SAME: Bound = Bound::Within { rmse: 1e-4, max: 2e-3 };
 /// The f64 reference against an analytic answer.
 const EXACT: Bound = Bound::Within { rmse: 1e-6, max: 1e-5 };
+/// Shadows against the traced truth: the per-vertex light's interpolation error, measured (the
+/// README's and tests/shadows.rs's figures; it falls as h^2 as the mesh is refined).
+const SHADOW_BALL: Bound = Bound::Within { rmse: 2e-2, max: 1e-1 };
+const SHADOW_EDGE: Bound = Bound::Within { rmse: 3e-2, max: 2.5e-1 };
 const CENTROID: &str = "a centroid sort is no visibility order on a non-convex mesh or one with long cells: cells composite out of order";
 
 /// The methods that draw a volume, each held to `table` (the reference to `reference`).
@@ -91,6 +96,36 @@ pub fn all() -> Vec<Case> {
         Case { name: "long-segments", what: "a table whose lengths reach 1/8 of the longest edge: longer segments are looked up in pieces", rows: walk(TABLE), setup: |_| long_segment_scene() },
         Case { name: "translated-1e7", what: "the torus moved by 1e7 along every axis: the same picture as in place", rows: volume_rows(SAME, TABLE), setup: |env| transformed_scene(env, DVec3::splat(1e7), 1.0) },
         Case { name: "scaled-1e-6", what: "the torus scaled by 1e-6 (opacity unit too): the same picture", rows: volume_rows(SAME, TABLE), setup: |env| transformed_scene(env, DVec3::ZERO, 1e-6) },
+        Case {
+            name: "shadow-slab",
+            what: "a constant slab lit from the side (--shade --shadows): the light falls as exp(-tau (1 - x)), analytic; the vertex light is linear in each tet, so the methods carry its interpolation error ((tau h)^2 / 8 of the light, h = 1/4 here)",
+            rows: volume_rows(EXACT, TABLE),
+            setup: |_| shadow_slab(),
+        },
+        Case {
+            name: "shadow-ball-plate",
+            what: "a dense ball over a plate, lit from above (8^3 cells): the shadow's edge crosses big tets, where the linear vertex light blurs it and overestimates the light in the first cell of the ball (measured RMSE 1.3e-2, max 6.3e-2; 2.9e-3 RMSE at 16^3, tests/shadows.rs)",
+            rows: walk(SHADOW_BALL),
+            setup: |_| ball_over_plate(),
+        },
+        Case {
+            name: "shadow-edge-on-faces",
+            what: "a dense block whose shadow edge lies along a plane of tet faces, the light running exactly in the plane: shadow rays along faces and through the vertices on them. The block is optically deep (the light falls to 1% within a cell), which the linear vertex light cannot follow (measured RMSE 2.2e-2, max 1.6e-1 at 8^3 cells)",
+            rows: walk(SHADOW_EDGE),
+            setup: |_| shadow_along_faces(),
+        },
+        Case {
+            name: "light-grazing-sphere",
+            what: "the sphere fixture (3,014 tets), translucent, lit from the camera's right: shadow rays graze the boundary where the light is tangent to it",
+            rows: walk(TABLE),
+            setup: |env| lit(translucent(fixture_scene(env, "sphere.vtu", "wave")), Lighting { shadows: true, light: (90.0, 0.0), ..Lighting::default() }),
+        },
+        Case {
+            name: "light-through-ring",
+            what: "the torus under a soft light (20 degrees) from above: shadow rays leave the ring and re-enter it. tetvr's light is directional, never inside the bounding box; this is the case where it shines from inside it, through the hole",
+            rows: walk(TABLE),
+            setup: |env| lit(translucent(fixture_scene(env, "torus.vtu", "wave")), Lighting { shadows: true, light: (20.0, 60.0), light_size: 20.0, ..Lighting::default() }),
+        },
         Case { name: "iso-at-vertex-values", what: "isovalues exactly equal to vertex values (|p|^2 on a dyadic grid): the surfaces stay closed", rows: vec![(Iso, Bound::Closed), (IsoGpu, Bound::Closed)], setup: |_| iso_at_vertices() },
         Case { name: "nan-field", what: "a NaN field value: refused, naming the point", rows: vec![(Load, Bound::Refused("non-finite value (NaN) at point 7"))], setup: |_| Setup::Refusal(with_bad_value(f32::NAN)) },
         Case { name: "infinite-field", what: "an infinite field value: refused, naming the point", rows: vec![(Load, Bound::Refused("non-finite value (inf) at point 7"))], setup: |_| Setup::Refusal(with_bad_value(f32::INFINITY)) },
@@ -384,4 +419,72 @@ fn with_bad_value(bad: f32) -> crate::Result<TetMesh> {
     let mut values = grid.field("f").expect("the grid's field").values.clone();
     values[7] = bad;
     TetMesh::from_tets(&world, grid.tets().to_vec(), vec![point_field("f", values)])
+}
+
+/// A scene lit (`Setup::Lit`).
+fn lit(setup: Setup, lighting: Lighting) -> Setup {
+    match setup {
+        Setup::Render(scene) => Setup::Lit(scene, lighting),
+        other => other,
+    }
+}
+
+/// A fixture scene under a thinner viridis (opacity 0.5 at the top, unit half the diagonal), so the
+/// light reaches through it and a lit case measures the walk of its shadow rays more than the
+/// vertex light's interpolation inside optically deep cells.
+fn translucent(setup: Setup) -> Setup {
+    match setup {
+        Setup::Render(scene) => {
+            let (lo, hi) = scene.mesh.field(&scene.field).expect("a loaded field").range();
+            let (a, b) = scene.mesh.bounds();
+            let tf = TransferFunction::preset("viridis", (lo as f64, hi as f64), 0.5, (b - a).length() / 2.0).expect("a known preset");
+            Setup::Render(Scene { tf, ..scene })
+        }
+        other => other,
+    }
+}
+
+/// Looking along +y at [-1, 1]^3 orthographically (the camera's right is +x, its up +z), 32 pixels.
+fn side_view(half_height: f64) -> Camera {
+    Camera { eye: DVec3::new(0.0, -3.0, 0.0), target: DVec3::ZERO, up: DVec3::Z, projection: Projection::Orthographic { half_height }, width: 32, height: 32 }
+}
+
+/// A constant field on an 8^3 grid lit from +x: every ray runs 2 through the slab at one light,
+/// exp(-tau (1 - x)). The field is flat, so the shading is the ambient plus the rest times the light.
+fn shadow_slab() -> Setup {
+    let mesh = structured_grid([8, 8, 8], GridSplit::Five, |_| 0.5);
+    let tf = TransferFunction::new(&[(0.0, [1.0, 0.8, 0.6])], &[(0.0, 0.5)], 1.0).expect("a valid transfer function");
+    let lighting = Lighting { shadows: true, light: (90.0, 0.0), ..Lighting::default() };
+    let camera = side_view(1.0);
+    let tau = tf.extinction(0.5);
+    let seg = integrate_segment(&tf, 0.5, 0.5, 2.0);
+    let truth = analytic(&camera, |o, _| {
+        let k = lighting.ambient + (1.0 - lighting.ambient) * (-tau * (1.0 - o.x)).exp();
+        [seg[0] * k, seg[1] * k, seg[2] * k, seg[3]]
+    });
+    Setup::Lit(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Image(truth), table_length: None, tolerance: DEFAULT_TOLERANCE }, lighting)
+}
+
+/// tests/shadows.rs's ball over a plate at 8^3 cells, lit from above.
+fn ball_over_plate() -> Setup {
+    let mesh = structured_grid([8, 8, 8], GridSplit::Five, |p| {
+        let ball = (-(p - DVec3::new(0.0, 0.0, 0.35)).length_squared() / 0.08).exp();
+        let plate = if p.z < -0.6 { 0.45 } else { 0.0 };
+        (ball + plate) as f32
+    });
+    lit_grid(mesh, "cool-warm", 0.15, Lighting { shadows: true, light: (0.0, 90.0), ..Lighting::default() })
+}
+
+/// A dense block over x >= 1/2, z >= 1/4 of an 8^3 grid (grid planes), lit from +x: its shadow's
+/// lower edge runs along the plane z = 1/4 of tet faces, and the light along it.
+fn shadow_along_faces() -> Setup {
+    let mesh = structured_grid([8, 8, 8], GridSplit::Five, |p| if p.x > 0.49 && p.z > 0.24 { 1.0 } else { 0.0 });
+    lit_grid(mesh, "grayscale", 0.3, Lighting { shadows: true, light: (90.0, 0.0), ..Lighting::default() })
+}
+
+/// A grid's field over its range under `preset` (max opacity 0.9, `unit`), seen from the side.
+fn lit_grid(mesh: TetMesh, preset: &str, unit: f64, lighting: Lighting) -> Setup {
+    let (lo, hi) = mesh.field("f").expect("the grid's field").range();
+    let tf = TransferFunction::preset(preset, (lo as f64, hi as f64), 0.9, unit).expect("a known preset");
+    Setup::Lit(Scene { mesh, field: "f".into(), tf, camera: side_view(1.1), truth: Truth::Reference, table_length: None, tolerance: DEFAULT_TOLERANCE }, lighting)
 }

@@ -17,7 +17,7 @@ use crate::optics::preintegration::TableSize;
 use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{Integrator, PreintegrationTable, TransferFunction};
 use crate::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
-use crate::raycast::{RaycastSettings, Raycaster};
+use crate::raycast::{LightSource, RaycastSettings, Raycaster};
 use crate::TetMesh;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -184,6 +184,9 @@ pub struct Scene {
 /// What a case sets up.
 pub enum Setup {
     Render(Scene),
+    /// The scene lit (`--shade`, with `--shadows`): the methods take the vertex light pass on their
+    /// own backend, the reference traces a shadow ray from every quadrature node.
+    Lit(Scene, crate::optics::shading::Lighting),
     /// Isosurfaces of a point field.
     Iso { mesh: TetMesh, field: String, isovalues: Vec<f32> },
     /// Building input that must be refused: the result of the attempt.
@@ -234,7 +237,8 @@ pub fn run_case(case: &Case, env: &Env) -> Vec<Row> {
         Setup::Skip(why) => case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Skipped(why.clone()))).collect(),
         Setup::Refusal(result) => case.rows.iter().map(|&(m, b)| refusal_row(case.name, m, b, &result)).collect(),
         Setup::Iso { mesh, field, isovalues } => case.rows.iter().map(|&(m, b)| iso_row(case.name, m, b, &mesh, &field, &isovalues, env)).collect(),
-        Setup::Render(scene) => render_rows(case, &scene, env),
+        Setup::Render(scene) => render_rows(case, &scene, None, env),
+        Setup::Lit(scene, lighting) => render_rows(case, &scene, Some(lighting), env),
     }
 }
 
@@ -312,7 +316,23 @@ struct Drawn {
     cycle_breaks: Option<u64>,
 }
 
-fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
+/// A lit scene's light for its camera: the shading, and with shadows the light's directions and
+/// where a shadow ray stops (`Renderer`'s rule: a sixteenth of the tolerance left).
+struct SceneLight {
+    shading: crate::optics::shading::Shading,
+    shadows: Option<(Vec<glam::DVec3>, f64)>,
+}
+
+impl SceneLight {
+    fn of(scene: &Scene, lighting: crate::optics::shading::Lighting, range: (f64, f64)) -> SceneLight {
+        let (a, b) = scene.mesh.bounds();
+        let shading = lighting.for_camera(&scene.camera, crate::optics::shading::full_gradient(range, (b - a).length()));
+        let shadows = lighting.shadows.then(|| (crate::raycast::vertex_light::light_directions(shading.light, lighting.light_size), 1.0 - scene.tolerance / 16.0));
+        SceneLight { shading, shadows }
+    }
+}
+
+fn render_rows(case: &Case, scene: &Scene, lighting: Option<crate::optics::shading::Lighting>, env: &Env) -> Vec<Row> {
     let field = scene.mesh.field(&scene.field).expect("the case's own field");
     let (lo, hi) = field.range();
     let length = scene.table_length.unwrap_or_else(|| scene.mesh.longest_edge());
@@ -320,7 +340,10 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
         Ok(b) => b,
         Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(e.to_string()))).collect(),
     };
+    let light = lighting.map(|l| SceneLight::of(scene, l, (lo as f64, hi as f64)));
+    let shadows = light.as_ref().and_then(|l| l.shadows.as_ref());
     let table = match PreintegrationTable::build_within(&scene.tf, (lo as f64, hi as f64), length, budget.scalar_miss, budget.length_miss) {
+        Ok(t) if shadows.is_some() => t.with_light_weights(&scene.tf),
         Ok(t) => t,
         Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the table does not build: {e}")))).collect(),
     };
@@ -328,16 +351,26 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
         Ok(c) => c,
         Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the ray caster does not build: {e}")))).collect(),
     };
-    // The methods at `tetvr render`'s defaults; the reference never stops early.
-    let settings = RaycastSettings { early_termination: budget.early_termination, ..Default::default() };
-    let quiet = |_: u64| {};
-    let raycast_with = |integrator: Integrator, settings: RaycastSettings| {
-        let (image, s) = caster.render(&scene.camera, integrator, settings, &quiet);
-        Drawn { image, ms: s.ms, lost: Some(s.lost_rays), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
+    // The CPU's vertex light (its lost shadow rays count with each CPU row's own).
+    let (vertex_light, light_lost) = match shadows {
+        Some((directions, stop)) => {
+            let (l, stats) = caster.vertex_light(directions, Integrator::Table(&table), *stop);
+            (LightSource::PerVertex(std::sync::Arc::new(l)), stats.light_lost_rays)
+        }
+        None => (LightSource::Full, 0),
     };
-    let raycast = |integrator: Integrator| raycast_with(integrator, settings.clone());
-    let reference = raycast_with(Integrator::Exact(&scene.tf), RaycastSettings { early_termination: 1.0, ..Default::default() });
-    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination, shading: None, light: Default::default() };
+    let shading = light.as_ref().map(|l| l.shading);
+    // The methods at `tetvr render`'s defaults; the reference never stops early.
+    let settings = RaycastSettings { early_termination: budget.early_termination, shading, light: vertex_light.clone(), ..Default::default() };
+    let quiet = |_: u64| {};
+    let raycast_with = |integrator: Integrator, settings: RaycastSettings, light_lost: u64| {
+        let (image, s) = caster.render(&scene.camera, integrator, settings, &quiet);
+        Drawn { image, ms: s.ms, lost: Some(s.lost_rays + light_lost), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
+    };
+    let raycast = |integrator: Integrator| raycast_with(integrator, settings.clone(), light_lost);
+    let traced = shadows.map_or(LightSource::Full, |(directions, _)| LightSource::Traced(std::sync::Arc::new(directions.clone())));
+    let reference = raycast_with(Integrator::Exact(&scene.tf), RaycastSettings { early_termination: 1.0, shading, light: traced, ..Default::default() }, 0);
+    let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination, shading, light: vertex_light };
     let brute;
     let truth = match &scene.truth {
         Truth::Reference => &reference.image,
@@ -358,17 +391,17 @@ fn render_rows(case: &Case, scene: &Scene, env: &Env) -> Vec<Row> {
                 let sort = if method == Method::Project { VisibilitySort::Mpvo } else { VisibilitySort::Centroid };
                 Projector::new(&scene.mesh, &scene.field, sort).and_then(|p| p.with_conflict_count()).map(|p| {
                     let (image, s) = p.render(&scene.camera, Integrator::Table(&table), project_settings.clone(), &quiet);
-                    Drawn { image, ms: s.ms, lost: None, stuck: None, conflicts: s.order.order_conflicts, cycle_breaks: Some(s.order.cycle_breaks) }
+                    Drawn { image, ms: s.ms, lost: shadows.map(|_| light_lost), stuck: None, conflicts: s.order.order_conflicts, cycle_breaks: Some(s.order.cycle_breaks) }
                 })
             }
-            Method::RaycastGpu => match gpu_raycast(env, &caster, &scene.camera, &table, settings.clone()) {
+            Method::RaycastGpu => match gpu_raycast(env, &caster, &scene.camera, &table, settings.clone(), shadows) {
                 Some(drawn) => drawn,
                 None => {
                     rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
                     continue;
                 }
             },
-            Method::ProjectGpu => match gpu_project(env, scene, &table, project_settings.clone()) {
+            Method::ProjectGpu => match gpu_project(env, scene, &caster, &table, project_settings.clone(), shadows) {
                 Some(drawn) => drawn,
                 None => {
                     rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
@@ -396,36 +429,55 @@ fn gpu_off(env: &Env) -> String {
     }
 }
 
+/// The light's directions and where a shadow ray stops, with shadows.
+type Shadows<'a> = Option<&'a (Vec<glam::DVec3>, f64)>;
+
+/// With shadows, the GPU's own vertex light pass (`shaders/raycast.wgsl`'s `vertex_light_pass`):
+/// the light and its lost shadow rays.
 #[cfg(feature = "gpu")]
-fn gpu_raycast(env: &Env, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings) -> Option<crate::Result<Drawn>> {
+fn gpu_light(walk: &crate::gpu::GpuRaycaster, caster: &Raycaster, table: &crate::gpu::GpuTable, shadows: Shadows) -> crate::Result<(LightSource, u64)> {
+    let Some((directions, stop)) = shadows else { return Ok((LightSource::Full, 0)) };
+    let (light, stats) = walk.vertex_light(&caster.light_points(), directions, table, *stop)?;
+    Ok((LightSource::PerVertex(std::sync::Arc::new(light)), stats.light_lost_rays))
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_raycast(env: &Env, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings, shadows: Shadows) -> Option<crate::Result<Drawn>> {
     let Gpu::On(gpu) = env.gpu else { return None };
     let run = || {
         let walk = crate::gpu::GpuRaycaster::new(gpu, caster)?;
-        let (image, s) = walk.render(camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
-        Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.render.ms), lost: Some(s.render.lost_rays), stuck: Some(s.render.stuck_rays), conflicts: None, cycle_breaks: None })
+        let table = crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?;
+        let (light, light_lost) = gpu_light(&walk, caster, &table, shadows)?;
+        let (image, s) = walk.render(camera, &table, RaycastSettings { light, ..settings })?;
+        Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.render.ms), lost: Some(s.render.lost_rays + light_lost), stuck: Some(s.render.stuck_rays), conflicts: None, cycle_breaks: None })
     };
     Some(run())
 }
 
 /// The GPU projector (MPVO order) with the same table, where a GPU is on.
 #[cfg(feature = "gpu")]
-fn gpu_project(env: &Env, scene: &Scene, table: &PreintegrationTable, settings: ProjectSettings) -> Option<crate::Result<Drawn>> {
+fn gpu_project(env: &Env, scene: &Scene, caster: &Raycaster, table: &PreintegrationTable, settings: ProjectSettings, shadows: Shadows) -> Option<crate::Result<Drawn>> {
     let Gpu::On(gpu) = env.gpu else { return None };
     let run = || {
         let projector = Projector::new(&scene.mesh, &scene.field, VisibilitySort::Mpvo)?;
-        let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&projector, &scene.camera, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, settings)?;
-        Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.project.ms), lost: None, stuck: None, conflicts: s.project.order.order_conflicts, cycle_breaks: Some(s.project.order.cycle_breaks) })
+        let table = crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?;
+        let (light, light_lost) = match shadows {
+            Some(_) => gpu_light(&crate::gpu::GpuRaycaster::new(gpu, caster)?, caster, &table, shadows)?,
+            None => (LightSource::Full, 0),
+        };
+        let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&projector, &scene.camera, &table, ProjectSettings { light, ..settings })?;
+        Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.project.ms), lost: shadows.map(|_| light_lost), stuck: None, conflicts: s.project.order.order_conflicts, cycle_breaks: Some(s.project.order.cycle_breaks) })
     };
     Some(run())
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_project(_: &Env, _: &Scene, _: &PreintegrationTable, _: ProjectSettings) -> Option<crate::Result<Drawn>> {
+fn gpu_project(_: &Env, _: &Scene, _: &Raycaster, _: &PreintegrationTable, _: ProjectSettings, _: Shadows) -> Option<crate::Result<Drawn>> {
     None
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_raycast(_: &Env, _: &Raycaster, _: &Camera, _: &PreintegrationTable, _: RaycastSettings) -> Option<crate::Result<Drawn>> {
+fn gpu_raycast(_: &Env, _: &Raycaster, _: &Camera, _: &PreintegrationTable, _: RaycastSettings, _: Shadows) -> Option<crate::Result<Drawn>> {
     None
 }
 
