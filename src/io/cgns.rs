@@ -29,6 +29,7 @@ pub fn read(path: &Path, _selection: &FieldSelection, _options: ReadOptions) -> 
 
 /// The VTK cell of a CGNS element type and its node count (corners first); Err for a surface, line or
 /// point type (skipped), None for NGON_n, NFACE_n and MIXED, which are not one type.
+#[cfg_attr(not(cgns_linked), allow(dead_code))]
 fn cell_of(code: i32) -> Option<std::result::Result<(u8, usize), usize>> {
     use crate::mesh::cell_type::{VTK_HEXAHEDRON, VTK_PYRAMID, VTK_QUADRATIC_TETRA, VTK_TETRA, VTK_WEDGE};
     Some(match code {

@@ -7,6 +7,8 @@ pub mod ensight;
 pub mod exodus;
 pub mod gmsh;
 pub mod inputs;
+// Only the CGNS reader runs a library in a child process (unused when it is not linked).
+#[cfg_attr(not(cgns_linked), allow(dead_code))]
 mod isolated;
 pub mod netcdf;
 pub mod openfoam;
