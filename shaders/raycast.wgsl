@@ -155,9 +155,8 @@ fn started_in(ray: RayFrame) -> Started {
 
 // The shading of the tet the walk is in, from its field gradient in the ray frame (the entry face's
 // corners and the fourth vertex).
-fn tet_terms(light: RayLight, c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> vec3<f32> {
-    let g = field_gradient(c[0].proj, c[1].proj, c[2].proj, d, vec4<f32>(c[0].value, c[1].value, c[2].value, d_value));
-    return shade_terms(walk.light, light, g);
+fn tet_gradient(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> vec3<f32> {
+    return field_gradient(c[0].proj, c[1].proj, c[2].proj, d, vec4<f32>(c[0].value, c[1].value, c[2].value, d_value));
 }
 
 // |cos| between the tet's field gradient and the ray, in the ray frame (the ray is +z), from the entry
@@ -303,9 +302,12 @@ fn cast_ray(ray: RayFrame, t_stop: f32, from_eye: bool) -> RayResult {
                 s_out = s_in + (s_out - s_in) * u;
                 t_out = max(t_stop, t_in);
             }
-            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), 1.0, 1.0, shadows);
+            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), vec3<f32>(0.0), 1.0, 1.0, shadows, shade_volume);
             if (shade_volume) {
-                segment_light.terms = tet_terms(light, corners, d_proj, d_value);
+                // tet_terms on the CPU: the volume's and an isosurface's light.
+                let g = tet_gradient(corners, d_proj, d_value);
+                segment_light.terms = shade_terms(walk.light, light, g);
+                segment_light.surface = surface_terms(walk.light, light, g);
                 segment_light.shade = vec2<f32>(segment_light.terms.x + segment_light.terms.y, segment_light.terms.z);
             }
             var l_out = 1.0;

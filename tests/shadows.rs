@@ -9,6 +9,7 @@ use glam::DVec3;
 use tetvr::image::Image;
 use tetvr::mesh::generate::{structured_grid, GridSplit};
 use tetvr::optics::shading::Lighting;
+use tetvr::optics::IsoLayer;
 use tetvr::optics::tolerance::DEFAULT_TOLERANCE;
 use tetvr::progress::Quiet;
 use tetvr::raycast::{Integrator, Raycaster};
@@ -130,6 +131,37 @@ fn a_ball_s_shadow_on_a_plate_approaches_the_traced_truth_as_the_mesh_is_refined
     assert!(errors[1] < 0.7 * errors[0], "the per-vertex error shrinks with the tets: {errors:?}");
 }
 
+/// The ball over a plate with an isosurface on each: the ball's at half its peak, the plate's where
+/// it rises from the gap above it.
+fn ball_and_plate_surfaces(n: u32) -> Scene {
+    let mut scene = ball_over_plate(n);
+    let isos = vec![IsoLayer { value: 0.5, color: [0.9, 0.45, 0.1], opacity: 0.8 }, IsoLayer { value: 0.2, color: [0.2, 0.5, 0.9], opacity: 0.6 }];
+    scene = Scene::new(Input::from_mesh(scene.mesh().clone(), "lit"), &SceneOptions { tf: "cool-warm".into(), max_opacity: 0.9, opacity_unit: Some(0.15), isosurfaces: Some(isos), ..Default::default() }).unwrap();
+    scene
+}
+
+#[test]
+fn isosurfaces_are_lit_by_the_scene_s_light_and_shadowed_as_the_traced_truth() {
+    let scene = ball_and_plate_surfaces(8);
+    let options = options(from_above());
+    let truth = truth(&scene, &options);
+    let lit = frame(&scene, &options).image;
+    let projected = frame(&scene, &RenderOptions { method: Method::Project, ..options.clone() }).image;
+    // Each layer takes the vertex light where the ray crosses it (the truth traces it there).
+    let d = lit.diff(&truth).unwrap();
+    let p = projected.diff(&lit).unwrap();
+    eprintln!("ball and plate surfaces, 8^3 cells: per-vertex shadows against the traced truth {d:?}; projection against ray casting {p:?}");
+    assert!(p.max_abs < 1e-4, "projection is ray casting's picture: {p:?}");
+    assert!(d.rmse < 2e-2 && d.max_abs < 0.15, "{d:?}");
+    // The plate's surface under the ball is in its shadow; with the light unblocked it is not.
+    let open = frame(&scene, &RenderOptions { shade: Some(Lighting { shadows: false, ..from_above() }), ..options.clone() }).image;
+    let below = |image: &Image| image.pixels[(24 * 32 + 16) as usize];
+    assert!(below(&lit)[2] < 0.8 * below(&open)[2], "the plate's surface under the ball: {:?} against {:?}", below(&lit), below(&open));
+    // Unlit, the layers keep their headlight: the light changes them.
+    let unlit = frame(&scene, &RenderOptions { shade: None, ..options.clone() }).image;
+    assert!(unlit.diff(&open).unwrap().max_abs > 0.05);
+}
+
 #[test]
 fn a_soft_light_s_penumbra_matches_the_traced_truth_of_the_same_cone() {
     let scene = ball_over_plate(12);
@@ -211,5 +243,14 @@ fn the_gpu_shadows_as_the_cpu_does() {
         let d = gpu.diff(&cpu).unwrap();
         // The unlit pictures' bounds (tests/gpu_raycast.rs, tests/gpu_project.rs).
         assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{method:?} {lighting:?}: {d:?}");
+    }
+    // Isosurfaces lit and shadowed (the GPU walk; GPU projection draws no layers yet).
+    let scene = ball_and_plate_surfaces(6);
+    for lighting in [from_above(), Lighting { shadows: false, ..from_the_right() }] {
+        let options = options(lighting);
+        let cpu = frame(&scene, &options).image;
+        let r = Renderer::new(&scene, &options, &backend).unwrap();
+        let d = r.render(&r.camera().unwrap(), &Quiet).unwrap().image.diff(&cpu).unwrap();
+        assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "surfaces {lighting:?}: {d:?}");
     }
 }

@@ -13,9 +13,20 @@ struct Composited {
 struct SegmentLight {
     shade: vec2<f32>,
     terms: vec3<f32>,
+    // With shading: an isosurface's terms (surface_terms), lit_surface set.
+    surface: vec3<f32>,
     l_in: f32,
     l_out: f32,
     shadows: bool,
+    lit_surface: bool,
+}
+
+// LightTerms::layer: the layer lit by `terms`, with the light's transmittance `light` at the crossing.
+fn lit_layer(iso: IsoLayerLayout, terms: vec3<f32>, light: f32) -> vec4<f32> {
+    let k = terms.x + terms.y * light;
+    let add = terms.z * light;
+    let a = iso.opacity;
+    return vec4<f32>((iso.color * k + vec3<f32>(add)) * a, a);
 }
 
 // The volume from s_a to s_b over the stretch u_a..u_b of a segment `length` long (composite_segment's
@@ -59,7 +70,11 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, ligh
     for (var k = 0u; k < n; k++) {
         let iso = walk.isos[layer[k]];
         acc = composite(acc, volume_piece(s_prev, iso.value, u_prev, u_cut[k], length, light));
-        acc = composite(acc, shade(iso, cos));
+        var lit = shade(iso, cos);
+        if (light.lit_surface) {
+            lit = lit_layer(iso, light.surface, light.l_in + (light.l_out - light.l_in) * u_cut[k]);
+        }
+        acc = composite(acc, lit);
         if (acc.w >= walk.early_termination) {
             return Composited(acc, true);
         }

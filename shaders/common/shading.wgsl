@@ -29,11 +29,20 @@ fn shade_factor(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec2<f32> {
 // Shading::terms: (ambient, direct, highlight) for a tet with field gradient g; shade_factor is
 // (ambient + direct, highlight).
 fn shade_terms(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec3<f32> {
+    return terms_faded(l, ray, g, true);
+}
+
+// Shading::surface_terms: an isosurface's light, in full however flat the field is.
+fn surface_terms(l: LightLayout, ray: RayLight, g: vec3<f32>) -> vec3<f32> {
+    return terms_faded(l, ray, g, false);
+}
+
+fn terms_faded(l: LightLayout, ray: RayLight, g: vec3<f32>, fade: bool) -> vec3<f32> {
     let magnitude = length(g);
     if (!(magnitude > 0.0 && magnitude <= 3.4e38)) {
         return vec3<f32>(l.ambient, 1.0 - l.ambient, 0.0);
     }
-    let w = min(magnitude / l.full_gradient, 1.0);
+    let w = select(1.0, min(magnitude / l.full_gradient, 1.0), fade);
     let n = g / magnitude;
     let diffuse = abs(dot(n, ray.light));
     let highlight = abs(dot(n, ray.half));

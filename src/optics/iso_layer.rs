@@ -28,9 +28,10 @@ pub fn check_isosurfaces(isos: &[IsoLayer], field: &crate::Field) -> crate::Resu
 
 /// Composite the segment from s_in to s_out into `acc` with the isosurfaces it crosses: the volume
 /// between crossings is `piece(s_a, s_b, u_a, u_b)` for its stretch u_a..u_b of the segment (0 at
-/// the front, 1 at the back); `cos` gives |cos| of the angle between the tet's gradient and the ray
-/// (asked only at a crossing). True once `acc` is opaque enough to stop.
-pub fn composite_segment(acc: &mut Rgba, isos: &[IsoLayer], s_in: f64, s_out: f64, piece: impl Fn(f64, f64, f64, f64) -> Rgba, cos: impl Fn() -> f64, max_alpha: f64) -> bool {
+/// the front, 1 at the back); `layer(iso, u)` is the layer where the segment crosses it at u (asked
+/// only at a crossing: `shade` by the headlight, or lit by the scene's light). True once `acc` is
+/// opaque enough to stop.
+pub fn composite_segment(acc: &mut Rgba, isos: &[IsoLayer], s_in: f64, s_out: f64, piece: impl Fn(f64, f64, f64, f64) -> Rgba, layer: impl Fn(&IsoLayer, f64) -> Rgba, max_alpha: f64) -> bool {
     let mut cuts = [(0.0f64, 0usize); MAX_ISO_LAYERS];
     let mut n = 0;
     for (i, iso) in isos.iter().enumerate().take(MAX_ISO_LAYERS) {
@@ -45,7 +46,7 @@ pub fn composite_segment(acc: &mut Rgba, isos: &[IsoLayer], s_in: f64, s_out: f6
     for &(u, i) in &cuts[..n] {
         let iso = isos[i];
         composite(acc, piece(s_prev, iso.value, u_prev, u));
-        composite(acc, self::shade(&iso, cos()));
+        composite(acc, layer(&iso, u));
         if acc[3] >= max_alpha {
             return true;
         }

@@ -119,6 +119,14 @@ pub struct LightTerms {
 }
 
 impl LightTerms {
+    /// An isosurface of linear colour `color` and opacity `opacity` lit by these terms, with the
+    /// light's transmittance `light` where the ray crosses it (premultiplied).
+    #[inline]
+    pub fn layer(self, color: [f64; 3], opacity: f64, light: f64) -> [f64; 4] {
+        let (k, add) = (self.ambient + self.direct * light, self.highlight * light);
+        [(color[0] * k + add) * opacity, (color[1] * k + add) * opacity, (color[2] * k + add) * opacity, opacity]
+    }
+
     /// In full light.
     #[inline(always)]
     pub fn full(self) -> ShadeFactor {
@@ -187,11 +195,24 @@ impl Shading {
     /// to the ambient level as it darkens a surface facing away.
     #[inline]
     pub fn terms(&self, ray: &RayLight, g: DVec3) -> LightTerms {
+        self.terms_faded(ray, g, true)
+    }
+
+    /// The light of an isosurface in a tet with field gradient `g`: a surface has its normal
+    /// however flat the field is, so it is lit in full (no fading; no gradient at all takes the
+    /// light less its ambient share, as a flat field does).
+    #[inline]
+    pub fn surface_terms(&self, ray: &RayLight, g: DVec3) -> LightTerms {
+        self.terms_faded(ray, g, false)
+    }
+
+    #[inline(always)]
+    fn terms_faded(&self, ray: &RayLight, g: DVec3, fade: bool) -> LightTerms {
         let magnitude = g.length();
         if !(magnitude > 0.0 && magnitude.is_finite()) {
             return LightTerms { ambient: self.ambient, direct: 1.0 - self.ambient, highlight: 0.0 };
         }
-        let w = (magnitude / self.full_gradient).min(1.0);
+        let w = if fade { (magnitude / self.full_gradient).min(1.0) } else { 1.0 };
         let n = g / magnitude;
         let diffuse = n.dot(ray.light).abs();
         let highlight = n.dot(ray.half).abs();

@@ -185,24 +185,41 @@ impl Tile<'_> {
     /// by its light `light_field` where there are shadows.
     fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, light_field: Option<&ClippedTet>, shading: &Shading, view: &ScreenTransform) {
         let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
-        let (o, d) = view.ray(x, y);
-        let cos = || if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 };
-        let shade = self.shade(f.index, g, shading, view);
-        // The light where the pixel's ray enters and leaves the tet, and the tet's light in parts.
-        let lit = light_field.zip(shading.light).map(|(field, light)| (field.along(o, d), light.terms(&shading::Shading::for_ray(light.light, d.normalize()), g)));
-        let p = &mut self.pixels[f.index as usize];
-        let mut acc = p.map(|v| v as f64);
+        let mut acc = self.pixels[f.index as usize].map(|v| v as f64);
         let (integrator, length) = (shading.integrator, f.length as f64);
-        let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match lit {
-            Some(((l0, l1), terms)) => {
-                let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
-                let at = |u: f64| l0 + (l1 - l0) * u;
-                terms.apply_varying(seg, far, (at(ua), at(ub)), (1.0, 1.0))
-            }
-            None => shade.apply(integrator.segment(sa, sb, (ub - ua) * length)),
+        let (s_front, s_back, max_alpha) = (f.s_front as f64, f.s_back as f64, shading.max_alpha as f64);
+        let Some(light) = shading.light else {
+            // Unlit: the layers by the headlight, the pixel's ray only where a crossing asks for it.
+            let layer = |iso: &IsoLayer, _| {
+                let d = view.ray(x, y).1;
+                crate::optics::iso_layer::shade(iso, if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 })
+            };
+            composite_segment(&mut acc, shading.isos, s_front, s_back, |sa, sb, ua, ub| integrator.segment(sa, sb, (ub - ua) * length), layer, max_alpha);
+            self.pixels[f.index as usize] = acc.map(|v| v as f32);
+            return;
         };
-        composite_segment(&mut acc, shading.isos, f.s_front as f64, f.s_back as f64, piece, cos, shading.max_alpha as f64);
-        *p = acc.map(|v| v as f32);
+        let (o, d) = view.ray(x, y);
+        let ray_light = shading::Shading::for_ray(light.light, d.normalize());
+        let (terms, surface) = (light.terms(&ray_light, g), light.surface_terms(&ray_light, g));
+        match light_field {
+            None => {
+                let shade = terms.full();
+                let layer = |iso: &IsoLayer, _| surface.layer(iso.color, iso.opacity, 1.0);
+                composite_segment(&mut acc, shading.isos, s_front, s_back, |sa, sb, ua, ub| shade.apply(integrator.segment(sa, sb, (ub - ua) * length)), layer, max_alpha);
+            }
+            Some(field) => {
+                // The light where the pixel's ray enters and leaves the tet, linear between.
+                let (l0, l1) = field.along(o, d);
+                let at = |u: f64| l0 + (l1 - l0) * u;
+                let piece = |sa: f64, sb: f64, ua: f64, ub: f64| {
+                    let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
+                    terms.apply_varying(seg, far, (at(ua), at(ub)), (1.0, 1.0))
+                };
+                let layer = |iso: &IsoLayer, u: f64| surface.layer(iso.color, iso.opacity, at(u));
+                composite_segment(&mut acc, shading.isos, s_front, s_back, piece, layer, max_alpha);
+            }
+        }
+        self.pixels[f.index as usize] = acc.map(|v| v as f32);
     }
 
     /// Hold the pending fragments of `tet` (centroid `centroid`) with the cycle's others.

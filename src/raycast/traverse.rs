@@ -363,7 +363,7 @@ impl Walker<'_> {
                     sink.t_last = t_out;
                 }
                 let terms = light.as_ref().map(|(shading, ray_light)| tet_terms(shading, ray_light, &cell.corners, d_proj, d_value));
-                let shade = terms.map_or(ShadeFactor::NONE, LightTerms::full);
+                let shade = terms.map_or(ShadeFactor::NONE, |t| t.0.full());
                 let length = t_out - t_in;
                 if queued {
                     queue[waiting] = Queued { s_in, s_out, length: t_out - t_in, shade };
@@ -376,26 +376,20 @@ impl Walker<'_> {
                     }
                 } else {
                     // Isosurfaces on a point field, or a light that varies: each segment composites at
-                    // once, with its crossings.
-                    let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match (terms, self.light, integrator) {
-                        (Some(terms), Light::PerVertex(_), _) => {
-                            let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
-                            let at = |u: f64| l_in + (l_out - l_in) * u;
-                            terms.apply_varying(seg, far, (at(ua), at(ub)), (1.0, 1.0))
-                        }
-                        (Some(terms), Light::Traced(trace), Integrator::Exact(tf)) => {
-                            // The light at each quadrature node, traced there.
-                            let at = |u: f64| ray.origin + ray.direction * (t_in + (ua + (ub - ua) * u) * length);
-                            let (rgb, highlight, alpha) = integrate_weighted(tf, sa, sb, (ub - ua) * length, MAX_PIECE_DEPTH, |u| {
-                                let light = trace(at(u));
-                                (terms.ambient + terms.direct * light, terms.highlight * light)
-                            });
-                            [rgb[0] + highlight, rgb[1] + highlight, rgb[2] + highlight, alpha]
-                        }
-                        _ => shade.apply(integrator.segment(sa, sb, (ub - ua) * length)),
-                    };
+                    // once, with its crossings. Unlit, the volume between them is the table's alone
+                    // (the lit pieces stay out of the walk's loop: `composite_lit`).
                     let isos = if self.association == Association::Cell { &[][..] } else { self.isos };
-                    if composite_segment(&mut r.rgba, isos, s_in, s_out, piece, || headlight_cos(&cell.corners, d_proj, d_value), max_alpha) {
+                    let done = match terms {
+                        None => {
+                            let layer = |iso: &IsoLayer, _| crate::optics::iso_layer::shade(iso, headlight_cos(&cell.corners, d_proj, d_value));
+                            composite_segment(&mut r.rgba, isos, s_in, s_out, |sa, sb, ua, ub| integrator.segment(sa, sb, (ub - ua) * length), layer, max_alpha)
+                        }
+                        Some((terms, surface)) => {
+                            let segment = LitSegment { s: (s_in, s_out), t_in, length, light: (l_in, l_out), terms, surface };
+                            self.composite_lit(&mut r.rgba, isos, ray, &segment, integrator, max_alpha)
+                        }
+                    };
+                    if done {
                         return r;
                     }
                 }
@@ -454,6 +448,53 @@ pub const NO_HINT: u32 = u32::MAX;
 /// Segments a ray may walk ahead of its compositing.
 const LAG: usize = 4;
 
+/// A shaded segment that composites at once: its scalars, where it starts along the ray, its length,
+/// the vertex light at its ends, and its tet's light for the volume and for isosurfaces.
+struct LitSegment {
+    s: (f64, f64),
+    t_in: f64,
+    length: f64,
+    light: (f64, f64),
+    terms: LightTerms,
+    surface: LightTerms,
+}
+
+impl Walker<'_> {
+    /// `composite_segment` of a shaded segment: the volume between crossings and the isosurfaces
+    /// lit by the vertex light, by the light traced at each quadrature node and crossing (the
+    /// reference), or in full light.
+    #[inline(never)]
+    fn composite_lit(&self, acc: &mut Rgba, isos: &[IsoLayer], ray: &RayFrame, seg: &LitSegment, integrator: Integrator, max_alpha: f64) -> bool {
+        let (terms, length, (l_in, l_out)) = (seg.terms, seg.length, seg.light);
+        let layer = |iso: &IsoLayer, u: f64| {
+            let light = match (self.light, integrator) {
+                (Light::PerVertex(_), _) => l_in + (l_out - l_in) * u,
+                (Light::Traced(trace), Integrator::Exact(_)) => trace(ray.origin + ray.direction * (seg.t_in + u * length)),
+                _ => 1.0,
+            };
+            seg.surface.layer(iso.color, iso.opacity, light)
+        };
+        let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match (self.light, integrator) {
+            (Light::PerVertex(_), _) => {
+                let (c, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
+                let at = |u: f64| l_in + (l_out - l_in) * u;
+                terms.apply_varying(c, far, (at(ua), at(ub)), (1.0, 1.0))
+            }
+            (Light::Traced(trace), Integrator::Exact(tf)) => {
+                // The light at each quadrature node, traced there.
+                let at = |u: f64| ray.origin + ray.direction * (seg.t_in + (ua + (ub - ua) * u) * length);
+                let (rgb, highlight, alpha) = integrate_weighted(tf, sa, sb, (ub - ua) * length, MAX_PIECE_DEPTH, |u| {
+                    let light = trace(at(u));
+                    (terms.ambient + terms.direct * light, terms.highlight * light)
+                });
+                [rgb[0] + highlight, rgb[1] + highlight, rgb[2] + highlight, alpha]
+            }
+            _ => terms.full().apply(integrator.segment(sa, sb, (ub - ua) * length)),
+        };
+        composite_segment(acc, isos, seg.s.0, seg.s.1, piece, layer, max_alpha)
+    }
+}
+
 /// A segment waiting for its lookup: its scalars, its length and its shading.
 #[derive(Clone, Copy)]
 struct Queued {
@@ -475,11 +516,12 @@ fn drain(r: &mut RayResult, integrator: Integrator, queue: &[Queued], max_alpha:
     false
 }
 
-/// The light of the tet the walk is in, from its field gradient in the ray frame (the entry face's
-/// corners and the fourth vertex).
-fn tet_terms(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> LightTerms {
+/// The light of the tet the walk is in, for its volume and for an isosurface in it, from its field
+/// gradient in the ray frame (the entry face's corners and the fourth vertex).
+fn tet_terms(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> (LightTerms, LightTerms) {
     let p = [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| glam::DVec3::new(q.x, q.y, q.z));
-    shading.terms(light, crate::optics::shading::gradient(p, [corners[0].value, corners[1].value, corners[2].value, d_value]))
+    let g = crate::optics::shading::gradient(p, [corners[0].value, corners[1].value, corners[2].value, d_value]);
+    (shading.terms(light, g), shading.surface_terms(light, g))
 }
 
 /// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from
