@@ -29,8 +29,9 @@
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 8>;
 // x: which PASS_ENTRIES-long slice of every tile's list this dispatch draws (see `project`).
 @group(0) @binding(11) var<uniform> pass_slice: vec4<u32>;
-// With PROJECT_SHADOWS: the light's transmittance at each vertex (raycast::vertex_light).
-@group(0) @binding(14) var<storage, read> vertex_light: array<f32>;
+// With PROJECT_SHADOWS: the light at each vertex (vertex_light::VertexLight: the light's
+// transmittance, the ambient light's visibility).
+@group(0) @binding(14) var<storage, read> vertex_light: array<vec2<f32>>;
 
 // Entries a tile draws per dispatch. Lavapipe stops a loop after 65535 iterations of the loops inside
 // it, every loop of the body counting at least once per tet even where no lane takes it (more than
@@ -188,7 +189,15 @@ fn lit_fragment(light: RayLight, ids: vec4<u32>, s: vec4<f32>, seg: vec3<f32>, r
     if (!shadows) {
         return shaded(piece.seg, vec2<f32>(terms.x + terms.y, terms.z));
     }
-    let corner_light = vec4<f32>(vertex_light[ids.x], vertex_light[ids.y], vertex_light[ids.z], vertex_light[ids.w]);
+    let l = array<vec2<f32>, 4>(vertex_light[ids.x], vertex_light[ids.y], vertex_light[ids.z], vertex_light[ids.w]);
+    let direct = light_along(ids, vec4<f32>(l[0].x, l[1].x, l[2].x, l[3].x), ray);
+    let ambient = light_along(ids, vec4<f32>(l[0].y, l[1].y, l[2].y, l[3].y), ray);
+    return lit(terms, piece, vec2<f32>(direct.x, ambient.x), vec2<f32>(direct.y, ambient.y));
+}
+
+// ClippedTet::along: the light `corner_light` (at the tet's corners, linear in it) where the pixel's
+// ray enters and leaves tet `ids`, at the tet's centre where rounding puts the ray just outside.
+fn light_along(ids: vec4<u32>, corner_light: vec4<f32>, ray: PixelRay) -> vec2<f32> {
     let c = crossing(ids, corner_light, ray);
     var ends = c.xy;
     if (!(c.z > 0.0)) {
@@ -199,8 +208,7 @@ fn lit_fragment(light: RayLight, ids: vec4<u32>, s: vec4<f32>, seg: vec3<f32>, r
     // Within the corners' range, as a linear field in the tet is (a sliver's f32 gradient is not).
     let lo = min(min(corner_light.x, corner_light.y), min(corner_light.z, corner_light.w));
     let hi = max(max(corner_light.x, corner_light.y), max(corner_light.z, corner_light.w));
-    ends = clamp(ends, vec2<f32>(lo), vec2<f32>(hi));
-    return lit(terms, piece, ends.x, ends.y);
+    return clamp(ends, vec2<f32>(lo), vec2<f32>(hi));
 }
 
 struct CycleDrawn {

@@ -22,8 +22,9 @@
 @group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
 // lost rays, stuck rays, tet steps (low and high word)
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 4>;
-// With FLAG_SHADOWS: the light's transmittance at each vertex (raycast::vertex_light).
-@group(0) @binding(14) var<storage, read> vertex_light: array<f32>;
+// With FLAG_SHADOWS: the light at each vertex (vertex_light::VertexLight: the light's
+// transmittance, the ambient light's visibility).
+@group(0) @binding(14) var<storage, read> vertex_light: array<vec2<f32>>;
 
 var<workgroup> group_steps: atomic<u32>;
 
@@ -114,10 +115,17 @@ struct Started {
     lost: bool,
 }
 
-// The cell of a ray that starts inside the camera's start tet: entered, behind the origin, through the
-// face whose edge signs are all negative in outward order (the least violated one if none is).
-fn started_in(ray: RayFrame) -> Started {
-    let ids = camera.start_ids;
+// Where a ray starts (traverse::Start): inside tet `tet` (its corners `ids`, the origin's weights
+// `weights` at them), or outside the mesh (tet NO_START).
+struct WalkStart {
+    tet: u32,
+    ids: vec4<u32>,
+    weights: vec4<f32>,
+}
+
+// The cell of a ray that starts inside the tet with corners `ids`: entered, behind the origin, through
+// the face whose edge signs are all negative in outward order (the least violated one if none is).
+fn started_in(ray: RayFrame, ids: vec4<u32>) -> Started {
     var proj: array<vec3<f32>, 4>;
     for (var k = 0u; k < 4u; k++) {
         proj[k] = project(ray, vertices[ids[k]].position);
@@ -182,32 +190,30 @@ fn headlight_cos(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> f32 {
 // keeps d in place of one corner. The exit face's three weights are two of the new products and the
 // dropped corner's old one, so every edge product is computed once per ray.
 // Walker::cast (`cast` is reserved in WGSL), and Walker::cast_to for a ray that ends at depth
-// `t_stop` (a shadow ray, `from_eye` false: it starts outside the mesh).
-fn cast_ray(ray: RayFrame, t_stop: f32, from_eye: bool) -> RayResult {
+// `t_stop` (a shadow ray from outside the mesh, an occlusion ray from inside out).
+fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
     var r = RayResult(vec4<f32>(0.0), 0u, false, false);
     let convex = (walk.flags & FLAG_CONVEX) != 0u;
     var tet = 0u;
     var corners: array<Corner, 3>;
     var t_in = 0.0;
     var s_in = 0.0;
-    var l_in = 1.0;
+    var l_in = vec2<f32>(1.0);
     let shadows = (walk.flags & FLAG_SHADOWS) != 0u;
     var in_cell = false;
-    if (from_eye && camera.start_tet != NO_START) {
-        let started = started_in(ray);
+    if (start.tet != NO_START) {
+        let started = started_in(ray, start.ids);
         r.lost = started.lost;
-        tet = camera.start_tet;
+        tet = start.tet;
         corners = started.corners;
+        let ids = start.ids;
+        let w = start.weights;
         if (cell_field()) {
             s_in = cell_values[tet];
         } else {
-            let ids = camera.start_ids;
-            let w = camera.start_weights;
             s_in = w.x * value_at(ids.x) + w.y * value_at(ids.y) + w.z * value_at(ids.z) + w.w * value_at(ids.w);
         }
         if (shadows) {
-            let ids = camera.start_ids;
-            let w = camera.start_weights;
             l_in = w.x * vertex_light[ids.x] + w.y * vertex_light[ids.y] + w.z * vertex_light[ids.z] + w.w * vertex_light[ids.w];
         }
         in_cell = true;
@@ -302,7 +308,7 @@ fn cast_ray(ray: RayFrame, t_stop: f32, from_eye: bool) -> RayResult {
                 s_out = s_in + (s_out - s_in) * u;
                 t_out = max(t_stop, t_in);
             }
-            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), vec3<f32>(0.0), 1.0, 1.0, shadows, shade_volume);
+            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade_volume);
             if (shade_volume) {
                 // tet_terms on the CPU: the volume's and an isosurface's light.
                 let g = tet_gradient(corners, d_proj, d_value);
@@ -310,12 +316,12 @@ fn cast_ray(ray: RayFrame, t_stop: f32, from_eye: bool) -> RayResult {
                 segment_light.surface = surface_terms(walk.light, light, g);
                 segment_light.shade = vec2<f32>(segment_light.terms.x + segment_light.terms.y, segment_light.terms.z);
             }
-            var l_out = 1.0;
+            var l_out = vec2<f32>(1.0);
             if (shadows) {
                 let i0 = select(corners[0].id, d, m == 0u);
                 let i1 = select(corners[1].id, d, m == 1u);
                 let i2 = select(corners[2].id, d, m == 2u);
-                l_out = dot(w, vec3<f32>(vertex_light[i0], vertex_light[i1], vertex_light[i2])) * inv;
+                l_out = (w.x * vertex_light[i0] + w.y * vertex_light[i1] + w.z * vertex_light[i2]) * inv;
                 segment_light.l_in = l_in;
                 segment_light.l_out = l_out;
             }
@@ -378,21 +384,19 @@ fn cast_ray(ray: RayFrame, t_stop: f32, from_eye: bool) -> RayResult {
     return r;
 }
 
-@compute @workgroup_size(8, 8)
-fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    var steps = 0u;
-    if (gid.x < camera.width && gid.y < camera.height) {
-        let r = cast_ray(pixel_ray(gid.x, gid.y), FAR, true);
-        image[gid.y * camera.width + gid.x] = r.rgba;
-        steps = r.steps;
-        if (r.lost) {
-            atomicAdd(&counters[0], 1u);
-        }
-        if (r.stuck) {
-            atomicAdd(&counters[1], 1u);
-        }
+// Count a finished ray's lost and stuck rays.
+fn count_ray(r: RayResult) {
+    if (r.lost) {
+        atomicAdd(&counters[0], 1u);
     }
-    // One global add of the tile's steps, carried into the high word when the low one wraps.
+    if (r.stuck) {
+        atomicAdd(&counters[1], 1u);
+    }
+}
+
+// One global add of a workgroup's tet steps, carried into the high word when the low one wraps
+// (every invocation calls it, in uniform control flow).
+fn add_group_steps(steps: u32, lid: u32) {
     atomicAdd(&group_steps, steps);
     workgroupBarrier();
     if (lid == 0u) {
@@ -402,6 +406,23 @@ fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
             atomicAdd(&counters[3], 1u);
         }
     }
+}
+
+// Outside the mesh: a pixel ray's start when the eye is not in a tet, a shadow ray's always.
+fn outside() -> WalkStart {
+    return WalkStart(NO_START, vec4<u32>(0u), vec4<f32>(0.0));
+}
+
+@compute @workgroup_size(8, 8)
+fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    var steps = 0u;
+    if (gid.x < camera.width && gid.y < camera.height) {
+        let r = cast_ray(pixel_ray(gid.x, gid.y), FAR, WalkStart(camera.start_tet, camera.start_ids, camera.start_weights));
+        image[gid.y * camera.width + gid.x] = r.rgba;
+        steps = r.steps;
+        count_ray(r);
+    }
+    add_group_steps(steps, lid);
 }
 
 // The vertex light pass (Raycaster::vertex_light): one invocation per vertex, one shadow ray per
@@ -434,25 +455,58 @@ fn vertex_light_pass(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workg
         for (var k = 0u; k < light_pass.directions; k++) {
             let l = light_pass.dirs[k].xyz;
             let distance = exit_distance(p, l) + light_pass.margin;
-            let r = cast_ray(ray_frame(p + l * distance, -l), distance, false);
+            let r = cast_ray(ray_frame(p + l * distance, -l), distance, outside());
             sum += 1.0 - r.rgba.w;
             steps += r.steps;
-            if (r.lost) {
-                atomicAdd(&counters[0], 1u);
-            }
-            if (r.stuck) {
-                atomicAdd(&counters[1], 1u);
+            count_ray(r);
+        }
+        light_out[v] = sum / f32(light_pass.directions);
+    }
+    add_group_steps(steps, lid);
+}
+
+// The occlusion pass (Raycaster::vertex_occlusion): one invocation per vertex, one ray per direction
+// of the hemisphere around its outward normal, from just inside a tet around the vertex out to the
+// radius (`occlusion_starts`, made on the CPU), the mean transmittance written to `light_out`.
+@group(0) @binding(18) var<storage, read> occlusion_starts: array<OcclusionStartLayout>;
+
+// occlusion::basis: two unit vectors completing unit `n` (Duff et al. 2017).
+fn occlusion_basis(n: vec3<f32>) -> array<vec3<f32>, 2> {
+    let sign = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    return array<vec3<f32>, 2>(vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), vec3<f32>(b, sign + n.y * n.y * a, -n.y));
+}
+
+// occlusion::direction: direction k (`local`, around +z) around the outward normal `n`; with no
+// normal (zero) the sphere around +z, odd directions turned down.
+fn occlusion_direction(k: u32, local: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    if (all(n == vec3<f32>(0.0))) {
+        return vec3<f32>(local.xy, select(local.z, -local.z, (k & 1u) == 1u));
+    }
+    let tb = occlusion_basis(n);
+    return tb[0] * local.x + tb[1] * local.y + n * local.z;
+}
+
+@compute @workgroup_size(64)
+fn vertex_occlusion_pass(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let v = item_of(group, groups, lid);
+    var steps = 0u;
+    if (v < light_pass.count) {
+        let start = occlusion_starts[v];
+        var sum = 0.0;
+        if (start.tet == NO_START) {
+            sum = f32(light_pass.directions);
+        } else {
+            for (var k = 0u; k < light_pass.directions; k++) {
+                let d = occlusion_direction(k, light_pass.dirs[k].xyz, start.normal);
+                let r = cast_ray(ray_frame(start.point, d), light_pass.radius, WalkStart(start.tet, start.ids, start.weights));
+                sum += 1.0 - r.rgba.w;
+                steps += r.steps;
+                count_ray(r);
             }
         }
         light_out[v] = sum / f32(light_pass.directions);
     }
-    atomicAdd(&group_steps, steps);
-    workgroupBarrier();
-    if (lid == 0u) {
-        let n = atomicLoad(&group_steps);
-        let old = atomicAdd(&counters[2], n);
-        if (old + n < old) {
-            atomicAdd(&counters[3], 1u);
-        }
-    }
+    add_group_steps(steps, lid);
 }

@@ -216,19 +216,33 @@ impl LightLayout {
     }
 }
 
-/// `shaders/raycast.wgsl`'s vertex light pass: the vertices, the light's directions (toward it,
-/// `vertex_light::SOFT_LIGHT_DIRECTIONS` at most), how far outside the bounds a shadow ray starts,
-/// and the mesh's bounds relative to its origin.
+/// `shaders/raycast.wgsl`'s vertex light and occlusion passes: the vertices, the light's
+/// directions (toward it, `vertex_light::SOFT_LIGHT_DIRECTIONS` at most) or the occlusion's
+/// (`occlusion::hemisphere`, around +z), how far outside the bounds a shadow ray starts, the
+/// occlusion's radius, and the mesh's bounds relative to its origin.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct LightPassParams {
     pub count: u32,
     pub directions: u32,
     pub margin: f32,
-    pub _pad: u32,
+    pub radius: f32,
     pub lo: [f32; 4],
     pub hi: [f32; 4],
     pub dirs: [[f32; 4]; crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS],
+}
+
+/// `shaders/raycast.wgsl`'s occlusion pass: where one vertex's rays start (`OcclusionStart`), the
+/// tet's corners (the GPU's cells keep only their XOR) and the point's weights at them.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct OcclusionStartLayout {
+    pub point: [f32; 3],
+    pub tet: u32,
+    pub normal: [f32; 3],
+    pub _pad: u32,
+    pub ids: [u32; 4],
+    pub weights: [f32; 4],
 }
 
 /// What the walk counts, summed over all rays.
@@ -260,6 +274,7 @@ const _: () = {
     assert!(size_of::<WalkParams>() == 112 + 32 * crate::optics::MAX_ISO_LAYERS);
     assert!(size_of::<LightLayout>() == 32);
     assert!(size_of::<LightPassParams>() == 48 + 16 * crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS);
+    assert!(size_of::<OcclusionStartLayout>() == 64);
     assert!(size_of::<ProjectFrame>() == 160);
     assert!(size_of::<WalkCounters>() == 16);
 };

@@ -8,23 +8,25 @@ struct Composited {
     done: bool,
 }
 
-// How the volume between crossings is lit (shading.wgsl): by one factor, or with shadows by its
-// terms and the light's transmittance at the segment's ends.
+// How the volume between crossings is lit (shading.wgsl): by one factor, or with a vertex light by
+// its terms and the light at the segment's ends (the light's transmittance, the ambient light's
+// visibility).
 struct SegmentLight {
     shade: vec2<f32>,
     terms: vec3<f32>,
     // With shading: an isosurface's terms (surface_terms), lit_surface set.
     surface: vec3<f32>,
-    l_in: f32,
-    l_out: f32,
+    l_in: vec2<f32>,
+    l_out: vec2<f32>,
     shadows: bool,
     lit_surface: bool,
 }
 
-// LightTerms::layer: the layer lit by `terms`, with the light's transmittance `light` at the crossing.
-fn lit_layer(iso: IsoLayerLayout, terms: vec3<f32>, light: f32) -> vec4<f32> {
-    let k = terms.x + terms.y * light;
-    let add = terms.z * light;
+// LightTerms::layer: the layer lit by `terms`, with the light `light` at the crossing (the light's
+// transmittance, the ambient light's visibility).
+fn lit_layer(iso: IsoLayerLayout, terms: vec3<f32>, light: vec2<f32>) -> vec4<f32> {
+    let k = terms.x * light.y + terms.y * light.x;
+    let add = terms.z * light.x;
     let a = iso.opacity;
     return vec4<f32>((iso.color * k + vec3<f32>(add)) * a, a);
 }

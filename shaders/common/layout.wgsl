@@ -91,10 +91,19 @@ struct LightPassParams {
     count: u32,
     directions: u32,
     margin: f32,
-    _pad: u32,
+    radius: f32,
     lo: vec4<f32>,
     hi: vec4<f32>,
     dirs: array<vec4<f32>, 16>,
+}
+
+struct OcclusionStartLayout {
+    point: vec3<f32>,
+    tet: u32,
+    normal: vec3<f32>,
+    _pad: u32,
+    ids: vec4<u32>,
+    weights: vec4<f32>,
 }
 
 const NO_NEIGHBOR: u32 = 0xfffffff8u;

@@ -53,11 +53,12 @@ fn terms_faded(l: LightLayout, ray: RayLight, g: vec3<f32>, fade: bool) -> vec3<
     return vec3<f32>(l.ambient, (1.0 - w) * (1.0 - l.ambient) + w * l.diffuse * diffuse, w * l.specular * specular);
 }
 
-// LightTerms::apply_varying: a segment whose light runs from l0 at its front to l1 at its back.
-fn lit(terms: vec3<f32>, s: LitSegment, l0: f32, l1: f32) -> vec4<f32> {
+// LightTerms::apply_varying: a segment whose light runs from l0 at its front to l1 at its back (x:
+// the light's transmittance, y: the ambient light's visibility).
+fn lit(terms: vec3<f32>, s: LitSegment, l0: vec2<f32>, l1: vec2<f32>) -> vec4<f32> {
     let dl = l1 - l0;
-    let highlight = terms.z * (l0 * s.seg.w + dl * s.far.w);
-    let rgb = terms.x * s.seg.xyz + terms.y * (l0 * s.seg.xyz + dl * s.far.xyz) + vec3<f32>(highlight);
+    let highlight = terms.z * (l0.x * s.seg.w + dl.x * s.far.w);
+    let rgb = terms.x * (l0.y * s.seg.xyz + dl.y * s.far.xyz) + terms.y * (l0.x * s.seg.xyz + dl.x * s.far.xyz) + vec3<f32>(highlight);
     return vec4<f32>(rgb, s.seg.w);
 }
 

@@ -116,6 +116,12 @@ pub struct Args {
     /// light's cone, averaged. 0: a point-like light.
     #[arg(long, value_name = "DEG", default_value_t = 0.0, requires = "shadows")]
     pub light_size: f64,
+    /// Ambient occlusion for --shade within R mesh units: at every vertex, the mean transmittance of
+    /// the volume within R over 16 directions of the hemisphere around the field's gradient (turned
+    /// to where the volume thins), built once (`occlusion` in the stats), linear in each tet. It
+    /// darkens the --ambient light only: raise --ambient (0.3..0.5) to see crevices and cavities.
+    #[arg(long, value_name = "R", requires = "shade")]
+    pub ambient_occlusion: Option<f64>,
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
     pub no_legend: bool,
@@ -188,6 +194,7 @@ impl Args {
             light: self.light.unwrap_or((0.0, 0.0)),
             shadows: self.shadows,
             light_size: self.light_size,
+            ambient_occlusion: self.ambient_occlusion.unwrap_or(0.0),
         }
     }
 

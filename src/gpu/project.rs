@@ -154,7 +154,7 @@ impl<'a> GpuProjector<'a> {
         let n = mesh.tet_count() as u32;
         let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
         let tiles = tiles_x * tiles_y;
-        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[1.0]))?;
+        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[[1.0; 2]]))?;
         let frame = frame(camera, mesh.origin(), table, &settings, tiles_x, projector.field().association);
         let frame_buffer = uniform(gpu, "frame", &frame);
         let screen = storage(gpu, "the screen vertices", &screen_vertices)?;

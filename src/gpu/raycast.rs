@@ -16,6 +16,8 @@ use crate::mesh::split::TET_FACES;
 use crate::mesh::Association;
 use crate::optics::context::ContextKind;
 use crate::optics::MAX_ISO_LAYERS;
+use crate::raycast::occlusion::{self, Occlusion, OcclusionStart};
+use crate::raycast::vertex_light::LightStats;
 use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Start};
 use crate::Result;
 use std::time::Instant;
@@ -161,7 +163,7 @@ impl<'a> GpuRaycaster<'a> {
             isos,
         };
         let output = FrameOutput::new(gpu, camera.width, camera.height, &WalkCounters::default())?;
-        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[1.0]))?;
+        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[[1.0; 2]]))?;
         let (camera_buffer, params_buffer) = scoped(gpu, "allocating the frame's uniforms", || {
             let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
             (uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))), uniform("walk", bytemuck::bytes_of(&params)))
@@ -215,25 +217,55 @@ impl GpuRaycaster<'_> {
     /// `Raycaster::vertex_light` on the device: the mean transmittance toward `directions` at each
     /// of `points` (the shadow rays' ends, `Raycaster::light_points`), with `table` (a buffer), rays
     /// stopping at `max_alpha`.
-    pub fn vertex_light(&self, points: &[glam::DVec3], directions: &[glam::DVec3], table: &GpuTable, max_alpha: f64) -> Result<(Vec<f32>, crate::raycast::vertex_light::LightStats)> {
-        let gpu = self.gpu;
-        let begin = Instant::now();
+    pub fn vertex_light(&self, points: &[glam::DVec3], directions: &[glam::DVec3], table: &GpuTable, max_alpha: f64) -> Result<(Vec<f32>, LightStats)> {
+        let point_words: Vec<[f32; 4]> = points.iter().map(|&p| corner(p)).collect();
+        let ends = storage(self.gpu, "the shadow rays' ends", &point_words)?;
+        let pass = self.light_pass_params(points.len(), directions, 0.0);
+        self.light_pass("vertex_light_pass", &pass, (16, &ends), table, max_alpha)
+    }
+
+    /// `Raycaster::vertex_occlusion` on the device: the mean transmittance within `occlusion.radius`
+    /// over the hemisphere of each start, with `table` (a buffer).
+    pub fn vertex_occlusion(&self, starts: &[OcclusionStart], occlusion: Occlusion, table: &GpuTable) -> Result<(Vec<f32>, LightStats)> {
+        let layouts: Vec<layout::OcclusionStartLayout> = starts
+            .iter()
+            .map(|s| {
+                let ids = if s.tet == layout::NO_START { [0; 4] } else { self.mesh.tets()[s.tet as usize] };
+                layout::OcclusionStartLayout { point: s.point.as_vec3().to_array(), tet: s.tet, normal: s.normal.as_vec3().to_array(), _pad: 0, ids, weights: s.weights.map(|w| w as f32) }
+            })
+            .collect();
+        let buffer = storage(self.gpu, "the occlusion rays' starts", &layouts)?;
+        let pass = self.light_pass_params(starts.len(), &occlusion::hemisphere(), occlusion.radius as f32);
+        self.light_pass("vertex_occlusion_pass", &pass, (18, &buffer), table, occlusion.max_alpha)
+    }
+
+    /// The parameters of a light pass over `count` vertices with `directions` (at most
+    /// `SOFT_LIGHT_DIRECTIONS`) and, for occlusion, its `radius`.
+    fn light_pass_params(&self, count: usize, directions: &[glam::DVec3], radius: f32) -> layout::LightPassParams {
         let (lo, hi) = self.mesh.bounds();
         let origin = self.mesh.origin();
         let mut dirs = [[0f32; 4]; crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS];
-        for (d, l) in dirs.iter_mut().zip(directions) {
-            *d = [l.x as f32, l.y as f32, l.z as f32, 0.0];
+        for (d, &l) in dirs.iter_mut().zip(directions) {
+            *d = corner(l);
         }
-        let corner = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
-        let pass = layout::LightPassParams {
-            count: points.len() as u32,
+        layout::LightPassParams {
+            count: count as u32,
             directions: directions.len().min(dirs.len()) as u32,
             margin: (1e-3 * (hi - lo).length()) as f32,
-            _pad: 0,
+            radius,
             lo: corner(lo - origin),
             hi: corner(hi - origin),
             dirs,
-        };
+        }
+    }
+
+    /// Run the light pass `entry` of `shaders/raycast.wgsl` with `pass` and its rays' starts
+    /// (`starts`: binding, buffer): the mean transmittance at each vertex, rays stopping at
+    /// `max_alpha`.
+    fn light_pass(&self, entry: &'static str, pass: &layout::LightPassParams, starts: (u32, &wgpu::Buffer), table: &GpuTable, max_alpha: f64) -> Result<(Vec<f32>, LightStats)> {
+        let gpu = self.gpu;
+        let begin = Instant::now();
+        let count = pass.count as u64;
         // The walk of the volume alone: no layers, no light of its own.
         let params = WalkParams {
             table: table.header,
@@ -247,18 +279,16 @@ impl GpuRaycaster<'_> {
             light: bytemuck::Zeroable::zeroed(),
             isos: [bytemuck::Zeroable::zeroed(); MAX_ISO_LAYERS],
         };
-        let point_words: Vec<[f32; 4]> = points.iter().map(|&p| corner(p)).collect();
         let camera = WalkCamera { start_tet: layout::NO_START, ..bytemuck::Zeroable::zeroed() };
         let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
-        let (camera_buffer, params_buffer, pass_buffer) = scoped(gpu, "allocating the light pass's uniforms", || (uniform("camera", bytemuck::bytes_of(&camera)), uniform("walk", bytemuck::bytes_of(&params)), uniform("light pass", bytemuck::bytes_of(&pass))))?;
-        let points_buffer = storage(gpu, "the shadow rays' ends", &point_words)?;
-        let out = super::common::zeroed(gpu, "the vertex light", points.len() as u64 * 4)?;
+        let (camera_buffer, params_buffer, pass_buffer) = scoped(gpu, "allocating the light pass's uniforms", || (uniform("camera", bytemuck::bytes_of(&camera)), uniform("walk", bytemuck::bytes_of(&params)), uniform("light pass", bytemuck::bytes_of(pass))))?;
+        let out = super::common::zeroed(gpu, "the vertex light", count * 4)?;
         let counters = super::common::zeroed(gpu, "the light pass's counters", 16)?;
-        // The walk's own vertex light, which a shadow ray does not read (no FLAG_SHADOWS).
-        let no_light = storage(gpu, "the vertex light", &[1.0f32])?;
-        let pipeline = super::common::stage_pipeline(gpu, "raycast.wgsl", "vertex_light_pass", || shader_source(TableKind::Buffer))?;
+        // The walk's own vertex light, which a light pass's ray does not read (no FLAG_SHADOWS).
+        let no_light = storage(gpu, "the vertex light", &[[1.0f32; 2]])?;
+        let pipeline = super::common::stage_pipeline(gpu, "raycast.wgsl", entry, || shader_source(TableKind::Buffer))?;
         let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
-        let light_readback = super::common::readback(gpu, "the vertex light", points.len() as u64 * 4);
+        let light_readback = super::common::readback(gpu, "the vertex light", count * 4);
         let counter_readback = super::common::readback(gpu, "the light pass's counters", 16);
         scoped(gpu, "running the vertex light pass", || {
             let mut entries = numbered_entries(&buffers);
@@ -266,30 +296,35 @@ impl GpuRaycaster<'_> {
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 14, resource: no_light.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 15, resource: pass_buffer.as_entire_binding() });
-            entries.push(wgpu::BindGroupEntry { binding: 16, resource: points_buffer.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: starts.0, resource: starts.1.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 17, resource: out.as_entire_binding() });
-            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vertex light"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
-            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vertex light") });
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(entry), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(entry) });
             {
-                let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vertex light"), timestamp_writes: None });
+                let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
                 cpass.set_pipeline(&pipeline);
                 cpass.set_bind_group(0, &bind_group, &[]);
-                super::common::dispatch_linear(gpu, &mut cpass, (points.len() as u32).div_ceil(64));
+                super::common::dispatch_linear(gpu, &mut cpass, (pass.count).div_ceil(64));
             }
-            encoder.copy_buffer_to_buffer(&out, 0, &light_readback, 0, points.len() as u64 * 4);
+            encoder.copy_buffer_to_buffer(&out, 0, &light_readback, 0, count * 4);
             encoder.copy_buffer_to_buffer(&counters, 0, &counter_readback, 0, 16);
             gpu.queue.submit([encoder.finish()]);
         })?;
         let light: Vec<f32> = bytemuck::cast_slice(&map_read(gpu, &light_readback)?).to_vec();
         let counts: WalkCounters = bytemuck::pod_read_unaligned(&map_read(gpu, &counter_readback)?);
-        let stats = crate::raycast::vertex_light::LightStats {
+        let stats = LightStats {
             light_ms: begin.elapsed().as_secs_f64() * 1e3,
-            light_rays: (points.len() * directions.len()) as u64,
+            light_rays: count * pass.directions as u64,
             light_steps: counts.tet_steps(),
             light_lost_rays: counts.lost_rays as u64,
         };
         Ok((light, stats))
     }
+}
+
+/// A point as a WGSL vec4 (w 0).
+fn corner(v: glam::DVec3) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, 0.0]
 }
 
 #[cfg(test)]

@@ -38,15 +38,24 @@ pub struct Lighting {
     pub shadows: bool,
     /// The light's angular diameter in degrees for soft shadows (`--light-size`; 0: a point-like light).
     pub light_size: f64,
+    /// Ambient occlusion within this distance in mesh units (`--ambient-occlusion`,
+    /// `raycast::occlusion`): the ambient light's visibility at every vertex. 0: none.
+    pub ambient_occlusion: f64,
 }
 
 impl Default for Lighting {
     fn default() -> Self {
-        Lighting { ambient: 0.1, diffuse: 0.7, specular: 0.2, shininess: 10.0, light: (0.0, 0.0), shadows: false, light_size: 0.0 }
+        Lighting { ambient: 0.1, diffuse: 0.7, specular: 0.2, shininess: 10.0, light: (0.0, 0.0), shadows: false, light_size: 0.0, ambient_occlusion: 0.0 }
     }
 }
 
 impl Lighting {
+    /// Whether the light varies from vertex to vertex (shadows or ambient occlusion): a vertex light
+    /// pass, and a table with the light's weights.
+    pub fn per_vertex(&self) -> bool {
+        self.shadows || self.ambient_occlusion > 0.0
+    }
+
     /// Refuse coefficients no light has, by name.
     pub fn check(&self) -> Result<()> {
         for (name, v) in [("ambient", self.ambient), ("diffuse", self.diffuse), ("specular", self.specular)] {
@@ -59,6 +68,9 @@ impl Lighting {
         }
         if !(0.0..=90.0).contains(&self.light_size) {
             return Err(Error::Usage(format!("--light-size {}: give the light's diameter in degrees, 0..90", self.light_size)));
+        }
+        if !(self.ambient_occlusion >= 0.0 && self.ambient_occlusion.is_finite()) {
+            return Err(Error::Usage(format!("--ambient-occlusion {}: give the radius the ambient light is occluded within, in mesh units (> 0)", self.ambient_occlusion)));
         }
         let (az, el) = self.light;
         if !(az.is_finite() && (-90.0..=90.0).contains(&el)) {
@@ -120,10 +132,11 @@ pub struct LightTerms {
 
 impl LightTerms {
     /// An isosurface of linear colour `color` and opacity `opacity` lit by these terms, with the
-    /// light's transmittance `light` where the ray crosses it (premultiplied).
+    /// light's transmittance `light` and the ambient light's visibility `ambient` where the ray
+    /// crosses it (premultiplied).
     #[inline]
-    pub fn layer(self, color: [f64; 3], opacity: f64, light: f64) -> [f64; 4] {
-        let (k, add) = (self.ambient + self.direct * light, self.highlight * light);
+    pub fn layer(self, color: [f64; 3], opacity: f64, light: f64, ambient: f64) -> [f64; 4] {
+        let (k, add) = (self.ambient * ambient + self.direct * light, self.highlight * light);
         [(color[0] * k + add) * opacity, (color[1] * k + add) * opacity, (color[2] * k + add) * opacity, opacity]
     }
 
@@ -307,6 +320,8 @@ mod tests {
             (Lighting { specular: f64::NAN, ..Lighting::default() }, "--specular"),
             (Lighting { shininess: -1.0, ..Lighting::default() }, "--shininess"),
             (Lighting { light: (0.0, 120.0), ..Lighting::default() }, "--light"),
+            (Lighting { ambient_occlusion: -1.0, ..Lighting::default() }, "--ambient-occlusion"),
+            (Lighting { ambient_occlusion: f64::INFINITY, ..Lighting::default() }, "--ambient-occlusion"),
         ] {
             assert!(l.check().unwrap_err().to_string().contains(name), "{l:?}");
         }

@@ -539,16 +539,16 @@ impl<'a> Projector<'a> {
 }
 
 impl Projector<'_> {
+    /// With a vertex light, tet `t`'s light and ambient light (its vertices', linear in it).
+    fn light_field(&self, t: usize, shading: &Shading, view: &ScreenTransform) -> Option<[ClippedTet; 2]> {
+        let light = shading.vertex_light?;
+        let (ids, corners) = (self.mesh.tets()[t], self.mesh.corners(t));
+        Some([0, 1].map(|k| ClippedTet::new(corners, ids.map(|v| light[v as usize][k]), view)))
+    }
+
     /// Composite a tet's pending fragments, or, for a cycle's tet, hold them with the cycle's
     /// (its `clipped` form where it was drawn by the exact path; its scalars `s`). Returns the
     /// fragments composited.
-    /// With shadows, tet `t`'s light (its vertices' transmittance, linear in it).
-    fn light_field(&self, t: usize, shading: &Shading, view: &ScreenTransform) -> Option<ClippedTet> {
-        let light = shading.vertex_light?;
-        let ids = self.mesh.tets()[t];
-        Some(ClippedTet::new(self.mesh.corners(t), ids.map(|v| light[v as usize]), view))
-    }
-
     fn flush_or_defer(&self, entry: u32, clipped: Option<&ClippedTet>, s: [f32; 4], tile: &mut Tile, shading: &Shading, view: &ScreenTransform) -> u64 {
         if entry & CYCLE == 0 {
             return tile.flush(shading, view);

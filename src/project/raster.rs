@@ -89,8 +89,9 @@ pub struct Tile<'a> {
     pub pending: Vec<Fragment>,
     /// The pending tet's field gradient (shades the volume and isosurfaces).
     pub gradient: DVec3,
-    /// With shadows: the pending tet's light, linear in it (`Shading::vertex_light`).
-    pub light_field: Option<ClippedTet>,
+    /// With a vertex light: the pending tet's light and ambient light, linear in it
+    /// (`Shading::vertex_light`).
+    pub light_field: Option<[ClippedTet; 2]>,
     /// A cycle's tets drawn so far, in drawing order.
     pub deferred: Vec<Deferred>,
 }
@@ -103,7 +104,7 @@ pub struct Deferred {
     end: usize,
     tet: ClippedTet,
     centroid: DVec3,
-    light_field: Option<ClippedTet>,
+    light_field: Option<[ClippedTet; 2]>,
 }
 
 /// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
@@ -128,8 +129,8 @@ pub struct Shading<'a> {
     pub max_alpha: f32,
     /// Gradient shading of the volume (`optics::shading`), or unlit.
     pub light: Option<shading::Shading>,
-    /// With shadows: the light's transmittance at each mesh vertex.
-    pub vertex_light: Option<&'a [f32]>,
+    /// With shadows or ambient occlusion: the light at each mesh vertex (`VertexLight`).
+    pub vertex_light: Option<&'a [crate::raycast::vertex_light::VertexLight]>,
 }
 
 impl Tile<'_> {
@@ -183,7 +184,7 @@ impl Tile<'_> {
 
     /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet and lit
     /// by its light `light_field` where there are shadows.
-    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, light_field: Option<&ClippedTet>, shading: &Shading, view: &ScreenTransform) {
+    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, light_field: Option<&[ClippedTet; 2]>, shading: &Shading, view: &ScreenTransform) {
         let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
         let mut acc = self.pixels[f.index as usize].map(|v| v as f64);
         let (integrator, length) = (shading.integrator, f.length as f64);
@@ -204,18 +205,18 @@ impl Tile<'_> {
         match light_field {
             None => {
                 let shade = terms.full();
-                let layer = |iso: &IsoLayer, _| surface.layer(iso.color, iso.opacity, 1.0);
+                let layer = |iso: &IsoLayer, _| surface.layer(iso.color, iso.opacity, 1.0, 1.0);
                 composite_segment(&mut acc, shading.isos, s_front, s_back, |sa, sb, ua, ub| shade.apply(integrator.segment(sa, sb, (ub - ua) * length)), layer, max_alpha);
             }
-            Some(field) => {
+            Some([direct, ambient]) => {
                 // The light where the pixel's ray enters and leaves the tet, linear between.
-                let (l0, l1) = field.along(o, d);
-                let at = |u: f64| l0 + (l1 - l0) * u;
+                let ((l0, l1), (q0, q1)) = (direct.along(o, d), ambient.along(o, d));
+                let (light, seen) = (|u: f64| l0 + (l1 - l0) * u, |u: f64| q0 + (q1 - q0) * u);
                 let piece = |sa: f64, sb: f64, ua: f64, ub: f64| {
                     let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
-                    terms.apply_varying(seg, far, (at(ua), at(ub)), (1.0, 1.0))
+                    terms.apply_varying(seg, far, (light(ua), light(ub)), (seen(ua), seen(ub)))
                 };
-                let layer = |iso: &IsoLayer, u: f64| surface.layer(iso.color, iso.opacity, at(u));
+                let layer = |iso: &IsoLayer, u: f64| surface.layer(iso.color, iso.opacity, light(u), seen(u));
                 composite_segment(&mut acc, shading.isos, s_front, s_back, piece, layer, max_alpha);
             }
         }

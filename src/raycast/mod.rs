@@ -5,6 +5,7 @@
 //! exactly, once) lets every ray end where it leaves the mesh, without searching for a re-entry.
 
 pub mod bvh;
+pub mod occlusion;
 pub mod plucker;
 pub mod traverse;
 pub mod vertex_light;
@@ -27,6 +28,10 @@ use std::time::Instant;
 pub use traverse::{Integrator, IsoLayer};
 pub use traverse::{Run, Start};
 use traverse::{Walker, NO_HINT};
+use vertex_light::VertexLight;
+
+/// The reference's light at a point in a tet where the field has a value (`traverse::Light::Traced`).
+type Tracer<'s> = dyn Fn(glam::DVec3, usize, f64) -> glam::DVec2 + Sync + 's;
 
 #[derive(Debug, Clone)]
 pub struct RaycastSettings {
@@ -36,7 +41,7 @@ pub struct RaycastSettings {
     pub max_steps: u32,
     /// Gradient shading (`optics::shading`) for this view, or unlit.
     pub shading: Option<Shading>,
-    /// With shading: the light's transmittance at each vertex (`vertex_light`), or traced at every
+    /// With shading: the light at each vertex (`vertex_light`, `occlusion`), or traced at every
     /// point (the reference), or full light.
     pub light: LightSource,
 }
@@ -44,14 +49,23 @@ pub struct RaycastSettings {
 /// Where a frame's light comes from (`RaycastSettings::light`, `ProjectSettings::light`).
 #[derive(Clone, Default)]
 pub enum LightSource {
-    /// No shadows.
+    /// No shadows and no occlusion.
     #[default]
     Full,
-    /// The transmittance at each vertex (`Raycaster::vertex_light`).
-    PerVertex(Arc<Vec<f32>>),
-    /// Traced toward these directions (unit, toward the light) from every quadrature node: the
-    /// brute-force reference, with exact integration.
-    Traced(Arc<Vec<glam::DVec3>>),
+    /// The light at each vertex (`Raycaster::vertex_light`, `Raycaster::vertex_occlusion`).
+    PerVertex(Arc<Vec<VertexLight>>),
+    /// Traced from every quadrature node: the brute-force reference, with exact integration.
+    Traced(Arc<TracedLight>),
+}
+
+/// What the reference traces from every point it integrates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TracedLight {
+    /// Toward the light (unit), the transmittance averaged over them; none: no shadows.
+    pub directions: Vec<glam::DVec3>,
+    /// Ambient occlusion within this radius (`occlusion`), the point's outward side from the tet's
+    /// exact gradient and the extinction's slope taken this far apart in the field.
+    pub occlusion: Option<(f64, f64)>,
 }
 
 impl std::fmt::Debug for LightSource {
@@ -59,14 +73,14 @@ impl std::fmt::Debug for LightSource {
         match self {
             LightSource::Full => write!(f, "Full"),
             LightSource::PerVertex(v) => write!(f, "PerVertex({} vertices)", v.len()),
-            LightSource::Traced(d) => write!(f, "Traced({} directions)", d.len()),
+            LightSource::Traced(t) => write!(f, "Traced({} directions, occlusion {:?})", t.directions.len(), t.occlusion),
         }
     }
 }
 
 impl LightSource {
     /// The vertex light, where there is one.
-    pub fn per_vertex(&self) -> Option<&[f32]> {
+    pub fn per_vertex(&self) -> Option<&[VertexLight]> {
         match self {
             LightSource::PerVertex(v) => Some(v),
             _ => None,
@@ -74,7 +88,7 @@ impl LightSource {
     }
 
     /// As the walk reads it, with `trace` the traced light's function.
-    fn walk<'s>(&'s self, trace: Option<&'s (dyn Fn(glam::DVec3) -> f64 + Sync)>) -> traverse::Light<'s> {
+    fn walk<'s>(&'s self, trace: Option<&'s Tracer<'s>>) -> traverse::Light<'s> {
         match (self, trace) {
             (LightSource::PerVertex(v), _) => traverse::Light::PerVertex(v),
             (LightSource::Traced(_), Some(trace)) => traverse::Light::Traced(trace),
@@ -221,34 +235,36 @@ impl<'a> Raycaster<'a> {
     }
 
     /// What the walk of one frame reads, lit by `shading`.
-    fn walker<'s>(&'s self, camera: &Camera, settings: &'s RaycastSettings, trace: Option<&'s (dyn Fn(glam::DVec3) -> f64 + Sync)>) -> Walker<'s> {
-        let (lo, hi) = self.mesh.bounds();
+    fn walker<'s>(&'s self, camera: &Camera, settings: &'s RaycastSettings, trace: Option<&'s Tracer<'s>>) -> Walker<'s> {
         Walker {
-            mesh: self.mesh,
-            adjacency: &self.adjacency,
-            bvh: &self.bvh,
-            values: &self.field.values,
-            association: self.field.association,
-            reentry_slack: 1e-9 * (hi - lo).length(),
-            convex: self.convex.as_ref(),
             isos: &self.isos,
             context: self.context_layer(camera),
             piece: self.piece.as_deref(),
             shading: settings.shading,
             light: settings.light.walk(trace),
+            ..self.light_walker()
         }
     }
 
-    /// The traced light's function (the reference's shadow rays, exact), where `light` traces.
-    fn tracer<'s>(&'s self, light: &'s LightSource, integrator: Integrator<'s>) -> Option<Box<dyn Fn(glam::DVec3) -> f64 + Sync + 's>> {
-        let LightSource::Traced(directions) = light else {
+    /// The traced light's function (the reference's shadow and occlusion rays, exact), where
+    /// `light` traces.
+    fn tracer<'s>(&'s self, light: &'s LightSource, integrator: Integrator<'s>) -> Option<Box<Tracer<'s>>> {
+        let (LightSource::Traced(traced), Integrator::Exact(tf)) = (light, integrator) else {
             return None;
         };
-        let (walker, bounds) = (self.light_walker(), self.relative_bounds());
-        Some(Box::new(move |p| {
+        let (walker, bounds, hemisphere) = (self.light_walker(), self.relative_bounds(), occlusion::hemisphere());
+        Some(Box::new(move |p, tet, s| {
             let mut hint = NO_HINT;
-            let sum: f64 = directions.iter().map(|&l| vertex_light::transmittance_to(&walker, bounds, p, l, integrator, 1.0, &mut hint).0).sum();
-            sum / directions.len() as f64
+            let sum: f64 = traced.directions.iter().map(|&l| vertex_light::transmittance_to(&walker, bounds, p, l, integrator, 1.0, &mut hint).0).sum();
+            let direct = if traced.directions.is_empty() { 1.0 } else { sum / traced.directions.len() as f64 };
+            let ambient = traced.occlusion.map_or(1.0, |(radius, step)| {
+                let corners = self.mesh.corners(tet);
+                let g = crate::optics::shading::gradient(corners, self.mesh.tets()[tet].map(|v| self.field.values[v as usize] as f64));
+                let normal = occlusion::outward(g, tf.extinction(s + step) - tf.extinction(s - step));
+                let start = occlusion::OcclusionStart { point: p, tet: tet as u32, weights: occlusion::barycentric(p, corners), normal };
+                occlusion::occluded_from(&walker, &start, &hemisphere, occlusion::Occlusion { radius, max_alpha: 1.0 }, integrator).0
+            });
+            glam::DVec2::new(direct, ambient)
         }))
     }
 

@@ -14,7 +14,8 @@ use crate::optics::iso_layer::composite_segment;
 use crate::optics::segment::{composite, integrate_weighted, Rgba, MAX_PIECE_DEPTH};
 use crate::optics::shading::{LightTerms, RayLight, ShadeFactor, Shading};
 pub use crate::optics::{Integrator, IsoLayer};
-use glam::Vec3;
+use crate::raycast::vertex_light::VertexLight;
+use glam::{DVec2, Vec3};
 
 /// Everything the walk reads, built once per mesh and field.
 pub struct Walker<'a> {
@@ -48,12 +49,14 @@ pub struct Walker<'a> {
 pub enum Light<'a> {
     /// All of it (no shadows).
     Full,
-    /// The transmittance at each mesh vertex (`vertex_light`), linear in each tet: each segment is
-    /// lit by it exactly (`LightTerms::apply_varying`).
-    PerVertex(&'a [f32]),
-    /// The transmittance at any point (relative to the mesh origin), traced there: the brute-force
-    /// reference, at every quadrature node of every segment (exact integration only).
-    Traced(&'a (dyn Fn(glam::DVec3) -> f64 + Sync)),
+    /// The light at each mesh vertex (`VertexLight`: the light's transmittance, the ambient
+    /// light's visibility), linear in each tet: each segment is lit by it exactly
+    /// (`LightTerms::apply_varying`).
+    PerVertex(&'a [VertexLight]),
+    /// The light at any point (relative to the mesh origin) in tet `tet` where the field is `s`,
+    /// traced there: the brute-force reference, at every quadrature node of every segment (exact
+    /// integration only).
+    Traced(&'a (dyn Fn(glam::DVec3, usize, f64) -> DVec2 + Sync)),
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -131,12 +134,12 @@ struct Cell {
 }
 
 impl Walker<'_> {
-    /// The light's transmittance at mesh vertex `v` (1 without shadows).
+    /// The light at mesh vertex `v` (`VertexLight`; full without a vertex light).
     #[inline(always)]
-    fn light_at(&self, v: u32) -> f64 {
+    fn light_at(&self, v: u32) -> DVec2 {
         match self.light {
-            Light::PerVertex(l) => l[v as usize] as f64,
-            _ => 1.0,
+            Light::PerVertex(l) => glam::Vec2::from_array(l[v as usize]).as_dvec2(),
+            _ => DVec2::ONE,
         }
     }
 
@@ -229,9 +232,11 @@ impl Walker<'_> {
     }
 
     /// The walk of `cast` up to depth `t_stop` along the ray, the last segment cut there: what a
-    /// shadow ray integrates from outside the mesh to the point it lights.
-    pub fn cast_to(&self, ray: &RayFrame, integrator: Integrator, max_alpha: f64, max_steps: u32, t_stop: f64, hint: &mut u32) -> RayResult {
-        self.walk(ray, Start::Outside, integrator, max_alpha, max_steps, t_stop, hint, None)
+    /// shadow ray integrates from outside the mesh to the point it lights, or an occlusion ray from
+    /// inside out to its radius.
+    #[allow(clippy::too_many_arguments)]
+    pub fn cast_to(&self, ray: &RayFrame, start: Start, integrator: Integrator, max_alpha: f64, max_steps: u32, t_stop: f64, hint: &mut u32) -> RayResult {
+        self.walk(ray, start, integrator, max_alpha, max_steps, t_stop, hint, None)
     }
 
     /// The same walk without early termination, keeping each stretch inside the mesh as a `Run` in
@@ -260,7 +265,7 @@ impl Walker<'_> {
                     Association::Cell => self.values[tet as usize] as f64,
                     Association::Point => (0..4).map(|k| weights[k] * self.value_at(c.ids[k])).sum(),
                 };
-                let l = (0..4).map(|k| weights[k] * self.light_at(c.ids[k])).sum();
+                let l = (0..4).map(|k| weights[k] * self.light_at(c.ids[k])).sum::<DVec2>();
                 if let Some(sink) = sink.as_deref_mut() {
                     sink.t_in = 0.0;
                 }
@@ -304,7 +309,7 @@ impl Walker<'_> {
                             Association::Cell => self.values[c.tet] as f64,
                             Association::Point => (0..3).map(|k| e.weights[k] * self.value_at(e.ids[k])).sum(),
                         };
-                        let l = (0..3).map(|k| e.weights[k] * self.light_at(e.ids[k])).sum();
+                        let l = (0..3).map(|k| e.weights[k] * self.light_at(e.ids[k])).sum::<DVec2>();
                         (c, e.t, s, l)
                     }
                 },
@@ -346,12 +351,12 @@ impl Walker<'_> {
                     Association::Point => (w[0] * v[0] + w[1] * v[1] + w[2] * v[2]) * inv,
                 };
                 let l_out = match self.light {
-                    Light::PerVertex(light) => {
+                    Light::PerVertex(_) => {
                         let mut ids = [c[0].id, c[1].id, c[2].id];
                         ids[m] = d;
-                        (w[0] * light[ids[0] as usize] as f64 + w[1] * light[ids[1] as usize] as f64 + w[2] * light[ids[2] as usize] as f64) * inv
+                        (w[0] * self.light_at(ids[0]) + w[1] * self.light_at(ids[1]) + w[2] * self.light_at(ids[2])) * inv
                     }
-                    _ => 1.0,
+                    _ => DVec2::ONE,
                 };
                 // A ray that ends in this tet (`cast_to`): its last segment is cut where it ends.
                 let ends = t_out >= t_stop;
@@ -385,7 +390,7 @@ impl Walker<'_> {
                             composite_segment(&mut r.rgba, isos, s_in, s_out, |sa, sb, ua, ub| integrator.segment(sa, sb, (ub - ua) * length), layer, max_alpha)
                         }
                         Some((terms, surface)) => {
-                            let segment = LitSegment { s: (s_in, s_out), t_in, length, light: (l_in, l_out), terms, surface };
+                            let segment = LitSegment { s: (s_in, s_out), t_in, length, light: (l_in, l_out), terms, surface, tet: cell.tet };
                             self.composite_lit(&mut r.rgba, isos, ray, &segment, integrator, max_alpha)
                         }
                     };
@@ -454,9 +459,10 @@ struct LitSegment {
     s: (f64, f64),
     t_in: f64,
     length: f64,
-    light: (f64, f64),
+    light: (DVec2, DVec2),
     terms: LightTerms,
     surface: LightTerms,
+    tet: usize,
 }
 
 impl Walker<'_> {
@@ -469,23 +475,23 @@ impl Walker<'_> {
         let layer = |iso: &IsoLayer, u: f64| {
             let light = match (self.light, integrator) {
                 (Light::PerVertex(_), _) => l_in + (l_out - l_in) * u,
-                (Light::Traced(trace), Integrator::Exact(_)) => trace(ray.origin + ray.direction * (seg.t_in + u * length)),
-                _ => 1.0,
+                (Light::Traced(trace), Integrator::Exact(_)) => trace(ray.origin + ray.direction * (seg.t_in + u * length), seg.tet, iso.value),
+                _ => DVec2::ONE,
             };
-            seg.surface.layer(iso.color, iso.opacity, light)
+            seg.surface.layer(iso.color, iso.opacity, light.x, light.y)
         };
         let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match (self.light, integrator) {
             (Light::PerVertex(_), _) => {
                 let (c, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
-                let at = |u: f64| l_in + (l_out - l_in) * u;
-                terms.apply_varying(c, far, (at(ua), at(ub)), (1.0, 1.0))
+                let (a, b) = (l_in + (l_out - l_in) * ua, l_in + (l_out - l_in) * ub);
+                terms.apply_varying(c, far, (a.x, b.x), (a.y, b.y))
             }
             (Light::Traced(trace), Integrator::Exact(tf)) => {
                 // The light at each quadrature node, traced there.
                 let at = |u: f64| ray.origin + ray.direction * (seg.t_in + (ua + (ub - ua) * u) * length);
                 let (rgb, highlight, alpha) = integrate_weighted(tf, sa, sb, (ub - ua) * length, MAX_PIECE_DEPTH, |u| {
-                    let light = trace(at(u));
-                    (terms.ambient + terms.direct * light, terms.highlight * light)
+                    let light = trace(at(u), seg.tet, sa + (sb - sa) * u);
+                    (terms.ambient * light.y + terms.direct * light.x, terms.highlight * light.x)
                 });
                 [rgb[0] + highlight, rgb[1] + highlight, rgb[2] + highlight, alpha]
             }

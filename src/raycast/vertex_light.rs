@@ -7,7 +7,7 @@
 //! (`reference_light`) measures.
 
 use super::plucker::RayFrame;
-use super::traverse::{Integrator, Light, Walker, NO_HINT};
+use super::traverse::{Integrator, Light, Start, Walker, NO_HINT};
 use super::Raycaster;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -37,6 +37,17 @@ pub fn light_directions(light: DVec3, size_deg: f64) -> Vec<DVec3> {
             (light * cos_t + (u * phi.cos() + v * phi.sin()) * sin_t).normalize()
         })
         .collect()
+}
+
+/// The light at one vertex: the light's transmittance (`--shadows`; 1 without) and the ambient
+/// light's visibility (`--ambient-occlusion`, `raycast::occlusion`; 1 without).
+pub type VertexLight = [f32; 2];
+
+/// The vertex light of `vertices` vertices from the light's transmittance `direct` and the ambient
+/// light's visibility `ambient` at each (full where absent).
+pub fn combine(vertices: usize, direct: Option<&[f32]>, ambient: Option<&[f32]>) -> Vec<VertexLight> {
+    let at = |c: Option<&[f32]>, v: usize| c.map_or(1.0, |c| c[v]);
+    (0..vertices).map(|v| [at(direct, v), at(ambient, v)]).collect()
 }
 
 /// What the light pass measured.
@@ -90,6 +101,12 @@ impl Raycaster<'_> {
     /// shadowed. Inside the tet the ray has the light the volume there has, to a millionth of the
     /// tet's size.
     pub fn light_points(&self) -> Vec<DVec3> {
+        self.light_starts(1e-6).into_iter().map(|s| s.0).collect()
+    }
+
+    /// Points `fraction` of the way from each vertex toward the centroid of a tet around it, with
+    /// that tet and the vertex's slot in it (a vertex in no tet: the vertex itself, tet `u32::MAX`).
+    pub(super) fn light_starts(&self, fraction: f64) -> Vec<(DVec3, u32, usize)> {
         let positions = self.mesh.positions();
         let mut around = vec![u32::MAX; positions.len()];
         for (t, ids) in self.mesh.tets().iter().enumerate() {
@@ -106,10 +123,11 @@ impl Raycaster<'_> {
             .map(|(v, &t)| {
                 let p = at(v as u32);
                 if t == u32::MAX {
-                    return p;
+                    return (p, t, 0);
                 }
-                let centroid = self.mesh.tets()[t as usize].iter().map(|&i| at(i)).sum::<DVec3>() * 0.25;
-                p + (centroid - p) * 1e-6
+                let ids = self.mesh.tets()[t as usize];
+                let centroid = ids.iter().map(|&i| at(i)).sum::<DVec3>() * 0.25;
+                (p + (centroid - p) * fraction, t, ids.iter().position(|&i| i == v as u32).unwrap_or(0))
             })
             .collect()
     }
@@ -153,7 +171,7 @@ pub(super) fn transmittance_to(walker: &Walker, bounds: (DVec3, DVec3), p: DVec3
         .max(0.0);
     let distance = exit + 1e-3 * (bounds.1 - bounds.0).length();
     let ray = RayFrame::new(p + light * distance, -light);
-    let r = walker.cast_to(&ray, integrator, max_alpha, 1 << 20, distance, hint);
+    let r = walker.cast_to(&ray, Start::Outside, integrator, max_alpha, 1 << 20, distance, hint);
     (1.0 - r.rgba[3], r.steps as u64, r.lost)
 }
 

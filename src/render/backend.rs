@@ -7,6 +7,7 @@ use crate::image::Image;
 use crate::optics::PreintegrationTable;
 use crate::progress::Progress;
 use crate::project::{ProjectSettings, ProjectStats, Projector};
+use crate::raycast::occlusion::{Occlusion, OcclusionStart};
 use crate::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
 use crate::{Error, Result};
 
@@ -201,6 +202,18 @@ impl Walk<'_> {
             Walk::Cpu => Ok(caster.vertex_light(directions, Integrator::Table(table), max_alpha)),
             #[cfg(feature = "gpu")]
             Walk::Gpu(gpu, walk) => walk.vertex_light(&caster.light_points(), directions, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?, max_alpha),
+            #[cfg(not(feature = "gpu"))]
+            Walk::NoGpu(never, _) => match *never {},
+        }
+    }
+
+    /// `caster`'s ambient occlusion from `starts` (`Raycaster::vertex_occlusion`) on this backend,
+    /// with `table` (`shaders/raycast.wgsl`'s `vertex_occlusion_pass` on the GPU).
+    pub fn vertex_occlusion(&self, caster: &Raycaster, starts: &[OcclusionStart], occlusion: Occlusion, table: &PreintegrationTable) -> Result<(Vec<f32>, crate::raycast::vertex_light::LightStats)> {
+        match self {
+            Walk::Cpu => Ok(caster.vertex_occlusion(starts, occlusion, Integrator::Table(table))),
+            #[cfg(feature = "gpu")]
+            Walk::Gpu(gpu, walk) => walk.vertex_occlusion(starts, occlusion, &crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?),
             #[cfg(not(feature = "gpu"))]
             Walk::NoGpu(never, _) => match *never {},
         }

@@ -17,8 +17,9 @@ use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{PreintegrationTable, TransferFunction};
 use crate::progress::Progress;
 use crate::project::{ProjectSettings, ProjectStats, Projector, VisibilitySort};
-use crate::raycast::vertex_light::{light_directions, LightStats};
-use crate::raycast::{Integrator, LightSource, RaycastSettings, Raycaster, RenderStats};
+use crate::raycast::occlusion::Occlusion;
+use crate::raycast::vertex_light::{combine, light_directions, LightStats, VertexLight};
+use crate::raycast::{Integrator, LightSource, RaycastSettings, Raycaster, RenderStats, TracedLight};
 use crate::{Error, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -90,6 +91,9 @@ pub struct FrameStats {
     /// With shadows: the vertex light pass this frame used (`light_ms` once per light).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub light: Option<LightStats>,
+    /// With ambient occlusion: the occlusion pass this frame used (once per renderer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion: Option<LightStats>,
     pub load_ms: f64,
     /// A distributed frame's ranks: what each read, walked, sent and composited.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -264,8 +268,9 @@ enum Engine<'a> {
     Project { projector: Projector<'a>, projection: Projection<'a>, settings: ProjectSettings },
 }
 
-/// A vertex light pass: its directions, the vertex light and what it cost.
-type LightPass = (Vec<glam::DVec3>, Arc<Vec<f32>>, LightStats);
+/// A vertex light: the light's directions it was made for, the light at each vertex, and what its
+/// shadow pass cost (none without shadows).
+type LightPass = (Vec<glam::DVec3>, Arc<Vec<VertexLight>>, Option<LightStats>);
 
 /// A scene ready to render with one set of options on one backend.
 ///
@@ -289,10 +294,10 @@ pub struct Renderer<'a> {
     backend: &'a Backend,
     engine: Engine<'a>,
     table: Option<(Arc<PreintegrationTable>, f64)>,
-    /// With shadows under projection: the walk the light pass takes, on the renderer's backend (ray
-    /// casting has its own).
+    /// With a vertex light under projection: the walk the light passes take, on the renderer's
+    /// backend (ray casting has its own).
     light_caster: Option<(Raycaster<'a>, Walk<'a>)>,
-    /// The last light pass (`vertex_light`).
+    /// The last vertex light (`vertex_light`, with the occlusion's).
     light_pass: std::sync::Mutex<Option<LightPass>>,
 }
 
@@ -316,12 +321,12 @@ impl<'a> Renderer<'a> {
         if options.shade.is_some() && mesh.field(field)?.association == crate::Association::Cell {
             return Err(Error::Usage(format!("--shade: field '{field}' is a cell field, constant in each tet, so it has no gradient to shade by; add --cell-to-point")));
         }
-        let shadows = options.shade.is_some_and(|l| l.shadows);
-        if shadows && options.integration == Integration::Reference && options.method == Method::Project {
-            return Err(Error::Usage("--reference with --shadows traces the light at every point along each ray: use --method raycast".into()));
+        let vertex_lit = options.shade.is_some_and(|l| l.per_vertex());
+        if vertex_lit && options.integration == Integration::Reference && options.method == Method::Project {
+            return Err(Error::Usage("--reference with --shadows or --ambient-occlusion traces the light at every point along each ray: use --method raycast".into()));
         }
         let table = match options.integration {
-            Integration::Table(size) => Some(scene.table_lit(size, options.tolerance, shadows)?),
+            Integration::Table(size) => Some(scene.table_lit(size, options.tolerance, vertex_lit)?),
             _ => None,
         };
         let early_termination = options.early_termination()?;
@@ -344,7 +349,7 @@ impl<'a> Renderer<'a> {
                 Engine::Raycast { caster, walk, settings: RaycastSettings { early_termination, ..Default::default() } }
             }
         };
-        let light_caster = match (&engine, shadows) {
+        let light_caster = match (&engine, vertex_lit) {
             (Engine::Project { .. }, true) => {
                 let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?;
                 let walk = if table.is_some() { backend.walk(&caster)? } else { Walk::Cpu };
@@ -393,7 +398,7 @@ impl<'a> Renderer<'a> {
         let on = self.backend.name().to_uppercase();
         let integrator = self.integrator();
         let shading = self.shading(camera);
-        let (light, light_stats) = self.light(shading.as_ref(), integrator)?;
+        let (light, light_stats, occlusion_stats) = self.light(shading.as_ref(), integrator)?;
         let (image, summary, render, ms, lost_rays) = match &self.engine {
             Engine::Raycast { caster, walk, settings } => {
                 let settings = RaycastSettings { shading, light, ..settings.clone() };
@@ -422,42 +427,71 @@ impl<'a> Renderer<'a> {
             return Err(Error::Cancelled);
         }
         let mut stats = self.stats(camera, render);
-        stats.light = light_stats;
+        (stats.light, stats.occlusion) = (light_stats, occlusion_stats);
         Ok(Frame { image, summary, stats, ms, lost_rays, output: self.output() })
     }
 
-    /// Where the frame's light comes from: with shadows, the vertex light for this view's light
-    /// directions (kept while they do not change: another camera with a light fixed to it needs a
-    /// new pass), or for the reference the directions to trace from every point.
-    fn light(&self, shading: Option<&Shading>, integrator: Integrator) -> Result<(LightSource, Option<LightStats>)> {
-        let (Some(shading), Some(lighting)) = (shading, self.options.shade.filter(|l| l.shadows)) else {
-            return Ok((LightSource::Full, None));
+    /// Where the frame's light comes from: with shadows or ambient occlusion, the vertex light for
+    /// this view's light directions (kept while they do not change: another camera with a light
+    /// fixed to it needs a new shadow pass; the occlusion is the same for every view), or for the
+    /// reference what to trace from every point. With the stats of the shadow and occlusion passes.
+    fn light(&self, shading: Option<&Shading>, integrator: Integrator) -> Result<(LightSource, Option<LightStats>, Option<LightStats>)> {
+        let (Some(shading), Some(lighting)) = (shading, self.options.shade.filter(|l| l.per_vertex())) else {
+            return Ok((LightSource::Full, None, None));
         };
-        let directions = light_directions(shading.light, lighting.light_size);
+        let directions = if lighting.shadows { light_directions(shading.light, lighting.light_size) } else { Vec::new() };
         if self.options.integration == Integration::Reference {
-            return Ok((LightSource::Traced(Arc::new(directions)), None));
-        }
-        let mut pass = self.light_pass.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if let Some((_, light, stats)) = pass.as_ref().filter(|p| p.0 == directions) {
-            return Ok((LightSource::PerVertex(light.clone()), Some(stats.clone())));
+            let occlusion = (lighting.ambient_occlusion > 0.0).then(|| (lighting.ambient_occlusion, self.slope_step()));
+            return Ok((LightSource::Traced(Arc::new(TracedLight { directions, occlusion })), None, None));
         }
         let (caster, walk) = match (&self.engine, &self.light_caster) {
             (Engine::Raycast { caster, walk, .. }, _) => (caster, walk),
             (_, Some((caster, walk))) => (caster, walk),
             _ => unreachable!("Renderer::new builds the light's caster for projection"),
         };
-        // A shadow ray stops where the light left is below a sixteenth of the tolerance: what it
-        // leaves out reaches the picture times the direct light's share, at most 1.
+        // A shadow or occlusion ray stops where the light left is below a sixteenth of the
+        // tolerance: what it leaves out reaches the picture times the light's share, at most 1.
         let stop = 1.0 - self.options.tolerance / 16.0;
-        let (light, stats) = match integrator {
-            Integrator::Table(table) => walk.vertex_light(caster, &directions, table, stop)?,
-            _ => caster.vertex_light(&directions, integrator, stop),
+        let occlusion = self.occlusion(caster, walk, integrator, lighting.ambient_occlusion, stop)?;
+        let mut pass = self.light_pass.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, light, stats)) = pass.as_ref().filter(|p| p.0 == directions) {
+            return Ok((LightSource::PerVertex(light.clone()), stats.clone(), occlusion.map(|o| o.1)));
+        }
+        let direct = match (directions.is_empty(), integrator) {
+            (true, _) => None,
+            (false, Integrator::Table(table)) => Some(walk.vertex_light(caster, &directions, table, stop)?),
+            (false, _) => Some(caster.vertex_light(&directions, integrator, stop)),
         };
-        let light = Arc::new(light);
+        let vertices = self.scene.mesh().positions().len();
+        let light = Arc::new(combine(vertices, direct.as_ref().map(|d| &d.0[..]), occlusion.as_ref().map(|o| &o.0[..])));
+        let stats = direct.map(|d| d.1);
         *pass = Some((directions, light.clone(), stats.clone()));
-        Ok((LightSource::PerVertex(light), Some(stats)))
+        Ok((LightSource::PerVertex(light), stats, occlusion.map(|o| o.1)))
     }
 
+    /// The ambient occlusion within `radius` at each vertex (none for 0), made once per scene and
+    /// backend (`Scene::occlusion`).
+    fn occlusion(&self, caster: &Raycaster, walk: &Walk, integrator: Integrator, radius: f64, stop: f64) -> Result<Option<(Arc<Vec<f32>>, LightStats)>> {
+        if radius <= 0.0 {
+            return Ok(None);
+        }
+        let made_by = format!("{} {}", self.backend.name(), self.options.integration.name());
+        let made = self.scene.occlusion(radius, stop, made_by, || {
+            let tf = &self.scene.tf;
+            let starts = caster.occlusion_starts(&|s| tf.extinction(s), self.slope_step());
+            let occlusion = Occlusion { radius, max_alpha: stop };
+            match integrator {
+                Integrator::Table(table) => walk.vertex_occlusion(caster, &starts, occlusion, table),
+                _ => Ok(caster.vertex_occlusion(&starts, occlusion, integrator)),
+            }
+        })?;
+        Ok(Some(made))
+    }
+
+    /// How far apart in the field the extinction's slope is taken (`occlusion::outward`).
+    fn slope_step(&self) -> f64 {
+        crate::raycast::occlusion::slope_step(self.scene.range)
+    }
 
     /// The light of `camera`'s view, where the options shade.
     fn shading(&self, camera: &Camera) -> Option<Shading> {
@@ -482,7 +516,7 @@ impl<'a> Renderer<'a> {
             return Err(Error::Usage("runs per pixel come from ray casting: use --method raycast".into()));
         };
         let shading = self.shading(camera);
-        let (light, _) = self.light(shading.as_ref(), self.integrator())?;
+        let (light, _, _) = self.light(shading.as_ref(), self.integrator())?;
         let settings = RaycastSettings { shading, light, ..settings.clone() };
         let (deep, stats) = caster.render_runs(camera, self.integrator(), settings, progress);
         if progress.cancelled() {
@@ -533,6 +567,7 @@ impl<'a> Renderer<'a> {
             accuracy,
             shade: options.shade,
             light: None,
+            occlusion: None,
             load_ms: scene.input.load_ms,
             ranks: None,
         }

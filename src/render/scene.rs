@@ -2,6 +2,7 @@
 //! isosurfaces and the context drawn with the volume. Built once from an `Input` and `SceneOptions`;
 //! any number of renderers render it, and its pre-integration tables are built once per size.
 
+use crate::raycast::vertex_light::LightStats;
 use super::input::Input;
 use super::options::{Compositing, OpacityModel, Scale};
 use crate::legend::Legend;
@@ -126,6 +127,9 @@ impl SceneOptions {
 /// build times.
 type Tables = Mutex<Vec<((TableFor, bool), Arc<PreintegrationTable>, f64)>>;
 
+/// Ambient occlusion passes by what they were made for (`Scene::occlusion`), with their stats.
+type Occlusions = Mutex<Vec<((u64, u64, String), Arc<Vec<f32>>, LightStats)>>;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum TableFor {
     Size(TableSize),
@@ -160,6 +164,8 @@ pub struct Scene {
     pub piece: Option<Arc<PieceBoundary>>,
     /// Pre-integration tables built so far, by size, with their build times.
     tables: Arc<Tables>,
+    /// Ambient occlusion made so far (the same for every view and light).
+    occlusions: Arc<Occlusions>,
 }
 
 /// What a scene's mesh and options resolve to before any picture: `Scene::new` finds these on its
@@ -219,7 +225,7 @@ impl Scene {
         let tf = options.opacity_model(transfer_function(&options.tf, range, options.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if options.compositing == Compositing::Display { tf.in_display_space() } else { tf };
         let (isosurfaces, context) = layers(&input, range, options);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default() })
+        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default(), occlusions: Arc::default() })
     }
 
     /// The same scene with the isosurfaces and context `isosurfaces` and `context` ask for (None:
@@ -237,6 +243,7 @@ impl Scene {
             adjacency: self.adjacency.clone(),
             piece: self.piece.clone(),
             tables: self.tables.clone(),
+            occlusions: self.occlusions.clone(),
             ..*self
         }
     }
@@ -252,6 +259,7 @@ impl Scene {
             adjacency: self.adjacency.clone(),
             piece: self.piece.clone(),
             tables: Arc::default(),
+            occlusions: Arc::default(),
             ..*self
         }
     }
@@ -297,6 +305,21 @@ impl Scene {
         let ms = start.elapsed().as_secs_f64() * 1e3;
         tables.push((key, table.clone(), ms));
         Ok((table, ms))
+    }
+
+    /// The ambient occlusion within `radius`, its rays stopping at opacity `stop`, by `made_by`
+    /// (the backend and integration): made by `make` on first use and kept (it depends on the field and the transfer
+    /// function alone, so a renderer built anew for another light or method reuses it).
+    pub fn occlusion(&self, radius: f64, stop: f64, made_by: String, make: impl FnOnce() -> Result<(Vec<f32>, LightStats)>) -> Result<(Arc<Vec<f32>>, LightStats)> {
+        let key = (radius.to_bits(), stop.to_bits(), made_by);
+        let mut made = self.occlusions.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, ambient, stats)) = made.iter().find(|m| m.0 == key) {
+            return Ok((ambient.clone(), stats.clone()));
+        }
+        let (ambient, stats) = make()?;
+        let ambient = Arc::new(ambient);
+        made.push((key, ambient.clone(), stats.clone()));
+        Ok((ambient, stats))
     }
 
     /// The colour legend of this scene, as a PNG shows it.

@@ -17,6 +17,7 @@ use crate::optics::preintegration::TableSize;
 use crate::optics::tolerance::ErrorBudget;
 use crate::optics::{Integrator, PreintegrationTable, TransferFunction};
 use crate::project::{Interpolation, ProjectSettings, Projector, VisibilitySort};
+use crate::raycast::vertex_light::LightStats;
 use crate::raycast::{LightSource, RaycastSettings, Raycaster};
 use crate::TetMesh;
 use std::path::PathBuf;
@@ -316,19 +317,59 @@ struct Drawn {
     cycle_breaks: Option<u64>,
 }
 
-/// A lit scene's light for its camera: the shading, and with shadows the light's directions and
-/// where a shadow ray stops (`Renderer`'s rule: a sixteenth of the tolerance left).
+/// A lit scene's light for its camera: the shading, and with shadows or occlusion what its vertex
+/// light is made of.
 struct SceneLight {
     shading: crate::optics::shading::Shading,
-    shadows: Option<(Vec<glam::DVec3>, f64)>,
+    shadows: Option<LightPlan>,
+}
+
+/// A vertex light's making (`Renderer`'s rules): the shadow rays' directions (none without
+/// shadows), the occlusion's radius and slope step, and where a ray stops (a sixteenth of the
+/// tolerance left).
+struct LightPlan {
+    directions: Vec<glam::DVec3>,
+    occlusion: Option<(f64, f64)>,
+    stop: f64,
 }
 
 impl SceneLight {
     fn of(scene: &Scene, lighting: crate::optics::shading::Lighting, range: (f64, f64)) -> SceneLight {
         let (a, b) = scene.mesh.bounds();
         let shading = lighting.for_camera(&scene.camera, crate::optics::shading::full_gradient(range, (b - a).length()));
-        let shadows = lighting.shadows.then(|| (crate::raycast::vertex_light::light_directions(shading.light, lighting.light_size), 1.0 - scene.tolerance / 16.0));
+        let shadows = lighting.per_vertex().then(|| LightPlan {
+            directions: if lighting.shadows { crate::raycast::vertex_light::light_directions(shading.light, lighting.light_size) } else { Vec::new() },
+            occlusion: (lighting.ambient_occlusion > 0.0).then(|| (lighting.ambient_occlusion, crate::raycast::occlusion::slope_step(range))),
+            stop: 1.0 - scene.tolerance / 16.0,
+        });
         SceneLight { shading, shadows }
+    }
+}
+
+impl LightPlan {
+    /// What the reference traces.
+    fn traced(&self) -> LightSource {
+        LightSource::Traced(std::sync::Arc::new(crate::raycast::TracedLight { directions: self.directions.clone(), occlusion: self.occlusion }))
+    }
+
+    /// The occlusion's starts and how its rays end, with occlusion.
+    fn occlusion(&self, caster: &Raycaster, tf: &TransferFunction) -> Option<(Vec<crate::raycast::occlusion::OcclusionStart>, crate::raycast::occlusion::Occlusion)> {
+        let (radius, step) = self.occlusion?;
+        Some((caster.occlusion_starts(&|s| tf.extinction(s), step), crate::raycast::occlusion::Occlusion { radius, max_alpha: self.stop }))
+    }
+
+    /// The CPU's vertex light and its lost rays.
+    fn cpu(&self, caster: &Raycaster, table: &PreintegrationTable, tf: &TransferFunction) -> (LightSource, u64) {
+        let direct = (!self.directions.is_empty()).then(|| caster.vertex_light(&self.directions, Integrator::Table(table), self.stop));
+        let ambient = self.occlusion(caster, tf).map(|(starts, o)| caster.vertex_occlusion(&starts, o, Integrator::Table(table)));
+        self.combine(caster, direct, ambient)
+    }
+
+    /// The vertex light of both passes' results, and their lost rays.
+    fn combine(&self, caster: &Raycaster, direct: Option<(Vec<f32>, LightStats)>, ambient: Option<(Vec<f32>, LightStats)>) -> (LightSource, u64) {
+        let lost = [&direct, &ambient].iter().filter_map(|p| p.as_ref()).map(|p| p.1.light_lost_rays).sum();
+        let light = crate::raycast::vertex_light::combine(caster.light_points().len(), direct.as_ref().map(|d| &d.0[..]), ambient.as_ref().map(|a| &a.0[..]));
+        (LightSource::PerVertex(std::sync::Arc::new(light)), lost)
     }
 }
 
@@ -351,12 +392,9 @@ fn render_rows(case: &Case, scene: &Scene, lighting: Option<crate::optics::shadi
         Ok(c) => c,
         Err(e) => return case.rows.iter().map(|&(m, b)| Row::new(case.name, m, b, Verdict::Fail(format!("the ray caster does not build: {e}")))).collect(),
     };
-    // The CPU's vertex light (its lost shadow rays count with each CPU row's own).
+    // The CPU's vertex light (its lost shadow and occlusion rays count with each CPU row's own).
     let (vertex_light, light_lost) = match shadows {
-        Some((directions, stop)) => {
-            let (l, stats) = caster.vertex_light(directions, Integrator::Table(&table), *stop);
-            (LightSource::PerVertex(std::sync::Arc::new(l)), stats.light_lost_rays)
-        }
+        Some(plan) => plan.cpu(&caster, &table, &scene.tf),
         None => (LightSource::Full, 0),
     };
     let shading = light.as_ref().map(|l| l.shading);
@@ -368,7 +406,7 @@ fn render_rows(case: &Case, scene: &Scene, lighting: Option<crate::optics::shadi
         Drawn { image, ms: s.ms, lost: Some(s.lost_rays + light_lost), stuck: Some(s.stuck_rays), conflicts: None, cycle_breaks: None }
     };
     let raycast = |integrator: Integrator| raycast_with(integrator, settings.clone(), light_lost);
-    let traced = shadows.map_or(LightSource::Full, |(directions, _)| LightSource::Traced(std::sync::Arc::new(directions.clone())));
+    let traced = shadows.map_or(LightSource::Full, LightPlan::traced);
     let reference = raycast_with(Integrator::Exact(&scene.tf), RaycastSettings { early_termination: 1.0, shading, light: traced, ..Default::default() }, 0);
     let project_settings = ProjectSettings { interpolation: Interpolation::Perspective, early_termination: budget.early_termination, shading, light: vertex_light };
     let brute;
@@ -394,7 +432,7 @@ fn render_rows(case: &Case, scene: &Scene, lighting: Option<crate::optics::shadi
                     Drawn { image, ms: s.ms, lost: shadows.map(|_| light_lost), stuck: None, conflicts: s.order.order_conflicts, cycle_breaks: Some(s.order.cycle_breaks) }
                 })
             }
-            Method::RaycastGpu => match gpu_raycast(env, &caster, &scene.camera, &table, settings.clone(), shadows) {
+            Method::RaycastGpu => match gpu_raycast(env, scene, &caster, &table, settings.clone(), shadows) {
                 Some(drawn) => drawn,
                 None => {
                     rows.push(Row::new(case.name, method, bound, Verdict::Skipped(gpu_off(env))));
@@ -429,26 +467,33 @@ fn gpu_off(env: &Env) -> String {
     }
 }
 
-/// The light's directions and where a shadow ray stops, with shadows.
-type Shadows<'a> = Option<&'a (Vec<glam::DVec3>, f64)>;
+/// The vertex light's making, with shadows or occlusion.
+type Shadows<'a> = Option<&'a LightPlan>;
 
-/// With shadows, the GPU's own vertex light pass (`shaders/raycast.wgsl`'s `vertex_light_pass`):
-/// the light and its lost shadow rays.
+/// With a vertex light, the GPU's own passes (`shaders/raycast.wgsl`'s `vertex_light_pass` and
+/// `vertex_occlusion_pass`): the light and its lost rays.
 #[cfg(feature = "gpu")]
-fn gpu_light(walk: &crate::gpu::GpuRaycaster, caster: &Raycaster, table: &crate::gpu::GpuTable, shadows: Shadows) -> crate::Result<(LightSource, u64)> {
-    let Some((directions, stop)) = shadows else { return Ok((LightSource::Full, 0)) };
-    let (light, stats) = walk.vertex_light(&caster.light_points(), directions, table, *stop)?;
-    Ok((LightSource::PerVertex(std::sync::Arc::new(light)), stats.light_lost_rays))
+fn gpu_light(walk: &crate::gpu::GpuRaycaster, caster: &Raycaster, table: &crate::gpu::GpuTable, shadows: Shadows, tf: &TransferFunction) -> crate::Result<(LightSource, u64)> {
+    let Some(plan) = shadows else { return Ok((LightSource::Full, 0)) };
+    let direct = match plan.directions.is_empty() {
+        true => None,
+        false => Some(walk.vertex_light(&caster.light_points(), &plan.directions, table, plan.stop)?),
+    };
+    let ambient = match plan.occlusion(caster, tf) {
+        Some((starts, o)) => Some(walk.vertex_occlusion(&starts, o, table)?),
+        None => None,
+    };
+    Ok(plan.combine(caster, direct, ambient))
 }
 
 #[cfg(feature = "gpu")]
-fn gpu_raycast(env: &Env, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, settings: RaycastSettings, shadows: Shadows) -> Option<crate::Result<Drawn>> {
+fn gpu_raycast(env: &Env, scene: &Scene, caster: &Raycaster, table: &PreintegrationTable, settings: RaycastSettings, shadows: Shadows) -> Option<crate::Result<Drawn>> {
     let Gpu::On(gpu) = env.gpu else { return None };
     let run = || {
         let walk = crate::gpu::GpuRaycaster::new(gpu, caster)?;
         let table = crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?;
-        let (light, light_lost) = gpu_light(&walk, caster, &table, shadows)?;
-        let (image, s) = walk.render(camera, &table, RaycastSettings { light, ..settings })?;
+        let (light, light_lost) = gpu_light(&walk, caster, &table, shadows, &scene.tf)?;
+        let (image, s) = walk.render(&scene.camera, &table, RaycastSettings { light, ..settings })?;
         Ok(Drawn { image, ms: s.gpu_ms.unwrap_or(s.render.ms), lost: Some(s.render.lost_rays + light_lost), stuck: Some(s.render.stuck_rays), conflicts: None, cycle_breaks: None })
     };
     Some(run())
@@ -462,7 +507,7 @@ fn gpu_project(env: &Env, scene: &Scene, caster: &Raycaster, table: &Preintegrat
         let projector = Projector::new(&scene.mesh, &scene.field, VisibilitySort::Mpvo)?;
         let table = crate::gpu::GpuTable::upload(gpu, table, crate::gpu::TableKind::Buffer)?;
         let (light, light_lost) = match shadows {
-            Some(_) => gpu_light(&crate::gpu::GpuRaycaster::new(gpu, caster)?, caster, &table, shadows)?,
+            Some(_) => gpu_light(&crate::gpu::GpuRaycaster::new(gpu, caster)?, caster, &table, shadows, &scene.tf)?,
             None => (LightSource::Full, 0),
         };
         let (image, s) = crate::gpu::GpuProjector::new(gpu, &projector)?.render(&projector, &scene.camera, &table, ProjectSettings { light, ..settings })?;
@@ -477,7 +522,7 @@ fn gpu_project(_: &Env, _: &Scene, _: &Raycaster, _: &PreintegrationTable, _: Pr
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_raycast(_: &Env, _: &Raycaster, _: &Camera, _: &PreintegrationTable, _: RaycastSettings, _: Shadows) -> Option<crate::Result<Drawn>> {
+fn gpu_raycast(_: &Env, _: &Scene, _: &Raycaster, _: &PreintegrationTable, _: RaycastSettings, _: Shadows) -> Option<crate::Result<Drawn>> {
     None
 }
 
