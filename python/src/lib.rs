@@ -318,7 +318,7 @@ impl Mesh {
 
     /// Render with `tetvr render`'s options (the Python layer documents them); returns the frame
     /// and the line saying which backend was chosen, where the choice was not plain.
-    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size))]
+    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -364,6 +364,7 @@ impl Mesh {
         light: (f64, f64),
         shadows: bool,
         light_size: f64,
+        ambient_occlusion: f64,
     ) -> PyResult<(RenderedFrame, Option<String>)> {
         let scene_options = SceneOptions {
             field,
@@ -378,8 +379,8 @@ impl Mesh {
             isosurfaces: iso.map(|specs| specs.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()).transpose().map_err(error)?,
             context: context.map(|c| parse_context(&c)).transpose().map_err(error)?,
         };
-        if (shadows || light_size != 0.0) && !shade {
-            return Err(usage("shadows and light_size light what shade=True lights: add shade=True"));
+        if (shadows || light_size != 0.0 || ambient_occlusion != 0.0) && !shade {
+            return Err(usage("shadows, light_size and ambient_occlusion light what shade=True lights: add shade=True"));
         }
         if preint.is_some_and(|p| p.0 != p.1) {
             return Err(usage("preint: the two scalar axes must have the same size"));
@@ -414,7 +415,7 @@ impl Mesh {
             camera: CameraSpec { size, azimuth, elevation, view_angle, position: position.map(glam_vec), focal_point: focal_point.map(glam_vec), view_up: view_up.map(glam_vec), zoom, ortho },
             background: background.map(|c| srgb_to_linear(c) as f32),
             legend,
-            shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size }),
+            shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion }),
         };
         let adjacency = if scene_options.opacity_unit.is_none() || options.method == Method::Raycast || options.sort == VisibilitySort::Mpvo { Some(self.adjacency().map_err(error)?) } else { None };
         interruptible(py, move |progress| {

@@ -219,3 +219,21 @@ def test_shadows_are_the_clis_picture_and_need_shade(cli, tmp_path, post):
     assert image.stats["light"]["light_rays"] == 16 * 2288 and stats["light"]["light_lost_rays"] == 0
     with pytest.raises(tetvr.Error, match="shade=True"):
         tetvr.load(post).render(size=(16, 16), shadows=True)
+
+
+def test_ambient_occlusion_is_the_clis_picture_and_darkens_the_ambient_light(cli, tmp_path, post):
+    """--ambient-occlusion by the same name; the occlusion pass is in the stats; bad radii are named."""
+    flags = ["--size", "64x48", "--shade", "--ambient", "0.5", "--ambient-occlusion", "1.5"]
+    options = dict(size=(64, 48), shade=True, ambient=0.5, ambient_occlusion=1.5)
+    ours, theirs, stats, image = render_both(cli, tmp_path, post, flags, options)
+    assert ours == theirs
+    assert image.stats["occlusion"]["light_rays"] == 16 * 2288 and stats["occlusion"]["light_lost_rays"] == 0
+    assert "light" not in stats
+    open_light = tetvr.load(post).render(size=(64, 48), shade=True, ambient=0.5).array
+    occluded = image.array
+    assert (occluded[..., :3] <= open_light[..., :3] + 1e-6).all() and (occluded[..., :3] < open_light[..., :3] - 1e-3).any()
+    assert np.array_equal(occluded[..., 3], open_light[..., 3]), "occlusion darkens the light, not the opacity"
+    with pytest.raises(tetvr.Error, match="--ambient-occlusion"):
+        tetvr.load(post).render(size=(16, 16), shade=True, ambient_occlusion=-1.0)
+    with pytest.raises(tetvr.Error, match="shade=True"):
+        tetvr.load(post).render(size=(16, 16), ambient_occlusion=1.0)

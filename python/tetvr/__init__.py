@@ -430,6 +430,7 @@ class Mesh:
         light: Tuple[float, float] = (0.0, 0.0),
         shadows: bool = False,
         light_size: float = 0.0,
+        ambient_occlusion: float = 0.0,
     ) -> Image:
         """Render ``field`` (default: the first) as `tetvr render` does, with its options by the same names.
 
@@ -472,6 +473,9 @@ class Mesh:
             camera, (0, 0) a headlight. A cell field needs ``cell_to_point=True``.
         shadows: with ``shade``, volumetric shadows (the light's transmittance at every vertex, one
             shadow ray each); ``light_size``: the light's diameter in degrees for soft shadows.
+        ambient_occlusion: with ``shade``, the radius in mesh units within which the volume
+            occludes the ambient light at every vertex (16 rays over the hemisphere around the
+            gradient, made once per scene); it darkens ``ambient`` only, so raise that (0.3..0.5).
         """
         camera = camera or Camera()
         if isinstance(iso, (int, float, str, np.number)):
@@ -485,7 +489,7 @@ class Mesh:
             None if early_termination is None else float(early_termination),
             tuple(float(c) for c in background), bool(legend), int(frames), gpu_table,
             bool(shade), float(ambient), float(diffuse), float(specular), float(shininess), tuple(float(a) for a in light),
-            bool(shadows), float(light_size),
+            bool(shadows), float(light_size), float(ambient_occlusion),
         )
         _warn(note)
         return Image(frame, note)

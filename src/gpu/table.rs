@@ -69,7 +69,7 @@ impl GpuTable {
                 TableBinding::Buffer(storage(gpu, "the pre-integration table", &contents)?)
             }
             TableKind::TextureF16 | TableKind::TextureF32 if table.light.is_some() => {
-                return Err(Error::Usage(format!("--gpu-table {}: shadows read the light weights from the table's buffer; use --gpu-table buffer", kind.name())));
+                return Err(Error::Usage(format!("--gpu-table {}: shadows and ambient occlusion read the light weights from the table's buffer; use --gpu-table buffer", kind.name())));
             }
             TableKind::TextureF16 | TableKind::TextureF32 => {
                 let (view, sampler) = scoped(gpu, "uploading the pre-integration table", || texture(gpu, table, kind))??;

@@ -31,6 +31,9 @@ const EXACT: Bound = Bound::Within { rmse: 1e-6, max: 1e-5 };
 /// README's and tests/shadows.rs's figures; it falls as h^2 as the mesh is refined).
 const SHADOW_BALL: Bound = Bound::Within { rmse: 2e-2, max: 1e-1 };
 const SHADOW_EDGE: Bound = Bound::Within { rmse: 3e-2, max: 2.5e-1 };
+/// Occlusion against the traced truth within R of a boundary, where it rises faster than linearly:
+/// the per-vertex occlusion's interpolation error, measured (RMSE 4.7e-3, max 2.5e-2 at h = R / 2).
+const OCCLUSION_EDGE: Bound = Bound::Within { rmse: 6e-3, max: 3.5e-2 };
 const CENTROID: &str = "a centroid sort is no visibility order on a non-convex mesh or one with long cells: cells composite out of order";
 
 /// The methods that draw a volume, each held to `table` (the reference to `reference`).
@@ -125,6 +128,29 @@ pub fn all() -> Vec<Case> {
             what: "the torus under a soft light (20 degrees) from above: shadow rays leave the ring and re-enter it. tetvr's light is directional, never inside the bounding box; this is the case where it shines from inside it, through the hole",
             rows: walk(TABLE),
             setup: |env| lit(translucent(fixture_scene(env, "torus.vtu", "wave")), Lighting { shadows: true, light: (20.0, 60.0), light_size: 20.0, ..Lighting::default() }),
+        },
+        Case {
+            name: "occlusion-uniform-cube",
+            what: "a constant medium in a cube under ambient light occluded within 0.5 (--ambient-occlusion): no gradient, so the whole sphere; deep inside the occlusion is exp(-tau R) at every point, near the faces rays leave the medium and it rises, which the per-vertex occlusion, linear in each tet, follows to its interpolation error (measured RMSE 4.7e-3, max 2.5e-2 at 8^3 cells, tet edges half the radius)",
+            rows: walk(OCCLUSION_EDGE),
+            setup: |_| occluded_cube(),
+        },
+        Case {
+            name: "occlusion-through-ring",
+            what: "the torus under ambient light occluded within a quarter of its diagonal: occlusion rays start inside the ring, leave it and re-enter it across the hole",
+            rows: walk(TABLE),
+            setup: |env| {
+                let ambient = Lighting { ambient: 0.5, diffuse: 0.5, ..Lighting::default() };
+                let setup = translucent(fixture_scene(env, "torus.vtu", "wave"));
+                let radius = match &setup {
+                    Setup::Render(scene) => {
+                        let (a, b) = scene.mesh.bounds();
+                        0.25 * (b - a).length()
+                    }
+                    _ => 1.0,
+                };
+                lit(setup, Lighting { ambient_occlusion: radius, ..ambient })
+            },
         },
         Case { name: "iso-at-vertex-values", what: "isovalues exactly equal to vertex values (|p|^2 on a dyadic grid): the surfaces stay closed", rows: vec![(Iso, Bound::Closed), (IsoGpu, Bound::Closed)], setup: |_| iso_at_vertices() },
         Case { name: "nan-field", what: "a NaN field value: refused, naming the point", rows: vec![(Load, Bound::Refused("non-finite value (NaN) at point 7"))], setup: |_| Setup::Refusal(with_bad_value(f32::NAN)) },
@@ -463,6 +489,16 @@ fn shadow_slab() -> Setup {
         [seg[0] * k, seg[1] * k, seg[2] * k, seg[3]]
     });
     Setup::Lit(Scene { mesh, field: "f".into(), tf, camera, truth: Truth::Image(truth), table_length: None, tolerance: DEFAULT_TOLERANCE }, lighting)
+}
+
+/// A constant field on an 8^3 grid under an ambient light occluded within 0.5: the shading is the
+/// ambient share times the occlusion plus the rest (a flat field takes the light less its ambient
+/// share, unshadowed).
+fn occluded_cube() -> Setup {
+    let mesh = structured_grid([8, 8, 8], GridSplit::Five, |_| 0.5);
+    let tf = TransferFunction::new(&[(0.0, [1.0, 0.8, 0.6])], &[(0.0, 0.5)], 1.0).expect("a valid transfer function");
+    let lighting = Lighting { ambient: 0.6, ambient_occlusion: 0.5, ..Lighting::default() };
+    Setup::Lit(Scene { mesh, field: "f".into(), tf, camera: side_view(1.1), truth: Truth::Reference, table_length: None, tolerance: DEFAULT_TOLERANCE }, lighting)
 }
 
 /// tests/shadows.rs's ball over a plate at 8^3 cells, lit from above.

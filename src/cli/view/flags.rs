@@ -103,6 +103,9 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     if let Some((az, el)) = args.light {
         push("light", format!("{az},{el}"));
     }
+    if let Some(r) = args.ambient_occlusion {
+        push("ambient-occlusion", r.to_string());
+    }
     if args.output != d.output {
         push("output", args.output.display().to_string());
     }
@@ -186,6 +189,7 @@ mod tests {
         round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--output", "x y.png", "--stats", "s.json", "--step", "2"]);
         round_trip(&["--shade", "--light=-30,45", "--ambient", "0.25", "--diffuse", "0.5", "--specular", "0", "--shininess", "32.5"]);
         round_trip(&["--shade", "--shadows", "--light-size", "12.5"]);
+        round_trip(&["--shade", "--ambient", "0.5", "--ambient-occlusion", "0.25"]);
         round_trip(&["--samples", "4", "--time", "0.5", "--field", "quality:radius_ratio", "--azimuth=-45", "--elevation", "80", "--cell-to-point"]);
     }
 

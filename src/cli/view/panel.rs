@@ -250,11 +250,17 @@ fn light_controls(ui: &mut egui::Ui, view: &mut View) {
         ui.add(egui::Slider::new(&mut args.shininess, 1.0..=128.0).logarithmic(true).text("shininess"));
         ui.checkbox(&mut args.shadows, "shadows");
         ui.add_enabled(args.shadows, egui::Slider::new(&mut args.light_size, 0.0..=45.0).text("light size°"));
+        // The occlusion radius in mesh units, 0 for none; made once per scene, so moving the light
+        // afterwards re-runs only the shadows.
+        let mut radius = args.ambient_occlusion.unwrap_or(0.0);
+        ui.add(egui::Slider::new(&mut radius, 0.0..=0.5 * view.diagonal()).text("ambient occlusion radius"));
+        args.ambient_occlusion = (radius > 0.0).then_some(radius);
     });
     args.shadows &= args.shade;
     view.edit(|a| {
         (a.shade, a.light, a.ambient, a.diffuse, a.specular, a.shininess) = (args.shade, args.light, args.ambient, args.diffuse, args.specular, args.shininess);
         (a.shadows, a.light_size) = (args.shadows, if args.shadows { args.light_size } else { 0.0 });
+        a.ambient_occlusion = args.ambient_occlusion.filter(|_| args.shade);
     });
 }
 

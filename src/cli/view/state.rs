@@ -93,6 +93,11 @@ impl View {
         self.revision
     }
 
+    /// The length of the mesh's bounding box diagonal (what the occlusion radius's slider spans).
+    pub fn diagonal(&self) -> f64 {
+        (self.bounds.1 - self.bounds.0).length()
+    }
+
     pub fn args(&self) -> &render::Args {
         &self.args
     }
