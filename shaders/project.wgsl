@@ -27,20 +27,33 @@
 @group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
 // tets of 3 and 4 triangles, degenerate and flat tets, fragments (low and high word)
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 8>;
-// x: which PASS_ENTRIES-long slice of every tile's list this dispatch draws (see `project`).
+// x: which slice of every tile's list this dispatch draws, y: its length in entries. Lavapipe stops
+// a loop after 65535 iterations of the loops inside it, every loop of the body counting at least
+// once per tet even where no lane takes it (more than 64 per tet since isosurfaces joined the lit
+// path's lookups in the body, fewer than 128: tests/gpu_project.rs's shared-edge grid shows either):
+// a long list is drawn in slices (512 entries on a software adapter, 2048 on hardware:
+// layout::PROJECT_PASS_ENTRIES), each dispatch going on from the image the last one left (the host
+// orders them), so the picture never depends on that limit.
 @group(0) @binding(11) var<uniform> pass_slice: vec4<u32>;
 // With PROJECT_SHADOWS: the light at each vertex (vertex_light::VertexLight: the light's
 // transmittance, the ambient light's visibility).
 @group(0) @binding(14) var<storage, read> vertex_light: array<vec2<f32>>;
 
-// Entries a tile draws per dispatch. Lavapipe stops a loop after 65535 iterations of the loops inside
-// it, every loop of the body counting at least once per tet even where no lane takes it (more than
-// 32 per tet since the lit path's lookups joined the body, fewer than 64: tests/gpu_project.rs's
-// shared-edge grid shows either): a long list is drawn in slices, each dispatch going on from the
-// image the last one left (the host orders them), so the picture never depends on that limit.
-const PASS_ENTRIES: u32 = 1024u;
-
 var<workgroup> group_fragments: atomic<u32>;
+
+// What iso_layer.wgsl reads of the frame (a cell field draws no isosurfaces: its count is 0).
+fn iso_count() -> u32 {
+    return frame.iso_count;
+}
+fn iso_layer(i: u32) -> IsoLayerLayout {
+    return frame.isos[i];
+}
+fn table_header() -> TableHeader {
+    return frame.table;
+}
+fn stop_alpha() -> f32 {
+    return frame.early_termination;
+}
 
 const CLIPPED: u32 = 0x80000000u;
 // layout::PROJECT_CYCLE_CELL.
@@ -174,25 +187,43 @@ fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     return vec4<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction), 0.5 * (t0 + t1));
 }
 
-// Tile::composite_with_isos's volume: the segment `seg` of tet `ids` (scalars `s`) shaded for the
-// pixel's light and, with shadows, lit by the vertex light where the pixel's ray enters and leaves
-// the tet (ClippedTet::along: at the tet's centre where rounding puts the ray just outside).
-fn lit_fragment(light: RayLight, ids: vec4<u32>, s: vec4<f32>, seg: vec3<f32>, ray: PixelRay) -> vec4<f32> {
+// Tile::composite_with_isos: how the fragment of tet `ids` (scalars `s`) is lit for the pixel's
+// light, and with a vertex light by the light where the pixel's ray enters and leaves the tet.
+fn fragment_light(light: RayLight, ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> SegmentLight {
     let shadows = (frame.flags & PROJECT_SHADOWS) != 0u;
-    // One lookup for every case (preintegration.wgsl's lookup_lit says why).
-    let piece = lookup_lit(frame.table, seg.x, seg.y, seg.z, shadows);
-    if ((frame.flags & PROJECT_SHADE) == 0u) {
-        return piece.seg;
+    let shade = (frame.flags & PROJECT_SHADE) != 0u;
+    var out = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade);
+    if (!shade) {
+        return out;
     }
     let g = field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, s);
-    let terms = shade_terms(frame.light, light, g);
-    if (!shadows) {
-        return shaded(piece.seg, vec2<f32>(terms.x + terms.y, terms.z));
+    out.terms = shade_terms(frame.light, light, g);
+    out.surface = surface_terms(frame.light, light, g);
+    out.shade = vec2<f32>(out.terms.x + out.terms.y, out.terms.z);
+    if (shadows) {
+        let l = array<vec2<f32>, 4>(vertex_light[ids.x], vertex_light[ids.y], vertex_light[ids.z], vertex_light[ids.w]);
+        let direct = light_along(ids, vec4<f32>(l[0].x, l[1].x, l[2].x, l[3].x), ray);
+        let ambient = light_along(ids, vec4<f32>(l[0].y, l[1].y, l[2].y, l[3].y), ray);
+        out.l_in = vec2<f32>(direct.x, ambient.x);
+        out.l_out = vec2<f32>(direct.y, ambient.y);
     }
-    let l = array<vec2<f32>, 4>(vertex_light[ids.x], vertex_light[ids.y], vertex_light[ids.z], vertex_light[ids.w]);
-    let direct = light_along(ids, vec4<f32>(l[0].x, l[1].x, l[2].x, l[3].x), ray);
-    let ambient = light_along(ids, vec4<f32>(l[0].y, l[1].y, l[2].y, l[3].y), ray);
-    return lit(terms, piece, vec2<f32>(direct.x, ambient.x), vec2<f32>(direct.y, ambient.y));
+    return out;
+}
+
+// Tile::composite / composite_with_isos: the segment `seg` of tet `ids` (scalars `s`) composited
+// over `acc`, lit (fragment_light), with the isosurfaces it crosses (a point field's); an unlit
+// isosurface takes the headlight, |cos| between the tet's gradient and the pixel's ray.
+fn draw_fragment(acc: vec4<f32>, light: RayLight, ids: vec4<u32>, s: vec4<f32>, seg: vec3<f32>, ray: PixelRay) -> vec4<f32> {
+    let l = fragment_light(light, ids, s, ray);
+    if (iso_count() == 0u || !crosses(seg.x, seg.y)) {
+        return composite(acc, volume_piece(seg.x, seg.y, 0.0, 1.0, seg.z, l));
+    }
+    let g = field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, s);
+    var cos = 1.0;
+    if (dot(g, g) > 0.0) {
+        cos = abs(dot(g, ray.direction)) / (length(g) * length(ray.direction));
+    }
+    return composite_segment(acc, seg.x, seg.y, seg.z, l, cos).acc;
 }
 
 // ClippedTet::along: the light `corner_light` (at the tet's corners, linear in it) where the pixel's
@@ -243,7 +274,7 @@ fn draw_cycle(first: u32, last: u32, ray: PixelRay, light: RayLight, start: vec4
         after = best;
         if (acc.w < frame.early_termination) {
             let ids = tets[nearest];
-            acc = composite(acc, lit_fragment(light, ids, scalars(nearest, ids), seg, ray));
+            acc = draw_fragment(acc, light, ids, scalars(nearest, ids), seg, ray);
             fragments++;
         }
     }
@@ -298,8 +329,8 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
     if ((frame.flags & PROJECT_SHADE) != 0u) {
         light = ray_light(frame.light.direction, normalize(ray.direction));
     }
-    let begin = bins[tile] + pass_slice.x * PASS_ENTRIES;
-    let end = min(bins[tile + 1u], begin + PASS_ENTRIES);
+    let begin = bins[tile] + pass_slice.x * pass_slice.y;
+    let end = min(bins[tile + 1u], begin + pass_slice.y);
     var acc = vec4<f32>(0.0);
     if (pass_slice.x > 0u && on_image) {
         acc = image[y * frame.width + x];
@@ -376,7 +407,7 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
             }
         }
         if (covered && on_image && acc.w < frame.early_termination) {
-            acc = composite(acc, lit_fragment(light, ids, s, seg, ray));
+            acc = draw_fragment(acc, light, ids, s, seg, ray);
             fragments++;
         }
     }

@@ -28,6 +28,20 @@
 
 var<workgroup> group_steps: atomic<u32>;
 
+// What iso_layer.wgsl reads of the walk's frame.
+fn iso_count() -> u32 {
+    return walk.iso_count;
+}
+fn iso_layer(i: u32) -> IsoLayerLayout {
+    return walk.isos[i];
+}
+fn table_header() -> TableHeader {
+    return walk.table;
+}
+fn stop_alpha() -> f32 {
+    return walk.early_termination;
+}
+
 // The face the ray entered the current tet through, one corner per slot, counter-clockwise as the
 // ray sees it; `weight` is the product of the edge opposite the corner, clamped at 0.
 struct Corner {

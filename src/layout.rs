@@ -232,6 +232,13 @@ pub struct LightPassParams {
     pub dirs: [[f32; 4]; crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS],
 }
 
+impl IsoLayerLayout {
+    /// An isosurface as the shaders read it.
+    pub fn of(iso: &crate::optics::IsoLayer) -> IsoLayerLayout {
+        IsoLayerLayout { color: iso.color.map(|c| c as f32), value: iso.value as f32, opacity: iso.opacity as f32, _pad: [0.0; 3] }
+    }
+}
+
 /// `shaders/raycast.wgsl`'s occlusion pass: where one vertex's rays start (`OcclusionStart`), the
 /// tet's corners (the GPU's cells keep only their XOR) and the point's weights at them.
 #[repr(C)]
@@ -275,7 +282,7 @@ const _: () = {
     assert!(size_of::<LightLayout>() == 32);
     assert!(size_of::<LightPassParams>() == 48 + 16 * crate::raycast::vertex_light::SOFT_LIGHT_DIRECTIONS);
     assert!(size_of::<OcclusionStartLayout>() == 64);
-    assert!(size_of::<ProjectFrame>() == 160);
+    assert!(size_of::<ProjectFrame>() == 176 + 32 * crate::optics::MAX_ISO_LAYERS);
     assert!(size_of::<WalkCounters>() == 16);
 };
 
@@ -303,6 +310,10 @@ pub struct ProjectFrame {
     pub flags: u32,
     /// Read where `flags` has `PROJECT_SHADE`.
     pub light: LightLayout,
+    /// The isosurfaces drawn in the volume (a point field's).
+    pub iso_count: u32,
+    pub _pad: [u32; 3],
+    pub isos: [IsoLayerLayout; crate::optics::MAX_ISO_LAYERS],
 }
 
 /// `ProjectFrame::flags` bits: the field is per tet; depth and scalars are interpolated
@@ -322,8 +333,11 @@ pub const PROJECT_SHADE: u32 = 4;
 pub const PROJECT_SHADOWS: u32 = 8;
 /// Pixels per side of the GPU projector's tiles (one workgroup each).
 pub const PROJECT_TILE: u32 = 16;
-/// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s PASS_ENTRIES).
-pub const PROJECT_PASS_ENTRIES: u32 = 1024;
+/// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s `pass_slice.y` says why):
+/// on a hardware adapter, and on a software one (lavapipe), whose loop limit the drawing's body
+/// (isosurfaces, the lit path's lookups) reaches beyond 512 tets.
+pub const PROJECT_PASS_ENTRIES: u32 = 2048;
+pub const PROJECT_PASS_ENTRIES_SOFTWARE: u32 = 512;
 
 /// What the GPU projector counts, as `ProjectStats` does: tets drawn as 3 or 4 triangles, degenerate
 /// and flat ones (each in its first tile), and fragments (a 64-bit count in two words).

@@ -72,14 +72,14 @@ fn shared_edges_tile_the_screen_on_the_gpu_with_the_analytic_opacity() {
             assert!((p[3] as f64 - alpha).abs() < 1e-5, "{split:?} pixel {i}: {} vs {alpha}", p[3]);
         }
         // With shadows every tet takes the lit path's lookups (more loop iterations toward lavapipe's
-        // limit, project.wgsl's PASS_ENTRIES): a flat field is lit by the ambient and half the
-        // direct light, and no fragment may be lost.
+        // limit, project.wgsl's pass_slice): a flat field is lit by the ambient and half the
+        // direct light (the ambient light at 0.8 of its occlusion), and no fragment may be lost.
         let shading = Shading { light: DVec3::Z, ambient: 0.2, diffuse: 0.8, specular: 0.0, shininess: 1.0, full_gradient: 1.0 };
-        let shadowed = ProjectSettings { shading: Some(shading), light: LightSource::PerVertex(std::sync::Arc::new(vec![0.5; mesh.point_count()])), ..settings };
+        let shadowed = ProjectSettings { shading: Some(shading), light: LightSource::PerVertex(std::sync::Arc::new(vec![[0.5, 0.8]; mesh.point_count()])), ..settings };
         let lit_table = table.with_light_weights(&tf);
         let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &top, &GpuTable::upload(gpu, &lit_table, TableKind::Buffer).unwrap(), shadowed).unwrap();
         for (i, p) in image.pixels.iter().enumerate() {
-            let rgb = alpha * (0.2 + 0.8 * 0.5);
+            let rgb = alpha * (0.2 * 0.8 + 0.8 * 0.5);
             assert!((p[3] as f64 - alpha).abs() < 1e-5 && (p[0] as f64 - rgb).abs() < 1e-5, "{split:?} shadowed pixel {i}: {p:?} vs {rgb}, {alpha}");
         }
     }
@@ -125,6 +125,30 @@ fn the_real_meshes_give_the_cpus_projection() {
         let mesh = tetvr::load(&path, &FieldSelection::Names(vec![field.into()])).unwrap();
         let camera = Camera::framing(mesh.bounds(), 30.0, 20.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48);
         assert_same(gpu, &mesh, field, &camera, VisibilitySort::Mpvo, ProjectSettings::default(), file);
+    }
+}
+
+#[test]
+fn isosurfaces_in_the_volume_are_the_cpus_from_every_side() {
+    let Some(gpu) = gpu() else { return };
+    // The torus (non-convex) with three surfaces, and a grid's nested shells seen through each other.
+    let torus = tetvr::load(&fixture("torus.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let grid = structured_grid([6, 6, 6], GridSplit::Five, |p| p.length() as f32);
+    for (name, mesh, field, values) in [("torus", &torus, "wave", vec![-0.3f64, 0.0, 0.4]), ("shells", &grid, "f", vec![0.5, 0.9])] {
+        let range = mesh.field(field).unwrap().range();
+        let isos: Vec<tetvr::optics::IsoLayer> = values.iter().enumerate().map(|(k, &v)| tetvr::optics::IsoLayer { value: v.max(range.0 as f64 + 1e-3).min(range.1 as f64 - 1e-3), color: [[0.9, 0.4, 0.1], [0.2, 0.5, 0.9], [0.3, 0.8, 0.3]][k], opacity: 0.5 }).collect();
+        let tf = field_tf(mesh, field);
+        let table = table(mesh, field, &tf);
+        let projector = Projector::new(mesh, field, VisibilitySort::Mpvo).unwrap().with_isosurfaces(isos).unwrap();
+        let upload = GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap();
+        for (az, el) in [(20.0, 30.0), (200.0, -40.0)] {
+            let camera = Camera::framing(mesh.bounds(), az, el, Projection::Perspective { fov_y_deg: 30.0 }, 40, 40);
+            let (cpu, _) = projector.render(&camera, Integrator::Table(&table), ProjectSettings::default(), &|_| {});
+            let (image, _) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, &camera, &upload, ProjectSettings::default()).unwrap();
+            let d = image.diff(&cpu).unwrap();
+            eprintln!("{name} az {az}: isosurfaces GPU vs CPU {d:?}");
+            assert!(d.rmse <= MAX_RMSE && d.max_abs <= MAX_ABS, "{name} az {az}: {d:?}");
+        }
     }
 }
 

@@ -244,13 +244,13 @@ fn the_gpu_shadows_as_the_cpu_does() {
         // The unlit pictures' bounds (tests/gpu_raycast.rs, tests/gpu_project.rs).
         assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{method:?} {lighting:?}: {d:?}");
     }
-    // Isosurfaces lit and shadowed (the GPU walk; GPU projection draws no layers yet).
+    // Isosurfaces lit and shadowed, walked and projected.
     let scene = ball_and_plate_surfaces(6);
-    for lighting in [from_above(), Lighting { shadows: false, ..from_the_right() }] {
-        let options = options(lighting);
+    for (method, lighting) in [Method::Raycast, Method::Project].into_iter().flat_map(|m| [(m, from_above()), (m, Lighting { shadows: false, ..from_the_right() })]) {
+        let options = RenderOptions { method, ..options(lighting) };
         let cpu = frame(&scene, &options).image;
         let r = Renderer::new(&scene, &options, &backend).unwrap();
         let d = r.render(&r.camera().unwrap(), &Quiet).unwrap().image.diff(&cpu).unwrap();
-        assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "surfaces {lighting:?}: {d:?}");
+        assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "surfaces {method:?} {lighting:?}: {d:?}");
     }
 }

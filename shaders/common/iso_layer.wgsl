@@ -1,6 +1,8 @@
 // Twin of src/optics/iso_layer.rs: isosurfaces drawn inside the volume. Where the linear field crosses
 // an isovalue within a segment, the ray meets a surface shaded with a headlight (Blinn-Phong on the
-// tet's field gradient), composited in depth order with the volume on either side of it.
+// tet's field gradient), composited in depth order with the volume on either side of it. The walk and
+// projection both draw them; each defines what this reads of its own frame: iso_count(),
+// iso_layer(i), table_header() and stop_alpha() (the early termination).
 
 struct Composited {
     acc: vec4<f32>,
@@ -34,7 +36,7 @@ fn lit_layer(iso: IsoLayerLayout, terms: vec3<f32>, light: vec2<f32>) -> vec4<f3
 // The volume from s_a to s_b over the stretch u_a..u_b of a segment `length` long (composite_segment's
 // `piece` on the CPU).
 fn volume_piece(s_a: f32, s_b: f32, u_a: f32, u_b: f32, length: f32, light: SegmentLight) -> vec4<f32> {
-    let s = lookup_lit(walk.table, s_a, s_b, (u_b - u_a) * length, light.shadows);
+    let s = lookup_lit(table_header(), s_a, s_b, (u_b - u_a) * length, light.shadows);
     if (light.shadows) {
         let dl = light.l_out - light.l_in;
         return lit(light.terms, s, light.l_in + dl * u_a, light.l_in + dl * u_b);
@@ -50,8 +52,8 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, ligh
     var u_cut: array<f32, 16>;
     var layer: array<u32, 16>;
     var n = 0u;
-    for (var i = 0u; i < walk.iso_count; i++) {
-        let value = walk.isos[i].value;
+    for (var i = 0u; i < iso_count(); i++) {
+        let value = iso_layer(i).value;
         // The marching-tets rule: inside is f >= value; a crossing changes sides.
         if ((s_in >= value) != (s_out >= value)) {
             // Insertion into depth order (few layers).
@@ -70,27 +72,27 @@ fn composite_segment(acc_in: vec4<f32>, s_in: f32, s_out: f32, length: f32, ligh
     var s_prev = s_in;
     var u_prev = 0.0;
     for (var k = 0u; k < n; k++) {
-        let iso = walk.isos[layer[k]];
+        let iso = iso_layer(layer[k]);
         acc = composite(acc, volume_piece(s_prev, iso.value, u_prev, u_cut[k], length, light));
         var lit = shade(iso, cos);
         if (light.lit_surface) {
             lit = lit_layer(iso, light.surface, light.l_in + (light.l_out - light.l_in) * u_cut[k]);
         }
         acc = composite(acc, lit);
-        if (acc.w >= walk.early_termination) {
+        if (acc.w >= stop_alpha()) {
             return Composited(acc, true);
         }
         s_prev = iso.value;
         u_prev = u_cut[k];
     }
     acc = composite(acc, volume_piece(s_prev, s_out, u_prev, 1.0, length, light));
-    return Composited(acc, acc.w >= walk.early_termination);
+    return Composited(acc, acc.w >= stop_alpha());
 }
 
 // Whether any isosurface lies between s_in and s_out (so the gradient is needed).
 fn crosses(s_in: f32, s_out: f32) -> bool {
-    for (var i = 0u; i < walk.iso_count; i++) {
-        if ((s_in >= walk.isos[i].value) != (s_out >= walk.isos[i].value)) {
+    for (var i = 0u; i < iso_count(); i++) {
+        if ((s_in >= iso_layer(i).value) != (s_out >= iso_layer(i).value)) {
             return true;
         }
     }

@@ -131,6 +131,11 @@ struct ProjectFrame {
     tiles_x: u32,
     flags: u32,
     light: LightLayout,
+    iso_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+    isos: array<IsoLayerLayout, 16>,
 }
 
 struct ScreenVertex {

@@ -13,7 +13,7 @@ use tetvr::render::{Backend, BackendChoice, Frame, Integration, Method, RenderOp
 pub const BACKEND_HELP: &str = "Where ray casting or projection runs: cpu (rayon), gpu (the wgpu compute shaders; an error if no \
                                 adapter opens), or auto (the GPU when a hardware adapter opens, else the CPU, saying which and \
                                 why). The GPU integrates with the pre-integration table; --reference, --samples, and projection \
-                                with isosurfaces or --context layers run on the CPU";
+                                with --context layers run on the CPU";
 
 pub const GPU_TABLE_HELP: &str = "How the GPU reads the pre-integration table: buffer (the CPU's f32 entries and arithmetic: \
                                   the CPU's picture), texture-f16 or texture-f32 (a 3D texture and the sampler's trilinear \
@@ -204,12 +204,11 @@ impl Args {
         self.context.unwrap_or(tetvr::render::scene::default_context(self.scene.file.is_none()))
     }
 
-    /// What in these flags runs on the CPU only, if anything (the built-in scene draws isosurfaces
-    /// and the outline unless told otherwise): the window shows the backend as the CPU then.
+    /// What in these flags runs on the CPU only, if anything (the built-in scene draws the outline
+    /// unless told otherwise): the window shows the backend as the CPU then.
     #[cfg_attr(not(feature = "view"), allow(dead_code))]
     pub fn cpu_only(&self) -> Option<&'static str> {
-        let layers = !self.isos.is_empty() || self.scene.file.is_none() || self.context() != ContextKind::None;
-        self.options().cpu_only(layers)
+        self.options().cpu_only(self.context() != ContextKind::None)
     }
 
     /// Read the file and build the scene of these flags.
@@ -221,7 +220,7 @@ impl Args {
 
 /// Open the backend `options` ask for, saying which where the choice was not plain.
 pub fn open_backend(options: &RenderOptions, scene: &Scene) -> anyhow::Result<Backend> {
-    super::open_backend(options.backend.name(), options.cpu_only(scene.has_layers()))
+    super::open_backend(options.backend.name(), options.cpu_only(scene.has_context()))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -16,7 +16,7 @@ use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::{Camera, Projection};
 use crate::image::Image;
-use crate::layout::{self, BinParams, ClippedPlacement, ProjectCounters, ProjectFrame, PROJECT_CYCLE_CELL, PROJECT_MAX_CYCLE_RUN, PROJECT_PASS_ENTRIES as PASS_ENTRIES, PROJECT_TILE};
+use crate::layout::{self, BinParams, ClippedPlacement, ProjectCounters, ProjectFrame, PROJECT_CYCLE_CELL, PROJECT_MAX_CYCLE_RUN, PROJECT_TILE};
 use crate::mesh::Association;
 use crate::project::{Bounds, Interpolation, OrderStats, Ordered, Placement, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use crate::{Error, Result};
@@ -99,6 +99,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/shading.wgsl"),
+        include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/project_classify.wgsl"),
         include_str!("../../shaders/project.wgsl"),
     ]
@@ -106,11 +107,11 @@ pub fn shader_source(table: TableKind) -> String {
 }
 
 impl<'a> GpuProjector<'a> {
-    /// Upload `projector`'s mesh and field. Isosurfaces and context layers are refused: the GPU
-    /// projector does not draw them yet.
+    /// Upload `projector`'s mesh and field. Context layers are refused: the GPU projector does not
+    /// draw them yet.
     pub fn new(gpu: &'a GpuContext, projector: &Projector) -> Result<GpuProjector<'a>> {
-        if projector.has_layers() {
-            return Err(Error::Usage("GPU projection draws no isosurfaces and no --context layers yet: use --backend cpu for those, or --method raycast".into()));
+        if projector.has_context() {
+            return Err(Error::Usage("GPU projection draws no --context layers yet: use --backend cpu for those, or --method raycast".into()));
         }
         let start = Instant::now();
         let (mesh, field) = (projector.mesh(), projector.field());
@@ -155,7 +156,7 @@ impl<'a> GpuProjector<'a> {
         let (tiles_x, tiles_y) = (camera.width.div_ceil(PROJECT_TILE), camera.height.div_ceil(PROJECT_TILE));
         let tiles = tiles_x * tiles_y;
         let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[[1.0; 2]]))?;
-        let frame = frame(camera, mesh.origin(), table, &settings, tiles_x, projector.field().association);
+        let frame = frame(camera, mesh.origin(), table, &settings, tiles_x, projector);
         let frame_buffer = uniform(gpu, "frame", &frame);
         let screen = storage(gpu, "the screen vertices", &screen_vertices)?;
         let clipped_buffer = storage(gpu, "the clipped tets' placements", &clipped)?;
@@ -217,12 +218,13 @@ impl<'a> GpuProjector<'a> {
         let [culled, empty, clipped_tets, longest, entries] = counts;
 
         // Second submission: the tile lists written, sorted by tile and put after their offsets, then the
-        // tets classified and drawn tile by tile in slices of PASS_ENTRIES (shaders/project.wgsl says why).
+        // tets classified and drawn tile by tile in slices (shaders/project.wgsl's pass_slice says why).
         let lists = SortPairs::new(gpu, "the tile lists", entries)?;
         let bins = zeroed(gpu, "the tile bins", (tiles as u64 + 1 + entries as u64) * 4)?;
         frame_bytes += lists.bytes() + (tiles as u64 + 1 + entries as u64) * 4 + sorted.as_ref().map_or(n as u64 * 4, SortPairs::bytes);
         let output = FrameOutput::new(gpu, camera.width, camera.height, &ProjectCounters::default())?;
-        let slices = longest.div_ceil(PASS_ENTRIES).max(1);
+        let per_slice = if gpu.is_software() { layout::PROJECT_PASS_ENTRIES_SOFTWARE } else { layout::PROJECT_PASS_ENTRIES };
+        let slices = longest.div_ceil(per_slice).max(1);
         let texture = table.kind.is_texture() as usize;
         let classify = cached_pipeline(gpu, &gpu.project_pipelines[texture][0], "project_classify.wgsl", "classify_tets", || shader_source(table.kind))?;
         let pipeline = cached_pipeline(gpu, &gpu.project_pipelines[texture][1], "project.wgsl", "project", || shader_source(table.kind))?;
@@ -256,7 +258,7 @@ impl<'a> GpuProjector<'a> {
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 14, resource: vertex_light.as_entire_binding() });
-            let slice_buffers: Vec<wgpu::Buffer> = (0..slices).map(|k| uniform(gpu, "slice", &[k, 0u32, 0, 0])).collect();
+            let slice_buffers: Vec<wgpu::Buffer> = (0..slices).map(|k| uniform(gpu, "slice", &[k, per_slice, 0, 0])).collect();
             let layout = pipeline.get_bind_group_layout(0);
             let groups: Vec<wgpu::BindGroup> = slice_buffers
                 .iter()
@@ -365,7 +367,8 @@ fn bin_source() -> String {
 }
 
 /// The frame's uniform: `ScreenTransform`'s view, relative to the mesh origin.
-fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &ProjectSettings, tiles_x: u32, association: Association) -> ProjectFrame {
+fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &ProjectSettings, tiles_x: u32, projector: &Projector) -> ProjectFrame {
+    let association = projector.field().association;
     let (forward, right, up) = camera.basis();
     let (perspective, scale) = match camera.projection {
         Projection::Perspective { fov_y_deg } => (true, (fov_y_deg.to_radians() * 0.5).tan()),
@@ -382,6 +385,7 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &Proj
         flags |= layout::PROJECT_SHADOWS;
     }
     let f = |v: glam::DVec3| v.as_vec3().to_array();
+    let isos = projector.isosurfaces();
     ProjectFrame {
         table: table.header,
         eye: f(camera.eye - origin),
@@ -397,5 +401,8 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &Proj
         tiles_x,
         flags,
         light: layout::LightLayout::of(settings.shading.as_ref()),
+        iso_count: if association == Association::Point { isos.len() as u32 } else { 0 },
+        _pad: [0; 3],
+        isos: std::array::from_fn(|k| isos.get(k).map_or(bytemuck::Zeroable::zeroed(), layout::IsoLayerLayout::of)),
     }
 }

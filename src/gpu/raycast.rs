@@ -104,10 +104,7 @@ impl<'a> GpuRaycaster<'a> {
             ContextKind::Surface => layout::FLAG_CONTEXT_SURFACE,
             ContextKind::Outline => layout::FLAG_CONTEXT_OUTLINE,
         };
-        let isos = isos
-            .iter()
-            .map(|i| IsoLayerLayout { color: i.color.map(|c| c as f32), value: i.value as f32, opacity: i.opacity as f32, _pad: [0.0; 3] })
-            .collect();
+        let isos = isos.iter().map(IsoLayerLayout::of).collect();
         let device_bytes = [
             std::mem::size_of_val(vertices.as_slice()),
             std::mem::size_of_val(cells.as_slice()),
@@ -342,6 +339,16 @@ mod tests {
     }
 
     #[test]
+    fn the_walk_s_and_projection_s_shaders_validate() {
+        let sources = [TableKind::Buffer, TableKind::TextureF32].map(|kind| [("raycast.wgsl", shader_source(kind)), ("project.wgsl", super::super::project::shader_source(kind))]);
+        for (name, source) in sources.into_iter().flatten() {
+            let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+            let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+            validator.validate(&module).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+        }
+    }
+
+    #[test]
     fn the_wgsl_structs_have_the_rust_layouts_offsets() {
         let module = naga::front::wgsl::parse_str(&shader_source(TableKind::Buffer)).expect("the shader parses");
         let mut layouter = naga::proc::Layouter::default();
@@ -356,8 +363,9 @@ mod tests {
             rust_layout!(IsoLayerLayout, color, value, opacity),
             rust_layout!(WalkParams, table, early_termination, max_steps, reentry_slack, flags, iso_count, node_count, light, isos),
             rust_layout!(LightLayout, direction, ambient, diffuse, specular, shininess, full_gradient),
-            rust_layout!(LightPassParams, count, directions, margin, lo, hi, dirs),
-            rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags, light),
+            rust_layout!(LightPassParams, count, directions, margin, radius, lo, hi, dirs),
+            rust_layout!(OcclusionStartLayout, point, tet, normal, ids, weights),
+            rust_layout!(ProjectFrame, table, eye, perspective, forward, scale, right, aspect, up, early_termination, width, height, tiles_x, flags, light, iso_count, isos),
             rust_layout!(ScreenVertex, x, y, z, clipped),
             rust_layout!(BinParams, n, tiles_y, clipped_count),
             rust_layout!(ClippedPlacement, tet, kind, lo, hi),

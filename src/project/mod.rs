@@ -407,9 +407,14 @@ impl<'a> Projector<'a> {
         self.field
     }
 
-    /// Isosurfaces or context layers asked for (the GPU projector draws neither yet).
-    pub fn has_layers(&self) -> bool {
-        !self.isos.is_empty() || self.context != ContextKind::None
+    /// A context layer asked for (the GPU projector does not draw it yet).
+    pub fn has_context(&self) -> bool {
+        self.context != ContextKind::None
+    }
+
+    /// The isosurfaces drawn inside the volume.
+    pub fn isosurfaces(&self) -> &[IsoLayer] {
+        &self.isos
     }
 
     pub fn setup_ms(&self) -> f64 {

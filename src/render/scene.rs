@@ -273,9 +273,9 @@ impl Scene {
         self.options.compositing == Compositing::Display
     }
 
-    /// Isosurfaces or context are drawn with the volume.
-    pub fn has_layers(&self) -> bool {
-        !self.isosurfaces.is_empty() || self.context != ContextKind::None
+    /// A context layer is drawn with the volume (which GPU projection does not draw yet).
+    pub fn has_context(&self) -> bool {
+        self.context != ContextKind::None
     }
 
     /// The pre-integration table of this size, or with None the smallest that keeps `tolerance`

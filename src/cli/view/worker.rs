@@ -155,7 +155,7 @@ impl Worker {
     }
 
     fn backend(&mut self, args: &render::Args, scene: &Scene) -> anyhow::Result<usize> {
-        let why = args.options().cpu_only(scene.has_layers());
+        let why = args.options().cpu_only(scene.has_context());
         if let Some(i) = self.backends.iter().position(|(c, w, _)| *c == args.backend && *w == why) {
             return Ok(i);
         }
