@@ -47,6 +47,7 @@ input_of() {
     input=("$file" --field "${field% --cell-to-point}")
     [[ "$field" == *"--cell-to-point" ]] && input+=(--cell-to-point)
   fi
+  return 0
 }
 
 echo "tetvr $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), CPU ray casting, frames $SIZE (median of $FRAMES), errors $ERROR_SIZE"
