@@ -13,7 +13,8 @@
 // * the cells of a visibility cycle (marked CYCLE by the host) are drawn as the CPU's clipped tets
 //   are, by their pixel ray's crossing, and a run of them composites in the order the ray meets
 //   them, found by selection (`draw_cycle`) where the CPU sorts its queued fragments.
-// Isosurfaces and context layers are not drawn here yet (the host refuses them by name).
+// * a tet's boundary faces (project::context, with --context) are tested at the pixel by the same
+//   ownership rule rather than filled as the CPU's covered_pixels fills them.
 
 @group(0) @binding(0) var<uniform> frame: ProjectFrame;
 @group(0) @binding(1) var<storage, read> screen: array<ScreenVertex>;
@@ -23,6 +24,8 @@
 // tiles + 1 offsets into the entries that follow them: tile k's tets, in drawing order, are
 // bins[bins[k] .. bins[k + 1]], with CLIPPED set for a tet drawn by the exact per-pixel path.
 @group(0) @binding(5) var<storage, read> bins: array<u32>;
+// With a context layer, each tet's boundary faces and their feature edges (layout::project_boundary).
+@group(0) @binding(6) var<storage, read> boundary: array<u32>;
 // binding 7 (and 10): the table, from table_buffer.wgsl or table_texture.wgsl
 @group(0) @binding(8) var<storage, read_write> image: array<vec4<f32>>;
 // tets of 3 and 4 triangles, degenerate and flat tets, fragments (low and high word)
@@ -53,6 +56,24 @@ fn table_header() -> TableHeader {
 }
 fn stop_alpha() -> f32 {
     return frame.early_termination;
+}
+
+// What context.wgsl reads: the layer drawn, and PixelFootprint::at for the frame's camera.
+fn context_drawn() -> u32 {
+    if ((frame.flags & PROJECT_CONTEXT_SURFACE) != 0u) {
+        return CONTEXT_KIND_SURFACE;
+    }
+    if ((frame.flags & PROJECT_CONTEXT_OUTLINE) != 0u) {
+        return CONTEXT_KIND_OUTLINE;
+    }
+    return CONTEXT_KIND_NONE;
+}
+fn pixel_footprint(t: f32) -> f32 {
+    let pixel = 2.0 * frame.scale / f32(frame.height);
+    if (perspective_view()) {
+        return pixel * t;
+    }
+    return pixel;
 }
 
 const CLIPPED: u32 = 0x80000000u;
@@ -142,14 +163,19 @@ fn pixel_ray(x: u32, y: u32) -> PixelRay {
     return PixelRay(frame.eye + frame.right * (px * frame.scale) + frame.up * (py * frame.scale), frame.forward);
 }
 
-// ClippedTet::crossing for the pixel's ray: the segment inside tet `ids` (positions relative to the
-// mesh origin), or a zero length where the ray misses it.
-fn clipped_fragment(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec3<f32> {
-    return crossing(ids, s, ray).xyz;
+// ClippedTet::crossing: where the pixel's ray is inside tet `ids` (positions relative to the mesh
+// origin): the segment (a zero length where the ray misses it) and, in w, the middle of its stretch
+// of the ray (Tile::flush_sorted's depth); the faces it enters by (NO_FACE where it starts inside,
+// at the eye) and leaves by.
+struct Crossing {
+    seg: vec4<f32>,
+    entry: u32,
+    exit: u32,
 }
 
-// The segment and, in w, the middle of its stretch of the ray (Tile::flush_sorted's depth).
-fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
+const NO_FACE: u32 = 4u;
+
+fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> Crossing {
     var p: array<vec3<f32>, 4>;
     p[0] = vertices[ids.x].position;
     p[1] = vertices[ids.y].position;
@@ -157,21 +183,28 @@ fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     p[3] = vertices[ids.w].position;
     var t0 = 0.0;
     var t1 = 3.0e38;
+    var out = Crossing(vec4<f32>(0.0), NO_FACE, NO_FACE);
     for (var f = 0u; f < 4u; f++) {
         let face = TET_FACES[f];
         let n = cross(p[face.y] - p[face.x], p[face.z] - p[face.x]);
         let start = dot(n, ray.origin) - dot(n, p[face.x]);
         let slope = dot(n, ray.direction);
         if (slope > 0.0) {
-            t1 = min(t1, -start / slope);
+            if (-start / slope < t1) {
+                t1 = -start / slope;
+                out.exit = f;
+            }
         } else if (slope < 0.0) {
-            t0 = max(t0, -start / slope);
+            if (-start / slope > t0) {
+                t0 = -start / slope;
+                out.entry = f;
+            }
         } else if (start > 0.0) {
-            return vec4<f32>(0.0);
+            return Crossing(vec4<f32>(0.0), NO_FACE, NO_FACE);
         }
     }
     if (!(t0 < t1)) {
-        return vec4<f32>(0.0);
+        return Crossing(vec4<f32>(0.0), NO_FACE, NO_FACE);
     }
     // The linear field: s0 + g . (x - p0) (iso::marching_tets::tet_gradient).
     let e1 = p[1] - p[0];
@@ -184,7 +217,8 @@ fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> vec4<f32> {
     }
     let a = ray.origin + ray.direction * t0 - p[0];
     let b = ray.origin + ray.direction * t1 - p[0];
-    return vec4<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction), 0.5 * (t0 + t1));
+    out.seg = vec4<f32>(s.x + dot(g, a), s.x + dot(g, b), (t1 - t0) * length(ray.direction), 0.5 * (t0 + t1));
+    return out;
 }
 
 // Tile::composite_with_isos: how the fragment of tet `ids` (scalars `s`) is lit for the pixel's
@@ -229,7 +263,7 @@ fn draw_fragment(acc: vec4<f32>, light: RayLight, ids: vec4<u32>, s: vec4<f32>, 
 // ClippedTet::along: the light `corner_light` (at the tet's corners, linear in it) where the pixel's
 // ray enters and leaves tet `ids`, at the tet's centre where rounding puts the ray just outside.
 fn light_along(ids: vec4<u32>, corner_light: vec4<f32>, ray: PixelRay) -> vec2<f32> {
-    let c = crossing(ids, corner_light, ray);
+    let c = crossing(ids, corner_light, ray).seg;
     var ends = c.xy;
     if (!(c.z > 0.0)) {
         let p = (vertices[ids.x].position + vertices[ids.y].position + vertices[ids.z].position + vertices[ids.w].position) * 0.25;
@@ -240,6 +274,116 @@ fn light_along(ids: vec4<u32>, corner_light: vec4<f32>, ray: PixelRay) -> vec2<f
     let lo = min(min(corner_light.x, corner_light.y), min(corner_light.z, corner_light.w));
     let hi = max(max(corner_light.x, corner_light.y), max(corner_light.z, corner_light.w));
     return clamp(ends, vec2<f32>(lo), vec2<f32>(hi));
+}
+
+// project::context::Facing: a tet's boundary faces the eye sees the outside of (drawn before its
+// volume) or the inside of (after).
+const FACING_FRONT: u32 = 0u;
+const FACING_BACK: u32 = 1u;
+
+// FaceContext::on_boundary's word: tet t's boundary faces and feature edges (0 without a context
+// layer, or off the boundary).
+fn boundary_word(t: u32) -> u32 {
+    if ((frame.flags & (PROJECT_CONTEXT_SURFACE | PROJECT_CONTEXT_OUTLINE)) == 0u) {
+        return 0u;
+    }
+    return boundary[t];
+}
+
+// Project::draw's context faces of a tet (vertices `ids`, boundary word `word`) that face `facing`,
+// composited at pixel q: for a clipped tet the face its crossing `c` enters or leaves by
+// (FaceContext::draw_clipped_faces), otherwise each face whose screen triangle covers q
+// (FaceContext::draw_faces), unrolled (a loop here would count against lavapipe's limit for every tet).
+fn draw_context(acc: vec4<f32>, word: u32, clipped: bool, c: Crossing, ids: vec4<u32>, facing: u32, q: vec2<f32>, ray: PixelRay) -> vec4<f32> {
+    if (clipped) {
+        var f = c.exit;
+        if (facing == FACING_FRONT) {
+            f = c.entry;
+        }
+        if (f == NO_FACE || ((word >> f) & 1u) == 0u) {
+            return acc;
+        }
+        return composite_face(acc, word, f, ids, ray);
+    }
+    var out = context_face(acc, word, 0u, ids, facing, q, ray);
+    out = context_face(out, word, 1u, ids, facing, q, ray);
+    out = context_face(out, word, 2u, ids, facing, q, ray);
+    return context_face(out, word, 3u, ids, facing, q, ray);
+}
+
+// The vertex ids of tet `ids`' face f in outward order (split::TET_FACES).
+fn face_ids(ids: vec4<u32>, f: u32) -> vec3<u32> {
+    let k = TET_FACES[f];
+    let v = array<u32, 4>(ids.x, ids.y, ids.z, ids.w);
+    return vec3<u32>(v[k.x], v[k.y], v[k.z]);
+}
+
+// Face f composited at q where it is a boundary face facing `facing` and its screen triangle covers q
+// by the rasterizer's rule (raster::covered_pixels, keyed by vertex id as the tets' triangles are).
+fn context_face(acc: vec4<f32>, word: u32, f: u32, ids: vec4<u32>, facing: u32, q: vec2<f32>, ray: PixelRay) -> vec4<f32> {
+    if (((word >> f) & 1u) == 0u) {
+        return acc;
+    }
+    let v = face_ids(ids, f);
+    let p0 = vertices[v.x].position;
+    // Face::facing: the eye sees the outside where the outward normal points toward it.
+    var toward = frame.forward;
+    if (perspective_view()) {
+        toward = p0 - frame.eye;
+    }
+    let side = dot(cross(vertices[v.y].position - p0, vertices[v.z].position - p0), toward);
+    if (!((facing == FACING_FRONT && side < 0.0) || (facing == FACING_BACK && side > 0.0))) {
+        return acc;
+    }
+    let a = screen_corner(v.x);
+    var b = screen_corner(v.y);
+    var c = screen_corner(v.z);
+    var area = orient(vec2<f32>(a.x, a.y), vec2<f32>(b.x, b.y), vec2<f32>(c.x, c.y));
+    if (area < 0.0) {
+        let swap = b;
+        b = c;
+        c = swap;
+        area = -area;
+    }
+    // Zero or NaN area covers nothing.
+    if (!(area > 0.0) || !(inside_edge(b, c, q.x, q.y) && inside_edge(c, a, q.x, q.y) && inside_edge(a, b, q.x, q.y))) {
+        return acc;
+    }
+    return composite_face(acc, word, f, ids, ray);
+}
+
+fn screen_corner(v: u32) -> Corner {
+    return Corner(screen[v].x, screen[v].y, v, 0.0, 0.0, 0.0, 0.0);
+}
+
+// FaceContext::composite: the context layer where the pixel's ray crosses tet `ids`' face f,
+// measured in the ray's frame (the walk's, up to a turn about the ray, which no layer depends on).
+fn composite_face(acc: vec4<f32>, word: u32, f: u32, ids: vec4<u32>, ray: PixelRay) -> vec4<f32> {
+    if (acc.w >= frame.early_termination) {
+        return acc;
+    }
+    let v = face_ids(ids, f);
+    let p = array<vec3<f32>, 3>(vertices[v.x].position - ray.origin, vertices[v.y].position - ray.origin, vertices[v.z].position - ray.origin);
+    let d = normalize(ray.direction);
+    let n = cross(p[1] - p[0], p[2] - p[0]);
+    let nd = dot(n, d);
+    if (nd == 0.0) {
+        return acc;
+    }
+    let t = dot(n, p[0]) / nd;
+    let e = orthonormal_pair(d);
+    let frame0 = vec3<f32>(dot(p[0], e[0]), dot(p[0], e[1]), dot(p[0], d));
+    let frame1 = vec3<f32>(dot(p[1], e[0]), dot(p[1], e[1]), dot(p[1], d));
+    let frame2 = vec3<f32>(dot(p[2], e[0]), dot(p[2], e[1]), dot(p[2], d));
+    return composite(acc, context_layer(v, frame0, frame1, frame2, t, (word >> (4u + 3u * f)) & 7u));
+}
+
+// Two unit vectors across the unit vector d (Duff et al. 2017, as glam's any_orthonormal_pair).
+fn orthonormal_pair(d: vec3<f32>) -> array<vec3<f32>, 2> {
+    let sign = select(-1.0, 1.0, d.z >= 0.0);
+    let a = -1.0 / (sign + d.z);
+    let b = d.x * d.y * a;
+    return array<vec3<f32>, 2>(vec3<f32>(1.0 + sign * d.x * d.x * a, sign * b, -sign * d.x), vec3<f32>(b, sign + d.y * d.y * a, -d.y));
 }
 
 struct CycleDrawn {
@@ -261,7 +405,7 @@ fn draw_cycle(first: u32, last: u32, ray: PixelRay, light: RayLight, start: vec4
         for (var k = first; k < last; k++) {
             let t = bins[k] & TET;
             let ids = tets[t];
-            let c = crossing(ids, scalars(t, ids), ray);
+            let c = crossing(ids, scalars(t, ids), ray).seg;
             if (c.z > 0.0 && c.w > after && c.w < best) {
                 best = c.w;
                 seg = c.xyz;
@@ -356,6 +500,18 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
                 if (lid == 0u && (bins[c] & CLIPPED) == 0u) {
                     count_class(t, tets[t], tile);
                 }
+                // Project::draw: a cycle cell's context faces are drawn as it comes, its volume with
+                // the run's.
+                let word = boundary_word(t);
+                if (word != 0u && on_image) {
+                    let clipped = (bins[c] & CLIPPED) != 0u;
+                    var crossed = Crossing(vec4<f32>(0.0), NO_FACE, NO_FACE);
+                    if (clipped) {
+                        crossed = crossing(tets[t], vec4<f32>(0.0), ray);
+                    }
+                    acc = draw_context(acc, word, clipped, crossed, tets[t], FACING_FRONT, q, ray);
+                    acc = draw_context(acc, word, clipped, crossed, tets[t], FACING_BACK, q, ray);
+                }
             }
             if (on_image) {
                 let drawn = draw_cycle(k, last, ray, light, acc);
@@ -371,8 +527,12 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
         let s = scalars(t, ids);
         var seg = vec3<f32>(0.0);
         var covered = false;
-        if ((entry & CLIPPED) != 0u) {
-            seg = clipped_fragment(ids, s, ray);
+        let clipped = (entry & CLIPPED) != 0u;
+        var crossed = Crossing(vec4<f32>(0.0), NO_FACE, NO_FACE);
+        let word = boundary_word(t);
+        if (clipped) {
+            crossed = crossing(ids, s, ray);
+            seg = crossed.seg.xyz;
             covered = seg.z > 0.0;
         } else {
             let v = array<ScreenVertex, 4>(screen[ids.x], screen[ids.y], screen[ids.z], screen[ids.w]);
@@ -406,9 +566,15 @@ fn project(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id
                 }
             }
         }
+        if (word != 0u && on_image) {
+            acc = draw_context(acc, word, clipped, crossed, ids, FACING_FRONT, q, ray);
+        }
         if (covered && on_image && acc.w < frame.early_termination) {
             acc = draw_fragment(acc, light, ids, s, seg, ray);
             fragments++;
+        }
+        if (word != 0u && on_image) {
+            acc = draw_context(acc, word, clipped, crossed, ids, FACING_BACK, q, ray);
         }
     }
     if (on_image) {

@@ -42,6 +42,24 @@ fn stop_alpha() -> f32 {
     return walk.early_termination;
 }
 
+// What context.wgsl reads: the layer drawn, and PixelFootprint::at for the walk's camera.
+fn context_drawn() -> u32 {
+    if ((walk.flags & FLAG_CONTEXT_SURFACE) != 0u) {
+        return CONTEXT_KIND_SURFACE;
+    }
+    if ((walk.flags & FLAG_CONTEXT_OUTLINE) != 0u) {
+        return CONTEXT_KIND_OUTLINE;
+    }
+    return CONTEXT_KIND_NONE;
+}
+fn pixel_footprint(t: f32) -> f32 {
+    let pixel = 2.0 * camera.scale * camera.inv_size.y;
+    if (camera.projection == PERSPECTIVE) {
+        return pixel * t;
+    }
+    return pixel;
+}
+
 // The face the ray entered the current tet through, one corner per slot, counter-clockwise as the
 // ray sees it; `weight` is the product of the edge opposite the corner, clamped at 0.
 struct Corner {
@@ -250,7 +268,7 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
             }
             after_t = e.t;
             after_face = e.face;
-            if ((walk.flags & (FLAG_CONTEXT_SURFACE | FLAG_CONTEXT_OUTLINE)) != 0u) {
+            if (context_drawn() != CONTEXT_KIND_NONE) {
                 // The entry face's mask is in its cell, at the rank of the vertex it is opposite.
                 let cell = cells[e.tet];
                 let opposite = cell.xor_ids ^ e.ids.x ^ e.ids.y ^ e.ids.z;
@@ -363,7 +381,7 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
             let rank = u32(corners[0].id < dropped) + u32(corners[1].id < dropped) + u32(corners[2].id < dropped) + u32(d < dropped);
             let next = cell.next[rank];
             if (next >= NO_NEIGHBOR) {
-                if ((walk.flags & (FLAG_CONTEXT_SURFACE | FLAG_CONTEXT_OUTLINE)) != 0u) {
+                if (context_drawn() != CONTEXT_KIND_NONE) {
                     // The exit face: d in slot m, the two other slots kept.
                     let a = select(corners[0].proj, d_proj, m == 0u);
                     let b = select(corners[1].proj, d_proj, m == 1u);

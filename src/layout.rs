@@ -331,6 +331,10 @@ pub const PROJECT_PERSPECTIVE_CORRECT: u32 = 2;
 pub const PROJECT_SHADE: u32 = 4;
 /// Light each fragment by the vertex light (`--shadows`), linear in each tet.
 pub const PROJECT_SHADOWS: u32 = 8;
+/// Draw the boundary as context (`optics::context`): its surface, or the feature edges that
+/// `project_boundary`'s masks name.
+pub const PROJECT_CONTEXT_SURFACE: u32 = 16;
+pub const PROJECT_CONTEXT_OUTLINE: u32 = 32;
 /// Pixels per side of the GPU projector's tiles (one workgroup each).
 pub const PROJECT_TILE: u32 = 16;
 /// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s `pass_slice.y` says why):
@@ -508,6 +512,23 @@ pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32], features: Option<&crate:
         .collect()
 }
 
+/// What GPU projection reads of a tet's boundary to draw the context (`project::context`), one word a
+/// tet: bit f where face f (`TET_FACES` order) is on the boundary, and at bits 4 + 3f its feature-edge
+/// mask (`FeatureEdges::face_mask`, by the rank of the vertex opposite each edge). Uploaded only with
+/// `--context`: 4 bytes a tet.
+pub fn project_boundary(tets: &[[u32; 4]], neighbors: &[u32], features: Option<&crate::mesh::FeatureEdges>) -> Vec<u32> {
+    use rayon::prelude::*;
+    tets.par_iter()
+        .zip(neighbors.par_chunks_exact(4))
+        .map(|(t, n)| {
+            (0..4).filter(|&f| n[f] == crate::mesh::adjacency::BOUNDARY).fold(0, |word, f| {
+                let face = crate::mesh::split::TET_FACES[f].map(|k| t[k]);
+                word | 1 << f | features.map_or(0, |e| e.face_mask(face)) << (4 + 3 * f)
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -531,5 +552,26 @@ mod tests {
                 assert_eq!(cells[t].next[rank], expected, "tet {t} face {f}");
             }
         }
+    }
+
+    #[test]
+    fn a_projected_tets_boundary_word_names_its_boundary_faces_and_their_feature_edges() {
+        let mesh = crate::mesh::generate::structured_grid([3, 2, 2], crate::mesh::generate::GridSplit::Five, |_| 0.0);
+        let adjacency = crate::mesh::FaceAdjacency::build(&mesh).unwrap();
+        let features = crate::mesh::FeatureEdges::build(&mesh, &adjacency, crate::mesh::feature_edges::FEATURE_ANGLE_DEG);
+        let words = project_boundary(mesh.tets(), adjacency.neighbors(), Some(&features));
+        let mut masks = 0;
+        for (t, ids) in mesh.tets().iter().enumerate() {
+            for f in 0..4 {
+                let on_boundary = adjacency.neighbor(t, f) == crate::mesh::adjacency::BOUNDARY;
+                assert_eq!(words[t] >> f & 1 == 1, on_boundary, "tet {t} face {f}");
+                let mask = if on_boundary { features.face_mask(crate::mesh::split::TET_FACES[f].map(|k| ids[k])) } else { 0 };
+                assert_eq!(words[t] >> (4 + 3 * f) & 7, mask, "tet {t} face {f}");
+                masks += (mask != 0) as u32;
+            }
+        }
+        // The block's twelve edges lie on boundary faces: some masks are set.
+        assert!(masks > 0);
+        assert!(project_boundary(mesh.tets(), adjacency.neighbors(), None).iter().all(|w| w >> 4 == 0));
     }
 }

@@ -210,11 +210,10 @@ fn backend_gpu_without_an_adapter_says_what_to_install_and_auto_falls_back_sayin
     assert!(err.contains("backend cpu (GPU: no GPU adapter"), "{err}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(v["backend"], "cpu");
-    // What the GPU cannot run is refused by name, or run on the CPU by auto: projection of the default
-    // scene, which draws its outline.
-    let (code, _, err) = tetvr_env(&["render", "--size", "16x16", "--backend", "gpu", "--method", "project", "-o", png.to_str().unwrap()], &[]);
+    // What the GPU cannot run is refused by name: the f64 reference.
+    let (code, _, err) = tetvr_env(&["render", "--size", "16x16", "--backend", "gpu", "--reference", "-o", png.to_str().unwrap()], &[]);
     assert_eq!(code, 2);
-    assert!(err.contains("cell projection with --context layers") && err.contains("runs on the CPU only"), "{err}");
+    assert!(err.contains("the f64 reference (--reference)") && err.contains("runs on the CPU only"), "{err}");
 }
 
 /// Whether a GPU adapter opens (where none does, and CI did not ask for one, GPU tests skip).

@@ -23,9 +23,16 @@ const MAX_ABS: f64 = 2.0 / 255.0;
 
 /// Project on both backends with the same table and settings; assert the same picture and counts.
 fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, sort: VisibilitySort, settings: ProjectSettings, what: &str) {
+    assert_same_projection(gpu, Projector::new(mesh, field, sort).unwrap(), camera, settings, what);
+}
+
+/// The same for `projector` (its mesh, field, order and layers); returns the CPU's picture.
+fn assert_same_projection(gpu: &GpuContext, projector: Projector, camera: &Camera, settings: ProjectSettings, what: &str) -> tetvr::image::Image {
+    let (mesh, field) = (projector.mesh(), projector.field().name.as_str());
+    let sort = projector.sort();
     let tf = field_tf(mesh, field);
     let table = table(mesh, field, &tf);
-    let projector = Projector::new(mesh, field, sort).unwrap().with_conflict_count().unwrap();
+    let projector = projector.with_conflict_count().unwrap();
     let (cpu, cs) = projector.render(camera, Integrator::Table(&table), settings.clone(), &|_| {});
     let (image, gs) = GpuProjector::new(gpu, &projector).unwrap().render(&projector, camera, &GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap(), settings).unwrap();
     let d = image.diff(&cpu).unwrap();
@@ -38,6 +45,7 @@ fn assert_same(gpu: &GpuContext, mesh: &TetMesh, field: &str, camera: &Camera, s
     assert_eq!((g.order.cycle_breaks, g.order.order_conflicts, g.order.gap_constraints), (cs.order.cycle_breaks, cs.order.order_conflicts, cs.order.gap_constraints), "{what}: the order is the CPU's");
     let (a, b) = (g.fragments as f64, cs.fragments as f64);
     assert!((a - b).abs() <= 1e-3 * b + 4.0, "{what}: fragments GPU {a} CPU {b}");
+    cpu
 }
 
 #[test]
@@ -153,12 +161,35 @@ fn isosurfaces_in_the_volume_are_the_cpus_from_every_side() {
 }
 
 #[test]
-fn layers_the_gpu_projector_cannot_draw_are_refused_by_name() {
+fn the_context_layers_are_the_cpus_on_the_gpu() {
+    // The holed block (non-convex: its hole's faces are seen from both sides) from outside in both
+    // projections, a grid from inside and from inside its top layer (boundary tets across the near
+    // plane: the clipped path leaves them by their top faces) and the cyclic sticks (every cell on
+    // the boundary and in the cycle), with the surface and the outline.
+    use tetvr::optics::context::ContextKind;
     let Some(gpu) = gpu() else { return };
-    let mesh = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
-    let projector = Projector::new(&mesh, "wave", VisibilitySort::Mpvo).unwrap().with_context(tetvr::optics::context::ContextKind::Outline).unwrap();
-    let e = GpuProjector::new(gpu, &projector).err().expect("refused").to_string();
-    assert!(e.contains("--context") && e.contains("--backend cpu"), "{e}");
+    let block = tetvr::load(&fixture("holed_block.vtu"), &FieldSelection::Names(vec!["wave".into()])).unwrap();
+    let grid = structured_grid([6, 6, 6], GridSplit::Five, |p| (p.x + 0.5 * p.y * p.y + p.z) as f32);
+    let sticks = tetvr::stability::cases::three_sticks();
+    let eye = DVec3::new(0.13, -0.27, 0.05);
+    let top = DVec3::new(0.13, -0.27, 0.9);
+    let views = [
+        (&block, "wave", Camera::framing(block.bounds(), 25.0, 35.0, Projection::Perspective { fov_y_deg: 30.0 }, 48, 48), "holed block"),
+        (&block, "wave", Camera::framing(block.bounds(), 160.0, -20.0, Projection::Orthographic { half_height: 1.2 }, 48, 48), "holed block, orthographic"),
+        (&grid, "f", Camera { eye, target: eye + DVec3::new(1.0, 0.4, -0.3), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 40, height: 40 }, "grid from inside"),
+        (&grid, "f", Camera { eye: top, target: top + DVec3::new(1.0, 0.4, 0.3), up: DVec3::Z, projection: Projection::Perspective { fov_y_deg: 100.0 }, width: 40, height: 40 }, "grid from inside its top layer"),
+        (&sticks, "f", Camera { eye: DVec3::new(0.0, 0.0, 10.0), target: DVec3::ZERO, up: DVec3::Y, projection: Projection::Orthographic { half_height: 3.0 }, width: 48, height: 48 }, "cyclic sticks"),
+    ];
+    for (mesh, field, camera, name) in views {
+        let tf = field_tf(mesh, field);
+        let (plain, _) = Projector::new(mesh, field, VisibilitySort::Mpvo).unwrap().render(&camera, Integrator::Table(&table(mesh, field, &tf)), ProjectSettings::default(), &|_| {});
+        for kind in [ContextKind::Surface, ContextKind::Outline] {
+            let projector = Projector::new(mesh, field, VisibilitySort::Mpvo).unwrap().with_context(kind).unwrap();
+            let cpu = assert_same_projection(gpu, projector, &camera, ProjectSettings::default(), &format!("{name}, {kind:?}"));
+            // The layers are there: the CPU's picture differs from the one without them.
+            assert!(plain.diff(&cpu).unwrap().max_abs > 0.02, "{name}, {kind:?}: no layer drawn");
+        }
+    }
 }
 
 #[test]

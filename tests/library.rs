@@ -104,9 +104,8 @@ fn absurd_options_are_refused_by_name() {
 
 #[test]
 fn what_runs_on_the_cpu_only_is_refused_on_a_gpu_and_falls_back_under_auto() {
-    let scene = sphere();
     let reference = RenderOptions { integration: Integration::Reference, backend: tetvr::render::BackendChoice::Gpu, ..small(Method::Raycast) };
-    let why = reference.cpu_only(scene.has_context());
+    let why = reference.cpu_only();
     assert!(why.is_some_and(|w| w.contains("reference")));
     let e = Backend::choose(reference.backend, why).err().expect("refused").to_string();
     assert!(e.contains("--backend cpu or auto"), "{e}");

@@ -85,10 +85,6 @@ fn every_default_render_keeps_one_display_level_on_the_gpu() {
         let truth = reference(&scene);
         for method in [Method::Raycast, Method::Project] {
             let options = options(method, DEFAULT_TOLERANCE);
-            if options.cpu_only(scene.has_context()).is_some() {
-                eprintln!("{name}, {method:?}: runs on the CPU only (its layers)");
-                continue;
-            }
             assert_within(&scene, &options, &backend, &truth, DEFAULT_TOLERANCE + GPU_ROUNDING, &format!("{name}, {method:?}, GPU"));
         }
     }

@@ -421,7 +421,7 @@ impl Mesh {
         interruptible(py, move |progress| {
             let start = std::time::Instant::now();
             let scene = self.scene(&scene_options, adjacency)?;
-            let (backend, note) = opened_backend(options.backend, options.cpu_only(scene.has_context()))?;
+            let (backend, note) = opened_backend(options.backend, options.cpu_only())?;
             let renderer = Renderer::new(&scene, &options, backend)?;
             let frame = renderer.render(&renderer.camera()?, progress)?;
             Ok((RenderedFrame { frame, library_ms: start.elapsed().as_secs_f64() * 1e3 }, note))

@@ -1,6 +1,13 @@
 // Twin of src/optics/context.rs: the mesh's boundary drawn as context where a ray enters or leaves it,
 // composited in depth order with the volume: a faint grey surface, or the feature edges as dark lines
-// anti-aliased by the ray's distance to the edge in pixels at the crossing.
+// anti-aliased by the ray's distance to the edge in pixels at the crossing. A shader that includes it
+// says what it draws and how wide a pixel is: context_drawn() (ContextKind: CONTEXT_KIND_NONE,
+// CONTEXT_KIND_SURFACE or CONTEXT_KIND_OUTLINE) and pixel_footprint(t) (PixelFootprint::at: one pixel's width in world units at
+// distance t along the ray).
+
+const CONTEXT_KIND_NONE: u32 = 0u;
+const CONTEXT_KIND_SURFACE: u32 = 1u;
+const CONTEXT_KIND_OUTLINE: u32 = 2u;
 
 const CONTEXT_SURFACE = IsoLayerLayout(vec3<f32>(0.55, 0.55, 0.55), 0.0, 0.12, 0.0, 0.0, 0.0);
 const OUTLINE_COLOR = vec3<f32>(0.04, 0.04, 0.04);
@@ -19,15 +26,6 @@ fn face_cos(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
 
 fn surface_layer(cos: f32) -> vec4<f32> {
     return shade(CONTEXT_SURFACE, cos);
-}
-
-// PixelFootprint::at: one pixel's width in world units at distance t along the ray.
-fn pixel_footprint(t: f32) -> f32 {
-    let pixel = 2.0 * camera.scale * camera.inv_size.y;
-    if (camera.projection == PERSPECTIVE) {
-        return pixel * t;
-    }
-    return pixel;
 }
 
 // Distance between the ray (the frame's z axis) and the line through a and b (their cross-ray
@@ -52,16 +50,16 @@ fn face_rank(ids: vec3<u32>, v: u32) -> u32 {
     return u32(ids.x < v) + u32(ids.y < v) + u32(ids.z < v);
 }
 
-// Walker::context_layer: the layer where the ray crosses the boundary face with vertices `ids`
-// (projected p0, p1, p2) at distance t; `mask` is the face's feature-edge mask from its cell.
+// ContextLayer::at_crossing: the layer where the ray crosses the boundary face with vertices `ids`
+// (p0, p1, p2 in the ray frame) at distance t; `mask` is the face's feature-edge mask.
 fn context_layer(ids: vec3<u32>, p0: vec3<f32>, p1: vec3<f32>, p2: vec3<f32>, t: f32, mask: u32) -> vec4<f32> {
-    if ((walk.flags & FLAG_CONTEXT_SURFACE) != 0u) {
+    if (context_drawn() == CONTEXT_KIND_SURFACE) {
         return surface_layer(face_cos(p0, p1, p2));
     }
-    if ((walk.flags & FLAG_CONTEXT_OUTLINE) == 0u || mask == 0u) {
+    if (context_drawn() != CONTEXT_KIND_OUTLINE || mask == 0u) {
         return vec4<f32>(0.0);
     }
-    var nearest = FAR;
+    var nearest = 3.0e38;
     if ((mask & (1u << face_rank(ids, ids.x))) != 0u) {
         nearest = min(nearest, edge_distance(p1.xy, p2.xy));
     }

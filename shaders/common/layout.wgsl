@@ -149,6 +149,8 @@ const PROJECT_CELL_FIELD: u32 = 1u;
 const PROJECT_PERSPECTIVE_CORRECT: u32 = 2u;
 const PROJECT_SHADE: u32 = 4u;
 const PROJECT_SHADOWS: u32 = 8u;
+const PROJECT_CONTEXT_SURFACE: u32 = 16u;
+const PROJECT_CONTEXT_OUTLINE: u32 = 32u;
 const PROJECT_TILE: u32 = 16u;
 
 struct BinParams {

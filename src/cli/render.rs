@@ -12,8 +12,7 @@ use tetvr::render::{Backend, BackendChoice, Frame, Integration, Method, RenderOp
 /// `--backend`'s help, shared by the commands that have it.
 pub const BACKEND_HELP: &str = "Where ray casting or projection runs: cpu (rayon), gpu (the wgpu compute shaders; an error if no \
                                 adapter opens), or auto (the GPU when a hardware adapter opens, else the CPU, saying which and \
-                                why). The GPU integrates with the pre-integration table; --reference, --samples, and projection \
-                                with --context layers run on the CPU";
+                                why). The GPU integrates with the pre-integration table; --reference and --samples run on the CPU";
 
 pub const GPU_TABLE_HELP: &str = "How the GPU reads the pre-integration table: buffer (the CPU's f32 entries and arithmetic: \
                                   the CPU's picture), texture-f16 or texture-f32 (a 3D texture and the sampler's trilinear \
@@ -208,7 +207,7 @@ impl Args {
     /// unless told otherwise): the window shows the backend as the CPU then.
     #[cfg_attr(not(feature = "view"), allow(dead_code))]
     pub fn cpu_only(&self) -> Option<&'static str> {
-        self.options().cpu_only(self.context() != ContextKind::None)
+        self.options().cpu_only()
     }
 
     /// Read the file and build the scene of these flags.
@@ -219,8 +218,8 @@ impl Args {
 }
 
 /// Open the backend `options` ask for, saying which where the choice was not plain.
-pub fn open_backend(options: &RenderOptions, scene: &Scene) -> anyhow::Result<Backend> {
-    super::open_backend(options.backend.name(), options.cpu_only(scene.has_context()))
+pub fn open_backend(options: &RenderOptions) -> anyhow::Result<Backend> {
+    super::open_backend(options.backend.name(), options.cpu_only())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -230,7 +229,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let scene = args.load()?;
     let options = args.options();
-    let backend = open_backend(&options, &scene)?;
+    let backend = open_backend(&options)?;
     let renderer = Renderer::new(&scene, &options, &backend)?;
     let camera = renderer.camera()?;
     let rays = camera.width as u64 * camera.height as u64;

@@ -6,7 +6,7 @@
 //! order (shaders/sort_keys.wgsl, sort_radix.wgsl), binning the order into 16 x 16 pixel tiles in
 //! drawing order (project_bin.wgsl, with scan.wgsl and the radix sort), classifying each tet once
 //! (project_classify.wgsl) and drawing one tile per workgroup (project.wgsl). The mesh (positions and
-//! values, tet indices) is uploaded once; a frame uploads the screen vertices (and an MPVO order), and
+//! values, tet indices, with `--context` each tet's boundary faces) is uploaded once; a frame uploads the screen vertices (and an MPVO order), and
 //! waits once mid-frame for the number of tile entries, which sizes the tile lists.
 
 use super::common::{bind_group, cached_pipeline, dispatch_linear, map_read, numbered_entries, readback, scoped, stage_pipeline, stage_source, storage, uniform, zeroed, FrameOutput, Timer};
@@ -18,6 +18,7 @@ use crate::camera::{Camera, Projection};
 use crate::image::Image;
 use crate::layout::{self, BinParams, ClippedPlacement, ProjectCounters, ProjectFrame, PROJECT_CYCLE_CELL, PROJECT_MAX_CYCLE_RUN, PROJECT_TILE};
 use crate::mesh::Association;
+use crate::optics::context::ContextKind;
 use crate::project::{Bounds, Interpolation, OrderStats, Ordered, Placement, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use crate::{Error, Result};
 use std::time::Instant;
@@ -83,12 +84,18 @@ pub struct GpuProjector<'a> {
     cell_values: wgpu::Buffer,
     /// Each tet's classification (shaders/project_classify.wgsl's SplatRecord), rewritten every frame.
     splats: wgpu::Buffer,
+    /// With `--context`, each tet's boundary faces and their feature edges (`layout::project_boundary`).
+    boundary: wgpu::Buffer,
     mesh_bytes: u64,
     upload_ms: f64,
 }
 
 /// Bytes of one tet's classification (shaders/project_classify.wgsl's SplatRecord).
 const SPLAT_RECORD_BYTES: u64 = 32;
+
+/// Storage buffers the drawing pass reads: screen vertices, vertices, tets, cell values, bins, the
+/// boundary, the table (or its axis), the image, counters, classifications and the vertex light.
+const DRAW_STORAGE_BUFFERS: u32 = 11;
 
 /// The shaders: the shared layouts and stages, the classification, then the drawing.
 pub fn shader_source(table: TableKind) -> String {
@@ -100,6 +107,7 @@ pub fn shader_source(table: TableKind) -> String {
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/shading.wgsl"),
         include_str!("../../shaders/common/iso_layer.wgsl"),
+        include_str!("../../shaders/common/context.wgsl"),
         include_str!("../../shaders/project_classify.wgsl"),
         include_str!("../../shaders/project.wgsl"),
     ]
@@ -107,18 +115,15 @@ pub fn shader_source(table: TableKind) -> String {
 }
 
 impl<'a> GpuProjector<'a> {
-    /// Upload `projector`'s mesh and field. Context layers are refused: the GPU projector does not
-    /// draw them yet.
+    /// Upload `projector`'s mesh and field, and with `--context` its boundary.
     pub fn new(gpu: &'a GpuContext, projector: &Projector) -> Result<GpuProjector<'a>> {
-        if projector.has_context() {
-            return Err(Error::Usage("GPU projection draws no --context layers yet: use --backend cpu for those, or --method raycast".into()));
-        }
         let start = Instant::now();
         let (mesh, field) = (projector.mesh(), projector.field());
-        // The drawing pass reads nine storage buffers (the walk reads eight).
-        if gpu.limits.max_storage_buffers_per_shader_stage < 9 {
-            return Err(Error::Gpu(format!("{}: GPU projection needs 9 storage buffers per shader stage, the adapter allows {}: use --backend cpu", gpu.describe(), gpu.limits.max_storage_buffers_per_shader_stage)));
+        if gpu.limits.max_storage_buffers_per_shader_stage < DRAW_STORAGE_BUFFERS {
+            return Err(Error::Gpu(format!("{}: GPU projection needs {DRAW_STORAGE_BUFFERS} storage buffers per shader stage, the adapter allows {}: use --backend cpu", gpu.describe(), gpu.limits.max_storage_buffers_per_shader_stage)));
         }
+        let boundary = projector.context_boundary().map(|(_, adjacency, features)| layout::project_boundary(mesh.tets(), adjacency.neighbors(), features));
+        let boundary_bytes = boundary.as_ref().map_or(0, |b| std::mem::size_of_val(b.as_slice()));
         let (vertices, cell_values) = (layout::walk_vertices(mesh, field), layout::cell_values(field));
         let splat_bytes = mesh.tet_count() as u64 * SPLAT_RECORD_BYTES;
         super::common::check_size(gpu, "the tets' classifications (32 bytes per tet)", splat_bytes)?;
@@ -132,7 +137,8 @@ impl<'a> GpuProjector<'a> {
             vertices: storage(gpu, "the vertices", &vertices)?,
             tets: storage(gpu, "the tets", mesh.tets())?,
             cell_values: storage(gpu, "the cell field", cell_values)?,
-            mesh_bytes: (std::mem::size_of_val(vertices.as_slice()) + std::mem::size_of_val(mesh.tets()) + std::mem::size_of_val(cell_values)) as u64 + splat_bytes,
+            boundary: storage(gpu, "the boundary faces (4 bytes per tet)", boundary.as_deref().unwrap_or(&[0]))?,
+            mesh_bytes: (std::mem::size_of_val(vertices.as_slice()) + std::mem::size_of_val(mesh.tets()) + std::mem::size_of_val(cell_values) + boundary_bytes) as u64 + splat_bytes,
             upload_ms: 0.0,
         };
         Ok(GpuProjector { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
@@ -254,6 +260,7 @@ impl<'a> GpuProjector<'a> {
             let classify_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("classify"), layout: &classify.get_bind_group_layout(0), entries: &shared });
             let mut entries = shared.clone();
             entries.push(wgpu::BindGroupEntry { binding: 5, resource: bins.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 6, resource: self.boundary.as_entire_binding() });
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
@@ -384,6 +391,11 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &Proj
     if settings.light.per_vertex().is_some() {
         flags |= layout::PROJECT_SHADOWS;
     }
+    flags |= match projector.context_boundary().map(|c| c.0) {
+        Some(ContextKind::Surface) => layout::PROJECT_CONTEXT_SURFACE,
+        Some(ContextKind::Outline) => layout::PROJECT_CONTEXT_OUTLINE,
+        _ => 0,
+    };
     let f = |v: glam::DVec3| v.as_vec3().to_array();
     let isos = projector.isosurfaces();
     ProjectFrame {

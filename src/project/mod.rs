@@ -407,9 +407,11 @@ impl<'a> Projector<'a> {
         self.field
     }
 
-    /// A context layer asked for (the GPU projector does not draw it yet).
-    pub fn has_context(&self) -> bool {
-        self.context != ContextKind::None
+    /// With `--context`, what it draws and the boundary it is drawn on: the adjacency and, for an
+    /// outline, the feature edges.
+    pub fn context_boundary(&self) -> Option<(ContextKind, &FaceAdjacency, Option<&FeatureEdges>)> {
+        let adjacency = &self.adjacency.as_ref()?.0;
+        (self.context != ContextKind::None).then_some((self.context, adjacency.as_ref(), self.feature_edges.as_ref()))
     }
 
     /// The isosurfaces drawn inside the volume.

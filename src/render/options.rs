@@ -231,13 +231,12 @@ impl RenderOptions {
         })
     }
 
-    /// What in these options runs on the CPU only, if anything, for a scene that draws `layers`
-    /// (isosurfaces or context): a GPU backend is then refused, `auto` falls back.
-    pub fn cpu_only(&self, context: bool) -> Option<&'static str> {
+    /// What in these options runs on the CPU only, if anything: a GPU backend is then refused, `auto`
+    /// falls back.
+    pub fn cpu_only(&self) -> Option<&'static str> {
         match self.integration {
             Integration::Reference => Some("the f64 reference (--reference)"),
             Integration::Samples(_) => Some("post-classification sampling (--samples)"),
-            Integration::Table(_) if self.method == Method::Project && context => Some("cell projection with --context layers (the default scene has an outline)"),
             Integration::Table(_) => None,
         }
     }

@@ -306,7 +306,7 @@ impl<'a> Renderer<'a> {
     /// cannot run them (`RenderOptions::cpu_only`) or a value is out of range.
     pub fn new(scene: &'a Scene, options: &RenderOptions, backend: &'a Backend) -> Result<Renderer<'a>> {
         options.check()?;
-        if let Some(why) = options.cpu_only(scene.has_context()).filter(|_| backend.is_gpu()) {
+        if let Some(why) = options.cpu_only().filter(|_| backend.is_gpu()) {
             return Err(Error::Usage(format!("--backend gpu: {why} runs on the CPU only; use --backend cpu or auto")));
         }
         if scene.piece.is_some() {

@@ -273,11 +273,6 @@ impl Scene {
         self.options.compositing == Compositing::Display
     }
 
-    /// A context layer is drawn with the volume (which GPU projection does not draw yet).
-    pub fn has_context(&self) -> bool {
-        self.context != ContextKind::None
-    }
-
     /// The pre-integration table of this size, or with None the smallest that keeps `tolerance`
     /// (`ErrorBudget`), and the milliseconds its build took; built on first use and kept, so
     /// renderers of one scene share it.

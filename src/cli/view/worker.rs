@@ -154,8 +154,8 @@ impl Worker {
         Ok(self.adjacency.clone().expect("built above"))
     }
 
-    fn backend(&mut self, args: &render::Args, scene: &Scene) -> anyhow::Result<usize> {
-        let why = args.options().cpu_only(scene.has_context());
+    fn backend(&mut self, args: &render::Args) -> anyhow::Result<usize> {
+        let why = args.options().cpu_only();
         if let Some(i) = self.backends.iter().position(|(c, w, _)| *c == args.backend && *w == why) {
             return Ok(i);
         }
@@ -170,7 +170,7 @@ impl Worker {
         let key = scene_key(&request.args.scene);
         'renderer: loop {
             let scene = base.with_layers(request.args.scene_options().isosurfaces, request.args.context);
-            let backend = self.backend(&request.args, &scene)?;
+            let backend = self.backend(&request.args)?;
             let renderer = Renderer::new(&scene, &request.args.options(), &self.backends[backend].2)?;
             loop {
                 if let Err(e) = self.frame(&renderer, &scene, &request) {
