@@ -32,9 +32,9 @@
 @group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>, 8>;
 // x: which slice of every tile's list this dispatch draws, y: its length in entries. Lavapipe stops
 // a loop after 65535 iterations of the loops inside it, every loop of the body counting at least
-// once per tet even where no lane takes it (more than 64 per tet since isosurfaces joined the lit
-// path's lookups in the body, fewer than 128: tests/gpu_project.rs's shared-edge grid shows either):
-// a long list is drawn in slices (512 entries on a software adapter, 2048 on hardware:
+// once per tet even where no lane takes it (more than 128 per tet with a soft light's shadows and the
+// context faces: the stability suite's light-through-ring shows it, fewer than 256): a long list is
+// drawn in slices (256 entries on a software adapter, 2048 on hardware:
 // layout::PROJECT_PASS_ENTRIES), each dispatch going on from the image the last one left (the host
 // orders them), so the picture never depends on that limit.
 @group(0) @binding(11) var<uniform> pass_slice: vec4<u32>;

@@ -139,28 +139,6 @@ impl Image {
     }
 }
 
-/// ASCII text from the 8x8 public-domain bitmap font, each font pixel `scale` image pixels.
-pub fn draw_text(image: &mut Image, x0: u32, y0: u32, text: &str, scale: u32, colour: [f32; 3]) {
-    for (i, ch) in text.chars().enumerate() {
-        let glyph = font8x8::legacy::BASIC_LEGACY.get(ch as usize).copied().unwrap_or([0; 8]);
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits & (1 << col) == 0 {
-                    continue;
-                }
-                for dy in 0..scale {
-                    for dx in 0..scale {
-                        let (x, y) = (x0 + (i as u32 * 8 + col) * scale + dx, y0 + row as u32 * scale + dy);
-                        if x < image.width && y < image.height {
-                            image.pixels[(y * image.width + x) as usize] = [colour[0], colour[1], colour[2], 1.0];
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

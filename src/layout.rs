@@ -339,9 +339,9 @@ pub const PROJECT_CONTEXT_OUTLINE: u32 = 32;
 pub const PROJECT_TILE: u32 = 16;
 /// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s `pass_slice.y` says why):
 /// on a hardware adapter, and on a software one (lavapipe), whose loop limit the drawing's body
-/// (isosurfaces, the lit path's lookups) reaches beyond 512 tets.
+/// (isosurfaces, the lit path's lookups, the context faces) reaches beyond 256 tets.
 pub const PROJECT_PASS_ENTRIES: u32 = 2048;
-pub const PROJECT_PASS_ENTRIES_SOFTWARE: u32 = 512;
+pub const PROJECT_PASS_ENTRIES_SOFTWARE: u32 = 256;
 
 /// What the GPU projector counts, as `ProjectStats` does: tets drawn as 3 or 4 triangles, degenerate
 /// and flat ones (each in its first tile), and fragments (a 64-bit count in two words).

@@ -3,7 +3,8 @@
 //! opacity curve (the opacity of a slab one opacity unit thick), so a picture can be read without the
 //! command that made it.
 
-use crate::image::{draw_text, Image};
+use crate::image::Image;
+use crate::text;
 use crate::optics::TransferFunction;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -69,9 +70,10 @@ impl Legend {
         Legend { title: title.to_string(), ticks, range, log }
     }
 
-    /// Draw into `image` (linear RGB, opaque pixels) at its right edge, with text dark or light to read
-    /// on `background` (linear RGB). Images smaller than 160 x 120 get no legend: it would cover them.
-    pub fn draw(&self, image: &mut Image, tf: &TransferFunction, opacity_unit: f64, background: [f32; 3]) -> bool {
+    /// Draw into `image` (linear premultiplied RGBA) at its right edge, its text `size` pixels tall
+    /// (None: `text::size_for` the image's height), dark or light to read on `background` (linear
+    /// RGB). Images smaller than 160 x 120 get no legend: it would cover them.
+    pub fn draw(&self, image: &mut Image, tf: &TransferFunction, opacity_unit: f64, background: [f32; 3], size: Option<f32>) -> bool {
         let (w, h) = (image.width, image.height);
         if w < 160 || h < 120 {
             return false;
@@ -79,13 +81,18 @@ impl Legend {
         let luminance = 0.2126 * background[0] + 0.7152 * background[1] + 0.0722 * background[2];
         let ink = if luminance > 0.2 { [0.02, 0.02, 0.02] } else { [0.9, 0.9, 0.9] };
         let faint = if luminance > 0.2 { [0.6, 0.6, 0.6] } else { [0.35, 0.35, 0.35] };
-        let s = if h >= 700 { 2 } else { 1 };
-        let glyph = 8 * s;
-        let label_chars = self.ticks.iter().map(|t| t.1.len()).max().unwrap_or(1) as u32;
-        let (bar_w, curve_w, gap) = (12 * s, 24 * s, 4 * s);
-        let x_labels = w - 4 * s - label_chars * glyph;
-        let x_bar = x_labels - 2 * gap - bar_w;
-        let x_curve = x_bar - gap - curve_w;
+        let size = size.unwrap_or_else(|| text::size_for(h));
+        // Bars and gaps in proportion to the text (12 pixels of bar at 11-pixel text).
+        let unit = |k: f32| (k * size / 11.0).round().max(1.0) as u32;
+        let (bar_w, curve_w, gap, margin) = (unit(12.0), unit(24.0), unit(4.0), unit(4.0));
+        let line = text::line_height(size);
+        // The labels may take up to a third of the image; wider ones shrink.
+        let widest = self.ticks.iter().map(|t| text::width(&t.1, size)).fold(0.0, f32::max);
+        let label_size = if widest > w as f32 / 3.0 { size * w as f32 / 3.0 / widest } else { size };
+        let label_w = widest * label_size / size;
+        let x_labels = w as f32 - margin as f32 - label_w;
+        let x_bar = (x_labels as u32).saturating_sub(2 * gap + bar_w);
+        let x_curve = x_bar.saturating_sub(gap + curve_w);
         let (y0, y1) = (h / 5, h - h / 5);
         let (lo, hi) = self.range;
         let value_at = |y: u32| lo + (hi - lo) * (y1 - 1 - y) as f64 / (y1 - 1 - y0).max(1) as f64;
@@ -103,19 +110,22 @@ impl Legend {
             put(image, x, y, ink);
             put(image, x.saturating_sub(1).max(x_curve), y, ink);
         }
-        for &(t, ref text) in &self.ticks {
+        let label_line = text::line_height(label_size);
+        for &(t, ref label) in &self.ticks {
             let y = y1 - 1 - ((t - lo) / (hi - lo).max(f64::MIN_POSITIVE) * (y1 - 1 - y0) as f64).round() as u32;
             // The tick: a notch into the bar's right edge (a mark beside the label would read as a minus).
             for x in x_bar + bar_w - bar_w / 3..x_bar + bar_w {
                 put(image, x, y, ink);
             }
-            draw_text(image, x_labels, y.saturating_sub(glyph / 2), text, s, ink);
+            // Right-aligned, so the figures line up.
+            let x = w as f32 - margin as f32 - text::width(label, label_size);
+            text::draw(image, (x, y as f32 - 0.5 * label_line), label, label_size, ink, background);
         }
         let title = if self.log { format!("{} (log)", self.title) } else { self.title.clone() };
-        let title: String = title.chars().take(((w - 8 * s) / glyph) as usize).collect();
-        let x_title = (w - 4 * s).saturating_sub(title.len() as u32 * glyph);
-        draw_text(image, x_title, y0.saturating_sub(glyph + 6 * s), &title, s, ink);
-        draw_text(image, x_curve, y1 + 4 * s, "opacity", s, ink);
+        let (title, title_size) = text::fit(&title, size, (w - 2 * margin) as f32);
+        let x_title = w as f32 - margin as f32 - text::width(&title, title_size);
+        text::draw(image, (x_title, y0 as f32 - 0.5 * line - text::line_height(title_size)), &title, title_size, ink, background);
+        text::draw(image, (x_curve as f32, (y1 + gap) as f32), "opacity", size, ink, background);
         true
     }
 }
@@ -152,10 +162,10 @@ mod tests {
         let tf = TransferFunction::new(&[(0.0, [0.0, 0.0, 1.0]), (1.0, [1.0, 0.0, 0.0])], &[(0.0, 0.0), (1.0, 0.8)], 1.0).unwrap();
         let legend = Legend::new("f", (0.0, 1.0), false);
         let mut small = Image::new(100, 100);
-        assert!(!legend.draw(&mut small, &tf, 1.0, [1.0; 3]));
+        assert!(!legend.draw(&mut small, &tf, 1.0, [1.0; 3], None));
         assert!(small.pixels.iter().all(|p| p[3] == 0.0));
         let mut image = Image::new(400, 300);
-        assert!(legend.draw(&mut image, &tf, 1.0, [1.0; 3]));
+        assert!(legend.draw(&mut image, &tf, 1.0, [1.0; 3], None));
         let drawn: Vec<u32> = (0..image.pixels.len() as u32).filter(|&i| image.pixels[i as usize][3] > 0.0).map(|i| i % 400).collect();
         assert!(drawn.iter().all(|&x| x >= 300), "only the right edge is drawn on");
         // The bar runs from the low colour (blue, bottom) to the high one (red, top).

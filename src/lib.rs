@@ -21,6 +21,7 @@ pub mod project;
 pub mod raycast;
 pub mod render;
 pub mod stability;
+pub mod text;
 
 pub use error::{Error, Result};
 pub use io::{load, write_vtu};

@@ -79,6 +79,8 @@ stability_cases! {
     shadow_edge_on_faces => "shadow-edge-on-faces",
     light_grazing_sphere => "light-grazing-sphere",
     light_through_ring => "light-through-ring",
+    occlusion_uniform_cube => "occlusion-uniform-cube",
+    occlusion_through_ring => "occlusion-through-ring",
     iso_at_vertex_values => "iso-at-vertex-values",
     nan_field => "nan-field",
     infinite_field => "infinite-field",

@@ -318,7 +318,7 @@ impl Mesh {
 
     /// Render with `tetvr render`'s options (the Python layer documents them); returns the frame
     /// and the line saying which backend was chosen, where the choice was not plain.
-    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
+    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -354,6 +354,7 @@ impl Mesh {
         early_termination: Option<f64>,
         background: [f64; 3],
         legend: bool,
+        font_size: Option<f32>,
         frames: u32,
         gpu_table: String,
         shade: bool,
@@ -415,6 +416,7 @@ impl Mesh {
             camera: CameraSpec { size, azimuth, elevation, view_angle, position: position.map(glam_vec), focal_point: focal_point.map(glam_vec), view_up: view_up.map(glam_vec), zoom, ortho },
             background: background.map(|c| srgb_to_linear(c) as f32),
             legend,
+            font_size,
             shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion }),
         };
         let adjacency = if scene_options.opacity_unit.is_none() || options.method == Method::Raycast || options.sort == VisibilitySort::Mpvo { Some(self.adjacency().map_err(error)?) } else { None };

@@ -420,6 +420,7 @@ class Mesh:
         early_termination: Optional[float] = None,
         background: Tuple[float, float, float] = (1.0, 1.0, 1.0),
         legend: bool = True,
+        font_size: Optional[float] = None,
         frames: int = 1,
         gpu_table: str = "buffer",
         shade: bool = False,
@@ -465,7 +466,8 @@ class Mesh:
         reference: the f64 ground truth (exact segments, no early termination).
         early_termination: stop a ray at this opacity instead of the tolerance's.
         background: sRGB triple in 0..1 behind the volume in 8-bit output.
-        legend: draw the colour legend into PNG output. frames: time this many frames, keep the fastest.
+        legend: draw the colour legend into PNG output. font_size: its text in pixels (default: a
+        fortieth of the image height, 11 to 32). frames: time this many frames, keep the fastest.
         gpu_table: ``"buffer"``, ``"texture-f16"`` or ``"texture-f32"``.
         shade: light the volume by its field's gradient (Blinn-Phong, exact per tet; flat regions
             stay unlit), with ParaView's ``ambient``, ``diffuse``, ``specular`` and ``shininess``
@@ -487,7 +489,7 @@ class Mesh:
             float(opacity), opacity_unit, iso_specs, context, sort, interpolation, compositing, opacity_model,
             bool(cell_to_point), float(tolerance), None if preint is None else tuple(int(p) for p in preint), samples, bool(reference),
             None if early_termination is None else float(early_termination),
-            tuple(float(c) for c in background), bool(legend), int(frames), gpu_table,
+            tuple(float(c) for c in background), bool(legend), None if font_size is None else float(font_size), int(frames), gpu_table,
             bool(shade), float(ambient), float(diffuse), float(specular), float(shininess), tuple(float(a) for a in light),
             bool(shadows), float(light_size), float(ambient_occlusion),
         )

@@ -2,7 +2,8 @@ use tetvr::render::Backend;
 use super::scene::{parse_rgb, parse_table, SceneArgs};
 use serde::Serialize;
 use std::path::PathBuf;
-use tetvr::image::{draw_text, Image};
+use tetvr::image::Image;
+use tetvr::text;
 use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::tolerance::ErrorBudget;
 use tetvr::optics::Integrator;
@@ -51,6 +52,9 @@ pub struct Args {
     /// The comparison sheet (PNG).
     #[arg(short, long, default_value = "compare.png")]
     output: PathBuf,
+    /// The captions' text size in pixels [default: a fortieth of a panel's height, 11 to 32].
+    #[arg(long, value_name = "PX", value_parser = super::render::parse_font_size)]
+    font_size: Option<f32>,
     /// Print the table as JSON instead of Markdown.
     #[arg(long)]
     json: bool,
@@ -116,7 +120,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         panels.push((method.clone(), image));
     }
     let scale = args.error_scale.unwrap_or_else(|| rows.iter().map(|r| r.max_abs).fold(0.0, f64::max)).max(1e-12);
-    sheet(&panels, &reference, scale, args.background).save(&args.output, [0.0; 3])?;
+    sheet(&panels, &reference, scale, args.background, args.font_size).save(&args.output, [0.0; 3])?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -131,10 +135,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Pictures over the background on top, error heat maps below, a label on each panel.
-fn sheet(panels: &[(String, Image)], reference: &Image, scale: f64, background: [f32; 3]) -> Image {
+fn sheet(panels: &[(String, Image)], reference: &Image, scale: f64, background: [f32; 3], font_size: Option<f32>) -> Image {
     let (w, h) = (reference.width, reference.height);
     let mut out = Image::new(w * panels.len() as u32, 2 * h);
-    let text_scale = (w / 160).clamp(1, 4);
+    let size = font_size.unwrap_or_else(|| text::size_for(h));
     for (i, (name, image)) in panels.iter().enumerate() {
         let x0 = i as u32 * w;
         let below = if name == "reference" { colour_bar(w, h) } else { image.heatmap(reference, scale) };
@@ -146,9 +150,12 @@ fn sheet(panels: &[(String, Image)], reference: &Image, scale: f64, background: 
                 out.pixels[((y + h) * out.width + x0 + x) as usize] = below.pixels[(y * w + x) as usize];
             }
         }
-        draw_text(&mut out, x0 + 4, 4, name, text_scale, [0.0, 0.0, 0.0]);
         let caption = if name == "reference" { format!("0 .. {scale:.1e}") } else { "error vs reference".to_string() };
-        draw_text(&mut out, x0 + 4, h + 4, &caption, text_scale, [1.0, 1.0, 1.0]);
+        let margin = 0.3 * size;
+        for (label, y, ink) in [(name.as_str(), 0, [0.0; 3]), (caption.as_str(), h, [1.0; 3])] {
+            let (label, size) = text::fit(label, size, w as f32 - 2.0 * margin);
+            text::draw(&mut out, (x0 as f32 + margin, y as f32 + margin), &label, size, ink, [0.0; 3]);
+        }
     }
     out
 }

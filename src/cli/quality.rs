@@ -219,7 +219,7 @@ impl ShownCells {
     /// Write `image` (their picture) to `output` as `--show` does: over white, with the legend in a PNG.
     pub fn save(&self, mut image: tetvr::image::Image, output: &Path) -> anyhow::Result<()> {
         if let Some(legend) = self.legend().filter(|_| output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))) {
-            legend.draw(&mut image, &self.tf, self.unit, SHOWN_BACKGROUND);
+            legend.draw(&mut image, &self.tf, self.unit, SHOWN_BACKGROUND, None);
         }
         Ok(image.save(output, SHOWN_BACKGROUND)?)
     }

@@ -9,6 +9,13 @@ use tetvr::project::{Interpolation, VisibilitySort};
 use tetvr::raycast::IsoLayer;
 use tetvr::render::{Backend, BackendChoice, Frame, Integration, Method, RenderOptions, Renderer, Scene, SceneOptions};
 
+/// `--font-size`: pixels, as `text::check_size` allows.
+pub fn parse_font_size(s: &str) -> Result<f32, String> {
+    let size: f32 = s.parse().map_err(|_| format!("'{s}': give a size in pixels, as 14"))?;
+    tetvr::text::check_size(size).map_err(|e| e.to_string())?;
+    Ok(size)
+}
+
 /// `--backend`'s help, shared by the commands that have it.
 pub const BACKEND_HELP: &str = "Where ray casting or projection runs: cpu (rayon), gpu (the wgpu compute shaders; an error if no \
                                 adapter opens), or auto (the GPU when a hardware adapter opens, else the CPU, saying which and \
@@ -124,6 +131,9 @@ pub struct Args {
     /// No colour legend in PNG output (EXR output, for measuring, never has one).
     #[arg(long)]
     pub no_legend: bool,
+    /// The legend's text size in pixels [default: a fortieth of the image height, 11 to 32].
+    #[arg(long, value_name = "PX", value_parser = parse_font_size)]
+    pub font_size: Option<f32>,
     /// Output image: .png (8-bit sRGB, with a colour legend) or .exr (linear float).
     #[arg(short, long, default_value = "tetvr.png")]
     pub output: PathBuf,
@@ -179,6 +189,7 @@ impl Args {
             camera: self.scene.view.spec(),
             background: self.background,
             legend: !self.no_legend,
+            font_size: self.font_size,
             shade: self.shade.then(|| self.lighting()),
         }
     }

@@ -196,6 +196,8 @@ pub struct RenderOptions {
     pub background: [f32; 3],
     /// A colour legend in PNG output.
     pub legend: bool,
+    /// The legend's text size in pixels [default: `text::size_for` the image height].
+    pub font_size: Option<f32>,
     /// Gradient shading of the volume (`--shade`, `optics::shading`), or unlit.
     pub shade: Option<Lighting>,
 }
@@ -215,6 +217,7 @@ impl Default for RenderOptions {
             camera: CameraSpec::default(),
             background: [1.0; 3],
             legend: true,
+            font_size: None,
             shade: None,
         }
     }
@@ -247,6 +250,9 @@ impl RenderOptions {
             return Err(Error::Usage(format!("early termination {e}: give an opacity in 0..1")));
         }
         ErrorBudget::of(self.tolerance)?;
+        if let Some(size) = self.font_size {
+            crate::text::check_size(size)?;
+        }
         if let Some(lighting) = &self.shade {
             lighting.check()?;
         }

@@ -199,6 +199,8 @@ struct Output {
     srgb: bool,
     /// The legend, with what it draws the colour bar from; None without one.
     legend: Option<(Legend, TransferFunction, f64)>,
+    /// The legend's text size (None: by the image's height).
+    font_size: Option<f32>,
 }
 
 /// One rendered frame.
@@ -231,7 +233,7 @@ impl Frame {
     /// legend drawn, or None without one or where the image is too small.
     pub fn draw_legend(&self, image: &mut Image) -> Option<Legend> {
         let (legend, tf, unit) = self.output.legend.as_ref()?;
-        legend.draw(image, tf, *unit, self.output.background).then(|| legend.clone())
+        legend.draw(image, tf, *unit, self.output.background, self.output.font_size).then(|| legend.clone())
     }
 
     /// The picture as 8-bit RGBA over the background (sRGB-encoded unless display compositing),
@@ -576,7 +578,7 @@ impl<'a> Renderer<'a> {
     fn output(&self) -> Output {
         let scene = self.scene;
         let legend = self.options.legend.then(|| (scene.legend(), scene.tf.clone(), scene.opacity_unit));
-        Output { background: scene.background(self.options.background), srgb: !scene.display_space(), legend }
+        Output { background: scene.background(self.options.background), srgb: !scene.display_space(), legend, font_size: self.options.font_size }
     }
 }
 

@@ -112,6 +112,9 @@ pub fn flags(args: &render::Args) -> Vec<String> {
     if let Some(p) = &args.stats {
         push("stats", p.display().to_string());
     }
+    if let Some(size) = args.font_size {
+        push("font-size", size.to_string());
+    }
     let mut all: Vec<String> = s.file.iter().map(|f| f.display().to_string()).collect();
     all.extend(out);
     all.extend(camera_flags(&s.view));
@@ -185,7 +188,7 @@ mod tests {
         round_trip(&["a b.vtk", "--position", "0.1,-2.5e-7,3", "--focal-point", "1,2,3", "--view-up", "0,0,1", "--fov", "41.5", "--zoom", "1.25"]);
         round_trip(&["--range", "p2:p98", "--scale", "log", "--compositing", "display", "--opacity-model", "vtk", "--ortho"]);
         round_trip(&["--range=-3.5:1e-9", "--method", "project", "--sort", "centroid", "--interpolation", "linear", "--backend", "gpu"]);
-        round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend"]);
+        round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend", "--font-size=14"]);
         round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--output", "x y.png", "--stats", "s.json", "--step", "2"]);
         round_trip(&["--shade", "--light=-30,45", "--ambient", "0.25", "--diffuse", "0.5", "--specular", "0", "--shininess", "32.5"]);
         round_trip(&["--shade", "--shadows", "--light-size", "12.5"]);

@@ -233,7 +233,7 @@ impl Worker {
                 let picture = cells.render(&caster, &rendered);
                 let mut image = picture.enlarged(camera.width, camera.height);
                 if let Some(l) = &legend {
-                    l.draw(&mut image, &cells.tf, cells.unit, quality::SHOWN_BACKGROUND);
+                    l.draw(&mut image, &cells.tf, cells.unit, quality::SHOWN_BACKGROUND, None);
                 }
                 // The screenshot is written as `tetvr quality --show` writes its picture.
                 let saved = if request.screenshot && scale == 1 {
