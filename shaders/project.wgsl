@@ -371,19 +371,11 @@ fn composite_face(acc: vec4<f32>, word: u32, f: u32, ids: vec4<u32>, ray: PixelR
         return acc;
     }
     let t = dot(n, p[0]) / nd;
-    let e = orthonormal_pair(d);
+    let e = basis(d);
     let frame0 = vec3<f32>(dot(p[0], e[0]), dot(p[0], e[1]), dot(p[0], d));
     let frame1 = vec3<f32>(dot(p[1], e[0]), dot(p[1], e[1]), dot(p[1], d));
     let frame2 = vec3<f32>(dot(p[2], e[0]), dot(p[2], e[1]), dot(p[2], d));
     return composite(acc, context_layer(v, frame0, frame1, frame2, t, (word >> (4u + 3u * f)) & 7u));
-}
-
-// Two unit vectors across the unit vector d (Duff et al. 2017, as glam's any_orthonormal_pair).
-fn orthonormal_pair(d: vec3<f32>) -> array<vec3<f32>, 2> {
-    let sign = select(-1.0, 1.0, d.z >= 0.0);
-    let a = -1.0 / (sign + d.z);
-    let b = d.x * d.y * a;
-    return array<vec3<f32>, 2>(vec3<f32>(1.0 + sign * d.x * d.x * a, sign * b, -sign * d.x), vec3<f32>(b, sign + d.y * d.y * a, -d.y));
 }
 
 struct CycleDrawn {

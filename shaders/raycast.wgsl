@@ -502,21 +502,13 @@ fn vertex_light_pass(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workg
 // radius (`occlusion_starts`, made on the CPU), the mean transmittance written to `light_out`.
 @group(0) @binding(18) var<storage, read> occlusion_starts: array<OcclusionStartLayout>;
 
-// occlusion::basis: two unit vectors completing unit `n` (Duff et al. 2017).
-fn occlusion_basis(n: vec3<f32>) -> array<vec3<f32>, 2> {
-    let sign = select(-1.0, 1.0, n.z >= 0.0);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    return array<vec3<f32>, 2>(vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), vec3<f32>(b, sign + n.y * n.y * a, -n.y));
-}
-
 // occlusion::direction: direction k (`local`, around +z) around the outward normal `n`; with no
 // normal (zero) the sphere around +z, odd directions turned down.
 fn occlusion_direction(k: u32, local: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     if (all(n == vec3<f32>(0.0))) {
         return vec3<f32>(local.xy, select(local.z, -local.z, (k & 1u) == 1u));
     }
-    let tb = occlusion_basis(n);
+    let tb = basis(n);
     return tb[0] * local.x + tb[1] * local.y + n * local.z;
 }
 

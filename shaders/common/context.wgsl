@@ -2,8 +2,8 @@
 // composited in depth order with the volume: a faint grey surface, or the feature edges as dark lines
 // anti-aliased by the ray's distance to the edge in pixels at the crossing. A shader that includes it
 // says what it draws and how wide a pixel is: context_drawn() (ContextKind: CONTEXT_KIND_NONE,
-// CONTEXT_KIND_SURFACE or CONTEXT_KIND_OUTLINE) and pixel_footprint(t) (PixelFootprint::at: one pixel's width in world units at
-// distance t along the ray).
+// CONTEXT_KIND_SURFACE or CONTEXT_KIND_OUTLINE) and pixel_footprint(t) (PixelFootprint::at: one
+// pixel's width in world units at distance t along the ray).
 
 const CONTEXT_KIND_NONE: u32 = 0u;
 const CONTEXT_KIND_SURFACE: u32 = 1u;

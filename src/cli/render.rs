@@ -214,13 +214,6 @@ impl Args {
         self.context.unwrap_or(tetvr::render::scene::default_context(self.scene.file.is_none()))
     }
 
-    /// What in these flags runs on the CPU only, if anything (the built-in scene draws the outline
-    /// unless told otherwise): the window shows the backend as the CPU then.
-    #[cfg_attr(not(feature = "view"), allow(dead_code))]
-    pub fn cpu_only(&self) -> Option<&'static str> {
-        self.options().cpu_only()
-    }
-
     /// Read the file and build the scene of these flags.
     pub fn load(&self) -> anyhow::Result<Scene> {
         let options = self.scene_options();

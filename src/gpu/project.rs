@@ -6,8 +6,9 @@
 //! order (shaders/sort_keys.wgsl, sort_radix.wgsl), binning the order into 16 x 16 pixel tiles in
 //! drawing order (project_bin.wgsl, with scan.wgsl and the radix sort), classifying each tet once
 //! (project_classify.wgsl) and drawing one tile per workgroup (project.wgsl). The mesh (positions and
-//! values, tet indices, with `--context` each tet's boundary faces) is uploaded once; a frame uploads the screen vertices (and an MPVO order), and
-//! waits once mid-frame for the number of tile entries, which sizes the tile lists.
+//! values, tet indices, with `--context` each tet's boundary faces) is uploaded once; a frame uploads
+//! the screen vertices (and an MPVO order), and waits once mid-frame for the number of tile entries,
+//! which sizes the tile lists.
 
 use super::common::{bind_group, cached_pipeline, dispatch_linear, map_read, numbered_entries, readback, scoped, stage_pipeline, stage_source, storage, uniform, zeroed, FrameOutput, Timer};
 use super::scan::exclusive_scan;
@@ -106,6 +107,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/shading.wgsl"),
+        include_str!("../../shaders/common/basis.wgsl"),
         include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/common/context.wgsl"),
         include_str!("../../shaders/project_classify.wgsl"),

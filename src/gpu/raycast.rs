@@ -33,6 +33,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/scalar_axis.wgsl"),
         if table.is_texture() { include_str!("../../shaders/common/table_texture.wgsl") } else { include_str!("../../shaders/common/table_buffer.wgsl") },
         include_str!("../../shaders/common/shading.wgsl"),
+        include_str!("../../shaders/common/basis.wgsl"),
         include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/common/context.wgsl"),
         include_str!("../../shaders/common/bvh.wgsl"),

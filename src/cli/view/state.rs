@@ -202,7 +202,7 @@ impl View {
         if self.quality.is_some() {
             return Some("quality mode (exact segment integrals)");
         }
-        self.args.cpu_only()
+        self.args.options().cpu_only()
     }
 
     /// The options a frame is rendered with: the camera written from the orbit, and the CPU where the
