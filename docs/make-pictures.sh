@@ -2,9 +2,9 @@
 # Remake the pictures of the README and the user guide by the commands shown under each, from the
 # repository root:
 #   cargo build --release && docs/make-pictures.sh
-# TETVR: the binary [target/release/tetvr]; DATA: the shared meshes [../shared/data]; PYTHON: an
-# interpreter with the tetvr package, to remake the Python page's picture as well (skipped without
-# it). The chart (pictures/bench.svg: `tetvr bench --scenes all --size 160x160`, minutes), the
+# ffmpeg puts two pictures side by side. TETVR: the binary [target/release/tetvr]; DATA: the shared
+# meshes [../shared/data]; PYTHON: an interpreter with the tetvr package, to remake the Python page's
+# picture as well (skipped without it). The chart (pictures/bench.svg: `tetvr bench --scenes all --size 160x160`, minutes), the
 # window's screenshot and ParaView's picture are made by their own tools and are not remade here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +22,10 @@ lit=(--shade --shadows --light 40,35)
 run render -o $P/default.png
 run render "${lit[@]}" -o $P/default-lit.png
 run render --iso 150:orange --iso 100:#3366ff:0.3 -o $P/isosurfaces.png
+# The isosurfaces page's pair: flat-shaded (left) and the default smooth shading (right).
+run render --flat-shading -o "$WORK/isosurfaces-flat.png"
+ffmpeg -loglevel error -y -i "$WORK/isosurfaces-flat.png" -i $P/default.png -filter_complex hstack $P/isosurfaces-flat-smooth.png
+run animate --orbit 360 --frames 24 --size 256x192 -o $P/orbit.png
 run render --method project --backend gpu -o $P/gpu-project.png
 run render "$K" --context outline -o $P/kiefer.png
 run render "$K" --context outline --tf cool-warm --range p2:p98 --scale log -o $P/kiefer-log.png

@@ -41,6 +41,8 @@
 // With PROJECT_SHADOWS: the light at each vertex (vertex_light::VertexLight: the light's
 // transmittance, the ambient light's visibility).
 @group(0) @binding(14) var<storage, read> vertex_light: array<vec2<f32>>;
+// With PROJECT_SMOOTH_ISOS: the field's gradient at each vertex (optics::iso_normals), x, y, z.
+@group(0) @binding(19) var<storage, read> vertex_gradients: array<f32>;
 
 var<workgroup> group_fragments: atomic<u32>;
 
@@ -56,6 +58,9 @@ fn table_header() -> TableHeader {
 }
 fn stop_alpha() -> f32 {
     return frame.early_termination;
+}
+fn light_layout() -> LightLayout {
+    return frame.light;
 }
 
 // What context.wgsl reads: the layer drawn, and PixelFootprint::at for the frame's camera.
@@ -226,13 +231,12 @@ fn crossing(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> Crossing {
 fn fragment_light(light: RayLight, ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> SegmentLight {
     let shadows = (frame.flags & PROJECT_SHADOWS) != 0u;
     let shade = (frame.flags & PROJECT_SHADE) != 0u;
-    var out = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade);
+    var out = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), light, vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade);
     if (!shade) {
         return out;
     }
     let g = field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, s);
     out.terms = shade_terms(frame.light, light, g);
-    out.surface = surface_terms(frame.light, light, g);
     out.shade = vec2<f32>(out.terms.x + out.terms.y, out.terms.z);
     if (shadows) {
         let l = array<vec2<f32>, 4>(vertex_light[ids.x], vertex_light[ids.y], vertex_light[ids.z], vertex_light[ids.w]);
@@ -252,12 +256,24 @@ fn draw_fragment(acc: vec4<f32>, light: RayLight, ids: vec4<u32>, s: vec4<f32>, 
     if (iso_count() == 0u || !crosses(seg.x, seg.y)) {
         return composite(acc, volume_piece(seg.x, seg.y, 0.0, 1.0, seg.z, l));
     }
-    let g = field_gradient(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position, s);
-    var cos = 1.0;
-    if (dot(g, g) > 0.0) {
-        cos = abs(dot(g, ray.direction)) / (length(g) * length(ray.direction));
+    return composite_segment(acc, seg.x, seg.y, seg.z, l, fragment_surface(ids, s, ray)).acc;
+}
+
+// Tile::composite_with_isos' frame: how an isosurface crossing the fragment of tet `ids` (scalars
+// `s`) is shaded: by the tet's gradient, or with PROJECT_SMOOTH_ISOS by the vertex gradients where
+// the pixel's ray meets the isovalue.
+fn fragment_surface(ids: vec4<u32>, s: vec4<f32>, ray: PixelRay) -> SurfaceFrame {
+    let c = array<vec3<f32>, 4>(vertices[ids.x].position, vertices[ids.y].position, vertices[ids.z].position, vertices[ids.w].position);
+    let g = field_gradient(c[0], c[1], c[2], c[3], s);
+    if ((frame.flags & PROJECT_SMOOTH_ISOS) == 0u) {
+        return flat_surface(g, ray.direction);
     }
-    return composite_segment(acc, seg.x, seg.y, seg.z, l, cos).acc;
+    let vg = array<vec3<f32>, 4>(vertex_gradient(ids.x), vertex_gradient(ids.y), vertex_gradient(ids.z), vertex_gradient(ids.w));
+    return surface_on_ray(c, vg, g, s.x, ray.origin, ray.direction);
+}
+
+fn vertex_gradient(v: u32) -> vec3<f32> {
+    return vec3<f32>(vertex_gradients[3u * v], vertex_gradients[3u * v + 1u], vertex_gradients[3u * v + 2u]);
 }
 
 // ClippedTet::along: the light `corner_light` (at the tet's corners, linear in it) where the pixel's

@@ -25,6 +25,8 @@
 // With FLAG_SHADOWS: the light at each vertex (vertex_light::VertexLight: the light's
 // transmittance, the ambient light's visibility).
 @group(0) @binding(14) var<storage, read> vertex_light: array<vec2<f32>>;
+// With FLAG_SMOOTH_ISOS: the field's gradient at each vertex (optics::iso_normals), x, y, z.
+@group(0) @binding(19) var<storage, read> vertex_gradients: array<f32>;
 
 var<workgroup> group_steps: atomic<u32>;
 
@@ -40,6 +42,9 @@ fn table_header() -> TableHeader {
 }
 fn stop_alpha() -> f32 {
     return walk.early_termination;
+}
+fn light_layout() -> LightLayout {
+    return walk.light;
 }
 
 // What context.wgsl reads: the layer drawn, and PixelFootprint::at for the walk's camera.
@@ -199,19 +204,24 @@ fn tet_gradient(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> vec3<f32> {
     return field_gradient(c[0].proj, c[1].proj, c[2].proj, d, vec4<f32>(c[0].value, c[1].value, c[2].value, d_value));
 }
 
-// |cos| between the tet's field gradient and the ray, in the ray frame (the ray is +z), from the entry
-// face's corners and the fourth vertex (iso::marching_tets::tet_gradient).
-fn headlight_cos(c: array<Corner, 3>, d: vec3<f32>, d_value: f32) -> f32 {
-    let e1 = c[1].proj - c[0].proj;
-    let e2 = c[2].proj - c[0].proj;
-    let e3 = d - c[0].proj;
-    let g = cross(e2, e3) * (c[1].value - c[0].value) + cross(e3, e1) * (c[2].value - c[0].value) + cross(e1, e2) * (d_value - c[0].value);
-    let det = dot(e1, cross(e2, e3));
-    let len = length(g);
-    if (det == 0.0 || !(len > 0.0)) {
-        return 1.0;
+// Walker::surface_frame: how an isosurface crossing the segment t_in..t_in + length (s_in..s_out) of
+// the tet with entry face `c` and fourth vertex `d` is shaded: by the tet's gradient in the ray frame,
+// or with FLAG_SMOOTH_ISOS by the vertex gradients at the crossing (t on the ray frame's +z axis).
+fn surface_frame(ray: RayFrame, c: array<Corner, 3>, d: u32, d_proj: vec3<f32>, d_value: f32, t_in: f32, s_in: f32, length: f32, s_out: f32) -> SurfaceFrame {
+    let facet = tet_gradient(c, d_proj, d_value);
+    let z = vec3<f32>(0.0, 0.0, 1.0);
+    if ((walk.flags & FLAG_SMOOTH_ISOS) == 0u) {
+        return flat_surface(facet, z);
     }
-    return abs(g.z) / len;
+    let corners = array<vec3<f32>, 4>(c[0].proj, c[1].proj, c[2].proj, d_proj);
+    let gradients = array<vec3<f32>, 4>(ray_frame_gradient(ray, c[0].id), ray_frame_gradient(ray, c[1].id), ray_frame_gradient(ray, c[2].id), ray_frame_gradient(ray, d));
+    return SurfaceFrame(corners, gradients, facet, vec3<f32>(0.0), z, t_in, s_in, length / (s_out - s_in), true);
+}
+
+// Vertex v's gradient in the ray frame (RayFrame::rotate).
+fn ray_frame_gradient(ray: RayFrame, v: u32) -> vec3<f32> {
+    let g = vec3<f32>(vertex_gradients[3u * v], vertex_gradients[3u * v + 1u], vertex_gradients[3u * v + 2u]);
+    return vec3<f32>(dot(g, ray.e1), dot(g, ray.e2), dot(g, ray.direction));
 }
 
 // Walk one ray: enter, leave each tet through the face its signs pick, composite the segment, go on
@@ -340,12 +350,11 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
                 s_out = s_in + (s_out - s_in) * u;
                 t_out = max(t_stop, t_in);
             }
-            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade_volume);
+            var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), light, vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade_volume);
             if (shade_volume) {
-                // tet_terms on the CPU: the volume's and an isosurface's light.
+                // tet_terms on the CPU: the volume's light.
                 let g = tet_gradient(corners, d_proj, d_value);
                 segment_light.terms = shade_terms(walk.light, light, g);
-                segment_light.surface = surface_terms(walk.light, light, g);
                 segment_light.shade = vec2<f32>(segment_light.terms.x + segment_light.terms.y, segment_light.terms.z);
             }
             var l_out = vec2<f32>(1.0);
@@ -363,11 +372,11 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
                     return r;
                 }
             } else {
-                var cos = 1.0;
+                var surface = flat_surface(vec3<f32>(0.0), vec3<f32>(0.0, 0.0, 1.0));
                 if (crosses(s_in, s_out)) {
-                    cos = headlight_cos(corners, d_proj, d_value);
+                    surface = surface_frame(ray, corners, d, d_proj, d_value, t_in, s_in, t_out - t_in, s_out);
                 }
-                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, segment_light, cos);
+                let c = composite_segment(r.rgba, s_in, s_out, t_out - t_in, segment_light, surface);
                 r.rgba = c.acc;
                 if (c.done) {
                     return r;

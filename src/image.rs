@@ -13,6 +13,15 @@ pub struct Image {
     pub pixels: Vec<[f32; 4]>,
 }
 
+/// The PNG tEXt keyword of the version that wrote a picture (the PNG specification's own keyword):
+/// every PNG tetvr writes carries it, with no date, so one picture gives the same bytes each time.
+pub const SOFTWARE_KEYWORD: &str = "Software";
+
+/// `tetvr <version>`.
+pub fn software() -> String {
+    format!("tetvr {}", env!("CARGO_PKG_VERSION"))
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ImageDiff {
     /// Root mean square over all pixels and the four channels.
@@ -46,14 +55,15 @@ impl Image {
     /// `save`, where `srgb` false writes a PNG's composited values as they are: pictures composited in
     /// display space (VTK's convention, `--compositing display`) are already display values.
     pub fn save_encoded(&self, path: &Path, background: [f32; 3], srgb: bool) -> Result<()> {
+        self.save_with_text(path, background, srgb, &[(SOFTWARE_KEYWORD.to_string(), software())])
+    }
+
+    /// `save_encoded`, a PNG carrying `text` as tEXt chunks (keyword, text).
+    pub fn save_with_text(&self, path: &Path, background: [f32; 3], srgb: bool, text: &[(String, String)]) -> Result<()> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         let fail = |e: image::ImageError| Error::Usage(format!("{}: cannot write image: {e}", path.display()));
         match ext.as_str() {
-            "png" => {
-                let bytes = self.to_rgb8(background, srgb).into_iter().flatten().collect();
-                let out = image::RgbImage::from_raw(self.width, self.height, bytes).expect("pixel count matches");
-                out.save(path).map_err(fail)
-            }
+            "png" => std::fs::write(path, self.png_bytes(background, srgb, text)?).map_err(|e| Error::Usage(format!("{}: cannot write image: {e}", path.display()))),
             "exr" => {
                 let flat: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 let img = image::Rgba32FImage::from_raw(self.width, self.height, flat).expect("pixel count matches");
@@ -61,6 +71,37 @@ impl Image {
             }
             other => Err(Error::Usage(format!("{}: unknown image type '.{other}': use .png or .exr", path.display()))),
         }
+    }
+
+    /// The PNG of `save_with_text`, as bytes: 8-bit RGB, with `text` as tEXt chunks before the pixels
+    /// (iTXt, UTF-8, for text beyond Latin-1: a file name in another script).
+    pub fn png_bytes(&self, background: [f32; 3], srgb: bool, text: &[(String, String)]) -> Result<Vec<u8>> {
+        let fail = |e: png::EncodingError| Error::Usage(format!("cannot encode PNG: {e}"));
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        for (keyword, value) in text {
+            if value.chars().all(|c| (c as u32) < 256) {
+                encoder.add_text_chunk(keyword.clone(), value.clone()).map_err(fail)?;
+            } else {
+                encoder.add_itxt_chunk(keyword.clone(), value.clone()).map_err(fail)?;
+            }
+        }
+        let mut writer = encoder.write_header().map_err(fail)?;
+        writer.write_image_data(&self.to_rgb8(background, srgb).into_iter().flatten().collect::<Vec<u8>>()).map_err(fail)?;
+        writer.finish().map_err(fail)?;
+        Ok(bytes)
+    }
+
+    /// The tEXt chunks of the PNG at `path`: (keyword, text), in file order.
+    pub fn png_text(path: &Path) -> Result<Vec<(String, String)>> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().map_err(|e| Error::Usage(format!("{}: not a readable PNG: {e}", path.display())))?;
+        let info = reader.info();
+        let latin1 = info.uncompressed_latin1_text.iter().map(|t| (t.keyword.clone(), t.text.clone()));
+        let utf8 = info.utf8_text.iter().filter_map(|t| t.get_text().ok().map(|text| (t.keyword.clone(), text)));
+        Ok(latin1.chain(utf8).collect())
     }
 
     /// The 8-bit pixels a PNG holds: composited over `background`, sRGB-encoded unless `srgb` is false

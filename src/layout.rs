@@ -167,6 +167,8 @@ pub const FLAG_CONTEXT_OUTLINE: u32 = 8;
 pub const FLAG_SHADE: u32 = 16;
 /// Light each segment by the vertex light (`--shadows`), linear in each tet.
 pub const FLAG_SHADOWS: u32 = 32;
+/// Shade isosurfaces by the vertex gradients (`optics::iso_normals`, bound at 19) instead of per tet.
+pub const FLAG_SMOOTH_ISOS: u32 = 64;
 
 /// Everything else the walk reads per frame.
 #[repr(C)]
@@ -335,6 +337,8 @@ pub const PROJECT_SHADOWS: u32 = 8;
 /// `project_boundary`'s masks name.
 pub const PROJECT_CONTEXT_SURFACE: u32 = 16;
 pub const PROJECT_CONTEXT_OUTLINE: u32 = 32;
+/// Shade isosurfaces by the vertex gradients (`optics::iso_normals`, bound at 19) instead of per tet.
+pub const PROJECT_SMOOTH_ISOS: u32 = 64;
 /// Pixels per side of the GPU projector's tiles (one workgroup each).
 pub const PROJECT_TILE: u32 = 16;
 /// Tets of a tile's list one dispatch draws (`shaders/project.wgsl`'s `pass_slice.y` says why):

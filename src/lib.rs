@@ -15,6 +15,7 @@ pub mod iso;
 pub mod layout;
 pub mod legend;
 pub mod mesh;
+pub mod movie;
 pub mod optics;
 pub mod progress;
 pub mod project;

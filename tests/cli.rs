@@ -245,10 +245,11 @@ fn render_on_the_gpu_reports_the_adapter_and_the_cpu_stats_keys() {
         assert!(!v[key].is_null(), "missing {key}: {v}");
     }
     assert_eq!((v["rays"].as_u64(), v["lost_rays"].as_u64(), v["stuck_rays"].as_u64()), (Some(32 * 24), Some(0), Some(0)));
-    // The mesh data the walk reads: 20 bytes per tet of cells, 16 per vertex (3.5 per tet here) and the
-    // boundary faces and their BVH (2.4 per tet here).
+    // The mesh data the walk reads: 20 bytes per tet of cells, 16 per vertex (3.5 per tet here), the
+    // boundary faces and their BVH (2.4 per tet here), and for the scene's smooth isosurfaces 12 per
+    // vertex of gradients (2.6 per tet here).
     let device = v["device_bytes_per_tet"].as_f64().unwrap();
-    assert!(device > 25.0 && device < 27.0, "{device}");
+    assert!(device > 28.0 && device < 30.0, "{device}");
     let d: Value = serde_json::from_str(&tetvr(&["diff", gpu_exr.to_str().unwrap(), cpu_exr.to_str().unwrap(), "--json"]).1).unwrap();
     assert!(d["rmse"].as_f64().unwrap() < 1e-4 && d["max_abs"].as_f64().unwrap() < 2.0 / 255.0, "{d}");
 }
@@ -502,4 +503,32 @@ fn the_native_formats_take_the_commands_and_their_options() {
     let (code, text, err) = tetvr(&["quality", cgns.to_str().unwrap(), "--solution", "Nodes"]);
     assert_eq!(code, if cfg!(cgns_linked) { 0 } else { 2 }, "{err}");
     assert!(!cfg!(cgns_linked) || text.contains("tets"), "{text}");
+}
+
+#[test]
+fn a_picture_carries_the_command_that_remakes_it_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+    let torus = fixture("torus.vtu");
+    let given = ["render", torus.to_str().unwrap(), "--field", "wave", "--size", "64x48", "--iso", "0.2:orange", "--tf", "cool-warm", "--azimuth", "40", "--frames", "2", "-o", a.to_str().unwrap()];
+    let (code, _, err) = tetvr(&given);
+    assert_eq!(code, 0, "{err}");
+    let (code, command, err) = tetvr(&["info", a.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let command = command.trim();
+    assert!(err.contains(&format!("tetvr {}", env!("CARGO_PKG_VERSION"))), "{err}");
+    assert_eq!(command, format!("tetvr render {} --field=wave --tf=cool-warm --iso=0.2:orange:1 --size=64x48 --azimuth=40", torus.display()));
+    // The command, run, writes the same bytes (timing repeats and the output path are not in it).
+    let words: Vec<&str> = command.split(' ').skip(1).chain(["-o", b.to_str().unwrap()]).collect();
+    let (code, _, err) = tetvr(&words);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let v: Value = serde_json::from_str(&tetvr(&["info", a.to_str().unwrap(), "--json"]).1).unwrap();
+    assert_eq!(v["command"], command);
+    // A PNG tetvr did not write says so.
+    let other = dir.path().join("other.png");
+    image::RgbImage::new(4, 4).save(&other).unwrap();
+    let (code, _, err) = tetvr(&["info", other.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("did not write"), "{err}");
 }

@@ -3,6 +3,8 @@
 //! truth (occlusion rays traced from every quadrature node), projection against ray casting, the
 //! GPU's pass and pictures against the CPU's.
 
+mod common;
+
 use glam::DVec3;
 use tetvr::mesh::generate::{structured_grid, GridSplit};
 use tetvr::optics::shading::Lighting;
@@ -156,14 +158,7 @@ fn the_occlusion_is_made_once_per_scene_whatever_the_light_or_method() {
 #[cfg(feature = "gpu")]
 #[test]
 fn the_gpu_occludes_as_the_cpu_does() {
-    let backend = match Backend::open(tetvr::render::BackendChoice::Gpu, None) {
-        Ok(b) => b,
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens: {e}");
-            eprintln!("skipped: no GPU adapter opens ({e})");
-            return;
-        }
-    };
+    let Some(backend) = common::gpu_backend() else { return };
     let scene = ball_over_plate(6);
     let (table, _) = scene.table(None, DEFAULT_TOLERANCE).unwrap();
     let caster = Raycaster::new(scene.mesh(), &scene.field).unwrap();

@@ -5,13 +5,14 @@
 
 mod common;
 
-use common::fixture;
+#[cfg(feature = "gpu")]
+use common::gpu_backend;
+use common::{fixture, render_scene};
 use glam::DVec3;
 use tetvr::image::Image;
 use tetvr::mesh::generate::{structured_grid, GridSplit};
 use tetvr::optics::shading::{full_gradient, Lighting, Shading};
 use tetvr::optics::tolerance::DEFAULT_TOLERANCE;
-use tetvr::progress::Quiet;
 use tetvr::render::{Backend, CameraSpec, Input, Integration, Method, RangeEnd, RenderOptions, Renderer, Scene, SceneOptions};
 use tetvr::FieldSelection;
 
@@ -32,13 +33,6 @@ fn file_scene(name: &str, field: &str) -> Scene {
 
 fn options(method: Method, shade: Option<Lighting>, ortho: bool) -> RenderOptions {
     RenderOptions { method, shade, camera: CameraSpec { size: (40, 36), ortho, ..Default::default() }, ..Default::default() }
-}
-
-fn render(scene: &Scene, options: &RenderOptions, backend: &Backend) -> Image {
-    let renderer = Renderer::new(scene, options, backend).unwrap();
-    let frame = renderer.render(&renderer.camera().unwrap(), &Quiet).unwrap();
-    assert_eq!(frame.lost_rays.unwrap_or(0), 0);
-    frame.image
 }
 
 /// A side light with a highlight, so ambient, diffuse and specular all count.
@@ -78,7 +72,7 @@ fn a_linear_field_is_shaded_by_one_factor_on_every_cpu_method() {
             let unlit = RenderOptions { shade: None, ..lit.clone() };
             let (scale, add) = expected_factor(&scene, &lit, &lighting);
             assert!(scale < 0.95 && add > 1e-3, "the view tests every term: {scale} {add}");
-            assert_one_factor(&render(&scene, &lit, &Backend::Cpu), &render(&scene, &unlit, &Backend::Cpu), scale, add, &format!("{method:?} {integration:?}"));
+            assert_one_factor(&render_scene(&scene, &lit, &Backend::Cpu), &render_scene(&scene, &unlit, &Backend::Cpu), scale, add, &format!("{method:?} {integration:?}"));
         }
     }
 }
@@ -94,7 +88,7 @@ fn a_linear_field_is_shaded_by_one_factor_on_the_gpu() {
         let unlit = RenderOptions { shade: None, ..lit.clone() };
         let (scale, add) = expected_factor(&scene, &lit, &lighting);
         // The GPU's own unlit picture: the factor is all that may differ (f32 gradients and light).
-        assert_one_factor(&render(&scene, &lit, &backend), &render(&scene, &unlit, &backend), scale, add, &format!("{method:?} on the GPU"));
+        assert_one_factor(&render_scene(&scene, &lit, &backend), &render_scene(&scene, &unlit, &backend), scale, add, &format!("{method:?} on the GPU"));
     }
 }
 
@@ -103,11 +97,11 @@ fn shaded_pictures_keep_the_tolerance_of_the_shaded_reference() {
     for (name, field) in [("torus.vtu", "wave"), ("holed_block.vtu", "wave")] {
         let scene = file_scene(name, field);
         for lighting in [Lighting::default(), side_light()] {
-            let truth = render(&scene, &RenderOptions { integration: Integration::Reference, ..options(Method::Raycast, Some(lighting), false) }, &Backend::Cpu);
-            let unlit = render(&scene, &options(Method::Raycast, None, false), &Backend::Cpu);
+            let truth = render_scene(&scene, &RenderOptions { integration: Integration::Reference, ..options(Method::Raycast, Some(lighting), false) }, &Backend::Cpu);
+            let unlit = render_scene(&scene, &options(Method::Raycast, None, false), &Backend::Cpu);
             assert!(truth.diff(&unlit).unwrap().max_abs > 0.02, "{name}: the light changes the picture");
             for method in [Method::Raycast, Method::Project] {
-                let d = render(&scene, &options(method, Some(lighting), false), &Backend::Cpu).diff(&truth).unwrap();
+                let d = render_scene(&scene, &options(method, Some(lighting), false), &Backend::Cpu).diff(&truth).unwrap();
                 assert!(d.max_abs <= DEFAULT_TOLERANCE, "{name} {method:?} {lighting:?}: {d:?}");
             }
         }
@@ -121,21 +115,9 @@ fn the_gpu_shades_as_the_cpu_does() {
     let scene = file_scene("torus.vtu", "wave");
     for method in [Method::Raycast, Method::Project] {
         let lit = options(method, Some(side_light()), false);
-        let d = render(&scene, &lit, &backend).diff(&render(&scene, &lit, &Backend::Cpu)).unwrap();
+        let d = render_scene(&scene, &lit, &backend).diff(&render_scene(&scene, &lit, &Backend::Cpu)).unwrap();
         // The unlit pictures' bounds (tests/gpu_raycast.rs, tests/gpu_project.rs).
         assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{method:?}: {d:?}");
-    }
-}
-
-#[cfg(feature = "gpu")]
-fn gpu_backend() -> Option<Backend> {
-    match Backend::open(tetvr::render::BackendChoice::Gpu, None) {
-        Ok(b) => Some(b),
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens: {e}");
-            eprintln!("skipped: no GPU adapter opens ({e})");
-            None
-        }
     }
 }
 
@@ -146,7 +128,7 @@ fn a_flat_field_is_left_unlit() {
     let scene = Scene::new(Input::from_mesh(mesh, "flat"), &options_scene).unwrap();
     let lit = options(Method::Raycast, Some(side_light()), false);
     let unlit = RenderOptions { shade: None, ..lit.clone() };
-    assert_eq!(render(&scene, &lit, &Backend::Cpu), render(&scene, &unlit, &Backend::Cpu));
+    assert_eq!(render_scene(&scene, &lit, &Backend::Cpu), render_scene(&scene, &unlit, &Backend::Cpu));
 }
 
 #[test]
@@ -163,7 +145,7 @@ fn a_cell_field_is_refused_by_name_and_shades_through_cell_to_point() {
     let e = Renderer::new(&scene, &lit, &Backend::Cpu).err().expect("refused").to_string();
     assert!(e.contains("'id' is a cell field") && e.contains("--cell-to-point"), "{e}");
     let pointed = Scene::new(input(), &SceneOptions { cell_to_point: true, ..cells }).unwrap();
-    render(&pointed, &lit, &Backend::Cpu);
+    render_scene(&pointed, &lit, &Backend::Cpu);
 }
 
 #[test]

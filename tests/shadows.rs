@@ -205,14 +205,7 @@ fn a_projected_shadowed_reference_is_refused_by_name() {
 #[cfg(feature = "gpu")]
 #[test]
 fn the_gpu_shadows_as_the_cpu_does() {
-    let backend = match Backend::open(tetvr::render::BackendChoice::Gpu, None) {
-        Ok(b) => b,
-        Err(e) => {
-            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens: {e}");
-            eprintln!("skipped: no GPU adapter opens ({e})");
-            return;
-        }
-    };
+    let Some(backend) = common::gpu_backend() else { return };
     // The light pass on the device: the slab's analytic transmittance, and the CPU's pass along an
     // oblique light through the ball and plate.
     let mesh = structured_grid([6, 6, 6], GridSplit::Five, |_| 0.5);

@@ -76,11 +76,7 @@ fn every_default_render_keeps_one_display_level_on_the_cpu() {
 #[cfg(feature = "gpu")]
 #[test]
 fn every_default_render_keeps_one_display_level_on_the_gpu() {
-    let Ok(backend) = Backend::open(tetvr::render::BackendChoice::Gpu, None) else {
-        assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens");
-        eprintln!("skipped: no GPU adapter opens");
-        return;
-    };
+    let Some(backend) = common::gpu_backend() else { return };
     for (name, scene) in scenes() {
         let truth = reference(&scene);
         for method in [Method::Raycast, Method::Project] {

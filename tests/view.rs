@@ -95,6 +95,16 @@ fn a_scripted_cpu_projection_of_real_data_is_what_render_writes() {
 }
 
 #[test]
+fn the_time_slider_shows_the_step_render_draws() {
+    // The series' last step, chosen after the first was shown; one range, so the steps' colours differ.
+    let dir = tempfile::tempdir().unwrap();
+    let series = common::fixture("real_world/series.pvd").display().to_string();
+    let Some((view, render, stdout)) = view_then_batch(dir.path(), &[&series, "--field", "p", "--range", "0:32", "--size", "64x48"], "wait\nstep 2\nwait") else { return };
+    assert!(view == render, "the screenshot differs from `tetvr render` with the printed flags");
+    assert!(stdout.contains("--step=2"), "{stdout}");
+}
+
+#[test]
 fn a_cell_field_made_a_point_field_gets_a_dragged_isosurface_as_render_draws_it() {
     let Some(kiefer) = common::shared_data("kiefer/dataset.vtu") else { return };
     let dir = tempfile::tempdir().unwrap();

@@ -318,7 +318,7 @@ impl Mesh {
 
     /// Render with `tetvr render`'s options (the Python layer documents them); returns the frame
     /// and the line saying which backend was chosen, where the choice was not plain.
-    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
+    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, flat_shading, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
     #[allow(clippy::too_many_arguments)]
     fn render(
         &self,
@@ -341,6 +341,7 @@ impl Mesh {
         opacity: f64,
         opacity_unit: Option<f64>,
         iso: Option<Vec<String>>,
+        flat_shading: bool,
         context: Option<String>,
         sort: &str,
         interpolation: &str,
@@ -378,6 +379,7 @@ impl Mesh {
             cell_to_point,
             scale: Scale::parse(scale).map_err(|e| usage(format!("scale {e}")))?,
             isosurfaces: iso.map(|specs| specs.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()).transpose().map_err(error)?,
+            flat_shading,
             context: context.map(|c| parse_context(&c)).transpose().map_err(error)?,
         };
         if (shadows || light_size != 0.0 || ambient_occlusion != 0.0) && !shade {

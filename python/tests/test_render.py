@@ -14,6 +14,7 @@ from conftest import gpu_or_skip, need
 CASES = [
     ("default scene", [], {}),
     ("default scene, turned", ["--size", "96x80", "--azimuth", "75", "--elevation", "-10", "--tf", "cool-warm", "--range", "p5:p95"], dict(size=(96, 80), azimuth=75, elevation=-10, tf="cool-warm", range="p5:p95")),
+    ("default scene, flat-shaded isosurfaces", ["--size", "96x80", "--flat-shading"], dict(size=(96, 80), flat_shading=True)),
 ]
 
 

@@ -407,6 +407,7 @@ class Mesh:
         opacity: float = 0.6,
         opacity_unit: Optional[float] = None,
         iso: Optional[Iterable] = None,
+        flat_shading: bool = False,
         context: Optional[str] = None,
         sort: str = "mpvo",
         interpolation: str = "perspective",
@@ -450,7 +451,8 @@ class Mesh:
             (default: from the mesh's mean chord).
         iso: isosurfaces drawn in the volume: values, ``"350:orange:0.5"`` strings or
             ``(value, colour, opacity)`` tuples (colour a name, ``#rrggbb`` or an sRGB triple);
-            default none (the default scene: its two), ``[]`` none at all.
+            default none (the default scene: its two), ``[]`` none at all. They are shaded smoothly
+            from vertex gradients; ``flat_shading=True`` gives one normal per tet (each facet shows).
         context: ``"none"``, ``"surface"`` or ``"outline"`` (the mesh's feature edges).
         sort: projection's visibility order, ``"mpvo"`` (exact) or ``"centroid"``.
         interpolation: projection's, ``"perspective"`` (exact) or ``"linear"``.
@@ -486,7 +488,7 @@ class Mesh:
         frame, note = self._core.render(
             field, method, backend, tuple(int(s) for s in size), camera.position, camera.focal_point, camera.view_up,
             camera.view_angle, float(azimuth), float(elevation), float(zoom), bool(ortho), str(tf), _range_spec(range), scale,
-            float(opacity), opacity_unit, iso_specs, context, sort, interpolation, compositing, opacity_model,
+            float(opacity), opacity_unit, iso_specs, bool(flat_shading), context, sort, interpolation, compositing, opacity_model,
             bool(cell_to_point), float(tolerance), None if preint is None else tuple(int(p) for p in preint), samples, bool(reference),
             None if early_termination is None else float(early_termination),
             tuple(float(c) for c in background), bool(legend), None if font_size is None else float(font_size), int(frames), gpu_table,

@@ -115,6 +115,7 @@ const FLAG_CONTEXT_SURFACE: u32 = 4u;
 const FLAG_CONTEXT_OUTLINE: u32 = 8u;
 const FLAG_SHADE: u32 = 16u;
 const FLAG_SHADOWS: u32 = 32u;
+const FLAG_SMOOTH_ISOS: u32 = 64u;
 
 struct ProjectFrame {
     table: TableHeader,
@@ -151,6 +152,7 @@ const PROJECT_SHADE: u32 = 4u;
 const PROJECT_SHADOWS: u32 = 8u;
 const PROJECT_CONTEXT_SURFACE: u32 = 16u;
 const PROJECT_CONTEXT_OUTLINE: u32 = 32u;
+const PROJECT_SMOOTH_ISOS: u32 = 64u;
 const PROJECT_TILE: u32 = 16u;
 
 struct BinParams {

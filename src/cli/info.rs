@@ -7,7 +7,7 @@ use tetvr::{Association, FaceAdjacency, FieldSelection};
 pub struct Args {
     /// Mesh file: .vtu .pvtu .pvtk .pvd .vtk .msh .node/.ele, Exodus (.e .exo .ex2 ...), an OpenFOAM
     /// case (its directory or .foam file), .cgns or an EnSight .case. Without one, the built-in
-    /// default scene.
+    /// default scene. A .png tetvr wrote: the `tetvr render` command that remakes it.
     file: Option<std::path::PathBuf>,
     #[command(flatten)]
     steps: super::StepArgs,
@@ -62,7 +62,32 @@ struct Info {
     time_steps: Vec<tetvr::io::partitioned::Step>,
 }
 
+/// A picture tetvr wrote: the command that remakes it and the version that made it (its tEXt).
+fn picture(path: &std::path::Path, json: bool) -> anyhow::Result<()> {
+    let text = tetvr::image::Image::png_text(path)?;
+    let find = |key: &str| text.iter().find(|t| t.0 == key).map(|t| t.1.clone());
+    let (command, software) = (find(tetvr::render::command::COMMAND_KEYWORD), find(tetvr::render::command::SOFTWARE_KEYWORD));
+    if json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "file": path.display().to_string(), "command": command, "software": software }))?);
+        return Ok(());
+    }
+    match (command, software) {
+        (Some(command), software) => {
+            println!("{command}");
+            if let Some(s) = software {
+                eprintln!("{}: made by {s}", path.display());
+            }
+            Ok(())
+        }
+        (None, Some(s)) => anyhow::bail!("{}: made by {s}, but not by `tetvr render` from a file (a compare sheet, a quality picture, a movie frame, a mesh made in code or a distributed render): no render command remakes it", path.display()),
+        (None, None) => anyhow::bail!("{}: a PNG that tetvr did not write (it carries no tetvr:command text)", path.display()),
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(png) = args.file.as_deref().filter(|f| f.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))) {
+        return picture(png, args.json);
+    }
     #[cfg(feature = "mpi")]
     if let Some(world) = tetvr::distributed::mpi::world() {
         return distributed::run(&args, world);

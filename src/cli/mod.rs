@@ -1,5 +1,6 @@
 //! Subcommands, one file each.
 
+mod animate;
 mod bench;
 mod compare;
 mod devices;
@@ -53,6 +54,8 @@ enum Command {
     Render(render::Args),
     /// Open an interactive window: turn the mesh, edit the colours and isosurfaces, switch method and backend.
     View(view::ViewArgs),
+    /// Render a movie with render's options: an orbit around the part, a time series' steps or an isovalue sweep; MP4, animated PNG or PNGs.
+    Animate(animate::Args),
     /// Render one scene by several methods side by side with error heat maps; ms, RMSE and max error each.
     Compare(compare::Args),
     /// Measure speed against accuracy: sampling, table sizes and projection against the f64 reference; table and SVG chart.
@@ -81,6 +84,7 @@ pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Render(args) => render::run(args),
         Command::View(args) => view::run(args),
+        Command::Animate(args) => animate::run(args),
         Command::Diff(args) => diff::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Stability(args) => stability::run(args),

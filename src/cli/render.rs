@@ -83,6 +83,11 @@ pub struct Args {
     /// (white, gray, red, green, blue, orange, yellow), opacity 0..1 (default 1). Repeatable.
     #[arg(long = "iso", value_name = "V[:COLOUR[:OPACITY]]", value_parser = parse_iso, allow_hyphen_values = true)]
     pub isos: Vec<IsoLayer>,
+    /// Shade isosurfaces with one normal per tet, the gradient of its linear field, so each tet's
+    /// facet shows. By default they are smooth: each vertex has the volume-weighted mean of its tets'
+    /// gradients, interpolated inside each tet at the crossing (as ParaView's point normals).
+    #[arg(long)]
+    pub flat_shading: bool,
     /// The mesh's boundary drawn as context, in depth order with the volume, so the part's shape shows
     /// where the field is transparent: surface, a faint grey shaded surface where rays enter and leave
     /// the mesh; outline, its feature edges (where boundary faces turn by more than 30 degrees, as
@@ -166,7 +171,7 @@ impl Args {
     /// The library's scene options of these flags: `--iso` and `--context` over the scene's flags
     /// (unset, the library's defaults: none, or the default scene's isosurfaces and outline).
     pub fn scene_options(&self) -> SceneOptions {
-        SceneOptions { isosurfaces: (!self.isos.is_empty()).then(|| self.isos.clone()), context: self.context, ..self.scene.options() }
+        SceneOptions { isosurfaces: (!self.isos.is_empty()).then(|| self.isos.clone()), flat_shading: self.flat_shading, context: self.context, ..self.scene.options() }
     }
 
     /// The library's render options of these flags.
@@ -262,4 +267,57 @@ pub fn save(args: &Args, mut frame: Frame) -> anyhow::Result<()> {
         std::fs::write(path, serde_json::to_string_pretty(s)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use tetvr::render::command::render_command;
+    use tetvr::render::Input;
+
+    #[derive(Parser)]
+    struct RenderCommand {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn parse(words: &[String]) -> Args {
+        RenderCommand::try_parse_from(std::iter::once("render".to_string()).chain(words.iter().cloned())).unwrap_or_else(|e| panic!("{words:?}: {e}")).args
+    }
+
+    /// The library's command of `given`'s options parses back to the same options (timing repeats
+    /// aside: they change no pixel).
+    fn round_trip(given: &[&str]) {
+        let args = parse(&given.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        let mesh = tetvr::mesh::generate::structured_grid([1, 1, 1], tetvr::mesh::generate::GridSplit::Five, |_| 0.0);
+        let input = match &args.scene.file {
+            Some(file) => Input { source: Some((file.clone(), args.scene.steps.read_options())), ..Input::from_mesh(mesh, "file") },
+            None => Input { default_scene: true, ..Input::from_mesh(mesh, "default") },
+        };
+        let words = render_command(&input, &args.scene_options(), &args.options()).expect("a file or the default scene");
+        assert_eq!(words[..2], ["tetvr", "render"]);
+        let again = parse(&words[2..]);
+        let options = |a: &Args| (a.scene_options(), RenderOptions { frames: 1, ..a.options() }, a.scene.file.clone(), a.scene.steps.read_options());
+        assert_eq!(options(&again), options(&args), "{given:?} written as {words:?}");
+    }
+
+    #[test]
+    fn the_command_a_picture_carries_parses_back_to_its_options() {
+        round_trip(&[]);
+        round_trip(&["mesh.vtu", "--field", "p", "--tf", "cool-warm", "--max-opacity", "0.35", "--size", "320x200", "--frames", "3"]);
+        round_trip(&["a b.vtk", "--position", "0.1,-2.5e-7,3", "--focal-point", "1,2,3", "--view-up", "0,0,1", "--fov", "41.5", "--zoom", "1.25"]);
+        round_trip(&["--range", "p2:p98", "--scale", "log", "--compositing", "display", "--opacity-model", "vtk", "--ortho", "--background", "0.2,0.3,0.4"]);
+        round_trip(&["--range=-3.5:1e-9", "--method", "project", "--sort", "centroid", "--interpolation", "linear", "--backend", "gpu", "--gpu-table", "texture-f16"]);
+        round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend", "--font-size=14"]);
+        round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--tolerance", "1e-3"]);
+        round_trip(&["--shade", "--light=-30,45", "--ambient", "0.25", "--diffuse", "0.5", "--specular", "0", "--shininess", "32.5"]);
+        round_trip(&["--shade", "--shadows", "--light-size", "12.5", "--ambient-occlusion", "0.25"]);
+        round_trip(&["--iso", "0.5", "--flat-shading", "--cell-to-point"]);
+        round_trip(&["run.e", "--step", "2", "--displacement-scale", "2.5"]);
+        round_trip(&["run.e", "--time", "0.5", "--no-displacements"]);
+        round_trip(&["case.foam", "--cell-data"]);
+        round_trip(&["flow.cgns", "--base", "Base 2", "--solution", "FlowSolution"]);
+        round_trip(&["--samples", "4", "--field", "quality:radius_ratio", "--azimuth=-45", "--elevation", "80"]);
+    }
 }

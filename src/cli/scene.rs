@@ -134,6 +134,7 @@ impl SceneArgs {
             cell_to_point: self.cell_to_point,
             scale: if self.scale == "log" { Scale::Log } else { Scale::Linear },
             isosurfaces: Some(Vec::new()),
+            flat_shading: false,
             context: Some(ContextKind::None),
         }
     }

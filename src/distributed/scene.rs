@@ -42,7 +42,7 @@ impl DistributedScene {
 /// The scene `options` describe on this rank's piece (collective).
 pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Result<DistributedScene> {
     let LocalPiece { label, default_scene, mesh, keys, read, read_whole, read_ms } = piece;
-    let mut input = Input { label, mesh: Arc::new(mesh), load_ms: read_ms, default_scene };
+    let mut input = Input { label, mesh: Arc::new(mesh), load_ms: read_ms, default_scene, source: None };
     let adjacency = Arc::new(comm.agree(FaceAdjacency::build(&input.mesh))?);
     // Collective when called (cell to point), so agreed on after.
     let derived = derive_fields_with(&mut input, options, &|mesh, cells| cell_to_point(comm, mesh, &keys, &adjacency, cells));
@@ -73,7 +73,10 @@ pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Resu
     let longest_edge = comm.max(&[mesh.longest_edge()])?[0];
     let tets = comm.sum(&[mesh.tet_count() as f64])?[0] as usize;
     let resolved = Resolved { field, log, range, opacity_unit, longest_edge, diagonal: (bounds.1 - bounds.0).length() };
-    let scene = comm.agree(Scene::from_resolved(input, options, resolved, Some(adjacency), Some(Arc::new(boundary))))?;
+    let scene = comm.agree(Scene::from_resolved(input, options, resolved, Some(adjacency.clone()), Some(Arc::new(boundary))))?;
+    // Smooth isosurfaces' vertex gradients, each interface vertex's sums added over the ranks that
+    // share it: collective, so made here rather than on first use.
+    comm.agree(scene.iso_normals_with(|sums| add_over_ranks(comm, scene.mesh(), &keys, &adjacency, sums)))?;
     Ok(DistributedScene { scene, bounds, tets, read, read_whole })
 }
 
@@ -82,16 +85,29 @@ pub fn scene(comm: &dyn Comm, piece: LocalPiece, options: &SceneOptions) -> Resu
 /// their boundary), divided.
 fn cell_to_point(comm: &dyn Comm, mesh: &TetMesh, keys: &[PointKey], adjacency: &FaceAdjacency, cells: &Field) -> Result<Field> {
     let mut sums = mesh.cell_sums_at_points(cells);
+    add_over_ranks(comm, mesh, keys, adjacency, &mut sums)?;
+    Ok(Field::from_point_sums(cells, &sums))
+}
+
+/// Per-point sums completed over every rank (collective): each point on the piece's boundary takes
+/// the total of the ranks that hold it (they all hold it on their boundary).
+fn add_over_ranks<const N: usize>(comm: &dyn Comm, mesh: &TetMesh, keys: &[PointKey], adjacency: &FaceAdjacency, sums: &mut [[f64; N]]) -> Result<()>
+where
+    [f64; N]: bytemuck::Pod,
+{
     let shared = boundary_points(mesh, adjacency);
-    let offers: Vec<(PointKey, [f64; 2])> = shared.iter().map(|&v| (keys[v as usize], [sums[v as usize].0, sums[v as usize].1])).collect();
+    let offers: Vec<(PointKey, [f64; N])> = shared.iter().map(|&v| (keys[v as usize], sums[v as usize])).collect();
     let totals = rendezvous(comm, &offers, |_, o| {
-        let total = o.iter().fold([0.0; 2], |a, x| [a[0] + x.1[0], a[1] + x.1[1]]);
+        let total = o.iter().fold([0.0; N], |mut a, x| {
+            a.iter_mut().zip(x.1).for_each(|(a, b)| *a += b);
+            a
+        });
         vec![total; o.len()]
     })?;
     for (&v, t) in shared.iter().zip(totals) {
-        sums[v as usize] = (t[0], t[1]);
+        sums[v as usize] = t;
     }
-    Ok(Field::from_point_sums(cells, &sums))
+    Ok(())
 }
 
 /// The `p`-th percentile (nearest rank) of the field over every rank, each value counted once (a

@@ -87,6 +87,8 @@ pub struct GpuProjector<'a> {
     splats: wgpu::Buffer,
     /// With `--context`, each tet's boundary faces and their feature edges (`layout::project_boundary`).
     boundary: wgpu::Buffer,
+    /// With smooth isosurfaces, the vertex gradients (12 bytes a vertex); else one placeholder.
+    vertex_gradients: wgpu::Buffer,
     mesh_bytes: u64,
     upload_ms: f64,
 }
@@ -95,8 +97,14 @@ pub struct GpuProjector<'a> {
 const SPLAT_RECORD_BYTES: u64 = 32;
 
 /// Storage buffers the drawing pass reads: screen vertices, vertices, tets, cell values, bins, the
-/// boundary, the table (or its axis), the image, counters, classifications and the vertex light.
-const DRAW_STORAGE_BUFFERS: u32 = 11;
+/// boundary, the table (or its axis), the image, counters, classifications, the vertex light and the
+/// vertex gradients.
+const DRAW_STORAGE_BUFFERS: u32 = 12;
+
+/// Whether `projector` draws isosurfaces shaded by vertex gradients (a point field's).
+fn smooth_isos(projector: &Projector) -> bool {
+    projector.iso_normals().vertex_gradients().is_some() && !projector.isosurfaces().is_empty() && projector.field().association == Association::Point
+}
 
 /// The shaders: the shared layouts and stages, the classification, then the drawing.
 pub fn shader_source(table: TableKind) -> String {
@@ -127,6 +135,8 @@ impl<'a> GpuProjector<'a> {
         let boundary = projector.context_boundary().map(|(_, adjacency, features)| layout::project_boundary(mesh.tets(), adjacency.neighbors(), features));
         let boundary_bytes = boundary.as_ref().map_or(0, |b| std::mem::size_of_val(b.as_slice()));
         let (vertices, cell_values) = (layout::walk_vertices(mesh, field), layout::cell_values(field));
+        let gradients = smooth_isos(projector).then(|| projector.iso_normals().vertex_gradients()).flatten();
+        let gradient_bytes = gradients.map_or(0, std::mem::size_of_val);
         let splat_bytes = mesh.tet_count() as u64 * SPLAT_RECORD_BYTES;
         super::common::check_size(gpu, "the tets' classifications (32 bytes per tet)", splat_bytes)?;
         let splats = scoped(gpu, "allocating the tets' classifications", || {
@@ -140,7 +150,8 @@ impl<'a> GpuProjector<'a> {
             tets: storage(gpu, "the tets", mesh.tets())?,
             cell_values: storage(gpu, "the cell field", cell_values)?,
             boundary: storage(gpu, "the boundary faces (4 bytes per tet)", boundary.as_deref().unwrap_or(&[0]))?,
-            mesh_bytes: (std::mem::size_of_val(vertices.as_slice()) + std::mem::size_of_val(mesh.tets()) + std::mem::size_of_val(cell_values) + boundary_bytes) as u64 + splat_bytes,
+            vertex_gradients: storage(gpu, "the vertex gradients (12 bytes per vertex)", gradients.unwrap_or(&[[0.0; 3]]))?,
+            mesh_bytes: (std::mem::size_of_val(vertices.as_slice()) + std::mem::size_of_val(mesh.tets()) + std::mem::size_of_val(cell_values) + boundary_bytes + gradient_bytes) as u64 + splat_bytes,
             upload_ms: 0.0,
         };
         Ok(GpuProjector { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
@@ -267,6 +278,7 @@ impl<'a> GpuProjector<'a> {
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 14, resource: vertex_light.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 19, resource: self.vertex_gradients.as_entire_binding() });
             let slice_buffers: Vec<wgpu::Buffer> = (0..slices).map(|k| uniform(gpu, "slice", &[k, per_slice, 0, 0])).collect();
             let layout = pipeline.get_bind_group_layout(0);
             let groups: Vec<wgpu::BindGroup> = slice_buffers
@@ -392,6 +404,9 @@ fn frame(camera: &Camera, origin: glam::DVec3, table: &GpuTable, settings: &Proj
     }
     if settings.light.per_vertex().is_some() {
         flags |= layout::PROJECT_SHADOWS;
+    }
+    if smooth_isos(projector) {
+        flags |= layout::PROJECT_SMOOTH_ISOS;
     }
     flags |= match projector.context_boundary().map(|c| c.0) {
         Some(ContextKind::Surface) => layout::PROJECT_CONTEXT_SURFACE,

@@ -67,6 +67,8 @@ pub struct GpuRaycaster<'a> {
     cell_values: wgpu::Buffer,
     nodes: wgpu::Buffer,
     boundary: wgpu::Buffer,
+    /// With smooth isosurfaces, the vertex gradients (12 bytes a vertex); else one placeholder.
+    vertex_gradients: wgpu::Buffer,
     node_count: u32,
     flags: u32,
     isos: Vec<IsoLayerLayout>,
@@ -105,8 +107,13 @@ impl<'a> GpuRaycaster<'a> {
             ContextKind::Surface => layout::FLAG_CONTEXT_SURFACE,
             ContextKind::Outline => layout::FLAG_CONTEXT_OUTLINE,
         };
+        let gradients = caster.iso_normals().vertex_gradients().filter(|_| point_field && !isos.is_empty());
+        if gradients.is_some() {
+            flags |= layout::FLAG_SMOOTH_ISOS;
+        }
         let isos = isos.iter().map(IsoLayerLayout::of).collect();
         let device_bytes = [
+            gradients.map_or(0, std::mem::size_of_val),
             std::mem::size_of_val(vertices.as_slice()),
             std::mem::size_of_val(cells.as_slice()),
             std::mem::size_of_val(cell_values),
@@ -121,6 +128,7 @@ impl<'a> GpuRaycaster<'a> {
             cell_values: storage(gpu, "the cell field", cell_values)?,
             nodes: storage(gpu, "the boundary BVH", &bvh.nodes)?,
             boundary: storage(gpu, "the boundary faces", &boundary)?,
+            vertex_gradients: storage(gpu, "the vertex gradients (12 bytes per vertex)", gradients.unwrap_or(&[[0.0; 3]]))?,
             node_count: bvh.nodes.len() as u32,
             gpu,
             mesh,
@@ -174,6 +182,7 @@ impl<'a> GpuRaycaster<'a> {
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 14, resource: vertex_light.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 19, resource: self.vertex_gradients.as_entire_binding() });
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast") });
             {
@@ -293,6 +302,7 @@ impl GpuRaycaster<'_> {
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 14, resource: no_light.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: 19, resource: self.vertex_gradients.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 15, resource: pass_buffer.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: starts.0, resource: starts.1.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 17, resource: out.as_entire_binding() });

@@ -36,8 +36,8 @@ impl Field {
     }
 
     /// The point field of cell field `cell` from each point's (weighted sum, volume) (`TetMesh::cell_sums_at_points`).
-    pub fn from_point_sums(cell: &Field, sums: &[(f64, f64)]) -> Field {
-        let values = sums.iter().map(|&(sum, volume)| if volume > 0.0 { (sum / volume) as f32 } else { 0.0 }).collect();
+    pub fn from_point_sums(cell: &Field, sums: &[[f64; 2]]) -> Field {
+        let values = sums.iter().map(|&[sum, volume]| if volume > 0.0 { (sum / volume) as f32 } else { 0.0 }).collect();
         Field { name: cell.name.clone(), association: Association::Point, components: cell.components, values }
     }
 
@@ -262,14 +262,14 @@ impl TetMesh {
     /// For each point, the sums `cell_to_point` divides: of its tets' volumes times their values,
     /// and of their volumes (six times, which cancels). A distributed mesh adds them over the ranks
     /// sharing the point first.
-    pub fn cell_sums_at_points(&self, field: &Field) -> Vec<(f64, f64)> {
-        let mut sums = vec![(0.0f64, 0.0f64); self.point_count()];
+    pub fn cell_sums_at_points(&self, field: &Field) -> Vec<[f64; 2]> {
+        let mut sums = vec![[0.0f64; 2]; self.point_count()];
         for (t, &tet) in self.tets.iter().enumerate() {
             let volume = six_volume(&self.positions, tet).abs();
             let weighted = volume * field.values[t] as f64;
             for v in tet {
                 let s = &mut sums[v as usize];
-                (s.0, s.1) = (s.0 + weighted, s.1 + volume);
+                *s = [s[0] + weighted, s[1] + volume];
             }
         }
         sums

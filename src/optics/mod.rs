@@ -4,6 +4,7 @@
 pub mod context;
 pub mod integrator;
 pub mod iso_layer;
+pub mod iso_normals;
 pub mod opacity_unit;
 pub mod preintegration;
 pub mod scalar_axis;

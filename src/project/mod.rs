@@ -19,6 +19,7 @@ use crate::image::Image;
 use crate::mesh::feature_edges::FEATURE_ANGLE_DEG;
 use crate::mesh::{Association, FaceAdjacency, FeatureEdges, TetMesh};
 use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
+use crate::optics::iso_normals::IsoNormals;
 use crate::optics::{Integrator, IsoLayer};
 use crate::Result;
 use classify::{classify, Class};
@@ -26,7 +27,7 @@ use context::{FaceContext, Facing};
 use glam::Vec3;
 pub use order::{OrderStats, VisibilityGraph, VisibilitySort};
 pub use raster::Interpolation;
-use raster::{ClippedTet, Shading, Tile};
+use raster::{ClippedTet, Shading, TetSurface, Tile};
 use rayon::prelude::*;
 use screen::{ScreenTransform, ScreenVertex};
 use std::sync::Arc;
@@ -85,6 +86,8 @@ pub struct Projector<'a> {
     mesh: &'a TetMesh,
     field: &'a crate::Field,
     isos: Vec<IsoLayer>,
+    /// How the isosurfaces are shaded: one normal per tet, or the vertex gradients.
+    iso_normals: IsoNormals,
     context: ContextKind,
     /// Built for `ContextKind::Outline` only.
     feature_edges: Option<FeatureEdges>,
@@ -183,7 +186,7 @@ impl<'a> Projector<'a> {
             (VisibilitySort::Mpvo, None) => Some(adjacency_and_convexity(mesh)?),
             (VisibilitySort::Centroid, None) => None,
         };
-        Ok(Projector { mesh, field, isos: Vec::new(), context: ContextKind::None, feature_edges: None, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Projector { mesh, field, isos: Vec::new(), iso_normals: IsoNormals::Flat, context: ContextKind::None, feature_edges: None, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, as the ray caster does.
@@ -191,6 +194,17 @@ impl<'a> Projector<'a> {
         crate::optics::iso_layer::check_isosurfaces(&isos, self.field)?;
         self.isos = isos;
         Ok(self)
+    }
+
+    /// Shade the isosurfaces by these normals (`optics::iso_normals`) [default: flat, one per tet].
+    pub fn with_iso_normals(mut self, normals: IsoNormals) -> Result<Self> {
+        crate::optics::iso_normals::check(&normals, self.mesh)?;
+        self.iso_normals = normals;
+        Ok(self)
+    }
+
+    pub fn iso_normals(&self) -> &IsoNormals {
+        &self.iso_normals
     }
 
     /// Also build the adjacency for a centroid sort, to count the visibility relations it violates.
@@ -253,7 +267,7 @@ impl<'a> Projector<'a> {
         let cycles = CycleCells::new(&order, &blocks);
         let binned = self.bin_order(&order, &cycles, &screen, &view, TILE, tiles_x, tiles_y);
         let (columns, rows) = view.length_factors();
-        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32, light: settings.shading, vertex_light: settings.light.per_vertex() };
+        let shading = Shading { integrator, isos: &self.isos, interpolation: settings.interpolation, perspective: view.perspective, max_alpha: settings.early_termination as f32, light: settings.shading, vertex_light: settings.light.per_vertex(), vertex_gradients: self.iso_normals.vertex_gradients() };
         let context = self.face_context(camera, &view, settings.early_termination);
         let tiles: Vec<(u32, Vec<[f32; 4]>, [u64; 5])> = (0..tiles_x * tiles_y)
             .into_par_iter()
@@ -261,7 +275,7 @@ impl<'a> Projector<'a> {
                 let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
                 let (width, height) = (TILE.min(camera.width - x0), TILE.min(camera.height - y0));
                 let mut pixels = vec![[0f32; 4]; (width * height) as usize];
-                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO, light_field: None, deferred: Vec::new() };
+                let mut tile = Tile { x0, y0, width, height, pixels: &mut pixels, columns: &columns, rows: &rows, pending: Vec::new(), gradient: glam::DVec3::ZERO, light_field: None, surface: None, deferred: Vec::new() };
                 let mut counts = [0u64; 5];
                 if progress.cancelled() {
                     return (index, pixels, counts);
@@ -425,7 +439,7 @@ impl<'a> Projector<'a> {
 
     /// The host memory the projector holds (mesh, adjacency, feature edges), without a frame's.
     pub fn memory_bytes(&self) -> usize {
-        self.mesh.memory_bytes() + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes()) + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
+        self.mesh.memory_bytes() + self.adjacency.as_ref().map_or(0, |a| a.0.memory_bytes()) + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes) + self.iso_normals.memory_bytes()
     }
 
     /// Bin the visibility order into `tile`-pixel square tiles, in parallel over chunks of the order (a
@@ -510,6 +524,7 @@ impl<'a> Projector<'a> {
             }
             tile.gradient = clipped.gradient;
             tile.light_field = self.light_field(t, shading, view);
+            tile.surface = self.surface(t, s, shading);
             clipped.draw(tile, view, shading);
             counts[3] += self.flush_or_defer(entry, Some(&clipped), s, tile, shading, view);
             if let Some(c) = context {
@@ -524,6 +539,7 @@ impl<'a> Projector<'a> {
             tile.gradient = crate::iso::marching_tets::tet_gradient(self.mesh.corners(t), s);
         }
         tile.light_field = self.light_field(t, shading, view);
+        tile.surface = self.surface(t, s, shading);
         let v = ids.map(|i| screen[i as usize]);
         let splat = classify(&v, ids, s, view.perspective);
         let first_tile = pixel_bounds(&v, view).is_some_and(|(x0, y0, _, _)| (y0 / TILE) * tiles_x + x0 / TILE == index);
@@ -551,6 +567,13 @@ impl Projector<'_> {
         let light = shading.vertex_light?;
         let (ids, corners) = (self.mesh.tets()[t], self.mesh.corners(t));
         Some([0, 1].map(|k| ClippedTet::new(corners, ids.map(|v| light[v as usize][k]), view)))
+    }
+
+    /// With smooth isosurfaces, tet `t`'s corners and vertex gradients (its scalars `s`).
+    fn surface(&self, t: usize, s: [f32; 4], shading: &Shading) -> Option<TetSurface> {
+        let gradients = shading.vertex_gradients.filter(|_| !shading.isos.is_empty())?;
+        let ids = self.mesh.tets()[t];
+        Some(TetSurface { corners: self.mesh.corners(t), gradients: ids.map(|v| crate::optics::iso_normals::at(gradients, v)), value0: s[0] as f64 })
     }
 
     /// Composite a tet's pending fragments, or, for a cycle's tet, hold them with the cycle's

@@ -21,6 +21,7 @@
 use super::classify::{orient, Corner};
 use super::screen::ScreenTransform;
 use crate::optics::iso_layer::composite_segment;
+use crate::optics::iso_normals::SurfaceFrame;
 use crate::optics::shading::{self, ShadeFactor};
 use crate::optics::{Integrator, IsoLayer};
 use glam::DVec3;
@@ -92,6 +93,8 @@ pub struct Tile<'a> {
     /// With a vertex light: the pending tet's light and ambient light, linear in it
     /// (`Shading::vertex_light`).
     pub light_field: Option<[ClippedTet; 2]>,
+    /// With smooth isosurfaces: the pending tet's corners and vertex gradients.
+    pub surface: Option<TetSurface>,
     /// A cycle's tets drawn so far, in drawing order.
     pub deferred: Vec<Deferred>,
 }
@@ -105,6 +108,7 @@ pub struct Deferred {
     tet: ClippedTet,
     centroid: DVec3,
     light_field: Option<[ClippedTet; 2]>,
+    surface: Option<TetSurface>,
 }
 
 /// A covered pixel (index in the tile) and its segment, between rasterization and compositing.
@@ -131,6 +135,17 @@ pub struct Shading<'a> {
     pub light: Option<shading::Shading>,
     /// With shadows or ambient occlusion: the light at each mesh vertex (`VertexLight`).
     pub vertex_light: Option<&'a [crate::raycast::vertex_light::VertexLight]>,
+    /// The vertex gradients smooth isosurfaces are shaded by (`optics::iso_normals`); None: flat.
+    pub vertex_gradients: Option<&'a [[f32; 3]]>,
+}
+
+/// What a smooth isosurface in the pending tet is shaded by: its corners, their vertex gradients, and
+/// the field at corner 0 (its gradient is the tile's).
+#[derive(Debug, Clone, Copy)]
+pub struct TetSurface {
+    pub corners: [DVec3; 4],
+    pub gradients: [DVec3; 4],
+    pub value0: f64,
 }
 
 impl Tile<'_> {
@@ -161,9 +176,9 @@ impl Tile<'_> {
                 self.composite(f.index as usize, shading, f.s_front, f.s_back, f.length, shade);
             }
         } else {
-            let (g, light_field) = (self.gradient, self.light_field);
+            let (g, light_field, surface) = (self.gradient, self.light_field, self.surface);
             for f in &pending {
-                self.composite_with_isos(f, g, light_field.as_ref(), shading, view);
+                self.composite_with_isos(f, g, light_field.as_ref(), surface.as_ref(), shading, view);
             }
         }
         let n = pending.len() as u64;
@@ -182,18 +197,23 @@ impl Tile<'_> {
         light.factor(&shading::Shading::for_ray(light.light, d), g)
     }
 
-    /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet and lit
+    /// A fragment and the isosurfaces it crosses, shaded by the field gradient `g` of its tet (the
+    /// volume, and flat isosurfaces) or by its vertex gradients `surface` (smooth isosurfaces), and lit
     /// by its light `light_field` where there are shadows.
-    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, light_field: Option<&[ClippedTet; 2]>, shading: &Shading, view: &ScreenTransform) {
+    fn composite_with_isos(&mut self, f: &Fragment, g: DVec3, light_field: Option<&[ClippedTet; 2]>, surface: Option<&TetSurface>, shading: &Shading, view: &ScreenTransform) {
         let (x, y) = (self.x0 + f.index % self.width, self.y0 + f.index / self.width);
+        let frame = |o: DVec3, d: DVec3| match surface {
+            Some(s) => SurfaceFrame::on_ray(s.corners, s.gradients, g, s.value0, o, d),
+            None => SurfaceFrame::flat(g, d),
+        };
         let mut acc = self.pixels[f.index as usize].map(|v| v as f64);
         let (integrator, length) = (shading.integrator, f.length as f64);
         let (s_front, s_back, max_alpha) = (f.s_front as f64, f.s_back as f64, shading.max_alpha as f64);
         let Some(light) = shading.light else {
             // Unlit: the layers by the headlight, the pixel's ray only where a crossing asks for it.
             let layer = |iso: &IsoLayer, _| {
-                let d = view.ray(x, y).1;
-                crate::optics::iso_layer::shade(iso, if g.length_squared() > 0.0 { (g.dot(d) / (g.length() * d.length())).abs() } else { 1.0 })
+                let (o, d) = view.ray(x, y);
+                crate::optics::iso_layer::shade(iso, frame(o, d).headlight_cos(iso.value))
             };
             composite_segment(&mut acc, shading.isos, s_front, s_back, |sa, sb, ua, ub| integrator.segment(sa, sb, (ub - ua) * length), layer, max_alpha);
             self.pixels[f.index as usize] = acc.map(|v| v as f32);
@@ -201,11 +221,13 @@ impl Tile<'_> {
         };
         let (o, d) = view.ray(x, y);
         let ray_light = shading::Shading::for_ray(light.light, d.normalize());
-        let (terms, surface) = (light.terms(&ray_light, g), light.surface_terms(&ray_light, g));
+        let terms = light.terms(&ray_light, g);
+        let frame = frame(o, d);
+        let surface = |iso: &IsoLayer| light.surface_terms(&ray_light, frame.gradient(iso.value));
         match light_field {
             None => {
                 let shade = terms.full();
-                let layer = |iso: &IsoLayer, _| surface.layer(iso.color, iso.opacity, 1.0, 1.0);
+                let layer = |iso: &IsoLayer, _| surface(iso).layer(iso.color, iso.opacity, 1.0, 1.0);
                 composite_segment(&mut acc, shading.isos, s_front, s_back, |sa, sb, ua, ub| shade.apply(integrator.segment(sa, sb, (ub - ua) * length)), layer, max_alpha);
             }
             Some([direct, ambient]) => {
@@ -216,7 +238,7 @@ impl Tile<'_> {
                     let (seg, far) = integrator.segment_lit(sa, sb, (ub - ua) * length);
                     terms.apply_varying(seg, far, (light(ua), light(ub)), (seen(ua), seen(ub)))
                 };
-                let layer = |iso: &IsoLayer, u: f64| surface.layer(iso.color, iso.opacity, light(u), seen(u));
+                let layer = |iso: &IsoLayer, u: f64| surface(iso).layer(iso.color, iso.opacity, light(u), seen(u));
                 composite_segment(&mut acc, shading.isos, s_front, s_back, piece, layer, max_alpha);
             }
         }
@@ -225,7 +247,7 @@ impl Tile<'_> {
 
     /// Hold the pending fragments of `tet` (centroid `centroid`) with the cycle's others.
     pub fn defer(&mut self, tet: ClippedTet, centroid: DVec3) {
-        self.deferred.push(Deferred { end: self.pending.len(), tet, centroid, light_field: self.light_field });
+        self.deferred.push(Deferred { end: self.pending.len(), tet, centroid, light_field: self.light_field, surface: self.surface });
     }
 
     /// Composite a visibility cycle's fragments (`defer`red tet by tet), each pixel's in the order
@@ -257,7 +279,7 @@ impl Tile<'_> {
                 let shade = self.shade(f.index, d.tet.gradient, shading, view);
                 self.composite(index as usize, shading, f.s_front, f.s_back, f.length, shade);
             } else {
-                self.composite_with_isos(&f, d.tet.gradient, d.light_field.as_ref(), shading, view);
+                self.composite_with_isos(&f, d.tet.gradient, d.light_field.as_ref(), d.surface.as_ref(), shading, view);
             }
             drawn += 1;
         }

@@ -18,6 +18,7 @@ use crate::mesh::feature_edges::FEATURE_ANGLE_DEG;
 use crate::mesh::piece_boundary::PieceBoundary;
 use crate::mesh::{FaceAdjacency, FeatureEdges, TetMesh};
 use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
+use crate::optics::iso_normals::IsoNormals;
 use crate::optics::shading::Shading;
 use crate::Result;
 use bvh::BoundaryBvh;
@@ -126,6 +127,8 @@ pub struct Raycaster<'a> {
     bvh: BoundaryBvh,
     convex: Option<ConvexBoundary>,
     isos: Vec<IsoLayer>,
+    /// How the isosurfaces are shaded: one normal per tet, or the vertex gradients.
+    iso_normals: IsoNormals,
     context: ContextKind,
     /// Built for `ContextKind::Outline` only.
     feature_edges: Option<FeatureEdges>,
@@ -168,7 +171,7 @@ impl<'a> Raycaster<'a> {
         };
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), context: ContextKind::None, feature_edges: None, piece: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), iso_normals: IsoNormals::Flat, context: ContextKind::None, feature_edges: None, piece: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
@@ -176,6 +179,17 @@ impl<'a> Raycaster<'a> {
         crate::optics::iso_layer::check_isosurfaces(&isos, self.field)?;
         self.isos = isos;
         Ok(self)
+    }
+
+    /// Shade the isosurfaces by these normals (`optics::iso_normals`) [default: flat, one per tet].
+    pub fn with_iso_normals(mut self, normals: IsoNormals) -> Result<Self> {
+        crate::optics::iso_normals::check(&normals, self.mesh)?;
+        self.iso_normals = normals;
+        Ok(self)
+    }
+
+    pub fn iso_normals(&self) -> &IsoNormals {
+        &self.iso_normals
     }
 
     /// The mesh is one piece of a distributed mesh with this boundary: context layers are drawn on
@@ -232,12 +246,14 @@ impl<'a> Raycaster<'a> {
             + self.convex.as_ref().map_or(0, ConvexBoundary::memory_bytes)
             + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
             + self.piece.as_ref().map_or(0, |p| p.memory_bytes())
+            + self.iso_normals.memory_bytes()
     }
 
     /// What the walk of one frame reads, lit by `shading`.
     fn walker<'s>(&'s self, camera: &Camera, settings: &'s RaycastSettings, trace: Option<&'s Tracer<'s>>) -> Walker<'s> {
         Walker {
             isos: &self.isos,
+            vertex_gradients: self.iso_normals.vertex_gradients(),
             context: self.context_layer(camera),
             piece: self.piece.as_deref(),
             shading: settings.shading,

@@ -11,11 +11,12 @@ use crate::mesh::split::TET_FACES;
 use crate::mesh::{Association, FaceAdjacency, TetMesh};
 use crate::optics::context::{face_cos, ContextLayer};
 use crate::optics::iso_layer::composite_segment;
+use crate::optics::iso_normals::SurfaceFrame;
 use crate::optics::segment::{composite, integrate_weighted, Rgba, MAX_PIECE_DEPTH};
 use crate::optics::shading::{LightTerms, RayLight, ShadeFactor, Shading};
 pub use crate::optics::{Integrator, IsoLayer};
 use crate::raycast::vertex_light::VertexLight;
-use glam::{DVec2, Vec3};
+use glam::{DVec2, DVec3, Vec3};
 
 /// Everything the walk reads, built once per mesh and field.
 pub struct Walker<'a> {
@@ -34,6 +35,8 @@ pub struct Walker<'a> {
     pub convex: Option<&'a ConvexBoundary>,
     /// Isosurfaces to draw (point fields only).
     pub isos: &'a [IsoLayer],
+    /// The vertex gradients smooth isosurfaces are shaded by (`optics::iso_normals`); None: flat.
+    pub vertex_gradients: Option<&'a [[f32; 3]]>,
     /// The layer drawn where a ray crosses the boundary (`optics::context`).
     pub context: ContextLayer<'a>,
     /// A distributed mesh's piece: its interface faces get no context layer.
@@ -367,9 +370,13 @@ impl Walker<'_> {
                 if let Some(sink) = sink.as_deref_mut() {
                     sink.t_last = t_out;
                 }
-                let terms = light.as_ref().map(|(shading, ray_light)| tet_terms(shading, ray_light, &cell.corners, d_proj, d_value));
-                let shade = terms.map_or(ShadeFactor::NONE, |t| t.0.full());
+                let terms = light.as_ref().map(|(shading, ray_light)| (tet_terms(shading, ray_light, &cell.corners, d_proj, d_value), (shading, ray_light)));
+                let shade = terms.map_or(ShadeFactor::NONE, |((t, _), _)| t.full());
                 let length = t_out - t_in;
+                // An isosurface crossing's normal: the tet's gradient (flat), or the vertex gradients
+                // at the crossing (t_in + u length on the ray, the ray frame's +z axis). Built only at
+                // a crossing: most segments cross nothing.
+                let surface = |facet: DVec3| self.surface_frame(ray, &cell.corners, (d, d_proj), facet, (t_in, s_in, length, s_out));
                 if queued {
                     queue[waiting] = Queued { s_in, s_out, length: t_out - t_in, shade };
                     waiting += 1;
@@ -386,11 +393,12 @@ impl Walker<'_> {
                     let isos = if self.association == Association::Cell { &[][..] } else { self.isos };
                     let done = match terms {
                         None => {
-                            let layer = |iso: &IsoLayer, _| crate::optics::iso_layer::shade(iso, headlight_cos(&cell.corners, d_proj, d_value));
+                            let layer = |iso: &IsoLayer, _| crate::optics::iso_layer::shade(iso, surface(headlight_gradient(&cell.corners, d_proj, d_value)).headlight_cos(iso.value));
                             composite_segment(&mut r.rgba, isos, s_in, s_out, |sa, sb, ua, ub| integrator.segment(sa, sb, (ub - ua) * length), layer, max_alpha)
                         }
-                        Some((terms, surface)) => {
-                            let segment = LitSegment { s: (s_in, s_out), t_in, length, light: (l_in, l_out), terms, surface, tet: cell.tet };
+                        Some(((terms, g), lighting)) => {
+                            let normal = |value: f64| surface(g).gradient(value);
+                            let segment = LitSegment { s: (s_in, s_out), t_in, length, light: (l_in, l_out), terms, normal: &normal, lighting, tet: cell.tet };
                             self.composite_lit(&mut r.rgba, isos, ray, &segment, integrator, max_alpha)
                         }
                     };
@@ -454,14 +462,16 @@ pub const NO_HINT: u32 = u32::MAX;
 const LAG: usize = 4;
 
 /// A shaded segment that composites at once: its scalars, where it starts along the ray, its length,
-/// the vertex light at its ends, and its tet's light for the volume and for isosurfaces.
-struct LitSegment {
+/// the vertex light at its ends, its tet's light for the volume, and what an isosurface in it is lit
+/// by (its normal where it crosses a value, the light in the ray frame).
+struct LitSegment<'a> {
     s: (f64, f64),
     t_in: f64,
     length: f64,
     light: (DVec2, DVec2),
     terms: LightTerms,
-    surface: LightTerms,
+    normal: &'a dyn Fn(f64) -> DVec3,
+    lighting: (&'a Shading, &'a RayLight),
     tet: usize,
 }
 
@@ -478,7 +488,8 @@ impl Walker<'_> {
                 (Light::Traced(trace), Integrator::Exact(_)) => trace(ray.origin + ray.direction * (seg.t_in + u * length), seg.tet, iso.value),
                 _ => DVec2::ONE,
             };
-            seg.surface.layer(iso.color, iso.opacity, light.x, light.y)
+            let (shading, ray_light) = seg.lighting;
+            shading.surface_terms(ray_light, (seg.normal)(iso.value)).layer(iso.color, iso.opacity, light.x, light.y)
         };
         let piece = |sa: f64, sb: f64, ua: f64, ub: f64| match (self.light, integrator) {
             (Light::PerVertex(_), _) => {
@@ -522,24 +533,46 @@ fn drain(r: &mut RayResult, integrator: Integrator, queue: &[Queued], max_alpha:
     false
 }
 
-/// The light of the tet the walk is in, for its volume and for an isosurface in it, from its field
-/// gradient in the ray frame (the entry face's corners and the fourth vertex).
-fn tet_terms(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> (LightTerms, LightTerms) {
-    let p = [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| glam::DVec3::new(q.x, q.y, q.z));
-    let g = crate::optics::shading::gradient(p, [corners[0].value, corners[1].value, corners[2].value, d_value]);
-    (shading.terms(light, g), shading.surface_terms(light, g))
+/// The light of the tet the walk is in for its volume, and its field gradient in the ray frame (what
+/// a flat isosurface in it is lit by), from the entry face's corners and the fourth vertex.
+fn tet_terms(shading: &Shading, light: &RayLight, corners: &[Corner; 3], d: Projected, d_value: f64) -> (LightTerms, DVec3) {
+    let g = crate::optics::shading::gradient(ray_frame_corners(corners, d), [corners[0].value, corners[1].value, corners[2].value, d_value]);
+    (shading.terms(light, g), g)
 }
 
-/// |cos| between the tet's field gradient and the ray, computed in the ray frame (the ray is +z), from
-/// the entry face's corners and the fourth vertex.
-fn headlight_cos(corners: &[Corner; 3], d: Projected, d_value: f64) -> f64 {
-    let p = [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| glam::DVec3::new(q.x, q.y, q.z));
+/// The tet's field gradient in the ray frame (the ray is +z), from the entry face's corners and the
+/// fourth vertex, as marching tets computes it: an unlit isosurface's flat normal.
+fn headlight_gradient(corners: &[Corner; 3], d: Projected, d_value: f64) -> DVec3 {
     let values = [corners[0].value, corners[1].value, corners[2].value, d_value].map(|v| v as f32);
-    let g = crate::iso::marching_tets::tet_gradient(p, values);
-    if g.length_squared() > 0.0 {
-        (g.z / g.length()).abs()
-    } else {
-        1.0
+    crate::iso::marching_tets::tet_gradient(ray_frame_corners(corners, d), values)
+}
+
+/// The corners of the tet the walk is in, in the ray frame: the entry face's, then d.
+fn ray_frame_corners(corners: &[Corner; 3], d: Projected) -> [DVec3; 4] {
+    [corners[0].proj, corners[1].proj, corners[2].proj, d].map(|q| DVec3::new(q.x, q.y, q.z))
+}
+
+impl Walker<'_> {
+    /// How an isosurface crossing the segment `seg` (t_in, s_in, length, s_out) of the tet with entry
+    /// face `corners` and fourth vertex `d` is shaded: by `facet`, its gradient in the ray frame, or with
+    /// vertex gradients by theirs at the crossing.
+    fn surface_frame(&self, ray: &RayFrame, corners: &[Corner; 3], d: (u32, Projected), facet: DVec3, seg: (f64, f64, f64, f64)) -> SurfaceFrame {
+        let Some(gradients) = self.vertex_gradients else {
+            return SurfaceFrame::flat(facet, DVec3::Z);
+        };
+        let (t_in, s_in, length, s_out) = seg;
+        let ids = [corners[0].id, corners[1].id, corners[2].id, d.0];
+        SurfaceFrame {
+            corners: ray_frame_corners(corners, d.1),
+            gradients: ids.map(|v| ray.rotate(crate::optics::iso_normals::at(gradients, v))),
+            facet,
+            origin: DVec3::ZERO,
+            direction: DVec3::Z,
+            t0: t_in,
+            s0: s_in,
+            dt_ds: length / (s_out - s_in),
+            interpolated: true,
+        }
     }
 }
 

@@ -144,6 +144,7 @@ impl Raycaster<'_> {
             reentry_slack: 1e-9 * (hi - lo).length(),
             convex: self.convex.as_ref(),
             isos: &[],
+            vertex_gradients: None,
             context: crate::optics::context::ContextLayer::None,
             piece: None,
             shading: None,

@@ -2,7 +2,7 @@
 
 use crate::io::ReadOptions;
 use crate::{FieldSelection, Result, TetMesh};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -16,6 +16,9 @@ pub struct Input {
     pub load_ms: f64,
     /// The built-in default scene: its scene defaults to two isosurfaces and the outline.
     pub default_scene: bool,
+    /// The file and how it was read, for the command that reads it again (`render::command`); None
+    /// for the default scene and a mesh made in code.
+    pub source: Option<(PathBuf, ReadOptions)>,
 }
 
 /// The built-in default scene's label.
@@ -26,20 +29,21 @@ impl Input {
     /// time series `options` picks (a `TimeStep` will do).
     pub fn load(path: &Path, fields: &FieldSelection, options: impl Into<ReadOptions>) -> Result<Input> {
         let start = Instant::now();
-        let mesh = crate::io::load_step(path, fields, options)?;
-        Ok(Input { label: path.display().to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false })
+        let read = options.into();
+        let mesh = crate::io::load_step(path, fields, read.clone())?;
+        Ok(Input { label: path.display().to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false, source: Some((path.to_path_buf(), read)) })
     }
 
     /// The built-in default scene: VTK's wavelet on a 32^3 grid of cubes, 5 tets each.
     pub fn default_scene() -> Input {
         let start = Instant::now();
         let mesh = crate::mesh::generate::default_scene();
-        Input { label: DEFAULT_SCENE_LABEL.to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: true }
+        Input { label: DEFAULT_SCENE_LABEL.to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: true, source: None }
     }
 
     /// A mesh made in code (or converted from arrays), labelled `label`.
     pub fn from_mesh(mesh: impl Into<Arc<TetMesh>>, label: impl Into<String>) -> Input {
-        Input { label: label.into(), mesh: mesh.into(), load_ms: 0.0, default_scene: false }
+        Input { label: label.into(), mesh: mesh.into(), load_ms: 0.0, default_scene: false, source: None }
     }
 
     /// `path`, or the default scene where there is none.

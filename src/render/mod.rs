@@ -21,7 +21,9 @@
 //! # Ok::<(), tetvr::Error>(())
 //! ```
 
+pub mod animation;
 pub mod backend;
+pub mod command;
 pub mod deep;
 pub mod input;
 pub mod isosurface;

@@ -201,6 +201,8 @@ struct Output {
     legend: Option<(Legend, TransferFunction, f64)>,
     /// The legend's text size (None: by the image's height).
     font_size: Option<f32>,
+    /// What a PNG records of itself (`render::command`): the command that remakes it, the version.
+    text: Vec<(String, String)>,
 }
 
 /// One rendered frame.
@@ -226,7 +228,20 @@ impl Frame {
         let png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
         let mut image = self.image.clone();
         self.stats.legend = if png { self.draw_legend(&mut image) } else { None };
-        image.save_encoded(path, self.output.background, self.output.srgb)
+        image.save_with_text(path, self.output.background, self.output.srgb, &self.output.text)
+    }
+
+    /// Title the legend `title` (an animation's series says its range holds over all steps).
+    pub fn retitle_legend(&mut self, title: String) {
+        if let Some(legend) = &mut self.output.legend {
+            legend.0.title = title;
+        }
+    }
+
+    /// What the frame's PNG records of itself: (keyword, text) pairs, the command that remakes it
+    /// (`render::command`) and the version.
+    pub fn text(&self) -> &[(String, String)] {
+        &self.output.text
     }
 
     /// Draw this frame's legend into `image` (the frame's picture, or an enlarged copy of it); the
@@ -250,11 +265,12 @@ impl Frame {
     pub fn png(&self) -> Result<Vec<u8>> {
         let mut image = self.image.clone();
         self.draw_legend(&mut image);
-        let rgb = image.to_rgb8(self.output.background, self.output.srgb).into_iter().flatten().collect();
-        let out = ::image::RgbImage::from_raw(image.width, image.height, rgb).expect("pixel count matches");
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        out.write_to(&mut bytes, ::image::ImageFormat::Png).map_err(|e| Error::Usage(format!("cannot encode PNG: {e}")))?;
-        Ok(bytes.into_inner())
+        image.png_bytes(self.output.background, self.output.srgb, &self.output.text)
+    }
+
+    /// The legend's and captions' text size the options gave (None: by the image's height).
+    pub fn font_size(&self) -> Option<f32> {
+        self.output.font_size
     }
 
     /// The background the frame composites over in 8-bit output, and whether that output is
@@ -341,12 +357,12 @@ impl<'a> Renderer<'a> {
         }
         let engine = match options.method {
             Method::Project => {
-                let projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_context(scene.context)?;
+                let projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_iso_normals(scene.iso_normals()?)?.with_context(scene.context)?;
                 let projection = if table.is_some() { backend.projection(&projector)? } else { Projection::Cpu };
                 Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination, shading: None, light: Default::default() } }
             }
             Method::Raycast => {
-                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_piece(scene.piece.clone()).with_context(scene.context);
+                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_iso_normals(scene.iso_normals()?)?.with_piece(scene.piece.clone()).with_context(scene.context);
                 let walk = if table.is_some() { backend.walk(&caster)? } else { Walk::Cpu };
                 Engine::Raycast { caster, walk, settings: RaycastSettings { early_termination, ..Default::default() } }
             }
@@ -578,7 +594,11 @@ impl<'a> Renderer<'a> {
     fn output(&self) -> Output {
         let scene = self.scene;
         let legend = self.options.legend.then(|| (scene.legend(), scene.tf.clone(), scene.opacity_unit));
-        Output { background: scene.background(self.options.background), srgb: !scene.display_space(), legend, font_size: self.options.font_size }
+        let mut text = vec![(super::command::SOFTWARE_KEYWORD.to_string(), super::command::software())];
+        if let Some(words) = super::command::render_command(&scene.input, &scene.options, &self.options) {
+            text.push((super::command::COMMAND_KEYWORD.to_string(), super::command::shell_line(&words)));
+        }
+        Output { background: scene.background(self.options.background), srgb: !scene.display_space(), legend, font_size: self.options.font_size, text }
     }
 }
 

@@ -9,6 +9,7 @@ use crate::legend::Legend;
 use crate::mesh::piece_boundary::PieceBoundary;
 use crate::mesh::quality::{MeshQuality, METRICS};
 use crate::optics::context::ContextKind;
+use crate::optics::iso_normals::{self, IsoNormals};
 use crate::optics::opacity_unit::chord_unit;
 use crate::optics::preintegration::TableSize;
 use crate::optics::tolerance::ErrorBudget;
@@ -63,6 +64,9 @@ pub struct SceneOptions {
     pub scale: Scale,
     /// Isosurfaces drawn in the volume [default: none; the default scene's two on the default scene].
     pub isosurfaces: Option<Vec<IsoLayer>>,
+    /// Shade isosurfaces with one normal per tet (each facet shows) instead of smoothly from the
+    /// vertex gradients (`optics::iso_normals`).
+    pub flat_shading: bool,
     /// The boundary drawn as context [default: none; the outline on the default scene].
     pub context: Option<ContextKind>,
 }
@@ -80,6 +84,7 @@ impl Default for SceneOptions {
             cell_to_point: false,
             scale: Scale::Linear,
             isosurfaces: None,
+            flat_shading: false,
             context: None,
         }
     }
@@ -127,6 +132,9 @@ impl SceneOptions {
 /// build times.
 type Tables = Mutex<Vec<((TableFor, bool), Arc<PreintegrationTable>, f64)>>;
 
+/// The vertex gradients smooth isosurfaces are shaded by, built on first use.
+type VertexGradients = std::sync::OnceLock<Arc<Vec<[f32; 3]>>>;
+
 /// Ambient occlusion passes by what they were made for (`Scene::occlusion`), with their stats.
 type Occlusions = Mutex<Vec<((u64, u64, String), Arc<Vec<f32>>, LightStats)>>;
 
@@ -166,6 +174,8 @@ pub struct Scene {
     tables: Arc<Tables>,
     /// Ambient occlusion made so far (the same for every view and light).
     occlusions: Arc<Occlusions>,
+    /// The field's vertex gradients, once smooth isosurfaces asked for them.
+    vertex_gradients: Arc<VertexGradients>,
 }
 
 /// What a scene's mesh and options resolve to before any picture: `Scene::new` finds these on its
@@ -225,7 +235,7 @@ impl Scene {
         let tf = options.opacity_model(transfer_function(&options.tf, range, options.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if options.compositing == Compositing::Display { tf.in_display_space() } else { tf };
         let (isosurfaces, context) = layers(&input, range, options);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default(), occlusions: Arc::default() })
+        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default(), occlusions: Arc::default(), vertex_gradients: Arc::default() })
     }
 
     /// The same scene with the isosurfaces and context `isosurfaces` and `context` ask for (None:
@@ -244,6 +254,7 @@ impl Scene {
             piece: self.piece.clone(),
             tables: self.tables.clone(),
             occlusions: self.occlusions.clone(),
+            vertex_gradients: self.vertex_gradients.clone(),
             ..*self
         }
     }
@@ -260,6 +271,7 @@ impl Scene {
             piece: self.piece.clone(),
             tables: Arc::default(),
             occlusions: Arc::default(),
+            vertex_gradients: self.vertex_gradients.clone(),
             ..*self
         }
     }
@@ -315,6 +327,27 @@ impl Scene {
         let ambient = Arc::new(ambient);
         made.push((key, ambient.clone(), stats.clone()));
         Ok((ambient, stats))
+    }
+
+    /// How the scene's isosurfaces are shaded: smooth from the vertex gradients (built on first use
+    /// and kept), or flat with `flat_shading`, without isosurfaces, or on a cell field.
+    pub fn iso_normals(&self) -> Result<IsoNormals> {
+        self.iso_normals_with(|_| Ok(()))
+    }
+
+    /// `iso_normals`, where the vertex gradients' sums are first completed by `add_shared` (a
+    /// distributed scene adds each interface vertex's over the ranks sharing it: collective).
+    pub fn iso_normals_with(&self, add_shared: impl FnOnce(&mut [[f64; 4]]) -> Result<()>) -> Result<IsoNormals> {
+        let values = self.mesh().field(&self.field)?;
+        if self.options.flat_shading || self.isosurfaces.is_empty() || values.association == crate::Association::Cell {
+            return Ok(IsoNormals::Flat);
+        }
+        if let Some(g) = self.vertex_gradients.get() {
+            return Ok(IsoNormals::Smooth(g.clone()));
+        }
+        let mut sums = iso_normals::gradient_sums(self.mesh(), &values.values);
+        add_shared(&mut sums)?;
+        Ok(IsoNormals::Smooth(self.vertex_gradients.get_or_init(|| Arc::new(iso_normals::vertex_gradients(&sums))).clone()))
     }
 
     /// The colour legend of this scene, as a PNG shows it.
@@ -384,7 +417,7 @@ pub fn default_context(default_scene: bool) -> ContextKind {
 
 /// The range `range` asks for on `field` (already on the render's scale; `log`: values are given in
 /// the field's units and taken to log10).
-fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &Field, log: bool) -> Result<(f64, f64)> {
+pub(crate) fn resolve_range(range: Option<(RangeEnd, RangeEnd)>, field: &Field, log: bool) -> Result<(f64, f64)> {
     let (lo, hi) = field.range();
     resolve_range_with(range, (lo as f64, hi as f64), log, |p| Ok(field.percentile(p).unwrap_or(0.0) as f64))
 }
@@ -471,7 +504,7 @@ pub fn parse_iso(s: &str) -> Result<IsoLayer> {
     let mut parts = s.splitn(3, ':');
     let value: f64 = parts.next().unwrap_or("").trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| Error::Usage(format!("'{s}': the isovalue must be a number")))?;
     let color = match parts.next().map(str::trim) {
-        None | Some("") => [0.9, 0.9, 0.9].map(srgb_to_linear),
+        None | Some("") => DEFAULT_ISO_COLOUR.map(srgb_to_linear),
         Some(colour) => parse_colour(colour)?,
     };
     let opacity = match parts.next() {
@@ -486,10 +519,14 @@ pub fn iso_opacity(opacity: f64) -> Result<f64> {
     if (0.0..=1.0).contains(&opacity) { Ok(opacity) } else { Err(Error::Usage(format!("isosurface opacity {opacity}: give 0..1"))) }
 }
 
+/// An isosurface's colour where none is given (sRGB): a light grey.
+pub const DEFAULT_ISO_COLOUR: [f64; 3] = [0.9, 0.9, 0.9];
+
 /// The `VALUE:COLOUR:OPACITY` that `parse_iso` reads back as `iso`: a named colour by its name (its
-/// sRGB values are not all multiples of 1/255), else #rrggbb.
+/// sRGB values are not all multiples of 1/255), none for the default, else #rrggbb.
 pub fn iso_spec(iso: &IsoLayer) -> String {
-    let named = ISO_COLOURS.iter().find(|c| c.1.map(srgb_to_linear) == iso.color).map(|c| c.0.to_string());
+    let default = (DEFAULT_ISO_COLOUR.map(srgb_to_linear) == iso.color).then(String::new);
+    let named = default.or_else(|| ISO_COLOURS.iter().find(|c| c.1.map(srgb_to_linear) == iso.color).map(|c| c.0.to_string()));
     let colour = named.unwrap_or_else(|| iso.color.iter().fold("#".to_string(), |hex, &c| hex + &format!("{:02x}", (linear_to_srgb(c).clamp(0.0, 1.0) * 255.0).round() as u8)));
     format!("{}:{colour}:{}", iso.value, iso.opacity)
 }

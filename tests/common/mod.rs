@@ -14,6 +14,29 @@ pub fn gpu() -> Option<&'static tetvr::gpu::GpuContext> {
     GPU.get_or_init(tetvr::gpu::GpuContext::for_tests).as_ref()
 }
 
+/// The library's GPU backend, or None where no adapter opens (the test then returns, saying it
+/// skipped); with TETVR_REQUIRE_GPU set, a missing adapter fails the test instead.
+#[cfg(feature = "gpu")]
+pub fn gpu_backend() -> Option<tetvr::render::Backend> {
+    match tetvr::render::Backend::open(tetvr::render::BackendChoice::Gpu, None) {
+        Ok(b) => Some(b),
+        Err(e) => {
+            assert!(std::env::var_os("TETVR_REQUIRE_GPU").is_none(), "TETVR_REQUIRE_GPU is set and no GPU opens: {e}");
+            eprintln!("skipped: no GPU adapter opens ({e})");
+            None
+        }
+    }
+}
+
+/// One frame of `scene` by the library's pipeline with `options` on `backend`, from the options'
+/// camera; no ray may be lost.
+pub fn render_scene(scene: &tetvr::render::Scene, options: &tetvr::render::RenderOptions, backend: &tetvr::render::Backend) -> tetvr::image::Image {
+    let renderer = tetvr::render::Renderer::new(scene, options, backend).unwrap();
+    let frame = renderer.render(&renderer.camera().unwrap(), &tetvr::progress::Quiet).unwrap();
+    assert_eq!(frame.lost_rays.unwrap_or(0), 0);
+    frame.image
+}
+
 /// Run the `tetvr` binary: (exit code, stdout, stderr).
 pub fn tetvr(args: &[&str]) -> (i32, String, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvr")).args(args).output().unwrap();

@@ -28,7 +28,7 @@ use std::path::PathBuf;
                         the f64 reference for this view, C print and copy the view's `render` command.\n\
                         While the view moves, frames render at a reduced resolution (aiming at 40 ms) and refine when it stops.\n\n\
                         Script actions (--script FILE, one per line): orbit DAZ DEL, pan DX DY, dolly F, reset, size WxH, \
-                        field NAME, tf NAME, range LO HI, scale linear|log, cell-to-point on|off, opacity A, iso add V | iso set N V | iso clear, \
+                        field NAME, step N (a time series' step), tf NAME, range LO HI, scale linear|log, cell-to-point on|off, opacity A, iso add V | iso set N V | iso clear, \
                         context none|surface|outline, method raycast|project-mpvo|project-centroid|reference, backend cpu|gpu|auto, \
                         quality 'METRIC<V' | quality off, wait, sleep MS, measure, screenshot, flags OUT.txt, quit.\n\n\
                         Examples:\n  tetvr view                                  the built-in scene\n  \
@@ -91,11 +91,16 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
             state::FieldInfo { name: f.name.clone(), range: (lo as f64, hi as f64), point: f.association == tetvr::Association::Point }
         })
         .collect();
-    let view = state::View::new(render, input.mesh.bounds(), &camera, fields);
+    let times = match render.scene.file.as_deref() {
+        Some(file) => tetvr::io::time_steps(file)?.into_iter().map(|s| s.time).collect(),
+        None => Vec::new(),
+    };
+    let steps = render.scene.steps.clone();
+    let view = state::View::new(render, input.mesh.bounds(), &camera, fields, times);
     let label = input.label.clone();
     let event_loop = winit::event_loop::EventLoop::new().map_err(|e| anyhow::anyhow!("cannot open a window ({e}): use `tetvr render` to render to a file"))?;
     let proxy = event_loop.create_proxy();
-    let (requests, replies, renderer) = worker::spawn(input, first.adjacency.clone(), move || {
+    let (requests, replies, renderer) = worker::spawn(input, steps, first.adjacency.clone(), move || {
         let _ = proxy.send_event(());
     })?;
     window::run(window::App::new(view, label, requests, replies, actions), event_loop, renderer)

@@ -176,6 +176,7 @@ fn controls(ui: &mut egui::Ui, view: &mut View, quality: &mut QualityEdit, statu
     view.edit(|a| a.backend = backend);
 
     field_controls(ui, view, status);
+    time_controls(ui, view);
     iso_controls(ui, view);
 
     heading(ui, "Context");
@@ -317,6 +318,19 @@ fn field_controls(ui: &mut egui::Ui, view: &mut View, status: &Status) {
         r.scene.scale = if log { "log" } else { "linear" }.into();
         r.scene.max_opacity = opacity;
     });
+}
+
+/// A time series' slider: each step is read as it is chosen (the range follows the step unless fixed).
+fn time_controls(ui: &mut egui::Ui, view: &mut View) {
+    let steps = view.times.len();
+    if steps < 2 {
+        return;
+    }
+    heading(ui, "Time");
+    let mut k = view.step();
+    let time = view.times.get(k).copied().unwrap_or(0.0);
+    ui.add(egui::Slider::new(&mut k, 0..=steps - 1).text(format!("step (t = {})", tetvr::legend::label(time))));
+    view.set_step(k);
 }
 
 fn iso_controls(ui: &mut egui::Ui, view: &mut View) {

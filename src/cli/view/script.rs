@@ -44,6 +44,7 @@ pub enum Action {
     Field(String),
     Tf(String),
     Range(String),
+    Step(usize),
     Scale(String),
     CellToPoint(bool),
     Opacity(f64),
@@ -105,6 +106,7 @@ fn parse_line(line: &str) -> Result<Action, String> {
         "reset" => Action::Reset,
         "size" => parse_size(rest).map(|(w, h)| Action::Size(w, h))?,
         "field" => Action::Field(text()?),
+        "step" => rest.parse().map(Action::Step).map_err(|_| format!("'{rest}': step takes a step number (0-based)"))?,
         "tf" => Action::Tf(text()?),
         "range" => {
             let spec = rest.split_whitespace().collect::<Vec<_>>().join(":");
@@ -159,6 +161,7 @@ pub fn apply(view: &mut View, action: &Action) -> Effect {
         Action::Reset => view.reset_camera(),
         Action::Size(w, h) => view.edit(|a| a.scene.view.size = (w, h)),
         Action::Field(f) => view.set_field(f),
+        Action::Step(k) => view.set_step(k),
         Action::Tf(t) => view.edit(|a| a.scene.tf = t),
         Action::Range(spec) => view.edit(|a| a.scene.range = parse_range(&spec).ok()),
         Action::Scale(s) => view.edit(|a| a.scene.scale = s),

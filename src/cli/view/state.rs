@@ -74,18 +74,20 @@ pub struct View {
     pub colour_maps: Vec<String>,
     /// The mesh's bounds, which the camera is framed by (an orthographic view's height among it).
     bounds: (DVec3, DVec3),
+    /// The times of the file's time series (empty for a single dataset): the time slider's steps.
+    pub times: Vec<f64>,
 }
 
 impl View {
     /// The view of `args` (as given on the command line) of a mesh within `bounds`, whose camera is
     /// `camera`.
-    pub fn new(args: render::Args, bounds: (DVec3, DVec3), camera: &Camera, fields: Vec<FieldInfo>) -> View {
+    pub fn new(args: render::Args, bounds: (DVec3, DVec3), camera: &Camera, fields: Vec<FieldInfo>, times: Vec<f64>) -> View {
         let orbit = Orbit::of(camera);
         let mut colour_maps: Vec<String> = PRESETS.iter().map(|p| p.to_string()).collect();
         if !colour_maps.contains(&args.scene.tf) {
             colour_maps.push(args.scene.tf.clone());
         }
-        View { args, orbit, home: orbit, quality: None, revision: 0, fields, colour_maps, bounds }
+        View { args, orbit, home: orbit, quality: None, revision: 0, fields, colour_maps, bounds, times }
     }
 
     /// Bumped by every change: a frame shows the revision it was asked for.
@@ -112,6 +114,23 @@ impl View {
         change(&mut self.args);
         if self.args != before {
             self.revision += 1;
+        }
+    }
+
+    /// The time series' step shown (0-based, in time order).
+    pub fn step(&self) -> usize {
+        let s = &self.args.scene.steps;
+        match (s.step, s.time) {
+            (Some(n), _) => n,
+            (None, Some(t)) => self.times.iter().enumerate().min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs())).map_or(0, |(k, _)| k),
+            (None, None) => 0,
+        }
+    }
+
+    /// Show step `k` of the time series (the worker reads it).
+    pub fn set_step(&mut self, k: usize) {
+        if k < self.times.len() {
+            self.edit(|a| (a.scene.steps.step, a.scene.steps.time) = (Some(k), None));
         }
     }
 
@@ -236,7 +255,7 @@ impl View {
 
     /// `command_words` as one line for a POSIX shell.
     pub fn command_line(&self) -> String {
-        self.command_words().iter().fold("tetvr".to_string(), |line, w| line + " " + &super::flags::quote(w))
+        self.command_words().iter().fold("tetvr".to_string(), |line, w| line + " " + &tetvr::render::command::quote(w))
     }
 }
 
@@ -247,7 +266,19 @@ mod tests {
 
     fn view() -> View {
         let camera = Camera::look_at(DVec3::new(0.0, -5.0, 1.0), DVec3::ZERO, DVec3::Z, Projection::Perspective { fov_y_deg: 30.0 }, 32, 32).unwrap();
-        View::new(super::super::flags::defaults(), (DVec3::splat(-1.0), DVec3::ONE), &camera, vec![FieldInfo { name: "p".into(), range: (0.0, 1.0), point: true }])
+        View::new(super::super::flags::defaults(), (DVec3::splat(-1.0), DVec3::ONE), &camera, vec![FieldInfo { name: "p".into(), range: (0.0, 1.0), point: true }], vec![0.0, 0.5, 1.0])
+    }
+
+    #[test]
+    fn the_time_slider_asks_for_a_step_of_the_series_and_no_other() {
+        let mut v = view();
+        assert_eq!(v.step(), 0);
+        v.set_step(2);
+        assert_eq!((v.step(), v.args().scene.steps.step, v.revision()), (2, Some(2), 1));
+        v.set_step(3);
+        assert_eq!((v.step(), v.revision()), (2, 1), "no step 3 of 3");
+        v.edit(|a| (a.scene.steps.step, a.scene.steps.time) = (None, Some(0.4)));
+        assert_eq!(v.step(), 1, "--time picks the nearest step");
     }
 
     #[test]
@@ -273,7 +304,7 @@ mod tests {
         args.scene.view.ortho = true;
         let camera = args.scene.camera(bounds).unwrap();
         let Projection::Orthographic { half_height } = camera.projection else { panic!("orthographic") };
-        let mut v = View::new(args, bounds, &camera, Vec::new());
+        let mut v = View::new(args, bounds, &camera, Vec::new(), Vec::new());
         let before = v.orbit.target;
         v.pan(51.2, 0.0);
         // 51.2 of 512 pixels: a tenth of the view's height, 2 x half_height.
@@ -288,7 +319,7 @@ mod tests {
         let camera = Camera::look_at(DVec3::new(0.0, -5.0, 1.0), DVec3::ZERO, DVec3::Z, Projection::Perspective { fov_y_deg: 30.0 }, 32, 32).unwrap();
         let mut args = super::super::flags::defaults();
         args.scene.file = Some("stress.vtu".into());
-        let mut v = View::new(args, (DVec3::splat(-1.0), DVec3::ONE), &camera, vec![FieldInfo { name: "s".into(), range: (0.0, 1.0), point: false }]);
+        let mut v = View::new(args, (DVec3::splat(-1.0), DVec3::ONE), &camera, vec![FieldInfo { name: "s".into(), range: (0.0, 1.0), point: false }], Vec::new());
         v.set_context(ContextKind::None);
         assert_eq!(v.revision(), 0);
         v.set_cell_to_point(true);

@@ -9,6 +9,7 @@
 use crate::cli::quality::{self, Predicate, ShownCells};
 use crate::cli::render;
 use crate::cli::scene::SceneArgs;
+use crate::cli::StepArgs;
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::time::Instant;
@@ -65,16 +66,18 @@ pub enum Reply {
 
 /// Start the thread on `input` (and its face adjacency, where the caller has built it); `wake` is
 /// called after each reply (the window's event loop sleeps until then). It ends when the request sender is dropped, after the frame it is rendering.
-pub fn spawn(input: Input, adjacency: Option<Arc<FaceAdjacency>>, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
+pub fn spawn(input: Input, steps: StepArgs, adjacency: Option<Arc<FaceAdjacency>>, wake: impl Fn() + Send + 'static) -> anyhow::Result<(Sender<Request>, Receiver<Reply>, std::thread::JoinHandle<()>)> {
     let (requests, inbox) = std::sync::mpsc::channel();
     let (outbox, replies) = std::sync::mpsc::channel();
-    let worker = Worker { input, adjacency, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
+    let worker = Worker { input, steps, adjacency, inbox, outbox, wake: Box::new(wake), backends: Vec::new() };
     let thread = std::thread::Builder::new().name("tetvr-render".into()).spawn(move || worker.serve())?;
     Ok((requests, replies, thread))
 }
 
 struct Worker {
     input: Input,
+    /// Which step of a time series `input` is (the time slider asks for others).
+    steps: StepArgs,
     adjacency: Option<Arc<FaceAdjacency>>,
     inbox: Receiver<Request>,
     outbox: Sender<Reply>,
@@ -109,7 +112,7 @@ impl Worker {
         let Some(mut request) = self.next() else { return };
         loop {
             let revision = request.revision;
-            let next = match self.adjacency() {
+            let next = match self.load_step(&request.args).and_then(|()| self.adjacency()) {
                 Ok(adjacency) if request.quality.is_some() => self.quality(request, adjacency),
                 Ok(adjacency) => self.scene(request, adjacency),
                 Err(e) => Err(e),
@@ -145,6 +148,16 @@ impl Worker {
         if self.outbox.send(reply).is_ok() {
             (self.wake)();
         }
+    }
+
+    /// Read the step of a time series `args` asks for where it is not the one loaded: the mesh (every
+    /// field, as at the start) and its adjacency anew.
+    fn load_step(&mut self, args: &render::Args) -> anyhow::Result<()> {
+        if args.scene.steps != self.steps {
+            self.input = crate::cli::load_input(args.scene.file.as_deref(), &tetvr::FieldSelection::All, &args.scene.steps)?;
+            (self.steps, self.adjacency) = (args.scene.steps.clone(), None);
+        }
+        Ok(())
     }
 
     fn adjacency(&mut self) -> anyhow::Result<Arc<FaceAdjacency>> {
