@@ -9,13 +9,15 @@
 #   CELLS=24 SIZE=256x256 benches/mpi.sh   a quick run
 #
 # Environment: CELLS (cubes per axis, 5 tets per cube), SIZE, RANKS (timed), CHECK_RANKS (checked for
-# correctness only), OUT (work folder), TETVR (a binary built with --features mpi).
+# correctness only), BACKEND (cpu, or gpu: every process walks on the GPU, ranks sharing it), OUT
+# (work folder), TETVR (a binary built with --features mpi).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CELLS=${CELLS:-58 100}
 SIZE=${SIZE:-1024x1024}
 RANKS=${RANKS:-2}
 CHECK_RANKS=${CHECK_RANKS:-4}
+BACKEND=${BACKEND:-cpu}
 OUT=${OUT:-target/mpi-bench}
 mkdir -p "$OUT"
 if [ -z "${TETVR:-}" ]; then
@@ -33,12 +35,12 @@ for c in $CELLS; do
     mesh="$OUT/grid$c.pvtu"
     [ -f "$mesh" ] || "$TETVR" generate -o "$mesh" grid --cells "$c" --parts 4 >&2
     echo "one process, $mesh ..." >&2
-    single_mb=$(peak_mb "$TETVR" render "$mesh" --size "$SIZE" --early-termination 1 -o "$OUT/single$c.exr" --stats "$OUT/single$c.json")
-    "$TETVR" render "$mesh" --size "$SIZE" -o "$OUT/single-et$c.exr" --stats "$OUT/single-et$c.json" >&2
+    single_mb=$(peak_mb "$TETVR" render "$mesh" --backend "$BACKEND" --size "$SIZE" --early-termination 1 -o "$OUT/single$c.exr" --stats "$OUT/single$c.json")
+    "$TETVR" render "$mesh" --backend "$BACKEND" --size "$SIZE" -o "$OUT/single-et$c.exr" --stats "$OUT/single-et$c.json" >&2
     rows+=("$c 1 $single_mb - $OUT/single$c.json $OUT/single-et$c.json")
     for n in $RANKS $CHECK_RANKS; do
         echo "$n ranks, $mesh ..." >&2
-        "${MPIEXEC[@]}" -n "$n" "$TETVR" render "$mesh" --size "$SIZE" -o "$OUT/n$n-$c.exr" --stats "$OUT/n$n-$c.json" >&2
+        "${MPIEXEC[@]}" -n "$n" "$TETVR" render "$mesh" --backend "$BACKEND" --size "$SIZE" -o "$OUT/n$n-$c.exr" --stats "$OUT/n$n-$c.json" >&2
         rmse=$("$TETVR" diff "$OUT/n$n-$c.exr" "$OUT/single$c.exr" | awk '{print $2}')
         timed=yes
         [[ " $CHECK_RANKS " == *" $n "* ]] && timed=no

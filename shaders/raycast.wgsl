@@ -27,6 +27,38 @@
 @group(0) @binding(14) var<storage, read> vertex_light: array<vec2<f32>>;
 // With FLAG_SMOOTH_ISOS: the field's gradient at each vertex (optics::iso_normals), x, y, z.
 @group(0) @binding(19) var<storage, read> vertex_gradients: array<f32>;
+// With FLAG_RUNS (raycast_runs, Walker::cast_runs): pixel p's runs go to
+// runs[run_offsets[p]..run_offsets[p + 1]], front to back, and their count to run_counts[p], those
+// past the room included (the host then walks again with room for every one).
+@group(0) @binding(20) var<storage, read_write> runs: array<WalkRun>;
+@group(0) @binding(21) var<storage, read_write> run_counts: array<u32>;
+@group(0) @binding(22) var<storage, read> run_offsets: array<u32>;
+
+// RunSink: the stretch being walked (open, where it began, the depth walked to) and the pixel's runs
+// so far.
+var<private> run_open: bool = false;
+var<private> run_t_in: f32 = 0.0;
+var<private> run_t_last: f32 = 0.0;
+var<private> run_pixel: u32 = 0u;
+var<private> run_count: u32 = 0u;
+
+fn keeps_runs() -> bool {
+    return (walk.flags & FLAG_RUNS) != 0u;
+}
+
+// RunSink::close: the current stretch ends at t_out with what it gathered, `rgba`. The pixel's count
+// is written with each run (the buffer starts zeroed: a pixel without runs has 0).
+fn close_run(rgba: vec4<f32>, t_out: f32) {
+    if (run_open) {
+        let at = run_offsets[run_pixel] + run_count;
+        if (at < run_offsets[run_pixel + 1u]) {
+            runs[at] = WalkRun(run_t_in, t_out, vec2<f32>(0.0), rgba);
+        }
+        run_count++;
+        run_counts[run_pixel] = run_count;
+    }
+    run_open = false;
+}
 
 var<workgroup> group_steps: atomic<u32>;
 
@@ -258,6 +290,10 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
         if (shadows) {
             l_in = w.x * vertex_light[ids.x] + w.y * vertex_light[ids.y] + w.z * vertex_light[ids.z] + w.w * vertex_light[ids.w];
         }
+        if (keeps_runs()) {
+            run_open = true;
+            run_t_in = 0.0;
+        }
         in_cell = true;
     }
     // The light in the ray's frame, where the walk's gradients are (the ray is +z there).
@@ -278,14 +314,22 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
             }
             after_t = e.t;
             after_face = e.face;
+            if (keeps_runs()) {
+                run_open = true;
+                run_t_in = e.t;
+                run_t_last = e.t;
+            }
             if (context_drawn() != CONTEXT_KIND_NONE) {
-                // The entry face's mask is in its cell, at the rank of the vertex it is opposite.
+                // The entry face's mask is in its cell, at the rank of the vertex it is opposite (a
+                // piece's interface with another rank's is no boundary: no layer).
                 let cell = cells[e.tet];
                 let opposite = cell.xor_ids ^ e.ids.x ^ e.ids.y ^ e.ids.z;
-                let mask = cell.next[face_rank(e.ids, opposite)] & 7u;
-                r.rgba = composite(r.rgba, context_layer(e.ids, e.p0, e.p1, e.p2, e.t, mask));
-                if (r.rgba.w >= walk.early_termination) {
-                    return r;
+                let next = cell.next[face_rank(e.ids, opposite)];
+                if (next >= NO_NEIGHBOR) {
+                    r.rgba = composite(r.rgba, context_layer(e.ids, e.p0, e.p1, e.p2, e.t, next & 7u));
+                    if (r.rgba.w >= walk.early_termination) {
+                        return r;
+                    }
                 }
             }
             tet = e.tet;
@@ -350,6 +394,7 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
                 s_out = s_in + (s_out - s_in) * u;
                 t_out = max(t_stop, t_in);
             }
+            run_t_last = t_out;
             var segment_light = SegmentLight(vec2<f32>(1.0, 0.0), vec3<f32>(0.0), light, vec2<f32>(1.0), vec2<f32>(1.0), shadows, shade_volume);
             if (shade_volume) {
                 // tet_terms on the CPU: the volume's light.
@@ -389,8 +434,8 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
             let dropped = select(select(corners[2].id, corners[1].id, m == 1u), corners[0].id, m == 0u);
             let rank = u32(corners[0].id < dropped) + u32(corners[1].id < dropped) + u32(corners[2].id < dropped) + u32(d < dropped);
             let next = cell.next[rank];
-            if (next >= NO_NEIGHBOR) {
-                if (context_drawn() != CONTEXT_KIND_NONE) {
+            if (next >= INTERFACE_FACE) {
+                if (context_drawn() != CONTEXT_KIND_NONE && next >= NO_NEIGHBOR) {
                     // The exit face: d in slot m, the two other slots kept.
                     let a = select(corners[0].proj, d_proj, m == 0u);
                     let b = select(corners[1].proj, d_proj, m == 1u);
@@ -400,6 +445,10 @@ fn cast_ray(ray: RayFrame, t_stop: f32, start: WalkStart) -> RayResult {
                     if (r.rgba.w >= walk.early_termination) {
                         return r;
                     }
+                }
+                if (keeps_runs()) {
+                    close_run(r.rgba, t_out);
+                    r.rgba = vec4<f32>(0.0);
                 }
                 if (convex) {
                     return r;
@@ -460,6 +509,22 @@ fn raycast(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
     if (gid.x < camera.width && gid.y < camera.height) {
         let r = cast_ray(pixel_ray(gid.x, gid.y), FAR, WalkStart(camera.start_tet, camera.start_ids, camera.start_weights));
         image[gid.y * camera.width + gid.x] = r.rgba;
+        steps = r.steps;
+        count_ray(r);
+    }
+    add_group_steps(steps, lid);
+}
+
+// Raycaster::render_runs's per-pixel loop: the walk without early termination (the host sets it past
+// any opacity), each stretch inside the mesh kept as a run.
+@compute @workgroup_size(8, 8)
+fn raycast_runs(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    var steps = 0u;
+    if (gid.x < camera.width && gid.y < camera.height) {
+        run_pixel = gid.y * camera.width + gid.x;
+        let r = cast_ray(pixel_ray(gid.x, gid.y), FAR, WalkStart(camera.start_tet, camera.start_ids, camera.start_weights));
+        // A walk that stopped inside (stuck) ends its stretch there.
+        close_run(r.rgba, run_t_last);
         steps = r.steps;
         count_ray(r);
     }

@@ -70,6 +70,10 @@ pub struct WalkVertex {
 /// cells), and its low three bits are the face's feature-edge mask (`FeatureEdges::face_mask`) for
 /// `--context outline`, so the outline costs the walk no byte more per tet.
 pub const NO_NEIGHBOR: u32 = 0xffff_fff8;
+/// Marks a face a distributed mesh's piece shares with another rank's (`PieceBoundary`): the walk
+/// leaves the piece there as at the boundary (an entry at or above it is no tet), but draws no
+/// context layer on it, which is not the mesh's boundary.
+pub const INTERFACE_FACE: u32 = 0xffff_fff0;
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -77,7 +81,7 @@ pub struct WalkCell {
     /// v0 ^ v1 ^ v2 ^ v3.
     pub xor_ids: u32,
     /// `next[r]`: the tet across the face opposite the vertex of rank r (0: the smallest index), or
-    /// `NO_NEIGHBOR`.
+    /// `NO_NEIGHBOR` (or `INTERFACE_FACE`).
     pub next: [u32; 4],
 }
 
@@ -169,6 +173,20 @@ pub const FLAG_SHADE: u32 = 16;
 pub const FLAG_SHADOWS: u32 = 32;
 /// Shade isosurfaces by the vertex gradients (`optics::iso_normals`, bound at 19) instead of per tet.
 pub const FLAG_SMOOTH_ISOS: u32 = 64;
+/// Keep each stretch of a ray inside the mesh apart as a run (`render::deep`, bound at 20 to 22):
+/// the `raycast_runs` entry point, a distributed render's share.
+pub const FLAG_RUNS: u32 = 128;
+
+/// One run of the GPU walk (`raycast::Run` in f32): where the stretch entered and left the mesh
+/// (depth along the ray) and what it integrated there, premultiplied RGBA; 32 bytes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WalkRun {
+    pub t_in: f32,
+    pub t_out: f32,
+    pub _pad: [f32; 2],
+    pub rgba: [f32; 4],
+}
 
 /// Everything else the walk reads per frame.
 #[repr(C)]
@@ -496,7 +514,7 @@ pub fn cell_values(field: &crate::Field) -> &[f32] {
 /// The walk cells of a mesh: for each tet the XOR of its vertices and its neighbours (`FaceAdjacency`
 /// entries `4 * tet + face`, face `f` opposite vertex `f`) reordered by the rank of the opposite vertex;
 /// boundary faces carry their feature-edge masks when `features` is given.
-pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32], features: Option<&crate::mesh::FeatureEdges>) -> Vec<WalkCell> {
+pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32], features: Option<&crate::mesh::FeatureEdges>, piece: Option<&crate::mesh::piece_boundary::PieceBoundary>) -> Vec<WalkCell> {
     use rayon::prelude::*;
     tets.par_iter()
         .zip(neighbors.par_chunks_exact(4))
@@ -506,7 +524,11 @@ pub fn walk_cells(tets: &[[u32; 4]], neighbors: &[u32], features: Option<&crate:
                 let rank = t.iter().filter(|&&v| v < t[f]).count();
                 next[rank] = if n[f] == crate::mesh::adjacency::BOUNDARY {
                     let face = crate::mesh::split::TET_FACES[f].map(|k| t[k]);
-                    NO_NEIGHBOR | features.map_or(0, |e| e.face_mask(face))
+                    if piece.is_some_and(|p| p.is_interface(face)) {
+                        INTERFACE_FACE
+                    } else {
+                        NO_NEIGHBOR | features.map_or(0, |e| e.face_mask(face))
+                    }
                 } else {
                     n[f] / 4
                 };
@@ -542,7 +564,7 @@ mod tests {
         let mesh = crate::mesh::generate::structured_grid([3, 2, 2], crate::mesh::generate::GridSplit::Five, |_| 0.0);
         let adjacency = crate::mesh::FaceAdjacency::build(&mesh).unwrap();
         let features = crate::mesh::FeatureEdges::build(&mesh, &adjacency, crate::mesh::feature_edges::FEATURE_ANGLE_DEG);
-        let cells = walk_cells(mesh.tets(), adjacency.neighbors(), Some(&features));
+        let cells = walk_cells(mesh.tets(), adjacency.neighbors(), Some(&features), None);
         for (t, ids) in mesh.tets().iter().enumerate() {
             for f in 0..4 {
                 // Knowing the three vertices of face f, the XOR names the fourth, and the rank of the

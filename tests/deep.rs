@@ -152,3 +152,51 @@ fn runs_sent_to_interleaved_tile_owners_composite_into_the_same_picture() {
         assert!(e.contains("rank 1 sent rank 0 5 bytes past"), "{e}");
     }
 }
+
+/// The GPU walk's runs (`raycast_runs`) are the CPU walk's: the same count in every pixel, the same
+/// depths and colours within the GPU's f32 bounds, on pieces cut at random (many runs a pixel) and
+/// a torus cut through its hole with isosurfaces. A first pass with room for one run a pixel counts
+/// the pixels that had more and walks again: the runs are those of a first pass with room for all.
+#[cfg(feature = "gpu")]
+#[test]
+fn the_gpu_walk_keeps_the_cpu_walks_runs() {
+    use tetvr::gpu::{GpuRaycaster, GpuTable, TableKind};
+    let Some(gpu) = common::gpu() else { return };
+    let torus = load(&fixture("torus.vtu"), "wave");
+    let (lo, hi) = torus.field("wave").unwrap().range();
+    let isos = [IsoLayer { value: (lo + 0.6 * (hi - lo)) as f64, color: [0.9, 0.5, 0.1], opacity: 0.8 }];
+    let block = load(&fixture("holed_block.vtu"), "wave");
+    let cases: [(&TetMesh, &[IsoLayer], u32, PartitionMethod, &str); 2] = [(&block, &[], 3, PartitionMethod::Random { seed: 3 }, "holed block at random into 3"), (&torus, &isos, 2, PartitionMethod::Rcb, "torus halves with an isosurface")];
+    for (mesh, isos, parts, method, what) in cases {
+        let camera = Camera::framing(mesh.bounds(), 30.0, 25.0, Projection::Perspective { fov_y_deg: 30.0 }, 24, 20);
+        let tf = field_tf(mesh, "wave");
+        let table = table(mesh, "wave", &tf);
+        let gpu_table = GpuTable::upload(gpu, &table, TableKind::Buffer).unwrap();
+        let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+        let part_of = partition(mesh, parts, method).unwrap();
+        let (mut cpu_pieces, mut gpu_pieces, mut overflowed) = (Vec::new(), Vec::new(), 0);
+        for p in 0..parts {
+            let (piece_mesh, _) = piece(mesh, &part_of, p).unwrap();
+            let caster = caster(&piece_mesh, "wave", isos);
+            let (cpu, _) = caster.render_runs(&camera, Integrator::Table(&table), settings.clone(), &Quiet);
+            let walk = GpuRaycaster::new(gpu, &caster).unwrap();
+            let (roomy, stats, none) = walk.render_runs(&camera, &gpu_table, settings.clone(), 64).unwrap();
+            let (tight, _, some) = walk.render_runs(&camera, &gpu_table, settings.clone(), 1).unwrap();
+            assert_eq!((stats.render.lost_rays, stats.render.stuck_rays, none), (0, 0, 0), "{what}: piece {p}");
+            assert_eq!(tight, roomy, "{what}: piece {p}: the second pass's runs are the roomy pass's");
+            assert_eq!(roomy.offsets, cpu.offsets, "{what}: piece {p}: every pixel has the CPU's count of runs");
+            let far = cpu.runs.iter().map(|r| r.t_out).fold(0.0, f64::max);
+            for (g, c) in roomy.runs.iter().zip(&cpu.runs) {
+                assert!((g.t_in - c.t_in).abs() <= 1e-5 * far && (g.t_out - c.t_out).abs() <= 1e-5 * far, "{what}: piece {p}: {g:?} against {c:?}");
+                assert!((0..4).all(|k| (g.rgba[k] - c.rgba[k]).abs() <= 2.0 / 255.0), "{what}: piece {p}: {g:?} against {c:?}");
+            }
+            overflowed += some;
+            cpu_pieces.push(cpu);
+            gpu_pieces.push(roomy);
+        }
+        assert!(overflowed > 0, "{what}: some pixel has two runs");
+        let d = composite(&gpu_pieces).unwrap().diff(&composite(&cpu_pieces).unwrap()).unwrap();
+        eprintln!("{what}: GPU runs composited against the CPU's: RMSE {:.2e}, max {:.2e}; {overflowed} pixels walked twice", d.rmse, d.max_abs);
+        assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{what}: {d:?}");
+    }
+}

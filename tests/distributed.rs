@@ -36,10 +36,15 @@ fn single(mesh: &TetMesh, scene_options: &SceneOptions, options: &RenderOptions)
 
 /// Rank 0's frame of a render on `ranks` threads, each rank's piece made by `piece`.
 fn distributed_frame(ranks: u32, scene_options: &SceneOptions, options: &RenderOptions, piece: impl Fn(&LocalComm) -> LocalPiece + Sync) -> Frame {
+    distributed_frame_on(&Backend::Cpu, ranks, scene_options, options, piece)
+}
+
+/// The same with every rank walking on `backend`.
+fn distributed_frame_on(backend: &Backend, ranks: u32, scene_options: &SceneOptions, options: &RenderOptions, piece: impl Fn(&LocalComm) -> LocalPiece + Sync) -> Frame {
     let mut frames = LocalComm::run(ranks, |c| {
         let ds = distributed::scene(c, piece(c), scene_options).unwrap();
         let camera = ds.camera(options).unwrap();
-        distributed::render(c, &ds, options, &camera, &Quiet).unwrap()
+        distributed::render(c, &ds, options, backend, &camera, &Quiet).unwrap()
     });
     assert!(frames[1..].iter().all(Option::is_none), "only rank 0 has the frame");
     frames.swap_remove(0).expect("rank 0's frame")
@@ -99,6 +104,40 @@ fn context_layers_are_drawn_on_the_meshs_boundary_only() {
         for (ranks, method) in [(2, PartitionMethod::Rcb), (3, PartitionMethod::Random { seed: 5 })] {
             assert_same(&mesh, ranks, method, &scene, &options(48), &format!("torus, {context:?}, {method:?} into {ranks}"));
         }
+    }
+}
+
+/// Ranks walking on the GPU (`raycast_runs`) give the CPU ranks' picture within the GPU's bounds:
+/// interfaces drawn as no context, isosurfaces, and post.vtk at random, whose pixels have more runs
+/// than the first pass has room for (walked again, counted in each rank's stats).
+#[cfg(feature = "gpu")]
+#[test]
+fn gpu_ranks_render_as_the_cpu_ranks() {
+    let Some(gpu) = common::gpu_backend() else { return };
+    let torus = load(&fixture("torus.vtu"), "wave");
+    let (lo, hi) = torus.field("wave").unwrap().range();
+    let iso = tetvr::render::scene::parse_iso(&format!("{}:orange:0.7", lo + 0.6 * (hi - lo))).unwrap();
+    let mut cases = vec![
+        (torus.clone(), 2, PartitionMethod::Rcb, SceneOptions { context: Some(ContextKind::Outline), ..field("wave") }, "torus halves, outline"),
+        (torus, 3, PartitionMethod::Random { seed: 5 }, SceneOptions { context: Some(ContextKind::Surface), isosurfaces: Some(vec![iso]), ..field("wave") }, "torus at random into 3, surface and an isosurface"),
+    ];
+    if let Some(post) = shared_data("post.vtk") {
+        cases.push((load(&post, "Pressure"), 3, PartitionMethod::Random { seed: 11 }, field("Pressure"), "post.vtk at random into 3"));
+    }
+    for (mesh, ranks, method, scene, what) in cases {
+        let part_of = partition(&mesh, ranks, method).unwrap();
+        let piece = |c: &LocalComm| LocalPiece::of_mesh(&mesh, "whole", &part_of, tetvr::distributed::Comm::rank(c)).unwrap();
+        let on_gpu = distributed_frame_on(&gpu, ranks, &scene, &options(24), piece);
+        let on_cpu = distributed_frame(ranks, &scene, &options(24), piece);
+        let d = on_gpu.image.diff(&on_cpu.image).unwrap();
+        let stats = on_gpu.stats.ranks.as_ref().unwrap();
+        let overflowed: usize = stats.iter().map(|r| r.overflowed_pixels).sum();
+        eprintln!("{what}: GPU ranks against CPU ranks: RMSE {:.2e}, max {:.2e}; {overflowed} pixels walked twice", d.rmse, d.max_abs);
+        assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{what}: {d:?}");
+        assert!(stats.iter().all(|r| r.backend.starts_with("gpu") && r.lost_rays == 0 && r.stuck_rays == 0), "{what}: {stats:?}");
+        let most = stats.iter().map(|r| r.max_runs_per_pixel).max().unwrap();
+        assert_eq!(overflowed > 0, most > tetvr::gpu::RUN_SLOTS as usize, "{what}: pixels past the first pass's room are counted ({most} runs at most)");
+        assert!(on_cpu.stats.ranks.as_ref().unwrap().iter().all(|r| r.backend == "cpu" && r.overflowed_pixels == 0));
     }
 }
 

@@ -131,13 +131,40 @@ fn a_corrupt_piece_ends_every_rank_with_one_line_naming_it() {
 
 #[test]
 fn what_a_distributed_render_cannot_do_is_refused_by_name() {
-    for (args, says) in [(&["render", "--method", "project"][..], "--method project"), (&["render", "--backend", "gpu"][..], "--backend gpu")] {
+    for (args, says) in [(&["render", "--method", "project"][..], "--method project")] {
         let out = mpiexec(2, args);
         let err = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         let ours: Vec<&str> = err.lines().filter(|l| l.starts_with("tetvr:")).collect();
         assert!(ours.len() == 1 && ours[0].contains(says), "{args:?}: {err}");
     }
+}
+
+/// Ranks walking on the GPU (lavapipe in CI): the single process's picture within the GPU's bounds,
+/// every rank's walk on the GPU.
+#[cfg(feature = "gpu")]
+#[test]
+fn ranks_on_the_gpu_give_the_single_process_picture() {
+    if common::gpu_backend().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (single, image, stats) = (dir.path().join("single.exr"), dir.path().join("gpu.exr"), dir.path().join("gpu.json"));
+    let view = ["--size", "32x24", "--azimuth", "30", "--elevation", "20"];
+    let mut one = vec!["render", "--early-termination", "1", "-o", single.to_str().unwrap()];
+    one.extend(view);
+    let (code, _, err) = tetvr(&one);
+    assert_eq!(code, 0, "{err}");
+    let mut cmd = vec!["render", "--backend", "gpu", "-o", image.to_str().unwrap(), "--stats", stats.to_str().unwrap()];
+    cmd.extend(view);
+    let out = mpiexec(2, &cmd);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let r = rmse(&image, &single);
+    eprintln!("default scene on 2 GPU ranks: RMSE {r:.2e}");
+    assert!(r <= 1e-4, "RMSE {r}");
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let ranks = stats["ranks"].as_array().expect("per-rank stats");
+    assert!(ranks.len() == 2 && ranks.iter().all(|r| r["backend"].as_str().is_some_and(|b| b.starts_with("gpu")) && r["lost_rays"] == 0), "{ranks:?}");
 }
 
 /// A rank killed in the middle of a frame: the job ends within seconds instead of waiting for it.

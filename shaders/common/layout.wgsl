@@ -107,6 +107,7 @@ struct OcclusionStartLayout {
 }
 
 const NO_NEIGHBOR: u32 = 0xfffffff8u;
+const INTERFACE_FACE: u32 = 0xfffffff0u;
 const NO_START: u32 = 0xffffffffu;
 const PERSPECTIVE: u32 = 0u;
 const FLAG_CONVEX: u32 = 1u;
@@ -116,6 +117,14 @@ const FLAG_CONTEXT_OUTLINE: u32 = 8u;
 const FLAG_SHADE: u32 = 16u;
 const FLAG_SHADOWS: u32 = 32u;
 const FLAG_SMOOTH_ISOS: u32 = 64u;
+const FLAG_RUNS: u32 = 128u;
+
+struct WalkRun {
+    t_in: f32,
+    t_out: f32,
+    _pad: vec2<f32>,
+    rgba: vec4<f32>,
+}
 
 struct ProjectFrame {
     table: TableHeader,

@@ -6,7 +6,6 @@ use super::render;
 use tetvr::distributed::mpi::MpiComm;
 use tetvr::distributed::{self, Comm, CommExt, LocalPiece};
 use tetvr::progress::Quiet;
-use tetvr::render::BackendChoice;
 
 /// Run `command` on every rank, then end the job as one: where any rank failed, rank 0 prints the
 /// failure and every rank exits 2 once it has (a rank that exits first can make `mpiexec` end the
@@ -38,8 +37,10 @@ pub fn render(args: &render::Args, comm: MpiComm) -> anyhow::Result<()> {
         let scene_options = args.scene_options();
         let options = args.options();
         let lead = comm.rank() == 0;
-        if lead && options.backend == BackendChoice::Auto {
-            eprintln!("tetvr: backend cpu (a distributed render walks on the CPU: the GPU walk does not keep runs yet)");
+        // Each rank opens its own: ranks sharing a node share its GPU.
+        let chosen = comm.agree(tetvr::render::Backend::choose(options.backend, options.cpu_only()))?;
+        if let Some(note) = chosen.note.as_deref().filter(|_| lead) {
+            eprintln!("tetvr: {note} on rank 0");
         }
         let piece = piece(comm, &args.scene, &scene_options.fields_to_read())?;
         let ds = distributed::scene(comm, piece, &scene_options)?;
@@ -52,7 +53,7 @@ pub fn render(args: &render::Args, comm: MpiComm) -> anyhow::Result<()> {
             );
         }
         let camera = ds.camera(&options)?;
-        if let Some(frame) = distributed::render(comm, &ds, &options, &camera, &Quiet)? {
+        if let Some(frame) = distributed::render(comm, &ds, &options, &chosen.backend, &camera, &Quiet)? {
             render::save(args, frame)?;
         }
         Ok(())

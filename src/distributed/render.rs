@@ -10,7 +10,7 @@ use crate::image::Image;
 use crate::progress::Progress;
 use crate::raycast::RenderStats;
 use crate::render::deep::TileOwners;
-use crate::render::{Backend, BackendChoice, Frame, RenderOptions, Renderer};
+use crate::render::{Backend, Frame, RenderOptions, Renderer};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -23,12 +23,17 @@ pub const COMPOSITE_TILE: u32 = 32;
 pub struct RankStats {
     pub rank: u32,
     pub tets: usize,
+    /// Where its walk ran: `cpu`, or `gpu` and the adapter.
+    pub backend: String,
     /// What the rank read (`LocalPiece::read`).
     pub read: String,
     pub read_ms: f64,
     /// Runs the rank's walk kept, and the most any pixel had.
     pub runs: usize,
     pub max_runs_per_pixel: usize,
+    /// Pixels with more runs than the GPU walk's first pass had room for (`gpu::RUN_SLOTS`), walked
+    /// again with room for all; 0 on the CPU.
+    pub overflowed_pixels: usize,
     pub tet_steps: u64,
     pub lost_rays: u64,
     pub stuck_rays: u64,
@@ -48,20 +53,16 @@ pub struct RankStats {
     pub peak_memory_bytes: Option<u64>,
 }
 
-/// Render `camera`'s frame of the distributed scene (collective): on rank 0 the frame, with every
-/// rank's statistics in `stats.ranks`; None on the other ranks.
-pub fn render(comm: &dyn Comm, ds: &DistributedScene, options: &RenderOptions, camera: &Camera, progress: &dyn Progress) -> Result<Option<Frame>> {
-    if options.backend == BackendChoice::Gpu {
-        return Err(Error::Usage("--backend gpu: a distributed render walks on the CPU (the GPU walk does not keep runs yet); use --backend cpu or auto".into()));
-    }
-    let backend = Backend::Cpu;
-    let renderer = comm.agree(Renderer::new(&ds.scene, options, &backend))?;
+/// Render `camera`'s frame of the distributed scene on `backend` (this rank's; collective): on rank 0
+/// the frame, with every rank's statistics in `stats.ranks`; None on the other ranks.
+pub fn render(comm: &dyn Comm, ds: &DistributedScene, options: &RenderOptions, backend: &Backend, camera: &Camera, progress: &dyn Progress) -> Result<Option<Frame>> {
+    let renderer = comm.agree(Renderer::new(&ds.scene, options, backend))?;
     let start = Instant::now();
     let walked = renderer.render_runs(camera, progress);
     let render_ms = ms(start);
     // Agreeing on the outcome is where a rank waits for the slowest walk.
     let t = Instant::now();
-    let (deep, walk) = comm.agree(walked)?;
+    let (deep, walk, overflowed_pixels) = comm.agree(walked)?;
     let wait_ms = ms(t);
     let owners = TileOwners::new(camera.width, camera.height, COMPOSITE_TILE, comm.size())?;
     let messages: Vec<Vec<u8>> = (0..comm.size()).map(|owner| owners.encode_for(&deep, owner)).collect::<Result<_>>()?;
@@ -81,10 +82,12 @@ pub fn render(comm: &dyn Comm, ds: &DistributedScene, options: &RenderOptions, c
     let mine = RankStats {
         rank: comm.rank(),
         tets: ds.scene.mesh().tet_count(),
+        backend: backend_name(backend),
         read: ds.read.clone(),
         read_ms: ds.scene.input.load_ms,
         runs,
         max_runs_per_pixel,
+        overflowed_pixels,
         tet_steps: walk.tet_steps,
         lost_rays: walk.lost_rays,
         stuck_rays: walk.stuck_rays,
@@ -112,6 +115,14 @@ pub fn render(comm: &dyn Comm, ds: &DistributedScene, options: &RenderOptions, c
     let mut frame = renderer.frame_of(camera, image, total, ds.tets, frame_ms);
     frame.stats.ranks = Some(ranks);
     Ok(Some(frame))
+}
+
+fn backend_name(backend: &Backend) -> String {
+    match backend {
+        Backend::Cpu => "cpu".into(),
+        #[cfg(feature = "gpu")]
+        Backend::Gpu(gpu) => format!("gpu ({})", gpu.describe()),
+    }
 }
 
 fn ms(start: Instant) -> f64 {

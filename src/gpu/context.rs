@@ -12,6 +12,8 @@ pub struct GpuContext {
     /// Compiled once per device: a driver may take seconds to compile the walk (lavapipe does).
     /// The walk reading its table from a buffer, and from a texture.
     pub(crate) raycast_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
+    /// The deep walk's (`raycast_runs`), the same way.
+    pub(crate) raycast_runs_pipelines: [std::sync::OnceLock<wgpu::ComputePipeline>; 2],
     /// The projector's classification and drawing, likewise.
     pub(crate) project_pipelines: [[std::sync::OnceLock<wgpu::ComputePipeline>; 2]; 2],
     /// The small stages (scan, sort, binning, isosurfaces) by entry point, compiled on first use.
@@ -45,7 +47,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("{} ({:?}): cannot open a device: {e}", info.name, info.backend)))?;
-        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default(), project_pipelines: Default::default(), stage_pipelines: Default::default() })
+        Ok(GpuContext { info, limits, device, queue, raycast_pipelines: Default::default(), raycast_runs_pipelines: Default::default(), project_pipelines: Default::default(), stage_pipelines: Default::default() })
     }
 
     /// A device for a test, or None with the reason on stderr where no adapter opens. Where CI installs

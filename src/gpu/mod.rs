@@ -13,5 +13,5 @@ pub mod table;
 pub use context::{adapters, describe as describe_adapter, GpuContext};
 pub use iso::{GpuIsoExtractor, GpuIsoStats};
 pub use project::{GpuProjectStats, GpuProjector};
-pub use raycast::{GpuRaycaster, GpuRenderStats};
+pub use raycast::{GpuRaycaster, GpuRenderStats, RUN_SLOTS};
 pub use table::{GpuTable, TableKind};

@@ -11,15 +11,16 @@ use super::table::{GpuTable, TableKind};
 use super::GpuContext;
 use crate::camera::Camera;
 use crate::image::Image;
-use crate::layout::{self, BoundaryFace, IsoLayerLayout, LightLayout, WalkCamera, WalkCounters, WalkParams};
+use crate::layout::{self, BoundaryFace, IsoLayerLayout, LightLayout, WalkCamera, WalkCounters, WalkParams, WalkRun};
 use crate::mesh::split::TET_FACES;
 use crate::mesh::Association;
 use crate::optics::context::ContextKind;
 use crate::optics::MAX_ISO_LAYERS;
 use crate::raycast::occlusion::{self, Occlusion, OcclusionStart};
 use crate::raycast::vertex_light::LightStats;
-use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Start};
-use crate::Result;
+use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Run, Start};
+use crate::render::deep::DeepImage;
+use crate::{Error, Result};
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
@@ -69,6 +70,8 @@ pub struct GpuRaycaster<'a> {
     boundary: wgpu::Buffer,
     /// With smooth isosurfaces, the vertex gradients (12 bytes a vertex); else one placeholder.
     vertex_gradients: wgpu::Buffer,
+    /// What the passes that keep no runs bind there.
+    no_runs: RunBuffers,
     node_count: u32,
     flags: u32,
     isos: Vec<IsoLayerLayout>,
@@ -86,7 +89,7 @@ impl<'a> GpuRaycaster<'a> {
         let (mesh, field, adjacency, bvh, convex, isos) = caster.parts();
         let point_field = field.association == Association::Point;
         let vertices = layout::walk_vertices(mesh, field);
-        let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors(), caster.feature_edges());
+        let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors(), caster.feature_edges(), caster.piece());
         let boundary: Vec<BoundaryFace> = bvh
             .faces
             .iter()
@@ -129,6 +132,7 @@ impl<'a> GpuRaycaster<'a> {
             nodes: storage(gpu, "the boundary BVH", &bvh.nodes)?,
             boundary: storage(gpu, "the boundary faces", &boundary)?,
             vertex_gradients: storage(gpu, "the vertex gradients (12 bytes per vertex)", gradients.unwrap_or(&[[0.0; 3]]))?,
+            no_runs: RunBuffers::new(gpu, &[0, 0], 1)?,
             node_count: bvh.nodes.len() as u32,
             gpu,
             mesh,
@@ -149,40 +153,14 @@ impl<'a> GpuRaycaster<'a> {
     pub fn render(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings) -> Result<(Image, GpuRenderStats)> {
         let gpu = self.gpu;
         let begin = Instant::now();
-        let pixels = camera.width as u64 * camera.height as u64;
-        let start = match eye_start(self.mesh, camera) {
-            Start::Inside { tet, weights } => Some((tet, self.mesh.tets()[tet as usize], weights)),
-            Start::Outside => None,
-        };
-        let mut isos: [IsoLayerLayout; MAX_ISO_LAYERS] = [bytemuck::Zeroable::zeroed(); MAX_ISO_LAYERS];
-        isos[..self.isos.len()].copy_from_slice(&self.isos);
-        let params = WalkParams {
-            table: table.header,
-            early_termination: settings.early_termination as f32,
-            max_steps: settings.max_steps,
-            reentry_slack: self.reentry_slack,
-            flags: self.flags | if settings.shading.is_some() { layout::FLAG_SHADE } else { 0 } | if settings.light.per_vertex().is_some() { layout::FLAG_SHADOWS } else { 0 },
-            iso_count: self.isos.len() as u32,
-            node_count: self.node_count,
-            _pad: [0; 2],
-            light: LightLayout::of(settings.shading.as_ref()),
-            isos,
-        };
         let output = FrameOutput::new(gpu, camera.width, camera.height, &WalkCounters::default())?;
-        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[[1.0; 2]]))?;
-        let (camera_buffer, params_buffer) = scoped(gpu, "allocating the frame's uniforms", || {
-            let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
-            (uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))), uniform("walk", bytemuck::bytes_of(&params)))
-        })?;
-        let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
+        let frame = self.frame_buffers(camera, table, &settings, false)?;
         let pipeline = cached_pipeline(gpu, &gpu.raycast_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast", || shader_source(table.kind))?;
         scoped(gpu, "running the raycast shader", || {
-            let mut entries = numbered_entries(&buffers);
+            let mut entries = frame.entries(&self.no_runs);
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
-            entries.push(wgpu::BindGroupEntry { binding: 14, resource: vertex_light.as_entire_binding() });
-            entries.push(wgpu::BindGroupEntry { binding: 19, resource: self.vertex_gradients.as_entire_binding() });
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast") });
             {
@@ -195,11 +173,135 @@ impl<'a> GpuRaycaster<'a> {
             gpu.queue.submit([encoder.finish()]);
         })?;
         let (out, counts, gpu_ms): (Image, WalkCounters, Option<f64>) = output.read(gpu)?;
-        let ms = begin.elapsed().as_secs_f64() * 1e3;
+        Ok((out, self.stats(camera, table, counts, begin.elapsed().as_secs_f64() * 1e3, gpu_ms)))
+    }
+
+    /// `Raycaster::render_runs` on the device with `table`: each pixel's stretches inside the mesh
+    /// as runs, walked without early termination (`raycast_runs`). The first pass has room for
+    /// `slots` runs a pixel (fewer where one binding would not hold them, `RUN_SLOTS` by default);
+    /// where any pixel had more, the frame is walked again with room for every pixel's count. Also
+    /// how many pixels overflowed the first pass. Never a run dropped: where even the second pass's
+    /// runs do not fit one binding, an error names how many.
+    pub fn render_runs(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings, slots: u32) -> Result<(DeepImage, GpuRenderStats, usize)> {
+        let begin = Instant::now();
+        let pixels = camera.width as usize * camera.height as usize;
+        let limit = self.gpu.limits.max_storage_buffer_binding_size.min(self.gpu.limits.max_buffer_size);
+        let run_bytes = std::mem::size_of::<WalkRun>() as u64;
+        let room = (limit / (pixels as u64 * run_bytes)).clamp(1, slots.max(1) as u64) as u32;
+        let even: Vec<u32> = (0..=pixels as u32).map(|p| p * room).collect();
+        let (mut counts, mut walked, mut steps) = self.walk_runs(camera, table, &settings, &even)?;
+        let overflowed = counts.iter().filter(|&&c| c > room).count();
+        let offsets = if overflowed == 0 {
+            even
+        } else {
+            let mut exact = Vec::with_capacity(pixels + 1);
+            let mut total = 0u64;
+            exact.push(0);
+            for &c in &counts {
+                total += c as u64;
+                exact.push(u32::try_from(total).unwrap_or(u32::MAX));
+            }
+            if total * run_bytes > limit {
+                return Err(Error::Gpu(format!(
+                    "{}: {overflowed} pixels had more than {room} runs, and the frame's {total} runs need {:.1} MiB in one binding, more than the {:.1} MiB it allows: render fewer pixels, use more ranks, or use --backend cpu",
+                    self.gpu.describe(),
+                    (total * run_bytes) as f64 / 1048576.0,
+                    limit as f64 / 1048576.0
+                )));
+            }
+            let first = counts;
+            let second = self.walk_runs(camera, table, &settings, &exact)?;
+            if second.0 != first {
+                return Err(Error::Gpu(format!("{}: the second pass of a deep render walked other runs than the first", self.gpu.describe())));
+            }
+            (counts, walked) = (second.0, second.1);
+            steps = add_counters(steps, second.2);
+            exact
+        };
+        let deep = deep_image(camera, &counts, &offsets, &walked);
+        let stats = self.stats(camera, table, steps, begin.elapsed().as_secs_f64() * 1e3, None);
+        Ok((deep, stats, overflowed))
+    }
+
+    /// One `raycast_runs` pass with room for pixel p's runs at `offsets[p]..offsets[p + 1]`: every
+    /// pixel's count of runs (past its room too), the runs, the walk's counters.
+    fn walk_runs(&self, camera: &Camera, table: &GpuTable, settings: &RaycastSettings, offsets: &[u32]) -> Result<(Vec<u32>, Vec<WalkRun>, WalkCounters)> {
+        let gpu = self.gpu;
+        let pixels = offsets.len() as u64 - 1;
+        let frame = self.frame_buffers(camera, table, settings, true)?;
+        let runs = RunBuffers::new(gpu, offsets, pixels)?;
+        let counters = super::common::zeroed(gpu, "the walk's counters", std::mem::size_of::<WalkCounters>() as u64)?;
+        let pipeline = cached_pipeline(gpu, &gpu.raycast_runs_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast_runs", || shader_source(table.kind))?;
+        let run_bytes = runs.runs.size();
+        let (run_readback, count_readback, counter_readback) = (
+            super::common::readback(gpu, "the runs", run_bytes),
+            super::common::readback(gpu, "the run counts", pixels * 4),
+            super::common::readback(gpu, "the walk's counters", 16),
+        );
+        scoped(gpu, "running the raycast_runs shader", || {
+            let mut entries = frame.entries(&runs);
+            entries.extend(table.bind_entries());
+            entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast_runs"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("raycast_runs") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("raycast_runs"), timestamp_writes: None });
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(camera.width.div_ceil(8), camera.height.div_ceil(8), 1);
+            }
+            encoder.copy_buffer_to_buffer(&runs.runs, 0, &run_readback, 0, run_bytes);
+            encoder.copy_buffer_to_buffer(&runs.counts, 0, &count_readback, 0, pixels * 4);
+            encoder.copy_buffer_to_buffer(&counters, 0, &counter_readback, 0, 16);
+            gpu.queue.submit([encoder.finish()]);
+        })?;
+        let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&map_read(gpu, &count_readback)?);
+        let walked: Vec<WalkRun> = bytemuck::pod_collect_to_vec(&map_read(gpu, &run_readback)?);
+        let totals: WalkCounters = bytemuck::pod_read_unaligned(&map_read(gpu, &counter_readback)?);
+        Ok((counts, walked, totals))
+    }
+
+    /// The uniforms of a frame of `camera` (the walk's parameters, with `FLAG_RUNS` and no early
+    /// termination for `keep_runs`) and the bindings every frame shares.
+    fn frame_buffers(&self, camera: &Camera, table: &GpuTable, settings: &RaycastSettings, keep_runs: bool) -> Result<FrameBuffers<'_>> {
+        let gpu = self.gpu;
+        let start = match eye_start(self.mesh, camera) {
+            Start::Inside { tet, weights } => Some((tet, self.mesh.tets()[tet as usize], weights)),
+            Start::Outside => None,
+        };
+        let mut isos: [IsoLayerLayout; MAX_ISO_LAYERS] = [bytemuck::Zeroable::zeroed(); MAX_ISO_LAYERS];
+        isos[..self.isos.len()].copy_from_slice(&self.isos);
+        let mut flags = self.flags | if settings.shading.is_some() { layout::FLAG_SHADE } else { 0 } | if settings.light.per_vertex().is_some() { layout::FLAG_SHADOWS } else { 0 };
+        if keep_runs {
+            flags |= layout::FLAG_RUNS;
+        }
+        let params = WalkParams {
+            table: table.header,
+            // Opacity never reaches 2: a deep walk goes through the whole mesh.
+            early_termination: if keep_runs { 2.0 } else { settings.early_termination as f32 },
+            max_steps: settings.max_steps,
+            reentry_slack: self.reentry_slack,
+            flags,
+            iso_count: self.isos.len() as u32,
+            node_count: self.node_count,
+            _pad: [0; 2],
+            light: LightLayout::of(settings.shading.as_ref()),
+            isos,
+        };
+        let vertex_light = storage(gpu, "the vertex light", settings.light.per_vertex().unwrap_or(&[[1.0; 2]]))?;
+        let (camera_buffer, params_buffer) = scoped(gpu, "allocating the frame's uniforms", || {
+            let uniform = |label: &str, bytes: &[u8]| gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
+            (uniform("camera", bytemuck::bytes_of(&WalkCamera::new(camera, self.mesh.origin(), start))), uniform("walk", bytemuck::bytes_of(&params)))
+        })?;
+        Ok(FrameBuffers { walk: self, camera: camera_buffer, params: params_buffer, vertex_light })
+    }
+
+    /// A frame's statistics from the walk's counters, `ms` on the wall and `gpu_ms` on the device.
+    fn stats(&self, camera: &Camera, table: &GpuTable, counts: WalkCounters, ms: f64, gpu_ms: Option<f64>) -> GpuRenderStats {
         let steps = counts.tet_steps();
         let render = RenderStats {
             ms,
-            rays: pixels,
+            rays: camera.width as u64 * camera.height as u64,
             tet_steps: steps,
             lost_rays: counts.lost_rays as u64,
             stuck_rays: counts.stuck_rays as u64,
@@ -208,16 +310,87 @@ impl<'a> GpuRaycaster<'a> {
             setup_ms: self.setup_ms,
             convex: self.flags & layout::FLAG_CONVEX != 0,
         };
-        let stats = GpuRenderStats {
+        GpuRenderStats {
             render,
-            adapter: gpu.describe(),
+            adapter: self.gpu.describe(),
             gpu_ms,
             upload_ms: self.upload_ms,
             device_bytes_per_tet: self.device_bytes as f64 / self.mesh.tet_count() as f64,
             gpu_table: table.kind.name(),
-        };
-        Ok((out, stats))
+        }
     }
+}
+
+/// Runs a pixel the first pass of a deep render has room for (`GpuRaycaster::render_runs`): 32 bytes
+/// each, 128 MiB at 1024 x 1024 a rank (a bisected piece's pixels have 1 to 3). A pixel with more is
+/// counted and the frame walked again.
+pub const RUN_SLOTS: u32 = 4;
+
+/// A frame's uniforms and the mesh's bindings, as every entry point of the walk binds them.
+struct FrameBuffers<'w> {
+    walk: &'w GpuRaycaster<'w>,
+    camera: wgpu::Buffer,
+    params: wgpu::Buffer,
+    vertex_light: wgpu::Buffer,
+}
+
+impl FrameBuffers<'_> {
+    /// Bindings 0 to 6, 14, 19 and `runs`' 20 to 22 (the table's and the outputs' are the caller's).
+    fn entries<'b>(&'b self, runs: &'b RunBuffers) -> Vec<wgpu::BindGroupEntry<'b>> {
+        let w = self.walk;
+        let mut entries = numbered_entries(&[&self.camera, &self.params, &w.vertices, &w.cells, &w.cell_values, &w.nodes, &w.boundary]);
+        entries.push(wgpu::BindGroupEntry { binding: 14, resource: self.vertex_light.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 19, resource: w.vertex_gradients.as_entire_binding() });
+        entries.extend(runs.entries());
+        entries
+    }
+}
+
+/// The walk's runs (bindings 20 to 22): room for pixel p's at `offsets[p]..offsets[p + 1]`, and each
+/// pixel's count. Every entry point of `raycast.wgsl` reaches them through `cast_ray`, so a pass
+/// that keeps none binds a placeholder.
+struct RunBuffers {
+    runs: wgpu::Buffer,
+    counts: wgpu::Buffer,
+    offsets: wgpu::Buffer,
+}
+
+impl RunBuffers {
+    fn new(gpu: &GpuContext, offsets: &[u32], pixels: u64) -> Result<RunBuffers> {
+        let room = *offsets.last().expect("offsets end with the total") as u64;
+        Ok(RunBuffers {
+            runs: super::common::zeroed(gpu, "the runs (32 bytes each)", room.max(1) * std::mem::size_of::<WalkRun>() as u64)?,
+            counts: super::common::zeroed(gpu, "the run counts", pixels * 4)?,
+            offsets: storage(gpu, "the run offsets", offsets)?,
+        })
+    }
+
+    fn entries(&self) -> [wgpu::BindGroupEntry<'_>; 3] {
+        [
+            wgpu::BindGroupEntry { binding: 20, resource: self.runs.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 21, resource: self.counts.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 22, resource: self.offsets.as_entire_binding() },
+        ]
+    }
+}
+
+/// The walk's counters of two passes together.
+fn add_counters(a: WalkCounters, b: WalkCounters) -> WalkCounters {
+    let steps = a.tet_steps() + b.tet_steps();
+    WalkCounters { lost_rays: a.lost_rays + b.lost_rays, stuck_rays: a.stuck_rays + b.stuck_rays, steps_lo: steps as u32, steps_hi: (steps >> 32) as u32 }
+}
+
+/// The deep image of a pass whose pixel p holds `counts[p]` runs at `walked[offsets[p]..]`.
+fn deep_image(camera: &Camera, counts: &[u32], offsets: &[u32], walked: &[WalkRun]) -> DeepImage {
+    let mut deep_offsets = Vec::with_capacity(counts.len() + 1);
+    let mut runs = Vec::with_capacity(counts.iter().map(|&c| c as usize).sum());
+    deep_offsets.push(0);
+    for (p, &c) in counts.iter().enumerate() {
+        let at = offsets[p] as usize;
+        runs.extend(walked[at..at + c as usize].iter().map(|r| Run { t_in: r.t_in as f64, t_out: r.t_out as f64, rgba: r.rgba.map(|v| v as f64) }));
+        deep_offsets.push(runs.len());
+    }
+    DeepImage { width: camera.width, height: camera.height, offsets: deep_offsets, runs }
 }
 
 impl GpuRaycaster<'_> {
@@ -306,6 +479,7 @@ impl GpuRaycaster<'_> {
             entries.push(wgpu::BindGroupEntry { binding: 15, resource: pass_buffer.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: starts.0, resource: starts.1.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 17, resource: out.as_entire_binding() });
+            entries.extend(self.no_runs.entries());
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(entry), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
             let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(entry) });
             {

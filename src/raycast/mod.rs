@@ -216,6 +216,11 @@ impl<'a> Raycaster<'a> {
     }
 
     /// The feature edges an outline draws (present with `ContextKind::Outline`).
+    /// Where the mesh is one rank's piece of a larger one: its interfaces with the other pieces.
+    pub fn piece(&self) -> Option<&PieceBoundary> {
+        self.piece.as_deref()
+    }
+
     pub fn feature_edges(&self) -> Option<&FeatureEdges> {
         let piece = || self.piece.as_ref()?.feature_edges.as_ref();
         (self.context == ContextKind::Outline).then(|| self.feature_edges.as_ref().or_else(piece)).flatten()

@@ -9,6 +9,7 @@ use crate::progress::Progress;
 use crate::project::{ProjectSettings, ProjectStats, Projector};
 use crate::raycast::occlusion::{Occlusion, OcclusionStart};
 use crate::raycast::{Integrator, RaycastSettings, Raycaster, RenderStats};
+use super::deep::DeepImage;
 use crate::{Error, Result};
 
 /// An opened backend.
@@ -194,6 +195,26 @@ impl Walk<'_> {
 }
 
 impl Walk<'_> {
+    /// `caster`'s runs per pixel (`Raycaster::render_runs`: no early termination) with `table` on
+    /// this backend, and how many pixels overflowed the GPU's first pass (walked again; 0 on the CPU).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_runs(&self, caster: &Raycaster, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: RaycastSettings, progress: &dyn Progress) -> Result<(DeepImage, RenderStats, usize)> {
+        match self {
+            Walk::Cpu => {
+                let _ = gpu_table;
+                let (deep, stats) = caster.render_runs(camera, Integrator::Table(table), settings, progress);
+                Ok((deep, stats, 0))
+            }
+            #[cfg(feature = "gpu")]
+            Walk::Gpu(gpu, walk) => {
+                let (deep, stats, overflowed) = walk.render_runs(camera, &crate::gpu::GpuTable::upload(gpu, table, table_kind(gpu_table)?)?, settings, crate::gpu::RUN_SLOTS)?;
+                Ok((deep, stats.render, overflowed))
+            }
+            #[cfg(not(feature = "gpu"))]
+            Walk::NoGpu(never, _) => match *never {},
+        }
+    }
+
     /// `caster`'s vertex light toward `directions` (`Raycaster::vertex_light`) on this backend,
     /// with `table`, shadow rays stopping at `max_alpha` (`shaders/raycast.wgsl`'s
     /// `vertex_light_pass` on the GPU).

@@ -327,13 +327,8 @@ impl<'a> Renderer<'a> {
         if let Some(why) = options.cpu_only().filter(|_| backend.is_gpu()) {
             return Err(Error::Usage(format!("--backend gpu: {why} runs on the CPU only; use --backend cpu or auto")));
         }
-        if scene.piece.is_some() {
-            if options.method == Method::Project {
-                return Err(Error::Usage("--method project: a distributed render ray casts (projection does not keep its fragments as runs yet); use --method raycast".into()));
-            }
-            if backend.is_gpu() {
-                return Err(Error::Usage("--backend gpu: a distributed render walks on the CPU (the GPU walk does not keep runs yet); use --backend cpu or auto".into()));
-            }
+        if scene.piece.is_some() && options.method == Method::Project {
+            return Err(Error::Usage("--method project: a distributed render ray casts (projection does not keep its fragments as runs yet); use --method raycast".into()));
         }
         let (mesh, field) = (scene.mesh(), scene.field.as_str());
         if options.shade.is_some() && mesh.field(field)?.association == crate::Association::Cell {
@@ -528,25 +523,33 @@ impl<'a> Renderer<'a> {
     }
 
     /// One frame as runs per pixel, each stretch of a ray inside the mesh kept apart (`render::deep`):
-    /// a distributed render's share. Ray casting on the CPU, without early termination.
-    pub fn render_runs(&self, camera: &Camera, progress: &dyn Progress) -> Result<(DeepImage, RenderStats)> {
-        let Engine::Raycast { caster, settings, .. } = &self.engine else {
+    /// a distributed render's share. Ray casting without early termination, on this renderer's
+    /// backend; also how many pixels overflowed the GPU's first pass (walked again; 0 on the CPU).
+    pub fn render_runs(&self, camera: &Camera, progress: &dyn Progress) -> Result<(DeepImage, RenderStats, usize)> {
+        let Engine::Raycast { caster, walk, settings } = &self.engine else {
             return Err(Error::Usage("runs per pixel come from ray casting: use --method raycast".into()));
         };
         let shading = self.shading(camera);
-        let (light, _, _) = self.light(shading.as_ref(), self.integrator())?;
+        let integrator = self.integrator();
+        let (light, _, _) = self.light(shading.as_ref(), integrator)?;
         let settings = RaycastSettings { shading, light, ..settings.clone() };
-        let (deep, stats) = caster.render_runs(camera, self.integrator(), settings, progress);
+        let walked = match integrator {
+            Integrator::Table(table) => walk.render_runs(caster, camera, table, &self.options.gpu_table, settings, progress)?,
+            _ => {
+                let (deep, stats) = caster.render_runs(camera, integrator, settings, progress);
+                (deep, stats, 0)
+            }
+        };
         if progress.cancelled() {
             return Err(Error::Cancelled);
         }
-        Ok((deep, stats))
+        Ok(walked)
     }
 
     /// The frame of a picture of this scene made elsewhere (a distributed render's composited
     /// tiles), with the walk's statistics `stats` over `tets` tets, in `ms` milliseconds.
     pub fn frame_of(&self, camera: &Camera, image: Image, stats: RenderStats, tets: usize, ms: f64) -> Frame {
-        let summary = raycast_summary(&RenderStats { ms, ..stats.clone() }, "CPU");
+        let summary = raycast_summary(&RenderStats { ms, ..stats.clone() }, &self.backend.name().to_uppercase());
         let lost_rays = Some(stats.lost_rays);
         let mut frame_stats = self.stats(camera, MethodStats::Raycast(RenderStats { ms, ..stats }));
         frame_stats.tets = tets;
