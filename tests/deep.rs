@@ -200,3 +200,31 @@ fn the_gpu_walk_keeps_the_cpu_walks_runs() {
         assert!(d.rmse <= 1e-4 && d.max_abs <= 2.0 / 255.0, "{what}: {d:?}");
     }
 }
+
+/// Runs that do not fit the device's largest binding even laid out exactly are refused, with how
+/// many pixels overflowed and what the runs needed: never dropped.
+#[cfg(feature = "gpu")]
+#[test]
+fn runs_past_the_devices_largest_binding_are_refused_by_count() {
+    use tetvr::gpu::{GpuContext, GpuRaycaster, GpuTable, TableKind};
+    use tetvr::optics::preintegration::TableSize;
+    use tetvr::optics::PreintegrationTable;
+    let Some(mut gpu) = GpuContext::for_tests() else { return };
+    let mesh = tetvr::mesh::generate::structured_grid([3, 3, 3], tetvr::mesh::generate::GridSplit::Five, tetvr::mesh::generate::structured::wavelet);
+    // Close enough that every ray meets the piece, most of them more than once.
+    let (lo, hi) = mesh.bounds();
+    let centre = (lo + hi) / 2.0;
+    let eye = centre + glam::DVec3::new(0.3, 0.2, 1.0) * 0.8 * (hi - lo).length();
+    let camera = Camera::look_at(eye, centre, glam::DVec3::Y, Projection::Perspective { fov_y_deg: 20.0 }, 48, 48).unwrap();
+    // Room for one run a pixel, no more.
+    gpu.limits.max_storage_buffer_binding_size = 48 * 48 * 32;
+    let (lo, hi) = mesh.field("f").unwrap().range();
+    let table = PreintegrationTable::build(&field_tf(&mesh, "f"), (lo as f64, hi as f64), mesh.longest_edge(), TableSize { scalar: 8, length: 4 }).unwrap();
+    let part_of = partition(&mesh, 2, PartitionMethod::Random { seed: 1 }).unwrap();
+    let (piece_mesh, _) = piece(&mesh, &part_of, 0).unwrap();
+    let caster = caster(&piece_mesh, "f", &[]);
+    let walk = GpuRaycaster::new(&gpu, &caster).unwrap();
+    let settings = RaycastSettings { early_termination: 1.0, ..Default::default() };
+    let e = walk.render_runs(&camera, &GpuTable::upload(&gpu, &table, TableKind::Buffer).unwrap(), settings, 4).unwrap_err().to_string();
+    assert!(e.contains("pixels had more runs than the first pass's room of 1 a pixel") && e.contains("runs need") && e.contains("--backend cpu"), "{e}");
+}

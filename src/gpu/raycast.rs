@@ -203,7 +203,7 @@ impl<'a> GpuRaycaster<'a> {
             }
             if total * run_bytes > limit {
                 return Err(Error::Gpu(format!(
-                    "{}: {overflowed} pixels had more than {room} runs, and the frame's {total} runs need {:.1} MiB in one binding, more than the {:.1} MiB it allows: render fewer pixels, use more ranks, or use --backend cpu",
+                    "{}: {overflowed} pixels had more runs than the first pass's room of {room} a pixel, and the frame's {total} runs need {:.1} MiB in one binding, more than the {:.1} MiB it allows: render fewer pixels, use more ranks, or use --backend cpu",
                     self.gpu.describe(),
                     (total * run_bytes) as f64 / 1048576.0,
                     limit as f64 / 1048576.0
