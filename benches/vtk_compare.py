@@ -15,7 +15,9 @@ Set-up on Debian 12, once (about 2 minutes):
     python3 -m venv target/vtk-venv && target/vtk-venv/bin/pip install vtk numpy pillow
     cargo build --release
 Run (offscreen Mesa, no X server; the script sets VTK_DEFAULT_OPENGL_WINDOW itself):
-    target/vtk-venv/bin/python benches/vtk_compare.py [--cells 27 58] [--size 512] [--runs 3]
+    target/vtk-venv/bin/python benches/vtk_compare.py [--quick] [--cells 27 58 100] [--size 512] [--runs 5]
+The full run takes 98k, 976k and 5M tets, fastest of 5; --quick the first two, fastest of 3 (still
+interleaved), for a check between changes. --cells and --runs override either.
 Writes OUT/vtk_compare.md and OUT/vtk_compare.json (OUT: target/vtk-compare), every picture scored as a
 PNG there, and prints the table.
 Frame times are one frame each, the fastest of --runs, without what each program builds once per mesh:
@@ -186,12 +188,15 @@ def machine():
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cells", type=int, nargs="+", default=[27, 58], help="grid cubes per axis (5 tets each): 27 -> 98k tets, 58 -> 976k")
+    ap.add_argument("--quick", action="store_true", help="98k and 976k tets, fastest of 3 (the full run adds 5M and takes the fastest of 5)")
+    ap.add_argument("--cells", type=int, nargs="+", help="grid cubes per axis (5 tets each): 27 -> 98k tets, 58 -> 976k, 100 -> 5M")
     ap.add_argument("--size", type=int, default=512)
-    ap.add_argument("--runs", type=int, default=3, help="timed frames per program and method, interleaved (the fastest counts)")
+    ap.add_argument("--runs", type=int, help="timed frames per program and method, interleaved (the fastest counts)")
     ap.add_argument("--out", type=Path, default=ROOT / "target" / "vtk-compare")
     ap.add_argument("--tetvr", type=Path, default=ROOT / "target" / "release" / "tetvr")
     args = ap.parse_args()
+    args.cells = args.cells or ([27, 58] if args.quick else [27, 58, 100])
+    args.runs = args.runs or (3 if args.quick else 5)
     if not args.tetvr.exists():
         sys.exit(f"{args.tetvr} is not built: run `cargo build --release` first (or pass --tetvr)")
     args.out.mkdir(parents=True, exist_ok=True)
