@@ -20,6 +20,7 @@ use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::transfer_function::srgb_to_linear;
 use tetvr::progress::Progress;
 use tetvr::project::{Interpolation, VisibilitySort};
+use tetvr::render::animation::{self, Motion};
 use tetvr::render::scene::{parse_context, parse_iso};
 use tetvr::render::{
     isosurface, Backend, BackendChoice, CameraSpec, Compositing, Frame, Input, Integration, IsoOptions, Method, OpacityModel, RangeEnd, RenderOptions, Renderer, Scale, Scene,
@@ -148,6 +149,13 @@ impl Mesh {
         Ok(scene)
     }
 
+    /// The face adjacency where these options need it: the opacity unit's mean chord, ray casting,
+    /// projection's exact order.
+    fn adjacency_for(&self, scene: &SceneOptions, options: &RenderOptions) -> PyResult<Option<Arc<FaceAdjacency>>> {
+        let needed = scene.opacity_unit.is_none() || options.method == Method::Raycast || options.sort == VisibilitySort::Mpvo;
+        needed.then(|| self.adjacency().map_err(error)).transpose()
+    }
+
     fn adjacency(&self) -> tetvr::Result<Arc<FaceAdjacency>> {
         if let Some(a) = self.adjacency.get() {
             return Ok(a.clone());
@@ -175,6 +183,28 @@ fn load(py: Python<'_>, path: PathBuf, fields: Option<Vec<String>>, time: Option
     let options = tetvr::io::ReadOptions { step, displacement_scale, foam_cell_data: cell_data, base, solution };
     let input = py.detach(|| Input::load(&path, &selection, options)).map_err(error)?;
     Ok(Mesh::of(input))
+}
+
+/// `tetvr animate --series`: every step of the time series at `path` rendered with `args` into the
+/// movie at `output` at `fps`, each step read with the reading options given (and only the fields the
+/// picture needs). Returns what recording took (JSON) and the backend's line.
+#[pyfunction]
+#[pyo3(signature = (path, args, output, fps, displacement_scale, cell_data, base, solution))]
+#[allow(clippy::too_many_arguments)]
+fn animate_series(py: Python<'_>, path: PathBuf, args: &RenderArgs, output: PathBuf, fps: f64, displacement_scale: f64, cell_data: bool, base: Option<String>, solution: Option<String>) -> PyResult<(String, Option<String>)> {
+    if !displacement_scale.is_finite() {
+        return Err(usage(format!("displacement_scale {displacement_scale} is not a finite number")));
+    }
+    let read = tetvr::io::ReadOptions { step: tetvr::io::TimeStep::First, displacement_scale, foam_cell_data: cell_data, base, solution };
+    let (scene_options, options) = (args.scene.clone(), RenderOptions { frames: 1, ..args.render.clone() });
+    interruptible(py, move |progress| {
+        let times: Vec<f64> = tetvr::io::time_steps(&path)?.into_iter().map(|s| s.time).collect();
+        let load = |k: usize| Input::load(&path, &scene_options.fields_to_read(), tetvr::io::ReadOptions { step: tetvr::io::TimeStep::Index(k), ..read.clone() });
+        let (backend, note) = opened_backend(options.backend, options.cpu_only())?;
+        let frames = u32::try_from(times.len()).unwrap_or(u32::MAX);
+        let recording = animation::record(&output, &options, frames, fps, |sink| animation::animate_series(&load, &times, &scene_options, &options, backend, progress, sink))?;
+        Ok((serde_json::to_string(&recording).expect("a recording serialises"), note))
+    })
 }
 
 /// The CLI's built-in default scene (`tetvr render` with no file).
@@ -316,112 +346,11 @@ impl Mesh {
         Ok(out)
     }
 
-    /// Render with `tetvr render`'s options (the Python layer documents them); returns the frame
-    /// and the line saying which backend was chosen, where the choice was not plain.
-    #[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, flat_shading, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
-    #[allow(clippy::too_many_arguments)]
-    fn render(
-        &self,
-        py: Python<'_>,
-        field: Option<String>,
-        method: &str,
-        backend: &str,
-        size: (u32, u32),
-        position: Option<[f64; 3]>,
-        focal_point: Option<[f64; 3]>,
-        view_up: Option<[f64; 3]>,
-        view_angle: f64,
-        azimuth: f64,
-        elevation: f64,
-        zoom: f64,
-        ortho: bool,
-        tf: String,
-        range: Option<String>,
-        scale: &str,
-        opacity: f64,
-        opacity_unit: Option<f64>,
-        iso: Option<Vec<String>>,
-        flat_shading: bool,
-        context: Option<String>,
-        sort: &str,
-        interpolation: &str,
-        compositing: &str,
-        opacity_model: &str,
-        cell_to_point: bool,
-        tolerance: f64,
-        preint: Option<(usize, usize, usize)>,
-        samples: Option<u32>,
-        reference: bool,
-        early_termination: Option<f64>,
-        background: [f64; 3],
-        legend: bool,
-        font_size: Option<f32>,
-        frames: u32,
-        gpu_table: String,
-        shade: bool,
-        ambient: f64,
-        diffuse: f64,
-        specular: f64,
-        shininess: f64,
-        light: (f64, f64),
-        shadows: bool,
-        light_size: f64,
-        ambient_occlusion: f64,
-    ) -> PyResult<(RenderedFrame, Option<String>)> {
-        let scene_options = SceneOptions {
-            field,
-            tf,
-            max_opacity: opacity,
-            opacity_unit,
-            range: range.map(|r| RangeEnd::parse_range(&r)).transpose().map_err(error)?,
-            compositing: Compositing::parse(compositing).map_err(|e| usage(format!("compositing {e}")))?,
-            opacity_model: OpacityModel::parse(opacity_model).map_err(|e| usage(format!("opacity_model {e}")))?,
-            cell_to_point,
-            scale: Scale::parse(scale).map_err(|e| usage(format!("scale {e}")))?,
-            isosurfaces: iso.map(|specs| specs.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()).transpose().map_err(error)?,
-            flat_shading,
-            context: context.map(|c| parse_context(&c)).transpose().map_err(error)?,
-        };
-        if (shadows || light_size != 0.0 || ambient_occlusion != 0.0) && !shade {
-            return Err(usage("shadows, light_size and ambient_occlusion light what shade=True lights: add shade=True"));
-        }
-        if preint.is_some_and(|p| p.0 != p.1) {
-            return Err(usage("preint: the two scalar axes must have the same size"));
-        }
-        if !background.iter().all(|c| (0.0..=1.0).contains(c)) {
-            return Err(usage(format!("background {background:?}: each of R, G, B in 0..1 (sRGB)")));
-        }
-        let integration = match (reference, samples) {
-            (true, Some(_)) => return Err(usage("give reference=True or samples, not both")),
-            (true, None) => Integration::Reference,
-            (false, Some(n)) => Integration::Samples(n),
-            (false, None) => Integration::Table(preint.map(|p| TableSize { scalar: p.0, length: p.2 })),
-        };
-        let options = RenderOptions {
-            method: Method::parse(method).map_err(|e| usage(format!("method {e}")))?,
-            sort: match sort {
-                "mpvo" => VisibilitySort::Mpvo,
-                "centroid" => VisibilitySort::Centroid,
-                other => return Err(usage(format!("sort '{other}': use mpvo, centroid"))),
-            },
-            interpolation: match interpolation {
-                "perspective" => Interpolation::Perspective,
-                "linear" => Interpolation::Linear,
-                other => return Err(usage(format!("interpolation '{other}': use perspective, linear"))),
-            },
-            backend: BackendChoice::parse(backend).map_err(|e| usage(format!("backend {e}")))?,
-            gpu_table,
-            integration,
-            tolerance,
-            early_termination,
-            frames,
-            camera: CameraSpec { size, azimuth, elevation, view_angle, position: position.map(glam_vec), focal_point: focal_point.map(glam_vec), view_up: view_up.map(glam_vec), zoom, ortho },
-            background: background.map(|c| srgb_to_linear(c) as f32),
-            legend,
-            font_size,
-            shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion }),
-        };
-        let adjacency = if scene_options.opacity_unit.is_none() || options.method == Method::Raycast || options.sort == VisibilitySort::Mpvo { Some(self.adjacency().map_err(error)?) } else { None };
+    /// Render with `args` (`render_options`); returns the frame and the line saying which backend
+    /// was chosen, where the choice was not plain.
+    fn render(&self, py: Python<'_>, args: &RenderArgs) -> PyResult<(RenderedFrame, Option<String>)> {
+        let (scene_options, options) = (args.scene.clone(), args.render.clone());
+        let adjacency = self.adjacency_for(&scene_options, &options)?;
         interruptible(py, move |progress| {
             let start = std::time::Instant::now();
             let scene = self.scene(&scene_options, adjacency)?;
@@ -429,6 +358,28 @@ impl Mesh {
             let renderer = Renderer::new(&scene, &options, backend)?;
             let frame = renderer.render(&renderer.camera()?, progress)?;
             Ok((RenderedFrame { frame, library_ms: start.elapsed().as_secs_f64() * 1e3 }, note))
+        })
+    }
+
+    /// `tetvr animate` of this mesh with `args`: an orbit of `orbit` degrees or a sweep of one
+    /// isosurface over `iso_sweep`, `frames` frames at `fps` into the movie at `output` (MP4, animated
+    /// PNG or a `%04d` PNG sequence). Returns what recording took (JSON) and the backend's line.
+    #[pyo3(signature = (args, output, orbit, iso_sweep, frames, fps))]
+    #[allow(clippy::too_many_arguments)]
+    fn animate(&self, py: Python<'_>, args: &RenderArgs, output: PathBuf, orbit: Option<f64>, iso_sweep: Option<(f64, f64)>, frames: u32, fps: f64) -> PyResult<(String, Option<String>)> {
+        let motion = match (orbit, iso_sweep) {
+            (Some(degrees), None) => Motion::Orbit { degrees, frames },
+            (None, Some((from, to))) => Motion::IsoSweep { from, to, frames },
+            _ => return Err(usage("give one motion: orbit=DEGREES or iso_sweep=(FROM, TO)")),
+        };
+        // `frames` counts the movie's frames here, not timing repeats.
+        let (scene_options, options) = (args.scene.clone(), RenderOptions { frames: 1, ..args.render.clone() });
+        let adjacency = self.adjacency_for(&scene_options, &options)?;
+        interruptible(py, move |progress| {
+            let scene = self.scene(&scene_options, adjacency)?;
+            let (backend, note) = opened_backend(options.backend, options.cpu_only())?;
+            let recording = animation::record(&output, &options, motion.frames(), fps, |sink| animation::animate(&scene, &options, backend, &motion, progress, sink))?;
+            Ok((serde_json::to_string(&recording).expect("a recording serialises"), note))
         })
     }
 
@@ -447,6 +398,120 @@ impl Mesh {
             Ok((Surface { surface, origin: mesh.origin().to_array(), colour_by: options.colour_by, stats }, note))
         })
     }
+}
+
+/// `tetvr render`'s options (the Python layer documents them), checked, for `Mesh.render` and
+/// `Mesh.animate`.
+#[pyfunction]
+#[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, flat_shading, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
+#[allow(clippy::too_many_arguments)]
+fn render_options(
+    field: Option<String>,
+    method: &str,
+    backend: &str,
+    size: (u32, u32),
+    position: Option<[f64; 3]>,
+    focal_point: Option<[f64; 3]>,
+    view_up: Option<[f64; 3]>,
+    view_angle: f64,
+    azimuth: f64,
+    elevation: f64,
+    zoom: f64,
+    ortho: bool,
+    tf: String,
+    range: Option<String>,
+    scale: &str,
+    opacity: f64,
+    opacity_unit: Option<f64>,
+    iso: Option<Vec<String>>,
+    flat_shading: bool,
+    context: Option<String>,
+    sort: &str,
+    interpolation: &str,
+    compositing: &str,
+    opacity_model: &str,
+    cell_to_point: bool,
+    tolerance: f64,
+    preint: Option<(usize, usize, usize)>,
+    samples: Option<u32>,
+    reference: bool,
+    early_termination: Option<f64>,
+    background: [f64; 3],
+    legend: bool,
+    font_size: Option<f32>,
+    frames: u32,
+    gpu_table: String,
+    shade: bool,
+    ambient: f64,
+    diffuse: f64,
+    specular: f64,
+    shininess: f64,
+    light: (f64, f64),
+    shadows: bool,
+    light_size: f64,
+    ambient_occlusion: f64,
+) -> PyResult<RenderArgs> {
+    let scene_options = SceneOptions {
+        field,
+        tf,
+        max_opacity: opacity,
+        opacity_unit,
+        range: range.map(|r| RangeEnd::parse_range(&r)).transpose().map_err(error)?,
+        compositing: Compositing::parse(compositing).map_err(|e| usage(format!("compositing {e}")))?,
+        opacity_model: OpacityModel::parse(opacity_model).map_err(|e| usage(format!("opacity_model {e}")))?,
+        cell_to_point,
+        scale: Scale::parse(scale).map_err(|e| usage(format!("scale {e}")))?,
+        isosurfaces: iso.map(|specs| specs.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()).transpose().map_err(error)?,
+        flat_shading,
+        context: context.map(|c| parse_context(&c)).transpose().map_err(error)?,
+    };
+    if (shadows || light_size != 0.0 || ambient_occlusion != 0.0) && !shade {
+        return Err(usage("shadows, light_size and ambient_occlusion light what shade=True lights: add shade=True"));
+    }
+    if preint.is_some_and(|p| p.0 != p.1) {
+        return Err(usage("preint: the two scalar axes must have the same size"));
+    }
+    if !background.iter().all(|c| (0.0..=1.0).contains(c)) {
+        return Err(usage(format!("background {background:?}: each of R, G, B in 0..1 (sRGB)")));
+    }
+    let integration = match (reference, samples) {
+        (true, Some(_)) => return Err(usage("give reference=True or samples, not both")),
+        (true, None) => Integration::Reference,
+        (false, Some(n)) => Integration::Samples(n),
+        (false, None) => Integration::Table(preint.map(|p| TableSize { scalar: p.0, length: p.2 })),
+    };
+    let options = RenderOptions {
+        method: Method::parse(method).map_err(|e| usage(format!("method {e}")))?,
+        sort: match sort {
+            "mpvo" => VisibilitySort::Mpvo,
+            "centroid" => VisibilitySort::Centroid,
+            other => return Err(usage(format!("sort '{other}': use mpvo, centroid"))),
+        },
+        interpolation: match interpolation {
+            "perspective" => Interpolation::Perspective,
+            "linear" => Interpolation::Linear,
+            other => return Err(usage(format!("interpolation '{other}': use perspective, linear"))),
+        },
+        backend: BackendChoice::parse(backend).map_err(|e| usage(format!("backend {e}")))?,
+        gpu_table,
+        integration,
+        tolerance,
+        early_termination,
+        frames,
+        camera: CameraSpec { size, azimuth, elevation, view_angle, position: position.map(glam_vec), focal_point: focal_point.map(glam_vec), view_up: view_up.map(glam_vec), zoom, ortho },
+        background: background.map(|c| srgb_to_linear(c) as f32),
+        legend,
+        font_size,
+        shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion }),
+    };
+    Ok(RenderArgs { scene: scene_options, render: options })
+}
+
+/// Checked render options (`render_options`).
+#[pyclass(module = "tetvr._tetvr", frozen)]
+struct RenderArgs {
+    scene: SceneOptions,
+    render: RenderOptions,
 }
 
 fn glam_vec(v: [f64; 3]) -> glam::DVec3 {
@@ -612,9 +677,12 @@ fn _tetvr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
     m.add_class::<Mesh>()?;
     m.add_class::<RenderedFrame>()?;
+    m.add_class::<RenderArgs>()?;
+    m.add_function(wrap_pyfunction!(render_options, m)?)?;
     m.add_class::<Surface>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(default_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(animate_series, m)?)?;
     m.add_function(wrap_pyfunction!(diff, m)?)?;
     m.add_function(wrap_pyfunction!(read_image, m)?)?;
     m.add_function(wrap_pyfunction!(framing, m)?)?;

@@ -14,6 +14,7 @@ several threads run side by side, and Ctrl-C stops a long one with KeyboardInter
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import os
@@ -24,7 +25,7 @@ import numpy as np
 from . import _tetvr
 from ._tetvr import Error
 
-__all__ = ["Error", "Mesh", "Image", "Surface", "Camera", "load", "default_scene", "diff", "CELL_NODES"]
+__all__ = ["Error", "Mesh", "Image", "Surface", "Camera", "load", "animate_series", "default_scene", "diff", "CELL_NODES"]
 
 #: VTK cell types tetvr reads, with their node counts (quadratic cells keep their corners).
 CELL_NODES = {10: 4, 12: 8, 13: 6, 14: 5, 24: 10, 25: 20, 26: 15, 27: 13, 29: 27, 11: 8}
@@ -274,6 +275,36 @@ def _iso_spec(iso) -> str:
     return ":".join(spec)
 
 
+def _bound_render_options(field: Optional[str], options: Dict[str, Any]) -> Dict[str, Any]:
+    """:meth:`Mesh.render`'s keywords ``options`` with its defaults for the rest (an unknown one is a
+    TypeError naming it, as a render's would be)."""
+    bound = inspect.signature(Mesh.render).bind(None, field, **options)
+    bound.apply_defaults()
+    arguments = dict(bound.arguments)
+    del arguments["self"]
+    return arguments
+
+
+def _render_options(o: Dict[str, Any]):
+    """The compiled core's checked options from :meth:`Mesh.render`'s arguments ``o``."""
+    camera = o["camera"] or Camera()
+    iso = o["iso"]
+    if isinstance(iso, (int, float, str, np.number)):
+        iso = [iso]
+    iso_specs = None if iso is None else [_iso_spec(i) for i in iso]
+    preint, early = o["preint"], o["early_termination"]
+    return _tetvr.render_options(
+        o["field"], o["method"], o["backend"], tuple(int(s) for s in o["size"]), camera.position, camera.focal_point, camera.view_up,
+        camera.view_angle, float(o["azimuth"]), float(o["elevation"]), float(o["zoom"]), bool(o["ortho"]), str(o["tf"]), _range_spec(o["range"]),
+        o["scale"], float(o["opacity"]), o["opacity_unit"], iso_specs, bool(o["flat_shading"]), o["context"], o["sort"], o["interpolation"],
+        o["compositing"], o["opacity_model"], bool(o["cell_to_point"]), float(o["tolerance"]), None if preint is None else tuple(int(p) for p in preint),
+        o["samples"], bool(o["reference"]), None if early is None else float(early), tuple(float(c) for c in o["background"]), bool(o["legend"]),
+        None if o["font_size"] is None else float(o["font_size"]), int(o["frames"]), o["gpu_table"], bool(o["shade"]), float(o["ambient"]),
+        float(o["diffuse"]), float(o["specular"]), float(o["shininess"]), tuple(float(a) for a in o["light"]), bool(o["shadows"]),
+        float(o["light_size"]), float(o["ambient_occlusion"]),
+    )
+
+
 def _range_spec(range_) -> Optional[str]:
     """``(lo, hi)`` with each end a number or a percentile string ``"p2"``, or ``"lo:hi"``."""
     if range_ is None or isinstance(range_, str):
@@ -481,22 +512,26 @@ class Mesh:
             occludes the ambient light at every vertex (16 rays over the hemisphere around the
             gradient, made once per scene); it darkens ``ambient`` only, so raise that (0.3..0.5).
         """
-        camera = camera or Camera()
-        if isinstance(iso, (int, float, str, np.number)):
-            iso = [iso]
-        iso_specs = None if iso is None else [_iso_spec(i) for i in iso]
-        frame, note = self._core.render(
-            field, method, backend, tuple(int(s) for s in size), camera.position, camera.focal_point, camera.view_up,
-            camera.view_angle, float(azimuth), float(elevation), float(zoom), bool(ortho), str(tf), _range_spec(range), scale,
-            float(opacity), opacity_unit, iso_specs, bool(flat_shading), context, sort, interpolation, compositing, opacity_model,
-            bool(cell_to_point), float(tolerance), None if preint is None else tuple(int(p) for p in preint), samples, bool(reference),
-            None if early_termination is None else float(early_termination),
-            tuple(float(c) for c in background), bool(legend), None if font_size is None else float(font_size), int(frames), gpu_table,
-            bool(shade), float(ambient), float(diffuse), float(specular), float(shininess), tuple(float(a) for a in light),
-            bool(shadows), float(light_size), float(ambient_occlusion),
-        )
+        options = dict(locals())
+        del options["self"]
+        frame, note = self._core.render(_render_options(options))
         _warn(note)
         return Image(frame, note)
+
+    def animate(self, path: Union[str, os.PathLike], *, orbit: Optional[float] = None, iso_sweep: Optional[Tuple[float, float]] = None,
+                frames: int = 72, fps: float = 24.0, field: Optional[str] = None, **render_options) -> Dict[str, Any]:
+        """Write a movie as `tetvr animate` does: a turn of ``orbit`` degrees around the part, or one
+        isosurface swept over ``iso_sweep`` = (from, to), in ``frames`` frames at ``fps``. ``path`` ends
+        in ``.mp4`` (H.264 through ffmpeg), ``.png``/``.apng`` (an animated PNG that loops) or holds a
+        ``%04d`` (one PNG per frame). Every frame is :meth:`render`'s picture with ``render_options``
+        (its keywords, by the same names), its legend included; the renderer, the table and the GPU
+        upload are built once for an orbit. Returns what recording took: frames, width, height, fps,
+        render_ms (the frames') and wall_ms (all of it). A time series: :func:`animate_series`."""
+        options = _bound_render_options(field, render_options)
+        stats, note = self._core.animate(_render_options(options), os.fspath(path), None if orbit is None else float(orbit),
+                                         None if iso_sweep is None else tuple(float(v) for v in iso_sweep), int(frames), float(fps))
+        _warn(note)
+        return json.loads(stats)
 
     def isosurface(self, field: str, values: Union[float, Sequence[float]], backend: str = "cpu", *, index: bool = False, colour_by: Optional[str] = None) -> Surface:
         """Marching Tetrahedra at ``values`` of the point field ``field``, as `tetvr iso` extracts
@@ -535,6 +570,22 @@ def load(path: Union[str, os.PathLike], fields: Optional[Sequence[str]] = None, 
     ``solution`` by name."""
     return Mesh._wrap(_tetvr.load(os.fspath(path), None if fields is None else list(fields), time, step,
                                   displacement_scale, cell_data, base, solution))
+
+
+def animate_series(path: Union[str, os.PathLike], output: Union[str, os.PathLike], *, fps: float = 24.0, field: Optional[str] = None,
+                   displacement_scale: float = 1.0, cell_data: bool = False, base: Optional[str] = None, solution: Optional[str] = None,
+                   **render_options) -> Dict[str, Any]:
+    """Write a movie of every step of the time series in ``path`` (.pvd, Exodus, OpenFOAM, EnSight), as
+    `tetvr animate --series` does: each step read in turn (only the fields the picture needs) and
+    rendered with :meth:`Mesh.render`'s keywords ``render_options``; one colour range over all steps
+    (``range``, or the union of every step's, which the legend says), the first step's opacity unit
+    and camera, each frame captioned with its time. ``output`` as for :meth:`Mesh.animate`; the
+    reading options as for :func:`load`. Returns what recording took."""
+    options = _bound_render_options(field, render_options)
+    stats, note = _tetvr.animate_series(os.fspath(path), _render_options(options), os.fspath(output), float(fps), float(displacement_scale),
+                                        bool(cell_data), base, solution)
+    _warn(note)
+    return json.loads(stats)
 
 
 def default_scene() -> Mesh:

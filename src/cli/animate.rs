@@ -3,9 +3,7 @@
 
 use super::render::open_backend;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::time::Instant;
-use tetvr::movie::Movie;
-use tetvr::render::animation::{self, AnimationFrame, Motion};
+use tetvr::render::animation::{self, Motion, Recording};
 use tetvr::render::{Input, RenderOptions};
 
 #[derive(clap::Args)]
@@ -59,30 +57,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let options = RenderOptions { frames: 1, ..r.options() };
     let scene_options = r.scene_options();
     let backend = open_backend(&options)?;
-    let (width, height) = options.camera.size;
     let series = match (args.series, r.scene.file.as_deref()) {
         (true, Some(file)) => Some((file, tetvr::io::time_steps(file)?.into_iter().map(|s| s.time).collect::<Vec<f64>>())),
         (true, None) => anyhow::bail!("--series renders the steps of a file's time series: give the file (.pvd, Exodus, OpenFOAM, EnSight)"),
         (false, _) => None,
     };
     let count = series.as_ref().map_or(r.frames, |(_, times)| times.len() as u32);
-    // Created before anything renders: a missing ffmpeg or an unwritable path says so at once.
-    let mut movie = Movie::create(&r.output, width, height, count, args.fps)?;
     let bar = ProgressBar::new(count as u64);
     bar.set_style(ProgressStyle::with_template("{spinner} animating [{bar:40}] {pos}/{len} frames, {eta} left").expect("static template"));
     let progress = |n: u64| bar.inc(n);
-    let started = Instant::now();
-    let mut render_ms = 0.0;
-    let legend = options.legend;
-    let mut sink = |f: AnimationFrame| {
-        render_ms += f.render_ms;
-        movie.push(move || f.rgb8(legend))
-    };
-    match series {
+    let recording = animation::record(&r.output, &options, count, args.fps, |sink| match series {
         Some((file, times)) => {
             let read = r.scene.steps.read_options();
             let load = |k: usize| Input::load(file, &scene_options.fields_to_read(), tetvr::io::ReadOptions { step: tetvr::io::TimeStep::Index(k), ..read.clone() });
-            animation::animate_series(&load, &times, &scene_options, &options, &backend, &progress, &mut sink)?;
+            animation::animate_series(&load, &times, &scene_options, &options, &backend, &progress, sink)
         }
         None => {
             let motion = match (args.orbit, args.iso_sweep) {
@@ -90,23 +78,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 (None, Some((from, to))) => Motion::IsoSweep { from, to, frames: r.frames },
                 (None, None) => unreachable!("clap requires a motion"),
             };
-            animation::animate(&r.load()?, &options, &backend, &motion, &progress, &mut sink)?;
+            // Loaded once the movie is open, so a missing encoder is told first.
+            let scene = r.load().map_err(|e| e.downcast::<tetvr::Error>().unwrap_or_else(|e| tetvr::Error::Usage(format!("{e:#}"))))?;
+            animation::animate(&scene, &options, &backend, &motion, &progress, sink)
         }
-    }
-    movie.finish()?;
+    })?;
     bar.finish_and_clear();
-    let wall_ms = started.elapsed().as_secs_f64() * 1e3;
-    println!(
-        "{}: {count} frames of {width}x{height} at {} fps; rendering {:.0} ms, {:.0} ms in all ({:.2}x)",
-        r.output.display(),
-        args.fps,
-        render_ms,
-        wall_ms,
-        wall_ms / render_ms.max(1e-9)
-    );
+    let Recording { frames, width, height, fps, render_ms, wall_ms } = recording.clone();
+    println!("{}: {frames} frames of {width}x{height} at {fps} fps; rendering {render_ms:.0} ms, {wall_ms:.0} ms in all ({:.2}x)", r.output.display(), wall_ms / render_ms.max(1e-9));
     if let Some(path) = &r.stats {
-        let stats = serde_json::json!({ "frames": count, "width": width, "height": height, "fps": args.fps, "render_ms": render_ms, "wall_ms": wall_ms });
-        std::fs::write(path, serde_json::to_string_pretty(&stats)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        std::fs::write(path, serde_json::to_string_pretty(&recording)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
 }

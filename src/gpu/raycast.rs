@@ -215,7 +215,7 @@ impl<'a> GpuRaycaster<'a> {
                 return Err(Error::Gpu(format!("{}: the second pass of a deep render walked other runs than the first", self.gpu.describe())));
             }
             (counts, walked) = (second.0, second.1);
-            steps = add_counters(steps, second.2);
+            steps = second_pass(steps, second.2);
             exact
         };
         let deep = deep_image(camera, &counts, &offsets, &walked);
@@ -374,10 +374,11 @@ impl RunBuffers {
     }
 }
 
-/// The walk's counters of two passes together.
-fn add_counters(a: WalkCounters, b: WalkCounters) -> WalkCounters {
-    let steps = a.tet_steps() + b.tet_steps();
-    WalkCounters { lost_rays: a.lost_rays + b.lost_rays, stuck_rays: a.stuck_rays + b.stuck_rays, steps_lo: steps as u32, steps_hi: (steps >> 32) as u32 }
+/// The counters of a frame walked twice: the second pass's rays (the runs kept are its), both
+/// passes' steps (the work done).
+fn second_pass(first: WalkCounters, second: WalkCounters) -> WalkCounters {
+    let steps = first.tet_steps() + second.tet_steps();
+    WalkCounters { steps_lo: steps as u32, steps_hi: (steps >> 32) as u32, ..second }
 }
 
 /// The deep image of a pass whose pixel p holds `counts[p]` runs at `walked[offsets[p]..]`.

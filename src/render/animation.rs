@@ -66,6 +66,37 @@ const SWEEP_COLOUR: [f64; 3] = [0.9, 0.3, 0.05];
 /// The most frames one animation renders.
 pub const MAX_FRAMES: u32 = 100_000;
 
+/// What recording a movie took: its frames, size and rate, the frames' render time and the wall time
+/// of the whole (their ratio is what encoding beside rendering cost).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Recording {
+    pub frames: u32,
+    pub width: u32,
+    pub height: u32,
+    pub fps: f64,
+    pub render_ms: f64,
+    pub wall_ms: f64,
+}
+
+/// Record into the movie at `path` (`Movie`: MP4, animated PNG or a PNG sequence, by its name) the
+/// `frames` frames of `options`' size that `animate` hands its sink (`animate` or `animate_series`),
+/// at `fps`. The movie is opened before anything renders, so a missing ffmpeg or an unwritable path
+/// is told at once; each frame's 8-bit pixels (its legend where `options` draw one) are made on the
+/// encoder's thread while the next frame renders.
+pub fn record(path: &std::path::Path, options: &RenderOptions, frames: u32, fps: f64, animate: impl FnOnce(&mut dyn FnMut(AnimationFrame) -> Result<()>) -> Result<()>) -> Result<Recording> {
+    let (width, height) = options.camera.size;
+    let mut movie = crate::movie::Movie::create(path, width, height, frames, fps)?;
+    let started = Instant::now();
+    let mut render_ms = 0.0;
+    let legend = options.legend;
+    animate(&mut |f: AnimationFrame| {
+        render_ms += f.render_ms;
+        movie.push(move || f.rgb8(legend))
+    })?;
+    movie.finish()?;
+    Ok(Recording { frames, width, height, fps, render_ms, wall_ms: ms_since(started) })
+}
+
 /// The camera turned by `degrees` about its up vector through its target (Rodrigues' rotation).
 pub fn orbit(camera: &Camera, degrees: f64) -> Camera {
     let axis = camera.up.normalize();
