@@ -464,6 +464,7 @@ fn render_options(
         isosurfaces: iso.map(|specs| specs.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()).transpose().map_err(error)?,
         flat_shading,
         context: context.map(|c| parse_context(&c)).transpose().map_err(error)?,
+        ..SceneOptions::default()
     };
     if (shadows || light_size != 0.0 || ambient_occlusion != 0.0) && !shade {
         return Err(usage("shadows, light_size and ambient_occlusion light what shade=True lights: add shade=True"));

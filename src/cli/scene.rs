@@ -4,6 +4,7 @@
 use super::print_warnings;
 use std::path::PathBuf;
 use tetvr::camera::Camera;
+use tetvr::mesh::order::Ordering;
 use tetvr::optics::context::ContextKind;
 use tetvr::optics::preintegration::TableSize;
 use tetvr::render::{CameraSpec, Compositing, Input, OpacityModel, Scale, Scene, SceneOptions};
@@ -56,6 +57,11 @@ pub struct SceneArgs {
     /// linearly in the log inside each tet; --range stays in the field's own units.
     #[arg(long, default_value = "linear", value_parser = ["linear", "log"])]
     pub scale: String,
+    /// How the renderer numbers the mesh's tets and points: morton renumbers them once along a Morton
+    /// curve of their centroids, so that a ray's next tet and its vertices lie near in memory; file
+    /// keeps the file's order (to compare). Every index a user sees is the file's either way.
+    #[arg(long, default_value = "morton", value_parser = ["morton", "file"])]
+    pub mesh_order: String,
 }
 
 /// The camera and image size: shared by `render`, `compare`, `bench`, `view` and `quality --show`.
@@ -136,6 +142,7 @@ impl SceneArgs {
             isosurfaces: Some(Vec::new()),
             flat_shading: false,
             context: Some(ContextKind::None),
+            mesh_order: if self.mesh_order == "file" { Ordering::File } else { Ordering::Morton },
         }
     }
 

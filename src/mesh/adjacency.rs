@@ -85,6 +85,11 @@ impl FaceAdjacency {
         Ok(FaceAdjacency { neighbors, boundary_faces })
     }
 
+    /// An adjacency from its parts, as `order::MeshOrder::adjacency` renumbers them.
+    pub(crate) fn from_parts(neighbors: Vec<u32>, boundary_faces: Vec<u32>) -> FaceAdjacency {
+        FaceAdjacency { neighbors, boundary_faces }
+    }
+
     /// The tet face across face `f` of tet `t` (`4 * t' + f'`), or `BOUNDARY`.
     pub fn neighbor(&self, t: usize, f: usize) -> u32 {
         self.neighbors[t * 4 + f]

@@ -7,6 +7,7 @@ pub mod convexity;
 pub mod feature_edges;
 pub mod generate;
 pub mod locate;
+pub mod order;
 pub mod partition;
 pub mod piece_boundary;
 pub mod polyhedron;

@@ -177,6 +177,12 @@ impl TetMesh {
         Ok(mesh)
     }
 
+    /// This mesh's origin and report with other positions, tets, fields and degenerate flags, as
+    /// `order::MeshOrder::renumber` permutes them (nothing is checked again: they are this mesh's own).
+    pub(crate) fn with_parts(&self, positions: Vec<[f32; 3]>, tets: Vec<[u32; 4]>, fields: Vec<Field>, degenerate: Vec<u32>) -> TetMesh {
+        TetMesh { origin: self.origin, positions, tets, fields, degenerate, report: self.report.clone() }
+    }
+
     pub fn point_count(&self) -> usize {
         self.positions.len()
     }

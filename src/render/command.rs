@@ -110,6 +110,9 @@ fn scene_flags(s: &SceneOptions) -> Vec<String> {
         out.push("--flat-shading".into());
     }
     out.extend(s.context.map(|c| flag("context", context_name(c))));
+    if s.mesh_order != d.mesh_order {
+        out.push(flag("mesh-order", s.mesh_order.name()));
+    }
     out
 }
 

@@ -95,9 +95,20 @@ pub struct FrameStats {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub occlusion: Option<LightStats>,
     pub load_ms: f64,
+    /// How the scene numbered its mesh to render it (`mesh::order`), once per scene.
+    pub mesh_order: OrderStats,
     /// A distributed frame's ranks: what each read, walked, sent and composited.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ranks: Option<Vec<crate::distributed::RankStats>>,
+}
+
+/// The numbering a scene renders its mesh in: its name (morton, or file), the milliseconds the
+/// renumbering took and the bytes of the permutation kept to give users the file's indices.
+#[derive(Debug, Clone, Serialize)]
+pub struct OrderStats {
+    pub order: &'static str,
+    pub ms: f64,
+    pub bytes: usize,
 }
 
 /// The pre-integration table's shape and what it costs: its scalar nodes are fitted to the transfer
@@ -590,6 +601,7 @@ impl<'a> Renderer<'a> {
             light: None,
             occlusion: None,
             load_ms: scene.input.load_ms,
+            mesh_order: OrderStats { order: if scene.order.is_some() { "morton" } else { "file" }, ms: scene.order_ms, bytes: scene.order.as_ref().map_or(0, |o| o.memory_bytes()) },
             ranks: None,
         }
     }

@@ -7,6 +7,7 @@ use super::input::Input;
 use super::options::{Compositing, OpacityModel, Scale};
 use crate::legend::Legend;
 use crate::mesh::piece_boundary::PieceBoundary;
+use crate::mesh::order::{MeshOrder, Ordering};
 use crate::mesh::quality::{MeshQuality, METRICS};
 use crate::optics::context::ContextKind;
 use crate::optics::iso_normals::{self, IsoNormals};
@@ -69,6 +70,9 @@ pub struct SceneOptions {
     pub flat_shading: bool,
     /// The boundary drawn as context [default: none; the outline on the default scene].
     pub context: Option<ContextKind>,
+    /// How the scene numbers its mesh (`mesh::order`): along a Morton curve [default], for the
+    /// walk's and projection's memory accesses, or as the file has it.
+    pub mesh_order: Ordering,
 }
 
 impl Default for SceneOptions {
@@ -86,6 +90,7 @@ impl Default for SceneOptions {
             isosurfaces: None,
             flat_shading: false,
             context: None,
+            mesh_order: Ordering::Morton,
         }
     }
 }
@@ -147,8 +152,13 @@ enum TableFor {
 /// A scene ready to render.
 #[derive(Debug)]
 pub struct Scene {
-    /// The mesh, with the fields the options derived added to it.
+    /// The mesh, with the fields the options derived added to it, numbered as `order` says.
     pub input: Input,
+    /// Where the scene renumbered its mesh (`SceneOptions::mesh_order`): the file's index of each
+    /// tet and point, to give users the file's numbering; None in the file's order.
+    pub order: Option<Arc<MeshOrder>>,
+    /// Milliseconds the renumbering took (0 without).
+    pub order_ms: f64,
     /// The field rendered (its log10 on a log scale, its point version with cell to point).
     pub field: String,
     /// The transfer function's span, on the render's scale (log10 of the field when `log`).
@@ -209,6 +219,9 @@ impl Scene {
     /// unit needs it; else it is built here).
     pub fn with_adjacency(mut input: Input, options: &SceneOptions, adjacency: Option<Arc<FaceAdjacency>>) -> Result<Scene> {
         let (field, log) = derive_fields(&mut input, options)?;
+        let start = Instant::now();
+        let (order, adjacency) = renumber(&mut input, options.mesh_order, adjacency);
+        let order_ms = start.elapsed().as_secs_f64() * 1e3;
         let mesh = &input.mesh;
         let range = resolve_range(options.range, mesh.field(&field)?, log)?;
         let (opacity_unit, adjacency) = match options.given_opacity_unit()? {
@@ -225,17 +238,19 @@ impl Scene {
         };
         let longest_edge = mesh.longest_edge();
         let (lo, hi) = mesh.bounds();
-        Scene::from_resolved(input, options, Resolved { field, log, range, opacity_unit, longest_edge, diagonal: (hi - lo).length() }, adjacency, None)
+        let resolved = Resolved { field, log, range, opacity_unit, longest_edge, diagonal: (hi - lo).length() };
+        Ok(Scene { order, order_ms, ..Scene::from_resolved(input, options, resolved, adjacency, None)? })
     }
 
     /// The scene from what its mesh and options resolve to (`Resolved`): what a distributed scene
-    /// builds on each rank from values found over all ranks, with its piece's boundary.
+    /// builds on each rank from values found over all ranks, with its piece's boundary. The mesh
+    /// keeps its numbering: a piece's interfaces and feature edges are by its points' indices.
     pub fn from_resolved(input: Input, options: &SceneOptions, resolved: Resolved, adjacency: Option<Arc<FaceAdjacency>>, piece: Option<Arc<PieceBoundary>>) -> Result<Scene> {
         let Resolved { field, log, range, opacity_unit, longest_edge, diagonal } = resolved;
         let tf = options.opacity_model(transfer_function(&options.tf, range, options.max_opacity, opacity_unit)?, opacity_unit);
         let tf = if options.compositing == Compositing::Display { tf.in_display_space() } else { tf };
         let (isosurfaces, context) = layers(&input, range, options);
-        Ok(Scene { input, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default(), occlusions: Arc::default(), vertex_gradients: Arc::default() })
+        Ok(Scene { input, order: None, order_ms: 0.0, field, range, log, opacity_unit, tf, isosurfaces, context, options: options.clone(), adjacency, longest_edge, diagonal, piece, tables: Arc::default(), occlusions: Arc::default(), vertex_gradients: Arc::default() })
     }
 
     /// The same scene with the isosurfaces and context `isosurfaces` and `context` ask for (None:
@@ -245,6 +260,7 @@ impl Scene {
         let (isosurfaces, context) = layers(&self.input, self.range, &options);
         Scene {
             input: self.input.clone(),
+            order: self.order.clone(),
             field: self.field.clone(),
             tf: self.tf.clone(),
             isosurfaces,
@@ -263,6 +279,7 @@ impl Scene {
     pub fn with_transfer_function(&self, tf: TransferFunction) -> Scene {
         Scene {
             input: self.input.clone(),
+            order: self.order.clone(),
             field: self.field.clone(),
             tf,
             isosurfaces: self.isosurfaces.clone(),
@@ -365,6 +382,18 @@ impl Scene {
     pub fn range_in_field_units(&self) -> (f64, f64) {
         if self.log { (10f64.powf(self.range.0), 10f64.powf(self.range.1)) } else { self.range }
     }
+}
+
+/// Renumber `input`'s mesh as `ordering` says, with `adjacency` (the file's, where the caller built
+/// it) renumbered alike; the order, or None in the file's.
+fn renumber(input: &mut Input, ordering: Ordering, adjacency: Option<Arc<FaceAdjacency>>) -> (Option<Arc<MeshOrder>>, Option<Arc<FaceAdjacency>>) {
+    if ordering == Ordering::File {
+        return (None, adjacency);
+    }
+    let order = MeshOrder::morton(&input.mesh);
+    input.mesh = Arc::new(order.renumber(&input.mesh));
+    let adjacency = adjacency.map(|a| Arc::new(order.adjacency(&a)));
+    (Some(Arc::new(order)), adjacency)
 }
 
 /// Add the fields `options` derive to `input`'s mesh (a quality metric, the field on points, its

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# What the Morton renumbering (`--mesh-order morton`, the default) gives against the file's order:
+# on the default scene, post.vtk, kiefer (../shared/data) and generated grids of 976k and 5M tets,
+# CPU ray casting and projection at SIZE, each frame the fastest of FRAMES after a warm-up, the two
+# orders alternating ROUNDS times so that both see the same machine. Prints a Markdown table: the
+# frame in each order, the speed-up, whether the tet steps (ray casting) or fragments (projection)
+# are the same, the picture's difference, and what the renumbering costs once per scene.
+#
+#   benches/mesh_order.sh                 512 x 512, fastest of 3 frames, 2 rounds
+#   SIZE=1024x1024 ROUNDS=3 benches/mesh_order.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SIZE=${SIZE:-512x512}
+FRAMES=${FRAMES:-3}
+ROUNDS=${ROUNDS:-2}
+cargo build --release --quiet
+TETVR=target/release/tetvr
+OUT=$(mktemp -d)
+trap 'rm -rf "$OUT"' EXIT
+DATA=../shared/data
+"$TETVR" generate -o "$OUT/grid58.vtu" grid --cells 58 >/dev/null
+"$TETVR" generate -o "$OUT/grid100.vtu" grid --cells 100 >/dev/null
+scenes=("default||")
+[ -f "$DATA/post.vtk" ] && scenes+=("post.vtk|$DATA/post.vtk|")
+[ -f "$DATA/kiefer/dataset.vtu" ] && scenes+=("kiefer|$DATA/kiefer/dataset.vtu|--cell-to-point")
+scenes+=("grid 976k|$OUT/grid58.vtu|" "grid 5M|$OUT/grid100.vtu|")
+
+# A key of a render's stats, "%g"-formatted; with a third argument, that many decimals.
+stat() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); v=d
+for k in sys.argv[2].split("."): v=v[k]
+print(("%%.%df" % int(sys.argv[3])) % v if len(sys.argv) > 3 else v)' "$@"; }
+
+echo "tetvr $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), CPU, $SIZE, fastest of $FRAMES frames, $ROUNDS rounds alternating"
+echo
+echo "| scene | tets | method | file order ms | Morton ms | speed-up | same steps | picture RMSE | renumbering ms | bytes per tet kept |"
+echo "|---|---:|---|---:|---:|---:|---|---:|---:|---:|"
+for scene in "${scenes[@]}"; do
+  IFS='|' read -r name file extra <<<"$scene"
+  input=()
+  [ -n "$file" ] && input=("$file")
+  # shellcheck disable=SC2206
+  [ -n "$extra" ] && input+=($extra)
+  for method in raycast project; do
+    declare -A best=()
+    for _ in $(seq "$ROUNDS"); do
+      for order in file morton; do
+        "$TETVR" render "${input[@]}" --method "$method" --size "$SIZE" --frames "$FRAMES" --mesh-order "$order" -o "$OUT/$order.exr" --stats "$OUT/$order.json" >/dev/null 2>&1
+        ms=$(stat "$OUT/$order.json" ms 1)
+        if [ -z "${best[$order]:-}" ] || python3 -c "import sys; sys.exit(not float(sys.argv[1]) < float(sys.argv[2]))" "$ms" "${best[$order]}"; then
+          best[$order]=$ms
+        fi
+      done
+    done
+    count=tet_steps
+    [ "$method" = project ] && count=fragments
+    same=no
+    [ "$(stat "$OUT/file.json" $count)" = "$(stat "$OUT/morton.json" $count)" ] && same=yes
+    rmse=$("$TETVR" diff "$OUT/file.exr" "$OUT/morton.exr" --json | python3 -c 'import json,sys; print("%.1e" % json.load(sys.stdin)["rmse"])')
+    tets=$(stat "$OUT/morton.json" tets)
+    per_tet=$(python3 -c "import sys; print('%.1f' % (float(sys.argv[1]) / float(sys.argv[2])))" "$(stat "$OUT/morton.json" mesh_order.bytes)" "$tets")
+    speedup=$(python3 -c "import sys; print('%.2fx' % (float(sys.argv[1]) / float(sys.argv[2])))" "${best[file]}" "${best[morton]}")
+    echo "| $name | $tets | $method | ${best[file]} | ${best[morton]} | $speedup | $same | $rmse | $(stat "$OUT/morton.json" mesh_order.ms 0) | $per_tet |"
+    unset best
+  done
+done
