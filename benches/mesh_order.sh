@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# What the Morton renumbering (`--mesh-order morton`, the default) gives against the file's order:
-# on the default scene, post.vtk, kiefer (../shared/data) and generated grids of 976k and 5M tets,
+# What the Morton renumbering (`--mesh-order morton`) gives against the file's order: on the
+# default scene, post.vtk, kiefer (../shared/data), generated grids of 976k and 5M tets, and the
+# 976k grid shuffled (benches/shuffle_mesh.py, where PYTHON has meshio: the worst file order),
 # CPU ray casting and projection at SIZE, each frame the fastest of FRAMES after a warm-up, the two
 # orders alternating ROUNDS times so that both see the same machine. Prints a Markdown table: the
 # frame in each order, the speed-up, whether the tet steps (ray casting) or fragments (projection)
-# are the same, the picture's difference, and what the renumbering costs once per scene.
+# are the same, the picture's difference, what the renumbering costs once per scene, and what
+# `--mesh-order auto` (the default) chose.
 #
 #   benches/mesh_order.sh                 512 x 512, fastest of 3 frames, 2 rounds
 #   SIZE=1024x1024 ROUNDS=3 benches/mesh_order.sh
@@ -13,6 +15,7 @@ cd "$(dirname "$0")/.."
 SIZE=${SIZE:-512x512}
 FRAMES=${FRAMES:-3}
 ROUNDS=${ROUNDS:-2}
+PYTHON=${PYTHON:-python3}
 cargo build --release --quiet
 TETVR=target/release/tetvr
 OUT=$(mktemp -d)
@@ -24,6 +27,9 @@ scenes=("default||")
 [ -f "$DATA/post.vtk" ] && scenes+=("post.vtk|$DATA/post.vtk|")
 [ -f "$DATA/kiefer/dataset.vtu" ] && scenes+=("kiefer|$DATA/kiefer/dataset.vtu|--cell-to-point")
 scenes+=("grid 976k|$OUT/grid58.vtu|" "grid 5M|$OUT/grid100.vtu|")
+if "$PYTHON" benches/shuffle_mesh.py "$OUT/grid58.vtu" "$OUT/shuffled58.vtu" 2>/dev/null; then
+  scenes+=("grid 976k shuffled|$OUT/shuffled58.vtu|")
+fi
 
 # A key of a render's stats, "%g"-formatted; with a third argument, that many decimals.
 stat() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); v=d
@@ -32,8 +38,8 @@ print(("%%.%df" % int(sys.argv[3])) % v if len(sys.argv) > 3 else v)' "$@"; }
 
 echo "tetvr $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), CPU, $SIZE, fastest of $FRAMES frames, $ROUNDS rounds alternating"
 echo
-echo "| scene | tets | method | file order ms | Morton ms | speed-up | same steps | picture RMSE | renumbering ms | bytes per tet kept |"
-echo "|---|---:|---|---:|---:|---:|---|---:|---:|---:|"
+echo "| scene | tets | method | file order ms | Morton ms | speed-up | same steps | picture RMSE | renumbering ms | bytes per tet kept | auto chose |"
+echo "|---|---:|---|---:|---:|---:|---|---:|---:|---:|---|"
 for scene in "${scenes[@]}"; do
   IFS='|' read -r name file extra <<<"$scene"
   input=()
@@ -59,7 +65,8 @@ for scene in "${scenes[@]}"; do
     tets=$(stat "$OUT/morton.json" tets)
     per_tet=$(python3 -c "import sys; print('%.1f' % (float(sys.argv[1]) / float(sys.argv[2])))" "$(stat "$OUT/morton.json" mesh_order.bytes)" "$tets")
     speedup=$(python3 -c "import sys; print('%.2fx' % (float(sys.argv[1]) / float(sys.argv[2])))" "${best[file]}" "${best[morton]}")
-    echo "| $name | $tets | $method | ${best[file]} | ${best[morton]} | $speedup | $same | $rmse | $(stat "$OUT/morton.json" mesh_order.ms 0) | $per_tet |"
+    "$TETVR" render "${input[@]}" --method "$method" --size 8x8 -o "$OUT/auto.png" --stats "$OUT/auto.json" >/dev/null 2>&1
+    echo "| $name | $tets | $method | ${best[file]} | ${best[morton]} | $speedup | $same | $rmse | $(stat "$OUT/morton.json" mesh_order.ms 0) | $per_tet | $(stat "$OUT/auto.json" mesh_order.order) |"
     unset best
   done
 done

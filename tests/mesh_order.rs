@@ -92,9 +92,9 @@ fn the_cli_says_the_order_it_rendered_in() {
     assert_eq!(stats["mesh_order"]["order"], "file");
     let (_, info, _) = tetvr(&["info", png.to_str().unwrap()]);
     assert!(info.contains("--mesh-order=file"), "the PNG's command keeps the order: {info}");
-    let (code, _, err) = tetvr(&["render", holed.to_str().unwrap(), "--size", "24x24", "-o", png.to_str().unwrap(), "--stats", json.to_str().unwrap()]);
+    let (code, _, err) = tetvr(&["render", holed.to_str().unwrap(), "--size", "24x24", "--mesh-order", "morton", "-o", png.to_str().unwrap(), "--stats", json.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(stats["mesh_order"]["order"], "morton");
-    assert!(stats["mesh_order"]["bytes"].as_u64().unwrap() > 0);
+    assert_eq!(stats["mesh_order"]["bytes"].as_u64().unwrap(), 4 * (stats["tets"].as_u64().unwrap() + tetvr::load(&holed, &tetvr::FieldSelection::None).unwrap().point_count() as u64));
 }

@@ -59,8 +59,10 @@ pub struct SceneArgs {
     pub scale: String,
     /// How the renderer numbers the mesh's tets and points: morton renumbers them once along a Morton
     /// curve of their centroids, so that a ray's next tet and its vertices lie near in memory; file
-    /// keeps the file's order (to compare). Every index a user sees is the file's either way.
-    #[arg(long, default_value = "morton", value_parser = ["morton", "file"])]
+    /// keeps the file's order; auto renumbers where the file's order is scattered in space
+    /// (consecutive tets or points over 4 edge lengths apart, in the median). Every index a user
+    /// sees is the file's either way.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "morton", "file"])]
     pub mesh_order: String,
 }
 
@@ -142,7 +144,11 @@ impl SceneArgs {
             isosurfaces: Some(Vec::new()),
             flat_shading: false,
             context: Some(ContextKind::None),
-            mesh_order: if self.mesh_order == "file" { Ordering::File } else { Ordering::Morton },
+            mesh_order: match self.mesh_order.as_str() {
+                "file" => Ordering::File,
+                "morton" => Ordering::Morton,
+                _ => Ordering::Auto,
+            },
         }
     }
 

@@ -16,8 +16,12 @@ use rayon::prelude::*;
 /// How a scene numbers its mesh's tets and points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Ordering {
-    /// Tets by the Morton code of their centroids, points as the sorted tets first use them.
+    /// Morton order where the file's is scattered (`is_scattered`), else the file's: a file already
+    /// in a local order (a structured grid's rows, a mesher's front) renders as fast as its Morton
+    /// order, and renumbering it would only cost time.
     #[default]
+    Auto,
+    /// Tets by the Morton code of their centroids, points as the sorted tets first use them.
     Morton,
     /// As the file has them.
     File,
@@ -26,10 +30,51 @@ pub enum Ordering {
 impl Ordering {
     pub fn name(self) -> &'static str {
         match self {
+            Ordering::Auto => "auto",
             Ordering::Morton => "morton",
             Ordering::File => "file",
         }
     }
+
+    /// Whether `mesh` is to be renumbered.
+    pub fn renumbers(self, mesh: &TetMesh) -> bool {
+        match self {
+            Ordering::Auto => is_scattered(mesh),
+            Ordering::Morton => true,
+            Ordering::File => false,
+        }
+    }
+}
+
+/// Consecutive tets (or points) this many edge lengths apart, in the median, make an order
+/// scattered: in a local order they are neighbours (about half an edge apart), in a shuffled one
+/// a good part of the mesh's size.
+const SCATTERED_EDGES: f32 = 4.0;
+/// Consecutive pairs sampled, evenly over the mesh.
+const SAMPLED_PAIRS: usize = 1 << 14;
+
+/// Whether the mesh's file order is scattered in space: the median distance between consecutive
+/// tets' centroids, or between consecutive points, is over `SCATTERED_EDGES` times the median edge.
+pub fn is_scattered(mesh: &TetMesh) -> bool {
+    let (positions, tets) = (mesh.positions(), mesh.tets());
+    let at = |v: u32| glam::Vec3::from_array(positions[v as usize]);
+    let centroid = |t: usize| tets[t].iter().map(|&v| at(v)).sum::<glam::Vec3>() * 0.25;
+    let median_step = |n: usize, distance: &dyn Fn(usize) -> f32| {
+        let mut d: Vec<f32> = (0..n.saturating_sub(1)).step_by((n / SAMPLED_PAIRS).max(1)).map(distance).collect();
+        median(&mut d)
+    };
+    let edge = median_step(tets.len() + 1, &|t| at(tets[t][0]).distance(at(tets[t][1])));
+    let tet_step = median_step(tets.len(), &|t| centroid(t).distance(centroid(t + 1)));
+    let point_step = median_step(positions.len(), &|p| at(p as u32).distance(at(p as u32 + 1)));
+    tet_step.max(point_step) > SCATTERED_EDGES * edge
+}
+
+fn median(values: &mut [f32]) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mid = values.len() / 2;
+    *values.select_nth_unstable_by(mid, f32::total_cmp).1
 }
 
 /// A renumbering: for each new tet and point, the file's index.
@@ -205,6 +250,30 @@ mod tests {
         let built = FaceAdjacency::build(&renumbered).unwrap();
         assert_eq!(adjacency.neighbors(), built.neighbors());
         assert_eq!(adjacency.boundary_faces(), built.boundary_faces());
+    }
+
+    #[test]
+    fn a_grid_is_local_and_a_shuffled_grid_scattered() {
+        let grid = structured_grid([12, 12, 12], GridSplit::Five, |p| p.x as f32);
+        assert!(!is_scattered(&grid), "a grid's rows are a local order");
+        let renumbered = MeshOrder::morton(&grid).renumber(&grid);
+        assert!(!is_scattered(&renumbered), "a Morton order is local");
+        // A fixed shuffle (Fisher-Yates by xorshift) of tets and points.
+        let shuffle = |n: usize| {
+            let (mut order, mut state) = ((0..n as u32).collect::<Vec<_>>(), 0x9e37_79b9_7f4a_7c15u64);
+            for i in (1..n).rev() {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                order.swap(i, (state % (i as u64 + 1)) as usize);
+            }
+            order
+        };
+        let tets_only = MeshOrder { tets: shuffle(grid.tet_count()), points: (0..grid.point_count() as u32).collect() };
+        assert!(is_scattered(&tets_only.renumber(&grid)), "shuffled tets");
+        let points_only = MeshOrder { tets: (0..grid.tet_count() as u32).collect(), points: shuffle(grid.point_count()) };
+        assert!(is_scattered(&points_only.renumber(&grid)), "shuffled points");
+        assert!(Ordering::Auto.renumbers(&tets_only.renumber(&grid)) && !Ordering::Auto.renumbers(&grid));
     }
 
     #[test]

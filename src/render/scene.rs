@@ -70,8 +70,8 @@ pub struct SceneOptions {
     pub flat_shading: bool,
     /// The boundary drawn as context [default: none; the outline on the default scene].
     pub context: Option<ContextKind>,
-    /// How the scene numbers its mesh (`mesh::order`): along a Morton curve [default], for the
-    /// walk's and projection's memory accesses, or as the file has it.
+    /// How the scene numbers its mesh (`mesh::order`): along a Morton curve where the file's order
+    /// is scattered in space [default], always, or as the file has it.
     pub mesh_order: Ordering,
 }
 
@@ -90,7 +90,7 @@ impl Default for SceneOptions {
             isosurfaces: None,
             flat_shading: false,
             context: None,
-            mesh_order: Ordering::Morton,
+            mesh_order: Ordering::Auto,
         }
     }
 }
@@ -387,7 +387,7 @@ impl Scene {
 /// Renumber `input`'s mesh as `ordering` says, with `adjacency` (the file's, where the caller built
 /// it) renumbered alike; the order, or None in the file's.
 fn renumber(input: &mut Input, ordering: Ordering, adjacency: Option<Arc<FaceAdjacency>>) -> (Option<Arc<MeshOrder>>, Option<Arc<FaceAdjacency>>) {
-    if ordering == Ordering::File {
+    if !ordering.renumbers(&input.mesh) {
         return (None, adjacency);
     }
     let order = MeshOrder::morton(&input.mesh);
