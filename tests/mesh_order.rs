@@ -98,3 +98,21 @@ fn the_cli_says_the_order_it_rendered_in() {
     assert_eq!(stats["mesh_order"]["order"], "morton");
     assert_eq!(stats["mesh_order"]["bytes"].as_u64().unwrap(), 4 * (stats["tets"].as_u64().unwrap() + tetvr::load(&holed, &tetvr::FieldSelection::None).unwrap().point_count() as u64));
 }
+
+#[test]
+fn a_scene_given_the_files_adjacency_renders_as_one_that_builds_its_own() {
+    // The window and Python build the adjacency once, on the file's mesh, and hand it to each scene.
+    for (mesh, field, name) in meshes() {
+        let scene_options = SceneOptions { field: Some(field.into()), context: Some(ContextKind::Outline), mesh_order: Ordering::Morton, ..Default::default() };
+        let adjacency = std::sync::Arc::new(tetvr::FaceAdjacency::build(&mesh).unwrap());
+        let given = Scene::with_adjacency(Input::from_mesh(mesh.clone(), "mesh"), &scene_options, Some(adjacency)).unwrap();
+        let built = Scene::new(Input::from_mesh(mesh.clone(), "mesh"), &scene_options).unwrap();
+        assert_eq!(given.adjacency.as_ref().unwrap().neighbors(), built.adjacency.as_ref().unwrap().neighbors(), "{name}");
+        let o = options(Method::Raycast);
+        let diff = render_scene(&given, &o, &Backend::Cpu).diff(&render_scene(&built, &o, &Backend::Cpu)).unwrap();
+        assert_eq!(diff.max_abs, 0.0, "{name}");
+        // The renumbered scene's adjacency with the file's mesh would send rays astray: refused.
+        let wrong = Scene::with_adjacency(Input::from_mesh(mesh.clone(), "mesh"), &scene_options, built.adjacency.clone()).err().expect("refused");
+        assert!(wrong.to_string().contains("not this mesh's"), "{name}: {wrong}");
+    }
+}

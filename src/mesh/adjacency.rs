@@ -109,24 +109,43 @@ impl FaceAdjacency {
     /// three vertices, and the boundary list holds exactly the unmatched faces. For tests and debugging.
     pub fn verify(&self, mesh: &TetMesh) -> Result<()> {
         let tets = mesh.tets();
+        if self.neighbors.len() != 4 * tets.len() {
+            return Err(Error::mesh(format!("adjacency: {} faces for a mesh of {} tets", self.neighbors.len(), tets.len())));
+        }
         let mut boundary = 0;
         for t in 0..tets.len() {
-            for f in 0..4 {
-                let n = self.neighbor(t, f);
-                if n == BOUNDARY {
-                    boundary += 1;
-                    continue;
-                }
-                let (t2, f2) = ((n / 4) as usize, (n % 4) as usize);
-                if self.neighbor(t2, f2) != (t * 4 + f) as u32 || sorted_face(&tets[t], f) != sorted_face(&tets[t2], f2) {
-                    return Err(Error::mesh(format!("adjacency: face {f} of tet {t} and face {f2} of tet {t2} disagree")));
-                }
-            }
+            boundary += self.check_tet(tets, t)?;
         }
         if boundary != self.boundary_faces.len() {
             return Err(Error::mesh(format!("adjacency: {boundary} unmatched faces but {} listed", self.boundary_faces.len())));
         }
         Ok(())
+    }
+
+    /// A quick check that this adjacency is `mesh`'s, for one handed over by a caller: its size, and
+    /// the links of a sample of tets spread over the mesh. One of another mesh (or of the same mesh
+    /// in another numbering) would send rays astray.
+    pub fn check_fits(&self, mesh: &TetMesh) -> Result<()> {
+        let tets = mesh.tets();
+        let fits = self.neighbors.len() == 4 * tets.len() && (0..tets.len()).step_by((tets.len() / 256).max(1)).all(|t| self.check_tet(tets, t).is_ok());
+        if fits { Ok(()) } else { Err(Error::Usage("the face adjacency given is not this mesh's (built on another mesh, or on this one in another numbering)".into())) }
+    }
+
+    /// Tet `t`'s links are mutual and join faces of the same three vertices; its boundary faces.
+    fn check_tet(&self, tets: &[[u32; 4]], t: usize) -> Result<usize> {
+        let mut boundary = 0;
+        for f in 0..4 {
+            let n = self.neighbor(t, f);
+            if n == BOUNDARY {
+                boundary += 1;
+                continue;
+            }
+            let (t2, f2) = ((n / 4) as usize, (n % 4) as usize);
+            if t2 >= tets.len() || self.neighbor(t2, f2) != (t * 4 + f) as u32 || sorted_face(&tets[t], f) != sorted_face(&tets[t2], f2) {
+                return Err(Error::mesh(format!("adjacency: face {f} of tet {t} and face {f2} of tet {t2} disagree")));
+            }
+        }
+        Ok(boundary)
     }
 
     pub fn memory_bytes(&self) -> usize {

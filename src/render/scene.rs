@@ -172,7 +172,7 @@ pub struct Scene {
     pub context: ContextKind,
     pub options: SceneOptions,
     /// The face adjacency, where the default opacity unit needed it or the caller gave it:
-    /// renderers share it instead of building their own.
+    /// renderers share it instead of building their own. In the scene's numbering (`order`).
     pub adjacency: Option<Arc<FaceAdjacency>>,
     /// The longest edge of the mesh: the pre-integration table's longest length.
     pub longest_edge: f64,
@@ -219,6 +219,9 @@ impl Scene {
     /// unit needs it; else it is built here).
     pub fn with_adjacency(mut input: Input, options: &SceneOptions, adjacency: Option<Arc<FaceAdjacency>>) -> Result<Scene> {
         let (field, log) = derive_fields(&mut input, options)?;
+        if let Some(given) = &adjacency {
+            given.check_fits(&input.mesh)?;
+        }
         let start = Instant::now();
         let (order, adjacency) = renumber(&mut input, options.mesh_order, adjacency);
         let order_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -295,6 +298,12 @@ impl Scene {
 
     pub fn mesh(&self) -> &TetMesh {
         &self.input.mesh
+    }
+
+    /// The adjacency as the file numbers the mesh, where the scene kept that numbering: what a
+    /// caller holding the file's mesh may reuse (a renumbered scene's is of its own mesh).
+    pub fn file_adjacency(&self) -> Option<Arc<FaceAdjacency>> {
+        self.order.is_none().then(|| self.adjacency.clone()).flatten()
     }
 
     /// Colours are interpolated, blended and written as given (`Compositing::Display`).

@@ -100,7 +100,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     let label = input.label.clone();
     let event_loop = winit::event_loop::EventLoop::new().map_err(|e| anyhow::anyhow!("cannot open a window ({e}): use `tetvr render` to render to a file"))?;
     let proxy = event_loop.create_proxy();
-    let (requests, replies, renderer) = worker::spawn(input, steps, first.adjacency.clone(), move || {
+    let (requests, replies, renderer) = worker::spawn(input, steps, first.file_adjacency(), move || {
         let _ = proxy.send_event(());
     })?;
     window::run(window::App::new(view, label, requests, replies, actions), event_loop, renderer)
