@@ -71,7 +71,7 @@ pub struct SceneOptions {
     /// The boundary drawn as context [default: none; the outline on the default scene].
     pub context: Option<ContextKind>,
     /// How the scene numbers its mesh (`mesh::order`): along a Morton curve where the file's order
-    /// is scattered in space [default], always, or as the file has it.
+    /// is scattered in space (the default), always, or as the file has it.
     pub mesh_order: Ordering,
 }
 
