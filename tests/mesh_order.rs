@@ -112,7 +112,7 @@ fn a_scene_given_the_files_adjacency_renders_as_one_that_builds_its_own() {
         let diff = render_scene(&given, &o, &Backend::Cpu).diff(&render_scene(&built, &o, &Backend::Cpu)).unwrap();
         assert_eq!(diff.max_abs, 0.0, "{name}");
         // The renumbered scene's adjacency with the file's mesh would send rays astray: refused.
-        let wrong = Scene::with_adjacency(Input::from_mesh(mesh.clone(), "mesh"), &scene_options, built.adjacency.clone()).err().expect("refused");
+        let wrong = Scene::with_adjacency(Input::from_mesh(mesh.clone(), "mesh"), &scene_options, built.adjacency.clone()).expect_err("refused");
         assert!(wrong.to_string().contains("not this mesh's"), "{name}: {wrong}");
     }
 }

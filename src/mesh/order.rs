@@ -59,13 +59,14 @@ pub fn is_scattered(mesh: &TetMesh) -> bool {
     let (positions, tets) = (mesh.positions(), mesh.tets());
     let at = |v: u32| glam::Vec3::from_array(positions[v as usize]);
     let centroid = |t: usize| tets[t].iter().map(|&v| at(v)).sum::<glam::Vec3>() * 0.25;
-    let median_step = |n: usize, distance: &dyn Fn(usize) -> f32| {
-        let mut d: Vec<f32> = (0..n.saturating_sub(1)).step_by((n / SAMPLED_PAIRS).max(1)).map(distance).collect();
+    // The median of `distance` over up to SAMPLED_PAIRS indices spread evenly over 0..n.
+    let sampled_median = |n: usize, distance: &dyn Fn(usize) -> f32| {
+        let mut d: Vec<f32> = (0..n).step_by((n / SAMPLED_PAIRS).max(1)).map(distance).collect();
         median(&mut d)
     };
-    let edge = median_step(tets.len() + 1, &|t| at(tets[t][0]).distance(at(tets[t][1])));
-    let tet_step = median_step(tets.len(), &|t| centroid(t).distance(centroid(t + 1)));
-    let point_step = median_step(positions.len(), &|p| at(p as u32).distance(at(p as u32 + 1)));
+    let edge = sampled_median(tets.len(), &|t| at(tets[t][0]).distance(at(tets[t][1])));
+    let tet_step = sampled_median(tets.len().saturating_sub(1), &|t| centroid(t).distance(centroid(t + 1)));
+    let point_step = sampled_median(positions.len().saturating_sub(1), &|p| at(p as u32).distance(at(p as u32 + 1)));
     tet_step.max(point_step) > SCATTERED_EDGES * edge
 }
 
@@ -145,24 +146,20 @@ impl MeshOrder {
 
     /// A field of the file's mesh in the renumbered mesh's order.
     pub fn field(&self, field: &Field) -> Field {
-        let order = match field.association {
-            Association::Point => &self.points,
-            Association::Cell => &self.tets,
-        };
-        Field { values: gather(&field.values, order), ..field.clone() }
+        Field { values: gather(&field.values, self.of(field.association)), ..field.clone() }
     }
 
     /// A field of the renumbered mesh in the file's order (what a user sees or writes).
     pub fn field_in_file_order(&self, field: &Field) -> Field {
-        let order = match field.association {
+        Field { values: gather(&field.values, &inverse(self.of(field.association))), ..field.clone() }
+    }
+
+    /// The order of the points or of the tets: the one a field of `association` follows.
+    fn of(&self, association: Association) -> &[u32] {
+        match association {
             Association::Point => &self.points,
             Association::Cell => &self.tets,
-        };
-        let mut values = vec![0.0; field.values.len()];
-        for (new, &file) in order.iter().enumerate() {
-            values[file as usize] = field.values[new];
         }
-        Field { values, ..field.clone() }
     }
 
     /// The face adjacency of the file's mesh for the renumbered one: the same faces (a tet keeps its

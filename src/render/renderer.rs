@@ -9,6 +9,7 @@ use super::scene::Scene;
 use crate::camera::{Camera, Projection as CameraProjection};
 use crate::image::Image;
 use crate::legend::Legend;
+use crate::mesh::order::Ordering;
 use crate::optics::context::ContextKind;
 use crate::optics::transfer_function::linear_to_srgb;
 use crate::optics::preintegration::{MAX_FITTED_BYTES, MAX_FITTED_NODES};
@@ -601,7 +602,7 @@ impl<'a> Renderer<'a> {
             light: None,
             occlusion: None,
             load_ms: scene.input.load_ms,
-            mesh_order: OrderStats { order: if scene.order.is_some() { "morton" } else { "file" }, ms: scene.order_ms, bytes: scene.order.as_ref().map_or(0, |o| o.memory_bytes()) },
+            mesh_order: OrderStats { order: if scene.order.is_some() { Ordering::Morton } else { Ordering::File }.name(), ms: scene.order_ms, bytes: scene.order.as_ref().map_or(0, |o| o.memory_bytes()) },
             ranks: None,
         }
     }
