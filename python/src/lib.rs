@@ -20,6 +20,7 @@ use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::transfer_function::srgb_to_linear;
 use tetvr::progress::Progress;
 use tetvr::project::{Interpolation, VisibilitySort};
+use tetvr::raycast::EmptySpaceMode;
 use tetvr::render::animation::{self, Motion};
 use tetvr::render::scene::{parse_context, parse_iso};
 use tetvr::render::{
@@ -403,7 +404,7 @@ impl Mesh {
 /// `tetvr render`'s options (the Python layer documents them), checked, for `Mesh.render` and
 /// `Mesh.animate`.
 #[pyfunction]
-#[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, flat_shading, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion))]
+#[pyo3(signature = (field, method, backend, size, position, focal_point, view_up, view_angle, azimuth, elevation, zoom, ortho, tf, range, scale, opacity, opacity_unit, iso, flat_shading, context, sort, interpolation, compositing, opacity_model, cell_to_point, tolerance, preint, samples, reference, early_termination, background, legend, font_size, frames, gpu_table, shade, ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion, empty_space))]
 #[allow(clippy::too_many_arguments)]
 fn render_options(
     field: Option<String>,
@@ -450,6 +451,7 @@ fn render_options(
     shadows: bool,
     light_size: f64,
     ambient_occlusion: f64,
+    empty_space: &str,
 ) -> PyResult<RenderArgs> {
     let scene_options = SceneOptions {
         field,
@@ -504,6 +506,12 @@ fn render_options(
         legend,
         font_size,
         shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion }),
+        empty_space: match empty_space {
+            "auto" => EmptySpaceMode::Auto,
+            "on" => EmptySpaceMode::On,
+            "off" => EmptySpaceMode::Off,
+            other => return Err(usage(format!("empty_space '{other}': use auto, on, off"))),
+        },
     };
     Ok(RenderArgs { scene: scene_options, render: options })
 }

@@ -301,7 +301,7 @@ def _render_options(o: Dict[str, Any]):
         o["samples"], bool(o["reference"]), None if early is None else float(early), tuple(float(c) for c in o["background"]), bool(o["legend"]),
         None if o["font_size"] is None else float(o["font_size"]), int(o["frames"]), o["gpu_table"], bool(o["shade"]), float(o["ambient"]),
         float(o["diffuse"]), float(o["specular"]), float(o["shininess"]), tuple(float(a) for a in o["light"]), bool(o["shadows"]),
-        float(o["light_size"]), float(o["ambient_occlusion"]),
+        float(o["light_size"]), float(o["ambient_occlusion"]), o["empty_space"],
     )
 
 
@@ -464,6 +464,7 @@ class Mesh:
         shadows: bool = False,
         light_size: float = 0.0,
         ambient_occlusion: float = 0.0,
+        empty_space: str = "auto",
     ) -> Image:
         """Render ``field`` (default: the first) as `tetvr render` does, with its options by the same names.
 
@@ -511,6 +512,8 @@ class Mesh:
         ambient_occlusion: with ``shade``, the radius in mesh units within which the volume
             occludes the ambient light at every vertex (16 rays over the hemisphere around the
             gradient, made once per scene); it darkens ``ambient`` only, so raise that (0.3..0.5).
+        empty_space: ray casting skips the tets the transfer function makes wholly transparent:
+            ``"auto"`` (where a tenth or more are hidden), ``"on"`` or ``"off"``; the same picture.
         """
         options = dict(locals())
         del options["self"]

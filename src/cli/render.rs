@@ -7,6 +7,7 @@ use tetvr::optics::preintegration::TableSize;
 use tetvr::optics::shading::Lighting;
 use tetvr::project::{Interpolation, VisibilitySort};
 use tetvr::raycast::IsoLayer;
+use tetvr::raycast::EmptySpaceMode;
 use tetvr::render::{Backend, BackendChoice, Frame, Integration, Method, RenderOptions, Renderer, Scene, SceneOptions};
 
 /// `--font-size`: pixels, as `text::check_size` allows.
@@ -52,6 +53,12 @@ pub struct Args {
     pub backend: String,
     #[arg(long, default_value = "buffer", value_parser = tetvr::render::options::GPU_TABLES, help = GPU_TABLE_HELP)]
     pub gpu_table: String,
+    /// Ray casting skips the tets the transfer function makes wholly transparent (and no --iso
+    /// crosses): rays jump from where they leave the visible part to where they enter it next, the
+    /// same picture with fewer tet steps. auto: where at least a tenth of the tets are hidden; on:
+    /// wherever any is; off: walk every tet. Never with --context or a distributed render
+    #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
+    pub empty_space: String,
     /// For timing: render this many frames after one warm-up frame; the stats report the fastest
     /// (`ms`, `gpu_ms`) and the median (`median_ms`).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
@@ -196,6 +203,11 @@ impl Args {
             legend: !self.no_legend,
             font_size: self.font_size,
             shade: self.shade.then(|| self.lighting()),
+            empty_space: match self.empty_space.as_str() {
+                "on" => EmptySpaceMode::On,
+                "off" => EmptySpaceMode::Off,
+                _ => EmptySpaceMode::Auto,
+            },
         }
     }
 
@@ -311,6 +323,8 @@ mod tests {
         round_trip(&["--range=-3.5:1e-9", "--method", "project", "--sort", "centroid", "--interpolation", "linear", "--backend", "gpu", "--gpu-table", "texture-f16"]);
         round_trip(&["--iso", "0.25:#ff8000:0.5", "--iso=-1:#3366ff", "--iso=2:orange:0.35", "--iso=3:grey", "--context", "outline", "--preint", "64x64x32", "--no-legend", "--font-size=14"]);
         round_trip(&["--reference", "--early-termination", "0.9", "--opacity-unit", "0.02", "--tolerance", "1e-3"]);
+        round_trip(&["--empty-space", "off"]);
+        round_trip(&["--empty-space=on", "--mesh-order", "morton"]);
         round_trip(&["--shade", "--light=-30,45", "--ambient", "0.25", "--diffuse", "0.5", "--specular", "0", "--shininess", "32.5"]);
         round_trip(&["--shade", "--shadows", "--light-size", "12.5", "--ambient-occlusion", "0.25"]);
         round_trip(&["--iso", "0.5", "--flat-shading", "--cell-to-point"]);

@@ -80,16 +80,18 @@ pub struct GpuRaycaster<'a> {
     setup_ms: f64,
     upload_ms: f64,
     reentry_slack: f32,
+    /// Where the walk is confined to the visible part (`Raycaster::with_empty_space`).
+    empty_space: Option<crate::raycast::EmptySpaceStats>,
 }
 
 impl<'a> GpuRaycaster<'a> {
     /// Pack `caster`'s mesh, field, BVH and isosurfaces for the GPU walk and upload them.
     pub fn new(gpu: &'a GpuContext, caster: &Raycaster<'a>) -> Result<GpuRaycaster<'a>> {
         let start = Instant::now();
-        let (mesh, field, adjacency, bvh, convex, isos) = caster.parts();
+        let (mesh, field, bvh, convex, isos) = caster.parts();
         let point_field = field.association == Association::Point;
         let vertices = layout::walk_vertices(mesh, field);
-        let cells = layout::walk_cells(mesh.tets(), adjacency.neighbors(), caster.feature_edges(), caster.piece());
+        let cells = layout::walk_cells(mesh.tets(), &caster.walk_links(), caster.feature_edges(), caster.piece());
         let boundary: Vec<BoundaryFace> = bvh
             .faces
             .iter()
@@ -145,6 +147,7 @@ impl<'a> GpuRaycaster<'a> {
             // f32 depths round to about 1e-7 of the distance from the eye: the re-entry search starts
             // that far, with margin, before a boundary exit (the CPU's f64 walk uses 1e-9).
             reentry_slack: (1e-5 * (hi - lo).length()) as f32,
+            empty_space: caster.empty_space().cloned(),
         };
         Ok(GpuRaycaster { upload_ms: start.elapsed().as_secs_f64() * 1e3, ..out })
     }
@@ -309,6 +312,7 @@ impl<'a> GpuRaycaster<'a> {
             bytes_per_tet: (self.host_bytes as u64 + table.bytes()) as f64 / self.mesh.tet_count() as f64,
             setup_ms: self.setup_ms,
             convex: self.flags & layout::FLAG_CONVEX != 0,
+            empty_space: self.empty_space.clone(),
         };
         GpuRenderStats {
             render,

@@ -68,8 +68,16 @@ impl ScalarAxis {
     fn from_nodes(candidates: Vec<f64>, range: (f64, f64)) -> ScalarAxis {
         // Strictly increasing in f32: nodes closer than f32 tells apart are one node.
         let mut nodes: Vec<f32> = Vec::with_capacity(candidates.len());
-        for s in candidates {
-            let s = s as f32;
+        let last = candidates.len().saturating_sub(1);
+        for (k, s) in candidates.into_iter().enumerate() {
+            // The ends round outward, so the f32 axis holds the whole range: a first node rounded
+            // up past a transparent range start would see the first opacity ramp's start (and make
+            // every value below the range, which reads that node, faintly visible).
+            let s = match (k, s as f32) {
+                (0, f) if f as f64 > s => f.next_down(),
+                (k, f) if k == last && (f as f64) < s => f.next_up(),
+                (_, f) => f,
+            };
             if nodes.last().is_none_or(|&last| s > last) {
                 nodes.push(s);
             }

@@ -36,13 +36,18 @@ const LEAF_SIZE: usize = 4;
 
 impl BoundaryBvh {
     pub fn build(mesh: &TetMesh, adjacency: &FaceAdjacency) -> BoundaryBvh {
+        BoundaryBvh::over(mesh, adjacency.boundary_faces())
+    }
+
+    /// Over these faces (`4 * tet + face`), outward from their tets: a part of the mesh's boundary
+    /// (`empty_space`'s visible part).
+    pub fn over(mesh: &TetMesh, faces: &[u32]) -> BoundaryBvh {
         let pos = mesh.positions();
         let tri = |tf: u32| -> [Vec3; 3] {
             let t = mesh.tets()[(tf / 4) as usize];
             TET_FACES[(tf % 4) as usize].map(|k| Vec3::from_array(pos[t[k] as usize]))
         };
-        let mut items: Vec<(u32, Vec3, Vec3, Vec3)> = adjacency
-            .boundary_faces()
+        let mut items: Vec<(u32, Vec3, Vec3, Vec3)> = faces
             .iter()
             .map(|&tf| {
                 let [a, b, c] = tri(tf);
@@ -50,7 +55,10 @@ impl BoundaryBvh {
             })
             .collect();
         let mut nodes = Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1);
-        build_node(&mut items[..], 0, &mut nodes);
+        // No faces, no nodes (an empty root's inverted box would not miss every ray).
+        if !items.is_empty() {
+            build_node(&mut items[..], 0, &mut nodes);
+        }
         BoundaryBvh { nodes, faces: items.iter().map(|i| i.0).collect() }
     }
 

@@ -5,6 +5,7 @@
 //! exactly, once) lets every ray end where it leaves the mesh, without searching for a re-entry.
 
 pub mod bvh;
+pub mod empty_space;
 pub mod occlusion;
 pub mod plucker;
 pub mod traverse;
@@ -22,6 +23,9 @@ use crate::optics::iso_normals::IsoNormals;
 use crate::optics::shading::Shading;
 use crate::Result;
 use bvh::BoundaryBvh;
+pub use empty_space::{EmptySpaceMode, EmptySpaceStats};
+use empty_space::{EmptySpace, HiddenTets};
+use crate::optics::PreintegrationTable;
 use plucker::RayFrame;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -118,6 +122,8 @@ pub struct RenderStats {
     pub setup_ms: f64,
     /// The mesh is convex: rays were not searched for re-entries.
     pub convex: bool,
+    /// Where rays skipped the tets the transfer function hides (`empty_space`).
+    pub empty_space: Option<EmptySpaceStats>,
 }
 
 pub struct Raycaster<'a> {
@@ -134,6 +140,8 @@ pub struct Raycaster<'a> {
     feature_edges: Option<FeatureEdges>,
     /// Where the mesh is one rank's piece of a larger one: which of its boundary faces are interfaces.
     piece: Option<Arc<PieceBoundary>>,
+    /// The visible part the walk is confined to, where the transfer function hides enough tets.
+    empty_space: Option<EmptySpace>,
     setup_ms: f64,
 }
 
@@ -171,7 +179,7 @@ impl<'a> Raycaster<'a> {
         };
         let bvh = BoundaryBvh::build(mesh, &adjacency);
         let convex = ConvexBoundary::build(mesh, &adjacency);
-        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), iso_normals: IsoNormals::Flat, context: ContextKind::None, feature_edges: None, piece: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Raycaster { mesh, field, adjacency, bvh, convex, isos: Vec::new(), iso_normals: IsoNormals::Flat, context: ContextKind::None, feature_edges: None, piece: None, empty_space: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, composited in depth order.
@@ -211,6 +219,39 @@ impl<'a> Raycaster<'a> {
         self
     }
 
+    /// Skip the tets `table` makes transparent (`empty_space`), as `mode` says; after the
+    /// isosurfaces. Not with a context layer, which is drawn on every boundary crossing, hidden tets'
+    /// too, nor on a distributed piece, whose runs must end at its own boundary.
+    pub fn with_empty_space(mut self, table: &PreintegrationTable, mode: EmptySpaceMode) -> Self {
+        if self.context != ContextKind::None || self.piece.is_some() {
+            return self;
+        }
+        self.empty_space = EmptySpace::build(self.mesh, self.field, &self.adjacency, table, &self.isos, mode);
+        self
+    }
+
+    pub fn empty_space(&self) -> Option<&EmptySpaceStats> {
+        self.empty_space.as_ref().map(|e| &e.stats)
+    }
+
+    /// What the walk follows: where empty space is skipped, the visible part's boundary BVH, its
+    /// hidden tets and no convex shortcut (the visible part is rarely convex); else the whole mesh's.
+    fn topology(&self) -> (&BoundaryBvh, Option<&HiddenTets>, Option<&ConvexBoundary>) {
+        match &self.empty_space {
+            Some(e) => (&e.bvh, Some(&e.hidden), None),
+            None => (&self.bvh, None, self.convex.as_ref()),
+        }
+    }
+
+    /// The links the GPU's cells hold: the visible part's (`EmptySpace::visible_links`) where empty
+    /// space is skipped, else the mesh's.
+    pub fn walk_links(&self) -> std::borrow::Cow<'_, [u32]> {
+        match &self.empty_space {
+            Some(e) => std::borrow::Cow::Owned(e.visible_links(&self.adjacency)),
+            None => std::borrow::Cow::Borrowed(self.adjacency.neighbors()),
+        }
+    }
+
     pub fn context(&self) -> ContextKind {
         self.context
     }
@@ -234,10 +275,12 @@ impl<'a> Raycaster<'a> {
         }
     }
 
-    /// What the GPU walk is built from: the mesh, the field, the adjacency, the boundary BVH, whether
-    /// the mesh is convex, and the isosurfaces.
-    pub fn parts(&self) -> (&'a TetMesh, &'a crate::Field, &FaceAdjacency, &BoundaryBvh, bool, &[IsoLayer]) {
-        (self.mesh, self.field, &self.adjacency, &self.bvh, self.convex.is_some(), &self.isos)
+    /// What the GPU walk is built from: the mesh, the field, the boundary BVH, whether the mesh is
+    /// convex (both the visible part's where empty space is skipped: `walk_links` gives its links),
+    /// and the isosurfaces.
+    pub fn parts(&self) -> (&'a TetMesh, &'a crate::Field, &BoundaryBvh, bool, &[IsoLayer]) {
+        let (bvh, _, convex) = self.topology();
+        (self.mesh, self.field, bvh, convex.is_some(), &self.isos)
     }
 
     pub fn setup_ms(&self) -> f64 {
@@ -252,6 +295,7 @@ impl<'a> Raycaster<'a> {
             + self.feature_edges.as_ref().map_or(0, FeatureEdges::memory_bytes)
             + self.piece.as_ref().map_or(0, |p| p.memory_bytes())
             + self.iso_normals.memory_bytes()
+            + self.empty_space().map_or(0, |e| e.bytes as usize)
     }
 
     /// What the walk of one frame reads, lit by `shading`.
@@ -304,7 +348,8 @@ impl<'a> Raycaster<'a> {
             million_steps_per_s: totals[1] as f64 / (ms * 1e3),
             bytes_per_tet: (self.memory_bytes() + table_bytes) as f64 / self.mesh.tet_count() as f64,
             setup_ms: self.setup_ms,
-            convex: self.convex.is_some(),
+            convex: self.topology().2.is_some(),
+            empty_space: self.empty_space().cloned(),
         }
     }
 

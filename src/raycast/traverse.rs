@@ -3,6 +3,7 @@
 //! the next entry (non-convex meshes). Flat arrays, no recursion, no allocation.
 
 use super::bvh::{entry_near, BoundaryBvh, Entry};
+use super::empty_space::HiddenTets;
 use super::plucker::{Projected, RayFrame};
 use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::convexity::ConvexBoundary;
@@ -22,6 +23,9 @@ use glam::{DVec2, DVec3, Vec3};
 pub struct Walker<'a> {
     pub mesh: &'a TetMesh,
     pub adjacency: &'a FaceAdjacency,
+    /// Where empty space is skipped (`empty_space`), the tets the walk treats as outside the mesh:
+    /// a face into one ends the stretch, and `bvh` (the visible part's) finds the next entry.
+    pub hidden: Option<&'a HiddenTets>,
     pub bvh: &'a BoundaryBvh,
     pub values: &'a [f32],
     pub association: Association,
@@ -412,7 +416,7 @@ impl Walker<'_> {
                 }
                 // The exit face is the one opposite the dropped corner.
                 let next = self.adjacency.neighbor(cell.tet, local_index(cell.ids, c[m].id));
-                if next == BOUNDARY {
+                if next == BOUNDARY || self.hidden.is_some_and(|h| h.contains((next / 4) as usize)) {
                     // The exit face: d in slot m, the two other slots kept.
                     let face = ([d, c[SUCC[m]].id, c[PRED[m]].id], [d_proj, c[SUCC[m]].proj, c[PRED[m]].proj]);
                     if self.context_layer(&mut r, face.0, face.1, t_out, max_alpha) {

@@ -135,14 +135,16 @@ impl Raycaster<'_> {
     /// The walk a shadow ray takes: the volume alone (no layers, no light of its own).
     pub(super) fn light_walker(&self) -> Walker<'_> {
         let (lo, hi) = self.mesh.bounds();
+        let (bvh, hidden, convex) = self.topology();
         Walker {
             mesh: self.mesh,
             adjacency: &self.adjacency,
-            bvh: &self.bvh,
+            hidden,
+            bvh,
             values: &self.field.values,
             association: self.field.association,
             reentry_slack: 1e-9 * (hi - lo).length(),
-            convex: self.convex.as_ref(),
+            convex,
             isos: &[],
             vertex_gradients: None,
             context: crate::optics::context::ContextLayer::None,

@@ -134,6 +134,9 @@ fn render_flags(o: &RenderOptions) -> Vec<String> {
     if o.gpu_table != d.gpu_table {
         out.push(flag("gpu-table", &o.gpu_table));
     }
+    if o.empty_space != d.empty_space {
+        out.push(flag("empty-space", o.empty_space.name()));
+    }
     match o.integration {
         Integration::Reference => out.push("--reference".into()),
         Integration::Samples(n) => out.push(flag("samples", n)),

@@ -6,6 +6,7 @@ use crate::optics::preintegration::TableSize;
 use crate::optics::shading::Lighting;
 use crate::optics::tolerance::{ErrorBudget, DEFAULT_TOLERANCE};
 use crate::project::{Interpolation, VisibilitySort};
+use crate::raycast::EmptySpaceMode;
 use crate::{Error, Result};
 use glam::DVec3;
 
@@ -200,6 +201,8 @@ pub struct RenderOptions {
     pub font_size: Option<f32>,
     /// Gradient shading of the volume (`--shade`, `optics::shading`), or unlit.
     pub shade: Option<Lighting>,
+    /// Whether ray casting skips the tets the transfer function hides (`raycast::empty_space`).
+    pub empty_space: EmptySpaceMode,
 }
 
 impl Default for RenderOptions {
@@ -219,6 +222,7 @@ impl Default for RenderOptions {
             legend: true,
             font_size: None,
             shade: None,
+            empty_space: EmptySpaceMode::Auto,
         }
     }
 }

@@ -369,7 +369,10 @@ impl<'a> Renderer<'a> {
                 Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination, shading: None, light: Default::default() } }
             }
             Method::Raycast => {
-                let caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_iso_normals(scene.iso_normals()?)?.with_piece(scene.piece.clone()).with_context(scene.context);
+                let mut caster = Raycaster::with_adjacency(mesh, field, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_iso_normals(scene.iso_normals()?)?.with_piece(scene.piece.clone()).with_context(scene.context);
+                if let Some((table, _)) = &table {
+                    caster = caster.with_empty_space(table, options.empty_space);
+                }
                 let walk = if table.is_some() { backend.walk(&caster)? } else { Walk::Cpu };
                 Engine::Raycast { caster, walk, settings: RaycastSettings { early_termination, ..Default::default() } }
             }
