@@ -8,7 +8,8 @@
 //   entries by tile with a stable radix sort (sort_radix.wgsl), which keeps each tile's tets in order;
 // * `bin_offsets` writes the tile offsets the drawing reads (project.wgsl's `bins`).
 // A tet with a clipped vertex is placed by the CPU (ClippedPlacement: f32 cannot bound what a near
-// plane at 1e-9 of the view distance cuts off), found here by binary search.
+// plane at 1e-9 of the view distance cuts off), found here by binary search. A tet the transfer
+// function hides (project::Projector::with_empty_space) is placed nowhere, as on the CPU.
 
 @group(0) @binding(0) var<uniform> frame: ProjectFrame;
 @group(0) @binding(1) var<storage, read> screen: array<ScreenVertex>;
@@ -22,6 +23,9 @@
 @group(0) @binding(10) var<storage, read_write> entry_tets: array<u32>;
 @group(0) @binding(11) var<storage, read_write> bins: array<u32>;
 @group(0) @binding(12) var<storage, read> clipped: array<ClippedPlacement>;
+// Where params.skips_hidden: a bit per tet, set where the transfer function hides it (Projector's
+// empty_space: such a tet is left out as if it covered no pixel centre).
+@group(0) @binding(13) var<storage, read> hidden: array<u32>;
 
 const BIN_CLIPPED: u32 = 0x80000000u;
 // layout::PROJECT_CYCLE_CELL: a tet of a visibility cycle, marked in the order and kept in its entry.
@@ -60,6 +64,9 @@ fn clipped_placement(t: u32) -> ClippedPlacement {
 }
 
 fn place(t: u32) -> Placement {
+    if (params.skips_hidden != 0u && ((hidden[t >> 5u] >> (t & 31u)) & 1u) != 0u) {
+        return Placement(BIN_EMPTY, vec4<u32>(0u), t);
+    }
     let ids = tets[t];
     let v = array<ScreenVertex, 4>(screen[ids.x], screen[ids.y], screen[ids.z], screen[ids.w]);
     if ((v[0].clipped | v[1].clipped | v[2].clipped | v[3].clipped) != 0u) {

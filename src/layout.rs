@@ -387,7 +387,8 @@ pub struct BinParams {
     pub n: u32,
     pub tiles_y: u32,
     pub clipped_count: u32,
-    pub _pad: u32,
+    /// 1 where the hidden tets' bits (project_bin.wgsl's `hidden`) leave tets out.
+    pub skips_hidden: u32,
 }
 
 /// A tet with a clipped vertex, placed on the CPU (exactly, in f64: `Projector::place`) because f32 cannot

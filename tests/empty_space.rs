@@ -1,7 +1,8 @@
 //! Empty-space skipping (`raycast::empty_space`, `--empty-space`): where the transfer function hides
 //! tets, rays jump over them and render the picture of the walk through every tet, with fewer tet
 //! steps, no lost and no stuck rays, on convex and non-convex meshes, with isosurfaces, shading and
-//! cell fields, from outside the mesh and from inside it, on both backends.
+//! cell fields, from outside the mesh and from inside it, on both backends; projection leaves the
+//! hidden tets out and draws the same picture with fewer fragments.
 
 mod common;
 
@@ -10,7 +11,7 @@ use tetvr::optics::context::ContextKind;
 use tetvr::optics::IsoLayer;
 use tetvr::raycast::EmptySpaceMode;
 use tetvr::render::scene::RangeEnd;
-use tetvr::render::{Backend, CameraSpec, Frame, Input, RenderOptions, Renderer, Scene, SceneOptions};
+use tetvr::render::{Backend, CameraSpec, Frame, Input, Method, RenderOptions, Renderer, Scene, SceneOptions};
 use tetvr::TetMesh;
 
 /// `mesh`'s `field` with a transfer function that is transparent below `hidden` of its range (a
@@ -42,14 +43,18 @@ fn meshes() -> Vec<(TetMesh, &'static str, &'static str)> {
     vec![(grid, "f", "default scene"), (load("holed_block.vtu"), "wave", "holed block"), (load("slivers.vtu"), "wave", "slivers")]
 }
 
-/// Skipping against walking every tet on `backend`: the same picture (within `bound` RMSE), fewer
-/// steps, nothing lost or stuck, and the stats saying what was hidden.
+/// Skipping against walking (or drawing) every tet on `backend`: the same picture (within `bound`
+/// RMSE), fewer steps (or fragments), nothing lost or stuck, and the stats saying what was hidden.
 fn check(scene: &Scene, options: &RenderOptions, backend: &Backend, bound: f64, what: &str) {
     let (skipped, s) = frame(scene, &RenderOptions { empty_space: EmptySpaceMode::On, ..options.clone() }, backend);
     let (walked, w) = frame(scene, &RenderOptions { empty_space: EmptySpaceMode::Off, ..options.clone() }, backend);
     let diff = skipped.image.diff(&walked.image).unwrap();
     assert!(diff.rmse <= bound && diff.max_abs <= 50.0 * bound, "{what}: skipping against walking RMSE {:.1e}, max {:.1e}", diff.rmse, diff.max_abs);
     assert!(s["empty_space"]["hidden_tets"].as_u64().unwrap() > 0 && w["empty_space"].is_null(), "{what}: {s} / {w}");
+    if options.method == Method::Project {
+        assert!(s["fragments"].as_u64() < w["fragments"].as_u64(), "{what}: {} fragments skipping, {} drawing all", s["fragments"], w["fragments"]);
+        return;
+    }
     assert!(s["tet_steps"].as_u64() < w["tet_steps"].as_u64(), "{what}: {} steps skipping, {} walking", s["tet_steps"], w["tet_steps"]);
     assert_eq!((s["lost_rays"].as_u64(), s["stuck_rays"].as_u64()), (Some(0), Some(0)), "{what}");
     assert!(walked.image.pixels.iter().any(|p| p[3] > 0.05), "{what}: something is visible");
@@ -61,6 +66,14 @@ fn skipping_renders_the_walks_picture_with_fewer_steps_on_the_cpu() {
         for (iso, with) in [(None, "volume"), (Some(0.3), "an isosurface in the hidden part")] {
             check(&scene(&mesh, field, 0.6, iso, ContextKind::None), &options(EmptySpaceMode::On), &Backend::Cpu, 1e-7, &format!("{name}, {with}"));
         }
+    }
+}
+
+#[test]
+fn projection_leaves_the_hidden_tets_out_and_draws_the_same_picture() {
+    let project = RenderOptions { method: Method::Project, ..options(EmptySpaceMode::On) };
+    for (mesh, field, name) in meshes() {
+        check(&scene(&mesh, field, 0.6, Some(0.3), ContextKind::None), &project, &Backend::Cpu, 1e-7, name);
     }
 }
 
@@ -112,4 +125,8 @@ fn skipping_renders_the_walks_picture_on_the_gpu() {
     let (on_cpu, _) = frame(&scene, &options(EmptySpaceMode::On), &Backend::Cpu);
     let diff = on_gpu.image.diff(&on_cpu.image).unwrap();
     assert!(diff.rmse <= 2e-6, "{name}: GPU against CPU, both skipping, RMSE {:.1e}", diff.rmse);
+    let project = RenderOptions { method: Method::Project, ..options(EmptySpaceMode::On) };
+    check(&scene, &project, &gpu, 1e-7, &format!("{name}, projected"));
+    let diff = frame(&scene, &project, &gpu).0.image.diff(&frame(&scene, &project, &Backend::Cpu).0.image).unwrap();
+    assert!(diff.rmse <= 2e-6, "{name}: GPU projection against CPU, both skipping, RMSE {:.1e}", diff.rmse);
 }

@@ -238,3 +238,17 @@ def test_ambient_occlusion_is_the_clis_picture_and_darkens_the_ambient_light(cli
         tetvr.load(post).render(size=(16, 16), shade=True, ambient_occlusion=-1.0)
     with pytest.raises(tetvr.Error, match="shade=True"):
         tetvr.load(post).render(size=(16, 16), ambient_occlusion=1.0)
+
+
+def test_empty_space_skipping_is_the_clis_and_gives_the_picture_of_every_tet(cli, tmp_path, post):
+    """A range whose lower part is transparent: skipping (the default) walks fewer tets, keeps the
+    picture, and is the CLI's; a bad mode is refused by name."""
+    flags = ["--size", "96x80", "--range", "p60:p100", "--empty-space", "on"]
+    options = dict(size=(96, 80), range=("p60", "p100"), empty_space="on")
+    ours, theirs, stats, image = render_both(cli, tmp_path, post, flags, options)
+    assert ours == theirs and stats["empty_space"]["hidden_tets"] > 0
+    every = tetvr.load(post).render(size=(96, 80), range=("p60", "p100"), empty_space="off")
+    assert every.stats["empty_space"] is None and every.stats["tet_steps"] > image.stats["tet_steps"]
+    assert np.abs(every.array - image.array).max() <= 1e-6
+    with pytest.raises(tetvr.Error, match="empty_space .sometimes."):
+        tetvr.load(post).render(size=(8, 8), empty_space="sometimes")

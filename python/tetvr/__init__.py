@@ -512,7 +512,8 @@ class Mesh:
         ambient_occlusion: with ``shade``, the radius in mesh units within which the volume
             occludes the ambient light at every vertex (16 rays over the hemisphere around the
             gradient, made once per scene); it darkens ``ambient`` only, so raise that (0.3..0.5).
-        empty_space: ray casting skips the tets the transfer function makes wholly transparent:
+        empty_space: skip the tets the transfer function makes wholly transparent (rays jump over
+            them, projection leaves them out):
             ``"auto"`` (where a tenth or more are hidden), ``"on"`` or ``"off"``; the same picture.
         """
         options = dict(locals())

@@ -168,7 +168,7 @@ struct BinParams {
     n: u32,
     tiles_y: u32,
     clipped_count: u32,
-    _pad: u32,
+    skips_hidden: u32,
 }
 
 struct ClippedPlacement {

@@ -53,10 +53,11 @@ pub struct Args {
     pub backend: String,
     #[arg(long, default_value = "buffer", value_parser = tetvr::render::options::GPU_TABLES, help = GPU_TABLE_HELP)]
     pub gpu_table: String,
-    /// Ray casting skips the tets the transfer function makes wholly transparent (and no --iso
-    /// crosses): rays jump from where they leave the visible part to where they enter it next, the
-    /// same picture with fewer tet steps. auto: where at least a tenth of the tets are hidden; on:
-    /// wherever any is; off: walk every tet. Never with --context or a distributed render
+    /// Skip the tets the transfer function makes wholly transparent (and no --iso crosses): rays jump
+    /// from where they leave the visible part to where they enter it next, projection leaves them
+    /// out; the same picture with fewer tet steps or fragments. auto: where at least a tenth of the
+    /// tets are hidden; on: wherever any is; off: every tet. Never with --context or a distributed
+    /// render
     #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
     pub empty_space: String,
     /// For timing: render this many frames after one warm-up frame; the stats report the fastest

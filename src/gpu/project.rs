@@ -179,7 +179,8 @@ impl<'a> GpuProjector<'a> {
         let frame_buffer = uniform(gpu, "frame", &frame);
         let screen = storage(gpu, "the screen vertices", &screen_vertices)?;
         let clipped_buffer = storage(gpu, "the clipped tets' placements", &clipped)?;
-        let params = uniform(gpu, "binning", &BinParams { n, tiles_y, clipped_count: clipped.len() as u32, _pad: 0 });
+        let params = uniform(gpu, "binning", &BinParams { n, tiles_y, clipped_count: clipped.len() as u32, skips_hidden: projector.hidden_words().is_some() as u32 });
+        let hidden = storage(gpu, "the hidden tets (1 bit per tet)", projector.hidden_words().unwrap_or(&[0]))?;
         let position_counts = zeroed(gpu, "the tets' tile counts (4 bytes per tet)", (n as u64 + 1) * 4)?;
         let tile_counts = zeroed(gpu, "the tiles' counts", (tiles as u64 + 1) * 4)?;
         let bin_counters = zeroed(gpu, "the binning counters", 16)?;
@@ -210,7 +211,7 @@ impl<'a> GpuProjector<'a> {
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bin count"), timestamp_writes: times.as_ref().map(|t| t.pass(1)) });
                 let count = stage_pipeline(gpu, "project_bin.wgsl", "bin_count", bin_source)?;
-                let buffers = [(0, &frame_buffer), (1, &screen), (3, &self.tets), (4, order_buffer), (5, &params), (6, &position_counts), (7, &tile_counts), (8, &bin_counters), (12, &clipped_buffer)];
+                let buffers = [(0, &frame_buffer), (1, &screen), (3, &self.tets), (4, order_buffer), (5, &params), (6, &position_counts), (7, &tile_counts), (8, &bin_counters), (12, &clipped_buffer), (13, &hidden)];
                 pass.set_pipeline(&count);
                 pass.set_bind_group(0, &bind_group(gpu, "bin count", &count, &buffers), &[]);
                 dispatch_linear(gpu, &mut pass, n.div_ceil(64));
@@ -253,7 +254,7 @@ impl<'a> GpuProjector<'a> {
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bin emit"), timestamp_writes: times.as_ref().map(|t| t.pass(2)) });
                 let emit = stage_pipeline(gpu, "project_bin.wgsl", "bin_emit", bin_source)?;
-                let buffers = [(0, &frame_buffer), (1, &screen), (3, &self.tets), (4, order_buffer), (5, &params), (6, &position_counts), (9, &lists.keys[0]), (10, &lists.values[0]), (12, &clipped_buffer)];
+                let buffers = [(0, &frame_buffer), (1, &screen), (3, &self.tets), (4, order_buffer), (5, &params), (6, &position_counts), (9, &lists.keys[0]), (10, &lists.values[0]), (12, &clipped_buffer), (13, &hidden)];
                 pass.set_pipeline(&emit);
                 pass.set_bind_group(0, &bind_group(gpu, "bin emit", &emit, &buffers), &[]);
                 dispatch_linear(gpu, &mut pass, n.div_ceil(64));
@@ -353,6 +354,7 @@ impl<'a> GpuProjector<'a> {
             fragments: (counters.fragments_high as u64) << 32 | counters.fragments_low as u64,
             million_tets_per_s: tets as f64 / (gpu_ms.unwrap_or(ms) * 1e3),
             bytes_per_tet: host as f64 / tets.max(1) as f64,
+            empty_space: projector.empty_space().cloned(),
         };
         let stats = GpuProjectStats {
             project,

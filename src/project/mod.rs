@@ -22,6 +22,8 @@ use crate::optics::context::{ContextKind, ContextLayer, PixelFootprint};
 use crate::optics::iso_normals::IsoNormals;
 use crate::optics::{Integrator, IsoLayer};
 use crate::Result;
+use crate::optics::PreintegrationTable;
+use crate::raycast::{EmptySpaceMode, EmptySpaceStats, HiddenTets};
 use classify::{classify, Class};
 use context::{FaceContext, Facing};
 use glam::Vec3;
@@ -80,6 +82,9 @@ pub struct ProjectStats {
     pub million_tets_per_s: f64,
     /// Mesh, adjacency, visibility graph, screen vertices, order and bins, plus the table, per tet.
     pub bytes_per_tet: f64,
+    /// Where the tets the transfer function hides were left out (`Projector::with_empty_space`;
+    /// they count as `empty_tets`).
+    pub empty_space: Option<EmptySpaceStats>,
 }
 
 pub struct Projector<'a> {
@@ -94,6 +99,8 @@ pub struct Projector<'a> {
     sort: VisibilitySort,
     /// With the adjacency: whether the mesh is convex (then no gap constraints are needed).
     adjacency: Option<(Arc<FaceAdjacency>, bool)>,
+    /// The tets the transfer function hides, left out of the bins.
+    empty_space: Option<(HiddenTets, EmptySpaceStats)>,
     setup_ms: f64,
 }
 
@@ -186,7 +193,7 @@ impl<'a> Projector<'a> {
             (VisibilitySort::Mpvo, None) => Some(adjacency_and_convexity(mesh)?),
             (VisibilitySort::Centroid, None) => None,
         };
-        Ok(Projector { mesh, field, isos: Vec::new(), iso_normals: IsoNormals::Flat, context: ContextKind::None, feature_edges: None, sort, adjacency, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(Projector { mesh, field, isos: Vec::new(), iso_normals: IsoNormals::Flat, context: ContextKind::None, feature_edges: None, sort, adjacency, empty_space: None, setup_ms: start.elapsed().as_secs_f64() * 1e3 })
     }
 
     /// Draw these isosurfaces of the (point) field inside the volume, as the ray caster does.
@@ -236,6 +243,25 @@ impl<'a> Projector<'a> {
         }
         self.context = kind;
         Ok(self)
+    }
+
+    /// Leave out the tets `table` makes transparent and no isosurface crosses, as `mode` says
+    /// (`raycast::empty_space`); after the isosurfaces and the context. Not with a context layer,
+    /// which is drawn on hidden tets' boundary faces too.
+    pub fn with_empty_space(mut self, table: &PreintegrationTable, mode: EmptySpaceMode) -> Self {
+        if self.context == ContextKind::None {
+            self.empty_space = HiddenTets::build(self.mesh, self.field, table, &self.isos, mode);
+        }
+        self
+    }
+
+    pub fn empty_space(&self) -> Option<&EmptySpaceStats> {
+        self.empty_space.as_ref().map(|(_, s)| s)
+    }
+
+    /// The hidden tets' bits (`HiddenTets::words`), where some are left out.
+    pub fn hidden_words(&self) -> Option<&[u32]> {
+        self.empty_space.as_ref().map(|(h, _)| h.words())
     }
 
     fn face_context<'v>(&'v self, camera: &Camera, view: &'v ScreenTransform, max_alpha: f64) -> Option<FaceContext<'v>> {
@@ -324,6 +350,7 @@ impl<'a> Projector<'a> {
             + std::mem::size_of_val(screen.as_slice())
             + order.len() * 4
             + binned.entries() * 4
+            + self.empty_space.as_ref().map_or(0, |(h, _)| h.memory_bytes())
             + table_bytes;
         let tets = self.mesh.tet_count() as u64;
         let stats = ProjectStats {
@@ -343,6 +370,7 @@ impl<'a> Projector<'a> {
             fragments: counts[3],
             million_tets_per_s: tets as f64 / (ms * 1e3),
             bytes_per_tet: bytes as f64 / tets.max(1) as f64,
+            empty_space: self.empty_space.as_ref().map(|(_, s)| s.clone()),
         };
         (image, stats)
     }
@@ -482,10 +510,13 @@ impl<'a> Projector<'a> {
         (bins, counts)
     }
 
-    /// Where tet `t` goes on the screen: behind the eye (culled), on no pixel centre (empty), or the
+    /// Where tet `t` goes on the screen: behind the eye (culled), on no pixel centre or hidden (empty), or the
     /// inclusive pixel bounds of the centres it may cover; `clipped`: drawn by the exact per-pixel path
     /// (a vertex behind the near plane or outside the guard band; not counted when culled).
     pub(crate) fn place(&self, t: u32, screen: &[ScreenVertex], view: &ScreenTransform) -> Placement {
+        if self.empty_space.as_ref().is_some_and(|(h, _)| h.contains(t as usize)) {
+            return Placement { bounds: Bounds::Empty, clipped: false };
+        }
         let ids = self.mesh.tets()[t as usize];
         let v = ids.map(|i| screen[i as usize]);
         if v.iter().any(|q| q.clipped != 0) {

@@ -87,20 +87,10 @@ impl EmptySpace {
     /// The visible part of `mesh` under `table` with `isos` drawn, or None where `mode` asks for no
     /// skipping or too few tets are hidden.
     pub fn build(mesh: &TetMesh, field: &Field, adjacency: &FaceAdjacency, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<EmptySpace> {
-        if mode == EmptySpaceMode::Off || mesh.tet_count() == 0 {
-            return None;
-        }
         let start = Instant::now();
-        let hidden = hidden_tets(mesh, field, table, isos);
-        let count = hidden.iter().filter(|&&h| h).count();
-        let least = match mode {
-            EmptySpaceMode::Auto => (AUTO_MIN_HIDDEN * mesh.tet_count() as f64).max(1.0) as usize,
-            _ => 1,
-        };
-        if count < least {
-            return None;
-        }
+        let hidden = worth_skipping(mesh, field, table, isos, mode)?;
         let bvh = BoundaryBvh::over(mesh, &visible_boundary(adjacency, &hidden));
+        let count = hidden.iter().filter(|&&h| h).count();
         let hidden = HiddenTets::of(&hidden);
         let bytes = (hidden.memory_bytes() + bvh.memory_bytes()) as u64;
         let stats = EmptySpaceStats { hidden_tets: count as u64, faces: bvh.faces.len() as u64, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes };
@@ -113,6 +103,39 @@ impl EmptySpace {
         let hidden = |tet: usize| self.hidden.contains(tet);
         adjacency.neighbors().par_iter().enumerate().map(|(face, &next)| if hidden(face / 4) || next == BOUNDARY || hidden((next / 4) as usize) { BOUNDARY } else { next }).collect()
     }
+}
+
+impl HiddenTets {
+    /// The tets projection leaves out (`Projector::with_empty_space`), as `mode` says, with what
+    /// finding them took (no boundary faces: projection needs no entries).
+    pub fn build(mesh: &TetMesh, field: &Field, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<(HiddenTets, EmptySpaceStats)> {
+        let start = Instant::now();
+        let hidden = worth_skipping(mesh, field, table, isos, mode)?;
+        let count = hidden.iter().filter(|&&h| h).count();
+        let hidden = HiddenTets::of(&hidden);
+        let stats = EmptySpaceStats { hidden_tets: count as u64, faces: 0, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes: hidden.memory_bytes() as u64 };
+        Some((hidden, stats))
+    }
+
+    /// The bits as 32-bit words (little-endian: bit `t % 32` of word `t / 32` is tet t's), as the
+    /// GPU's binning reads them.
+    pub fn words(&self) -> &[u32] {
+        bytemuck::cast_slice(&self.0)
+    }
+}
+
+/// `hidden_tets`, where `mode` asks for skipping and enough are hidden for it.
+fn worth_skipping(mesh: &TetMesh, field: &Field, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<Vec<bool>> {
+    if mode == EmptySpaceMode::Off || mesh.tet_count() == 0 {
+        return None;
+    }
+    let hidden = hidden_tets(mesh, field, table, isos);
+    let count = hidden.iter().filter(|&&h| h).count();
+    let least = match mode {
+        EmptySpaceMode::Auto => (AUTO_MIN_HIDDEN * mesh.tet_count() as f64).max(1.0) as usize,
+        _ => 1,
+    };
+    (count >= least).then_some(hidden)
 }
 
 /// Which tets `table` makes transparent and no isosurface crosses.

@@ -201,7 +201,8 @@ pub struct RenderOptions {
     pub font_size: Option<f32>,
     /// Gradient shading of the volume (`--shade`, `optics::shading`), or unlit.
     pub shade: Option<Lighting>,
-    /// Whether ray casting skips the tets the transfer function hides (`raycast::empty_space`).
+    /// Whether ray casting and projection skip the tets the transfer function hides
+    /// (`raycast::empty_space`).
     pub empty_space: EmptySpaceMode,
 }
 

@@ -364,7 +364,10 @@ impl<'a> Renderer<'a> {
         }
         let engine = match options.method {
             Method::Project => {
-                let projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_iso_normals(scene.iso_normals()?)?.with_context(scene.context)?;
+                let mut projector = Projector::with_adjacency(mesh, field, options.sort, scene.adjacency.clone())?.with_isosurfaces(isos)?.with_iso_normals(scene.iso_normals()?)?.with_context(scene.context)?;
+                if let Some((table, _)) = &table {
+                    projector = projector.with_empty_space(table, options.empty_space);
+                }
                 let projection = if table.is_some() { backend.projection(&projector)? } else { Projection::Cpu };
                 Engine::Project { projector, projection, settings: ProjectSettings { interpolation: options.interpolation, early_termination, shading: None, light: Default::default() } }
             }
