@@ -137,8 +137,8 @@ impl PreintegrationTable {
             LengthAxis::ByDepth { warp } => (warp as f32, ((nl - 1) as f64 / (warp * max_length).ln_1p()) as f32),
         };
         let header = TableHeader {
-            s_min: axis.nodes[0],
-            s_max: axis.nodes[ns - 1],
+            s_min: axis.nodes()[0],
+            s_max: axis.nodes()[ns - 1],
             max_length: max_length as f32,
             n_scalar: ns as u32,
             n_length: nl as u32,
@@ -695,7 +695,7 @@ mod tests {
         for scalar in [128, 512] {
             let table = PreintegrationTable::build(&zigzag, (0.0, 1.0), 0.5, TableSize { scalar, length: 64 }).unwrap();
             for &b in zigzag.breaks() {
-                assert!(table.axis.nodes.contains(&(b as f32)), "control point {b} is not a node");
+                assert!(table.axis.nodes().contains(&(b as f32)), "control point {b} is not a node");
             }
             let worst = probes.iter().map(|&(a, b, l)| max_err(table.lookup(a as f32, b as f32, l as f32), exact(&zigzag, a, b, l))).fold(0.0, f64::max);
             let estimate = table.axis.estimated_miss;
@@ -753,7 +753,7 @@ mod tests {
         let step = TransferFunction::new(&[(0.0, [0.2, 0.3, 0.9]), (1.0, [0.9, 0.2, 0.1])], &[(0.0, 0.0), (0.5, 0.0), (0.501, 1.0), (1.0, 1.0)], 0.1).unwrap();
         let fine = PreintegrationTable::build_within(&step, (0.0, 1.0), 0.5, 5e-4, 5e-4).unwrap();
         assert!(fine.header.n_scalar > ns, "{} nodes for the step", fine.header.n_scalar);
-        let near = fine.axis.nodes.iter().filter(|&&s| (s - 0.5).abs() < 0.05).count();
+        let near = fine.axis.nodes().iter().filter(|&&s| (s - 0.5).abs() < 0.05).count();
         assert!(near * 4 > fine.axis.len(), "{near} of {} nodes within 0.05 of the step", fine.axis.len());
     }
 

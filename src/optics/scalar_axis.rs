@@ -23,14 +23,18 @@ const GRID_PER_NODE: usize = 4;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScalarAxis {
-    /// The node scalars, strictly increasing in f32, the first and last at the range's ends.
-    pub nodes: Vec<f32>,
+    /// The node scalars, strictly increasing in f32, the first and last at the range's ends (private:
+    /// `coordinate` reads them unchecked, trusting `from_nodes`'s shape).
+    nodes: Vec<f32>,
     /// 1 / (nodes[k + 1] - nodes[k]) for each interval k.
     inverse_widths: Vec<f32>,
     /// For each grid cell, the interval its start lies in.
     grid: Vec<u32>,
     /// (s - s_min) * grid_scale is the grid coordinate.
     pub grid_scale: f32,
+    /// The last grid cell as f32 and the last interval: `coordinate`'s clamps, computed once.
+    last_cell: f32,
+    last_interval: usize,
     /// The worst midpoint miss `refine` left (0 for an axis not refined): the scalar axes' share of
     /// the table's error, estimated.
     pub estimated_miss: f64,
@@ -102,11 +106,17 @@ impl ScalarAxis {
             }
             grid.push(k as u32);
         }
-        ScalarAxis { nodes, inverse_widths, grid, grid_scale, estimated_miss: 0.0 }
+        let (last_cell, last_interval) = ((cells - 1) as f32, nodes.len() - 2);
+        ScalarAxis { nodes, inverse_widths, grid, grid_scale, last_cell, last_interval, estimated_miss: 0.0 }
     }
 
     pub fn len(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// The node scalars, strictly increasing in f32, the first and last at the range's ends.
+    pub fn nodes(&self) -> &[f32] {
+        &self.nodes
     }
 
     pub fn is_empty(&self) -> bool {
@@ -128,18 +138,22 @@ impl ScalarAxis {
     #[inline(always)]
     #[allow(clippy::manual_clamp)] // clamp keeps NaN; max sends it to 0
     pub fn coordinate(&self, s: f32) -> (usize, f32) {
-        let last_cell = (self.grid.len() - 1) as f32;
-        let g = ((s - self.nodes[0]) * self.grid_scale).max(0.0).min(last_cell);
+        // Unchecked reads: the lookup runs twice per segment, and its bounds checks were half of its
+        // instructions (62 a call). SAFETY of every read below: `from_nodes` makes at least two nodes,
+        // one inverse width per interval and grid entries that are intervals, so k stays in
+        // [0, last_interval] = [0, nodes.len() - 2] and k + 1 is a node.
+        let (nodes, last) = (&self.nodes, self.last_interval);
+        let node = |k: usize| unsafe { *nodes.get_unchecked(k) };
+        let g = ((s - node(0)) * self.grid_scale).max(0.0).min(self.last_cell);
         // SAFETY: g is finite and in [0, grid.len() - 1] (clamped above; NaN went to 0).
-        let mut k = self.grid[unsafe { g.to_int_unchecked::<u32>() } as usize] as usize;
-        let last = self.nodes.len() - 2;
-        while k > 0 && s < self.nodes[k] {
+        let mut k = unsafe { *self.grid.get_unchecked(g.to_int_unchecked::<u32>() as usize) } as usize;
+        while k > 0 && s < node(k) {
             k -= 1;
         }
-        while k < last && s >= self.nodes[k + 1] {
+        while k < last && s >= node(k + 1) {
             k += 1;
         }
-        let t = (s - self.nodes[k]) * self.inverse_widths[k];
+        let t = (s - node(k)) * unsafe { *self.inverse_widths.get_unchecked(k) };
         (k, t.max(0.0).min(1.0))
     }
 
@@ -332,9 +346,9 @@ mod tests {
         let axis = ScalarAxis::fitted(&tf, (0.0, 1.0), 1.0, 128);
         assert_eq!(axis.len(), 128);
         for b in [0.0, 0.5003, 0.5004, 1.0] {
-            assert!(axis.nodes.contains(&(b as f32)), "{b} is not a node");
+            assert!(axis.nodes().contains(&(b as f32)), "{b} is not a node");
         }
-        assert!(axis.nodes.windows(2).all(|w| w[0] < w[1]));
+        assert!(axis.nodes().windows(2).all(|w| w[0] < w[1]));
         // More control points than nodes asked for: every one is still a node.
         let many: Vec<(f64, f64)> = (0..=40).map(|k| (k as f64 / 40.0, (k % 2) as f64 * 0.5)).collect();
         let tf = TransferFunction::new(&[(0.0, [0.0; 3]), (1.0, [1.0; 3])], &many, 1.0).unwrap();
@@ -345,7 +359,7 @@ mod tests {
     fn the_coordinate_is_monotone_exact_at_nodes_and_clamped() {
         let tf = tf_with_step(0.3, 1e-5);
         let axis = ScalarAxis::fitted(&tf, (-2.0, 5.0), 1.0, 64);
-        for (k, &s) in axis.nodes.iter().enumerate().take(axis.len() - 1) {
+        for (k, &s) in axis.nodes().iter().enumerate().take(axis.len() - 1) {
             assert_eq!(axis.coordinate(s), (k, 0.0), "node {k}");
         }
         let mut last = (0, 0.0);
@@ -364,7 +378,7 @@ mod tests {
     #[test]
     fn a_uniform_axis_spaces_its_nodes_evenly_and_a_constant_range_stays_finite() {
         let axis = ScalarAxis::uniform((0.0, 1.0), 5);
-        assert_eq!(axis.nodes, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(axis.nodes(), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
         assert_eq!(axis.coordinate(0.625), (2, 0.5));
         let flat = ScalarAxis::uniform((3.0, 3.0), 8);
         assert_eq!(flat.len(), 2);

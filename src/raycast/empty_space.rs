@@ -190,7 +190,7 @@ impl ClearIntervals {
     /// times the mean extinction over its scalar span, so an entry between two nodes is zero exactly
     /// when every interval between them is.
     fn covers(&self, table: &PreintegrationTable, lo: f32, hi: f32) -> bool {
-        let nodes = &table.axis.nodes;
+        let nodes = table.axis.nodes();
         let last = nodes.len() - 1;
         // The nodes a value's lookup weighs: one at or beyond either end, else its interval's two.
         let read = |s: f32| match s {
