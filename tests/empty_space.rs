@@ -91,10 +91,25 @@ fn skipping_keeps_the_picture_shaded_from_inside_and_on_a_cell_field() {
 }
 
 #[test]
-fn auto_skips_where_enough_is_hidden_and_never_with_a_context_layer() {
+fn auto_skips_where_enough_is_hidden_deep_enough_and_never_with_a_context_layer() {
     let (mesh, field, _) = meshes().swap_remove(0);
-    let hidden = |scene: &Scene, mode| frame(scene, &options(mode), &Backend::Cpu).1["empty_space"]["hidden_tets"].as_u64();
-    assert!(hidden(&scene(&mesh, field, 0.6, None, ContextKind::None), EmptySpaceMode::Auto).is_some());
+    let skipped = |scene: &Scene, mode| frame(scene, &options(mode), &Backend::Cpu).1["empty_space"].clone();
+    let hidden = |scene: &Scene, mode| skipped(scene, mode)["hidden_tets"].as_u64();
+    // A ramp along x hidden below 60%: one deep hidden slab behind a plane of faces.
+    let ramp = tetvr::mesh::generate::structured_grid([32, 8, 8], tetvr::mesh::generate::GridSplit::Five, |p| p.x as f32);
+    let slab = scene(&ramp, "f", 0.6, None, ContextKind::None);
+    let on = skipped(&slab, EmptySpaceMode::On);
+    assert!(on["hidden_tets"].as_f64().unwrap() >= 16.0 * on["interface_faces"].as_f64().unwrap(), "{on}");
+    let auto = skipped(&slab, EmptySpaceMode::Auto);
+    assert_eq!((&auto["hidden_tets"], &auto["faces"]), (&on["hidden_tets"], &on["faces"]));
+    // The wavelet's hidden part is many thin shells: walked under auto, skipped when asked.
+    let shells = scene(&mesh, field, 0.6, None, ContextKind::None);
+    let on = skipped(&shells, EmptySpaceMode::On);
+    assert!(on["hidden_tets"].as_f64().unwrap() < 16.0 * on["interface_faces"].as_f64().unwrap(), "{on}");
+    assert_eq!(hidden(&shells, EmptySpaceMode::Auto), None);
+    // Projection needs no jumps: a tenth hidden is enough.
+    let project = |mode| frame(&shells, &RenderOptions { method: Method::Project, ..options(mode) }, &Backend::Cpu).1["empty_space"]["hidden_tets"].as_u64();
+    assert_eq!(project(EmptySpaceMode::Auto), on["hidden_tets"].as_u64());
     // The default transfer function is transparent only at the range's first value.
     let full = Scene::new(Input::from_mesh(mesh.clone(), "mesh"), &SceneOptions::default()).unwrap();
     assert_eq!(hidden(&full, EmptySpaceMode::Auto), None);

@@ -514,7 +514,8 @@ class Mesh:
             gradient, made once per scene); it darkens ``ambient`` only, so raise that (0.3..0.5).
         empty_space: skip the tets the transfer function makes wholly transparent (rays jump over
             them, projection leaves them out):
-            ``"auto"`` (where a tenth or more are hidden), ``"on"`` or ``"off"``; the same picture.
+            ``"auto"`` (where a tenth or more are hidden, and for ray casting deep enough that a
+            jump pays), ``"on"`` or ``"off"``; the same picture.
         """
         options = dict(locals())
         del options["self"]

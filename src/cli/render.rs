@@ -56,8 +56,9 @@ pub struct Args {
     /// Skip the tets the transfer function makes wholly transparent (and no --iso crosses): rays jump
     /// from where they leave the visible part to where they enter it next, projection leaves them
     /// out; the same picture with fewer tet steps or fragments. auto: where at least a tenth of the
-    /// tets are hidden; on: wherever any is; off: every tet. Never with --context or a distributed
-    /// render
+    /// tets are hidden and, for ray casting, 16 or more per face between a visible and a hidden
+    /// tet (a jump costs a search: a thin hidden layer is cheaper walked); on: wherever any is; off: every tet. Never
+    /// with --context or a distributed render
     #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
     pub empty_space: String,
     /// For timing: render this many frames after one warm-up frame; the stats report the fastest

@@ -24,7 +24,8 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EmptySpaceMode {
-    /// Where at least `AUTO_MIN_HIDDEN` of the tets are hidden.
+    /// Where at least `AUTO_MIN_HIDDEN` of the tets are hidden and, for ray casting, the hidden part
+    /// is deep enough for a jump to pay (`AUTO_MIN_DEPTH`).
     #[default]
     Auto,
     /// Whenever any tet is hidden.
@@ -46,6 +47,13 @@ impl EmptySpaceMode {
 /// The share of hidden tets from which `Auto` skips: below it the walk saves little and the visible
 /// part's boundary BVH costs memory and entry searches.
 pub const AUTO_MIN_HIDDEN: f64 = 0.1;
+
+/// The hidden tets per face between a visible and a hidden tet from which `Auto` lets rays jump:
+/// about how many tets a jump skips. A jump is a BVH search, dearer than a few dozen tet steps: the
+/// default scene under a colormap transparent below 90% of its range, its two isosurfaces kept,
+/// has about 3 and rendered 0.8x as fast skipping, where post.vtk and kiefer, with hundreds, render
+/// 9.5x and 12.9x as fast (`benches/empty_space.sh`, 2026-12-22; RESULTS.md has the table).
+pub const AUTO_MIN_DEPTH: f64 = 16.0;
 
 /// The visible part of a mesh: which tets are hidden (one bit each) and its boundary's BVH.
 pub struct EmptySpace {
@@ -78,6 +86,8 @@ pub struct EmptySpaceStats {
     pub hidden_tets: u64,
     /// Boundary faces of the visible part (where rays may enter it).
     pub faces: u64,
+    /// Those of them between a visible and a hidden tet (the rest are on the mesh's boundary).
+    pub interface_faces: u64,
     pub build_ms: f64,
     /// The hidden tets' bits and the visible part's boundary BVH.
     pub bytes: u64,
@@ -89,11 +99,16 @@ impl EmptySpace {
     pub fn build(mesh: &TetMesh, field: &Field, adjacency: &FaceAdjacency, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<EmptySpace> {
         let start = Instant::now();
         let hidden = worth_skipping(mesh, field, table, isos, mode)?;
-        let bvh = BoundaryBvh::over(mesh, &visible_boundary(adjacency, &hidden));
+        let boundary = visible_boundary(adjacency, &hidden);
         let count = hidden.iter().filter(|&&h| h).count();
+        let interface = boundary.iter().filter(|&&f| adjacency.neighbors()[f as usize] != BOUNDARY).count();
+        if mode == EmptySpaceMode::Auto && (count as f64) < AUTO_MIN_DEPTH * interface as f64 {
+            return None;
+        }
+        let bvh = BoundaryBvh::over(mesh, &boundary);
         let hidden = HiddenTets::of(&hidden);
         let bytes = (hidden.memory_bytes() + bvh.memory_bytes()) as u64;
-        let stats = EmptySpaceStats { hidden_tets: count as u64, faces: bvh.faces.len() as u64, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes };
+        let stats = EmptySpaceStats { hidden_tets: count as u64, faces: bvh.faces.len() as u64, interface_faces: interface as u64, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes };
         Some(EmptySpace { hidden, bvh, stats })
     }
 
@@ -113,7 +128,7 @@ impl HiddenTets {
         let hidden = worth_skipping(mesh, field, table, isos, mode)?;
         let count = hidden.iter().filter(|&&h| h).count();
         let hidden = HiddenTets::of(&hidden);
-        let stats = EmptySpaceStats { hidden_tets: count as u64, faces: 0, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes: hidden.memory_bytes() as u64 };
+        let stats = EmptySpaceStats { hidden_tets: count as u64, faces: 0, interface_faces: 0, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes: hidden.memory_bytes() as u64 };
         Some((hidden, stats))
     }
 
