@@ -506,12 +506,7 @@ fn render_options(
         legend,
         font_size,
         shade: shade.then_some(tetvr::optics::shading::Lighting { ambient, diffuse, specular, shininess, light, shadows, light_size, ambient_occlusion }),
-        empty_space: match empty_space {
-            "auto" => EmptySpaceMode::Auto,
-            "on" => EmptySpaceMode::On,
-            "off" => EmptySpaceMode::Off,
-            other => return Err(usage(format!("empty_space '{other}': use auto, on, off"))),
-        },
+        empty_space: EmptySpaceMode::parse(empty_space).map_err(|e| usage(format!("empty_space {e}")))?,
     };
     Ok(RenderArgs { scene: scene_options, render: options })
 }

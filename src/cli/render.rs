@@ -59,7 +59,7 @@ pub struct Args {
     /// tets are hidden and, for ray casting, 16 or more per face between a visible and a hidden
     /// tet (a jump costs a search: a thin hidden layer is cheaper walked); on: wherever any is; off: every tet. Never
     /// with --context or a distributed render
-    #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
+    #[arg(long, default_value = "auto", value_parser = super::choices(EmptySpaceMode::NAMES))]
     pub empty_space: String,
     /// For timing: render this many frames after one warm-up frame; the stats report the fastest
     /// (`ms`, `gpu_ms`) and the median (`median_ms`).
@@ -205,11 +205,7 @@ impl Args {
             legend: !self.no_legend,
             font_size: self.font_size,
             shade: self.shade.then(|| self.lighting()),
-            empty_space: match self.empty_space.as_str() {
-                "on" => EmptySpaceMode::On,
-                "off" => EmptySpaceMode::Off,
-                _ => EmptySpaceMode::Auto,
-            },
+            empty_space: EmptySpaceMode::parse(&self.empty_space).expect("clap checked the name"),
         }
     }
 

@@ -20,29 +20,18 @@ use crate::optics::{IsoLayer, PreintegrationTable};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Whether rays skip the tets the transfer function hides (`--empty-space`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum EmptySpaceMode {
-    /// Where at least `AUTO_MIN_HIDDEN` of the tets are hidden and, for ray casting, the hidden part
-    /// is deep enough for a jump to pay (`AUTO_MIN_DEPTH`).
-    #[default]
-    Auto,
-    /// Whenever any tet is hidden.
-    On,
-    /// Walk every tet.
-    Off,
-}
-
-impl EmptySpaceMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            EmptySpaceMode::Auto => "auto",
-            EmptySpaceMode::On => "on",
-            EmptySpaceMode::Off => "off",
-        }
+crate::render::options::named!(
+    /// Whether rays skip the tets the transfer function hides (`--empty-space`).
+    EmptySpaceMode {
+        /// Where at least `AUTO_MIN_HIDDEN` of the tets are hidden and, for ray casting, the hidden
+        /// part is deep enough for a jump to pay (`AUTO_MIN_DEPTH`).
+        Auto = "auto",
+        /// Whenever any tet is hidden.
+        On = "on",
+        /// Walk every tet.
+        Off = "off",
     }
-}
+);
 
 /// The share of hidden tets from which `Auto` skips: below it the walk saves little and the visible
 /// part's boundary BVH costs memory and entry searches.

@@ -23,10 +23,10 @@ macro_rules! named {
             pub const NAMES: &'static [&'static str] = &[$($name),+];
 
             /// The value named `name`, or an error listing the names.
-            pub fn parse(name: &str) -> Result<Self> {
+            pub fn parse(name: &str) -> $crate::Result<Self> {
                 match name {
                     $($name => Ok($ty::$variant),)+
-                    other => Err(Error::Usage(format!("'{other}': use {}", Self::NAMES.join(", ")))),
+                    other => Err($crate::Error::Usage(format!("'{other}': use {}", Self::NAMES.join(", ")))),
                 }
             }
 
@@ -37,6 +37,7 @@ macro_rules! named {
         }
     };
 }
+pub(crate) use named;
 
 named!(
     /// How the volume is drawn.
