@@ -87,9 +87,8 @@ impl EmptySpace {
     /// skipping or too few tets are hidden.
     pub fn build(mesh: &TetMesh, field: &Field, adjacency: &FaceAdjacency, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<EmptySpace> {
         let start = Instant::now();
-        let hidden = worth_skipping(mesh, field, table, isos, mode)?;
+        let (hidden, count) = worth_skipping(mesh, field, table, isos, mode)?;
         let boundary = visible_boundary(adjacency, &hidden);
-        let count = hidden.iter().filter(|&&h| h).count();
         let interface = boundary.iter().filter(|&&f| adjacency.neighbors()[f as usize] != BOUNDARY).count();
         if mode == EmptySpaceMode::Auto && (count as f64) < AUTO_MIN_DEPTH * interface as f64 {
             return None;
@@ -105,7 +104,7 @@ impl EmptySpace {
     /// visible part's links, as the GPU's cells hold them (built for the upload, not kept).
     pub fn visible_links(&self, adjacency: &FaceAdjacency) -> Vec<u32> {
         let hidden = |tet: usize| self.hidden.contains(tet);
-        adjacency.neighbors().par_iter().enumerate().map(|(face, &next)| if hidden(face / 4) || next == BOUNDARY || hidden((next / 4) as usize) { BOUNDARY } else { next }).collect()
+        adjacency.neighbors().par_iter().enumerate().map(|(face, &next)| if links_visible(face, next, hidden) { next } else { BOUNDARY }).collect()
     }
 }
 
@@ -114,8 +113,7 @@ impl HiddenTets {
     /// finding them took (no boundary faces: projection needs no entries).
     pub fn build(mesh: &TetMesh, field: &Field, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<(HiddenTets, EmptySpaceStats)> {
         let start = Instant::now();
-        let hidden = worth_skipping(mesh, field, table, isos, mode)?;
-        let count = hidden.iter().filter(|&&h| h).count();
+        let (hidden, count) = worth_skipping(mesh, field, table, isos, mode)?;
         let hidden = HiddenTets::of(&hidden);
         let stats = EmptySpaceStats { hidden_tets: count as u64, faces: 0, interface_faces: 0, build_ms: start.elapsed().as_secs_f64() * 1e3, bytes: hidden.memory_bytes() as u64 };
         Some((hidden, stats))
@@ -128,8 +126,8 @@ impl HiddenTets {
     }
 }
 
-/// `hidden_tets`, where `mode` asks for skipping and enough are hidden for it.
-fn worth_skipping(mesh: &TetMesh, field: &Field, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<Vec<bool>> {
+/// `hidden_tets` and how many are hidden, where `mode` asks for skipping and enough are hidden for it.
+fn worth_skipping(mesh: &TetMesh, field: &Field, table: &PreintegrationTable, isos: &[IsoLayer], mode: EmptySpaceMode) -> Option<(Vec<bool>, usize)> {
     if mode == EmptySpaceMode::Off || mesh.tet_count() == 0 {
         return None;
     }
@@ -139,7 +137,7 @@ fn worth_skipping(mesh: &TetMesh, field: &Field, table: &PreintegrationTable, is
         EmptySpaceMode::Auto => (AUTO_MIN_HIDDEN * mesh.tet_count() as f64).max(1.0) as usize,
         _ => 1,
     };
-    (count >= least).then_some(hidden)
+    (count >= least).then_some((hidden, count))
 }
 
 /// Which tets `table` makes transparent and no isosurface crosses.
@@ -213,14 +211,15 @@ impl ClearIntervals {
 /// The visible part's boundary: the visible tets' faces (as `4 * tet + face`, in order) that lead
 /// to the mesh's boundary or a hidden tet.
 fn visible_boundary(adjacency: &FaceAdjacency, hidden: &[bool]) -> Vec<u32> {
-    let neighbors = adjacency.neighbors();
-    (0..neighbors.len() as u32)
-        .into_par_iter()
-        .filter(|&f| {
-            let next = neighbors[f as usize];
-            !hidden[(f / 4) as usize] && (next == BOUNDARY || hidden[(next / 4) as usize])
-        })
-        .collect()
+    let (neighbors, hidden) = (adjacency.neighbors(), |tet: usize| hidden[tet]);
+    (0..neighbors.len() as u32).into_par_iter().filter(|&f| !hidden((f / 4) as usize) && !links_visible(f as usize, neighbors[f as usize], hidden)).collect()
+}
+
+/// Whether face `face` (`4 * tet + face`) of the mesh, leading to `next`, joins two visible tets:
+/// a link of the visible part. Both the walk's boundary (`visible_boundary`) and the GPU's cells
+/// (`EmptySpace::visible_links`) follow it.
+fn links_visible(face: usize, next: u32, hidden: impl Fn(usize) -> bool) -> bool {
+    next != BOUNDARY && !hidden(face / 4) && !hidden((next / 4) as usize)
 }
 
 #[cfg(test)]
