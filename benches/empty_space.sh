@@ -14,6 +14,8 @@
 #   METHOD=project benches/empty_space.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=benches/common.sh
+source benches/common.sh
 SIZE=${SIZE:-512x512}
 FRAMES=${FRAMES:-3}
 ROUNDS=${ROUNDS:-2}
@@ -36,27 +38,18 @@ scenes=("default, no outline||--context none")
 [ -f "$DATA/post.vtk" ] && scenes+=("post.vtk|$DATA/post.vtk|")
 [ -f "$DATA/kiefer/dataset.vtu" ] && scenes+=("kiefer|$DATA/kiefer/dataset.vtu|--cell-to-point")
 
-# A key of a render's stats, "%g"-formatted; with a third argument, that many decimals.
-stat() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); v=d
-for k in sys.argv[2].split("."): v=v[k]
-print(("%%.%df" % int(sys.argv[3])) % v if len(sys.argv) > 3 else v)' "$@"; }
-
-echo "tetvr $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), CPU $METHOD, $SIZE, transparent below $HIDE of the range, fastest of $FRAMES frames, $ROUNDS rounds alternating"
+echo "$(machine), CPU $METHOD, $SIZE, transparent below $HIDE of the range, fastest of $FRAMES frames, $ROUNDS rounds alternating"
 echo
 echo "| scene | tets | $count, every tet | $count, skipping | ms, every tet | ms, skipping | speed-up | picture RMSE | hidden tets | boundary faces (between visible and hidden) | build ms | bytes per tet |"
 echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for scene in "${scenes[@]}"; do
-  IFS='|' read -r name file extra <<<"$scene"
-  input=()
-  [ -n "$file" ] && input=("$file")
-  # shellcheck disable=SC2206
-  [ -n "$extra" ] && input+=($extra)
+  scene_input "$scene"
   declare -A best=()
   for _ in $(seq "$ROUNDS"); do
     for mode in off on; do
       "$TETVR" render "${input[@]}" --tf "$OUT/hide.json" --size "$SIZE" --frames "$FRAMES" --method "$METHOD" --empty-space "$mode" -o "$OUT/$mode.exr" --stats "$OUT/$mode.json" >/dev/null 2>&1
       ms=$(stat "$OUT/$mode.json" ms 1)
-      if [ -z "${best[$mode]:-}" ] || python3 -c "import sys; sys.exit(not float(sys.argv[1]) < float(sys.argv[2]))" "$ms" "${best[$mode]}"; then
+      if faster "$ms" "${best[$mode]:-}"; then
         best[$mode]=$ms
       fi
     done

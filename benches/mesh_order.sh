@@ -12,6 +12,8 @@
 #   SIZE=1024x1024 ROUNDS=3 benches/mesh_order.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=benches/common.sh
+source benches/common.sh
 SIZE=${SIZE:-512x512}
 FRAMES=${FRAMES:-3}
 ROUNDS=${ROUNDS:-2}
@@ -31,28 +33,19 @@ if "$PYTHON" benches/shuffle_mesh.py "$OUT/grid58.vtu" "$OUT/shuffled58.vtu" 2>/
   scenes+=("grid 976k shuffled|$OUT/shuffled58.vtu|")
 fi
 
-# A key of a render's stats, "%g"-formatted; with a third argument, that many decimals.
-stat() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); v=d
-for k in sys.argv[2].split("."): v=v[k]
-print(("%%.%df" % int(sys.argv[3])) % v if len(sys.argv) > 3 else v)' "$@"; }
-
-echo "tetvr $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), CPU, $SIZE, fastest of $FRAMES frames, $ROUNDS rounds alternating"
+echo "$(machine), CPU, $SIZE, fastest of $FRAMES frames, $ROUNDS rounds alternating"
 echo
 echo "| scene | tets | method | file order ms | Morton ms | speed-up | same steps | picture RMSE | renumbering ms | bytes per tet kept | auto chose |"
 echo "|---|---:|---|---:|---:|---:|---|---:|---:|---:|---|"
 for scene in "${scenes[@]}"; do
-  IFS='|' read -r name file extra <<<"$scene"
-  input=()
-  [ -n "$file" ] && input=("$file")
-  # shellcheck disable=SC2206
-  [ -n "$extra" ] && input+=($extra)
+  scene_input "$scene"
   for method in raycast project; do
     declare -A best=()
     for _ in $(seq "$ROUNDS"); do
       for order in file morton; do
         "$TETVR" render "${input[@]}" --method "$method" --size "$SIZE" --frames "$FRAMES" --mesh-order "$order" -o "$OUT/$order.exr" --stats "$OUT/$order.json" >/dev/null 2>&1
         ms=$(stat "$OUT/$order.json" ms 1)
-        if [ -z "${best[$order]:-}" ] || python3 -c "import sys; sys.exit(not float(sys.argv[1]) < float(sys.argv[2]))" "$ms" "${best[$order]}"; then
+        if faster "$ms" "${best[$order]:-}"; then
           best[$order]=$ms
         fi
       done
