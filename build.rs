@@ -13,6 +13,10 @@ fn main() {
     println!("cargo:rerun-if-env-changed=TETVR_REQUIRE_TETGEN");
     println!("cargo:rerun-if-env-changed=TETGEN_INCLUDE_DIR");
     commit();
+    // The browser (wasm32) has no C libraries: its formats are the pure-Rust readers'.
+    if std::env::var("CARGO_CFG_TARGET_ARCH").is_ok_and(|a| a == "wasm32") {
+        return;
+    }
     netcdf();
     cgns();
     #[cfg(feature = "tetgen")]

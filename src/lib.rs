@@ -17,6 +17,7 @@ pub mod legend;
 pub mod mesh;
 pub mod movie;
 pub mod optics;
+pub mod orbit;
 pub mod progress;
 pub mod project;
 pub mod raycast;

@@ -16,6 +16,7 @@ mod provenance;
 mod quality;
 mod render;
 mod scene;
+mod serve;
 mod stability;
 mod view;
 
@@ -78,6 +79,8 @@ enum Command {
     Mesh(mesh::Args),
     /// List the GPU adapters wgpu sees and the one GPU backends would use, with its limits.
     Devices(devices::Args),
+    /// Serve the web page (web/, built by web/build.sh) and a directory of meshes on 127.0.0.1, for a browser.
+    Serve(serve::Args),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -96,6 +99,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Devices(args) => devices::run(args),
         Command::Mesh(args) => mesh::run(args),
         Command::Partition(args) => partition::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
 

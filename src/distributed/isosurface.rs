@@ -12,7 +12,7 @@ use crate::{Error, Result};
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
 use std::collections::HashMap;
-use std::time::Instant;
+use web_time::Instant;
 
 /// A vertex as it travels to rank 0.
 #[repr(C)]

@@ -14,7 +14,7 @@ use crate::mesh::partition::{partition, piece, PartitionMethod};
 use crate::{Error, FieldSelection, Result, TetMesh};
 use std::ops::Range;
 use std::path::Path;
-use std::time::Instant;
+use web_time::Instant;
 
 /// A point's name on every rank: `[global id, 0, 0]`, or its coordinates' f64 bits.
 pub type PointKey = [u64; 3];

@@ -13,7 +13,7 @@ use crate::render::deep::TileOwners;
 use crate::render::{Backend, Frame, RenderOptions, Renderer};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+use web_time::Instant;
 
 /// Pixels on a side of the tiles dealt to the ranks for compositing.
 pub const COMPOSITE_TILE: u32 = 32;

@@ -17,7 +17,7 @@ use crate::layout::{IsoParams, IsoVertex, WalkVertex, ISO_COLOUR, MAX_GPU_ISOVAL
 use crate::mesh::TetMesh;
 use crate::{Error, Result};
 use rayon::prelude::*;
-use std::time::Instant;
+use web_time::Instant;
 
 /// What a GPU extraction measured.
 #[derive(Debug, Clone, serde::Serialize)]

@@ -22,7 +22,7 @@ use crate::mesh::Association;
 use crate::optics::context::ContextKind;
 use crate::project::{Bounds, Interpolation, OrderStats, Ordered, Placement, ProjectSettings, ProjectStats, Projector, VisibilitySort};
 use crate::{Error, Result};
-use std::time::Instant;
+use web_time::Instant;
 
 /// The CPU projector's statistics and what only the GPU has.
 #[derive(Debug, Clone, serde::Serialize)]

@@ -21,7 +21,7 @@ use crate::raycast::vertex_light::LightStats;
 use crate::raycast::{eye_start, RaycastSettings, Raycaster, RenderStats, Run, Start};
 use crate::render::deep::DeepImage;
 use crate::{Error, Result};
-use std::time::Instant;
+use web_time::Instant;
 use wgpu::util::DeviceExt;
 
 /// The shader: the shared layouts and stages, then the walk (WGSL has no includes).

@@ -9,6 +9,7 @@ pub mod gmsh;
 pub mod inputs;
 // Only the CGNS reader runs a library in a child process (unused when it is not linked).
 #[cfg_attr(not(cgns_linked), allow(dead_code))]
+#[cfg(unix)]
 mod isolated;
 pub mod netcdf;
 pub mod openfoam;
@@ -108,6 +109,34 @@ pub fn parse(path: &Path, data: &[u8], fields: &FieldSelection) -> Result<RawMes
         "msh" => gmsh::read(path, data, fields),
         _ => Err(Error::format(path, None, format!("'.{ext}' is not a single-file mesh format: parse reads .vtu, .vtk and .msh"))),
     }
+}
+
+/// The formats read from bytes alone (`parse_bytes`): one file each, read in Rust. The browser page
+/// reads these.
+pub const BYTES_FORMATS: &str = ".vtu (VTK XML), .vtk (legacy VTK), .msh (Gmsh 4.1), .e .exo .ex2 .exii .g .gen (Exodus II, netCDF-3)";
+
+/// Read one file's bytes into the cell soup, by `name`'s extension (`name` also labels errors), where
+/// there is no file system to read more from (a browser): the single-file formats with a reader in
+/// Rust. The others are refused, each with what it needs.
+pub fn parse_bytes(name: &Path, data: Vec<u8>, fields: &FieldSelection) -> Result<RawMesh> {
+    let ext = extension(name);
+    match ext.as_str() {
+        "vtu" | "vtk" | "msh" => parse(name, &data, fields),
+        e if exodus::EXTENSIONS.contains(&e) => exodus::parse(name, data, fields),
+        "cgns" => Err(Error::format(name, None, "CGNS is read through the CGNS library (C), which this build does not have: render it with the tetvr command line")),
+        "pvtu" | "pvtk" | "pvd" | "case" | "node" | "ele" | "foam" => Err(Error::format(
+            name,
+            None,
+            format!("a '.{ext}' dataset spans several files, and only single files are read here ({BYTES_FORMATS}): render it with the tetvr command line, or save it as one .vtu (ParaView: File > Save Data)"),
+        )),
+        _ => Err(Error::format(name, None, format!("unknown file type '.{ext}': read here are {BYTES_FORMATS}"))),
+    }
+}
+
+/// `parse_bytes`, then the checks and the build of `load`.
+pub fn load_bytes(name: &Path, data: Vec<u8>, fields: &FieldSelection) -> Result<TetMesh> {
+    let raw = parse_bytes(name, data, fields)?;
+    build_checked(name, raw, fields)
 }
 
 /// Check the requested fields and build the `TetMesh`: the second half of `load`, for any reader's

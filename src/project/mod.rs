@@ -33,7 +33,7 @@ use raster::{ClippedTet, Shading, TetSurface, Tile};
 use rayon::prelude::*;
 use screen::{ScreenTransform, ScreenVertex};
 use std::sync::Arc;
-use std::time::Instant;
+use web_time::Instant;
 
 #[derive(Debug, Clone)]
 pub struct ProjectSettings {

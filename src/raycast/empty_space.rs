@@ -18,7 +18,7 @@ use crate::mesh::adjacency::BOUNDARY;
 use crate::mesh::{Association, FaceAdjacency, Field, TetMesh};
 use crate::optics::{IsoLayer, PreintegrationTable};
 use rayon::prelude::*;
-use std::time::Instant;
+use web_time::Instant;
 
 crate::render::options::named!(
     /// Whether rays skip the tets the transfer function hides (`--empty-space`).

@@ -29,7 +29,7 @@ pub use empty_space::{EmptySpaceMode, EmptySpaceStats, HiddenTets};
 use plucker::RayFrame;
 use rayon::prelude::*;
 use std::sync::Arc;
-use std::time::Instant;
+use web_time::Instant;
 pub use traverse::{Integrator, IsoLayer};
 pub use traverse::{Run, Start};
 use traverse::{Walker, NO_HINT};

@@ -144,7 +144,7 @@ impl Raycaster<'_> {
     /// The mean transmittance within `occlusion.radius` over the hemisphere of each start, through
     /// the volume `integrator` integrates.
     pub fn vertex_occlusion(&self, starts: &[OcclusionStart], occlusion: Occlusion, integrator: Integrator) -> (Vec<f32>, LightStats) {
-        let start = std::time::Instant::now();
+        let start = web_time::Instant::now();
         let walker = self.light_walker();
         let hemisphere = hemisphere();
         let totals: Vec<(f32, [u64; 2])> = starts

@@ -65,7 +65,7 @@ impl Raycaster<'_> {
     /// the volume `integrator` integrates; a ray stops at `max_alpha` (its transmittance is then
     /// what is left, at most 1 - max_alpha).
     pub fn vertex_light(&self, directions: &[DVec3], integrator: Integrator, max_alpha: f64) -> (Vec<f32>, LightStats) {
-        let start = std::time::Instant::now();
+        let start = web_time::Instant::now();
         let walker = self.light_walker();
         let bounds = self.relative_bounds();
         let totals: Vec<(f32, [u64; 2])> = self

@@ -14,7 +14,7 @@ use crate::image::Image;
 use crate::optics::IsoLayer;
 use crate::progress::Progress;
 use crate::{Error, Result};
-use std::time::Instant;
+use web_time::Instant;
 
 /// What moves.
 #[derive(Debug, Clone, PartialEq)]

@@ -68,7 +68,7 @@ impl Backend {
                 let extractor = crate::gpu::GpuIsoExtractor::new(gpu, mesh, values, colour)?;
                 let mut best: Option<(crate::iso::IsoSurface, f64, crate::gpu::GpuIsoStats)> = None;
                 for _ in 0..repeat.max(1) {
-                    let start = std::time::Instant::now();
+                    let start = web_time::Instant::now();
                     let (surface, stats) = extractor.extract(isovalues)?;
                     let ms = start.elapsed().as_secs_f64() * 1e3;
                     if best.as_ref().is_none_or(|b| ms < b.1) {

@@ -4,7 +4,7 @@ use crate::io::ReadOptions;
 use crate::{FieldSelection, Result, TetMesh};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::Instant;
+use web_time::Instant;
 
 /// A loaded mesh with its label (the file, for messages and statistics) and load time. The mesh is
 /// shared: scenes built from one input take no copy unless they derive a field (a quality metric,
@@ -32,6 +32,15 @@ impl Input {
         let read = options.into();
         let mesh = crate::io::load_step(path, fields, read.clone())?;
         Ok(Input { label: path.display().to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false, source: Some((path.to_path_buf(), read)) })
+    }
+
+    /// One file's bytes, read by `name`'s extension (`io::parse_bytes`): where there is no file system
+    /// (the browser). The command that remakes a picture names the file as `name`.
+    pub fn from_bytes(name: &str, data: Vec<u8>, fields: &FieldSelection) -> Result<Input> {
+        let start = Instant::now();
+        let path = Path::new(name);
+        let mesh = crate::io::load_bytes(path, data, fields)?;
+        Ok(Input { label: name.to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false, source: Some((path.to_path_buf(), ReadOptions::default())) })
     }
 
     /// The built-in default scene: VTK's wavelet on a 32^3 grid of cubes, 5 tets each.

@@ -6,7 +6,7 @@ use crate::iso::interval_tree::tet_intervals;
 use crate::iso::{extract, IntervalTree, IsoSurface};
 use crate::{Association, Error, Result, TetMesh};
 use serde::Serialize;
-use std::time::Instant;
+use web_time::Instant;
 
 /// Isovalues from which building the interval tree pays for itself: the build costs about 1.5, 3.6
 /// and 6.4 full scans at 98k, 976k and 5M tets, and each indexed query saves 10-90% of a scan, more

@@ -19,7 +19,7 @@ use crate::optics::{PreintegrationTable, TransferFunction};
 use crate::raycast::IsoLayer;
 use crate::{Error, FaceAdjacency, Field, FieldSelection, Result, TetMesh};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use web_time::Instant;
 
 /// One end of a field range: a value, or a percentile of the field's values.
 #[derive(Debug, Clone, Copy, PartialEq)]

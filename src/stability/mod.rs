@@ -21,7 +21,7 @@ use crate::raycast::vertex_light::LightStats;
 use crate::raycast::{LightSource, RaycastSettings, Raycaster};
 use crate::TetMesh;
 use std::path::PathBuf;
-use std::time::Instant;
+use web_time::Instant;
 
 /// One way of drawing a case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -228,7 +228,7 @@ impl View {
     /// GPU cannot render what is asked. These are the flags the window prints.
     pub fn frame_args(&self) -> render::Args {
         let mut args = self.args.clone();
-        self.orbit.apply(&mut args.scene);
+        super::orbit::apply(&self.orbit, &mut args.scene);
         if self.cpu_only().is_some() {
             args.backend = "cpu".into();
         }

@@ -44,13 +44,25 @@ impl Data {
         match self {
             Data::Bytes(b) => Ok(b[offset as usize..end as usize].to_vec()),
             Data::File(f, _) => {
-                use std::os::unix::fs::FileExt;
                 let mut buf = vec![0u8; len as usize];
-                f.read_exact_at(&mut buf, offset).map_err(|e| Error::io(path, e))?;
+                read_exact_at(f, &mut buf, offset).map_err(|e| Error::io(path, e))?;
                 Ok(buf)
             }
         }
     }
+}
+
+#[cfg(unix)]
+fn read_exact_at(f: &std::fs::File, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+    std::os::unix::fs::FileExt::read_exact_at(f, buf, offset)
+}
+
+/// Where there is no positioned read (the browser has no files, only bytes; this is for the rest).
+#[cfg(not(unix))]
+fn read_exact_at(mut f: &std::fs::File, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+    use std::io::{Read, Seek};
+    f.seek(std::io::SeekFrom::Start(offset))?;
+    f.read_exact(buf)
 }
 
 impl Classic {

@@ -159,7 +159,7 @@ impl NcFile {
     /// Parse netCDF-3 bytes held in memory (the fuzz targets' entry).
     pub fn from_bytes(path: &Path, data: Vec<u8>) -> Result<NcFile> {
         if data.starts_with(HDF5_SIGNATURE) {
-            return Err(Error::format(path, None, "a netCDF-4/HDF5 file can only be read from disk, through libnetcdf"));
+            return Err(Error::format(path, None, "a netCDF-4/HDF5 file is read through libnetcdf (C), from disk: render it with the tetvr command line, or convert it to netCDF-3 (nccopy -k classic)"));
         }
         let c = classic::Classic::from_bytes(path, data)?;
         Ok(NcFile { header: c.header.clone(), source: Source::Classic(c) })

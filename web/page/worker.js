@@ -1,0 +1,103 @@
+// The page's Web Worker: tetvr's WebAssembly reads the file, builds the face adjacency, the scene and
+// its table, and renders here, so the page never freezes. Messages in: open (a file's bytes),
+// open-url, camera (moves, applied at once), render (only the latest waiting one is drawn). Messages
+// out: ready, progress, opened, frame, error (fatal when the module died and a new worker is needed).
+import init, { Viewer, formats } from "./tetvr_web.js";
+
+const ready = init();
+let viewer = null;
+let waiting = null;
+let scheduled = false;
+let lastScene = null;
+
+const post = (message, transfer = []) => postMessage(message, transfer);
+const progress = (stage) => post({ type: "progress", stage });
+
+function fail(e) {
+  // A panic traps the module (a RuntimeError): nothing in it can run again.
+  const fatal = e instanceof WebAssembly.RuntimeError;
+  post({ type: "error", message: fatal ? `tetvr stopped on an internal error (${e.message}); the page restarts it: open the file again` : String(e.message ?? e), fatal });
+}
+
+async function open(name, bytes) {
+  await ready;
+  viewer?.free();
+  viewer = null;
+  lastScene = null;
+  progress(`reading ${name} (${(bytes.byteLength / 1e6).toFixed(1)} MB)`);
+  const start = performance.now();
+  viewer = new Viewer(name, new Uint8Array(bytes));
+  post({ type: "opened", name, info: JSON.parse(viewer.info()), ms: performance.now() - start });
+}
+
+async function openUrl(url) {
+  progress(`downloading ${url}`);
+  const response = await fetch(url);
+  if (!response.ok) throw new Error(`${url}: the server answered ${response.status} ${response.statusText}`);
+  const name = decodeURIComponent(new URL(url, self.location.href).pathname.split("/").pop());
+  await open(name, await response.arrayBuffer());
+}
+
+// The scene part of a view: what a change of rebuilds the table (not the camera or the size).
+const sceneKey = (view) => JSON.stringify([view.field, view.colour_map, view.range, view.log, view.opacity, view.isosurfaces, view.context]);
+
+function render({ view, id }) {
+  if (!viewer) return;
+  const key = sceneKey(view);
+  if (key !== lastScene) {
+    progress("building the face adjacency, the scene and its pre-integration table");
+    viewer.prepare(JSON.stringify(view));
+    lastScene = key;
+  }
+  const frame = viewer.render(JSON.stringify(view));
+  const pixels = frame.take_pixels();
+  post({ type: "frame", id, width: frame.width, height: frame.height, pixels: pixels.buffer, stats: JSON.parse(frame.stats) }, [pixels.buffer]);
+  frame.free();
+}
+
+function drain() {
+  scheduled = false;
+  const request = waiting;
+  waiting = null;
+  if (!request) return;
+  try {
+    render(request);
+  } catch (e) {
+    fail(e);
+  }
+}
+
+function camera({ reset, rotate, pan, dolly }) {
+  if (!viewer) return;
+  if (reset) viewer.reset_camera();
+  if (rotate) viewer.rotate(rotate[0], rotate[1]);
+  if (pan) viewer.pan(pan[0], pan[1], pan[2]);
+  if (dolly) viewer.dolly(dolly);
+}
+
+self.onmessage = async ({ data }) => {
+  try {
+    switch (data.type) {
+      case "open":
+        await open(data.name, data.bytes);
+        break;
+      case "open-url":
+        await openUrl(data.url);
+        break;
+      case "camera":
+        camera(data);
+        break;
+      case "render":
+        waiting = data;
+        if (!scheduled) {
+          scheduled = true;
+          setTimeout(drain, 0);
+        }
+        break;
+    }
+  } catch (e) {
+    fail(e);
+  }
+};
+
+ready.then(() => post({ type: "ready", formats: formats() }), fail);

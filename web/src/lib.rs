@@ -1,0 +1,392 @@
+//! `tetvr-web`: the library in the browser. Compiled to WebAssembly (`wasm32-unknown-unknown`,
+//! `web/build.sh`), it is what the page's Web Worker (`web/page/worker.js`) calls: it reads one file's
+//! bytes, keeps the mesh, its face adjacency and the last scene, turns the view with the window's
+//! orbit, and renders through `tetvr::render`, the pipeline the command line takes. It holds no
+//! rendering logic: the page's options become `SceneOptions` and `RenderOptions` here ([`View`]), and
+//! every frame comes back with the `tetvr render` command that draws the same picture.
+//!
+//! It builds natively too, for its tests.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use tetvr::camera::{Camera, Projection};
+use tetvr::optics::context::ContextKind;
+use tetvr::orbit::Orbit;
+use tetvr::progress::Quiet;
+use tetvr::raycast::EmptySpaceMode;
+use tetvr::render::command::{render_command, shell_line};
+use tetvr::render::scene::{parse_context, parse_iso};
+use tetvr::render::{Backend, BackendChoice, CameraSpec, Input, Method, RangeEnd, RenderOptions, Renderer, Scale, Scene, SceneOptions};
+use tetvr::{FaceAdjacency, FieldSelection};
+use wasm_bindgen::prelude::*;
+use web_time::Instant;
+
+/// What the page asks for, as its controls hold it (JSON from the worker). Missing keys take the
+/// command line's defaults.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct View {
+    /// The field; None for the file's first.
+    pub field: Option<String>,
+    /// A preset colour map: viridis, cool-warm, grayscale.
+    pub colour_map: String,
+    /// `MIN:MAX`, each a value or a percentile (`p2:p98`); None for the field's min:max.
+    pub range: Option<String>,
+    pub log: bool,
+    /// Opacity at the top of the range.
+    pub opacity: f64,
+    /// Isosurfaces as `--iso` takes them: `VALUE[:COLOUR[:OPACITY]]`.
+    pub isosurfaces: Vec<String>,
+    /// none, surface or outline.
+    pub context: String,
+    /// raycast or project.
+    pub method: String,
+    pub width: u32,
+    pub height: u32,
+    pub legend: bool,
+}
+
+impl Default for View {
+    fn default() -> Self {
+        let scene = SceneOptions::default();
+        View {
+            field: None,
+            colour_map: scene.tf,
+            range: None,
+            log: false,
+            opacity: scene.max_opacity,
+            isosurfaces: Vec::new(),
+            context: "none".into(),
+            method: Method::Raycast.name().into(),
+            width: 640,
+            height: 480,
+            legend: true,
+        }
+    }
+}
+
+impl View {
+    pub fn from_json(json: &str) -> tetvr::Result<View> {
+        serde_json::from_str(json).map_err(|e| tetvr::Error::Usage(format!("the page's options: {e}")))
+    }
+
+    /// The scene these controls describe.
+    pub fn scene_options(&self) -> tetvr::Result<SceneOptions> {
+        let range = self.range.as_deref().map(str::trim).filter(|r| !r.is_empty()).map(RangeEnd::parse_range).transpose()?;
+        let isosurfaces = self.isosurfaces.iter().map(|s| parse_iso(s)).collect::<tetvr::Result<Vec<_>>>()?;
+        Ok(SceneOptions {
+            field: self.field.clone(),
+            tf: self.colour_map.clone(),
+            max_opacity: self.opacity,
+            range,
+            scale: if self.log { Scale::Log } else { Scale::Linear },
+            isosurfaces: (!isosurfaces.is_empty()).then_some(isosurfaces),
+            // `none` is a file's default: said only where it differs, as the command line does.
+            context: Some(parse_context(&self.context)?).filter(|&c| c != ContextKind::None),
+            ..SceneOptions::default()
+        })
+    }
+
+    /// The render of these controls from `eye` toward `focal_point`, on the CPU (the browser's).
+    pub fn render_options(&self, eye: DVec3, focal_point: DVec3, up: DVec3) -> tetvr::Result<RenderOptions> {
+        let options = RenderOptions {
+            method: Method::parse(&self.method)?,
+            backend: BackendChoice::Cpu,
+            camera: CameraSpec { size: (self.width, self.height), position: Some(eye), focal_point: Some(focal_point), view_up: Some(up), ..CameraSpec::default() },
+            legend: self.legend,
+            empty_space: EmptySpaceMode::Auto,
+            ..RenderOptions::default()
+        };
+        options.check()?;
+        Ok(options)
+    }
+}
+
+/// The formats the page reads (single files, read in Rust), for its hint line.
+#[wasm_bindgen]
+pub fn formats() -> String {
+    tetvr::io::BYTES_FORMATS.to_string()
+}
+
+fn js_error(e: tetvr::Error) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// A panic's message on the console (the page then starts a new worker: the module is dead).
+#[wasm_bindgen(start)]
+pub fn start() {
+    #[cfg(target_arch = "wasm32")]
+    std::panic::set_hook(Box::new(|info| console_error(&format!("tetvr panicked: {info}"))));
+}
+
+#[cfg(target_arch = "wasm32")]
+#[wasm_bindgen]
+extern "C" {
+    #[wasm_bindgen(js_namespace = console, js_name = error)]
+    fn console_error(message: &str);
+}
+
+/// How long each stage of getting a mesh to its first picture took, in ms.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Preparation {
+    pub read_ms: f64,
+    pub adjacency_ms: f64,
+    /// The scene: the field's range, the pre-integration table.
+    pub scene_ms: f64,
+    /// The renderer: the walk's boundary BVH, the empty space, the projector's classification.
+    pub renderer_ms: f64,
+}
+
+/// A mesh open in the page.
+#[wasm_bindgen]
+pub struct Viewer {
+    input: Input,
+    adjacency: Option<Arc<FaceAdjacency>>,
+    scene: Option<(SceneOptions, Arc<Scene>)>,
+    /// The view's camera; None until the first frame frames the mesh.
+    orbit: Option<Orbit>,
+    preparation: Preparation,
+}
+
+#[wasm_bindgen]
+impl Viewer {
+    /// Read a file's bytes; `name` (the file's name) picks the reader and names it in errors and in
+    /// the command line.
+    #[wasm_bindgen(constructor)]
+    pub fn new(name: &str, bytes: Vec<u8>) -> Result<Viewer, JsError> {
+        let input = Input::from_bytes(name, bytes, &FieldSelection::All).map_err(js_error)?;
+        let preparation = Preparation { read_ms: input.load_ms, ..Preparation::default() };
+        Ok(Viewer { input, adjacency: None, scene: None, orbit: None, preparation })
+    }
+
+    /// The mesh as JSON: its label, counts, bounds, fields with their ranges, and the load's warnings.
+    pub fn info(&self) -> String {
+        serde_json::to_string(&self.mesh_info()).expect("mesh info serialises")
+    }
+
+    /// Build what `view` (the page's options, JSON) needs before its first frame: the face adjacency
+    /// and the scene with its table. The stages' times are in every frame's statistics.
+    pub fn prepare(&mut self, view: &str) -> Result<(), JsError> {
+        let view = View::from_json(view).map_err(js_error)?;
+        self.scene(&view).map(|_| ()).map_err(js_error)
+    }
+
+    /// Render `view` (JSON) from the orbit's camera.
+    pub fn render(&mut self, view: &str) -> Result<RenderedView, JsError> {
+        self.render_view(&View::from_json(view).map_err(js_error)?).map_err(js_error)
+    }
+
+    /// Turn the camera by degrees around the up axis and tilt it.
+    pub fn rotate(&mut self, azimuth: f64, elevation: f64) {
+        if let Some(o) = &mut self.orbit {
+            o.rotate(azimuth, elevation);
+        }
+    }
+
+    /// Move the focal point by pixels of a `height`-pixel view.
+    pub fn pan(&mut self, dx: f64, dy: f64, height: u32) {
+        if let Some(o) = &mut self.orbit {
+            o.pan(dx, dy, height, Projection::Perspective { fov_y_deg: CameraSpec::default().view_angle });
+        }
+    }
+
+    /// Move toward the focal point (`factor` < 1) or away.
+    pub fn dolly(&mut self, factor: f64) {
+        if let Some(o) = &mut self.orbit {
+            o.dolly(factor);
+        }
+    }
+
+    /// Back to the default framing.
+    pub fn reset_camera(&mut self) {
+        self.orbit = None;
+    }
+}
+
+impl Viewer {
+    pub fn mesh_info(&self) -> MeshInfo {
+        let mesh = &self.input.mesh;
+        let (lo, hi) = mesh.bounds();
+        let fields = mesh.fields().iter().map(|f| FieldInfo { name: f.name.clone(), association: f.association.to_string(), range: f.range() }).collect();
+        MeshInfo { label: self.input.label.clone(), points: mesh.point_count(), tets: mesh.tet_count(), bounds: (lo.to_array(), hi.to_array()), fields, warnings: mesh.report().warnings.clone() }
+    }
+
+    fn adjacency(&mut self) -> tetvr::Result<Arc<FaceAdjacency>> {
+        if let Some(a) = &self.adjacency {
+            return Ok(a.clone());
+        }
+        let start = Instant::now();
+        let built = Arc::new(FaceAdjacency::build(&self.input.mesh)?);
+        self.preparation.adjacency_ms = ms_since(start);
+        self.adjacency = Some(built.clone());
+        Ok(built)
+    }
+
+    /// The scene `view` describes, the last one again where its scene options are the same.
+    fn scene(&mut self, view: &View) -> tetvr::Result<Arc<Scene>> {
+        let options = view.scene_options()?;
+        if let Some((_, scene)) = self.scene.as_ref().filter(|(o, _)| *o == options) {
+            return Ok(scene.clone());
+        }
+        let adjacency = self.adjacency()?;
+        let start = Instant::now();
+        let scene = Arc::new(Scene::with_adjacency(self.input.clone(), &options, Some(adjacency))?);
+        self.preparation.scene_ms = ms_since(start);
+        self.scene = Some((options, scene.clone()));
+        Ok(scene)
+    }
+
+    /// The orbit's camera for a `width` x `height` view, framing the mesh the first time.
+    fn orbit(&mut self, scene: &Scene, width: u32, height: u32) -> tetvr::Result<Orbit> {
+        if self.orbit.is_none() {
+            let framing = CameraSpec { size: (width, height), ..CameraSpec::default() }.camera(scene.mesh().bounds())?;
+            self.orbit = Some(Orbit::of(&framing));
+        }
+        Ok(self.orbit.expect("set above"))
+    }
+
+    pub fn render_view(&mut self, view: &View) -> tetvr::Result<RenderedView> {
+        let scene = self.scene(view)?;
+        let orbit = self.orbit(&scene, view.width, view.height)?;
+        let options = view.render_options(orbit.eye(), orbit.target, orbit.up)?;
+        let start = Instant::now();
+        let renderer = Renderer::new(&scene, &options, &Backend::Cpu)?;
+        self.preparation.renderer_ms = ms_since(start);
+        let camera: Camera = renderer.camera()?;
+        let frame = renderer.render(&camera, &Quiet)?;
+        let command = render_command(&self.input, &scene_options_of(&self.scene), &options).map(|words| shell_line(&words)).unwrap_or_default();
+        let stats = FrameInfo { command, ms: frame.ms, lost_rays: frame.lost_rays, summary: frame.summary.clone(), preparation: self.preparation.clone(), stats: serde_json::to_value(&frame.stats).expect("statistics serialise") };
+        Ok(RenderedView { width: frame.image.width, height: frame.image.height, pixels: frame.rgba8(view.legend), stats: serde_json::to_string(&stats).expect("frame info serialises") })
+    }
+}
+
+fn scene_options_of(scene: &Option<(SceneOptions, Arc<Scene>)>) -> SceneOptions {
+    scene.as_ref().map(|(o, _)| o.clone()).expect("a frame has a scene")
+}
+
+fn ms_since(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64() * 1e3
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FieldInfo {
+    pub name: String,
+    pub association: String,
+    pub range: (f32, f32),
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MeshInfo {
+    pub label: String,
+    pub points: usize,
+    pub tets: usize,
+    pub bounds: ([f64; 3], [f64; 3]),
+    pub fields: Vec<FieldInfo>,
+    pub warnings: Vec<String>,
+}
+
+/// A frame's statistics for the page: the command that remakes it, its time, lost rays, the
+/// preparation's stages, and `tetvr render --stats`'s JSON.
+#[derive(Debug, Clone, Serialize)]
+struct FrameInfo {
+    command: String,
+    ms: f64,
+    lost_rays: Option<u64>,
+    summary: String,
+    preparation: Preparation,
+    stats: serde_json::Value,
+}
+
+/// A rendered view: 8-bit RGBA rows, top first (the PNG's pixels, legend included where asked), and
+/// its statistics as JSON.
+#[wasm_bindgen]
+pub struct RenderedView {
+    width: u32,
+    height: u32,
+    pixels: Vec<u8>,
+    stats: String,
+}
+
+#[wasm_bindgen]
+impl RenderedView {
+    #[wasm_bindgen(getter)]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    #[wasm_bindgen(getter)]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    /// The pixels, moved out (a second call gives none).
+    pub fn take_pixels(&mut self) -> Vec<u8> {
+        std::mem::take(&mut self.pixels)
+    }
+    #[wasm_bindgen(getter)]
+    pub fn stats(&self) -> String {
+        self.stats.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fixture(name: &str) -> Vec<u8> {
+        std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures").join(name)).unwrap()
+    }
+
+    fn small(method: &str) -> View {
+        View { width: 40, height: 30, method: method.into(), isosurfaces: vec!["0.5:orange".into()], ..View::default() }
+    }
+
+    #[test]
+    fn the_page_s_options_parse_with_defaults_and_unknown_ones_are_named() {
+        assert_eq!(View::from_json("{}").unwrap(), View::default());
+        let view = View::from_json(r#"{"range": "p2:p98", "log": true, "context": "outline", "isosurfaces": ["1:red:0.5"]}"#).unwrap();
+        let scene = view.scene_options().unwrap();
+        assert_eq!(scene.range, Some((RangeEnd::Percentile(2.0), RangeEnd::Percentile(98.0))));
+        assert_eq!((scene.scale, scene.context), (Scale::Log, Some(ContextKind::Outline)));
+        assert_eq!(View::default().scene_options().unwrap().context, None, "none is a file's default");
+        let e = View::from_json(r#"{"colour": "red"}"#).unwrap_err().to_string();
+        assert!(e.contains("unknown field `colour`"), "{e}");
+        let e = View { range: Some("1:x".into()), ..View::default() }.scene_options().unwrap_err().to_string();
+        assert!(e.contains("'x'"), "{e}");
+        let e = View { method: "splat".into(), ..View::default() }.render_options(DVec3::ONE, DVec3::ZERO, DVec3::Z).unwrap_err().to_string();
+        assert!(e.contains("raycast, project"), "{e}");
+    }
+
+    #[test]
+    fn a_file_s_bytes_render_by_both_methods_and_the_command_follows_the_camera() {
+        let mut viewer = Viewer::new("sphere.vtu", fixture("sphere.vtu")).map_err(|_| "open").unwrap();
+        let info = viewer.mesh_info();
+        assert!(info.tets > 0 && !info.fields.is_empty());
+        for method in ["raycast", "project"] {
+            let frame = viewer.render_view(&small(method)).unwrap();
+            assert_eq!((frame.width, frame.height, frame.pixels.len()), (40, 30, 40 * 30 * 4));
+            let stats: serde_json::Value = serde_json::from_str(&frame.stats).unwrap();
+            let command = stats["command"].as_str().unwrap();
+            assert!(command.starts_with("tetvr render sphere.vtu ") && command.contains("--size=40x30") && command.contains("--iso=0.5:orange:1"), "{command}");
+            assert_eq!(stats["stats"]["method"], method);
+            if method == "raycast" {
+                assert_eq!(stats["lost_rays"], 0);
+            }
+        }
+        let before: serde_json::Value = serde_json::from_str(&viewer.render_view(&small("raycast")).unwrap().stats).unwrap();
+        viewer.rotate(30.0, 10.0);
+        let turned: serde_json::Value = serde_json::from_str(&viewer.render_view(&small("raycast")).unwrap().stats).unwrap();
+        assert_ne!(before["command"], turned["command"]);
+        viewer.reset_camera();
+        let reset: serde_json::Value = serde_json::from_str(&viewer.render_view(&small("raycast")).unwrap().stats).unwrap();
+        assert_eq!(before["command"], reset["command"]);
+    }
+
+    #[test]
+    fn a_file_the_page_cannot_read_is_refused_by_name() {
+        let truncated = fixture("sphere.vtu")[..3000].to_vec();
+        for (name, bytes, says) in [("sphere.vtu", truncated, "truncated"), ("case.cgns", vec![0; 16], "CGNS library"), ("run.pvtu", vec![], "several files"), ("x.stl", vec![], "unknown file type")] {
+            let e = Input::from_bytes(name, bytes, &FieldSelection::All).unwrap_err().to_string();
+            assert!(e.contains(name) && e.contains(says), "{name}: {e}");
+        }
+    }
+}
