@@ -75,7 +75,7 @@ class Browser:
     """Headless Chromium over `--remote-debugging-pipe`: JSON messages, each ended by a NUL byte, on
     file descriptors 3 (to the browser) and 4 (from it)."""
 
-    def __init__(self, log_path):
+    def __init__(self, log_path, webgpu):
         binary = os.environ.get("CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
         if not binary:
             sys.exit("no Chromium: apt-get install chromium (or set CHROMIUM)")
@@ -83,7 +83,9 @@ class Browser:
         to_browser, self.to_browser = os.pipe()
         self.from_browser, from_side = os.pipe()
         args = [binary, "--headless", "--no-sandbox", "--disable-dev-shm-usage", "--no-first-run", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", "--remote-debugging-pipe", f"--user-data-dir={self.profile}", "about:blank"]
+                "--disable-component-update", "--disable-sync", "--remote-debugging-pipe", f"--user-data-dir={self.profile}",
+                # WebGPU on SwiftShader, or none: the page's CPU fallback.
+                "--enable-unsafe-webgpu" if webgpu else "--disable-features=WebGPU", "about:blank"]
         actions = [(os.POSIX_SPAWN_DUP2, to_browser, 3), (os.POSIX_SPAWN_DUP2, from_side, 4),
                    (os.POSIX_SPAWN_OPEN, 1, log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644), (os.POSIX_SPAWN_DUP2, 1, 2)]
         self.pid = os.posix_spawn(binary, args, os.environ, file_actions=actions)
@@ -196,6 +198,64 @@ def compare(tetvr, browser, state, data_dir, work, label):
     return failures
 
 
+def session(browser, tetvr, address, meshes, work, webgpu, shot):
+    """One browser: with WebGPU, both methods (ray casting on the GPU, projection on the CPU), a drag,
+    a malformed file and the screenshot; without, the CPU fallback by both methods."""
+    failures, (w, h) = [], SIZE
+    want = "gpu" if webgpu else "cpu"
+    # SwiftShader is a software adapter: the page draws on the CPU unless asked for the GPU.
+    force = "&backend=gpu" if webgpu else ""
+    cases = [("holed_block.vtu", f"&iso=0.5:orange&context=outline{force}", want), ("post.vtk", f"&range=p2:p98{force}", want), ("post.vtk", "&range=p2:p98&method=project", "cpu")]
+    frames = 0
+    for name, extra, backend in cases:
+        start = time.time()
+        browser.call("Page.navigate", session=True, url=f"{address}?url=meshes/{name}&width={w}&height={h}{extra}")
+        state = wait(browser, 0, 0)
+        if state["errors"]:
+            failures.append(f"{name}: the page said {state['errors']}")
+            continue
+        label = f"{name} ({'WebGPU' if webgpu else 'no WebGPU'}, {state['stats']['stats']['method']} on the {state['stats']['backend']})"
+        print(f"{label}: first picture {time.time() - start:.2f} s after opening the page; {browser.evaluate('window.tetvrPage.engine')}")
+        if state["stats"]["backend"] != backend:
+            failures.append(f"{label}: drawn on the {state['stats']['backend']}, not the {backend} ({state['stats']['note']})")
+        failures += compare(tetvr, browser, state, meshes, work, label)
+        frames = state["frames"]
+    if not webgpu:
+        return failures
+    # Turn the last view by dragging on the canvas; the page's new command must match its picture.
+    box = browser.evaluate("(() => { const r = document.getElementById('view').getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; })()")
+    x, y = box[0] + box[2] / 2, box[1] + box[3] / 2
+    browser.call("Input.dispatchMouseEvent", session=True, type="mousePressed", x=x, y=y, button="left", clickCount=1)
+    for step in range(1, 6):
+        browser.call("Input.dispatchMouseEvent", session=True, type="mouseMoved", x=x + 8 * step, y=y + 3 * step, button="left", buttons=1)
+    browser.call("Input.dispatchMouseEvent", session=True, type="mouseReleased", x=x + 40, y=y + 15, button="left", clickCount=1)
+    state = wait(browser, frames, 0)
+    if "--position" not in state["stats"]["command"]:
+        failures.append("the drag did not move the camera: " + state["stats"]["command"])
+    failures += compare(tetvr, browser, state, meshes, work, "post.vtk turned")
+    frames, errors = state["frames"], len(state["errors"])
+    # A malformed file: one line naming it; then the page opens the next file.
+    browser.evaluate("window.tetvrPage.openUrl('meshes/truncated.vtu')")
+    state = wait(browser, 10**9, errors)
+    line = state["error_line"]
+    print(f"truncated.vtu: the page says: {line}")
+    if "truncated.vtu" not in line or "\n" in line:
+        failures.append(f"a malformed file's message is not one line naming it: {line!r}")
+    errors = len(state["errors"])
+    browser.evaluate("window.tetvrPage.openUrl('meshes/holed_block.vtu')")
+    state = wait(browser, frames, errors)
+    if len(state["errors"]) > errors or state["frames"] <= frames:
+        failures.append(f"after a malformed file the page did not open the next one: {state['errors']}")
+    os.makedirs(os.path.dirname(shot), exist_ok=True)
+    browser.call("Emulation.setDeviceMetricsOverride", session=True, width=1100, height=700, deviceScaleFactor=1, mobile=False)
+    browser.call("Page.navigate", session=True, url=f"{address}?url=meshes/post.vtk&width=720&height=540&range=p2:p98")
+    wait(browser, 0, 0)
+    with open(shot, "wb") as f:
+        f.write(base64.b64decode(browser.call("Page.captureScreenshot", session=True, format="png")["data"]))
+    print(f"screenshot {shot}")
+    return failures
+
+
 def serve(tetvr, page_dir, meshes):
     server = subprocess.Popen([tetvr, "serve", meshes, "--port", "0", "--page", page_dir], stdout=subprocess.PIPE, text=True)
     line = server.stdout.readline()
@@ -223,55 +283,16 @@ def main():
     with open(os.path.join(meshes, "truncated.vtu"), "wb") as f, open(os.path.join(ROOT, "fixtures/sphere.vtu"), "rb") as g:
         f.write(g.read()[:3000])
     server, address = serve(tetvr, page_dir, meshes)
-    browser = Browser(os.path.join(work, "chromium.log"))
-    failures = []
+    failures, console = [], []
     try:
-        w, h = SIZE
-        frames = errors = 0
-        for name, extra in [("holed_block.vtu", "&iso=0.5:orange&context=outline"), ("post.vtk", "&range=p2:p98&method=project")]:
-            start = time.time()
-            browser.call("Page.navigate", session=True, url=f"{address}?url=meshes/{name}&width={w}&height={h}{extra}")
-            state = wait(browser, 0, 0)
-            if state["errors"]:
-                failures.append(f"{name}: the page said {state['errors']}")
-                continue
-            print(f"{name}: first picture {time.time() - start:.2f} s after opening the page")
-            failures += compare(tetvr, browser, state, meshes, work, name)
-            frames = state["frames"]
-        # Turn the last view by dragging on the canvas; the page's new command must match its picture.
-        box = browser.evaluate("(() => { const r = document.getElementById('view').getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; })()")
-        x, y = box[0] + box[2] / 2, box[1] + box[3] / 2
-        browser.call("Input.dispatchMouseEvent", session=True, type="mousePressed", x=x, y=y, button="left", clickCount=1)
-        for step in range(1, 6):
-            browser.call("Input.dispatchMouseEvent", session=True, type="mouseMoved", x=x + 8 * step, y=y + 3 * step, button="left", buttons=1)
-        browser.call("Input.dispatchMouseEvent", session=True, type="mouseReleased", x=x + 40, y=y + 15, button="left", clickCount=1)
-        state = wait(browser, frames, 0)
-        if "--position" not in state["stats"]["command"]:
-            failures.append("the drag did not move the camera: " + state["stats"]["command"])
-        failures += compare(tetvr, browser, state, meshes, work, "post.vtk turned")
-        frames = state["frames"]
-        # A malformed file: one line naming it; then the page opens the next file.
-        browser.evaluate("window.tetvrPage.openUrl('meshes/truncated.vtu')")
-        state = wait(browser, 10**9, errors)
-        line = state["error_line"]
-        print(f"truncated.vtu: the page says: {line}")
-        if "truncated.vtu" not in line or "\n" in line:
-            failures.append(f"a malformed file's message is not one line naming it: {line!r}")
-        errors = len(state["errors"])
-        browser.evaluate("window.tetvrPage.openUrl('meshes/holed_block.vtu')")
-        state = wait(browser, frames, errors)
-        if len(state["errors"]) > errors or state["frames"] <= frames:
-            failures.append(f"after a malformed file the page did not open the next one: {state['errors']}")
-        os.makedirs(os.path.dirname(shot), exist_ok=True)
-        browser.call("Emulation.setDeviceMetricsOverride", session=True, width=1100, height=700, deviceScaleFactor=1, mobile=False)
-        browser.call("Page.navigate", session=True, url=f"{address}?url=meshes/post.vtk&width=720&height=540&range=p2:p98")
-        wait(browser, 0, 0)
-        with open(shot, "wb") as f:
-            f.write(base64.b64decode(browser.call("Page.captureScreenshot", session=True, format="png")["data"]))
-        print(f"screenshot {shot}")
+        for webgpu in (True, False):
+            browser = Browser(os.path.join(work, f"chromium-{'webgpu' if webgpu else 'cpu'}.log"), webgpu)
+            try:
+                failures += session(browser, tetvr, address, meshes, work, webgpu, shot)
+            finally:
+                console += browser.console()
+                browser.close()
     finally:
-        console = browser.console()
-        browser.close()
         server.kill()
     for line in console:
         if line.startswith(("error", "exception")) and "truncated.vtu" not in line:

@@ -3,10 +3,10 @@
 
 use super::GpuContext;
 use crate::{Error, Result};
-use std::time::Duration;
 use wgpu::util::DeviceExt;
 
 /// Errors the device reports while the shader is built or run, as one message.
+#[cfg(not(target_arch = "wasm32"))]
 pub(crate) fn scoped<T>(gpu: &GpuContext, what: &str, work: impl FnOnce() -> T) -> Result<T> {
     let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
     let memory = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -16,6 +16,24 @@ pub(crate) fn scoped<T>(gpu: &GpuContext, what: &str, work: impl FnOnce() -> T) 
         Some(e) => Err(Error::Gpu(format!("{} ({what}): {e}", gpu.describe()))),
         None => Ok(value),
     }
+}
+
+/// `scoped` in the browser, where waiting for the scopes would block the event loop that answers
+/// them: their errors are kept on the context, and the next read-back (`FrameOutput::read_async`)
+/// reports the first.
+#[cfg(target_arch = "wasm32")]
+pub(crate) fn scoped<T>(gpu: &GpuContext, what: &str, work: impl FnOnce() -> T) -> Result<T> {
+    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let memory = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let value = work();
+    let (memory, validation) = (memory.pop(), validation.pop());
+    let (errors, prefix) = (gpu.deferred_errors.clone(), format!("{} ({what})", gpu.describe()));
+    wasm_bindgen_futures::spawn_local(async move {
+        for e in [memory.await, validation.await].into_iter().flatten() {
+            errors.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).push(format!("{prefix}: {e}"));
+        }
+    });
+    Ok(value)
 }
 
 /// One binding may hold at most `max_storage_buffer_binding_size` bytes (128 MiB on portable
@@ -47,9 +65,11 @@ pub(crate) fn storage<T: bytemuck::Pod + bytemuck::Zeroable>(gpu: &GpuContext, l
 
 /// How long a frame may take before the device is declared hung (the walk's loops are all bounded,
 /// so only a broken driver gets here).
-const DEVICE_TIMEOUT: Duration = Duration::from_secs(600);
+#[cfg(not(target_arch = "wasm32"))]
+const DEVICE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(600);
 
 /// Map `buffer` for reading and wait, with the device's errors (a lost device, a timeout) as messages.
+#[cfg(not(target_arch = "wasm32"))]
 pub(crate) fn map_read(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::BufferView> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
@@ -62,6 +82,66 @@ pub(crate) fn map_read(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::
         Ok(Ok(())) => buffer.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
         Ok(Err(e)) => Err(Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe()))),
         Err(_) => Err(Error::Gpu(format!("{}: the device was lost before the image was read back", gpu.describe()))),
+    }
+}
+
+/// In the browser nothing may wait for the device: only the stages that read back asynchronously
+/// (`FrameOutput::read_async`: the ray-casting frame) run there, and the others say so.
+#[cfg(target_arch = "wasm32")]
+pub(crate) fn map_read(gpu: &GpuContext, _buffer: &wgpu::Buffer) -> Result<wgpu::BufferView> {
+    Err(Error::Gpu(format!("{}: in the browser this stage cannot wait for the GPU; it runs on the CPU backend there", gpu.describe())))
+}
+
+/// `map_read` through the event loop (the browser), then the errors the device reported since the
+/// last read-back (`scoped`).
+#[cfg(target_arch = "wasm32")]
+pub(crate) async fn map_read_async(gpu: &GpuContext, buffer: &wgpu::Buffer) -> Result<wgpu::BufferView> {
+    let mapped = Mapped::default();
+    let signal = mapped.clone();
+    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| signal.set(r));
+    let result = mapped.await;
+    if let Some(e) = gpu.deferred_errors.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).drain(..).next() {
+        return Err(Error::Gpu(e));
+    }
+    result.map_err(|e| Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe())))?;
+    buffer.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{}: reading the image back failed: {e}", gpu.describe())))
+}
+
+/// The outcome of a `map_async`, as a future: set by its callback, which wakes the task waiting.
+#[cfg(target_arch = "wasm32")]
+#[derive(Clone, Default)]
+struct Mapped(std::rc::Rc<std::cell::RefCell<MapState>>);
+
+/// A map's outcome once its callback ran, and the task to wake then.
+#[cfg(target_arch = "wasm32")]
+type MapState = (Option<std::result::Result<(), wgpu::BufferAsyncError>>, Option<std::task::Waker>);
+
+#[cfg(target_arch = "wasm32")]
+impl Mapped {
+    fn set(&self, result: std::result::Result<(), wgpu::BufferAsyncError>) {
+        let waker = {
+            let mut state = self.0.borrow_mut();
+            state.0 = Some(result);
+            state.1.take()
+        };
+        if let Some(w) = waker {
+            w.wake();
+        }
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+impl std::future::Future for Mapped {
+    type Output = std::result::Result<(), wgpu::BufferAsyncError>;
+    fn poll(self: std::pin::Pin<&mut Self>, cx: &mut std::task::Context<'_>) -> std::task::Poll<Self::Output> {
+        let mut state = self.0.borrow_mut();
+        match state.0.take() {
+            Some(result) => std::task::Poll::Ready(result),
+            None => {
+                state.1 = Some(cx.waker().clone());
+                std::task::Poll::Pending
+            }
+        }
     }
 }
 
@@ -215,15 +295,31 @@ impl FrameOutput {
 
     /// Wait for the frame and read back the image, the counters and the pass's milliseconds.
     pub fn read<C: bytemuck::Pod>(self, gpu: &GpuContext) -> Result<(crate::image::Image, C, Option<f64>)> {
-        let (image_bytes, counter_bytes) = (self.image_bytes() as usize, self.counter_bytes as usize);
         let bytes = map_read(gpu, &self.readback)?;
+        let read = self.unpack(gpu, &bytes);
+        drop(bytes);
+        self.readback.unmap();
+        Ok(read)
+    }
+
+    /// `read` through the event loop (the browser).
+    #[cfg(target_arch = "wasm32")]
+    pub async fn read_async<C: bytemuck::Pod>(self, gpu: &GpuContext) -> Result<(crate::image::Image, C, Option<f64>)> {
+        let bytes = map_read_async(gpu, &self.readback).await?;
+        let read = self.unpack(gpu, &bytes);
+        drop(bytes);
+        self.readback.unmap();
+        Ok(read)
+    }
+
+    /// The image, the counters and the pass's milliseconds from the read-back buffer's `bytes`.
+    fn unpack<C: bytemuck::Pod>(&self, gpu: &GpuContext, bytes: &[u8]) -> (crate::image::Image, C, Option<f64>) {
+        let (image_bytes, counter_bytes) = (self.image_bytes() as usize, self.counter_bytes as usize);
         let mut image = crate::image::Image::new(self.width, self.height);
         image.pixels.copy_from_slice(bytemuck::cast_slice(&bytes[..image_bytes]));
         let counts: C = bytemuck::pod_read_unaligned(&bytes[image_bytes..image_bytes + counter_bytes]);
         let ms = self.timer.as_ref().map(|t| t.ms(gpu, &bytes[image_bytes + counter_bytes..]));
-        drop(bytes);
-        self.readback.unmap();
-        Ok((image, counts, ms))
+        (image, counts, ms)
     }
 }
 

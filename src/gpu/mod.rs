@@ -10,7 +10,9 @@ mod scan;
 mod sort;
 pub mod table;
 
-pub use context::{adapters, describe as describe_adapter, GpuContext};
+#[cfg(not(target_arch = "wasm32"))]
+pub use context::adapters;
+pub use context::{describe as describe_adapter, GpuContext};
 pub use iso::{GpuIsoExtractor, GpuIsoStats};
 pub use project::{GpuProjectStats, GpuProjector};
 pub use raycast::{GpuRaycaster, GpuRenderStats, RUN_SLOTS};

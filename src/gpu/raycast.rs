@@ -24,8 +24,35 @@ use crate::{Error, Result};
 use web_time::Instant;
 use wgpu::util::DeviceExt;
 
-/// The shader: the shared layouts and stages, then the walk (WGSL has no includes).
-pub fn shader_source(table: TableKind) -> String {
+/// The storage buffers the walk binds in one stage with its runs (those of distributed rendering,
+/// bindings 20 to 22) and without them.
+pub const WALK_STORAGE_BUFFERS: [u32; 2] = [13, 10];
+
+/// Whether `gpu` binds the walk's runs: where it allows 13 storage buffers a stage (native drivers);
+/// a browser's WebGPU allows 10 (Chromium), and walks without them.
+pub fn binds_runs(gpu: &GpuContext) -> bool {
+    gpu.limits.max_storage_buffers_per_shader_stage >= WALK_STORAGE_BUFFERS[0]
+}
+
+/// The runs' bindings, and the private stand-ins of a walk without them: `close_run` is reached only
+/// where `FLAG_RUNS` is set, which such a walk never sets.
+const RUN_BINDINGS: [(&str, &str); 3] = [
+    ("@group(0) @binding(20) var<storage, read_write> runs: array<WalkRun>;", "var<private> runs: array<WalkRun, 1>;"),
+    ("@group(0) @binding(21) var<storage, read_write> run_counts: array<u32>;", "var<private> run_counts: array<u32, 1>;"),
+    ("@group(0) @binding(22) var<storage, read> run_offsets: array<u32>;", "var<private> run_offsets: array<u32, 2>;"),
+];
+
+/// The shader: the shared layouts and stages, then the walk (WGSL has no includes); with the runs'
+/// bindings (`runs`) or without (`binds_runs`).
+pub fn shader_source(table: TableKind, runs: bool) -> String {
+    let walk = if runs {
+        include_str!("../../shaders/raycast.wgsl").to_string()
+    } else {
+        RUN_BINDINGS.iter().fold(include_str!("../../shaders/raycast.wgsl").to_string(), |source, (bound, private)| {
+            assert!(source.contains(bound), "raycast.wgsl declares {bound}");
+            source.replace(bound, private)
+        })
+    };
     [
         include_str!("../../shaders/common/layout.wgsl"),
         include_str!("../../shaders/common/dispatch.wgsl"),
@@ -38,7 +65,7 @@ pub fn shader_source(table: TableKind) -> String {
         include_str!("../../shaders/common/iso_layer.wgsl"),
         include_str!("../../shaders/common/context.wgsl"),
         include_str!("../../shaders/common/bvh.wgsl"),
-        include_str!("../../shaders/raycast.wgsl"),
+        &walk,
     ]
     .join("\n")
 }
@@ -154,13 +181,31 @@ impl<'a> GpuRaycaster<'a> {
 
     /// Render `camera` with `table` (uploaded by `GpuTable::upload`).
     pub fn render(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings) -> Result<(Image, GpuRenderStats)> {
-        let gpu = self.gpu;
         let begin = Instant::now();
+        let output = self.submit(camera, table, settings)?;
+        let (out, counts, gpu_ms): (Image, WalkCounters, Option<f64>) = output.read(self.gpu)?;
+        Ok((out, self.stats(camera, table, counts, begin.elapsed().as_secs_f64() * 1e3, gpu_ms)))
+    }
+
+    /// `render` where nothing may wait for the device (the browser): the frame is read back through
+    /// the event loop.
+    #[cfg(target_arch = "wasm32")]
+    pub async fn render_async(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings) -> Result<(Image, GpuRenderStats)> {
+        let begin = Instant::now();
+        let output = self.submit(camera, table, settings)?;
+        let (out, counts, gpu_ms): (Image, WalkCounters, Option<f64>) = output.read_async(self.gpu).await?;
+        Ok((out, self.stats(camera, table, counts, begin.elapsed().as_secs_f64() * 1e3, gpu_ms)))
+    }
+
+    /// Encode and submit a frame's walk; its outputs, to be read back.
+    fn submit(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings) -> Result<FrameOutput> {
+        let gpu = self.gpu;
         let output = FrameOutput::new(gpu, camera.width, camera.height, &WalkCounters::default())?;
         let frame = self.frame_buffers(camera, table, &settings, false)?;
-        let pipeline = cached_pipeline(gpu, &gpu.raycast_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast", || shader_source(table.kind))?;
+        let runs = binds_runs(gpu);
+        let pipeline = cached_pipeline(gpu, &gpu.raycast_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast", || shader_source(table.kind, runs))?;
         scoped(gpu, "running the raycast shader", || {
-            let mut entries = frame.entries(&self.no_runs);
+            let mut entries = frame.entries(runs.then_some(&self.no_runs));
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 8, resource: output.image.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: output.counters.as_entire_binding() });
@@ -175,8 +220,7 @@ impl<'a> GpuRaycaster<'a> {
             output.copy_out(&mut encoder);
             gpu.queue.submit([encoder.finish()]);
         })?;
-        let (out, counts, gpu_ms): (Image, WalkCounters, Option<f64>) = output.read(gpu)?;
-        Ok((out, self.stats(camera, table, counts, begin.elapsed().as_secs_f64() * 1e3, gpu_ms)))
+        Ok(output)
     }
 
     /// `Raycaster::render_runs` on the device with `table`: each pixel's stretches inside the mesh
@@ -234,7 +278,15 @@ impl<'a> GpuRaycaster<'a> {
         let frame = self.frame_buffers(camera, table, settings, true)?;
         let runs = RunBuffers::new(gpu, offsets, pixels)?;
         let counters = super::common::zeroed(gpu, "the walk's counters", std::mem::size_of::<WalkCounters>() as u64)?;
-        let pipeline = cached_pipeline(gpu, &gpu.raycast_runs_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast_runs", || shader_source(table.kind))?;
+        if !binds_runs(gpu) {
+            return Err(Error::Gpu(format!(
+                "{}: a distributed render keeps runs, which need {} storage buffers per shader stage; the adapter allows {}: use --backend cpu",
+                gpu.describe(),
+                WALK_STORAGE_BUFFERS[0],
+                gpu.limits.max_storage_buffers_per_shader_stage
+            )));
+        }
+        let pipeline = cached_pipeline(gpu, &gpu.raycast_runs_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast_runs", || shader_source(table.kind, true))?;
         let run_bytes = runs.runs.size();
         let (run_readback, count_readback, counter_readback) = (
             super::common::readback(gpu, "the runs", run_bytes),
@@ -242,7 +294,7 @@ impl<'a> GpuRaycaster<'a> {
             super::common::readback(gpu, "the walk's counters", 16),
         );
         scoped(gpu, "running the raycast_runs shader", || {
-            let mut entries = frame.entries(&runs);
+            let mut entries = frame.entries(Some(&runs));
             entries.extend(table.bind_entries());
             entries.push(wgpu::BindGroupEntry { binding: 9, resource: counters.as_entire_binding() });
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("raycast_runs"), layout: &pipeline.get_bind_group_layout(0), entries: &entries });
@@ -339,13 +391,14 @@ struct FrameBuffers<'w> {
 }
 
 impl FrameBuffers<'_> {
-    /// Bindings 0 to 6, 14, 19 and `runs`' 20 to 22 (the table's and the outputs' are the caller's).
-    fn entries<'b>(&'b self, runs: &'b RunBuffers) -> Vec<wgpu::BindGroupEntry<'b>> {
+    /// Bindings 0 to 6, 14, 19 and `runs`' 20 to 22 where the walk binds them (the table's and the
+    /// outputs' are the caller's).
+    fn entries<'b>(&'b self, runs: Option<&'b RunBuffers>) -> Vec<wgpu::BindGroupEntry<'b>> {
         let w = self.walk;
         let mut entries = numbered_entries(&[&self.camera, &self.params, &w.vertices, &w.cells, &w.cell_values, &w.nodes, &w.boundary]);
         entries.push(wgpu::BindGroupEntry { binding: 14, resource: self.vertex_light.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 19, resource: w.vertex_gradients.as_entire_binding() });
-        entries.extend(runs.entries());
+        entries.extend(runs.into_iter().flat_map(RunBuffers::entries));
         entries
     }
 }
@@ -471,7 +524,7 @@ impl GpuRaycaster<'_> {
         let counters = super::common::zeroed(gpu, "the light pass's counters", 16)?;
         // The walk's own vertex light, which a light pass's ray does not read (no FLAG_SHADOWS).
         let no_light = storage(gpu, "the vertex light", &[[1.0f32; 2]])?;
-        let pipeline = super::common::stage_pipeline(gpu, "raycast.wgsl", entry, || shader_source(TableKind::Buffer))?;
+        let pipeline = super::common::stage_pipeline(gpu, "raycast.wgsl", entry, || shader_source(TableKind::Buffer, true))?;
         let buffers = [&camera_buffer, &params_buffer, &self.vertices, &self.cells, &self.cell_values, &self.nodes, &self.boundary];
         let light_readback = super::common::readback(gpu, "the vertex light", count * 4);
         let counter_readback = super::common::readback(gpu, "the light pass's counters", 16);
@@ -530,17 +583,39 @@ mod tests {
 
     #[test]
     fn the_walk_s_and_projection_s_shaders_validate() {
-        let sources = [TableKind::Buffer, TableKind::TextureF32].map(|kind| [("raycast.wgsl", shader_source(kind)), ("project.wgsl", super::super::project::shader_source(kind))]);
+        let sources = [TableKind::Buffer, TableKind::TextureF32].map(|kind| {
+            [("raycast.wgsl", shader_source(kind, true)), ("raycast.wgsl without runs", shader_source(kind, false)), ("project.wgsl", super::super::project::shader_source(kind))]
+        });
         for (name, source) in sources.into_iter().flatten() {
-            let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
-            let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
-            validator.validate(&module).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+            validated(name, &source);
+        }
+    }
+
+    fn validated(name: &str, source: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+        let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+        let info = validator.validate(&module).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        (module, info)
+    }
+
+    /// The walk's entry binds 13 storage buffers with its runs and 10 without, as many as a browser's
+    /// WebGPU allows (`binds_runs`), whichever way it reads its table.
+    #[test]
+    fn the_walk_without_runs_binds_as_many_storage_buffers_as_webgpu_allows() {
+        for kind in [TableKind::Buffer, TableKind::TextureF32] {
+            for (runs, expected) in [(true, WALK_STORAGE_BUFFERS[0]), (false, WALK_STORAGE_BUFFERS[1])] {
+                let (module, info) = validated("raycast.wgsl", &shader_source(kind, runs));
+                let entry = module.entry_points.iter().position(|e| e.name == "raycast").expect("the walk's entry");
+                let uses = info.get_entry_point(entry);
+                let storage = module.global_variables.iter().filter(|(h, v)| matches!(v.space, naga::AddressSpace::Storage { .. }) && !uses[*h].is_empty()).count();
+                assert_eq!(storage as u32, expected, "{kind:?}, runs {runs}");
+            }
         }
     }
 
     #[test]
     fn the_wgsl_structs_have_the_rust_layouts_offsets() {
-        let module = naga::front::wgsl::parse_str(&shader_source(TableKind::Buffer)).expect("the shader parses");
+        let module = naga::front::wgsl::parse_str(&shader_source(TableKind::Buffer, true)).expect("the shader parses");
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         let layouts = [

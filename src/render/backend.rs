@@ -195,6 +195,20 @@ impl Walk<'_> {
 }
 
 impl Walk<'_> {
+    /// `render` where nothing may wait for the device (the browser's WebGPU): the GPU's frame is read
+    /// back through the event loop; the CPU renders as `render` does.
+    #[cfg(target_arch = "wasm32")]
+    pub async fn render_async(&self, caster: &Raycaster<'_>, camera: &Camera, table: &PreintegrationTable, gpu_table: &str, settings: RaycastSettings) -> Result<(Image, RenderStats, MethodStats)> {
+        match self {
+            #[cfg(feature = "gpu")]
+            Walk::Gpu(gpu, walk) => {
+                let (image, stats) = walk.render_async(camera, &crate::gpu::GpuTable::upload(gpu, table, table_kind(gpu_table)?)?, settings).await?;
+                Ok((image, stats.render.clone(), MethodStats::GpuRaycast(stats)))
+            }
+            _ => self.render(caster, camera, table, gpu_table, settings, &crate::progress::Quiet),
+        }
+    }
+
     /// `caster`'s runs per pixel (`Raycaster::render_runs`: no early termination) with `table` on
     /// this backend, and how many pixels overflowed the GPU's first pass (walked again; 0 on the CPU).
     #[allow(clippy::too_many_arguments)]
@@ -241,7 +255,18 @@ impl Walk<'_> {
     }
 }
 
-#[cfg(feature = "gpu")]
+/// In the browser a device opens through the event loop: `GpuContext::open().await`, then
+/// `Backend::Gpu`.
+#[cfg(all(feature = "gpu", target_arch = "wasm32"))]
+fn open_gpu(auto: bool) -> Result<Chosen> {
+    let why = "in the browser the GPU opens asynchronously (GpuContext::open)";
+    if auto {
+        return Ok(Chosen { backend: Backend::Cpu, note: Some(format!("backend cpu ({why})")) });
+    }
+    Err(Error::Usage(format!("--backend gpu: {why}")))
+}
+
+#[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
 fn open_gpu(auto: bool) -> Result<Chosen> {
     match crate::gpu::GpuContext::new() {
         Ok(gpu) if auto && gpu.is_software() => {

@@ -421,6 +421,23 @@ impl<'a> Renderer<'a> {
         Ok(fastest)
     }
 
+    /// `render` of one frame where nothing may wait for the device (the browser's WebGPU): a GPU walk
+    /// is read back through the event loop. What reads back more than once (the shadow and occlusion
+    /// passes) and projection render as `render` does, which in the browser is on the CPU backend.
+    #[cfg(target_arch = "wasm32")]
+    pub async fn render_async(&self, camera: &Camera) -> Result<Frame> {
+        let (Engine::Raycast { caster, walk, settings }, Integrator::Table(table)) = (&self.engine, self.integrator()) else {
+            return self.frame(camera, &crate::progress::Quiet);
+        };
+        if self.options.shade.is_some_and(|l| l.per_vertex()) {
+            return self.frame(camera, &crate::progress::Quiet);
+        }
+        let settings = RaycastSettings { shading: self.shading(camera), ..settings.clone() };
+        let (image, stats, all) = walk.render_async(caster, camera, table, &self.options.gpu_table, settings).await?;
+        let summary = raycast_summary(&stats, &self.backend.name().to_uppercase());
+        Ok(self.assemble(camera, image, summary, all, stats.ms, Some(stats.lost_rays), (None, None)))
+    }
+
     /// One frame.
     fn frame(&self, camera: &Camera, progress: &dyn Progress) -> Result<Frame> {
         if progress.cancelled() {
@@ -457,9 +474,15 @@ impl<'a> Renderer<'a> {
         if progress.cancelled() {
             return Err(Error::Cancelled);
         }
+        Ok(self.assemble(camera, image, summary, render, ms, lost_rays, (light_stats, occlusion_stats)))
+    }
+
+    /// A frame from what its method drew, with the statistics of its light passes.
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(&self, camera: &Camera, image: Image, summary: String, render: MethodStats, ms: f64, lost_rays: Option<u64>, light: (Option<LightStats>, Option<LightStats>)) -> Frame {
         let mut stats = self.stats(camera, render);
-        (stats.light, stats.occlusion) = (light_stats, occlusion_stats);
-        Ok(Frame { image, summary, stats, ms, lost_rays, output: self.output() })
+        (stats.light, stats.occlusion) = light;
+        Frame { image, summary, stats, ms, lost_rays, output: self.output() }
     }
 
     /// Where the frame's light comes from: with shadows or ambient occlusion, the vertex light for

@@ -21,6 +21,7 @@ let inFlight = false;
 let dirty = false;
 let interactive = false; // a drag is under way: frames at half size
 let requestId = 0;
+let backend = "cpu"; // gpu once the worker has opened a WebGPU device (and ?backend=cpu does not say otherwise)
 const idleWaiters = [];
 const page = (window.tetvrPage = { frames: 0, stats: null, errors: [], mesh: null, idle, openUrl, engine: "" });
 
@@ -41,8 +42,15 @@ function startWorker() {
 }
 
 const received = {
-  ready({ formats }) {
+  ready({ formats, gpu, why }) {
     $("formats").textContent = `Reads ${formats}. Other formats: the tetvr command line.`;
+    // As `--backend auto`: a software adapter (SwiftShader) is slower than the CPU walk.
+    const wanted = params.get("backend") || (gpu && !gpu.software ? "gpu" : "cpu");
+    backend = gpu && wanted === "gpu" ? "gpu" : "cpu";
+    const cpuWhy = !gpu ? why : gpu.software && wanted !== "gpu" ? `WebGPU's ${gpu.adapter} is a software driver, slower than this; ?backend=gpu uses it` : "";
+    page.engine = backend === "gpu" ? `WebGPU: ${gpu.adapter}` : `CPU walk in WebAssembly, one thread${cpuWhy ? ` (${cpuWhy})` : ""}`;
+    page.gpu = gpu;
+    $("engine").textContent = page.engine;
     const url = params.get("url");
     if (url) openUrl(url);
   },
@@ -70,10 +78,13 @@ const received = {
     $("progress").textContent = "";
     if (!interactive) {
       page.frames += 1;
+      // Milliseconds from opening the page to its first picture (`web/bench.py` reads it).
+      if (page.frames === 1) page.firstFrameMs = performance.now();
       page.stats = stats;
       $("command").textContent = stats.command;
       const lost = stats.lost_rays == null ? "" : `, ${stats.lost_rays} lost rays`;
-      $("status").textContent = `${mesh.label}: ${mesh.tets.toLocaleString()} tets, ${stats.stats.method} in ${stats.ms.toFixed(0)} ms${lost} · ${page.engine}`;
+      const where = stats.backend === "gpu" ? page.engine : `CPU${stats.note ? ` (${stats.note})` : ""}`;
+      $("status").textContent = `${mesh.label}: ${mesh.tets.toLocaleString()} tets, ${stats.stats.method} in ${stats.ms.toFixed(0)} ms${lost} · ${where}`;
     }
     inFlight = false;
     if (dirty) requestRender();
@@ -135,6 +146,7 @@ function view() {
     isosurfaces: iso,
     context: $("context").value,
     method: $("method").value,
+    backend,
     width: Math.max(8, Math.round(width * scale)),
     height: Math.max(8, Math.round(height * scale)),
     legend: !interactive,
@@ -238,7 +250,6 @@ fetch("meshes/").then((r) => (r.ok ? r.json() : [])).then((files) => {
   for (const f of files) $("served").append(new Option(f.name, `meshes/${encodeURIComponent(f.name)}`));
 }, () => {});
 
-page.engine = "CPU walk in WebAssembly, one thread";
-$("engine").textContent = page.engine;
+$("engine").textContent = "starting…";
 fromParams();
 startWorker();

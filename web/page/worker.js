@@ -1,13 +1,14 @@
 // The page's Web Worker: tetvr's WebAssembly reads the file, builds the face adjacency, the scene and
 // its table, and renders here, so the page never freezes. Messages in: open (a file's bytes),
 // open-url, camera (moves, applied at once), render (only the latest waiting one is drawn). Messages
-// out: ready, progress, opened, frame, error (fatal when the module died and a new worker is needed).
-import init, { Viewer, formats } from "./tetvr_web.js";
+// out: ready (with the WebGPU adapter, or why none), progress, opened, frame, error (fatal when the
+// module died and a new worker is needed).
+import init, { Viewer, formats, open_gpu } from "./tetvr_web.js";
 
 const ready = init();
 let viewer = null;
 let waiting = null;
-let scheduled = false;
+let drawing = false;
 let lastScene = null;
 
 const post = (message, transfer = []) => postMessage(message, transfer);
@@ -41,7 +42,7 @@ async function openUrl(url) {
 // The scene part of a view: what a change of rebuilds the table (not the camera or the size).
 const sceneKey = (view) => JSON.stringify([view.field, view.colour_map, view.range, view.log, view.opacity, view.isosurfaces, view.context]);
 
-function render({ view, id }) {
+async function render({ view, id }) {
   if (!viewer) return;
   const key = sceneKey(view);
   if (key !== lastScene) {
@@ -49,22 +50,26 @@ function render({ view, id }) {
     viewer.prepare(JSON.stringify(view));
     lastScene = key;
   }
-  const frame = viewer.render(JSON.stringify(view));
+  const frame = await viewer.render(JSON.stringify(view));
   const pixels = frame.take_pixels();
   post({ type: "frame", id, width: frame.width, height: frame.height, pixels: pixels.buffer, stats: JSON.parse(frame.stats) }, [pixels.buffer]);
   frame.free();
 }
 
-function drain() {
-  scheduled = false;
-  const request = waiting;
-  waiting = null;
-  if (!request) return;
-  try {
-    render(request);
-  } catch (e) {
-    fail(e);
+// One frame at a time (a GPU frame is awaited): the newest request waiting is drawn next.
+async function drain() {
+  if (drawing) return;
+  drawing = true;
+  while (waiting) {
+    const request = waiting;
+    waiting = null;
+    try {
+      await render(request);
+    } catch (e) {
+      fail(e);
+    }
   }
+  drawing = false;
 }
 
 function camera({ reset, rotate, pan, dolly }) {
@@ -89,10 +94,7 @@ self.onmessage = async ({ data }) => {
         break;
       case "render":
         waiting = data;
-        if (!scheduled) {
-          scheduled = true;
-          setTimeout(drain, 0);
-        }
+        setTimeout(drain, 0);
         break;
     }
   } catch (e) {
@@ -100,4 +102,19 @@ self.onmessage = async ({ data }) => {
   }
 };
 
-ready.then(() => post({ type: "ready", formats: formats() }), fail);
+// WebGPU where the browser has it; the CPU walk otherwise, and the page says why.
+async function start() {
+  await ready;
+  let gpu = null;
+  let why = null;
+  if (!self.navigator.gpu) why = "this browser has no WebGPU";
+  else {
+    try {
+      gpu = JSON.parse(await open_gpu());
+    } catch (e) {
+      why = String(e.message ?? e);
+    }
+  }
+  post({ type: "ready", formats: formats(), gpu, why });
+}
+start().catch(fail);

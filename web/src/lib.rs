@@ -9,6 +9,8 @@
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::sync::Arc;
 use tetvr::camera::{Camera, Projection};
 use tetvr::optics::context::ContextKind;
@@ -42,6 +44,8 @@ pub struct View {
     pub context: String,
     /// raycast or project.
     pub method: String,
+    /// cpu, or gpu (the browser's WebGPU, once `open_gpu` has opened it).
+    pub backend: String,
     pub width: u32,
     pub height: u32,
     pub legend: bool,
@@ -59,6 +63,7 @@ impl Default for View {
             isosurfaces: Vec::new(),
             context: "none".into(),
             method: Method::Raycast.name().into(),
+            backend: "cpu".into(),
             width: 640,
             height: 480,
             legend: true,
@@ -134,19 +139,78 @@ pub struct Preparation {
     pub adjacency_ms: f64,
     /// The scene: the field's range, the pre-integration table.
     pub scene_ms: f64,
-    /// The renderer: the walk's boundary BVH, the empty space, the projector's classification.
+    /// The renderer: the walk's boundary BVH, the empty space, the projector's classification, and
+    /// on the GPU the mesh's upload.
     pub renderer_ms: f64,
 }
 
-/// A mesh open in the page.
+/// A renderer kept while the scene, the method and the backend stay: another camera or size
+/// renders with it.
+struct Prepared {
+    // Declared first, so dropped first: it borrows `_scene` and `_backend`, whose Arcs keep them at
+    // one address for as long as this lives.
+    renderer: Renderer<'static>,
+    key: (SceneOptions, Method, bool),
+    _scene: Arc<Scene>,
+    _backend: Rc<Backend>,
+}
+
+impl Prepared {
+    fn new(scene: Arc<Scene>, backend: Rc<Backend>, options: &RenderOptions, key: (SceneOptions, Method, bool)) -> tetvr::Result<Prepared> {
+        let renderer = Renderer::new(&scene, options, &backend)?;
+        // SAFETY: the renderer borrows only the Scene and the Backend behind these two Arcs, which
+        // this struct owns and drops after it (field order), and which nothing moves or mutates.
+        let renderer = unsafe { std::mem::transmute::<Renderer<'_>, Renderer<'static>>(renderer) };
+        Ok(Prepared { renderer, key, _scene: scene, _backend: backend })
+    }
+}
+
+thread_local! {
+    /// The browser's WebGPU device, once `open_gpu` has opened it (one for every file).
+    static GPU: std::cell::RefCell<Option<Rc<Backend>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Open the browser's WebGPU device for the views that ask for `backend: "gpu"`: JSON with its
+/// description and whether it is a software driver (SwiftShader: correct, but slower than the CPU
+/// walk, so the page, like `--backend auto`, draws on the CPU there unless told otherwise); or why
+/// there is none.
+#[cfg(target_arch = "wasm32")]
+#[wasm_bindgen]
+pub async fn open_gpu() -> Result<String, JsError> {
+    let gpu = tetvr::gpu::GpuContext::open().await.map_err(js_error)?;
+    let opened = serde_json::json!({"adapter": gpu.describe(), "software": gpu.is_software()});
+    GPU.with(|g| *g.borrow_mut() = Some(Rc::new(Backend::Gpu(Box::new(gpu)))));
+    Ok(opened.to_string())
+}
+
+fn gpu_backend() -> Option<Rc<Backend>> {
+    GPU.with(|g| g.borrow().clone())
+}
+
+/// A mesh open in the page. Its state is shared with the frames being drawn (a GPU frame is read
+/// back through the event loop, while the page goes on sending camera moves).
 #[wasm_bindgen]
 pub struct Viewer {
+    state: Rc<RefCell<State>>,
+}
+
+struct State {
     input: Input,
     adjacency: Option<Arc<FaceAdjacency>>,
     scene: Option<(SceneOptions, Arc<Scene>)>,
+    prepared: Option<Rc<Prepared>>,
     /// The view's camera; None until the first frame frames the mesh.
     orbit: Option<Orbit>,
     preparation: Preparation,
+}
+
+/// A frame about to be drawn: the renderer, the camera, the options its command is written from,
+/// and why it is not on the backend asked for, where it is not.
+struct Begun {
+    prepared: Rc<Prepared>,
+    camera: Camera,
+    options: RenderOptions,
+    note: Option<String>,
 }
 
 #[wasm_bindgen]
@@ -157,7 +221,7 @@ impl Viewer {
     pub fn new(name: &str, bytes: Vec<u8>) -> Result<Viewer, JsError> {
         let input = Input::from_bytes(name, bytes, &FieldSelection::All).map_err(js_error)?;
         let preparation = Preparation { read_ms: input.load_ms, ..Preparation::default() };
-        Ok(Viewer { input, adjacency: None, scene: None, orbit: None, preparation })
+        Ok(Viewer { state: Rc::new(RefCell::new(State { input, adjacency: None, scene: None, prepared: None, orbit: None, preparation })) })
     }
 
     /// The mesh as JSON: its label, counts, bounds, fields with their ranges, and the load's warnings.
@@ -167,51 +231,69 @@ impl Viewer {
 
     /// Build what `view` (the page's options, JSON) needs before its first frame: the face adjacency
     /// and the scene with its table. The stages' times are in every frame's statistics.
-    pub fn prepare(&mut self, view: &str) -> Result<(), JsError> {
+    pub fn prepare(&self, view: &str) -> Result<(), JsError> {
         let view = View::from_json(view).map_err(js_error)?;
-        self.scene(&view).map(|_| ()).map_err(js_error)
+        self.state.borrow_mut().scene(&view).map(|_| ()).map_err(js_error)
     }
 
-    /// Render `view` (JSON) from the orbit's camera.
-    pub fn render(&mut self, view: &str) -> Result<RenderedView, JsError> {
-        self.render_view(&View::from_json(view).map_err(js_error)?).map_err(js_error)
+    /// Render `view` (JSON) from the orbit's camera: a promise of a `RenderedView`. On the GPU the
+    /// frame is read back through the event loop; on the CPU it is drawn before the promise returns.
+    #[cfg(target_arch = "wasm32")]
+    pub fn render(&self, view: &str) -> js_sys::Promise {
+        let (state, view) = (self.state.clone(), View::from_json(view));
+        wasm_bindgen_futures::future_to_promise(async move {
+            let view = view.map_err(js_error)?;
+            let begun = begin(&state, &view).map_err(js_error)?;
+            let frame = begun.prepared.renderer.render_async(&begun.camera).await.map_err(js_error)?;
+            Ok(finish(&state, &view, begun, frame).into())
+        })
     }
 
     /// Turn the camera by degrees around the up axis and tilt it.
-    pub fn rotate(&mut self, azimuth: f64, elevation: f64) {
-        if let Some(o) = &mut self.orbit {
+    pub fn rotate(&self, azimuth: f64, elevation: f64) {
+        if let Some(o) = &mut self.state.borrow_mut().orbit {
             o.rotate(azimuth, elevation);
         }
     }
 
     /// Move the focal point by pixels of a `height`-pixel view.
-    pub fn pan(&mut self, dx: f64, dy: f64, height: u32) {
-        if let Some(o) = &mut self.orbit {
+    pub fn pan(&self, dx: f64, dy: f64, height: u32) {
+        if let Some(o) = &mut self.state.borrow_mut().orbit {
             o.pan(dx, dy, height, Projection::Perspective { fov_y_deg: CameraSpec::default().view_angle });
         }
     }
 
     /// Move toward the focal point (`factor` < 1) or away.
-    pub fn dolly(&mut self, factor: f64) {
-        if let Some(o) = &mut self.orbit {
+    pub fn dolly(&self, factor: f64) {
+        if let Some(o) = &mut self.state.borrow_mut().orbit {
             o.dolly(factor);
         }
     }
 
     /// Back to the default framing.
-    pub fn reset_camera(&mut self) {
-        self.orbit = None;
+    pub fn reset_camera(&self) {
+        self.state.borrow_mut().orbit = None;
     }
 }
 
 impl Viewer {
     pub fn mesh_info(&self) -> MeshInfo {
-        let mesh = &self.input.mesh;
+        let state = self.state.borrow();
+        let mesh = &state.input.mesh;
         let (lo, hi) = mesh.bounds();
         let fields = mesh.fields().iter().map(|f| FieldInfo { name: f.name.clone(), association: f.association.to_string(), range: f.range() }).collect();
-        MeshInfo { label: self.input.label.clone(), points: mesh.point_count(), tets: mesh.tet_count(), bounds: (lo.to_array(), hi.to_array()), fields, warnings: mesh.report().warnings.clone() }
+        MeshInfo { label: state.input.label.clone(), points: mesh.point_count(), tets: mesh.tet_count(), bounds: (lo.to_array(), hi.to_array()), fields, warnings: mesh.report().warnings.clone() }
     }
 
+    /// `render`, drawn at once (the CPU backend; natively, for the tests).
+    pub fn render_view(&self, view: &View) -> tetvr::Result<RenderedView> {
+        let begun = begin(&self.state, view)?;
+        let frame = begun.prepared.renderer.render(&begun.camera, &Quiet)?;
+        Ok(finish(&self.state, view, begun, frame))
+    }
+}
+
+impl State {
     fn adjacency(&mut self) -> tetvr::Result<Arc<FaceAdjacency>> {
         if let Some(a) = &self.adjacency {
             return Ok(a.clone());
@@ -233,8 +315,23 @@ impl Viewer {
         let start = Instant::now();
         let scene = Arc::new(Scene::with_adjacency(self.input.clone(), &options, Some(adjacency))?);
         self.preparation.scene_ms = ms_since(start);
-        self.scene = Some((options, scene.clone()));
+        (self.scene, self.prepared) = (Some((options, scene.clone())), None);
         Ok(scene)
+    }
+
+    /// The renderer on `backend`, the last one again where the scene, the method and the backend
+    /// are the same.
+    fn prepared(&mut self, scene: Arc<Scene>, backend: Rc<Backend>, options: &RenderOptions) -> tetvr::Result<Rc<Prepared>> {
+        let key = (scene_options_of(&self.scene), options.method, backend.is_gpu());
+        if let Some(p) = self.prepared.as_ref().filter(|p| p.key == key) {
+            return Ok(p.clone());
+        }
+        self.prepared = None;
+        let start = Instant::now();
+        let prepared = Rc::new(Prepared::new(scene, backend, options, key)?);
+        self.preparation.renderer_ms = ms_since(start);
+        self.prepared = Some(prepared.clone());
+        Ok(prepared)
     }
 
     /// The orbit's camera for a `width` x `height` view, framing the mesh the first time.
@@ -245,20 +342,57 @@ impl Viewer {
         }
         Ok(self.orbit.expect("set above"))
     }
+}
 
-    pub fn render_view(&mut self, view: &View) -> tetvr::Result<RenderedView> {
-        let scene = self.scene(view)?;
-        let orbit = self.orbit(&scene, view.width, view.height)?;
-        let options = view.render_options(orbit.eye(), orbit.target, orbit.up)?;
-        let start = Instant::now();
-        let renderer = Renderer::new(&scene, &options, &Backend::Cpu)?;
-        self.preparation.renderer_ms = ms_since(start);
-        let camera: Camera = renderer.camera()?;
-        let frame = renderer.render(&camera, &Quiet)?;
-        let command = render_command(&self.input, &scene_options_of(&self.scene), &options).map(|words| shell_line(&words)).unwrap_or_default();
-        let stats = FrameInfo { command, ms: frame.ms, lost_rays: frame.lost_rays, summary: frame.summary.clone(), preparation: self.preparation.clone(), stats: serde_json::to_value(&frame.stats).expect("statistics serialise") };
-        Ok(RenderedView { width: frame.image.width, height: frame.image.height, pixels: frame.rgba8(view.legend), stats: serde_json::to_string(&stats).expect("frame info serialises") })
+/// Everything a frame needs before it is drawn, with the state borrowed only here (not while a GPU
+/// frame is awaited). A view that asks for the GPU where there is none, or by projection (whose
+/// passes read back more than once), is drawn on the CPU and says why.
+fn begin(state: &Rc<RefCell<State>>, view: &View) -> tetvr::Result<Begun> {
+    let mut state = state.borrow_mut();
+    let scene = state.scene(view)?;
+    let orbit = state.orbit(&scene, view.width, view.height)?;
+    let (backend, note) = match (view.backend.as_str(), gpu_backend()) {
+        ("cpu", _) => (Rc::new(Backend::Cpu), None),
+        ("gpu", Some(gpu)) if view.method == Method::Raycast.name() => (gpu, None),
+        ("gpu", Some(_)) => (Rc::new(Backend::Cpu), Some("projection runs on the CPU in the browser (it reads the GPU back more than once a frame)".to_string())),
+        ("gpu", None) => (Rc::new(Backend::Cpu), Some("no WebGPU device: drawn on the CPU".to_string())),
+        (other, _) => return Err(tetvr::Error::Usage(format!("backend '{other}': use cpu or gpu"))),
+    };
+    let mut options = view.render_options(orbit.eye(), orbit.target, orbit.up)?;
+    if backend.is_gpu() {
+        options.backend = BackendChoice::Gpu;
     }
+    let prepared = match state.prepared(scene.clone(), backend.clone(), &options) {
+        Err(tetvr::Error::Gpu(why)) if backend.is_gpu() => {
+            // A mesh past the device's limits (named in `why`) is drawn on the CPU.
+            options.backend = BackendChoice::Cpu;
+            let prepared = state.prepared(scene, Rc::new(Backend::Cpu), &options)?;
+            return Ok(Begun { camera: camera_of(&prepared, &options)?, prepared, options, note: Some(format!("{why}; drawn on the CPU")) });
+        }
+        other => other?,
+    };
+    Ok(Begun { camera: camera_of(&prepared, &options)?, prepared, options, note })
+}
+
+fn camera_of(prepared: &Prepared, options: &RenderOptions) -> tetvr::Result<Camera> {
+    options.camera.camera(prepared._scene.mesh().bounds())
+}
+
+/// The drawn frame with its command (of the options it was drawn with) and statistics.
+fn finish(state: &Rc<RefCell<State>>, view: &View, begun: Begun, frame: tetvr::render::Frame) -> RenderedView {
+    let state = state.borrow();
+    let command = render_command(&state.input, &scene_options_of(&state.scene), &begun.options).map(|words| shell_line(&words)).unwrap_or_default();
+    let info = FrameInfo {
+        command,
+        backend: if begun.prepared._backend.is_gpu() { gpu_backend().map(|_| "gpu").unwrap_or("cpu") } else { "cpu" },
+        note: begun.note,
+        ms: frame.ms,
+        lost_rays: frame.lost_rays,
+        summary: frame.summary.clone(),
+        preparation: state.preparation.clone(),
+        stats: serde_json::to_value(&frame.stats).expect("statistics serialise"),
+    };
+    RenderedView { width: frame.image.width, height: frame.image.height, pixels: frame.rgba8(view.legend), stats: serde_json::to_string(&info).expect("frame info serialises") }
 }
 
 fn scene_options_of(scene: &Option<(SceneOptions, Arc<Scene>)>) -> SceneOptions {
@@ -291,6 +425,10 @@ pub struct MeshInfo {
 #[derive(Debug, Clone, Serialize)]
 struct FrameInfo {
     command: String,
+    /// Where it was drawn: cpu or gpu.
+    backend: &'static str,
+    /// Why not where the view asked, where it was not.
+    note: Option<String>,
     ms: f64,
     lost_rays: Option<u64>,
     summary: String,
@@ -358,7 +496,7 @@ mod tests {
 
     #[test]
     fn a_file_s_bytes_render_by_both_methods_and_the_command_follows_the_camera() {
-        let mut viewer = Viewer::new("sphere.vtu", fixture("sphere.vtu")).map_err(|_| "open").unwrap();
+        let viewer = Viewer::new("sphere.vtu", fixture("sphere.vtu")).map_err(|_| "open").unwrap();
         let info = viewer.mesh_info();
         assert!(info.tets > 0 && !info.fields.is_empty());
         for method in ["raycast", "project"] {
@@ -379,6 +517,18 @@ mod tests {
         viewer.reset_camera();
         let reset: serde_json::Value = serde_json::from_str(&viewer.render_view(&small("raycast")).unwrap().stats).unwrap();
         assert_eq!(before["command"], reset["command"]);
+    }
+
+    #[test]
+    fn a_gpu_view_without_a_device_is_drawn_on_the_cpu_and_says_so() {
+        let viewer = Viewer::new("sphere.vtu", fixture("sphere.vtu")).map_err(|_| "open").unwrap();
+        let frame = viewer.render_view(&View { backend: "gpu".into(), ..small("raycast") }).unwrap();
+        let stats: serde_json::Value = serde_json::from_str(&frame.stats).unwrap();
+        assert_eq!(stats["backend"], "cpu");
+        assert!(stats["note"].as_str().unwrap().contains("no WebGPU device"), "{stats}");
+        assert!(!stats["command"].as_str().unwrap().contains("--backend"), "the command says where it was drawn");
+        let e = viewer.render_view(&View { backend: "tpu".into(), ..small("raycast") }).err().unwrap().to_string();
+        assert!(e.contains("use cpu or gpu"), "{e}");
     }
 
     #[test]
