@@ -221,7 +221,13 @@ def session(browser, tetvr, address, meshes, work, webgpu, shot):
         failures += compare(tetvr, browser, state, meshes, work, label)
         frames = state["frames"]
     if not webgpu:
-        return failures
+        # A TetGen pair chosen together in the file picker: it has no field, so its cells' quality shows.
+        node = browser.call("DOM.querySelector", session=True, nodeId=browser.call("DOM.getDocument", session=True)["root"]["nodeId"], selector="#file")["nodeId"]
+        browser.call("DOM.setFileInputFiles", session=True, nodeId=node, files=[os.path.join(meshes, n) for n in ("sphere.node", "sphere.ele")])
+        state = wait(browser, frames, 0)
+        if state["errors"]:
+            return failures + [f"the TetGen pair: the page said {state['errors']}"]
+        return failures + compare(tetvr, browser, state, meshes, work, "sphere.node + sphere.ele (picked together)")
     # Turn the last view by dragging on the canvas; the page's new command must match its picture.
     box = browser.evaluate("(() => { const r = document.getElementById('view').getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; })()")
     x, y = box[0] + box[2] / 2, box[1] + box[3] / 2
@@ -280,6 +286,8 @@ def main():
     os.makedirs(meshes)
     shutil.copy(os.path.join(ROOT, "fixtures/holed_block.vtu"), meshes)
     shutil.copy(os.path.join(data, "post.vtk"), meshes)
+    for name in ("sphere.node", "sphere.ele"):
+        shutil.copy(os.path.join(ROOT, "fixtures/formats", name), meshes)
     with open(os.path.join(meshes, "truncated.vtu"), "wb") as f, open(os.path.join(ROOT, "fixtures/sphere.vtu"), "rb") as g:
         f.write(g.read()[:3000])
     server, address = serve(tetvr, page_dir, meshes)

@@ -25,7 +25,7 @@ pub mod vtu_write;
 use crate::error::{Error, Result};
 use crate::mesh::build::build;
 use crate::mesh::{FieldSelection, RawMesh, TetMesh};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use partitioned::TimeStep;
 pub use vtu_write::{write_pvtu, write_vtu, VtuOptions};
@@ -113,7 +113,7 @@ pub fn parse(path: &Path, data: &[u8], fields: &FieldSelection) -> Result<RawMes
 
 /// The formats read from bytes alone (`parse_bytes`): one file each, read in Rust. The browser page
 /// reads these.
-pub const BYTES_FORMATS: &str = ".vtu (VTK XML), .vtk (legacy VTK), .msh (Gmsh 4.1), .e .exo .ex2 .exii .g .gen (Exodus II, netCDF-3)";
+pub const BYTES_FORMATS: &str = ".vtu (VTK XML), .vtk (legacy VTK), .msh (Gmsh 4.1), .e .exo .ex2 .exii .g .gen (Exodus II, netCDF-3), .node with .ele (TetGen)";
 
 /// Read one file's bytes into the cell soup, by `name`'s extension (`name` also labels errors), where
 /// there is no file system to read more from (a browser): the single-file formats with a reader in
@@ -124,7 +124,8 @@ pub fn parse_bytes(name: &Path, data: Vec<u8>, fields: &FieldSelection) -> Resul
         "vtu" | "vtk" | "msh" => parse(name, &data, fields),
         e if exodus::EXTENSIONS.contains(&e) => exodus::parse(name, data, fields),
         "cgns" => Err(Error::format(name, None, "CGNS is read through the CGNS library (C), which this build does not have: render it with the tetvr command line")),
-        "pvtu" | "pvtk" | "pvd" | "case" | "node" | "ele" | "foam" => Err(Error::format(
+        "node" | "ele" => Err(Error::format(name, None, "a TetGen mesh is a .node and an .ele file: give both together")),
+        "pvtu" | "pvtk" | "pvd" | "case" | "foam" => Err(Error::format(
             name,
             None,
             format!("a '.{ext}' dataset spans several files, and only single files are read here ({BYTES_FORMATS}): render it with the tetvr command line, or save it as one .vtu (ParaView: File > Save Data)"),
@@ -133,10 +134,33 @@ pub fn parse_bytes(name: &Path, data: Vec<u8>, fields: &FieldSelection) -> Resul
     }
 }
 
-/// `parse_bytes`, then the checks and the build of `load`.
-pub fn load_bytes(name: &Path, data: Vec<u8>, fields: &FieldSelection) -> Result<TetMesh> {
-    let raw = parse_bytes(name, data, fields)?;
-    build_checked(name, raw, fields)
+/// `parse_bytes` for the files given together (dropped on the page at once): one file, or a TetGen
+/// `.node` and `.ele` pair (named by its `.ele`, as the command line names it). The name the mesh
+/// goes by, and its cell soup.
+pub fn parse_files(mut files: Vec<(PathBuf, Vec<u8>)>, fields: &FieldSelection) -> Result<(PathBuf, RawMesh)> {
+    files.sort_by_key(|(name, _)| extension(name));
+    match files.len() {
+        1 => {
+            let (name, data) = files.pop().expect("one file");
+            let raw = parse_bytes(&name, data, fields)?;
+            Ok((name, raw))
+        }
+        2 if extension(&files[0].0) == "ele" && extension(&files[1].0) == "node" => {
+            let ((ele, ele_data), (node, node_data)) = (&files[0], &files[1]);
+            Ok((ele.clone(), tetgen_files::read(node, node_data, ele, ele_data, fields)?))
+        }
+        _ => {
+            let names: Vec<String> = files.iter().map(|(n, _)| n.display().to_string()).collect();
+            Err(Error::Usage(format!("{}: give one file, or a TetGen .node and .ele pair", if names.is_empty() { "no files".into() } else { names.join(", ") })))
+        }
+    }
+}
+
+/// `parse_files`, then the checks and the build of `load`: the name the mesh goes by, and the mesh.
+pub fn load_files(files: Vec<(PathBuf, Vec<u8>)>, fields: &FieldSelection) -> Result<(PathBuf, TetMesh)> {
+    let (name, raw) = parse_files(files, fields)?;
+    let mesh = build_checked(&name, raw, fields)?;
+    Ok((name, mesh))
 }
 
 /// Check the requested fields and build the `TetMesh`: the second half of `load`, for any reader's

@@ -34,13 +34,13 @@ impl Input {
         Ok(Input { label: path.display().to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false, source: Some((path.to_path_buf(), read)) })
     }
 
-    /// One file's bytes, read by `name`'s extension (`io::parse_bytes`): where there is no file system
-    /// (the browser). The command that remakes a picture names the file as `name`.
-    pub fn from_bytes(name: &str, data: Vec<u8>, fields: &FieldSelection) -> Result<Input> {
+    /// Files' bytes given together, read by their names' extensions (`io::parse_files`: one file, or
+    /// a TetGen pair): where there is no file system (the browser). The command that remakes a
+    /// picture names the mesh as `io::parse_files` does.
+    pub fn from_files(files: Vec<(PathBuf, Vec<u8>)>, fields: &FieldSelection) -> Result<Input> {
         let start = Instant::now();
-        let path = Path::new(name);
-        let mesh = crate::io::load_bytes(path, data, fields)?;
-        Ok(Input { label: name.to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false, source: Some((path.to_path_buf(), ReadOptions::default())) })
+        let (path, mesh) = crate::io::load_files(files, fields)?;
+        Ok(Input { label: path.display().to_string(), mesh: Arc::new(mesh), load_ms: start.elapsed().as_secs_f64() * 1e3, default_scene: false, source: Some((path, ReadOptions::default())) })
     }
 
     /// The built-in default scene: VTK's wavelet on a 32^3 grid of cubes, 5 tets each.

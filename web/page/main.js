@@ -119,15 +119,21 @@ function openUrl(url) {
   worker.postMessage({ type: "open-url", url: new URL(url, location.href).href });
 }
 
-function openFile(file) {
+// One file, or a TetGen .node and .ele chosen or dropped together.
+function openFiles(list) {
+  const files = [...list];
+  if (!files.length) return;
   inFlight = true;
-  file.arrayBuffer().then((bytes) => worker.postMessage({ type: "open", name: file.name, bytes }, [bytes]));
+  Promise.all(files.map((f) => f.arrayBuffer())).then((buffers) => {
+    worker.postMessage({ type: "open", files: files.map((f, k) => ({ name: f.name, bytes: buffers[k] })) }, buffers);
+  });
 }
 
 function fillFields(info) {
   const select = $("field");
   const wanted = params.get("field") || select.value;
-  select.replaceChildren(...info.fields.map((f) => new Option(`${f.name} (${f.association})`, f.name)));
+  // The file's fields, then its cells' quality (as the window offers them).
+  select.replaceChildren(...info.fields.map((f) => new Option(`${f.name} (${f.association})`, f.name)), ...info.quality.map((q) => new Option(`${q} (cell)`, q)));
   if (info.fields.some((f) => f.name === wanted)) select.value = wanted;
 }
 
@@ -191,7 +197,7 @@ $("reset").onclick = () => {
   worker.postMessage({ type: "camera", reset: true });
   requestRender();
 };
-$("file").addEventListener("change", (e) => e.target.files[0] && openFile(e.target.files[0]));
+$("file").addEventListener("change", (e) => openFiles(e.target.files));
 $("served").addEventListener("change", (e) => {
   if (!e.target.value) return;
   history.replaceState(null, "", `?url=${encodeURIComponent(e.target.value)}`);
@@ -207,8 +213,7 @@ addEventListener("dragleave", () => $("drop").classList.remove("shown"));
 addEventListener("drop", (e) => {
   e.preventDefault();
   $("drop").classList.remove("shown");
-  const file = e.dataTransfer.files[0];
-  if (file) openFile(file);
+  openFiles(e.dataTransfer.files);
 });
 
 // The window's mouse: drag turns, shift- or right-drag pans, the wheel dollies.

@@ -1,5 +1,5 @@
 // The page's Web Worker: tetvr's WebAssembly reads the file, builds the face adjacency, the scene and
-// its table, and renders here, so the page never freezes. Messages in: open (a file's bytes),
+// its table, and renders here, so the page never freezes. Messages in: open (files' bytes),
 // open-url, camera (moves, applied at once), render (only the latest waiting one is drawn). Messages
 // out: ready (with the WebGPU adapter, or why none), progress, opened, frame, error (fatal when the
 // module died and a new worker is needed).
@@ -20,14 +20,24 @@ function fail(e) {
   post({ type: "error", message: fatal ? `tetvr stopped on an internal error (${e.message}); the page restarts it: open the file again` : String(e.message ?? e), fatal });
 }
 
-async function open(name, bytes) {
+// WebAssembly's memory is at most 4 GiB, and a mesh takes several times its file's bytes (the file,
+// its arrays, the mesh, the adjacency, the walk's cells): past this a file is refused by name.
+const MAX_FILE_BYTES = 1 << 30;
+
+// `files`: [{name, bytes}], one file or a TetGen .node and .ele.
+async function open(files) {
   await ready;
+  const total = files.reduce((sum, f) => sum + f.bytes.byteLength, 0);
+  const name = files.map((f) => f.name).join(" + ");
+  if (total > MAX_FILE_BYTES) {
+    throw new Error(`${name}: ${(total / 2 ** 30).toFixed(1)} GiB is more than the page reads (${MAX_FILE_BYTES / 2 ** 30} GiB: WebAssembly's memory holds at most 4 GiB, and the mesh takes several times the file); render it with tetvr render`);
+  }
   viewer?.free();
   viewer = null;
   lastScene = null;
-  progress(`reading ${name} (${(bytes.byteLength / 1e6).toFixed(1)} MB)`);
+  progress(`reading ${name} (${(total / 1e6).toFixed(1)} MB)`);
   const start = performance.now();
-  viewer = new Viewer(name, new Uint8Array(bytes));
+  viewer = new Viewer(files.map((f) => f.name), files.map((f) => new Uint8Array(f.bytes)));
   post({ type: "opened", name, info: JSON.parse(viewer.info()), ms: performance.now() - start });
 }
 
@@ -36,7 +46,7 @@ async function openUrl(url) {
   const response = await fetch(url);
   if (!response.ok) throw new Error(`${url}: the server answered ${response.status} ${response.statusText}`);
   const name = decodeURIComponent(new URL(url, self.location.href).pathname.split("/").pop());
-  await open(name, await response.arrayBuffer());
+  await open([{ name, bytes: await response.arrayBuffer() }]);
 }
 
 // The scene part of a view: what a change of rebuilds the table (not the camera or the size).
@@ -84,7 +94,7 @@ self.onmessage = async ({ data }) => {
   try {
     switch (data.type) {
       case "open":
-        await open(data.name, data.bytes);
+        await open(data.files);
         break;
       case "open-url":
         await openUrl(data.url);

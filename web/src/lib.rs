@@ -10,6 +10,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use std::path::PathBuf;
 use std::rc::Rc;
 use std::sync::Arc;
 use tetvr::camera::{Camera, Projection};
@@ -215,13 +216,11 @@ struct Begun {
 
 #[wasm_bindgen]
 impl Viewer {
-    /// Read a file's bytes; `name` (the file's name) picks the reader and names it in errors and in
-    /// the command line.
+    /// Read files given together (one, or a TetGen `.node` and `.ele`); their names pick the reader
+    /// and name them in errors and in the command line.
     #[wasm_bindgen(constructor)]
-    pub fn new(name: &str, bytes: Vec<u8>) -> Result<Viewer, JsError> {
-        let input = Input::from_bytes(name, bytes, &FieldSelection::All).map_err(js_error)?;
-        let preparation = Preparation { read_ms: input.load_ms, ..Preparation::default() };
-        Ok(Viewer { state: Rc::new(RefCell::new(State { input, adjacency: None, scene: None, prepared: None, orbit: None, preparation })) })
+    pub fn new(names: Vec<String>, files: Vec<js_sys::Uint8Array>) -> Result<Viewer, JsError> {
+        Viewer::open(names.into_iter().map(PathBuf::from).zip(files.iter().map(|f| f.to_vec())).collect()).map_err(js_error)
     }
 
     /// The mesh as JSON: its label, counts, bounds, fields with their ranges, and the load's warnings.
@@ -277,12 +276,20 @@ impl Viewer {
 }
 
 impl Viewer {
+    /// `new`, from Rust.
+    pub fn open(files: Vec<(PathBuf, Vec<u8>)>) -> tetvr::Result<Viewer> {
+        let input = Input::from_files(files, &FieldSelection::All)?;
+        let preparation = Preparation { read_ms: input.load_ms, ..Preparation::default() };
+        Ok(Viewer { state: Rc::new(RefCell::new(State { input, adjacency: None, scene: None, prepared: None, orbit: None, preparation })) })
+    }
+
     pub fn mesh_info(&self) -> MeshInfo {
         let state = self.state.borrow();
         let mesh = &state.input.mesh;
         let (lo, hi) = mesh.bounds();
         let fields = mesh.fields().iter().map(|f| FieldInfo { name: f.name.clone(), association: f.association.to_string(), range: f.range() }).collect();
-        MeshInfo { label: state.input.label.clone(), points: mesh.point_count(), tets: mesh.tet_count(), bounds: (lo.to_array(), hi.to_array()), fields, warnings: mesh.report().warnings.clone() }
+        let quality = tetvr::mesh::quality::METRICS.iter().map(|(name, _)| format!("quality:{name}")).collect();
+        MeshInfo { label: state.input.label.clone(), points: mesh.point_count(), tets: mesh.tet_count(), bounds: (lo.to_array(), hi.to_array()), fields, quality, warnings: mesh.report().warnings.clone() }
     }
 
     /// `render`, drawn at once (the CPU backend; natively, for the tests).
@@ -417,6 +424,8 @@ pub struct MeshInfo {
     pub tets: usize,
     pub bounds: ([f64; 3], [f64; 3]),
     pub fields: Vec<FieldInfo>,
+    /// The quality metrics a view can render as cell fields (`quality:radius_ratio`, ...).
+    pub quality: Vec<String>,
     pub warnings: Vec<String>,
 }
 
@@ -496,7 +505,7 @@ mod tests {
 
     #[test]
     fn a_file_s_bytes_render_by_both_methods_and_the_command_follows_the_camera() {
-        let viewer = Viewer::new("sphere.vtu", fixture("sphere.vtu")).map_err(|_| "open").unwrap();
+        let viewer = Viewer::open(vec![("sphere.vtu".into(), fixture("sphere.vtu"))]).unwrap();
         let info = viewer.mesh_info();
         assert!(info.tets > 0 && !info.fields.is_empty());
         for method in ["raycast", "project"] {
@@ -521,7 +530,7 @@ mod tests {
 
     #[test]
     fn a_gpu_view_without_a_device_is_drawn_on_the_cpu_and_says_so() {
-        let viewer = Viewer::new("sphere.vtu", fixture("sphere.vtu")).map_err(|_| "open").unwrap();
+        let viewer = Viewer::open(vec![("sphere.vtu".into(), fixture("sphere.vtu"))]).unwrap();
         let frame = viewer.render_view(&View { backend: "gpu".into(), ..small("raycast") }).unwrap();
         let stats: serde_json::Value = serde_json::from_str(&frame.stats).unwrap();
         assert_eq!(stats["backend"], "cpu");
@@ -534,9 +543,23 @@ mod tests {
     #[test]
     fn a_file_the_page_cannot_read_is_refused_by_name() {
         let truncated = fixture("sphere.vtu")[..3000].to_vec();
-        for (name, bytes, says) in [("sphere.vtu", truncated, "truncated"), ("case.cgns", vec![0; 16], "CGNS library"), ("run.pvtu", vec![], "several files"), ("x.stl", vec![], "unknown file type")] {
-            let e = Input::from_bytes(name, bytes, &FieldSelection::All).unwrap_err().to_string();
+        for (name, bytes, says) in [("sphere.vtu", truncated, "truncated"), ("case.cgns", vec![0; 16], "CGNS library"), ("run.pvtu", vec![], "several files"), ("x.stl", vec![], "unknown file type"), ("sphere.ele", vec![], "give both")] {
+            let e = Input::from_files(vec![(name.into(), bytes)], &FieldSelection::All).unwrap_err().to_string();
             assert!(e.contains(name) && e.contains(says), "{name}: {e}");
         }
+        let e = Input::from_files(vec![("a.vtu".into(), vec![]), ("b.vtu".into(), vec![])], &FieldSelection::All).unwrap_err().to_string();
+        assert!(e.contains("a.vtu, b.vtu: give one file, or a TetGen .node and .ele pair"), "{e}");
+    }
+
+    #[test]
+    fn a_tetgen_pair_given_together_reads_as_the_command_line_reads_it() {
+        let pair = ["sphere.node", "sphere.ele"].map(|n| (PathBuf::from(n), fixture(&format!("formats/{n}"))));
+        let viewer = Viewer::open(pair.to_vec()).unwrap();
+        // The pair holds no field: its cells' quality is one.
+        let frame = viewer.render_view(&View { field: Some("quality:radius_ratio".into()), isosurfaces: Vec::new(), ..small("raycast") }).unwrap();
+        let stats: serde_json::Value = serde_json::from_str(&frame.stats).unwrap();
+        assert!(stats["command"].as_str().unwrap().starts_with("tetvr render sphere.ele --field=quality:radius_ratio "), "{stats}");
+        let single = tetvr::io::load(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/formats/sphere.ele").as_path(), &FieldSelection::All).unwrap();
+        assert_eq!(viewer.mesh_info().tets, single.tet_count());
     }
 }
