@@ -7,7 +7,7 @@ the page to its first picture, and the preparation (read, face adjacency, scene 
 with its BVH) against `tetvr render` of a tiny image, whose wall time is all preparation. Fastest of
 `--runs`, page and CLI interleaved; the CLI both on every core and on one (the page has one).
 
-    python3 web/bench.py [--runs 3] [--size 512x512] [TETVR_BINARY]
+    python3 benches/web.py [--runs 3] [--size 512x512] [TETVR_BINARY]   (after web/build.sh)
 """
 
 import argparse
@@ -19,7 +19,7 @@ import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "web"))
 import check  # noqa: E402
 
 ROOT = check.ROOT
