@@ -148,21 +148,21 @@ pub struct Preparation {
 /// A renderer kept while the scene, the method and the backend stay: another camera or size
 /// renders with it.
 struct Prepared {
-    // Declared first, so dropped first: it borrows `_scene` and `_backend`, whose Arcs keep them at
-    // one address for as long as this lives.
+    // Declared first, so dropped first: it borrows `scene` and `backend`, which their Arc and Rc
+    // keep at one address for as long as this lives.
     renderer: Renderer<'static>,
     key: (SceneOptions, Method, bool),
-    _scene: Arc<Scene>,
-    _backend: Rc<Backend>,
+    scene: Arc<Scene>,
+    backend: Rc<Backend>,
 }
 
 impl Prepared {
     fn new(scene: Arc<Scene>, backend: Rc<Backend>, options: &RenderOptions, key: (SceneOptions, Method, bool)) -> tetvr::Result<Prepared> {
         let renderer = Renderer::new(&scene, options, &backend)?;
-        // SAFETY: the renderer borrows only the Scene and the Backend behind these two Arcs, which
-        // this struct owns and drops after it (field order), and which nothing moves or mutates.
+        // SAFETY: the renderer borrows only the Scene and the Backend behind these two pointers,
+        // which this struct owns and drops after it (field order), and which nothing moves or mutates.
         let renderer = unsafe { std::mem::transmute::<Renderer<'_>, Renderer<'static>>(renderer) };
-        Ok(Prepared { renderer, key, _scene: scene, _backend: backend })
+        Ok(Prepared { renderer, key, scene, backend })
     }
 }
 
@@ -382,7 +382,7 @@ fn begin(state: &Rc<RefCell<State>>, view: &View) -> tetvr::Result<Begun> {
 }
 
 fn camera_of(prepared: &Prepared, options: &RenderOptions) -> tetvr::Result<Camera> {
-    options.camera.camera(prepared._scene.mesh().bounds())
+    options.camera.camera(prepared.scene.mesh().bounds())
 }
 
 /// The drawn frame with its command (of the options it was drawn with) and statistics.
@@ -391,7 +391,7 @@ fn finish(state: &Rc<RefCell<State>>, view: &View, begun: Begun, frame: tetvr::r
     let command = render_command(&state.input, &scene_options_of(&state.scene), &begun.options).map(|words| shell_line(&words)).unwrap_or_default();
     let info = FrameInfo {
         command,
-        backend: if begun.prepared._backend.is_gpu() { gpu_backend().map(|_| "gpu").unwrap_or("cpu") } else { "cpu" },
+        backend: begun.prepared.backend.name(),
         note: begun.note,
         ms: frame.ms,
         lost_rays: frame.lost_rays,
