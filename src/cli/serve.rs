@@ -140,11 +140,10 @@ fn answer(stream: TcpStream, roots: &Roots) -> std::io::Result<()> {
     }
     let mut words = line.split_whitespace();
     let (method, path) = (words.next().unwrap_or(""), words.next().unwrap_or("/"));
-    let mut out = stream;
-    if method != "GET" && method != "HEAD" {
-        return respond(&mut out, "405 Method Not Allowed", "text/plain", b"tetvr serve answers GET and HEAD\n", method == "HEAD");
+    let (mut out, head) = (stream, method == "HEAD");
+    if method != "GET" && !head {
+        return respond(&mut out, "405 Method Not Allowed", "text/plain", b"tetvr serve answers GET and HEAD\n", false);
     }
-    let head = method == "HEAD";
     match roots.target(path) {
         Target::Listing => respond(&mut out, "200 OK", "application/json", &roots.listing(), head),
         Target::File(file) => {

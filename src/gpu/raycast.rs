@@ -230,6 +230,14 @@ impl<'a> GpuRaycaster<'a> {
     /// how many pixels overflowed the first pass. Never a run dropped: where even the second pass's
     /// runs do not fit one binding, an error names how many.
     pub fn render_runs(&self, camera: &Camera, table: &GpuTable, settings: RaycastSettings, slots: u32) -> Result<(DeepImage, GpuRenderStats, usize)> {
+        if !binds_runs(self.gpu) {
+            return Err(Error::Gpu(format!(
+                "{}: a distributed render keeps runs, which need {} storage buffers per shader stage; the adapter allows {}: use --backend cpu",
+                self.gpu.describe(),
+                WALK_STORAGE_BUFFERS[0],
+                self.gpu.limits.max_storage_buffers_per_shader_stage
+            )));
+        }
         let begin = Instant::now();
         let pixels = camera.width as usize * camera.height as usize;
         let limit = self.gpu.limits.max_storage_buffer_binding_size.min(self.gpu.limits.max_buffer_size);
@@ -278,14 +286,6 @@ impl<'a> GpuRaycaster<'a> {
         let frame = self.frame_buffers(camera, table, settings, true)?;
         let runs = RunBuffers::new(gpu, offsets, pixels)?;
         let counters = super::common::zeroed(gpu, "the walk's counters", std::mem::size_of::<WalkCounters>() as u64)?;
-        if !binds_runs(gpu) {
-            return Err(Error::Gpu(format!(
-                "{}: a distributed render keeps runs, which need {} storage buffers per shader stage; the adapter allows {}: use --backend cpu",
-                gpu.describe(),
-                WALK_STORAGE_BUFFERS[0],
-                gpu.limits.max_storage_buffers_per_shader_stage
-            )));
-        }
         let pipeline = cached_pipeline(gpu, &gpu.raycast_runs_pipelines[table.kind.is_texture() as usize], "raycast.wgsl", "raycast_runs", || shader_source(table.kind, true))?;
         let run_bytes = runs.runs.size();
         let (run_readback, count_readback, counter_readback) = (

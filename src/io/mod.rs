@@ -111,8 +111,8 @@ pub fn parse(path: &Path, data: &[u8], fields: &FieldSelection) -> Result<RawMes
     }
 }
 
-/// The formats read from bytes alone (`parse_bytes`): one file each, read in Rust. The browser page
-/// reads these.
+/// The formats read from bytes alone (`parse_files`), read in Rust: single files, and TetGen's pair
+/// given together. The browser page reads these.
 pub const BYTES_FORMATS: &str = ".vtu (VTK XML), .vtk (legacy VTK), .msh (Gmsh 4.1), .e .exo .ex2 .exii .g .gen (Exodus II, netCDF-3), .node with .ele (TetGen)";
 
 /// Read one file's bytes into the cell soup, by `name`'s extension (`name` also labels errors), where
@@ -159,6 +159,7 @@ pub fn parse_files(mut files: Vec<(PathBuf, Vec<u8>)>, fields: &FieldSelection) 
 /// `parse_files`, then the checks and the build of `load`: the name the mesh goes by, and the mesh.
 pub fn load_files(files: Vec<(PathBuf, Vec<u8>)>, fields: &FieldSelection) -> Result<(PathBuf, TetMesh)> {
     let (name, raw) = parse_files(files, fields)?;
+    release_freed_memory();
     let mesh = build_checked(&name, raw, fields)?;
     Ok((name, mesh))
 }

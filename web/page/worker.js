@@ -9,7 +9,6 @@ const ready = init();
 let viewer = null;
 let waiting = null;
 let drawing = false;
-let lastScene = null;
 
 const post = (message, transfer = []) => postMessage(message, transfer);
 const progress = (stage) => post({ type: "progress", stage });
@@ -34,7 +33,6 @@ async function open(files) {
   }
   viewer?.free();
   viewer = null;
-  lastScene = null;
   progress(`reading ${name} (${(total / 1e6).toFixed(1)} MB)`);
   const start = performance.now();
   viewer = new Viewer(files.map((f) => f.name), files.map((f) => new Uint8Array(f.bytes)));
@@ -49,18 +47,14 @@ async function openUrl(url) {
   await open([{ name, bytes: await response.arrayBuffer() }]);
 }
 
-// The scene part of a view: what a change of rebuilds the table (not the camera or the size).
-const sceneKey = (view) => JSON.stringify([view.field, view.colour_map, view.range, view.log, view.opacity, view.isosurfaces, view.context]);
-
 async function render({ view, id }) {
   if (!viewer) return;
-  const key = sceneKey(view);
-  if (key !== lastScene) {
-    progress("building the face adjacency, the scene and its pre-integration table");
-    viewer.prepare(JSON.stringify(view));
-    lastScene = key;
+  const json = JSON.stringify(view);
+  if (!viewer.is_prepared(json)) {
+    progress("building the face adjacency, the scene, its pre-integration table and the renderer");
+    viewer.prepare(json);
   }
-  const frame = await viewer.render(JSON.stringify(view));
+  const frame = await viewer.render(json);
   const pixels = frame.take_pixels();
   post({ type: "frame", id, width: frame.width, height: frame.height, pixels: pixels.buffer, stats: JSON.parse(frame.stats) }, [pixels.buffer]);
   frame.free();

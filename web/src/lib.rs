@@ -148,21 +148,22 @@ pub struct Preparation {
 /// A renderer kept while the scene, the method and the backend stay: another camera or size
 /// renders with it.
 struct Prepared {
-    // Declared first, so dropped first: it borrows `scene` and `backend`, which their Arc and Rc
-    // keep at one address for as long as this lives.
+    // Declared first, so dropped first: it borrows `_scene` (held, never read) and `backend`, which
+    // their Arc and Rc keep at one address for as long as this lives.
     renderer: Renderer<'static>,
-    key: (SceneOptions, Method, bool),
-    scene: Arc<Scene>,
+    /// The method, and whether on the GPU (the scene is the state's: a new one drops this).
+    key: (Method, bool),
+    _scene: Arc<Scene>,
     backend: Rc<Backend>,
 }
 
 impl Prepared {
-    fn new(scene: Arc<Scene>, backend: Rc<Backend>, options: &RenderOptions, key: (SceneOptions, Method, bool)) -> tetvr::Result<Prepared> {
+    fn new(scene: Arc<Scene>, backend: Rc<Backend>, options: &RenderOptions, key: (Method, bool)) -> tetvr::Result<Prepared> {
         let renderer = Renderer::new(&scene, options, &backend)?;
         // SAFETY: the renderer borrows only the Scene and the Backend behind these two pointers,
         // which this struct owns and drops after it (field order), and which nothing moves or mutates.
         let renderer = unsafe { std::mem::transmute::<Renderer<'_>, Renderer<'static>>(renderer) };
-        Ok(Prepared { renderer, key, scene, backend })
+        Ok(Prepared { renderer, key, _scene: scene, backend })
     }
 }
 
@@ -200,6 +201,9 @@ struct State {
     adjacency: Option<Arc<FaceAdjacency>>,
     scene: Option<(SceneOptions, Arc<Scene>)>,
     prepared: Option<Rc<Prepared>>,
+    /// Why the GPU could not take this scene (a mesh past its limits): it is drawn on the CPU until
+    /// the scene changes.
+    gpu_refused: Option<String>,
     /// The view's camera; None until the first frame frames the mesh.
     orbit: Option<Orbit>,
     preparation: Preparation,
@@ -228,11 +232,18 @@ impl Viewer {
         serde_json::to_string(&self.mesh_info()).expect("mesh info serialises")
     }
 
-    /// Build what `view` (the page's options, JSON) needs before its first frame: the face adjacency
-    /// and the scene with its table. The stages' times are in every frame's statistics.
+    /// Build what `view` (the page's options, JSON) needs before its first frame: the face
+    /// adjacency, the scene, its table and the renderer (on the GPU: the mesh's upload). The stages'
+    /// times are in every frame's statistics.
     pub fn prepare(&self, view: &str) -> Result<(), JsError> {
         let view = View::from_json(view).map_err(js_error)?;
-        self.state.borrow_mut().scene(&view).map(|_| ()).map_err(js_error)
+        begin(&self.state, &view).map(drop).map_err(js_error)
+    }
+
+    /// Whether `view` (JSON) would be drawn with what is built already: `prepare` has nothing to do.
+    pub fn is_prepared(&self, view: &str) -> Result<bool, JsError> {
+        let view = View::from_json(view).map_err(js_error)?;
+        self.state.borrow().is_prepared(&view).map_err(js_error)
     }
 
     /// Render `view` (JSON) from the orbit's camera: a promise of a `RenderedView`. On the GPU the
@@ -280,7 +291,7 @@ impl Viewer {
     pub fn open(files: Vec<(PathBuf, Vec<u8>)>) -> tetvr::Result<Viewer> {
         let input = Input::from_files(files, &FieldSelection::All)?;
         let preparation = Preparation { read_ms: input.load_ms, ..Preparation::default() };
-        Ok(Viewer { state: Rc::new(RefCell::new(State { input, adjacency: None, scene: None, prepared: None, orbit: None, preparation })) })
+        Ok(Viewer { state: Rc::new(RefCell::new(State { input, adjacency: None, scene: None, prepared: None, gpu_refused: None, orbit: None, preparation })) })
     }
 
     pub fn mesh_info(&self) -> MeshInfo {
@@ -322,14 +333,35 @@ impl State {
         let start = Instant::now();
         let scene = Arc::new(Scene::with_adjacency(self.input.clone(), &options, Some(adjacency))?);
         self.preparation.scene_ms = ms_since(start);
-        (self.scene, self.prepared) = (Some((options, scene.clone())), None);
+        (self.scene, self.prepared, self.gpu_refused) = (Some((options, scene.clone())), None, None);
         Ok(scene)
     }
 
-    /// The renderer on `backend`, the last one again where the scene, the method and the backend
-    /// are the same.
+    /// Whether the scene, the method and the backend of `view` are those built.
+    fn is_prepared(&self, view: &View) -> tetvr::Result<bool> {
+        let options = view.scene_options()?;
+        let key = (Method::parse(&view.method)?, self.backend_for(view)?.0.is_gpu());
+        Ok(self.scene.as_ref().is_some_and(|(o, _)| *o == options) && self.prepared.as_ref().is_some_and(|p| p.key == key))
+    }
+
+    /// The backend `view` is drawn on, and why not the one it asked for, where not: the GPU's
+    /// where there is one and it takes ray casting of this scene, else the CPU.
+    fn backend_for(&self, view: &View) -> tetvr::Result<(Rc<Backend>, Option<String>)> {
+        let cpu = |note: Option<&str>| Ok((Rc::new(Backend::Cpu), note.map(str::to_string)));
+        match (view.backend.as_str(), gpu_backend()) {
+            ("cpu", _) => cpu(None),
+            ("gpu", _) if self.gpu_refused.is_some() => cpu(self.gpu_refused.as_deref()),
+            ("gpu", Some(gpu)) if view.method == Method::Raycast.name() => Ok((gpu, None)),
+            ("gpu", Some(_)) => cpu(Some("projection runs on the CPU in the browser (it reads the GPU back more than once a frame)")),
+            ("gpu", None) => cpu(Some("no WebGPU device: drawn on the CPU")),
+            (other, _) => Err(tetvr::Error::Usage(format!("backend '{other}': use cpu or gpu"))),
+        }
+    }
+
+    /// The renderer on `backend`, the last one again where the method and the backend are the same
+    /// (a new scene has dropped it).
     fn prepared(&mut self, scene: Arc<Scene>, backend: Rc<Backend>, options: &RenderOptions) -> tetvr::Result<Rc<Prepared>> {
-        let key = (scene_options_of(&self.scene), options.method, backend.is_gpu());
+        let key = (options.method, backend.is_gpu());
         if let Some(p) = self.prepared.as_ref().filter(|p| p.key == key) {
             return Ok(p.clone());
         }
@@ -352,43 +384,36 @@ impl State {
 }
 
 /// Everything a frame needs before it is drawn, with the state borrowed only here (not while a GPU
-/// frame is awaited). A view that asks for the GPU where there is none, or by projection (whose
-/// passes read back more than once), is drawn on the CPU and says why.
-fn begin(state: &Rc<RefCell<State>>, view: &View) -> tetvr::Result<Begun> {
-    let mut state = state.borrow_mut();
+/// frame is awaited). A view that asks for the GPU where there is none, by projection (whose passes
+/// read back more than once), or of a scene the GPU refused, is drawn on the CPU and says why.
+fn begin(shared: &Rc<RefCell<State>>, view: &View) -> tetvr::Result<Begun> {
+    let mut state = shared.borrow_mut();
     let scene = state.scene(view)?;
     let orbit = state.orbit(&scene, view.width, view.height)?;
-    let (backend, note) = match (view.backend.as_str(), gpu_backend()) {
-        ("cpu", _) => (Rc::new(Backend::Cpu), None),
-        ("gpu", Some(gpu)) if view.method == Method::Raycast.name() => (gpu, None),
-        ("gpu", Some(_)) => (Rc::new(Backend::Cpu), Some("projection runs on the CPU in the browser (it reads the GPU back more than once a frame)".to_string())),
-        ("gpu", None) => (Rc::new(Backend::Cpu), Some("no WebGPU device: drawn on the CPU".to_string())),
-        (other, _) => return Err(tetvr::Error::Usage(format!("backend '{other}': use cpu or gpu"))),
-    };
+    let (backend, note) = state.backend_for(view)?;
     let mut options = view.render_options(orbit.eye(), orbit.target, orbit.up)?;
     if backend.is_gpu() {
         options.backend = BackendChoice::Gpu;
     }
     let prepared = match state.prepared(scene.clone(), backend.clone(), &options) {
         Err(tetvr::Error::Gpu(why)) if backend.is_gpu() => {
-            // A mesh past the device's limits (named in `why`) is drawn on the CPU.
-            options.backend = BackendChoice::Cpu;
-            let prepared = state.prepared(scene, Rc::new(Backend::Cpu), &options)?;
-            return Ok(Begun { camera: camera_of(&prepared, &options)?, prepared, options, note: Some(format!("{why}; drawn on the CPU")) });
+            // A mesh past the device's limits (named in `why`): the scene is drawn on the CPU, this
+            // frame and the next, without trying the GPU again.
+            state.gpu_refused = Some(format!("{why}; drawn on the CPU"));
+            drop(state);
+            return begin(shared, view);
         }
         other => other?,
     };
-    Ok(Begun { camera: camera_of(&prepared, &options)?, prepared, options, note })
-}
-
-fn camera_of(prepared: &Prepared, options: &RenderOptions) -> tetvr::Result<Camera> {
-    options.camera.camera(prepared.scene.mesh().bounds())
+    let camera = options.camera.camera(scene.mesh().bounds())?;
+    Ok(Begun { camera, prepared, options, note })
 }
 
 /// The drawn frame with its command (of the options it was drawn with) and statistics.
 fn finish(state: &Rc<RefCell<State>>, view: &View, begun: Begun, frame: tetvr::render::Frame) -> RenderedView {
     let state = state.borrow();
-    let command = render_command(&state.input, &scene_options_of(&state.scene), &begun.options).map(|words| shell_line(&words)).unwrap_or_default();
+    let scene = state.scene.as_ref().map(|(o, _)| o).expect("a frame has a scene");
+    let command = render_command(&state.input, scene, &begun.options).map(|words| shell_line(&words)).unwrap_or_default();
     let info = FrameInfo {
         command,
         backend: begun.prepared.backend.name(),
@@ -400,10 +425,6 @@ fn finish(state: &Rc<RefCell<State>>, view: &View, begun: Begun, frame: tetvr::r
         stats: serde_json::to_value(&frame.stats).expect("statistics serialise"),
     };
     RenderedView { width: frame.image.width, height: frame.image.height, pixels: frame.rgba8(view.legend), stats: serde_json::to_string(&info).expect("frame info serialises") }
-}
-
-fn scene_options_of(scene: &Option<(SceneOptions, Arc<Scene>)>) -> SceneOptions {
-    scene.as_ref().map(|(o, _)| o.clone()).expect("a frame has a scene")
 }
 
 fn ms_since(start: Instant) -> f64 {
@@ -526,6 +547,16 @@ mod tests {
         viewer.reset_camera();
         let reset: serde_json::Value = serde_json::from_str(&viewer.render_view(&small("raycast")).unwrap().stats).unwrap();
         assert_eq!(before["command"], reset["command"]);
+    }
+
+    #[test]
+    fn a_view_is_prepared_once_until_its_scene_or_method_changes() {
+        let viewer = Viewer::open(vec![("sphere.vtu".into(), fixture("sphere.vtu"))]).unwrap();
+        let (view, prepared) = (small("raycast"), |v: &View| viewer.state.borrow().is_prepared(v).unwrap());
+        assert!(!prepared(&view));
+        viewer.render_view(&view).unwrap();
+        assert!(prepared(&view) && prepared(&View { width: 20, height: 10, legend: false, ..view.clone() }), "another size is the same renderer");
+        assert!(!prepared(&View { opacity: 0.3, ..view.clone() }) && !prepared(&small("project")));
     }
 
     #[test]
