@@ -27,7 +27,6 @@ is the second on its window, after a first that builds the mapper's structures.
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
@@ -39,6 +38,7 @@ import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 import vtk  # noqa: E402
 from vtk.util import numpy_support  # noqa: E402
+from provenance import commit, machine  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 # Moreland's cool-warm at five points, as given (display space): both programs read the same values.
@@ -177,15 +177,6 @@ class Vtk:
         return best
 
 
-def machine():
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return f"{cpu} x {os.cpu_count()} cores"
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="98k and 976k tets, fastest of 3 (the full run adds 5M and takes the fastest of 5)")
@@ -201,8 +192,7 @@ def main():
         sys.exit(f"{args.tetvr} is not built: run `cargo build --release` first (or pass --tetvr)")
     args.out.mkdir(parents=True, exist_ok=True)
     vtk.vtkSMPTools.SetBackend("STDThread")
-    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True).stdout.strip() or "unknown"
-    provenance = f"{time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, {machine()}, tetvr commit {commit}, VTK {vtk.vtkVersion.GetVTKVersion()} (SMP {vtk.vtkSMPTools.GetBackend()})"
+    provenance = f"{time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, {machine()}, tetvr commit {commit()}, VTK {vtk.vtkVersion.GetVTKVersion()} (SMP {vtk.vtkSMPTools.GetBackend()})"
     rows = []
     for cells in args.cells:
         mesh = args.out / f"grid{cells}.vtu"

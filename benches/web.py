@@ -13,7 +13,6 @@ with its BVH) against `tetvr render` of a tiny image, whose wall time is all pre
 import argparse
 import json
 import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -21,13 +20,9 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "web"))
 import check  # noqa: E402
+from provenance import commit, machine  # noqa: E402
 
 ROOT = check.ROOT
-
-
-def machine():
-    model = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")), platform.processor())
-    return f"{model}, {os.cpu_count()} cores"
 
 
 def cli_prepare_ms(tetvr, mesh, threads):
@@ -80,9 +75,8 @@ def main():
     finally:
         browser.close()
         server.kill()
-    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True).stdout.strip()
     version = subprocess.run([os.environ.get("CHROMIUM") or shutil.which("chromium"), "--version"], capture_output=True, text=True).stdout.strip()
-    print(f"{time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, {machine()}, {version}, commit {commit}, {size[0]}x{size[1]}, fastest of {args.runs}\n")
+    print(f"{time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, {machine()}, {version}, commit {commit()}, {size[0]}x{size[1]}, fastest of {args.runs}\n")
     print("| mesh | tets | page: first picture | page: prepare (read, adjacency, scene, renderer) | CLI prepare, all cores / 1 core | page / CLI | page frame |")
     print("|---|---|---|---|---|---|---|")
     for name, tets, b, p in rows:
